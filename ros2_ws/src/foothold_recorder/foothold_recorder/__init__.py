@@ -1,0 +1,1 @@
+"""Recorder node (JSON + MCAP per run) and MCAP bag player."""

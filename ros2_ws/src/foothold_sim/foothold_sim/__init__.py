@@ -1,0 +1,1 @@
+"""PyBullet simulator of a StarlETH-like quadruped on generated rough terrain."""

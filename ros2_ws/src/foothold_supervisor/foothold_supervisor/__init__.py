@@ -1,0 +1,1 @@
+"""Robot supervisor node: places, commands and resets runs, calls the recorder."""
