@@ -1,0 +1,41 @@
+"""Fixtures for the end-to-end tests: real ROS graphs on the loopback DDS profile."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from process_supervisor.ros_environment import ros_environment
+from ros_graph import RosGraph
+
+# The test process itself joins graphs as a participant: it needs the same DDS profile.
+os.environ.update(ros_environment())
+
+
+@pytest.fixture
+def ros_graph(tmp_path: Path) -> Iterator[RosGraph]:
+    """A graph on its own ROS domain, torn down even when the test fails."""
+    graph = RosGraph(tmp_path)
+    try:
+        yield graph
+    finally:
+        graph.stop()
+
+
+@pytest.fixture
+def ros_node(ros_graph: RosGraph):
+    """An rclpy node of the test process, on the graph's domain."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context, domain_id=ros_graph.domain_id)
+    node = rclpy.create_node('foothold_test_probe', context=context)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

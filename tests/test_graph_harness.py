@@ -1,0 +1,55 @@
+"""The graph harness: two separate processes exchange a QuadrupedState and a service call."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import rclpy
+
+from foothold_msgs.msg import QuadrupedState
+from foothold_msgs.srv import StartRecording
+from ros_graph import RosGraph
+
+STANDIN = Path(__file__).parent / 'standins' / 'state_and_recording_standin.py'
+DISCOVERY_TIMEOUT_S = 20.0
+
+
+def spin_until(node, predicate, timeout_s: float) -> bool:
+    """Spin the node's context until `predicate()` holds or the timeout passes."""
+    executor = rclpy.executors.SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    clock = node.get_clock()
+    deadline = clock.now().nanoseconds + int(timeout_s * 1e9)
+    while not predicate() and clock.now().nanoseconds < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    executor.remove_node(node)
+    return predicate()
+
+
+def test_state_topic_and_start_recording_between_processes(ros_graph: RosGraph, ros_node):
+    ros_graph.start_python('standin', STANDIN)
+    received: list[QuadrupedState] = []
+    ros_node.create_subscription(QuadrupedState, 'quadruped_state', received.append, 10)
+
+    assert spin_until(ros_node, lambda: received, DISCOVERY_TIMEOUT_S), ros_graph.log('standin')
+    state = received[0]
+    assert state.header.frame_id == 'world'
+    assert state.body_pose.position.x == 1.5
+    assert [foot.foot_id for foot in state.feet] == ['LF', 'RF', 'LH', 'RH']
+    assert [foot.in_contact for foot in state.feet] == [True, False, True, True]
+    assert state.joint_names[0] == 'LF_HAA' and len(state.joint_positions) == 12
+
+    client = ros_node.create_client(StartRecording, 'start_recording')
+    assert client.wait_for_service(timeout_sec=DISCOVERY_TIMEOUT_S)
+    future = client.call_async(StartRecording.Request(terrain_id='terrain_007'))
+    assert spin_until(ros_node, future.done, DISCOVERY_TIMEOUT_S)
+    response = future.result()
+    assert response.success
+    assert response.recording_id == 'terrain_007_0001'
+
+
+def test_graph_processes_are_gone_after_stop(tmp_path: Path):
+    graph = RosGraph(tmp_path)
+    process = graph.start_python('standin', STANDIN)
+    graph.stop()
+    assert process.poll() is not None
