@@ -7,6 +7,7 @@ uint8 STATUS_EXPLODED = 2       # velocities beyond any physical motion of the r
 uint8 STATUS_BELOW_TERRAIN = 3  # the body fell through the ground
 
 std_msgs/Header header          # stamp = sim time, frame_id = world
+uint64 sequence                 # +1 per published state; gaps are dropped messages
 uint8 status
 string status_message
 
