@@ -1,0 +1,19 @@
+"""Exceptions of foothold_recorder, rooted in one base class so callers can catch them all."""
+
+from __future__ import annotations
+
+
+class FootholdRecorderError(Exception):
+    """Base class of every error raised by foothold_recorder."""
+
+
+class RecordingFormatError(FootholdRecorderError, ValueError):
+    """A recording file is truncated, corrupt or not in the documented schema."""
+
+
+class RecordingExistsError(FootholdRecorderError, FileExistsError):
+    """A writer refused to replace a recording that already exists."""
+
+
+class RecorderStateError(FootholdRecorderError, RuntimeError):
+    """A recorder or writer was used out of order (e.g. a sample after finish())."""

@@ -1,0 +1,563 @@
+"""One recorded run in memory, its incremental builder, and its JSON writer and reader.
+
+The file schema is the thesis's (Figure 3.3) and is documented in docs/recording_format.md.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from foothold_recorder.errors import (
+    RecorderStateError,
+    RecordingExistsError,
+    RecordingFormatError,
+)
+from foothold_recorder.ndarray_json import decode_ndarray, encode_ndarray
+
+FORMAT_NAME = 'foothold_recording'
+FORMAT_VERSION = 1
+# Foot identifiers, in the order foothold_msgs/QuadrupedState lists its feet (FootState.msg).
+FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
+# Rows preallocated per growable buffer; doubled when full (amortised O(1) appends).
+INITIAL_GLOBAL_ROWS = 4096
+INITIAL_FOOTHOLD_ROWS = 256
+
+# Array fields and their number of columns (0 = a 1-D array). All float64, SI units.
+FOOTHOLD_ARRAYS = {
+    'timestamps': 0,        # s, sim time
+    'foot_position': 3,     # m, world frame, contact point
+    'foot_orientation': 4,  # quaternion x, y, z, w, world frame
+    'force_profile': 3,     # N, world frame, acting on the foot
+    'torque_profile': 3,    # N m, world frame, about the contact point
+}
+GLOBAL_ARRAYS = {
+    'timestamps': 0,          # s, sim time
+    'body_position': 3,       # m, world frame
+    'body_quaternion': 4,     # x, y, z, w, world frame
+    'twist_linear': 3,        # m/s, world frame
+    'twist_angular': 3,       # rad/s, world frame
+    'desired_speed': 0,       # m/s, commanded speed over ground
+    'desired_direction': 0,   # rad, commanded heading in the body frame (0 = forward, + = left)
+}
+
+
+def _checked_array(value: Any, columns: int, rows: int | None, where: str) -> np.ndarray:
+    """Return value as a float64 array of shape (rows,) or (rows, columns), or raise."""
+    array = np.asarray(value, dtype=np.float64)
+    expected = (array.shape[0] if array.ndim else -1,) + ((columns,) if columns else ())
+    if array.ndim != len(expected) or array.shape != expected:
+        want = '(K,)' if not columns else f'(K, {columns})'
+        raise RecordingFormatError(f'{where}: shape {array.shape}, expected {want}')
+    if rows is not None and array.shape[0] != rows:
+        raise RecordingFormatError(f'{where}: {array.shape[0]} rows, expected {rows}')
+    return array
+
+
+def _arrays_equal(left: object, right: object, names: Iterable[str]) -> bool:
+    """Compare the named array attributes of two objects exactly."""
+    return all(np.array_equal(getattr(left, n), getattr(right, n)) for n in names)
+
+
+@dataclass(frozen=True, eq=False)
+class Foothold:
+    """One stance of one foot: every sample from touchdown to the last sample before lift-off."""
+
+    index: int
+    foot_id: str
+    timestamps: np.ndarray
+    foot_position: np.ndarray
+    foot_orientation: np.ndarray
+    force_profile: np.ndarray
+    torque_profile: np.ndarray
+    touchdown_observed: bool = True  # False: the foot was already down when recording began
+    liftoff_observed: bool = True    # False: the recording stopped during this stance
+
+    def __post_init__(self) -> None:
+        where = f'foothold {self.index}'
+        if self.foot_id not in FOOT_IDS:
+            raise RecordingFormatError(f'{where}: foot_id {self.foot_id!r} not in {FOOT_IDS}')
+        rows = None
+        for name, columns in FOOTHOLD_ARRAYS.items():
+            array = _checked_array(getattr(self, name), columns, rows, f'{where}.{name}')
+            rows = array.shape[0]
+            object.__setattr__(self, name, array)
+
+    @property
+    def n_samples(self) -> int:
+        """Number of stance samples."""
+        return int(self.timestamps.shape[0])
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Foothold):
+            return NotImplemented
+        return ((self.index, self.foot_id, self.touchdown_observed, self.liftoff_observed)
+                == (other.index, other.foot_id, other.touchdown_observed, other.liftoff_observed)
+                and _arrays_equal(self, other, FOOTHOLD_ARRAYS))
+
+
+@dataclass(frozen=True, eq=False)
+class GlobalTrack:
+    """The body state and the desired command at every recorded sample."""
+
+    timestamps: np.ndarray
+    body_position: np.ndarray
+    body_quaternion: np.ndarray
+    twist_linear: np.ndarray
+    twist_angular: np.ndarray
+    desired_speed: np.ndarray
+    desired_direction: np.ndarray
+
+    def __post_init__(self) -> None:
+        rows = None
+        for name, columns in GLOBAL_ARRAYS.items():
+            array = _checked_array(getattr(self, name), columns, rows, f'global.{name}')
+            rows = array.shape[0]
+            object.__setattr__(self, name, array)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, GlobalTrack):
+            return NotImplemented
+        return _arrays_equal(self, other, GLOBAL_ARRAYS)
+
+
+@dataclass(frozen=True)
+class RunMeta:
+    """What the run was: terrain, start date, label, why it stopped, message statistics."""
+
+    terrain_id: str
+    date: str                 # ISO 8601 wall-clock start, UTC; also the file's top-level key
+    run_id: str
+    stop_reason: str
+    message_counts: Mapping[str, int] = field(default_factory=dict)  # per topic, received
+    message_drops: Mapping[str, int] = field(default_factory=dict)   # per topic/cause, dropped
+    extra: Mapping[str, Any] = field(default_factory=dict)           # free JSON-able fields
+
+
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """One run: metadata, footholds ordered by index, and the global body track."""
+
+    meta: RunMeta
+    footholds: tuple[Foothold, ...]
+    global_track: GlobalTrack
+
+    @property
+    def key(self) -> str:
+        """The file's top-level key: the recording date and time (thesis Figure 3.3)."""
+        return self.meta.date
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Recording):
+            return NotImplemented
+        return (self.meta == other.meta and self.footholds == other.footholds
+                and self.global_track == other.global_track)
+
+
+def utc_now_iso() -> str:
+    """Current wall-clock time as ISO 8601 UTC with milliseconds (the recording key)."""
+    return datetime.now(UTC).isoformat(timespec='milliseconds')
+
+
+def default_filename(meta: RunMeta) -> str:
+    """A sortable, filesystem-safe file name for a run: <date>_<run_id>.json."""
+    stamp = ''.join(c if c.isalnum() else '-' for c in meta.date)
+    label = ''.join(c if c.isalnum() or c in '-_' else '-' for c in meta.run_id)
+    return f'{stamp}_{label}.json'
+
+
+def command_from_twist(linear_x_mps: float, linear_y_mps: float) -> tuple[float, float]:
+    """Desired speed (m/s) and direction (rad, body frame) from a body-frame cmd_vel."""
+    return math.hypot(linear_x_mps, linear_y_mps), math.atan2(linear_y_mps, linear_x_mps)
+
+
+# --------------------------------------------------------------------------------------------
+# Incremental builder, called once per state message by the recorder node.
+
+
+class FootSample(NamedTuple):
+    """One foot in one state message (world frame, SI units, quaternion x, y, z, w)."""
+
+    foot_id: str
+    in_contact: bool
+    position: Sequence[float]
+    orientation: Sequence[float]
+    force: Sequence[float]
+    torque: Sequence[float]
+
+
+class _Rows:
+    """A float64 (n, width) buffer with amortised O(1) row appends."""
+
+    __slots__ = ('_data', '_n')
+
+    def __init__(self, width: int, capacity: int) -> None:
+        self._data = np.empty((capacity, width), dtype=np.float64)
+        self._n = 0
+
+    def append(self, row: tuple[float, ...]) -> None:
+        if self._n == self._data.shape[0]:
+            grown = np.empty((2 * self._n, self._data.shape[1]), dtype=np.float64)
+            grown[:self._n] = self._data
+            self._data = grown
+        self._data[self._n] = row
+        self._n += 1
+
+    def __len__(self) -> int:
+        return self._n
+
+    def columns(self) -> np.ndarray:
+        """A trimmed copy of the rows."""
+        return self._data[:self._n].copy()
+
+
+class _OpenStance:
+    """A foothold between touchdown and lift-off."""
+
+    __slots__ = ('index', 'foot_id', 'touchdown_observed', 'rows')
+
+    def __init__(self, index: int, foot_id: str, touchdown_observed: bool) -> None:
+        self.index = index
+        self.foot_id = foot_id
+        self.touchdown_observed = touchdown_observed
+        self.rows = _Rows(14, INITIAL_FOOTHOLD_ROWS)
+
+    def close(self, liftoff_observed: bool) -> Foothold:
+        data = self.rows.columns()
+        return Foothold(self.index, self.foot_id, data[:, 0], data[:, 1:4], data[:, 4:8],
+                        data[:, 8:11], data[:, 11:14], self.touchdown_observed,
+                        liftoff_observed)
+
+
+class RunRecorder:
+    """Builds a Recording from state samples; opens a foothold at touchdown, closes at lift-off.
+
+    `add_sample` costs a few microseconds (row copies into preallocated buffers) so the
+    recorder node can call it once per message.
+    """
+
+    def __init__(self, terrain_id: str, run_id: str, date: str | None = None) -> None:
+        self.terrain_id = terrain_id
+        self.run_id = run_id
+        self.date = date if date is not None else utc_now_iso()
+        self._global = _Rows(16, INITIAL_GLOBAL_ROWS)
+        self._open: dict[str, _OpenStance] = {}
+        self._closed: list[Foothold] = []
+        self._next_index = 0
+        self._last_time_s = -math.inf
+        self._counts: dict[str, int] = {}
+        self._drops: dict[str, int] = {}
+        self._result: Recording | None = None
+
+    @property
+    def n_samples(self) -> int:
+        """Samples recorded so far."""
+        return len(self._global)
+
+    @property
+    def footholds_started(self) -> int:
+        """Footholds opened so far (including the ones still in stance)."""
+        return self._next_index
+
+    @property
+    def footholds_completed(self) -> int:
+        """Footholds closed by a lift-off so far."""
+        return len(self._closed)
+
+    def count_message(self, topic: str, n: int = 1) -> None:
+        """Count received messages of a topic (stored in meta.message_counts)."""
+        self._counts[topic] = self._counts.get(topic, 0) + n
+
+    def count_drop(self, reason: str, n: int = 1) -> None:
+        """Count messages that were lost or refused (stored in meta.message_drops)."""
+        self._drops[reason] = self._drops.get(reason, 0) + n
+
+    def add_sample(self, time_s: float, body_position: Sequence[float],
+                   body_quaternion: Sequence[float], twist_linear: Sequence[float],
+                   twist_angular: Sequence[float], desired_speed_mps: float,
+                   desired_direction_rad: float, feet: Iterable[FootSample]) -> None:
+        """Record one state sample; samples not later than the previous one are dropped."""
+        if self._result is not None:
+            raise RecorderStateError(
+                f'run {self.run_id!r} is finished; start a new RunRecorder for a new run')
+        if not time_s > self._last_time_s:
+            self.count_drop('non_monotonic_time')
+            return
+        first = len(self._global) == 0
+        self._last_time_s = time_s
+        self._global.append((time_s, *body_position, *body_quaternion, *twist_linear,
+                             *twist_angular, desired_speed_mps, desired_direction_rad))
+        for foot in feet:
+            stance = self._open.get(foot.foot_id)
+            if foot.in_contact:
+                if stance is None:
+                    if foot.foot_id not in FOOT_IDS:
+                        raise ValueError(f'foot_id {foot.foot_id!r} is not one of {FOOT_IDS}')
+                    stance = _OpenStance(self._next_index, foot.foot_id, not first)
+                    self._next_index += 1
+                    self._open[foot.foot_id] = stance
+                stance.rows.append((time_s, *foot.position, *foot.orientation, *foot.force,
+                                    *foot.torque))
+            elif stance is not None:
+                self._closed.append(stance.close(liftoff_observed=True))
+                del self._open[foot.foot_id]
+
+    def finish(self, stop_reason: str, extra: Mapping[str, Any] | None = None) -> Recording:
+        """Close open stances (lift-off not observed) and return the Recording; idempotent."""
+        if self._result is not None:
+            return self._result
+        footholds = self._closed + [s.close(liftoff_observed=False) for s in self._open.values()]
+        footholds.sort(key=lambda f: f.index)
+        data = self._global.columns()
+        track = GlobalTrack(data[:, 0], data[:, 1:4], data[:, 4:8], data[:, 8:11],
+                            data[:, 11:14], data[:, 14], data[:, 15])
+        meta = RunMeta(self.terrain_id, self.date, self.run_id, stop_reason, dict(self._counts),
+                       dict(self._drops), dict(extra or {}))
+        self._result = Recording(meta, tuple(footholds), track)
+        self._open.clear()
+        self._closed = []
+        return self._result
+
+
+# --------------------------------------------------------------------------------------------
+# Writer: streams the JSON to a temporary file and publishes it atomically.
+
+
+def _meta_to_json(meta: RunMeta) -> dict[str, Any]:
+    return {'format': FORMAT_NAME, 'format_version': FORMAT_VERSION,
+            'terrain_id': meta.terrain_id, 'date': meta.date, 'run_id': meta.run_id,
+            'stop_reason': meta.stop_reason, 'message_counts': dict(meta.message_counts),
+            'message_drops': dict(meta.message_drops), 'extra': dict(meta.extra)}
+
+
+def _foothold_to_json(foothold: Foothold) -> dict[str, Any]:
+    out: dict[str, Any] = {'foot_id': foothold.foot_id}
+    out.update({name: encode_ndarray(getattr(foothold, name)) for name in FOOTHOLD_ARRAYS})
+    out['touchdown_observed'] = foothold.touchdown_observed
+    out['liftoff_observed'] = foothold.liftoff_observed
+    return out
+
+
+class RecordingWriter:
+    """Writes one Recording to `path`; the file appears under its name only when complete.
+
+    Use as a context manager (`with RecordingWriter(p) as w: w.write(rec)`): a normal exit
+    publishes the file (finish), an exception discards the temporary file (abort).
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        self._tmp_path: Path | None = None
+        self._file: Any = None
+        self._written = False
+        self._finished = False
+
+    def open(self) -> RecordingWriter:
+        """Create the temporary file next to the target; refuse if the target exists."""
+        if self._file is not None or self._finished:
+            raise RecorderStateError(f'writer for {self.path} is already open or finished')
+        if self.path.exists():
+            raise RecordingExistsError(
+                f'{self.path} already exists; recordings are never overwritten, '
+                'choose another file name (e.g. default_filename(meta))')
+        fd, tmp = tempfile.mkstemp(prefix=f'.{self.path.name}.', suffix='.tmp',
+                                   dir=self.path.parent)
+        self._tmp_path = Path(tmp)
+        self._file = os.fdopen(fd, 'w', encoding='utf-8')
+        return self
+
+    def write(self, recording: Recording) -> None:
+        """Serialise the recording, one foothold at a time (no whole-file string in memory)."""
+        if self._file is None:
+            self.open()
+        if self._written:
+            raise RecorderStateError(f'{self.path}: a recording file holds exactly one run')
+        out = self._file
+        out.write('{' + json.dumps(recording.key) + ': {"meta": ')
+        out.write(json.dumps(_meta_to_json(recording.meta)))
+        out.write(', "footholds": {')
+        for i, foothold in enumerate(recording.footholds):
+            sep = ', ' if i else ''
+            out.write(f'{sep}"{foothold.index}": ' + json.dumps(_foothold_to_json(foothold)))
+        track = recording.global_track
+        out.write('}, "global": ')
+        out.write(json.dumps({n: encode_ndarray(getattr(track, n)) for n in GLOBAL_ARRAYS}))
+        out.write('}}\n')
+        self._written = True
+
+    def finish(self) -> Path:
+        """Flush, fsync and rename to the final name; idempotent. Returns the final path."""
+        if self._finished:
+            return self.path
+        if not self._written:
+            raise RecorderStateError(f'{self.path}: nothing written; call write() or abort()')
+        self._file.flush()
+        os.fsync(self._file.fileno())
+        self._file.close()
+        self._file = None
+        try:
+            _publish_no_replace(self._tmp_path, self.path)
+        except BaseException:
+            self.abort()
+            raise
+        self._finished = True
+        return self.path
+
+    close = finish
+
+    def abort(self) -> None:
+        """Discard the temporary file; nothing appears under the final name. Idempotent."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+        if self._tmp_path is not None and not self._finished:
+            self._tmp_path.unlink(missing_ok=True)
+            self._tmp_path = None
+
+    def __enter__(self) -> RecordingWriter:
+        return self if self._file is not None else self.open()
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        if exc_type is None:
+            self.finish()
+        else:
+            self.abort()
+
+
+def _publish_no_replace(tmp: Path, final: Path) -> None:
+    """Give `tmp` the name `final` atomically, failing if `final` exists; fsync the folder."""
+    try:
+        os.link(tmp, final)  # atomic and fails if final exists, unlike rename
+    except FileExistsError as err:
+        raise RecordingExistsError(
+            f'{final} appeared while writing; recordings are never overwritten') from err
+    except OSError:  # file systems without hard links: check, then rename
+        if final.exists():
+            raise RecordingExistsError(f'{final} already exists; not overwritten') from None
+        os.rename(tmp, final)
+    else:
+        tmp.unlink()
+    dir_fd = os.open(final.parent, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+
+
+def write_recording(path: str | os.PathLike[str], recording: Recording) -> Path:
+    """Write one recording atomically to a new file and return its path."""
+    with RecordingWriter(path) as writer:
+        writer.write(recording)
+    return writer.path
+
+
+# --------------------------------------------------------------------------------------------
+# Reader: parses and validates; every problem becomes a RecordingFormatError.
+
+
+def _field(mapping: Mapping[str, Any], name: str, kind: type, where: str) -> Any:
+    """Return mapping[name] if present and of type kind (bools are not ints here)."""
+    if name not in mapping:
+        raise RecordingFormatError(f'{where}: missing field "{name}"')
+    value = mapping[name]
+    if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
+        raise RecordingFormatError(
+            f'{where}.{name}: expected {kind.__name__}, got {type(value).__name__}')
+    return value
+
+
+def _int_map(value: Any, where: str) -> dict[str, int]:
+    if not isinstance(value, dict) or not all(
+            isinstance(v, int) and not isinstance(v, bool) for v in value.values()):
+        raise RecordingFormatError(f'{where}: expected an object of integer counts')
+    return dict(value)
+
+
+def _parse_meta(meta: Any, where: str) -> RunMeta:
+    if not isinstance(meta, dict):
+        raise RecordingFormatError(f'{where}: expected an object')
+    if meta.get('format') != FORMAT_NAME:
+        raise RecordingFormatError(
+            f'{where}.format is {meta.get("format")!r}, expected {FORMAT_NAME!r}: '
+            'not a foothold recording')
+    version = meta.get('format_version')
+    if version != FORMAT_VERSION:
+        raise RecordingFormatError(
+            f'{where}.format_version is {version!r}; this reader reads version '
+            f'{FORMAT_VERSION}: update foothold_recorder to read newer files')
+    extra = _field(meta, 'extra', dict, where)
+    return RunMeta(
+        terrain_id=_field(meta, 'terrain_id', str, where), date=_field(meta, 'date', str, where),
+        run_id=_field(meta, 'run_id', str, where),
+        stop_reason=_field(meta, 'stop_reason', str, where),
+        message_counts=_int_map(meta.get('message_counts'), f'{where}.message_counts'),
+        message_drops=_int_map(meta.get('message_drops'), f'{where}.message_drops'),
+        extra=extra)
+
+
+def _parse_foothold(key: str, value: Any, where: str) -> Foothold:
+    where = f'{where}["{key}"]'
+    if not key.isdigit() or not isinstance(value, dict):
+        raise RecordingFormatError(f'{where}: keys must be decimal indices, values objects')
+    arrays = {name: decode_ndarray(value.get(name), f'{where}.{name}')
+              for name in FOOTHOLD_ARRAYS}
+    try:
+        return Foothold(
+            index=int(key), foot_id=_field(value, 'foot_id', str, where), **arrays,
+            touchdown_observed=_field(value, 'touchdown_observed', bool, where),
+            liftoff_observed=_field(value, 'liftoff_observed', bool, where))
+    except RecordingFormatError as err:
+        raise RecordingFormatError(f'{where}: {err}') from err
+
+
+def parse_recording(document: Any, source: str = '<recording>') -> Recording:
+    """Validate a decoded JSON document and build the Recording."""
+    if not isinstance(document, dict) or len(document) != 1:
+        raise RecordingFormatError(
+            f'{source}: expected one top-level key (the recording date), '
+            f'got {len(document) if isinstance(document, dict) else type(document).__name__}')
+    (key, body), = document.items()
+    if not isinstance(body, dict):
+        raise RecordingFormatError(f'{source}: the value of "{key}" must be an object')
+    meta = _parse_meta(body.get('meta'), f'{source}: meta')
+    if meta.date != key:
+        raise RecordingFormatError(f'{source}: top-level key {key!r} != meta.date {meta.date!r}')
+    raw_footholds = _field(body, 'footholds', dict, source)
+    footholds = [_parse_foothold(k, v, f'{source}: footholds') for k, v in raw_footholds.items()]
+    footholds.sort(key=lambda f: f.index)
+    raw_global = _field(body, 'global', dict, source)
+    arrays = {n: decode_ndarray(raw_global.get(n), f'{source}: global.{n}') for n in GLOBAL_ARRAYS}
+    try:
+        track = GlobalTrack(**arrays)
+    except RecordingFormatError as err:
+        raise RecordingFormatError(f'{source}: {err}') from err
+    return Recording(meta, tuple(footholds), track)
+
+
+def read_recording(path: str | os.PathLike[str]) -> Recording:
+    """Read and validate a recording file; raise RecordingFormatError if it is not whole."""
+    path = Path(path)
+    try:
+        text = path.read_bytes()
+        document = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise RecordingFormatError(
+            f'{path}: not valid JSON ({err.msg} at byte {err.pos} of {len(text)}); the file is '
+            'truncated or corrupt, record the run again or drop the file') from err
+    except UnicodeDecodeError as err:
+        raise RecordingFormatError(f'{path}: not UTF-8 text ({err}); corrupt file') from err
+    try:
+        return parse_recording(document, str(path))
+    except RecordingFormatError:
+        raise
+    except (TypeError, ValueError, AttributeError) as err:
+        raise RecordingFormatError(f'{path}: wrong schema ({err})') from err
