@@ -17,3 +17,11 @@ class RecordingExistsError(FootholdRecorderError, FileExistsError):
 
 class RecorderStateError(FootholdRecorderError, RuntimeError):
     """A recorder or writer was used out of order (e.g. a sample after finish())."""
+
+
+class BagFormatError(FootholdRecorderError, ValueError):
+    """An MCAP bag is truncated, unfinished or not a ROS 2 bag."""
+
+
+class MessageDefinitionError(FootholdRecorderError, LookupError):
+    """The .msg definition of a type (or of one it nests) could not be found."""

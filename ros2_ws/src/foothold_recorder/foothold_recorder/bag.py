@@ -1,0 +1,182 @@
+"""MCAP bags that rosbag2 (Jazzy) opens as a single file: profile ros2, cdr, ros2msg schemas.
+
+Messages arrive already serialized (rclpy raw subscriptions), so writing costs no CDR work.
+A bag is written under a hidden temporary name and renamed only when finished, so a crash
+never leaves a half bag under a final name.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import BinaryIO
+
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from foothold_recorder.errors import BagFormatError, RecordingExistsError
+from foothold_recorder.message_definitions import message_definition
+
+PROFILE = 'ros2'
+MESSAGE_ENCODING = 'cdr'
+SCHEMA_ENCODING = 'ros2msg'
+# rosbag2 stores durations as sec/nsec; this pair is its "infinite" (RMW_DURATION_INFINITE).
+_INFINITE = '    sec: 9223372036\n    nsec: 854775807\n'
+# Chunks of 256 KiB: at a few kHz of 1 KB messages a chunk closes every ~0.1 s of wall time.
+CHUNK_SIZE_BYTES = 256 * 1024
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """A recorded topic: name, type as `pkg/msg/Type`, and the QoS it was offered with."""
+
+    name: str
+    type_name: str
+    reliable: bool = True
+    depth: int = 100
+
+    def offered_qos_profiles(self) -> str:
+        """QoS metadata in the YAML form rosbag2 Jazzy writes (numeric enums)."""
+        return (
+            f'- history: 1\n  depth: {self.depth}\n'
+            f'  reliability: {1 if self.reliable else 2}\n  durability: 2\n'
+            f'  deadline:\n{_INFINITE}  lifespan:\n{_INFINITE}  liveliness: 1\n'
+            f'  liveliness_lease_duration:\n{_INFINITE}'
+            '  avoid_ros_namespace_conventions: false\n'
+        )
+
+
+def partial_path(path: Path) -> Path:
+    """The hidden name a file has while it is being written."""
+    return path.with_name(f'.{path.name}.partial')
+
+
+class BagWriter:
+    """Write one MCAP bag; a context manager whose `finish()` is idempotent."""
+
+    def __init__(self, path: str | os.PathLike[str], topics: Mapping[str, TopicInfo]) -> None:
+        self.path = Path(path)
+        self._topics = dict(topics)
+        self._partial = partial_path(self.path)
+        self._file: BinaryIO | None = None
+        self._writer: Writer | None = None
+        self._channels: dict[str, int] = {}
+        self._sequence: dict[str, int] = {}
+        self.message_count = 0
+        self._finished = False
+
+    def open(self) -> BagWriter:
+        """Create the temporary file and register a schema and channel per topic."""
+        if self.path.exists():
+            raise RecordingExistsError(
+                f'{self.path} exists; a bag is never overwritten. Choose another run id or '
+                'output directory.')
+        self._file = open(self._partial, 'xb')  # noqa: SIM115 (closed in finish)
+        self._writer = Writer(self._file, chunk_size=CHUNK_SIZE_BYTES,
+                              compression=CompressionType.ZSTD)
+        self._writer.start(profile=PROFILE, library='foothold_recorder')
+        for topic in self._topics.values():
+            schema_id = self._writer.register_schema(
+                name=topic.type_name,
+                encoding=SCHEMA_ENCODING,
+                data=message_definition(topic.type_name).encode())
+            self._channels[topic.name] = self._writer.register_channel(
+                topic=topic.name, message_encoding=MESSAGE_ENCODING, schema_id=schema_id,
+                metadata={'offered_qos_profiles': topic.offered_qos_profiles()})
+            self._sequence[topic.name] = 0
+        return self
+
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
+        """Append one serialized (CDR) message of a registered topic."""
+        if self._writer is None:
+            raise BagFormatError(f'{self.path}: write() before open() or after finish()')
+        self._sequence[topic] += 1
+        self._writer.add_message(
+            channel_id=self._channels[topic], log_time=log_time_ns, data=data,
+            publish_time=log_time_ns if publish_time_ns is None else publish_time_ns,
+            sequence=self._sequence[topic])
+        self.message_count += 1
+
+    def finish(self) -> Path:
+        """Write the summary, fsync and move the bag to its final name (once)."""
+        if self._finished:
+            return self.path
+        if self._writer is None or self._file is None:
+            raise BagFormatError(f'{self.path}: finish() before open()')
+        self._writer.finish()
+        self._file.flush()
+        os.fsync(self._file.fileno())
+        self._file.close()
+        if self.path.exists():
+            raise RecordingExistsError(f'{self.path} appeared while recording; kept the bag as '
+                                    f'{self._partial}.')
+        os.replace(self._partial, self.path)
+        _fsync_directory(self.path.parent)
+        self._finished = True
+        self._writer = None
+        return self.path
+
+    def abort(self) -> None:
+        """Drop an unfinished bag (its temporary file), for example when a run is discarded."""
+        if self._file is not None and not self._file.closed:
+            self._file.close()
+        self._partial.unlink(missing_ok=True)
+        self._writer = None
+
+    def __enter__(self) -> BagWriter:
+        return self.open()
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.finish()
+        else:
+            self.abort()
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    """One message read back from a bag, still serialized."""
+
+    topic: str
+    type_name: str
+    data: bytes
+    log_time_ns: int
+
+
+def read_bag(path: str | os.PathLike[str]) -> Iterator[BagMessage]:
+    """Yield the messages of a bag in log-time order; refuse files that are not whole bags."""
+    path = Path(path)
+    try:
+        with open(path, 'rb') as stream:
+            reader = make_reader(stream)
+            header = reader.get_header()
+            if header.profile != PROFILE:
+                raise BagFormatError(f'{path}: MCAP profile {header.profile!r}, expected '
+                                     f"'{PROFILE}'; is this a ROS 2 bag?")
+            for schema, channel, message in reader.iter_messages(log_time_order=True):
+                yield BagMessage(channel.topic, schema.name, message.data, message.log_time)
+    except (McapError, EOFError, ValueError, OSError) as err:
+        raise BagFormatError(f'{path}: not a complete MCAP bag ({err}); a bag whose '
+                             'recording crashed is never renamed to its final name.') from err
+
+
+def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
+    """Return {topic: type name} of a bag from its summary."""
+    with open(path, 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    if summary is None:
+        raise BagFormatError(f'{path}: the bag has no summary; it was not finished.')
+    return {channel.topic: summary.schemas[channel.schema_id].name
+            for channel in summary.channels.values()}
+
+
+def _fsync_directory(directory: Path) -> None:
+    fd = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
