@@ -1,0 +1,66 @@
+"""Write output files whole or not at all, and refuse to overwrite unless told to."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from foothold_learning.errors import OutputExistsError
+
+
+def check_writable(path: Path, overwrite: bool) -> None:
+    """Raise OutputExistsError if path exists and overwriting was not asked for."""
+    if path.exists() and not overwrite:
+        raise OutputExistsError(f'{path} exists; remove it or pass --overwrite')
+
+
+@contextmanager
+def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
+    """Yield a temporary sibling path; on success fsync it and rename it to `path`."""
+    path = Path(path)
+    check_writable(path, overwrite)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f'.{path.name}.tmp{os.getpid()}')
+    try:
+        yield tmp
+        with open(tmp, 'rb+') as stream:
+            os.fsync(stream.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _jsonable(value: Any) -> Any:
+    """Convert numpy scalars/arrays and paths so json.dump accepts them."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def write_json(path: str | Path, payload: dict, overwrite: bool = False) -> Path:
+    """Write a JSON document atomically (indent 2, sorted keys for stable diffs)."""
+    with atomic_path(path, overwrite) as tmp:
+        tmp.write_text(json.dumps(_jsonable(payload), indent=2, sort_keys=True) + '\n')
+    return Path(path)
+
+
+def read_json(path: str | Path) -> dict:
+    """Read a JSON document written by write_json."""
+    return json.loads(Path(path).read_text())

@@ -1,0 +1,166 @@
+"""SVR baseline (thesis 4.2): 5 features -> StandardScaler -> RBF SVR, as one sklearn Pipeline."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import joblib
+import numpy as np
+import torch
+from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.model_selection import GridSearchCV, GroupKFold
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVR
+
+from foothold_learning.artifacts import atomic_path, read_json, write_json
+from foothold_learning.errors import ModelFileError
+from foothold_learning.features import FEATURE_DEFINITION, FEATURE_NAMES, patch_features
+
+SVR_EPSILON = 1e-5  # thesis 4.2.2
+SVR_C = 1.0  # thesis 4.2.2
+SVR_KERNEL = 'rbf'  # thesis 4.2.2: RBF beat linear
+# sklearn 0.17 (2016) default gamma 'auto' = 1/n_features = 0.2; on standardised features
+# 'scale' = 1/(n_features * var) gives the same value.
+SVR_GAMMA = 'scale'
+GRID_FOLDS = 3
+DEFAULT_GRID = {'svr__C': (0.1, 1.0, 10.0), 'svr__epsilon': (1e-5, 1e-3, 1e-2),
+                'svr__gamma': ('scale', 0.05, 1.0)}
+PREDICT_CHUNK = 1 << 15  # feature rows per kernel block: 32k x n_sv floats
+SVR_FILE, SVR_META = 'svr.joblib', 'svr.json'
+
+
+@dataclass(frozen=True)
+class SvrConfig:
+    """SVR hyper-parameters and the optional grid search."""
+
+    epsilon: float = SVR_EPSILON  # metres of slip inside the loss-free tube
+    C: float = SVR_C
+    gamma: str | float = SVR_GAMMA  # RBF width on standardised features
+    kernel: str = SVR_KERNEL
+    cache_size_mb: float = 500.0
+    grid_search: bool = False
+    grid: dict = field(default_factory=lambda: dict(DEFAULT_GRID))
+    grid_folds: int = GRID_FOLDS  # GroupKFold by run_id
+
+
+class PatchFeatures(TransformerMixin, BaseEstimator):
+    """Stateless transformer: (N, 20, 20) patches in metres -> the 5 thesis features."""
+
+    def fit(self, X, y=None):
+        """Nothing to learn; returns self."""
+        self.n_features_out_ = len(FEATURE_NAMES)
+        return self
+
+    def transform(self, X):
+        """Compute the features (features.patch_features)."""
+        return patch_features(X)
+
+    def get_feature_names_out(self, input_features=None):
+        """Feature names, for sklearn's introspection."""
+        return np.asarray(FEATURE_NAMES, dtype=object)
+
+
+def make_svr_pipeline(config: SvrConfig = SvrConfig()) -> Pipeline:
+    """The unfitted features -> scaler -> SVR pipeline."""
+    return Pipeline([
+        ('features', PatchFeatures()),
+        ('scaler', StandardScaler()),
+        ('svr', SVR(kernel=config.kernel, C=config.C, epsilon=config.epsilon,
+                    gamma=config.gamma, cache_size=config.cache_size_mb)),
+    ])
+
+
+def fit_svr(patches_m: np.ndarray, slip_m: np.ndarray, groups: np.ndarray | None = None,
+            config: SvrConfig = SvrConfig()) -> tuple[Pipeline, dict | None]:
+    """Fit the pipeline; with config.grid_search, pick C/epsilon/gamma by GroupKFold on runs.
+
+    Returns the fitted pipeline and the grid report (None without grid search).
+    """
+    pipeline = make_svr_pipeline(config)
+    if not config.grid_search:
+        return pipeline.fit(patches_m, slip_m), None
+    search = GridSearchCV(pipeline, {k: list(v) for k, v in config.grid.items()},
+                          cv=GroupKFold(n_splits=config.grid_folds),
+                          scoring='neg_root_mean_squared_error', refit=True, n_jobs=1)
+    search.fit(patches_m, slip_m, groups=groups)
+    results = search.cv_results_
+    rows = [{'params': {k: _plain(v) for k, v in params.items()},
+             'rmse_mean_m': float(-mean), 'rmse_std_m': float(std)}
+            for params, mean, std in zip(results['params'], results['mean_test_score'],
+                                         results['std_test_score'])]
+    report = {'grid': {k: [_plain(x) for x in v] for k, v in config.grid.items()},
+              'folds': config.grid_folds, 'cv': 'GroupKFold by run_id',
+              'best_params': {k: _plain(v) for k, v in search.best_params_.items()},
+              'best_rmse_m': float(-search.best_score_),
+              'results': sorted(rows, key=lambda r: r['rmse_mean_m'])}
+    return search.best_estimator_, report
+
+
+def _plain(value):
+    """Numpy scalars to Python ones, for JSON."""
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def n_support_vectors(pipeline: Pipeline) -> int:
+    """Number of support vectors: the cost of one prediction is proportional to it."""
+    return int(pipeline.named_steps['svr'].support_vectors_.shape[0])
+
+
+def predict_from_features(pipeline: Pipeline, features: np.ndarray,
+                          chunk: int = PREDICT_CHUNK, progress=None) -> np.ndarray:
+    """Predict from precomputed (M, 5) features in chunks with a BLAS RBF expansion.
+
+    Evaluates exactly sklearn's decision function, sum_i a_i exp(-g |x - sv_i|^2) + b, in
+    float64 blocks on torch (multi-threaded exp), because libsvm's one-row-at-a-time predict
+    is single-threaded. Rows with NaN features give NaN.
+    """
+    scaled = pipeline.named_steps['scaler'].transform(np.asarray(features, dtype=np.float64))
+    svr = pipeline.named_steps['svr']
+    if svr.kernel != 'rbf':
+        return svr.predict(scaled)
+    support = torch.from_numpy(np.ascontiguousarray(svr.support_vectors_, dtype=np.float64))
+    dual = torch.from_numpy(np.ascontiguousarray(svr.dual_coef_[0], dtype=np.float64))
+    support_sq = (support * support).sum(dim=1)
+    gamma, intercept = float(svr._gamma), float(svr.intercept_[0])
+    out = np.full(scaled.shape[0], np.nan)
+    finite = np.flatnonzero(np.isfinite(scaled).all(axis=1))
+    for start in range(0, finite.size, chunk):
+        rows = finite[start:start + chunk]
+        x = torch.from_numpy(scaled[rows])
+        dist_sq = (x * x).sum(dim=1, keepdim=True) + support_sq - 2.0 * (x @ support.T)
+        kernel = torch.exp(dist_sq.clamp_(min=0.0).mul_(-gamma))
+        out[rows] = (kernel @ dual).numpy() + intercept
+        if progress is not None:
+            progress.update(rows.size)
+    return out
+
+
+def save_svr(directory: str | Path, pipeline: Pipeline, metadata: dict,
+             overwrite: bool = False) -> Path:
+    """Write svr.joblib (whole pipeline incl. scaler) and the svr.json sidecar."""
+    directory = Path(directory)
+    with atomic_path(directory / SVR_FILE, overwrite) as tmp:
+        joblib.dump(pipeline, tmp)
+    sidecar = {**metadata, 'model': 'svr', 'file': SVR_FILE,
+               'n_support_vectors': n_support_vectors(pipeline),
+               'features': list(FEATURE_NAMES), 'feature_definition': FEATURE_DEFINITION,
+               'input': 'heightmap_raw_m (N, 20, 20) metres'}
+    write_json(directory / SVR_META, sidecar, overwrite)
+    return directory / SVR_FILE
+
+
+def load_svr(directory: str | Path) -> tuple[Pipeline, dict]:
+    """Load the pipeline and its sidecar from a model directory."""
+    directory = Path(directory)
+    path, meta = directory / SVR_FILE, directory / SVR_META
+    if not path.is_file() or not meta.is_file():
+        raise ModelFileError(f'{directory} has no {SVR_FILE} + {SVR_META}; run '
+                             '`foothold train DATASET --model svr --out DIR` first')
+    return joblib.load(path), read_json(meta)
+
+
+def config_dict(config: SvrConfig) -> dict:
+    """The config as JSON-friendly dict."""
+    return asdict(config)

@@ -1,0 +1,101 @@
+"""Seeded CNN training (Adam, MSE) with per-epoch RMSE history and best-epoch early stopping."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+from torch.utils.data import DataLoader, TensorDataset
+from tqdm import tqdm
+
+from foothold_learning.cnn import CnnConfig, FootholdCnn, predict_patches
+from foothold_learning.metrics import rmse
+
+TORCH_THREADS = 2  # the machine budget: 2 cores
+EPOCHS = 60  # the thesis does not say; Fig 4.8 shows the RMSE flat well before
+BATCH_SIZE = 64
+LEARNING_RATE = 1e-3  # Adam's default
+PATIENCE_EPOCHS = 15  # stop when validation RMSE has not improved for this many epochs
+
+
+@dataclass(frozen=True)
+class CnnTrainConfig:
+    """Optimisation settings; the RMSE history is in metres of slip."""
+
+    epochs: int = EPOCHS
+    batch_size: int = BATCH_SIZE
+    learning_rate: float = LEARNING_RATE
+    weight_decay: float = 0.0
+    patience_epochs: int = PATIENCE_EPOCHS  # 0 disables early stopping
+    seed: int = 0
+    threads: int = TORCH_THREADS
+
+
+class CnnRegressor:
+    """sklearn-style wrapper: fit(heightmaps, slip_m) returns self; learned attrs end in _."""
+
+    def __init__(self, config: CnnConfig | None = None,
+                 train_config: CnnTrainConfig | None = None, progress: bool = True):
+        self.config = config or CnnConfig()
+        self.train_config = train_config or CnnTrainConfig()
+        self.progress = progress
+
+    def fit(self, heightmaps: np.ndarray, slip_m: np.ndarray,
+            val_heightmaps: np.ndarray | None = None,
+            val_slip_m: np.ndarray | None = None) -> CnnRegressor:
+        """Train; keep the weights of the epoch with the lowest validation RMSE (or the last)."""
+        cfg = self.train_config
+        torch.set_num_threads(cfg.threads)
+        torch.manual_seed(cfg.seed)
+        generator = torch.Generator().manual_seed(cfg.seed)
+        slip = np.asarray(slip_m, dtype=np.float64)
+        mean, std = float(slip.mean()), float(slip.std()) or 1.0
+        model = FootholdCnn(self.config, mean, std)
+        inputs = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
+        targets = torch.from_numpy(((slip - mean) / std).astype(np.float32))
+        loader = DataLoader(TensorDataset(inputs, targets), batch_size=cfg.batch_size,
+                            shuffle=True, generator=generator)
+        optimiser = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate,
+                                     weight_decay=cfg.weight_decay)
+        loss_fn = nn.MSELoss()
+        has_val = val_heightmaps is not None and len(val_heightmaps) > 0
+        history: list[dict] = []
+        best_score, best_state, best_epoch, stale = np.inf, None, 0, 0
+        epochs = tqdm(range(1, cfg.epochs + 1), desc='cnn', unit='epoch',
+                      disable=not self.progress, leave=False)
+        for epoch in epochs:
+            model.train()
+            for batch_x, batch_y in loader:
+                optimiser.zero_grad()
+                loss = loss_fn(model.forward_standardised(batch_x), batch_y)
+                loss.backward()
+                optimiser.step()
+            record = {'epoch': epoch,
+                      'train_rmse_m': rmse(predict_patches(model, heightmaps), slip)}
+            score = record['train_rmse_m']
+            if has_val:
+                record['val_rmse_m'] = rmse(predict_patches(model, val_heightmaps), val_slip_m)
+                score = record['val_rmse_m']
+            history.append(record)
+            epochs.set_postfix({k: f'{v:.4f}' for k, v in record.items() if k != 'epoch'})
+            if score < best_score:
+                best_score, best_epoch, stale = score, epoch, 0
+                best_state = copy.deepcopy(model.state_dict())
+            else:
+                stale += 1
+                if has_val and cfg.patience_epochs and stale >= cfg.patience_epochs:
+                    break
+        if has_val and best_state is not None:
+            model.load_state_dict(best_state)
+        self.model_ = model.eval()
+        self.history_ = history
+        self.best_epoch_ = best_epoch if has_val else history[-1]['epoch']
+        self.n_epochs_run_ = len(history)
+        return self
+
+    def predict(self, heightmaps: np.ndarray) -> np.ndarray:
+        """Predicted slip in metres."""
+        return predict_patches(self.model_, heightmaps)

@@ -1,0 +1,119 @@
+"""`foothold train`: dataset -> split -> fitted SVR or CNN -> model files with full metadata."""
+
+from __future__ import annotations
+
+import platform
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import sklearn
+import torch
+
+from foothold_learning.artifacts import atomic_path, check_writable
+from foothold_learning.cnn import CNN_META, CnnConfig, export_onnx, save_cnn
+from foothold_learning.data import FootholdDataset, load_dataset
+from foothold_learning.errors import ModelFileError
+from foothold_learning.metrics import regression_metrics
+from foothold_learning.splits import SET_NAMES, SplitConfig, Splits, make_splits
+from foothold_learning.svr import SVR_META, SvrConfig, fit_svr, save_svr
+from foothold_learning.training import CnnRegressor, CnnTrainConfig
+
+MODELS = ('svr', 'cnn')
+SPLIT_FILE = '{model}_split.npz'
+TRAINING_FIGURE = 'cnn_training.png'
+ONNX_FILE = 'cnn.onnx'
+
+
+def save_splits(path: Path, splits: Splits, overwrite: bool = False) -> Path:
+    """Write the row indices of every set (natural and balanced) to an .npz file."""
+    arrays = {f'{kind}_{name}': getattr(splits, kind)[name]
+              for kind in ('natural', 'balanced') for name in SET_NAMES}
+    with atomic_path(path, overwrite) as tmp, open(tmp, 'wb') as stream:
+        np.savez(stream, **arrays)
+    return path
+
+
+def load_splits(path: Path) -> dict[str, dict[str, np.ndarray]]:
+    """Read an .npz written by save_splits: {'natural'|'balanced': {set name: indices}}."""
+    if not path.is_file():
+        raise ModelFileError(f'{path} is missing; retrain the model to write it')
+    with np.load(path) as data:
+        return {kind: {name: data[f'{kind}_{name}'] for name in SET_NAMES}
+                for kind in ('natural', 'balanced')}
+
+
+def _inputs(dataset: FootholdDataset, model: str) -> np.ndarray:
+    """What each model reads: metres for the SVR features, normalised patches for the CNN."""
+    return dataset.heightmap_raw_m if model == 'svr' else dataset.heightmap
+
+
+def set_metrics(predict, dataset: FootholdDataset, splits: Splits, model: str) -> dict:
+    """Metrics of one model and of the mean predictor on every non-empty set."""
+    train_mean = float(dataset.slip_m[splits.balanced['train']].mean())
+    inputs, out = _inputs(dataset, model), {}
+    for kind in ('balanced', 'natural'):
+        for name, rows in getattr(splits, kind).items():
+            if rows.size:
+                target = dataset.slip_m[rows]
+                out[f'{name}_{kind}'] = regression_metrics(predict(inputs[rows]), target,
+                                                           train_mean)
+    return out
+
+
+def _common_metadata(dataset: FootholdDataset, splits: Splits, seed: int) -> dict:
+    """Provenance shared by both model sidecars."""
+    return {
+        'dataset': {'path': str(Path(dataset.path).resolve()), 'sha256': dataset.sha256,
+                    'builder_version': dataset.builder_version, 'n_rows': len(dataset),
+                    'heightmap_scale_m': dataset.heightmap_scale_m},
+        'split': splits.summary(), 'seed': seed,
+        'versions': {'python': platform.python_version(), 'numpy': np.__version__,
+                     'sklearn': sklearn.__version__, 'torch': torch.__version__},
+        'created_unix_s': time.time(),
+    }
+
+
+def train(dataset_path: str | Path, model: str, out_dir: str | Path,
+          split_config: SplitConfig | None = None, svr_config: SvrConfig | None = None,
+          cnn_config: CnnConfig | None = None, cnn_train: CnnTrainConfig | None = None,
+          overwrite: bool = False, progress: bool = True,
+          dataset: FootholdDataset | None = None) -> dict:
+    """Train one model on the training set and write its files into out_dir; returns sidecar."""
+    split_config, svr_config = split_config or SplitConfig(), svr_config or SvrConfig()
+    cnn_config, cnn_train = cnn_config or CnnConfig(), cnn_train or CnnTrainConfig()
+    if model not in MODELS:
+        raise ValueError(f'model must be one of {MODELS}, not {model!r}')
+    out_dir = Path(out_dir)
+    meta_name = SVR_META if model == 'svr' else CNN_META
+    check_writable(out_dir / meta_name, overwrite)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    dataset = dataset if dataset is not None else load_dataset(dataset_path)
+    splits = make_splits(dataset, split_config)
+    train_rows, val_rows = splits.balanced['train'], splits.balanced['val']
+    inputs = _inputs(dataset, model)
+    metadata = _common_metadata(dataset, splits, split_config.seed)
+    started = time.perf_counter()
+    if model == 'svr':
+        pipeline, grid = fit_svr(inputs[train_rows], dataset.slip_m[train_rows],
+                                 dataset.run_id[train_rows], svr_config)
+        metadata.update(config=asdict(svr_config), grid_search=grid,
+                        fit_seconds=time.perf_counter() - started)
+        metadata['metrics'] = set_metrics(pipeline.predict, dataset, splits, model)
+        save_svr(out_dir, pipeline, metadata, overwrite)
+    else:
+        regressor = CnnRegressor(cnn_config, cnn_train, progress=progress).fit(
+            inputs[train_rows], dataset.slip_m[train_rows], inputs[val_rows],
+            dataset.slip_m[val_rows])
+        metadata.update(train_config=asdict(cnn_train), history=regressor.history_,
+                        best_epoch=regressor.best_epoch_, epochs_run=regressor.n_epochs_run_,
+                        fit_seconds=time.perf_counter() - started,
+                        onnx_export=export_onnx(regressor.model_, out_dir / ONNX_FILE))
+        metadata['metrics'] = set_metrics(regressor.predict, dataset, splits, model)
+        save_cnn(out_dir, regressor.model_, metadata, overwrite)
+        from foothold_learning.figures import plot_training_curve
+        plot_training_curve(regressor.history_, regressor.best_epoch_,
+                            out_dir / TRAINING_FIGURE)
+    save_splits(out_dir / SPLIT_FILE.format(model=model), splits, overwrite)
+    return metadata
