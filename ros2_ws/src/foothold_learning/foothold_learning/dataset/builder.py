@@ -1,0 +1,192 @@
+"""Build or extend the HDF5 foothold dataset from recordings, one recording at a time."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+from tqdm import tqdm
+
+from foothold_learning.dataset.config import FILTER_NAMES, DatasetConfig
+from foothold_learning.dataset.features import run_rows
+from foothold_learning.dataset.filters import flag_counts
+from foothold_learning.dataset.h5store import (
+    CHUNK_CACHE_BYTES,
+    DatasetAppender,
+    create_layout,
+    stored_config,
+)
+from foothold_learning.dataset.inputs import (
+    INPUT_ERRORS,
+    discover_inputs,
+    file_sha256,
+    reader_for,
+)
+from foothold_learning.dataset.terrains import TerrainCache, TerrainLoader, default_terrain_loader
+from foothold_learning.errors import DatasetError, OutputExistsError
+
+
+@dataclass
+class BuildReport:
+    """What one build or append did; printed at the end and stored in the file."""
+
+    mode: str
+    output: str
+    inputs_found: int = 0
+    inputs_read: int = 0
+    inputs_already_present: int = 0
+    skipped: list[dict[str, str]] = field(default_factory=list)
+    footholds_in: int = 0
+    filtered: dict[str, int] = field(default_factory=lambda: dict.fromkeys(FILTER_NAMES, 0))
+    footholds_flagged: int = 0
+    footholds_kept: int = 0
+    rows_in_file: int = 0
+    elapsed_s: float = 0.0
+
+    def skip(self, path: str | Path, reason: str) -> None:
+        """List an input that was not used, with the reason."""
+        self.skipped.append({'path': str(path), 'reason': reason})
+
+    def count(self, flags: np.ndarray) -> None:
+        """Add one run's footholds and filter flags to the totals."""
+        self.footholds_in += int(flags.shape[0])
+        for name, n in flag_counts(flags).items():
+            self.filtered[name] += n
+        flagged = int(np.count_nonzero(flags))
+        self.footholds_flagged += flagged
+        self.footholds_kept += int(flags.shape[0]) - flagged
+
+    def to_dict(self) -> dict:
+        """JSON-able form (stored in /build_reports)."""
+        return asdict(self)
+
+    def summary(self) -> str:
+        """A few lines for the terminal."""
+        rate = self.footholds_in / self.elapsed_s if self.elapsed_s > 0 else 0.0
+        lines = [
+            f'dataset {self.mode}: {self.output}',
+            f'  inputs: {self.inputs_found} found, {self.inputs_read} read, '
+            f'{self.inputs_already_present} already present, {len(self.skipped)} skipped',
+            f'  footholds: {self.footholds_in} in, {self.footholds_kept} kept, '
+            f'{self.footholds_flagged} flagged by a filter ({self.rows_in_file} rows in file)',
+            '  flagged by filter: ' + ', '.join(f'{k} {v}' for k, v in self.filtered.items()),
+            f'  time: {self.elapsed_s:.1f} s ({rate:.0f} footholds/s)',
+        ]
+        lines += [f'  skipped {s["path"]}: {s["reason"]}' for s in self.skipped]
+        return '\n'.join(lines)
+
+
+def _new_temp_beside(path: Path) -> Path:
+    fd, name = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
+    os.close(fd)
+    return Path(name)
+
+
+def _fsync_path(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | os.PathLike[str],
+                  out: str | os.PathLike[str], config: DatasetConfig | None = None,
+                  append: bool = False, progress: bool = False,
+                  terrain_loader: TerrainLoader | None = None) -> BuildReport:
+    """Build `out` from recordings (files or folders), or add new ones to it with append=True.
+
+    The output is written under a temporary name and renamed when complete (append works
+    on a copy), so an interrupted build never leaves a half-written dataset. Bad inputs are
+    skipped and listed in the report. On append, the file's own config is used; passing a
+    different one is an error.
+    """
+    started = time.perf_counter()
+    out, terrains = Path(out), Path(terrains_dir)
+    report = BuildReport(mode='append' if append else 'build', output=str(out))
+    files, bad_args = discover_inputs(inputs)
+    for path, reason in bad_args:
+        report.skip(path, reason)
+    report.inputs_found = len(files)
+    if append and not out.is_file():
+        raise DatasetError(f'{out} does not exist; build it first (without --append)')
+    if not append and out.exists():
+        raise OutputExistsError(f'{out} exists; use --append to add recordings to it, or '
+                                'choose another --out')
+    tmp = _new_temp_beside(out)
+    try:
+        if append:
+            shutil.copyfile(out, tmp)
+        with h5py.File(tmp, 'r+' if append else 'w', rdcc_nbytes=CHUNK_CACHE_BYTES) as h5:
+            if append:
+                file_config = stored_config(h5)
+                if config is not None and config != file_config:
+                    raise DatasetError(
+                        f'{out} was built with config {file_config.to_json()}; append with '
+                        'the same config (omit it to use the stored one) or rebuild')
+                config = file_config
+            else:
+                config = config or DatasetConfig()
+                create_layout(h5, config, str(terrains.resolve()))
+            writer = DatasetAppender(h5, config)
+            _add_files(files, writer, terrains, config, report, progress,
+                       terrain_loader or default_terrain_loader())
+            writer.flush()
+            report.rows_in_file = writer.n_rows
+            report.elapsed_s = round(time.perf_counter() - started, 3)
+            writer.add_report(report.to_dict())
+        _fsync_path(tmp)
+        if append:
+            os.replace(tmp, out)
+        else:
+            os.link(tmp, out)  # fails if out appeared meanwhile: never overwrite
+            tmp.unlink()
+        _fsync_path(out.parent)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return report
+
+
+def _add_files(files: list[Path], writer: DatasetAppender, terrains_dir: Path,
+               config: DatasetConfig, report: BuildReport, progress: bool,
+               loader: TerrainLoader) -> None:
+    """Read, label and queue each file; a bad file is reported and leaves no rows."""
+    known = writer.known_checksums()
+    added: dict[str, Path] = {}
+    cache = TerrainCache(terrains_dir, loader, config.terrain_cache_size)
+    bar = tqdm(files, unit='file', disable=not progress, dynamic_ncols=True)
+    for path in bar:
+        try:
+            digest = file_sha256(path)
+        except OSError as err:
+            report.skip(path, f'cannot read: {err}')
+            continue
+        if digest in known:
+            report.inputs_already_present += 1
+            continue
+        if digest in added:
+            report.skip(path, f'same content (sha256) as {added[digest]}; used once')
+            continue
+        try:
+            recording = reader_for(path)(path)
+            terrain = cache.get(recording.meta.terrain_id)
+            run_id = f'{recording.meta.run_id}@{recording.meta.date}'
+            columns, positions, times = run_rows(recording, terrain, config, run_id)
+        except (DatasetError, *INPUT_ERRORS) as err:
+            report.skip(path, f'{type(err).__name__}: {err}')
+            continue
+        added[digest] = path
+        writer.add_run(columns, positions, times, {
+            'path': str(path), 'sha256': digest, 'recording_key': recording.key,
+            'run_id': run_id, 'terrain_id': recording.meta.terrain_id})
+        report.inputs_read += 1
+        report.count(columns['filter_flags'])
+        bar.set_postfix(footholds=report.footholds_in, skipped=len(report.skipped),
+                        refresh=False)

@@ -1,0 +1,80 @@
+"""Dataset builder configuration and the constants of the dataset contract."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+
+BUILDER_VERSION = '1.0.0'
+SCHEMA_VERSION = 1
+FORMAT_NAME = 'foothold_dataset'
+# Bit i of filter_flags is FILTER_NAMES[i] (thesis 2.2.1; order fixed by docs/architecture.md).
+FILTER_NAMES = ('first_last', 'short_run', 'after_slip', 'short_touchdown')
+FILTER_BITS = {name: 1 << i for i, name in enumerate(FILTER_NAMES)}
+# Dataset foot codes (docs/architecture.md): 0 LF, 1 RF, 2 LH, 3 RH.
+FOOT_NAMES = ('LF', 'RF', 'LH', 'RH')
+FOOT_CODES = {name: code for code, name in enumerate(FOOT_NAMES)}
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """What the builder computes and how it filters; saved as JSON in every dataset file."""
+
+    # Heightmap (thesis 3.1.6): a 40 x 40 px patch rotated by the body yaw, cropped to 20 x 20.
+    extract_size_px: int = 40
+    patch_size_px: int = 20
+    patch_pitch_m: float = 0.01  # thesis 2.1.1: 1 px = 1 cm, the terrain resolution
+    heightmap_scale_m: float = 0.06  # thesis 2.1.1: 6 cm full height range (architecture.md)
+    # Filters (thesis 2.2.1).
+    edge_footholds: int = 4  # first_last: the first and last 4 footholds of a run
+    min_run_footholds: int = 10  # short_run: runs with fewer footholds are flagged whole
+    slip_threshold_m: float = 0.02  # after_slip: a slip above this (thesis 4.1 bins at 2 cm)
+    after_slip_footholds: int = 4  # after_slip: this many footholds after a slip
+    # short_touchdown: stances shorter than this. Our choice (the thesis gives none): a crawl
+    # stance lasts about a second, while taps and contact chatter while tripping last a few
+    # control cycles; 50 ms also keeps at least 5 samples at 100 Hz for the slip estimate.
+    min_stance_duration_s: float = 0.05
+    min_stance_samples: int = 2  # fewer samples cannot show a slip: a false record
+    # Output layout.
+    chunk_rows: int = 4096  # rows per HDF5 chunk (and per write)
+    compression: str = 'gzip'  # readable by every HDF5 library (lzf is h5py-only)
+    compression_level: int = 4
+    terrain_cache_size: int = 8  # terrains kept decoded (thesis 4.1: 8 terrains)
+
+    def __post_init__(self) -> None:
+        problems = []
+        if not 0 < self.patch_size_px <= self.extract_size_px:
+            problems.append('need 0 < patch_size_px <= extract_size_px')
+        if self.patch_size_px * 2 ** 0.5 > self.extract_size_px + 1e-9:
+            problems.append('patch_size_px * sqrt(2) > extract_size_px: rotated corners would '
+                            'fall outside the extracted patch')
+        for name in ('patch_pitch_m', 'heightmap_scale_m', 'slip_threshold_m'):
+            if not getattr(self, name) > 0:
+                problems.append(f'{name} must be > 0')
+        for name in ('edge_footholds', 'min_run_footholds', 'after_slip_footholds',
+                     'min_stance_samples'):
+            if getattr(self, name) < 0:
+                problems.append(f'{name} must be >= 0')
+        if self.min_stance_duration_s < 0:
+            problems.append('min_stance_duration_s must be >= 0')
+        if self.chunk_rows < 1 or self.terrain_cache_size < 1:
+            problems.append('chunk_rows and terrain_cache_size must be >= 1')
+        if self.compression not in ('gzip', 'lzf', 'none'):
+            problems.append("compression must be 'gzip', 'lzf' or 'none'")
+        if problems:
+            raise ValueError('invalid DatasetConfig: ' + '; '.join(problems))
+
+    @property
+    def centre_px(self) -> int:
+        """Index of the touchdown pixel in the cropped patch ([10, 10] for 20 x 20)."""
+        return self.patch_size_px // 2
+
+    def to_json(self) -> str:
+        """Canonical JSON (sorted keys) saved in the dataset and compared on --append."""
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> DatasetConfig:
+        """The config saved by to_json; unknown keys are an error."""
+        return cls(**json.loads(text))

@@ -1,0 +1,75 @@
+"""Find recording files and read them through a reader chosen by file suffix.
+
+The reader table is the hook for other formats: a bag reader registers itself with
+`register_reader('.mcap', read_bag_as_recording)` and returns a `Recording` like JSON does.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from foothold_recorder.errors import FootholdRecorderError
+from foothold_recorder.recording import Recording, read_recording
+
+RecordingReader = Callable[[Path], Recording]
+HASH_BLOCK_BYTES = 1 << 20
+
+_READERS: dict[str, RecordingReader] = {'.json': read_recording}
+# Errors a reader may raise for a bad file: the file is skipped and reported, never fatal.
+INPUT_ERRORS: tuple[type[BaseException], ...] = (FootholdRecorderError, OSError, ValueError)
+
+
+def register_reader(suffix: str, reader: RecordingReader) -> None:
+    """Read files ending in `suffix` (e.g. '.mcap') with `reader(path) -> Recording`."""
+    _READERS[suffix.lower()] = reader
+
+
+def reader_for(path: Path) -> RecordingReader | None:
+    """The reader registered for the file's suffix, or None."""
+    return _READERS.get(path.suffix.lower())
+
+
+def supported_suffixes() -> tuple[str, ...]:
+    """Suffixes with a registered reader, sorted."""
+    return tuple(sorted(_READERS))
+
+
+def discover_inputs(paths: Iterable[str | os.PathLike[str]]
+                    ) -> tuple[list[Path], list[tuple[str, str]]]:
+    """Expand files and folders (recursively) into sorted unique files with a known suffix.
+
+    Returns (files, skipped) where skipped lists (path, reason) for unusable arguments.
+    Hidden files (writers' temporaries such as `.run.json.x1y2.tmp`) are ignored.
+    """
+    found: set[Path] = set()
+    skipped: list[tuple[str, str]] = []
+    for given in paths:
+        path = Path(given)
+        if path.is_dir():
+            for root, dirs, files in os.walk(path):
+                dirs[:] = [d for d in dirs if not d.startswith('.')]
+                for name in files:
+                    candidate = Path(root) / name
+                    if not name.startswith('.') and reader_for(candidate) is not None:
+                        found.add(candidate.resolve())
+        elif path.is_file():
+            if reader_for(path) is None:
+                skipped.append((str(path), f'unsupported file type "{path.suffix}"; readers '
+                                           f'exist for {", ".join(supported_suffixes())}'))
+            else:
+                found.add(path.resolve())
+        else:
+            skipped.append((str(path), 'no such file or directory'))
+    return sorted(found, key=str), skipped
+
+
+def file_sha256(path: Path) -> str:
+    """Sha256 hex digest of a file's bytes (identifies an input across builds)."""
+    digest = hashlib.sha256()
+    with open(path, 'rb') as stream:
+        for block in iter(lambda: stream.read(HASH_BLOCK_BYTES), b''):
+            digest.update(block)
+    return digest.hexdigest()

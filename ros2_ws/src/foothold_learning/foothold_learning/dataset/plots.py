@@ -1,0 +1,175 @@
+"""Figures of a built dataset (thesis 4.1): slip histogram, footholds on terrain, patch gallery."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+from matplotlib.figure import Figure  # pyplot-free: renders with Agg, no display needed
+
+from foothold_learning.dataset.config import FILTER_NAMES, FOOT_NAMES, DatasetConfig
+from foothold_learning.dataset.h5store import FOOTHOLDS, PATHS, read_columns
+from foothold_learning.dataset.heightmap import path_in_patch_px
+from foothold_learning.dataset.terrains import TerrainCache, TerrainLoader, default_terrain_loader
+from foothold_learning.errors import DatasetError
+
+DPI = 110
+HISTOGRAM_BINS = 60
+MAX_POINTS_PER_TERRAIN = 20000  # scatter points drawn per terrain figure (random subset)
+GALLERY_COLUMNS = 4
+GALLERY_ROWS = 2
+SLIP_COLOUR_PERCENTILE = 99.0  # colour scale tops out here so a few outliers do not wash it
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def slip_histogram(slip_m: np.ndarray, flags: np.ndarray, threshold_m: float,
+                   path: Path) -> Path:
+    """Histogram of slip with a log count axis, all vs unfiltered footholds (thesis Fig 4.1)."""
+    fig = Figure(figsize=(6.4, 4.0))
+    ax = fig.add_subplot()
+    finite = np.isfinite(slip_m)
+    top = max(float(np.max(slip_m[finite])) if finite.any() else 0.0, threshold_m * 2)
+    bins = np.linspace(0.0, top, HISTOGRAM_BINS + 1)
+    ax.hist(slip_m[finite], bins=bins, color='0.7', label=f'all ({finite.sum()})')
+    kept = finite & (flags == 0)
+    ax.hist(slip_m[kept], bins=bins, color='tab:red', alpha=0.7,
+            label=f'no filter fired ({kept.sum()})')
+    ax.axvline(threshold_m, color='k', linestyle='--', linewidth=1,
+               label=f'slip threshold {threshold_m * 100:.0f} cm')
+    ax.set_yscale('log')
+    ax.set_xlabel('slip: touchdown to lift-off distance [m]')
+    ax.set_ylabel('footholds (log scale)')
+    ax.set_title('Slip distribution')
+    ax.legend()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def footholds_on_terrain(terrain: object | None, terrain_id: str, xy_m: np.ndarray,
+                         slip_m: np.ndarray, path: Path, rng: np.random.Generator) -> Path:
+    """Touchdown points over the terrain, coloured by slip, with a colour bar (thesis Fig 4.2)."""
+    fig = Figure(figsize=(7.0, 6.0))
+    ax = fig.add_subplot()
+    if terrain is not None:
+        x_min, x_max, y_min, y_max = terrain.extent_m
+        image = ax.imshow(terrain.heights_m, origin='lower', cmap='gray_r',
+                          extent=(x_min, x_max, y_min, y_max), interpolation='nearest')
+        fig.colorbar(image, ax=ax, label='terrain height [m] (dark = high)', shrink=0.6,
+                     location='left')
+    if xy_m.shape[0] > MAX_POINTS_PER_TERRAIN:
+        pick = np.sort(rng.choice(xy_m.shape[0], MAX_POINTS_PER_TERRAIN, replace=False))
+        xy_m, slip_m = xy_m[pick], slip_m[pick]
+    order = np.argsort(slip_m)  # heavy slips drawn on top
+    finite = slip_m[np.isfinite(slip_m)]
+    vmax = float(np.percentile(finite, SLIP_COLOUR_PERCENTILE)) if finite.size else 1.0
+    points = ax.scatter(xy_m[order, 0], xy_m[order, 1], c=slip_m[order], s=4, cmap='plasma',
+                        vmin=0.0, vmax=max(vmax, 1e-6))
+    fig.colorbar(points, ax=ax, label='slip [m]', shrink=0.8)
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_aspect('equal')
+    ax.set_title(f'Footholds on {terrain_id}' + ('' if terrain is not None
+                                                 else ' (terrain file not found)'))
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fired_filters(flags: int) -> list[str]:
+    """Names of the filters whose bit is set."""
+    return [name for i, name in enumerate(FILTER_NAMES) if flags & (1 << i)]
+
+
+def patch_gallery(rows: np.ndarray, h5: h5py.File, config: DatasetConfig, title: str,
+                  path: Path) -> Path:
+    """Normalised patches with the stance contact path in red (thesis Figs 4.3 and 4.4)."""
+    group, paths = h5[FOOTHOLDS], h5[PATHS]
+    fig = Figure(figsize=(2.6 * GALLERY_COLUMNS, 2.9 * GALLERY_ROWS + 0.4))
+    fig.suptitle(title + '  (+col forward, +row left; red: contact path, o touchdown)')
+    for k in range(GALLERY_COLUMNS * GALLERY_ROWS):
+        ax = fig.add_subplot(GALLERY_ROWS, GALLERY_COLUMNS, k + 1)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        if k >= len(rows):
+            ax.axis('off')
+            continue
+        i = int(rows[k])
+        ax.imshow(group['heightmap'][i], origin='lower', cmap='gray', vmin=0.0, vmax=1.0)
+        start, length = int(group['path_start'][i]), int(group['path_length'][i])
+        xy = paths['position_m'][start:start + length, :2]
+        touchdown = group['touchdown_position_m'][i, :2]
+        prow, pcol = path_in_patch_px(xy, touchdown, float(group['body_yaw_rad'][i]), config)
+        ax.plot(pcol, prow, color='red', linewidth=1.2)
+        ax.plot([config.centre_px], [config.centre_px], 'o', color='red', markersize=3)
+        ax.set_xlim(-0.5, config.patch_size_px - 0.5)
+        ax.set_ylim(-0.5, config.patch_size_px - 0.5)
+        fired = fired_filters(int(group['filter_flags'][i])) or ['kept']
+        ax.set_title(f'{FOOT_NAMES[group["foot_id"][i]]} slip {group["slip_m"][i] * 100:.1f} cm'
+                     f'\n{", ".join(fired)}', fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _gallery_rows(slip: np.ndarray, flags: np.ndarray, threshold_m: float,
+                  rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Row choices: random kept with little slip, kept with the most slip, filtered examples."""
+    n = GALLERY_COLUMNS * GALLERY_ROWS
+    kept = np.flatnonzero((flags == 0) & np.isfinite(slip))
+    little = kept[slip[kept] <= threshold_m]
+    little = np.sort(rng.choice(little, min(n, little.size), replace=False))
+    heavy = kept[np.argsort(slip[kept])[::-1][:n]]
+    filtered = []
+    for bit in range(len(FILTER_NAMES)):  # one example of each filter first, then any
+        candidates = np.flatnonzero(flags & (1 << bit))
+        if candidates.size:
+            filtered.append(int(rng.choice(candidates)))
+    others = np.setdiff1d(np.flatnonzero(flags), filtered)
+    extra = rng.choice(others, min(n - len(filtered), others.size), replace=False)
+    return {'little_slip': little, 'heavy_slip': heavy,
+            'filtered': np.array(filtered + sorted(int(e) for e in extra), dtype=np.int64)}
+
+
+def plot_dataset(dataset_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
+                 terrains_dir: str | os.PathLike[str] | None = None, seed: int = 0,
+                 terrain_loader: TerrainLoader | None = None) -> list[Path]:
+    """Write the dataset figures as PNG files into out_dir and return their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    try:
+        h5 = h5py.File(dataset_path, 'r')
+    except OSError as err:
+        raise DatasetError(f'{dataset_path} is not a readable HDF5 file: {err}') from err
+    with h5:
+        config = DatasetConfig.from_json(h5.attrs['config_json'])
+        columns = read_columns(h5, ['slip_m', 'filter_flags', 'terrain_id',
+                                    'touchdown_position_m'])
+        slip, flags = columns['slip_m'], columns['filter_flags']
+        written = [slip_histogram(slip, flags, config.slip_threshold_m,
+                                  out / 'slip_histogram.png')]
+        terrains = Path(terrains_dir or h5.attrs.get('terrains_dir', '.'))
+        cache = TerrainCache(terrains, terrain_loader or default_terrain_loader(), 1)
+        for terrain_id in sorted(set(columns['terrain_id'])):
+            mask = columns['terrain_id'] == terrain_id
+            try:
+                terrain = cache.get(terrain_id)
+            except DatasetError:
+                terrain = None
+            written.append(footholds_on_terrain(
+                terrain, terrain_id, columns['touchdown_position_m'][mask, :2], slip[mask],
+                out / f'footholds_on_{terrain_id}.png', rng))
+        titles = {'little_slip': 'Kept footholds with little slip',
+                  'heavy_slip': 'Kept footholds with the most slip',
+                  'filtered': 'Filtered footholds (titles: filters that fired)'}
+        for name, rows in _gallery_rows(slip, flags, config.slip_threshold_m, rng).items():
+            written.append(patch_gallery(rows, h5, config, titles[name],
+                                         out / f'patches_{name}.png'))
+        (out / 'last_build_report.json').write_text(
+            json.dumps(json.loads(h5.attrs.get('last_report_json', '{}')), indent=2) + '\n')
+    return written
