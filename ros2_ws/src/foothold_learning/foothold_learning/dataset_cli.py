@@ -10,7 +10,6 @@ from foothold_learning.dataset.config import DatasetConfig
 
 EXIT_OK = 0
 EXIT_ERROR = 1
-EXIT_NO_INPUT = 2
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -74,10 +73,6 @@ def _run_build(args: argparse.Namespace) -> int:
         print(f'foothold dataset build: {err}', file=sys.stderr)
         return EXIT_ERROR
     print(report.summary())
-    if report.inputs_found == 0:
-        print('foothold dataset build: no recordings found in the given paths',
-              file=sys.stderr)
-        return EXIT_NO_INPUT
     return EXIT_OK
 
 

@@ -12,9 +12,10 @@ from foothold_sim.terrain import Terrain
 
 FIRST_LAST, SHORT_RUN, AFTER_SLIP, SHORT_TOUCHDOWN = (FILTER_BITS[n] for n in FILTER_NAMES)
 DATE = '2024-05-01T12:00:00.000+00:00'
+DEFAULT = DatasetConfig()
 
 
-def _flags(n, slips=None, stance_samples=None, config=DatasetConfig()) -> np.ndarray:
+def _flags(n, slips=None, stance_samples=None, config=DEFAULT) -> np.ndarray:
     slip = np.zeros(n) if slips is None else np.asarray(slips, dtype=float)
     recording = synthetic_recording('flat', 'r', DATE, n, np.random.default_rng(1),
                                     slip_m=slip, slip_direction_body_rad=np.zeros(n),

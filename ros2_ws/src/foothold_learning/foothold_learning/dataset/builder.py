@@ -115,6 +115,9 @@ def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | 
     for path, reason in bad_args:
         report.skip(path, reason)
     report.inputs_found = len(files)
+    if not files and not append:
+        reasons = '; '.join(f'{p}: {r}' for p, r in bad_args) or 'no paths given'
+        raise DatasetError(f'no recordings found ({reasons}); nothing to build')
     if append and not out.is_file():
         raise DatasetError(f'{out} does not exist; build it first (without --append)')
     if not append and out.exists():

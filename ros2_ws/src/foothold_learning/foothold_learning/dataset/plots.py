@@ -22,6 +22,8 @@ MAX_POINTS_PER_TERRAIN = 20000  # scatter points drawn per terrain figure (rando
 GALLERY_COLUMNS = 4
 GALLERY_ROWS = 2
 SLIP_COLOUR_PERCENTILE = 99.0  # colour scale tops out here so a few outliers do not wash it
+# Grey range of the gallery: X in [0.25, 0.75] is +-3 cm around the touchdown height.
+PATCH_GREY_RANGE = (0.25, 0.75)
 
 
 def _save(fig: Figure, path: Path) -> Path:
@@ -62,7 +64,7 @@ def footholds_on_terrain(terrain: object | None, terrain_id: str, xy_m: np.ndarr
         image = ax.imshow(terrain.heights_m, origin='lower', cmap='gray_r',
                           extent=(x_min, x_max, y_min, y_max), interpolation='nearest')
         fig.colorbar(image, ax=ax, label='terrain height [m] (dark = high)', shrink=0.6,
-                     location='left')
+                     location='bottom', pad=0.08)
     if xy_m.shape[0] > MAX_POINTS_PER_TERRAIN:
         pick = np.sort(rng.choice(xy_m.shape[0], MAX_POINTS_PER_TERRAIN, replace=False))
         xy_m, slip_m = xy_m[pick], slip_m[pick]
@@ -100,7 +102,8 @@ def patch_gallery(rows: np.ndarray, h5: h5py.File, config: DatasetConfig, title:
             ax.axis('off')
             continue
         i = int(rows[k])
-        ax.imshow(group['heightmap'][i], origin='lower', cmap='gray', vmin=0.0, vmax=1.0)
+        image = ax.imshow(group['heightmap'][i], origin='lower', cmap='gray',
+                          vmin=PATCH_GREY_RANGE[0], vmax=PATCH_GREY_RANGE[1])
         start, length = int(group['path_start'][i]), int(group['path_length'][i])
         xy = paths['position_m'][start:start + length, :2]
         touchdown = group['touchdown_position_m'][i, :2]
@@ -112,7 +115,10 @@ def patch_gallery(rows: np.ndarray, h5: h5py.File, config: DatasetConfig, title:
         fired = fired_filters(int(group['filter_flags'][i])) or ['kept']
         ax.set_title(f'{FOOT_NAMES[group["foot_id"][i]]} slip {group["slip_m"][i] * 100:.1f} cm'
                      f'\n{", ".join(fired)}', fontsize=8)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 0.92, 1.0))
+    if rows.size:
+        bar_axes = fig.add_axes((0.93, 0.15, 0.015, 0.7))
+        fig.colorbar(image, cax=bar_axes, label='X (0.5 = touchdown height, 0.25 = 3 cm)')
     return _save(fig, path)
 
 

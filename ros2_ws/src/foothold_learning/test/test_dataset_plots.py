@@ -1,0 +1,62 @@
+"""`foothold dataset build|plot` end to end: the CLI builds a file and writes PNG figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from foothold_learning.dataset.plots import fired_filters
+from foothold_learning.dataset.synthetic import synthetic_recording
+from foothold_learning.dataset_cli import main
+from foothold_recorder.recording import default_filename, write_recording
+from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+
+PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
+
+
+def _campaign(root: Path) -> tuple[Path, Path]:
+    terrain = generate_terrain(TerrainConfig(size_px=301), seed=5, terrain_id='t_plot')
+    save_terrain(terrain, root / 'terrains')
+    rng = np.random.default_rng(0)
+    (root / 'rec').mkdir()
+    for r in range(3):
+        recording = synthetic_recording('t_plot', f'run-{r}', f'2024-05-01T12:00:0{r}.000Z',
+                                        60, rng, start_xy=(-1.0, -0.6 + 0.5 * r),
+                                        yaw_rad=0.2 * r, terrain=terrain)
+        write_recording(root / 'rec' / default_filename(recording.meta), recording)
+    return root / 'terrains', root / 'rec'
+
+
+def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
+    terrains, rec = _campaign(tmp_path)
+    out = tmp_path / 'ds.h5'
+    assert main(['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out),
+                 '--no-progress']) == 0
+    assert '180 in' in capsys.readouterr().out
+    assert main(['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out),
+                 '--no-progress']) == 1  # refuses to overwrite
+    assert '--append' in capsys.readouterr().err
+    assert main(['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out),
+                 '--append', '--no-progress']) == 0
+    assert '3 already present' in capsys.readouterr().out
+    figures = tmp_path / 'figures'
+    assert main(['dataset', 'plot', str(out), '--out', str(figures)]) == 0
+    names = sorted(p.name for p in figures.glob('*.png'))
+    assert names == ['footholds_on_t_plot.png', 'patches_filtered.png', 'patches_heavy_slip.png',
+                     'patches_little_slip.png', 'slip_histogram.png']
+    for name in names:
+        data = (figures / name).read_bytes()
+        assert data.startswith(PNG_MAGIC) and len(data) > 5000, name
+    assert (figures / 'last_build_report.json').is_file()
+
+
+def test_cli_reports_missing_inputs(tmp_path: Path, capsys) -> None:
+    code = main(['dataset', 'build', str(tmp_path / 'nothing'), '--terrains', str(tmp_path),
+                 '--out', str(tmp_path / 'ds.h5'), '--no-progress'])
+    assert code == 1 and 'no recordings found' in capsys.readouterr().err
+    assert not (tmp_path / 'ds.h5').exists()
+
+
+def test_fired_filters_names_bits() -> None:
+    assert fired_filters(0) == [] and fired_filters(5) == ['first_last', 'after_slip']
