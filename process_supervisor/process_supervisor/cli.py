@@ -1,0 +1,196 @@
+"""`collect` command: refuse bad input, then run a supervised campaign until done or stopped."""
+from __future__ import annotations
+
+import argparse
+import secrets
+import sys
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+
+from process_supervisor.campaign import Campaign
+from process_supervisor.collect import Supervisor, stop_on_signals
+from process_supervisor.config import (
+    DEFAULT_BACKOFF_INITIAL_S,
+    DEFAULT_BACKOFF_MAX_S,
+    DEFAULT_DOMAIN_ID_BASE,
+    DEFAULT_FOOTHOLD_STALL_TIMEOUT_S,
+    DEFAULT_HANG_TIMEOUT_S,
+    DEFAULT_MAX_FAST_FAILURES,
+    DEFAULT_MAX_GRAPH_LIFETIME_S,
+    DEFAULT_SHM_DIR,
+    DEFAULT_SIGINT_TIMEOUT_S,
+    DEFAULT_START_GRACE_PERIOD_S,
+    BackoffPolicy,
+    RestartPolicy,
+    StopEscalation,
+    SupervisorConfig,
+    TerrainOrder,
+    WorkerConfig,
+    format_duration,
+    parse_duration,
+)
+from process_supervisor.errors import ConfigError, ProcessSupervisorError
+from process_supervisor.graph import (
+    DEFAULT_INSTALL_DIR,
+    GraphBuilder,
+    RosGraph,
+    resolve_dds_profile,
+    sourced_environment,
+)
+from process_supervisor.progress import ProgressView, format_event
+from process_supervisor.summary import print_summary
+from process_supervisor.terrains import (
+    DEFAULT_TERRAIN_COUNT,
+    generate_default_terrains,
+    load_terrain_set,
+)
+
+PROG = 'foothold collect'
+EXIT_OK = 0
+EXIT_WORKER_FAILED = 1
+EXIT_BAD_INPUT = 2
+SEED_RANGE = 2**31
+_OFF = ('off', 'none', '0')
+
+
+def _duration(text: str) -> float:
+    """argparse type: '90s', '30m', '8h'."""
+    try:
+        return parse_duration(text)
+    except ConfigError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _optional_duration(text: str) -> float | None:
+    """argparse type: a duration, or off/none/0 to disable."""
+    return None if text.strip().lower() in _OFF else _duration(text)
+
+
+def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of `collect` (defaults as in docs/process_supervisor.md)."""
+    add = parser.add_argument
+    add('--terrains', type=Path, help='folder of <id>.png + <id>.json terrains (default: a'
+        f' set of {DEFAULT_TERRAIN_COUNT} generated into <out>/terrains)')
+    add('--out', type=Path, required=True, help='campaign folder (new, or earlier to resume)')
+    add('--workers', type=int, default=1, help='graphs run in parallel (default 1)')
+    add('--duration', type=_duration, help='campaign length, e.g. 8h (default: until Ctrl-C)')
+    add('--max-graph-lifetime', type=_optional_duration, default=DEFAULT_MAX_GRAPH_LIFETIME_S,
+        help=f'planned graph restart (default {format_duration(DEFAULT_MAX_GRAPH_LIFETIME_S)};'
+        ' off to disable)')
+    add('--hang-timeout', type=_duration, default=DEFAULT_HANG_TIMEOUT_S,
+        help=f'sim time must advance within this (default {DEFAULT_HANG_TIMEOUT_S:g}s)')
+    add('--foothold-stall-timeout', type=_optional_duration,
+        default=DEFAULT_FOOTHOLD_STALL_TIMEOUT_S,
+        help=f'a new foothold within this (default {DEFAULT_FOOTHOLD_STALL_TIMEOUT_S:g}s; off)')
+    add('--start-grace-period', type=_duration, default=DEFAULT_START_GRACE_PERIOD_S,
+        help=f'first status file within this (default {DEFAULT_START_GRACE_PERIOD_S:g}s)')
+    add('--seed', type=int, help='campaign seed (default: random, logged)')
+    add('--terrain-order', choices=[o.value for o in TerrainOrder],
+        default=TerrainOrder.ROUND_ROBIN.value)
+    add('--install', type=Path, default=DEFAULT_INSTALL_DIR, help='colcon install prefix')
+    add('--dds-profile', type=Path, help='Fast DDS XML profile (default: $FOOTHOLD_DDS_PROFILE'
+        ' or config/fastdds_loopback.xml)')
+    add('--domain-id-base', type=int, default=DEFAULT_DOMAIN_ID_BASE,
+        help=f'worker i uses ROS_DOMAIN_ID base + i (default {DEFAULT_DOMAIN_ID_BASE})')
+    add('--restart-policy', choices=[p.value for p in RestartPolicy],
+        default=RestartPolicy.ALWAYS.value)
+    add('--max-fast-failures', type=int, default=DEFAULT_MAX_FAST_FAILURES,
+        help=f'fast consecutive failures before FAILED (default {DEFAULT_MAX_FAST_FAILURES})')
+    add('--backoff-initial', type=_duration, default=DEFAULT_BACKOFF_INITIAL_S)
+    add('--backoff-max', type=_duration, default=DEFAULT_BACKOFF_MAX_S)
+    add('--sigint-timeout', type=_duration, default=DEFAULT_SIGINT_TIMEOUT_S,
+        help='time a graph gets after SIGINT before SIGTERM')
+    add('--shm-dir', type=Path, default=DEFAULT_SHM_DIR)
+
+
+def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
+    """The resolved config of a campaign from parsed options."""
+    worker = WorkerConfig(
+        start_grace_period_s=args.start_grace_period,
+        hang_timeout_s=args.hang_timeout,
+        foothold_stall_timeout_s=args.foothold_stall_timeout,
+        max_graph_lifetime_s=args.max_graph_lifetime,
+        max_fast_failures=args.max_fast_failures,
+        restart_policy=RestartPolicy(args.restart_policy),
+        backoff=BackoffPolicy(initial_s=args.backoff_initial, max_s=args.backoff_max),
+        stop=StopEscalation(sigint_timeout_s=args.sigint_timeout),
+    )
+    seed = args.seed if args.seed is not None else secrets.randbelow(SEED_RANGE)
+    return SupervisorConfig(
+        workers=args.workers, domain_id_base=args.domain_id_base, duration_s=args.duration,
+        terrain_order=TerrainOrder(args.terrain_order), seed=seed, shm_dir=args.shm_dir,
+        worker=worker,
+    )
+
+
+def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None = None) -> int:
+    """Run `collect`; 0 done, 1 a worker FAILED, 2 bad input (nothing started)."""
+    console = Console(log_path=False)
+    try:
+        config = config_from_args(args)
+        terrains = load_terrain_set(args.terrains) if args.terrains is not None else None
+        builder = graph_builder if graph_builder is not None else RosGraph(args.install)
+        check = getattr(builder, 'check', None)
+        if check is not None:
+            check()
+        dds_profile = resolve_dds_profile(args.dds_profile)
+        base_env = sourced_environment(args.install) if isinstance(builder, RosGraph) else None
+        campaign = Campaign.open(args.out, argv=sys.argv, echo=_echo(console))
+    except ProcessSupervisorError as err:
+        print(f'{PROG}: error: {err}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    with campaign:
+        try:
+            if terrains is None:
+                terrain_dir = generate_default_terrains(campaign.terrains_dir, seed=config.seed)
+                terrains = load_terrain_set(terrain_dir)
+            else:
+                terrain_dir = args.terrains
+            supervisor = Supervisor(campaign, config, terrains, terrain_dir=terrain_dir,
+                                    graph_builder=builder, dds_profile=dds_profile,
+                                    base_env=base_env)
+        except ProcessSupervisorError as err:
+            print(f'{PROG}: error: {err}', file=sys.stderr)
+            return EXIT_BAD_INPUT
+        console.print(f'campaign {campaign.folder} session {campaign.session_id}, seed'
+                      f' {config.seed}, {config.workers} worker(s); Ctrl-C stops cleanly')
+        with stop_on_signals(supervisor, console.print), \
+                ProgressView(console, config.duration_s) as view:
+            supervisor.start()
+            reason = supervisor.run_for(config.duration_s, on_tick=view)
+            summary = supervisor.stop(reason, on_tick=view)
+        print_summary(summary, console)
+        failed = [w.worker_id for w in supervisor.workers if w.state.value == 'FAILED']
+        return EXIT_WORKER_FAILED if failed else EXIT_OK
+
+
+def _echo(console: Console) -> Any:
+    """Event callback printing the events worth a line."""
+    def echo(record: dict[str, Any]) -> None:
+        line = format_event(record)
+        if line is not None:
+            console.log(line, highlight=False)
+    return echo
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add `collect` to a CLI's subparsers; the command runs via args.func(args)."""
+    parser = subparsers.add_parser(
+        'collect', help='run a supervised data-collection campaign',
+        description='Spawn N simulation graphs, watch them from outside ROS, restart them on'
+        ' crash, hang or after a maximum lifetime, pick the terrain of every start.',
+    )
+    add_collect_arguments(parser)
+    parser.set_defaults(func=run_collect)
+    return parser
+
+
+def main(argv: list[str] | None = None, *, graph_builder: GraphBuilder | None = None) -> int:
+    """Stand-alone entry point: `python -m process_supervisor collect ...`."""
+    parser = argparse.ArgumentParser(prog='process_supervisor')
+    subparsers = parser.add_subparsers(dest='command', required=True)
+    register(subparsers)
+    args = parser.parse_args(argv)
+    return run_collect(args, graph_builder=graph_builder)

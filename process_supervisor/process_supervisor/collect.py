@@ -1,0 +1,245 @@
+"""The campaign main loop: N workers, each with its own ROS_DOMAIN_ID, /dev/shm hygiene."""
+from __future__ import annotations
+
+import contextlib
+import signal
+import time
+from collections import Counter
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import psutil
+
+from process_supervisor.campaign import Campaign, iso_time
+from process_supervisor.config import SupervisorConfig
+from process_supervisor.graph import GraphBuilder, graph_environment
+from process_supervisor.process_group import DEFAULT_PARENT_DEATH_SIGNAL, find_marked_processes
+from process_supervisor.shm_cleanup import clean_dead_shm_files
+from process_supervisor.summary import campaign_summary
+from process_supervisor.terrain_choice import TerrainChooser, TerrainFile
+from process_supervisor.worker import MARKER_ENV, Worker, WorkerSetup, WorkerStats
+
+# Orphans of a dead supervisor get SIGTERM, then SIGKILL after this long.
+ORPHAN_TERM_TIMEOUT_S = 5.0
+# Files listed in one shm_cleanup event at most (the count is always complete).
+SHM_EVENT_MAX_FILES = 20
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+OnTick = Callable[['Supervisor', float], None]
+
+
+class Supervisor:
+    """Programmatic API of a campaign: start(), tick()/run_for(), events, stop()."""
+
+    def __init__(
+        self,
+        campaign: Campaign,
+        config: SupervisorConfig,
+        terrains: Sequence[TerrainFile],
+        *,
+        terrain_dir: Path,
+        graph_builder: GraphBuilder,
+        dds_profile: Path | None = None,
+        base_env: Mapping[str, str] | None = None,
+        parent_death_signal: Any = DEFAULT_PARENT_DEATH_SIGNAL,
+    ) -> None:
+        """Set up the workers; nothing runs before start()."""
+        self.campaign = campaign
+        self.config = config
+        self.terrains = list(terrains)
+        self.terrain_dir = Path(terrain_dir)
+        earlier_picks = sum(
+            1 for e in campaign.previous_events() if e['event'] == 'terrain_chosen'
+        )
+        self.chooser = TerrainChooser(
+            self.terrains, config.terrain_order, seed=config.seed, session=campaign.session,
+            start_index=earlier_picks,
+        )
+        self.workers = [
+            self._make_worker(i, graph_builder, dds_profile, base_env, parent_death_signal)
+            for i in range(config.workers)
+        ]
+        self.started = False
+        self.finished = False
+        self.stop_requested = False
+        self.summary: dict[str, Any] | None = None
+        self._start_mono = 0.0
+        self._next_shm_cleanup: float | None = None
+        self._last_periodic_cleanup = 0.0
+
+    def _make_worker(self, index: int, builder: GraphBuilder, dds_profile: Path | None,
+                     base_env: Mapping[str, str] | None, death_signal: Any) -> Worker:
+        """Worker index with domain base + index and its own folders."""
+        worker_id = self.campaign.worker_id(index)
+        domain_id = self.config.domain_id_base + index
+        setup = WorkerSetup(
+            index=index, worker_id=worker_id, domain_id=domain_id,
+            worker_dir=self.campaign.worker_dir(worker_id),
+            recordings_dir=self.campaign.recordings_dir(worker_id),
+            terrain_dir=self.terrain_dir, campaign_seed=self.config.seed,
+            session=self.campaign.session, marker_prefix=self.campaign.campaign_id,
+        )
+        env = graph_environment(domain_id, dds_profile=dds_profile, base_env=base_env)
+        return Worker(setup, self.config.worker, build_graph=builder, environment=env,
+                      terrains=self.chooser, events=self.events,
+                      on_graph_gone=self._schedule_shm_cleanup,
+                      parent_death_signal=death_signal)
+
+    # ----- API --------------------------------------------------------------------------
+    @property
+    def events(self):
+        """The campaign's EventLog (in-memory records: events.records / of_kind())."""
+        return self.campaign.events
+
+    @property
+    def done(self) -> bool:
+        """True when no worker has or will have a graph."""
+        return all(worker.done for worker in self.workers)
+
+    def start(self, now: float | None = None) -> None:
+        """Kill orphans of an earlier dead session, clean /dev/shm, start every worker."""
+        now = time.monotonic() if now is None else now
+        self._start_mono = self._last_periodic_cleanup = now
+        self._kill_orphans()
+        self.events.emit(
+            'session_start', campaign=str(self.campaign.folder), config=self.config.to_json(),
+            terrain_dir=str(self.terrain_dir), terrains=[t.terrain_id for t in self.terrains],
+            workers={w.worker_id: w.setup.domain_id for w in self.workers},
+        )
+        self.campaign.update_session(config=self.config.to_json(),
+                                     terrains=[str(t.png) for t in self.terrains])
+        self._clean_shm('session start')
+        self.started = True
+        for worker in self.workers:
+            worker.start(now)
+
+    def tick(self, now: float | None = None) -> None:
+        """Advance every worker once and run /dev/shm cleanup when due."""
+        now = time.monotonic() if now is None else now
+        for worker in self.workers:
+            worker.tick(now)
+        due = self._next_shm_cleanup is not None and now >= self._next_shm_cleanup
+        periodic = now - self._last_periodic_cleanup >= self.config.shm_cleanup_interval_s
+        if due or periodic:
+            self._next_shm_cleanup = None
+            self._last_periodic_cleanup = now
+            self._clean_shm('after teardown' if due else 'periodic')
+
+    def request_stop(self, *, force: bool = False) -> None:
+        """Ask every worker to stop (graphs get SIGINT first; force: SIGKILL now)."""
+        self.stop_requested = True
+        for worker in self.workers:
+            worker.request_stop(force=force)
+
+    def run_for(self, duration_s: float | None, *, on_tick: OnTick | None = None) -> str:
+        """Tick until duration_s passed, a stop is requested or all workers are done; why."""
+        start = time.monotonic()
+        interval_s = self.config.tick_interval_s
+        while True:
+            now = time.monotonic()
+            self.tick(now)
+            if on_tick is not None:
+                on_tick(self, now)
+            if self.done:
+                return 'all workers stopped or failed'
+            if self.stop_requested:
+                return 'stop requested'
+            if duration_s is not None and now - start >= duration_s:
+                return 'duration reached'
+            time.sleep(max(0.0, interval_s - (time.monotonic() - now)))
+
+    def stop(self, reason: str = 'stop requested', *, on_tick: OnTick | None = None
+             ) -> dict[str, Any]:
+        """Stop every graph (escalating), clean /dev/shm, write and return the summary."""
+        if self.finished:
+            assert self.summary is not None
+            return self.summary
+        self.request_stop()
+        while not self.done:
+            now = time.monotonic()
+            self.tick(now)
+            if on_tick is not None:
+                on_tick(self, now)
+            time.sleep(self.config.tick_interval_s / 5)
+        # Files of the graphs just stopped become removable once older than the minimum age.
+        time.sleep(self.config.shm_min_age_s)
+        self._clean_shm('session end')
+        totals = self.totals()
+        self.events.emit('session_end', reason=reason, footholds=totals.footholds,
+                         runs_completed=totals.runs_completed,
+                         restarts=dict(totals.restarts))
+        self.summary = campaign_summary(self.campaign.folder)
+        self.campaign.write_summary(self.summary)
+        self.campaign.update_session(ended=iso_time(time.time()), end_reason=reason)
+        self.finished = True
+        return self.summary
+
+    def totals(self) -> WorkerStats:
+        """Totals of this session over all workers, graphs running now included."""
+        total = WorkerStats(restarts=Counter())
+        for worker in self.workers:
+            stats = worker.live_stats()
+            for name in ('graphs_started', 'runs_started', 'runs_completed', 'footholds',
+                         'recordings', 'sim_time_s', 'graph_uptime_s'):
+                setattr(total, name, getattr(total, name) + getattr(stats, name))
+            total.restarts.update(stats.restarts)
+        return total
+
+    def elapsed_s(self, now: float | None = None) -> float:
+        """Seconds since start()."""
+        return (time.monotonic() if now is None else now) - self._start_mono
+
+    # ----- internals --------------------------------------------------------------------
+    def _schedule_shm_cleanup(self, now: float) -> None:
+        """A graph is gone: clean its shared memory once its files are old enough."""
+        at = now + self.config.shm_min_age_s + self.config.tick_interval_s
+        self._next_shm_cleanup = min(at, self._next_shm_cleanup or at)
+
+    def _clean_shm(self, why: str) -> None:
+        """Remove Fast DDS files of dead processes; log what went."""
+        report = clean_dead_shm_files(self.config.shm_dir, min_age_s=self.config.shm_min_age_s)
+        if report.removed_files or report.errors:
+            self.events.emit('shm_cleanup', why=why, removed=len(report.removed_files),
+                             files=report.removed_files[:SHM_EVENT_MAX_FILES],
+                             in_use=len(report.in_use), errors=report.errors)
+
+    def _kill_orphans(self) -> None:
+        """Graph processes of this campaign left by a supervisor that died: stop them."""
+        orphans = find_marked_processes(MARKER_ENV, f'{self.campaign.campaign_id}:')
+        if not orphans:
+            return
+        pids = [proc.pid for proc in orphans]
+        for proc in orphans:
+            with contextlib.suppress(psutil.Error):
+                proc.terminate()
+        _, alive = psutil.wait_procs(orphans, timeout=ORPHAN_TERM_TIMEOUT_S)
+        for proc in alive:
+            with contextlib.suppress(psutil.Error):
+                proc.kill()
+        self.events.emit('orphans_killed', pids=pids, killed=[p.pid for p in alive],
+                         reason='graph processes of an earlier session of this campaign')
+
+
+@contextlib.contextmanager
+def stop_on_signals(supervisor: Supervisor, announce: Callable[[str], None] | None = None
+                    ) -> Iterator[None]:
+    """SIGINT/SIGTERM/SIGHUP: first one stops cleanly, a second one kills the graphs."""
+    def handler(signum: int, frame: Any) -> None:
+        name = signal.Signals(signum).name
+        if supervisor.stop_requested:
+            if announce:
+                announce(f'{name} again: killing the graphs now (SIGKILL)')
+            supervisor.request_stop(force=True)
+            return
+        if announce:
+            announce(f'{name}: stopping; graphs get SIGINT so runs in progress close properly'
+                     ' (send it again to kill at once)')
+        supervisor.request_stop()
+
+    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)

@@ -1,0 +1,155 @@
+"""The three node commands of one ROS graph and the environment every node runs in."""
+from __future__ import annotations
+
+import os
+import subprocess
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from process_supervisor.errors import InputError
+from process_supervisor.process_group import Command
+from process_supervisor.terrain_choice import TerrainFile
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_INSTALL_DIR = REPO_ROOT / 'ros2_ws' / 'install'
+DEFAULT_DDS_PROFILE = REPO_ROOT / 'config' / 'fastdds_loopback.xml'
+# The one documented setting to use another DDS profile (same variable as env.sh).
+DDS_PROFILE_ENV = 'FOOTHOLD_DDS_PROFILE'
+RMW_IMPLEMENTATION = 'rmw_fastrtps_cpp'
+# Nodes run as fast as the CPU allows; the robot supervisor owns the simulation speed.
+SIM_REAL_TIME_FACTOR = 0.0
+# (node name, package, executable) of a graph, in spawn order.
+GRAPH_NODES = (
+    ('simulator', 'foothold_sim', 'simulator'),
+    ('robot_supervisor', 'foothold_supervisor', 'robot_supervisor'),
+    ('recorder', 'foothold_recorder', 'recorder'),
+)
+# Set by colcon's setup scripts; tells whether the workspace is already sourced.
+COLCON_PREFIX_ENV = 'COLCON_PREFIX_PATH'
+_SOURCE_TIMEOUT_S = 60.0
+
+
+@dataclass(frozen=True)
+class GraphLaunch:
+    """Everything a graph start needs to know: where it writes, what it simulates."""
+
+    worker_id: str
+    worker_index: int
+    instance: int
+    domain_id: int
+    terrain: TerrainFile
+    terrain_dir: Path
+    seed: int
+    graph_dir: Path
+    status_file: Path
+    recordings_dir: Path
+
+
+GraphBuilder = Callable[[GraphLaunch], Sequence[Command]]
+
+
+def node_executable(install_dir: Path, package: str, executable: str) -> Path:
+    """Where colcon installs an ament_python console script: <install>/<pkg>/lib/<pkg>/<exe>."""
+    return install_dir / package / 'lib' / package / executable
+
+
+def ros_graph_commands(
+    launch: GraphLaunch, install_dir: Path = DEFAULT_INSTALL_DIR
+) -> list[Command]:
+    """The simulator, robot supervisor and recorder commands of one graph start."""
+    exe = {name: str(node_executable(install_dir, pkg, ex)) for name, pkg, ex in GRAPH_NODES}
+    terrain = str(launch.terrain.png)
+    return [
+        Command('simulator', (
+            exe['simulator'], '--ros-args',
+            '-p', f'terrain_file:={terrain}',
+            '-p', f'real_time_factor:={SIM_REAL_TIME_FACTOR}',
+            '-p', f'seed:={launch.seed}',
+        )),
+        Command('robot_supervisor', (
+            exe['robot_supervisor'], '--ros-args',
+            '-p', f'terrain_file:={terrain}',
+            '-p', f'seed:={launch.seed}',
+            '-p', f'status_file:={launch.status_file}',
+        )),
+        Command('recorder', (
+            exe['recorder'], '--ros-args',
+            '-p', f'output_dir:={launch.recordings_dir}',
+            '-p', f'terrain_dir:={launch.terrain_dir}',
+        )),
+    ]
+
+
+class RosGraph:
+    """GraphBuilder for the real nodes of a colcon install."""
+
+    def __init__(self, install_dir: Path = DEFAULT_INSTALL_DIR) -> None:
+        """Use the executables under install_dir."""
+        self.install_dir = Path(install_dir)
+
+    def __call__(self, launch: GraphLaunch) -> list[Command]:
+        """The three node commands for this start."""
+        return ros_graph_commands(launch, self.install_dir)
+
+    def check(self) -> None:
+        """Refuse a missing or unbuilt install before anything starts."""
+        missing = [
+            str(path) for _, pkg, exe in GRAPH_NODES
+            if not os.access(path := node_executable(self.install_dir, pkg, exe), os.X_OK)
+        ]
+        if missing:
+            raise InputError(
+                f'node executables missing or not executable: {", ".join(missing)}; build the'
+                f' workspace (make setup, or colcon build in ros2_ws) or pass --install'
+            )
+
+
+def resolve_dds_profile(dds_profile: Path | None = None,
+                        base_env: Mapping[str, str] | None = None) -> Path:
+    """The Fast DDS profile to use: the argument, else $FOOTHOLD_DDS_PROFILE, else the repo's."""
+    env = os.environ if base_env is None else base_env
+    profile = Path(dds_profile or env.get(DDS_PROFILE_ENV) or DEFAULT_DDS_PROFILE)
+    if not profile.is_file():
+        raise InputError(
+            f'Fast DDS profile {profile} not found; no ROS process starts without one (it keeps'
+            f' DDS on loopback). Restore config/fastdds_loopback.xml or set {DDS_PROFILE_ENV}'
+        )
+    return profile.resolve()
+
+
+def graph_environment(
+    domain_id: int,
+    *,
+    dds_profile: Path | None = None,
+    base_env: Mapping[str, str] | None = None,
+) -> dict[str, str]:
+    """Environment of every node of one graph: inherited, plus its domain and DDS settings."""
+    env = dict(os.environ if base_env is None else base_env)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(resolve_dds_profile(dds_profile, env))
+    env['RMW_IMPLEMENTATION'] = RMW_IMPLEMENTATION
+    # Logs land in files: flush them as they come, without colour codes.
+    env['PYTHONUNBUFFERED'] = '1'
+    env['RCUTILS_COLORIZED_OUTPUT'] = '0'
+    return env
+
+
+def sourced_environment(install_dir: Path, base_env: Mapping[str, str] | None = None
+                        ) -> dict[str, str]:
+    """base_env with <install>/setup.bash sourced once, unless that install is already sourced."""
+    env = dict(os.environ if base_env is None else base_env)
+    install = Path(install_dir).resolve()
+    if str(install) in env.get(COLCON_PREFIX_ENV, '').split(os.pathsep):
+        return env
+    setup = install / 'setup.bash'
+    if not setup.is_file():
+        raise InputError(f'{setup} not found: build the workspace (make setup) or pass --install')
+    script = f'source "{setup}" >/dev/null 2>&1 && env -0'
+    try:
+        out = subprocess.run(['bash', '-c', script], env=env, capture_output=True, check=True,
+                             timeout=_SOURCE_TIMEOUT_S).stdout
+    except (OSError, subprocess.SubprocessError) as err:
+        raise InputError(f'sourcing {setup} failed ({err}); source env.sh and retry') from err
+    pairs = (item.split('=', 1) for item in out.decode().split('\0') if '=' in item)
+    return {key: value for key, value in pairs}

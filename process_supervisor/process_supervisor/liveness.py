@@ -1,0 +1,212 @@
+"""Decide from outside ROS whether a graph makes progress: status file, recordings, psutil.
+
+The robot supervisor node replaces its status file atomically at least once per wall second:
+`{"wall_time", "sim_time_s", "runs_started", "runs_completed", "footholds_recorded",
+"current_run_id", "last_stop_reason"}` (docs/architecture.md). The recorder writes
+`<run_id>.json` / `.mcap` under their final names only when complete.
+"""
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import psutil
+
+from process_supervisor.config import WorkerConfig
+
+# A status whose wall_time is older than the spawn by more than this is left over from an
+# earlier graph (a builder that reuses the path) and does not make the graph ready.
+STATUS_CLOCK_SLACK_S = 5.0
+RECORDING_SUFFIX = '.json'
+STUCK_STATUSES = frozenset({psutil.STATUS_STOPPED, psutil.STATUS_TRACING_STOP})
+
+
+@dataclass(frozen=True)
+class GraphStatus:
+    """One status file of the robot supervisor node, validated."""
+
+    wall_time: float
+    sim_time_s: float
+    runs_started: int
+    runs_completed: int
+    footholds_recorded: int
+    current_run_id: str | None
+    last_stop_reason: str | None
+
+    @classmethod
+    def from_json(cls, data: Any) -> GraphStatus:
+        """Validate a parsed status file; TypeError/ValueError say which field is wrong."""
+        if not isinstance(data, Mapping):
+            raise TypeError('the status file is not a JSON object')
+        try:
+            return cls(
+                wall_time=float(data['wall_time']),
+                sim_time_s=float(data['sim_time_s']),
+                runs_started=int(data['runs_started']),
+                runs_completed=int(data['runs_completed']),
+                footholds_recorded=int(data['footholds_recorded']),
+                current_run_id=_optional_str(data.get('current_run_id')),
+                last_stop_reason=_optional_str(data.get('last_stop_reason')),
+            )
+        except KeyError as err:
+            raise ValueError(f'the status file has no field {err.args[0]!r}') from err
+        except (TypeError, ValueError) as err:
+            raise ValueError(f'the status file has a field of the wrong type: {err}') from err
+
+
+def _optional_str(value: Any) -> str | None:
+    """A string field that may be null."""
+    return None if value is None else str(value)
+
+
+def read_status(path: Path) -> GraphStatus | None:
+    """Read and validate a status file; None if it does not exist yet."""
+    try:
+        text = path.read_text(encoding='utf-8')
+    except FileNotFoundError:
+        return None
+    return GraphStatus.from_json(json.loads(text))
+
+
+def count_recordings(recordings_dir: Path) -> int:
+    """Number of finished recordings (`<run_id>.json` under its final name)."""
+    try:
+        with os.scandir(recordings_dir) as entries:
+            return sum(
+                1 for e in entries
+                if e.name.endswith(RECORDING_SUFFIX) and not e.name.startswith('.')
+            )
+    except FileNotFoundError:
+        return 0
+
+
+def stuck_processes(pids: Mapping[str, int]) -> dict[str, str]:
+    """Processes in state stopped (T) or traced, by name -> psutil status."""
+    stuck = {}
+    for name, pid in pids.items():
+        try:
+            status = psutil.Process(pid).status()
+        except psutil.Error:
+            continue
+        if status in STUCK_STATUSES:
+            stuck[name] = status
+    return stuck
+
+
+class LivenessMonitor:
+    """Tracks one graph's progress; tick-driven with an injected monotonic `now`."""
+
+    def __init__(
+        self,
+        status_file: Path,
+        recordings_dir: Path,
+        config: WorkerConfig,
+        *,
+        spawned_wall: float,
+        now: float,
+    ) -> None:
+        """Start watching; clocks count from now (the spawn)."""
+        self.status_file = status_file
+        self.recordings_dir = recordings_dir
+        self.config = config
+        self.spawned_wall = spawned_wall
+        self.status: GraphStatus | None = None
+        self.read_errors = 0
+        self.last_error: str | None = None
+        self._file_id: tuple[int, int, int] | None = None
+        self._last_status_change = now
+        self._last_sim_progress = now
+        self._last_foothold_progress = now
+        self._best_sim_time_s = float('-inf')
+        self._best_footholds = -1
+        self._recordings_dir_mtime: int | None = None
+        self._recordings_at_start = count_recordings(recordings_dir)
+        self.recordings = self._recordings_at_start
+
+    @property
+    def ready(self) -> bool:
+        """True once a fresh, valid status file has been read."""
+        return self.status is not None
+
+    @property
+    def new_recordings(self) -> int:
+        """Finished recordings that appeared since this graph started."""
+        return self.recordings - self._recordings_at_start
+
+    def arm(self, now: float) -> None:
+        """Enter RUNNING: the hang clocks start now."""
+        self._last_status_change = self._last_sim_progress = now
+        self._last_foothold_progress = now
+
+    def poll(self, now: float) -> None:
+        """Re-read the status file if it changed, rescan recordings if the folder changed."""
+        self._poll_status(now)
+        self._poll_recordings(now)
+
+    def _poll_status(self, now: float) -> None:
+        """Read a replaced status file and note sim-time and foothold progress."""
+        try:
+            info = os.stat(self.status_file)
+        except FileNotFoundError:
+            return
+        file_id = (info.st_ino, info.st_mtime_ns, info.st_size)
+        if file_id == self._file_id:
+            return
+        self._file_id = file_id
+        try:
+            status = read_status(self.status_file)
+        except (OSError, TypeError, ValueError) as err:
+            self.read_errors += 1
+            self.last_error = f'{self.status_file}: {err}'
+            return
+        if status is None or status.wall_time < self.spawned_wall - STATUS_CLOCK_SLACK_S:
+            return
+        self.status = status
+        self._last_status_change = now
+        if status.sim_time_s > self._best_sim_time_s:
+            self._best_sim_time_s = status.sim_time_s
+            self._last_sim_progress = now
+        if status.footholds_recorded > self._best_footholds:
+            self._best_footholds = status.footholds_recorded
+            self._last_foothold_progress = now
+
+    def _poll_recordings(self, now: float) -> None:
+        """A new finished recording counts as foothold progress."""
+        try:
+            mtime = os.stat(self.recordings_dir).st_mtime_ns
+        except FileNotFoundError:
+            return
+        if mtime == self._recordings_dir_mtime:
+            return
+        self._recordings_dir_mtime = mtime
+        count = count_recordings(self.recordings_dir)
+        if count > self.recordings:
+            self._last_foothold_progress = now
+        self.recordings = count
+
+    def hang_reason(self, now: float) -> str | None:
+        """Why the graph counts as hung, or None while it makes progress."""
+        timeout_s = self.config.hang_timeout_s
+        if now - self._last_status_change >= timeout_s:
+            quiet_s = now - self._last_status_change
+            return (
+                f'status file {self.status_file} not updated for {quiet_s:.1f} s'
+                f' (hang timeout {timeout_s:g} s)'
+            )
+        if now - self._last_sim_progress >= timeout_s:
+            sim = self.status.sim_time_s if self.status else float('nan')
+            return (
+                f'sim_time_s stuck at {sim:.3f} s for {now - self._last_sim_progress:.1f} s'
+                f' (hang timeout {timeout_s:g} s)'
+            )
+        stall_s = self.config.foothold_stall_timeout_s
+        if stall_s is not None and now - self._last_foothold_progress >= stall_s:
+            return (
+                f'no new foothold or recording for {now - self._last_foothold_progress:.1f} s'
+                f' (foothold stall timeout {stall_s:g} s)'
+            )
+        return None

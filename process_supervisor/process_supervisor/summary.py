@@ -1,0 +1,92 @@
+"""Campaign summary, recomputed from events.jsonl of every session plus the recordings."""
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from process_supervisor.campaign import EVENTS_FILE, RECORDINGS_DIR, read_events
+from process_supervisor.config import format_duration
+from process_supervisor.verify import verify_recordings
+
+SECONDS_PER_HOUR = 3600.0
+
+
+def _session_wall_s(events: list[dict[str, Any]]) -> float:
+    """Wall time of all sessions: session_start to session_end (or the last event if it died)."""
+    first: dict[str, float] = {}
+    last: dict[str, float] = {}
+    for event in events:
+        session = event.get('session', '?')
+        first.setdefault(session, event['time'])
+        last[session] = event['time']
+    return sum(last[s] - first[s] for s in first)
+
+
+def campaign_summary(folder: Path) -> dict[str, Any]:
+    """Runs, footholds, restarts by cause, real-time factor and rates over the whole campaign."""
+    events = [e for e in read_events(folder / EVENTS_FILE) if 'time' in e]
+    stops = [e for e in events if e['event'] == 'stop']
+    restarts = Counter(e.get('cause', '?') for e in events if e['event'] == 'restart')
+    footholds = sum(int(e.get('footholds', 0)) for e in stops)
+    runs_started = sum(int(e.get('runs_started', 0)) for e in stops)
+    runs_completed = sum(int(e.get('runs_completed', 0)) for e in stops)
+    sim_time_s = sum(float(e.get('sim_time_s', 0.0)) for e in stops)
+    uptime_s = sum(float(e.get('uptime_s', 0.0)) for e in stops)
+    wall_s = _session_wall_s(events)
+    per_worker: dict[str, Counter[str]] = defaultdict(Counter)
+    for e in stops:
+        per_worker[e.get('worker', '?')]['footholds'] += int(e.get('footholds', 0))
+        per_worker[e.get('worker', '?')]['graphs'] += 1
+    recordings = verify_recordings(folder / RECORDINGS_DIR)
+    return {
+        'campaign': str(folder),
+        'sessions': sorted({e.get('session', '?') for e in events}),
+        'wall_time_s': round(wall_s, 3),
+        'graphs': len(stops),
+        'runs_started': runs_started,
+        'runs_completed': runs_completed,
+        'runs_lost': max(runs_started - runs_completed, 0),
+        'footholds': footholds,
+        'footholds_per_hour': round(footholds / wall_s * SECONDS_PER_HOUR, 1) if wall_s else 0.0,
+        'sim_time_s': round(sim_time_s, 3),
+        'graph_uptime_s': round(uptime_s, 3),
+        'real_time_factor': round(sim_time_s / uptime_s, 3) if uptime_s else 0.0,
+        'restarts': sum(restarts.values()),
+        'restarts_by_cause': dict(sorted(restarts.items())),
+        'workers_failed': sorted({e['worker'] for e in events if e['event'] == 'failed'}),
+        'terrains_used': dict(sorted(Counter(
+            e.get('terrain', '?') for e in events if e['event'] == 'terrain_chosen').items())),
+        'per_worker': {w: dict(c) for w, c in sorted(per_worker.items())},
+        'recordings': recordings.to_json(),
+    }
+
+
+def print_summary(summary: dict[str, Any], console: Console) -> None:
+    """The summary as a table for people."""
+    table = Table(title=f'Campaign {summary["campaign"]}', show_header=False)
+    table.add_column('what', style='bold')
+    table.add_column('value')
+    recordings = summary['recordings']
+    by_cause = ', '.join(f'{c} {n}' for c, n in summary['restarts_by_cause'].items()) or 'none'
+    rows = [
+        ('sessions', ', '.join(summary['sessions'])),
+        ('wall time', format_duration(summary['wall_time_s'])),
+        ('graphs started and stopped', str(summary['graphs'])),
+        ('runs completed / lost', f'{summary["runs_completed"]} / {summary["runs_lost"]}'),
+        ('footholds', str(summary['footholds'])),
+        ('footholds per hour', f'{summary["footholds_per_hour"]:.0f}'),
+        ('sim real-time factor', f'{summary["real_time_factor"]:.2f}'),
+        ('restarts', f'{summary["restarts"]} ({by_cause})'),
+        ('failed workers', ', '.join(summary['workers_failed']) or 'none'),
+        ('recordings on disk', (f'{recordings["runs_complete"]} complete runs,'
+                                f' {recordings["partial_files"]} partial files')),
+        ('files verified', 'yes' if recordings['verified'] else
+         f'NO: {len(recordings["corrupt"])} corrupt'),
+    ]
+    for row in rows:
+        table.add_row(*row)
+    console.print(table)

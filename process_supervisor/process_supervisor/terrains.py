@@ -1,0 +1,97 @@
+"""Find and check the terrain files before a campaign starts; make a default set if none."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from process_supervisor.errors import InputError
+from process_supervisor.terrain_choice import TerrainFile
+
+PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
+DEFAULT_TERRAIN_COUNT = 4
+DEFAULT_TERRAIN_PREFIX = 'default_'
+
+
+def find_terrains(terrain_dir: Path) -> list[TerrainFile]:
+    """Every `<id>.png` with its `<id>.json` sidecar in terrain_dir; InputError if none."""
+    if not terrain_dir.exists():
+        raise InputError(f'terrains folder {terrain_dir} does not exist: pass --terrains DIR with'
+                         ' <id>.png + <id>.json files, or leave it out to generate a default set')
+    if not terrain_dir.is_dir():
+        raise InputError(f'--terrains {terrain_dir} is not a folder')
+    terrains = [
+        TerrainFile(terrain_id=png.stem, png=png, sidecar=png.with_suffix('.json'))
+        for png in sorted(terrain_dir.glob('*.png'))
+    ]
+    if not terrains:
+        raise InputError(f'no terrains in {terrain_dir}: a terrain is <id>.png plus its <id>.json'
+                         ' sidecar (generate some with foothold_sim.terrain)')
+    return terrains
+
+
+def validate_terrain(terrain: TerrainFile) -> None:
+    """Refuse a terrain whose files are missing or corrupt, naming the file."""
+    if not terrain.sidecar.is_file():
+        raise InputError(f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is missing;'
+                         ' every <id>.png needs its <id>.json')
+    try:
+        sidecar = json.loads(terrain.sidecar.read_text(encoding='utf-8'))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise InputError(f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is not valid'
+                         f' JSON ({err}); regenerate the terrain') from err
+    if not isinstance(sidecar, dict):
+        raise InputError(f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is not a JSON'
+                         ' object; regenerate the terrain')
+    with open(terrain.png, 'rb') as png:
+        if png.read(len(PNG_SIGNATURE)) != PNG_SIGNATURE:
+            raise InputError(f'terrain {terrain.terrain_id}: {terrain.png} is not a PNG file;'
+                             ' regenerate the terrain')
+    _load_with_foothold_sim(terrain)
+
+
+def _terrain_library():
+    """foothold_sim.terrain if it is importable, else None (checked lazily, at use)."""
+    try:
+        from foothold_sim import terrain as terrain_library
+    except ModuleNotFoundError as err:
+        if err.name in ('foothold_sim', 'foothold_sim.terrain'):
+            return None
+        raise
+    return terrain_library
+
+
+def _load_with_foothold_sim(terrain: TerrainFile) -> None:
+    """Load the terrain with the loader every package uses, when it is available."""
+    library = _terrain_library()
+    if library is None:
+        return
+    try:
+        library.load_terrain(terrain.png)
+    except Exception as err:  # any failure of the loader means a bad terrain
+        raise InputError(f'terrain {terrain.terrain_id}: foothold_sim.terrain.load_terrain'
+                         f' refused {terrain.png}: {err}; regenerate the terrain') from err
+
+
+def load_terrain_set(terrain_dir: Path) -> list[TerrainFile]:
+    """Find and validate every terrain of a folder."""
+    terrains = find_terrains(terrain_dir)
+    for terrain in terrains:
+        validate_terrain(terrain)
+    return terrains
+
+
+def generate_default_terrains(out_dir: Path, *, seed: int,
+                              count: int = DEFAULT_TERRAIN_COUNT) -> Path:
+    """Write a small default terrain set with foothold_sim.terrain (kept if already there)."""
+    library = _terrain_library()
+    if library is None:
+        raise InputError('no --terrains given and foothold_sim.terrain is not importable to'
+                         ' generate a default set: pass --terrains DIR or build the workspace')
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for index in range(count):
+        name = f'{DEFAULT_TERRAIN_PREFIX}{index:02d}'
+        if (out_dir / f'{name}.png').exists():
+            continue
+        terrain = library.generate_terrain(seed=seed + index)
+        library.save_terrain(terrain, out_dir / f'{name}.png')
+    return out_dir
