@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import binascii
 import io
+import math
 
 import numpy as np
 
@@ -65,7 +66,7 @@ def _decode_npy(raw: bytes, where: str) -> np.ndarray:
     shape, fortran_order, dtype = parsed
     if dtype.hasobject:
         raise RecordingFormatError(f'{where}: object arrays are not allowed')
-    count = int(np.prod(shape, dtype=np.int64))
+    count = math.prod(shape)
     offset = start + header_length
     if len(raw) - offset != count * dtype.itemsize:
         raise RecordingFormatError(

@@ -39,7 +39,7 @@ class DatasetConfig:
     # Output layout.
     chunk_rows: int = 4096  # rows per HDF5 chunk (and per write)
     compression: str = 'gzip'  # readable by every HDF5 library (lzf is h5py-only)
-    compression_level: int = 4
+    compression_level: int = 1  # gzip 1 + shuffle: about the size of level 4, 30 % faster
     terrain_cache_size: int = 8  # terrains kept decoded (thesis 4.1: 8 terrains)
 
     def __post_init__(self) -> None:

@@ -25,8 +25,8 @@ INPUTS = 'inputs'
 REPORTS = 'build_reports'
 PATH_CHUNK_FACTOR = 16  # path samples per foothold row in a chunk (stances of ~16+ samples)
 INPUT_CHUNK_ROWS = 256
-# HDF5 chunk cache per open dataset: large enough to hold a partly written heightmap chunk.
-CHUNK_CACHE_BYTES = 64 << 20
+# HDF5 chunk cache per open dataset (each has its own): holds two heightmap chunks.
+CHUNK_CACHE_BYTES = 4 << 20
 
 
 @dataclass(frozen=True)
