@@ -78,6 +78,8 @@ def test_schema_round_trip(campaign, tmp_path: Path) -> None:
             assert group[name].compression == 'gzip' and group[name].chunks is not None
             assert group[name].maxshape[0] is None
         assert list(group['filter_flags'].attrs['filter_names']) == list(FILTER_NAMES)
+        assert group['filter_flags'].attrs['slip_threshold_m'] == 0.02
+        assert group['filter_flags'].attrs['min_stance_duration_s'] == 0.05
         assert group['heightmap'].attrs['heightmap_scale_m'] == 0.06
         assert group['heightmap'].dtype == np.float32 and group['foot_id'].dtype == np.uint8
         inputs = h5['inputs']

@@ -32,6 +32,10 @@ from foothold_learning.dataset.inputs import (
 from foothold_learning.dataset.terrains import TerrainCache, TerrainLoader, default_terrain_loader
 from foothold_learning.errors import DatasetError, OutputExistsError
 
+# Errors that odd but well-formed data could still raise while labelling one file: that file
+# is skipped and reported (with the error type), the build goes on.
+DATA_ERRORS = (KeyError, IndexError, TypeError, ArithmeticError)
+
 
 @dataclass
 class BuildReport:
@@ -123,6 +127,7 @@ def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | 
     if not append and out.exists():
         raise OutputExistsError(f'{out} exists; use --append to add recordings to it, or '
                                 'choose another --out')
+    out.parent.mkdir(parents=True, exist_ok=True)
     tmp = _new_temp_beside(out)
     try:
         if append:
@@ -182,7 +187,7 @@ def _add_files(files: list[Path], writer: DatasetAppender, terrains_dir: Path,
             terrain = cache.get(recording.meta.terrain_id)
             run_id = f'{recording.meta.run_id}@{recording.meta.date}'
             columns, positions, times = run_rows(recording, terrain, config, run_id)
-        except (DatasetError, *INPUT_ERRORS) as err:
+        except (DatasetError, *INPUT_ERRORS, *DATA_ERRORS) as err:
             report.skip(path, f'{type(err).__name__}: {err}')
             continue
         added[digest] = path

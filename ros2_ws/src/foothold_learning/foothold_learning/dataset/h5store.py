@@ -25,6 +25,8 @@ INPUTS = 'inputs'
 REPORTS = 'build_reports'
 PATH_CHUNK_FACTOR = 16  # path samples per foothold row in a chunk (stances of ~16+ samples)
 INPUT_CHUNK_ROWS = 256
+FILTER_PARAMETERS = ('edge_footholds', 'min_run_footholds', 'slip_threshold_m',
+                     'after_slip_footholds', 'min_stance_duration_s', 'min_stance_samples')
 # HDF5 chunk cache per open dataset (each has its own): holds two heightmap chunks.
 CHUNK_CACHE_BYTES = 4 << 20
 
@@ -112,7 +114,10 @@ def create_layout(h5: h5py.File, config: DatasetConfig, terrains_dir: str) -> No
     _create_columns(footholds, foothold_fields(config), config.chunk_rows, config)
     footholds.attrs['filter_names'] = list(FILTER_NAMES)
     footholds.attrs['foot_names'] = list(FOOT_NAMES)
-    footholds['filter_flags'].attrs['filter_names'] = list(FILTER_NAMES)
+    flags = footholds['filter_flags']
+    flags.attrs['filter_names'] = list(FILTER_NAMES)
+    for name in FILTER_PARAMETERS:  # the thresholds, also in config_json
+        flags.attrs[name] = getattr(config, name)
     footholds['foot_id'].attrs['foot_names'] = list(FOOT_NAMES)
     heightmap = footholds['heightmap']
     heightmap.attrs['heightmap_scale_m'] = config.heightmap_scale_m
