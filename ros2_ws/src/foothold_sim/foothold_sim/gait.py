@@ -1,0 +1,393 @@
+"""Static crawl gait (thesis 3.1.1): one leg at a time, CoM kept inside the support triangle.
+
+Plain Python/numpy: the gait sees the robot only through `GaitObservation` and answers with
+joint targets, so it runs against PyBullet (foothold_sim.world) or anything else.
+
+Cycle, per leg in the thesis order RF, LH, LF, RH:
+1. shift: with all four feet down, move the trunk to the point of the next support triangle
+   (the three other feet, shrunk by `support_margin_m`) closest to where the command wants it;
+2. swing: lift, move over the terrain with an apex `swing_apex_m` above the higher end, lower
+   until the foot reports contact (or a timeout), then start the next leg's shift.
+Stance legs are commanded by inverse kinematics from the desired trunk pose (so they move the
+trunk there); the swing leg from the measured pose (so the foot goes where it should).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from foothold_sim.errors import GaitError
+from foothold_sim.kinematics import LegKinematics
+from foothold_sim.robot_description import FOOT_IDS, RobotParams
+
+GRAVITY_MPS2 = 9.81
+THESIS_FOOT_ORDER = ('RF', 'LH', 'LF', 'RH')  # thesis 3.1.1: front right, hind left, ...
+
+
+@dataclass(frozen=True)
+class GaitConfig:
+    """Timing and geometry of the crawl; units in the names."""
+
+    foot_order: tuple[str, ...] = THESIS_FOOT_ORDER
+    standing_height_m: float = 0.34  # hip axis to foot-ball centre (knee bent ~72 deg)
+    foot_offset_y_m: float = 0.03  # footholds this far outside the hips: wider support
+    settle_duration_s: float = 0.5  # stand still after a reset before the first shift
+    shift_duration_s: float = 0.6  # trunk shift before each swing
+    swing_duration_s: float = 0.7  # nominal swing, lift-off to expected touchdown
+    swing_apex_m: float = 0.10  # apex above the higher swing end: clears 6 cm terrain
+    lift_fraction: float = 0.15  # share of the swing at each end without horizontal motion
+    touchdown_force_n: float = 15.0  # normal force that counts as touchdown
+    touchdown_min_phase: float = 0.6  # contacts earlier in the swing are the lift-off's
+    touchdown_search_depth_m: float = 0.06  # keep lowering this far below the expected height
+    touchdown_search_speed_mps: float = 0.2  # lowering speed after the nominal swing
+    support_margin_m: float = 0.04  # CoM this far inside the support triangle (static margin)
+    max_stride_m: float = 0.22  # foot advance per cycle; limits the speed
+    max_speed_mps: float = 0.08
+    max_yaw_rate_radps: float = 0.25
+    max_lead_m: float = 0.10  # reference point never further than this ahead of the trunk
+    max_foot_behind_m: float = 0.14  # stance feet at most this far behind their nominal place
+    yaw_error_clip_rad: float = 0.15  # heading feedback: trunk yaw command within this of now
+    height_filter_tau_s: float = 0.3  # low-pass of the trunk height target
+
+    @property
+    def cycle_duration_s(self) -> float:
+        """Nominal duration of one crawl cycle (four shifts and four swings)."""
+        return len(self.foot_order) * (self.shift_duration_s + self.swing_duration_s)
+
+
+class Phase(enum.Enum):
+    """What the gait is doing now."""
+
+    STAND = 'stand'
+    SHIFT = 'shift'
+    SWING = 'swing'
+
+
+@dataclass(frozen=True)
+class GaitObservation:
+    """What the gait needs to know each tick (world frame, SI units)."""
+
+    time_s: float
+    base_position_m: np.ndarray  # (3,)
+    base_rotation: np.ndarray  # (3, 3) trunk-to-world rotation matrix
+    joint_positions_rad: np.ndarray  # (4, 3) legs in FOOT_IDS order, joints HAA, HFE, KFE
+    foot_positions_m: np.ndarray  # (4, 3) foot-ball centres
+    foot_normal_forces_n: np.ndarray  # (4,) total contact normal force per foot
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """Joint targets for the torque-limited PD joints, legs in FOOT_IDS order."""
+
+    q_des_rad: np.ndarray  # (4, 3)
+    tau_ff_nm: np.ndarray  # (4, 3) gravity compensation of the stance legs
+    stance: np.ndarray  # (4,) bool, legs the gait counts as supporting
+
+
+def smoothstep(s: float) -> float:
+    """C1 ramp from 0 to 1 on [0, 1] (clipped outside)."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def rot_z(yaw: float) -> np.ndarray:
+    """3 x 3 rotation about z."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def yaw_of(rotation: np.ndarray) -> float:
+    """Heading (rad) of a trunk-to-world rotation matrix."""
+    return math.atan2(rotation[1, 0], rotation[0, 0])
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def shrink_triangle(tri: np.ndarray, margin_m: float) -> np.ndarray:
+    """Triangle (3, 2) with each edge moved inward by `margin_m` (the incentre if too small)."""
+    a, b, c = tri
+    lengths = np.array([np.linalg.norm(b - c), np.linalg.norm(c - a), np.linalg.norm(a - b)])
+    perimeter = lengths.sum()
+    area2 = abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+    if perimeter < 1e-9:
+        return tri.copy()
+    incentre = (lengths[:, None] * tri).sum(axis=0) / perimeter
+    inradius = area2 / perimeter
+    if inradius <= margin_m:
+        return np.repeat(incentre[None, :], 3, axis=0)
+    # Homothety about the incentre moves every edge inward by the same distance.
+    return incentre + (tri - incentre) * (1.0 - margin_m / inradius)
+
+
+def closest_point_in_triangle(point: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """The point of the (closed, 2-D) triangle `tri` nearest to `point`."""
+    a, b, c = tri
+    if _inside(point, tri):
+        return point.copy()
+    best, best_d = a, math.inf
+    for p0, p1 in ((a, b), (b, c), (c, a)):
+        edge = p1 - p0
+        denom = float(edge @ edge)
+        t = 0.0 if denom < 1e-12 else min(max(float((point - p0) @ edge) / denom, 0.0), 1.0)
+        candidate = p0 + t * edge
+        dist = float(np.linalg.norm(point - candidate))
+        if dist < best_d:
+            best, best_d = candidate, dist
+    return best.copy()
+
+
+def _inside(point: np.ndarray, tri: np.ndarray) -> bool:
+    """True when `point` lies inside or on the triangle."""
+    signs = []
+    for i in range(3):
+        p0, p1 = tri[i], tri[(i + 1) % 3]
+        signs.append((p1[0] - p0[0]) * (point[1] - p0[1]) - (p1[1] - p0[1]) * (point[0] - p0[0]))
+    return all(s >= -1e-12 for s in signs) or all(s <= 1e-12 for s in signs)
+
+
+def support_forces(feet_xy: np.ndarray, com_xy: np.ndarray, weight_n: float) -> np.ndarray:
+    """Vertical foot forces (n,) carrying `weight_n` with zero moment about the CoM.
+
+    Three feet: the barycentric coordinates of the CoM; four: the least-norm solution. Negative
+    forces (CoM outside the support) are clipped and the rest rescaled to the weight.
+    """
+    n = feet_xy.shape[0]
+    if n == 0:
+        return np.zeros(0)
+    a = np.empty((3, n))
+    a[0] = 1.0
+    a[1:] = (feet_xy - com_xy).T
+    try:
+        forces = a.T @ np.linalg.solve(a @ a.T, np.array([weight_n, 0.0, 0.0]))
+    except np.linalg.LinAlgError:  # fewer than three feet or collinear feet
+        forces = np.full(n, weight_n / n)
+    forces = np.clip(forces, 0.0, None)
+    total = forces.sum()
+    return forces * (weight_n / total) if total > 1e-9 else np.full(n, weight_n / n)
+
+
+class CrawlGait:
+    """Static crawl controller: call `reset`, `set_command`, then `update` every tick."""
+
+    def __init__(self, config: GaitConfig | None = None, robot: RobotParams | None = None,
+                 height_fn: Callable[[float, float], float] | None = None) -> None:
+        """Store the configuration; `height_fn(x, y)` is the terrain map, if the robot has one."""
+        self.config = config or GaitConfig()
+        self.robot = robot or RobotParams()
+        if sorted(self.config.foot_order) != sorted(FOOT_IDS):
+            raise GaitError(f'foot_order {self.config.foot_order} must list each of {FOOT_IDS}')
+        self.kin = LegKinematics(self.robot)
+        self.height_fn = height_fn
+        self.weight_n = self.robot.total_mass_kg * GRAVITY_MPS2
+        self._order = [FOOT_IDS.index(f) for f in self.config.foot_order]
+        self._nominal = self.kin.hips.copy()
+        self._nominal[:, 1] += np.sign(self._nominal[:, 1]) * self.config.foot_offset_y_m
+        self._nominal[:, 2] = -self.config.standing_height_m
+        self.speed_mps = 0.0
+        self.yaw_rate_radps = 0.0
+        self.phase = Phase.STAND
+        self.touchdown_timeouts = 0
+        self._initialised = False
+
+    # -- commands ---------------------------------------------------------------------------
+    def set_command(self, speed_mps: float, yaw_rate_radps: float = 0.0) -> None:
+        """Walk at `speed_mps` along the trunk x axis while turning at `yaw_rate_radps`."""
+        if not (math.isfinite(speed_mps) and math.isfinite(yaw_rate_radps)):
+            raise GaitError(f'command must be finite, got {speed_mps}, {yaw_rate_radps}')
+        c = self.config
+        max_speed = min(c.max_speed_mps, c.max_stride_m / c.cycle_duration_s)
+        self.speed_mps = float(np.clip(speed_mps, -max_speed, max_speed))
+        self.yaw_rate_radps = float(np.clip(yaw_rate_radps, -c.max_yaw_rate_radps,
+                                            c.max_yaw_rate_radps))
+
+    def nominal_joint_positions(self) -> np.ndarray:
+        """Joint angles (4, 3) of the nominal standing pose."""
+        return self.kin.inverse(self._nominal)
+
+    def reset(self, obs: GaitObservation) -> None:
+        """Start standing where the robot is now (after placement)."""
+        self._ref_xy = obs.base_position_m[:2].copy()
+        self._ref_yaw = yaw_of(obs.base_rotation)
+        self._body_xy = self._ref_xy.copy()
+        self._body_xy_start = self._ref_xy.copy()
+        self._body_xy_goal = self._ref_xy.copy()
+        self._height_ref = float(np.mean(obs.foot_positions_m[:, 2]))
+        self._last_time = obs.time_s
+        self._phase_start = obs.time_s
+        self._slot = 0
+        self._stance = np.ones(4, bool)
+        self.phase = Phase.STAND
+        self._swing = None
+        self._initialised = True
+
+    # -- main update ------------------------------------------------------------------------
+    def update(self, obs: GaitObservation) -> JointCommand:
+        """Advance the gait to `obs.time_s` and return the joint command."""
+        if not self._initialised:
+            self.reset(obs)
+        c = self.config
+        dt = max(obs.time_s - self._last_time, 0.0)
+        self._last_time = obs.time_s
+        yaw_meas = yaw_of(obs.base_rotation)
+        self._advance_reference(dt, obs.base_position_m[:2])
+        self._advance_phase(obs)
+        stance_z = obs.foot_positions_m[self._stance, 2]
+        alpha = 1.0 - math.exp(-dt / c.height_filter_tau_s) if dt > 0.0 else 0.0
+        self._height_ref += alpha * (float(np.mean(stance_z)) - self._height_ref)
+        yaw_err = wrap_angle(self._ref_yaw - yaw_meas)
+        yaw_des = yaw_meas + float(np.clip(yaw_err, -c.yaw_error_clip_rad, c.yaw_error_clip_rad))
+        body_des = np.array([*self._body_xy, self._height_ref + c.standing_height_m])
+        rot_des_t = rot_z(yaw_des).T
+        feet_body = (obs.foot_positions_m - body_des) @ rot_des_t.T
+        if self._swing is not None:
+            leg = self._swing['leg']
+            target = self._swing_target(obs.time_s)
+            feet_body[leg] = obs.base_rotation.T @ (target - obs.base_position_m)
+        q_des = self.kin.inverse(feet_body)
+        return JointCommand(q_des_rad=q_des, tau_ff_nm=self._gravity_torques(obs),
+                            stance=self._stance.copy())
+
+    # -- reference and phases ---------------------------------------------------------------
+    def _advance_reference(self, dt: float, base_xy: np.ndarray) -> None:
+        """Move the reference point along the commanded path, never too far ahead."""
+        self._ref_yaw = wrap_angle(self._ref_yaw + self.yaw_rate_radps * dt)
+        heading = np.array([math.cos(self._ref_yaw), math.sin(self._ref_yaw)])
+        lead = float((self._ref_xy - base_xy) @ heading) * math.copysign(1.0, self.speed_mps)
+        if lead < self.config.max_lead_m:
+            self._ref_xy = self._ref_xy + heading * self.speed_mps * dt
+
+    def _walking(self) -> bool:
+        """True when the command asks for motion."""
+        return abs(self.speed_mps) > 1e-6 or abs(self.yaw_rate_radps) > 1e-6
+
+    def _advance_phase(self, obs: GaitObservation) -> None:
+        """Run the stand -> shift -> swing -> shift ... state machine."""
+        c = self.config
+        elapsed = obs.time_s - self._phase_start
+        if self.phase is Phase.STAND:
+            self._body_xy = self._body_xy + 0.02 * (self._stand_point(obs) - self._body_xy)
+            if self._walking() and elapsed >= c.settle_duration_s:
+                self._start_shift(obs)  # STAND -> SHIFT
+        elif self.phase is Phase.SHIFT:
+            s = smoothstep(elapsed / c.shift_duration_s)
+            self._body_xy = self._body_xy_start + s * (self._body_xy_goal - self._body_xy_start)
+            if elapsed >= c.shift_duration_s:
+                self._start_swing(obs)  # SHIFT -> SWING
+        elif self.phase is Phase.SWING:
+            leg = self._swing['leg']
+            progress = elapsed / c.swing_duration_s
+            touched = (progress >= c.touchdown_min_phase
+                       and obs.foot_normal_forces_n[leg] >= c.touchdown_force_n)
+            timeout = elapsed >= c.swing_duration_s + self._search_duration_s()
+            if touched or timeout:
+                self.touchdown_timeouts += int(timeout and not touched)
+                self._stance[leg] = True
+                self._swing = None
+                self._slot = (self._slot + 1) % len(self._order)
+                if self._walking():
+                    self._start_shift(obs)  # SWING -> SHIFT
+                else:
+                    self.phase, self._phase_start = Phase.STAND, obs.time_s  # SWING -> STAND
+
+    def _search_duration_s(self) -> float:
+        """Extra time allowed after the nominal swing to find the ground."""
+        c = self.config
+        return c.touchdown_search_depth_m / c.touchdown_search_speed_mps
+
+    def _stand_point(self, obs: GaitObservation) -> np.ndarray:
+        """Trunk xy that centres the trunk over its four feet."""
+        centre = obs.foot_positions_m[:, :2].mean(axis=0)
+        offset = (rot_z(self._ref_yaw) @ self._nominal.mean(axis=0))[:2]
+        return centre - offset
+
+    def _start_shift(self, obs: GaitObservation) -> None:
+        """Choose the trunk goal inside the next support triangle (margin included)."""
+        c = self.config
+        leg = self._order[self._slot]
+        others = [i for i in range(4) if i != leg]
+        tri = shrink_triangle(obs.foot_positions_m[others, :2], c.support_margin_m)
+        heading = np.array([math.cos(self._ref_yaw), math.sin(self._ref_yaw)])
+        wanted = self._ref_xy + heading * self.speed_mps * (c.shift_duration_s
+                                                            + c.swing_duration_s)
+        wanted = self._within_reach(wanted, obs.foot_positions_m[:, :2], heading)
+        self._body_xy_start = self._body_xy.copy()
+        self._body_xy_goal = closest_point_in_triangle(wanted, tri)
+        self.phase, self._phase_start = Phase.SHIFT, obs.time_s
+
+    def _within_reach(self, wanted: np.ndarray, feet_xy: np.ndarray,
+                      heading: np.ndarray) -> np.ndarray:
+        """Pull `wanted` back along (or forward against) the heading until no stance foot is
+        more than max_foot_behind_m behind (or ahead of) its nominal place: legs stay in reach."""
+        nominal_xy = (rot_z(self._ref_yaw) @ self._nominal.T).T[:, :2]
+        rel = ((feet_xy - nominal_xy) - wanted) @ heading  # foot ahead of its nominal place
+        limit = self.config.max_foot_behind_m
+        along = float(wanted @ heading)
+        high = along + float(np.min(rel)) + limit  # largest along-heading trunk position
+        low = along + float(np.max(rel)) - limit
+        if low > high:
+            return wanted
+        return wanted + heading * (float(np.clip(along, low, high)) - along)
+
+    def _start_swing(self, obs: GaitObservation) -> None:
+        """Lift the next leg towards a foothold half a stride ahead of its nominal place."""
+        c = self.config
+        leg = self._order[self._slot]
+        half_cycle = c.cycle_duration_s / 2.0
+        yaw_f = self._ref_yaw + self.yaw_rate_radps * half_cycle
+        lead = float(np.clip(self.speed_mps * half_cycle, -c.max_stride_m / 2.0,
+                             c.max_stride_m / 2.0))
+        heading = np.array([math.cos(yaw_f), math.sin(yaw_f), 0.0])
+        centre = np.array([*self._body_xy, 0.0])
+        target = centre + rot_z(yaw_f) @ self._nominal[leg] + heading * lead
+        start = obs.foot_positions_m[leg].copy()
+        radius = self.robot.foot_radius_m
+        target[2] = (self.height_fn(target[0], target[1]) + radius if self.height_fn
+                     else start[2])
+        apex = max(start[2], target[2]) + c.swing_apex_m
+        self._swing = {'leg': leg, 'start': start, 'target': target, 'apex': apex}
+        self._stance[leg] = False
+        self.phase, self._phase_start = Phase.SWING, obs.time_s
+
+    def _swing_target(self, time_s: float) -> np.ndarray:
+        """Swing foot position: smooth rise to the apex and descent (zero vertical speed at both
+        ends, the horizontal move mostly above the lift-off/touchdown heights), then search."""
+        c = self.config
+        sw = self._swing
+        elapsed = time_s - self._phase_start
+        s = elapsed / c.swing_duration_s
+        lift = c.lift_fraction
+        pos = sw['start'] + smoothstep((s - lift) / (1.0 - 2.0 * lift)) * (sw['target']
+                                                                           - sw['start'])
+        if s < 0.5:
+            z = sw['start'][2] + smoothstep(2.0 * s) * (sw['apex'] - sw['start'][2])
+        elif s < 1.0:
+            z = sw['apex'] + smoothstep(2.0 * s - 1.0) * (sw['target'][2] - sw['apex'])
+        else:
+            depth = (elapsed - c.swing_duration_s) * c.touchdown_search_speed_mps
+            z = sw['target'][2] - min(depth, c.touchdown_search_depth_m)
+        pos[2] = z
+        return pos
+
+    def _gravity_torques(self, obs: GaitObservation) -> np.ndarray:
+        """Joint torques of the stance legs carrying the weight (statics, tau = J^T f)."""
+        stance = self._stance
+        forces = np.zeros(4)
+        forces[stance] = support_forces(obs.foot_positions_m[stance, :2],
+                                        obs.base_position_m[:2], self.weight_n)
+        jac = self.kin.jacobian(obs.joint_positions_rad)
+        push_body = -obs.base_rotation[2]  # world -z in the trunk frame: the foot pushes down
+        # tau[leg, j] = sum_k jac[leg, k, j] * push_body[k] * force[leg]
+        return np.einsum('lkj,k->lj', jac, push_body) * forces[:, None]
+
+    @property
+    def swing_leg(self) -> str | None:
+        """Foot id of the leg in swing, or None."""
+        return None if self._swing is None else FOOT_IDS[self._swing['leg']]
