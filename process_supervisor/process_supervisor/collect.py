@@ -15,7 +15,7 @@ from process_supervisor.campaign import Campaign, iso_time
 from process_supervisor.config import SupervisorConfig
 from process_supervisor.graph import GraphBuilder, graph_environment
 from process_supervisor.process_group import DEFAULT_PARENT_DEATH_SIGNAL, find_marked_processes
-from process_supervisor.shm_cleanup import clean_dead_shm_files
+from process_supervisor.shm_cleanup import ShmCleanupReport, clean_dead_shm_files
 from process_supervisor.summary import campaign_summary
 from process_supervisor.terrain_choice import TerrainChooser, TerrainFile
 from process_supervisor.worker import MARKER_ENV, Worker, WorkerSetup, WorkerStats
@@ -56,6 +56,8 @@ class Supervisor:
             self.terrains, config.terrain_order, seed=config.seed, session=campaign.session,
             start_index=earlier_picks,
         )
+        # A builder may say how to read what its recorder writes (stand-ins write plain JSON).
+        self.recording_reader = getattr(graph_builder, 'read_recording', None)
         self.workers = [
             self._make_worker(i, graph_builder, dds_profile, base_env, parent_death_signal)
             for i in range(config.workers)
@@ -162,14 +164,15 @@ class Supervisor:
             if on_tick is not None:
                 on_tick(self, now)
             time.sleep(self.config.tick_interval_s / 5)
-        # Files of the graphs just stopped become removable once older than the minimum age.
-        time.sleep(self.config.shm_min_age_s)
-        self._clean_shm('session end')
+        if self._clean_shm('session end').too_young:
+            # Files of the graphs just stopped are removable once older than the minimum age.
+            time.sleep(self.config.shm_min_age_s)
+            self._clean_shm('session end')
         totals = self.totals()
         self.events.emit('session_end', reason=reason, footholds=totals.footholds,
                          runs_completed=totals.runs_completed,
                          restarts=dict(totals.restarts))
-        self.summary = campaign_summary(self.campaign.folder)
+        self.summary = campaign_summary(self.campaign.folder, self.recording_reader)
         self.campaign.write_summary(self.summary)
         self.campaign.update_session(ended=iso_time(time.time()), end_reason=reason)
         self.finished = True
@@ -196,13 +199,14 @@ class Supervisor:
         at = now + self.config.shm_min_age_s + self.config.tick_interval_s
         self._next_shm_cleanup = min(at, self._next_shm_cleanup or at)
 
-    def _clean_shm(self, why: str) -> None:
+    def _clean_shm(self, why: str) -> ShmCleanupReport:
         """Remove Fast DDS files of dead processes; log what went."""
         report = clean_dead_shm_files(self.config.shm_dir, min_age_s=self.config.shm_min_age_s)
         if report.removed_files or report.errors:
             self.events.emit('shm_cleanup', why=why, removed=len(report.removed_files),
                              files=report.removed_files[:SHM_EVENT_MAX_FILES],
                              in_use=len(report.in_use), errors=report.errors)
+        return report
 
     def _kill_orphans(self) -> None:
         """Graph processes of this campaign left by a supervisor that died: stop them."""

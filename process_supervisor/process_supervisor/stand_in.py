@@ -22,17 +22,29 @@ from typing import Any
 SCRIPT = Path(__file__).resolve()
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 _LOOP_S = 0.02
+# A grandchild ignoring SIGINT/SIGTERM; it writes its pid (atomically) once it ignores them.
 _GRANDCHILD_CODE = (
-    'import signal, time\n'
+    'import os, signal, sys, time\n'
     'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
     'signal.signal(signal.SIGTERM, signal.SIG_IGN)\n'
+    'if sys.argv[1:]:\n'
+    '    open(sys.argv[1] + ".tmp", "w").write(str(os.getpid()))\n'
+    '    os.replace(sys.argv[1] + ".tmp", sys.argv[1])\n'
     'time.sleep(600)\n'
 )
 _stop_requested = False
 
 
+def read_json(path: Path) -> Any:
+    """Reader of the stand-in recorder's files (plain JSON, not the real recording schema)."""
+    with open(path, encoding='utf-8') as file:
+        return json.load(file)
+
+
 class StandInGraph:
     """GraphBuilder spawning three stand-in nodes named like the real ones."""
+
+    read_recording = staticmethod(read_json)
 
     def __init__(
         self,
@@ -84,10 +96,8 @@ def _on_stop_signal(signum: int, frame: Any) -> None:
 
 def _spawn_grandchild(escape: bool, pid_file: str | None) -> None:
     """Leave a grandchild that ignores SIGINT/SIGTERM (optionally in its own session)."""
-    child = subprocess.Popen([sys.executable, '-c', _GRANDCHILD_CODE],
-                             start_new_session=escape)
-    if pid_file:
-        Path(pid_file).write_text(f'{child.pid}\n')
+    argv = [sys.executable, '-c', _GRANDCHILD_CODE, *([pid_file] if pid_file else [])]
+    subprocess.Popen(argv, start_new_session=escape)
 
 
 class _Recorder:
@@ -151,11 +161,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--grandchild', action='store_true')
     parser.add_argument('--escape-grandchild', action='store_true')
     parser.add_argument('--grandchild-pid-file')
+    parser.add_argument('--ready-file', help='written once the signal handlers are set')
     args = parser.parse_args(argv)
 
     handler = signal.SIG_IGN if args.ignore_signals else _on_stop_signal
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
+    if args.ready_file:
+        _write_atomic(Path(args.ready_file), str(os.getpid()).encode())
     if args.grandchild or args.escape_grandchild:
         _spawn_grandchild(args.escape_grandchild, args.grandchild_pid_file)
     time.sleep(args.start_delay)

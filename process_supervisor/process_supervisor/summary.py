@@ -10,7 +10,7 @@ from rich.table import Table
 
 from process_supervisor.campaign import EVENTS_FILE, RECORDINGS_DIR, read_events
 from process_supervisor.config import format_duration
-from process_supervisor.verify import verify_recordings
+from process_supervisor.verify import RecordingReader, verify_recordings
 
 SECONDS_PER_HOUR = 3600.0
 
@@ -26,7 +26,7 @@ def _session_wall_s(events: list[dict[str, Any]]) -> float:
     return sum(last[s] - first[s] for s in first)
 
 
-def campaign_summary(folder: Path) -> dict[str, Any]:
+def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dict[str, Any]:
     """Runs, footholds, restarts by cause, real-time factor and rates over the whole campaign."""
     events = [e for e in read_events(folder / EVENTS_FILE) if 'time' in e]
     stops = [e for e in events if e['event'] == 'stop']
@@ -41,7 +41,7 @@ def campaign_summary(folder: Path) -> dict[str, Any]:
     for e in stops:
         per_worker[e.get('worker', '?')]['footholds'] += int(e.get('footholds', 0))
         per_worker[e.get('worker', '?')]['graphs'] += 1
-    recordings = verify_recordings(folder / RECORDINGS_DIR)
+    recordings = verify_recordings(folder / RECORDINGS_DIR, reader)
     return {
         'campaign': str(folder),
         'sessions': sorted({e.get('session', '?') for e in events}),

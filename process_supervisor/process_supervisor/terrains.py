@@ -10,6 +10,8 @@ from process_supervisor.terrain_choice import TerrainFile
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 DEFAULT_TERRAIN_COUNT = 4
 DEFAULT_TERRAIN_PREFIX = 'default_'
+# foothold_sim.terrain_io writes <id>_preview.png next to every terrain; it is not a terrain.
+PREVIEW_SUFFIX = '_preview'
 
 
 def find_terrains(terrain_dir: Path) -> list[TerrainFile]:
@@ -21,12 +23,20 @@ def find_terrains(terrain_dir: Path) -> list[TerrainFile]:
         raise InputError(f'--terrains {terrain_dir} is not a folder')
     terrains = [
         TerrainFile(terrain_id=png.stem, png=png, sidecar=png.with_suffix('.json'))
-        for png in sorted(terrain_dir.glob('*.png'))
+        for png in sorted(terrain_dir.glob('*.png')) if not _is_preview(png)
     ]
     if not terrains:
         raise InputError(f'no terrains in {terrain_dir}: a terrain is <id>.png plus its <id>.json'
                          ' sidecar (generate some with foothold_sim.terrain)')
     return terrains
+
+
+def _is_preview(png: Path) -> bool:
+    """True for `<id>_preview.png` beside an existing terrain `<id>`."""
+    if not png.stem.endswith(PREVIEW_SUFFIX):
+        return False
+    base = png.stem.removesuffix(PREVIEW_SUFFIX)
+    return (png.parent / f'{base}.json').is_file() and not png.with_suffix('.json').exists()
 
 
 def validate_terrain(terrain: TerrainFile) -> None:
@@ -82,7 +92,7 @@ def load_terrain_set(terrain_dir: Path) -> list[TerrainFile]:
 
 def generate_default_terrains(out_dir: Path, *, seed: int,
                               count: int = DEFAULT_TERRAIN_COUNT) -> Path:
-    """Write a small default terrain set with foothold_sim.terrain (kept if already there)."""
+    """Write a small default set of thesis-size terrains with foothold_sim; keep existing ones."""
     library = _terrain_library()
     if library is None:
         raise InputError('no --terrains given and foothold_sim.terrain is not importable to'
@@ -90,8 +100,9 @@ def generate_default_terrains(out_dir: Path, *, seed: int,
     out_dir.mkdir(parents=True, exist_ok=True)
     for index in range(count):
         name = f'{DEFAULT_TERRAIN_PREFIX}{index:02d}'
-        if (out_dir / f'{name}.png').exists():
-            continue
-        terrain = library.generate_terrain(seed=seed + index)
-        library.save_terrain(terrain, out_dir / f'{name}.png')
+        if (out_dir / f'{name}.json').exists():
+            continue  # resumed campaign: keep the set it started with
+        config = library.TerrainConfig()
+        terrain = library.generate_terrain(config, seed=seed + index, terrain_id=name)
+        library.save_terrain(terrain, out_dir)
     return out_dir

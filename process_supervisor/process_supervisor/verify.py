@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -10,6 +11,7 @@ JSON_SUFFIX = '.json'
 MCAP_SUFFIX = '.mcap'
 PARTIAL_MARK = '.partial'
 MCAP_MAGIC = b'\x89MCAP0\r\n'
+RecordingReader = Callable[[Path], Any]
 
 
 @dataclass
@@ -58,8 +60,9 @@ def _mcap_whole(path: Path) -> bool:
         return head == MCAP_MAGIC and file.read() == MCAP_MAGIC
 
 
-def verify_recordings(root: Path) -> RecordingsReport:
-    """Verify every recording under root (all worker folders)."""
+def verify_recordings(root: Path, reader: RecordingReader | None = None) -> RecordingsReport:
+    """Verify every recording under root (all worker folders) with reader (default: ours)."""
+    read = reader or read_recording_file
     report = RecordingsReport()
     if not root.exists():
         return report
@@ -72,7 +75,7 @@ def verify_recordings(root: Path) -> RecordingsReport:
         if path.suffix == JSON_SUFFIX:
             report.json_files += 1
             try:
-                read_recording_file(path)
+                read(path)
                 json_stems.add(stem)
             except Exception as err:  # noqa: BLE001 - any reader failure is a bad file
                 report.corrupt.append(f'{path}: {type(err).__name__}: {err}')

@@ -6,7 +6,7 @@ real child processes and short timeouts, and nothing in here sleeps.
 from __future__ import annotations
 
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from enum import Enum
@@ -31,6 +31,8 @@ S = WorkerState
 # finds processes that left the process group, and orphans of a supervisor that died.
 MARKER_ENV = 'FOOTHOLD_SUPERVISOR_GRAPH'
 STATUS_FILE_NAME = 'status.json'
+# Transitions remembered for display and tests.
+HISTORY_LENGTH = 200
 
 
 class Cause(str, Enum):
@@ -99,6 +101,7 @@ class Worker:
         self.on_graph_gone = on_graph_gone
         self.parent_death_signal = parent_death_signal
         self.state = S.STOPPED
+        self.history: deque[tuple[WorkerState, WorkerState]] = deque(maxlen=HISTORY_LENGTH)
         self.stats = WorkerStats()
         self.instance = 0
         self.consecutive_fast_failures = 0
@@ -255,6 +258,7 @@ class Worker:
     def _transition(self, target: WorkerState) -> None:
         """Change state through the transition table."""
         check_transition(self.state, target)
+        self.history.append((self.state, target))
         self.state = target
 
     def _emit(self, event: str, **fields: Any) -> None:

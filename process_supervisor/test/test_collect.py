@@ -1,0 +1,82 @@
+"""Supervisor: several workers, failure isolation, summary, /dev/shm cleanup, orphans."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from process_supervisor.stand_in import StandInGraph
+from process_supervisor.states import WorkerState
+from process_supervisor.testing import FAST, drive, gone
+from process_supervisor.worker import MARKER_ENV
+
+S = WorkerState
+
+
+def test_failing_worker_does_not_stop_the_other(open_supervisor, fast_supervisor_config
+                                                ) -> None:
+    """Worker 0 fails fast until FAILED; worker 1 keeps collecting on its own domain."""
+    crash_w0 = StandInGraph(per_worker={0: {'simulator': ['--exit-after', '0.1']}})
+    config = fast_supervisor_config(workers=2, worker=replace(FAST, max_fast_failures=3))
+    supervisor = open_supervisor(config, crash_w0)
+    supervisor.start()
+    w0, w1 = supervisor.workers
+    assert (w0.setup.domain_id, w1.setup.domain_id) == (40, 41)
+    drive(supervisor, lambda: w0.state is S.FAILED)
+    assert w1.state is S.RUNNING and w1.instance == 1
+    sim_before = w1.monitor.status.sim_time_s
+    drive(supervisor, lambda: w1.monitor.status.sim_time_s > sim_before)
+    summary = supervisor.stop()
+    assert summary['workers_failed'] == ['s001-w0']
+    assert summary['restarts_by_cause'] == {'crash': 2}
+
+
+def test_stop_writes_a_summary_with_the_numbers(open_supervisor, fast_supervisor_config,
+                                                tmp_path: Path) -> None:
+    """summary.json: runs, footholds, restarts by cause, real-time factor, rate, files."""
+    config = fast_supervisor_config(worker=replace(FAST, max_graph_lifetime_s=1.0))
+    supervisor = open_supervisor(config)
+    supervisor.start()
+    drive(supervisor, lambda: supervisor.workers[0].instance == 2)
+    summary = supervisor.stop()
+    on_disk = json.loads((tmp_path / 'campaign' / 'summary.json').read_text())
+    assert on_disk == summary
+    assert summary['graphs'] == 2 and summary['restarts_by_cause'] == {'lifetime': 1}
+    assert summary['footholds'] > 0 and summary['footholds_per_hour'] > 0
+    assert summary['real_time_factor'] > 0
+    assert summary['recordings']['verified'] and summary['recordings']['runs_complete'] >= 1
+    assert summary['recordings']['partial_files'] == 0  # SIGINT let the recorder finish
+
+
+def test_dead_shm_files_are_cleaned_at_start(open_supervisor, fast_supervisor_config,
+                                             tmp_path: Path) -> None:
+    """Files of dead Fast DDS processes in the shm dir go, with an event."""
+    shm = tmp_path / 'shm'
+    shm.mkdir()
+    (shm / 'fastrtps_port7411').write_bytes(b'\0')
+    (shm / 'fastrtps_port7411_el').write_bytes(b'')
+    supervisor = open_supervisor(fast_supervisor_config())
+    supervisor.start()
+    assert not list(shm.iterdir())
+    assert supervisor.events.of_kind('shm_cleanup')[0]['removed'] == 2
+
+
+def test_orphans_of_a_dead_session_are_killed(open_supervisor, fast_supervisor_config
+                                              ) -> None:
+    """A graph process left by a supervisor that died is stopped before new graphs start."""
+    supervisor = open_supervisor(fast_supervisor_config())
+    env = dict(os.environ)
+    env[MARKER_ENV] = f'{supervisor.campaign.campaign_id}:s000-w0:0001'
+    orphan = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'], env=env)
+    time.sleep(0.2)
+    try:
+        supervisor.start()
+        assert supervisor.events.of_kind('orphans_killed')[0]['pids'] == [orphan.pid]
+        orphan.wait(timeout=5)
+        assert gone(orphan.pid)
+    finally:
+        orphan.kill()

@@ -1,0 +1,67 @@
+"""Graph commands from an install prefix and the environment of every node."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from process_supervisor.errors import InputError
+from process_supervisor.graph import (
+    DEFAULT_DDS_PROFILE,
+    GraphLaunch,
+    RosGraph,
+    graph_environment,
+    ros_graph_commands,
+)
+from process_supervisor.terrain_choice import TerrainFile
+
+
+def launch(tmp_path: Path) -> GraphLaunch:
+    """A launch description as a worker makes it."""
+    folder = tmp_path / 'terrains'
+    terrain = TerrainFile('t0', folder / 't0.png', folder / 't0.json')
+    return GraphLaunch(
+        worker_id='s001-w0', worker_index=0, instance=3, domain_id=40, terrain=terrain,
+        terrain_dir=tmp_path / 'terrains', seed=1234, graph_dir=tmp_path / 'g',
+        status_file=tmp_path / 'g' / 'status.json', recordings_dir=tmp_path / 'rec' / 's001-w0',
+    )
+
+
+def test_commands_follow_the_node_contract(tmp_path: Path) -> None:
+    """Executables under <install>/<pkg>/lib/<pkg>/ with the documented parameters."""
+    install = tmp_path / 'install'
+    sim, robot, recorder = ros_graph_commands(launch(tmp_path), install)
+    png = str(tmp_path / 'terrains' / 't0.png')
+    assert sim.argv == (str(install / 'foothold_sim/lib/foothold_sim/simulator'), '--ros-args',
+                        '-p', f'terrain_file:={png}', '-p', 'real_time_factor:=0.0',
+                        '-p', 'seed:=1234')
+    assert robot.argv[0].endswith('foothold_supervisor/lib/foothold_supervisor/robot_supervisor')
+    assert f'status_file:={tmp_path / "g" / "status.json"}' in robot.argv
+    assert 'seed:=1234' in robot.argv and f'terrain_file:={png}' in robot.argv
+    assert recorder.argv[0].endswith('foothold_recorder/lib/foothold_recorder/recorder')
+    assert f'output_dir:={tmp_path / "rec" / "s001-w0"}' in recorder.argv
+    assert f'terrain_dir:={tmp_path / "terrains"}' in recorder.argv
+
+
+def test_missing_install_is_refused_with_advice(tmp_path: Path) -> None:
+    """RosGraph.check names the missing executables and says how to build them."""
+    with pytest.raises(InputError, match='make setup.*--install'):
+        RosGraph(tmp_path / 'install').check()
+
+
+def test_environment_sets_domain_profile_and_rmw() -> None:
+    """Inherited environment plus the three ROS settings."""
+    env = graph_environment(42, base_env={'HOME': '/home/x', 'ROS_DOMAIN_ID': '0'})
+    assert env['HOME'] == '/home/x' and env['ROS_DOMAIN_ID'] == '42'
+    assert env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(DEFAULT_DDS_PROFILE.resolve())
+
+
+def test_profile_override_and_missing_profile(tmp_path: Path) -> None:
+    """FOOTHOLD_DDS_PROFILE selects another profile; a missing one refuses to start."""
+    other = tmp_path / 'robot_net.xml'
+    other.write_text('<dds/>')
+    env = graph_environment(1, base_env={'FOOTHOLD_DDS_PROFILE': str(other)})
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(other)
+    with pytest.raises(InputError, match='no ROS process starts without one'):
+        graph_environment(1, dds_profile=tmp_path / 'missing.xml')

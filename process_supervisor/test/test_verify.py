@@ -1,0 +1,40 @@
+"""Recording verification: whole files under final names, partials only under temp names."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from process_supervisor.verify import MCAP_MAGIC, verify_recordings
+
+
+def run(folder: Path, name: str, mcap: bytes = MCAP_MAGIC + b'data' + MCAP_MAGIC,
+        json_text: str = '{"run_id": "x"}') -> None:
+    """A run's two files."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / f'{name}.mcap').write_bytes(mcap)
+    (folder / f'{name}.json').write_text(json_text)
+
+
+def test_whole_runs_verify(tmp_path: Path) -> None:
+    """Two complete runs and a partial left by a kill: verified, partial counted."""
+    run(tmp_path / 's001-w0', 'a')
+    run(tmp_path / 's001-w1', 'b')
+    (tmp_path / 's001-w0' / '.c.mcap.partial').write_bytes(MCAP_MAGIC)
+    report = verify_recordings(tmp_path)
+    assert report.verified and report.runs_complete == 2
+    assert len(report.partial_files) == 1 and report.unpaired == []
+
+
+def test_cut_files_under_final_names_fail(tmp_path: Path) -> None:
+    """A cut MCAP or a cut JSON under a final name is reported corrupt."""
+    run(tmp_path, 'cut_mcap', mcap=MCAP_MAGIC + b'no end')
+    run(tmp_path, 'cut_json', json_text='{"run_id": ')
+    report = verify_recordings(tmp_path)
+    assert not report.verified and len(report.corrupt) == 2
+    assert report.runs_complete == 0
+
+
+def test_half_a_run_is_unpaired(tmp_path: Path) -> None:
+    """A JSON without its MCAP is listed as unpaired (a lost half), not corrupt."""
+    (tmp_path / 'lone.json').write_text('{}')
+    report = verify_recordings(tmp_path)
+    assert report.verified and report.unpaired == [str(tmp_path / 'lone')]
