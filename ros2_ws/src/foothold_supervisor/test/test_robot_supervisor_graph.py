@@ -1,0 +1,103 @@
+"""The supervisor node as a separate process against a stand-in simulator + recorder."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+from foothold_sim.terrain import Terrain, save_terrain
+from foothold_supervisor.errors import StatusFileError
+from foothold_supervisor.status_file import read_status_file
+from ros_graph import RosGraph
+
+STANDIN = Path(__file__).parent / 'standin_sim_recorder.py'
+TIMEOUT_S = 40.0  # wall; the scenario below takes about 5 s on an idle machine
+TERRAIN_SIZE_PX = 1101  # +-5.5 m: the 9.9 m rim fits inside the 0.2 m edge margin
+RIM_RADIUS_M = 4.95
+
+
+def read_events(path: Path) -> list[dict]:
+    """The stand-in's event log (missing file = no events yet)."""
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def wait_for(predicate, timeout_s: float, poll_s: float = 0.1) -> bool:
+    """Poll `predicate` on the wall clock (the graph runs in other processes)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(poll_s)
+    return predicate()
+
+
+def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
+        ros_graph: RosGraph, tmp_path: Path):
+    terrain_png = save_terrain(Terrain.flat(size_px=TERRAIN_SIZE_PX, terrain_id='flat_001'),
+                               tmp_path / 'terrains').with_suffix('.png')
+    events_path, status_path = tmp_path / 'events.jsonl', tmp_path / 'status.json'
+    executable = shutil.which('robot_supervisor')
+    assert executable, 'robot_supervisor is not on PATH: source env.sh (after make setup)'
+    # The supervisor starts first: it must wait for the services, not crash.
+    ros_graph.start('supervisor', [
+        executable, '--ros-args', '-p', f'terrain_file:={terrain_png}',
+        '-p', f'status_file:={status_path}', '-p', 'seed:=7', '-p', 'real_time_factor:=3.0',
+        '-p', 'settle_time_s:=1.0', '-p', 'status_period_s:=0.2'])
+    time.sleep(1.0)
+    ros_graph.start_python('standin', STANDIN, '--events', str(events_path),
+                           '--tilt-after-s', '3.0', '--fail-first-reset', '--fail-first-start')
+
+    def second_run_started() -> bool:
+        return sum(e['event'] == 'start' and e['success'] for e in read_events(events_path)) >= 2
+
+    logs = lambda: ros_graph.log('supervisor') + ros_graph.log('standin')
+    assert wait_for(second_run_started, TIMEOUT_S), logs()
+    events = read_events(events_path)
+    kinds = [e['event'] for e in events if e['event'] != 'cmd_vel']
+
+    assert {'event': 'set_parameter', 'name': 'real_time_factor', 'value': 3.0}.items() <= (
+        next(e for e in events if e['event'] == 'set_parameter').items())
+    # Failed reset -> a new point; failed start -> retried; tilt -> stop with its reason.
+    resets = [e for e in events if e['event'] == 'reset']
+    assert [e['success'] for e in resets[:2]] == [False, True]
+    assert (resets[0]['x'], resets[0]['y']) != (resets[1]['x'], resets[1]['y'])
+    starts = [e for e in events if e['event'] == 'start']
+    assert [e['success'] for e in starts[:2]] == [False, True]
+    assert starts[1]['terrain_id'] == 'flat_001'
+    assert kinds.index('stop') > kinds.index('start')
+    stop = next(e for e in events if e['event'] == 'stop')
+    assert stop['reason'] == 'roll_pitch'
+    assert stop['sim_time_s'] >= 3.0  # the stand-in tilts 3 s of sim time after the reset
+    assert kinds[kinds.index('stop') + 1] == 'reset'  # next run at another point
+    for reset in resets:
+        assert math.hypot(reset['x'], reset['y']) == pytest.approx(RIM_RADIUS_M)
+        yaw = reset['yaw']
+        towards_centre_m = -math.cos(yaw) * reset['x'] - math.sin(yaw) * reset['y']
+        assert towards_centre_m == pytest.approx(RIM_RADIUS_M)  # heading points at the centre
+    # Walking: forward at the default speed, no turning; stopped before the stop call.
+    speeds = [e['linear_x'] for e in events if e['event'] == 'cmd_vel']
+    assert speeds[:2] == [0.15, 0.0]
+    assert all(e['angular_z'] == 0.0 for e in events if e['event'] == 'cmd_vel')
+
+    def status_counts_second_run() -> bool:
+        try:
+            return read_status_file(status_path).runs_started >= 2
+        except StatusFileError:  # not written yet
+            return False
+
+    assert wait_for(status_counts_second_run, 5.0), logs()
+    status = read_status_file(status_path)
+    assert status.runs_completed >= 1
+    assert status.footholds_recorded == 7 * status.runs_completed
+    assert status.last_stop_reason == 'roll_pitch'
+    run_ids = {e['recording_id'] for e in read_events(events_path) if e['event'] == 'start'}
+    assert status.current_run_id in run_ids | {None}
+    assert status.sim_time_s > 3.0
+    assert abs(status.wall_time - time.time()) < 5.0
+    assert 'run flat_001_0001 ends: roll_pitch' in ros_graph.log('supervisor')
