@@ -27,6 +27,7 @@ from foothold_sim.robot_description import FOOT_IDS, RobotParams
 
 GRAVITY_MPS2 = 9.81
 THESIS_FOOT_ORDER = ('RF', 'LH', 'LF', 'RH')  # thesis 3.1.1: front right, hind left, ...
+STAND_CENTRING_TAU_S = 0.3  # standing trunk drifts to the centre of its feet with this lag
 
 
 @dataclass(frozen=True)
@@ -208,6 +209,11 @@ class CrawlGait:
         self.yaw_rate_radps = float(np.clip(yaw_rate_radps, -c.max_yaw_rate_radps,
                                             c.max_yaw_rate_radps))
 
+    @property
+    def nominal_feet_m(self) -> np.ndarray:
+        """Nominal stance foot-ball centres (4, 3) in the trunk frame."""
+        return self._nominal.copy()
+
     def nominal_joint_positions(self) -> np.ndarray:
         """Joint angles (4, 3) of the nominal standing pose."""
         return self.kin.inverse(self._nominal)
@@ -226,6 +232,8 @@ class CrawlGait:
         self._stance = np.ones(4, bool)
         self.phase = Phase.STAND
         self._swing = None
+        self._body_des = obs.base_position_m.copy()
+        self._yaw_des = self._ref_yaw
         self._initialised = True
 
     # -- main update ------------------------------------------------------------------------
@@ -238,13 +246,14 @@ class CrawlGait:
         self._last_time = obs.time_s
         yaw_meas = yaw_of(obs.base_rotation)
         self._advance_reference(dt, obs.base_position_m[:2])
-        self._advance_phase(obs)
+        self._advance_phase(obs, dt)
         stance_z = obs.foot_positions_m[self._stance, 2]
         alpha = 1.0 - math.exp(-dt / c.height_filter_tau_s) if dt > 0.0 else 0.0
         self._height_ref += alpha * (float(np.mean(stance_z)) - self._height_ref)
         yaw_err = wrap_angle(self._ref_yaw - yaw_meas)
         yaw_des = yaw_meas + float(np.clip(yaw_err, -c.yaw_error_clip_rad, c.yaw_error_clip_rad))
         body_des = np.array([*self._body_xy, self._height_ref + c.standing_height_m])
+        self._body_des, self._yaw_des = body_des, yaw_des
         rot_des_t = rot_z(yaw_des).T
         feet_body = (obs.foot_positions_m - body_des) @ rot_des_t.T
         if self._swing is not None:
@@ -268,12 +277,13 @@ class CrawlGait:
         """True when the command asks for motion."""
         return abs(self.speed_mps) > 1e-6 or abs(self.yaw_rate_radps) > 1e-6
 
-    def _advance_phase(self, obs: GaitObservation) -> None:
+    def _advance_phase(self, obs: GaitObservation, dt: float) -> None:
         """Run the stand -> shift -> swing -> shift ... state machine."""
         c = self.config
         elapsed = obs.time_s - self._phase_start
         if self.phase is Phase.STAND:
-            self._body_xy = self._body_xy + 0.02 * (self._stand_point(obs) - self._body_xy)
+            alpha = 1.0 - math.exp(-dt / STAND_CENTRING_TAU_S)
+            self._body_xy = self._body_xy + alpha * (self._stand_point(obs) - self._body_xy)
             if self._walking() and elapsed >= c.settle_duration_s:
                 self._start_shift(obs)  # STAND -> SHIFT
         elif self.phase is Phase.SHIFT:
@@ -386,6 +396,16 @@ class CrawlGait:
         push_body = -obs.base_rotation[2]  # world -z in the trunk frame: the foot pushes down
         # tau[leg, j] = sum_k jac[leg, k, j] * push_body[k] * force[leg]
         return np.einsum('lkj,k->lj', jac, push_body) * forces[:, None]
+
+    @property
+    def body_target_m(self) -> np.ndarray:
+        """Trunk position (3,) the stance legs drive towards (world frame)."""
+        return self._body_des.copy()
+
+    @property
+    def yaw_target_rad(self) -> float:
+        """Trunk heading the stance legs drive towards."""
+        return self._yaw_des
 
     @property
     def swing_leg(self) -> str | None:

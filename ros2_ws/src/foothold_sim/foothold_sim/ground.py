@@ -62,8 +62,8 @@ class HeightfieldWindow:
         """First (row, col) of the window centred as near as possible on (x, y)."""
         rows, cols = self.terrain.shape_px
         row, col = self.terrain.world_to_pixel(x_m, y_m)
-        r0 = int(round(float(row))) - (self.rows - 1) // 2
-        c0 = int(round(float(col))) - (self.cols - 1) // 2
+        r0 = round(float(row)) - (self.rows - 1) // 2
+        c0 = round(float(col)) - (self.cols - 1) // 2
         return int(np.clip(r0, 0, rows - self.rows)), int(np.clip(c0, 0, cols - self.cols))
 
     def _window_data(self, r0: int, c0: int) -> np.ndarray:

@@ -136,12 +136,12 @@ def _leg_urdf(params: RobotParams, foot: str) -> str:
               '0 1 0', k_lo, k_hi),
         f'<link name="{foot}_FOOT">',
         _inertial(p.foot_mass_kg, (ball, ball, ball)),
-        f'<visual><geometry><sphere radius="{p.foot_radius_m}"/></geometry>'
-        '<material name="foot"/></visual>',
+        (f'<visual><geometry><sphere radius="{p.foot_radius_m}"/></geometry>'
+         '<material name="foot"/></visual>'),
         f'<collision><geometry><sphere radius="{p.foot_radius_m}"/></geometry></collision>',
         '</link>',
-        f'<joint name="{foot}_FOOT_FIXED" type="fixed"><parent link="{foot}_SHANK"/>'
-        f'<child link="{foot}_FOOT"/><origin xyz="0 0 {-p.shank_length_m}"/></joint>',
+        (f'<joint name="{foot}_FOOT_FIXED" type="fixed"><parent link="{foot}_SHANK"/>'
+         f'<child link="{foot}_FOOT"/><origin xyz="0 0 {-p.shank_length_m}"/></joint>'),
     ))
 
 

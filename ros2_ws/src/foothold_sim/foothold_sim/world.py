@@ -7,7 +7,9 @@ follows the robot (foothold_sim.ground). Choices and measurements: docs/simulato
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Self
 
 import numpy as np
 import pybullet
@@ -15,7 +17,12 @@ import pybullet
 from foothold_sim.errors import SimulationError
 from foothold_sim.gait import CrawlGait, GaitConfig, GaitObservation, rot_z
 from foothold_sim.ground import HeightfieldWindow
-from foothold_sim.robot_description import FOOT_IDS, JOINT_NAMES, RobotParams, write_robot_urdf
+from foothold_sim.robot_description import (
+    FOOT_IDS,
+    JOINT_NAMES,
+    RobotParams,
+    write_robot_urdf,
+)
 from foothold_sim.state import FootState, HealthStatus, RobotState
 from foothold_sim.terrain import Terrain
 
@@ -118,7 +125,7 @@ class SimWorld:
             pybullet.disconnect(self.client)
         self.client = None
 
-    def __enter__(self) -> SimWorld:
+    def __enter__(self) -> Self:
         """Use as a context manager that closes the client."""
         return self
 
@@ -140,7 +147,7 @@ class SimWorld:
                 f'{PLACEMENT_EDGE_MARGIN_M} m inside the terrain extent {self.terrain.extent_m}')
         self.ground.move_to(x_m, y_m)
         rot = rot_z(yaw_rad)
-        nominal = self.gait._nominal  # noqa: SLF001 (the gait owns the nominal stance)
+        nominal = self.gait.nominal_feet_m
         feet_xy = np.array([x_m, y_m]) + (nominal @ rot.T)[:, :2]
         radius = self.robot.foot_radius_m
         ground_z = np.array([self._max_height_near(fx, fy, radius) for fx, fy in feet_xy])
@@ -294,7 +301,7 @@ class SimWorld:
                 # contactNormalOnB points from the ground to the foot: force on the foot.
                 f = [fn * n[k] + f1 * d1[k] + f2 * d2[k] for k in range(3)]
                 items.append((cp[6], f))
-                weight = fn if fn > 0.0 else 0.0
+                weight = max(0.0, fn)
                 normal_total += weight
                 for k in range(3):
                     force[k] += f[k]
@@ -328,7 +335,7 @@ class SimWorld:
             foot_normal_forces_n=self._foot_normal_forces())
 
 
-def _vec(values) -> tuple[float, float, float]:  # noqa: ANN001 (any 3-sequence)
+def _vec(values: Sequence[float]) -> tuple[float, float, float]:
     """A 3-vector as a tuple of floats."""
     return (float(values[0]), float(values[1]), float(values[2]))
 
