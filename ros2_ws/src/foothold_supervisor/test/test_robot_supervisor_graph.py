@@ -101,3 +101,6 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     assert status.sim_time_s > 3.0
     assert abs(status.wall_time - time.time()) < 5.0
     assert 'run flat_001_0001 ends: roll_pitch' in ros_graph.log('supervisor')
+    # SIGINT ends the node cleanly within the grace period (no SIGKILL needed).
+    ros_graph.stop()
+    assert ros_graph.processes['supervisor'].returncode == 0, logs()
