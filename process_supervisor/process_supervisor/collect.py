@@ -16,6 +16,7 @@ from process_supervisor.config import SupervisorConfig
 from process_supervisor.graph import GraphBuilder, graph_environment
 from process_supervisor.process_group import DEFAULT_PARENT_DEATH_SIGNAL, find_marked_processes
 from process_supervisor.shm_cleanup import ShmCleanupReport, clean_dead_shm_files
+from process_supervisor.states import WorkerState
 from process_supervisor.summary import campaign_summary
 from process_supervisor.terrain_choice import TerrainChooser, TerrainFile
 from process_supervisor.worker import MARKER_ENV, Worker, WorkerSetup, WorkerStats
@@ -25,6 +26,8 @@ ORPHAN_TERM_TIMEOUT_S = 5.0
 # Files listed in one shm_cleanup event at most (the count is always complete).
 SHM_EVENT_MAX_FILES = 20
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+# While a graph is being torn down the loop ticks this much faster, so restarts come sooner.
+STOPPING_TICK_DIVISOR = 5
 
 OnTick = Callable[['Supervisor', float], None]
 
@@ -65,6 +68,7 @@ class Supervisor:
         self.started = False
         self.finished = False
         self.stop_requested = False
+        self.stop_reason: str | None = None
         self.summary: dict[str, Any] | None = None
         self._start_mono = 0.0
         self._next_shm_cleanup: float | None = None
@@ -128,8 +132,10 @@ class Supervisor:
             self._last_periodic_cleanup = now
             self._clean_shm('after teardown' if due else 'periodic')
 
-    def request_stop(self, *, force: bool = False) -> None:
+    def request_stop(self, reason: str = 'stop requested', *, force: bool = False) -> None:
         """Ask every worker to stop (graphs get SIGINT first; force: SIGKILL now)."""
+        if not self.stop_requested:
+            self.stop_reason = reason
         self.stop_requested = True
         for worker in self.workers:
             worker.request_stop(force=force)
@@ -137,18 +143,21 @@ class Supervisor:
     def run_for(self, duration_s: float | None, *, on_tick: OnTick | None = None) -> str:
         """Tick until duration_s passed, a stop is requested or all workers are done; why."""
         start = time.monotonic()
-        interval_s = self.config.tick_interval_s
         while True:
             now = time.monotonic()
             self.tick(now)
             if on_tick is not None:
                 on_tick(self, now)
+            if self.stop_requested:
+                return self.stop_reason or 'stop requested'
             if self.done:
                 return 'all workers stopped or failed'
-            if self.stop_requested:
-                return 'stop requested'
             if duration_s is not None and now - start >= duration_s:
                 return 'duration reached'
+            if any(worker.state is WorkerState.STOPPING for worker in self.workers):
+                interval_s = self.config.tick_interval_s / STOPPING_TICK_DIVISOR
+            else:
+                interval_s = self.config.tick_interval_s
             time.sleep(max(0.0, interval_s - (time.monotonic() - now)))
 
     def stop(self, reason: str = 'stop requested', *, on_tick: OnTick | None = None
@@ -157,13 +166,15 @@ class Supervisor:
         if self.finished:
             assert self.summary is not None
             return self.summary
-        self.request_stop()
+        self.request_stop(reason)
         while not self.done:
             now = time.monotonic()
             self.tick(now)
             if on_tick is not None:
                 on_tick(self, now)
-            time.sleep(self.config.tick_interval_s / 5)
+            time.sleep(self.config.tick_interval_s / STOPPING_TICK_DIVISOR)
+        if on_tick is not None:
+            on_tick(self, time.monotonic())
         if self._clean_shm('session end').too_young:
             # Files of the graphs just stopped are removable once older than the minimum age.
             time.sleep(self.config.shm_min_age_s)
@@ -239,7 +250,7 @@ def stop_on_signals(supervisor: Supervisor, announce: Callable[[str], None] | No
         if announce:
             announce(f'{name}: stopping; graphs get SIGINT so runs in progress close properly'
                      ' (send it again to kill at once)')
-        supervisor.request_stop()
+        supervisor.request_stop(f'{name} received')
 
     previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
     try:

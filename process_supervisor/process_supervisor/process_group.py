@@ -4,6 +4,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import shlex
 import signal
 import subprocess
 import time
@@ -146,6 +147,10 @@ class ProcessGroup:
         preexec = _death_signal_preexec(self.parent_death_signal)
         for command in self.commands:
             log = self._open_log(command.name)
+            if log is not None:
+                header = f'# foothold process supervisor runs: {shlex.join(command.argv)}\n'
+                log.write(header.encode())
+                log.flush()
             # process_group=0: setpgid(0, 0) in the child, a new group led by itself.
             group = 0 if self.pgid is None else self.pgid
             try:

@@ -70,7 +70,7 @@ class ProgressView:
     def __call__(self, supervisor: Supervisor, now: float) -> None:
         """Refresh at most every REFRESH_S (PLAIN_PROGRESS_INTERVAL_S without a terminal)."""
         interval_s = REFRESH_S if self._live is not None else PLAIN_PROGRESS_INTERVAL_S
-        if now - self._last_refresh < interval_s:
+        if now - self._last_refresh < interval_s and not supervisor.done:
             return
         self._last_refresh = now
         if self._live is not None:
