@@ -12,6 +12,9 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>foothold_msgs</exec_depend>
+  <!-- foothold_sim.terrain.load_terrain: the one terrain loader (docs/architecture.md) -->
+  <exec_depend>foothold_sim</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

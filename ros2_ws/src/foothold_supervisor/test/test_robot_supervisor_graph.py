@@ -98,9 +98,17 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     assert status.last_stop_reason == 'roll_pitch'
     run_ids = {e['recording_id'] for e in read_events(events_path) if e['event'] == 'start'}
     assert status.current_run_id in run_ids | {None}
-    assert status.sim_time_s > 3.0
+    assert 3.0 < status.sim_time_s < 1000.0  # sim time by default (stand-in starts at 0)
     assert abs(status.wall_time - time.time()) < 5.0
     assert 'run flat_001_0001 ends: roll_pitch' in ros_graph.log('supervisor')
     # SIGINT ends the node cleanly within the grace period (no SIGKILL needed).
     ros_graph.stop()
     assert ros_graph.processes['supervisor'].returncode == 0, logs()
+
+
+def test_supervisor_without_terrain_file_exits_with_a_clear_message(ros_graph: RosGraph):
+    executable = shutil.which('robot_supervisor')
+    assert executable, 'robot_supervisor is not on PATH: source env.sh (after make setup)'
+    process = ros_graph.start('supervisor', [executable])
+    assert process.wait(timeout=TIMEOUT_S) == 1
+    assert 'terrain_file is empty' in ros_graph.log('supervisor')
