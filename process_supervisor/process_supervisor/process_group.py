@@ -224,6 +224,19 @@ class ProcessGroup:
         self.poll()
         if any(proc.returncode is None for proc in self.processes.values()):
             return False
+        if self.pgid is None:
+            return True
+        try:
+            os.killpg(self.pgid, 0)
+            occupied = True
+        except ProcessLookupError:
+            occupied = False  # nobody left in the group, not even a zombie
+        except PermissionError:
+            occupied = True  # a member changed its user id; still a member
+        # Zombies of an init that does not reap do not count.
+        if occupied and find_group_processes(self.pgid):
+            return False
+        # The group is empty: one scan of the environments for processes that left it.
         return not self.members()
 
 
