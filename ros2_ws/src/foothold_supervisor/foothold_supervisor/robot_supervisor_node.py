@@ -146,9 +146,10 @@ class CallSlot:
         """Give up a call past its deadline: forget it and report None."""
         if self._future is None or self._clock.now().nanoseconds < self._deadline_ns:
             return
-        future, self._future = self._future, None
-        self._client.remove_pending_request(future)
-        future.cancel()
+        # Only forget the future: a late answer then completes it and _done ignores it. With
+        # client.remove_pending_request() that late answer crashes this Jazzy wheel's
+        # EventsExecutor ('Unable to convert call argument', measured).
+        self._future = None
         self._node.get_logger().error(f'{self._client.srv_name} did not answer in time')
         self._on_response(None)
 
@@ -157,7 +158,7 @@ class CallSlot:
         if future is not self._future:
             return
         self._future = None
-        self._on_response(None if future.cancelled() else future.result())
+        self._on_response(future.result())
 
 
 class RobotSupervisorNode(Node):

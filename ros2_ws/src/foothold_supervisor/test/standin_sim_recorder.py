@@ -3,8 +3,8 @@
 As node `simulator` it publishes /clock and quadruped_state (sim time runs SIM_SPEEDUP times
 faster than wall time), moves the body along its heading at the commanded cmd_vel speed,
 rolls it over `--tilt-after-s` sim seconds after each reset, and serves reset_robot,
-start_recording and stop_recording. Every request it gets is appended to `--events` as one
-JSON line, for the test to check.
+start_recording and stop_recording (the first reset, start or stop can be made to fail or to
+hang). Every request it gets is appended to `--events` as one JSON line, for the test.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
 from pathlib import Path
 
 import rclpy
@@ -19,7 +20,8 @@ from foothold_msgs.msg import QuadrupedState
 from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
@@ -35,7 +37,7 @@ class StandinSimRecorder(Node):
     """A kinematic 'robot' and a recorder that only logs what it is asked."""
 
     def __init__(self, events: Path, tilt_after_s: float, fail_first_reset: bool,
-                 fail_first_start: bool) -> None:
+                 fail_first_start: bool, slow_first_stop_s: float) -> None:
         """Publishers, services and the loop timer (wall clock)."""
         super().__init__('simulator')
         self.declare_parameter('real_time_factor', 1.0)
@@ -44,6 +46,7 @@ class StandinSimRecorder(Node):
         self._tilt_after_s = tilt_after_s
         self._fail_reset = fail_first_reset
         self._fail_start = fail_first_start
+        self._slow_stop_s = slow_first_stop_s
         self._sim_ns = 0
         self._pose = (0.0, 0.0, 0.0)  # x_m, y_m, yaw_rad
         self._reset_at_ns = 0
@@ -53,9 +56,13 @@ class StandinSimRecorder(Node):
         self._clock_pub = self.create_publisher(Clock, '/clock', 10)
         self._state_pub = self.create_publisher(QuadrupedState, 'quadruped_state', 10)
         self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
-        self.create_service(ResetRobot, 'reset_robot', self._on_reset)
-        self.create_service(StartRecording, 'start_recording', self._on_start)
-        self.create_service(StopRecording, 'stop_recording', self._on_stop)
+        # Services in their own threads: a hanging stop must not stop the clock.
+        services = ReentrantCallbackGroup()
+        self.create_service(ResetRobot, 'reset_robot', self._on_reset, callback_group=services)
+        self.create_service(StartRecording, 'start_recording', self._on_start,
+                            callback_group=services)
+        self.create_service(StopRecording, 'stop_recording', self._on_stop,
+                            callback_group=services)
         self.create_timer(TICK_S, self._tick)
 
     def _log(self, **event) -> None:
@@ -101,11 +108,15 @@ class StandinSimRecorder(Node):
         return response
 
     def _on_stop(self, request, response):
-        """Stop the 'recording'."""
+        """Stop the 'recording' (the first stop hangs for a while when asked to)."""
+        self._log(event='stop', reason=request.reason)
+        slow_s, self._slow_stop_s = self._slow_stop_s, 0.0
+        if slow_s > 0.0:
+            time.sleep(slow_s)  # a hung recorder, in a service thread of its own
+            self._log(event='late_stop_answer', reason=request.reason)
         response.success = True
         response.footholds_recorded = FOOTHOLDS_PER_RUN
         response.paths_written = [f'/nowhere/run_{self._recordings:04d}.json']
-        self._log(event='stop', reason=request.reason)
         return response
 
     def _tick(self) -> None:
@@ -148,12 +159,13 @@ def main() -> None:
     parser.add_argument('--tilt-after-s', type=float, default=3.0)
     parser.add_argument('--fail-first-reset', action='store_true')
     parser.add_argument('--fail-first-start', action='store_true')
+    parser.add_argument('--slow-first-stop-s', type=float, default=0.0)
     options = parser.parse_args()
     rclpy.init()
     node = StandinSimRecorder(options.events, options.tilt_after_s, options.fail_first_reset,
-                              options.fail_first_start)
+                              options.fail_first_start, options.slow_first_stop_s)
     try:
-        rclpy.spin(node)
+        rclpy.spin(node, MultiThreadedExecutor(num_threads=3))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

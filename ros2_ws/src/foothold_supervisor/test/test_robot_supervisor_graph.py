@@ -48,10 +48,12 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     ros_graph.start('supervisor', [
         executable, '--ros-args', '-p', f'terrain_file:={terrain_png}',
         '-p', f'status_file:={status_path}', '-p', 'seed:=7', '-p', 'real_time_factor:=3.0',
-        '-p', 'settle_time_s:=1.0', '-p', 'status_period_s:=0.2'])
+        '-p', 'settle_time_s:=1.0', '-p', 'status_period_s:=0.2',
+        '-p', 'service_timeout_s:=1.0'])
     time.sleep(1.0)
     ros_graph.start_python('standin', STANDIN, '--events', str(events_path),
-                           '--tilt-after-s', '3.0', '--fail-first-reset', '--fail-first-start')
+                           '--tilt-after-s', '3.0', '--fail-first-reset', '--fail-first-start',
+                           '--slow-first-stop-s', '1.5')
 
     def second_run_started() -> bool:
         return sum(e['event'] == 'start' and e['success'] for e in read_events(events_path)) >= 2
@@ -59,11 +61,12 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     logs = lambda: ros_graph.log('supervisor') + ros_graph.log('standin')
     assert wait_for(second_run_started, TIMEOUT_S), logs()
     events = read_events(events_path)
-    kinds = [e['event'] for e in events if e['event'] != 'cmd_vel']
+    kinds = [e['event'] for e in events if e['event'] in ('reset', 'start', 'stop')]
 
     assert {'event': 'set_parameter', 'name': 'real_time_factor', 'value': 3.0}.items() <= (
         next(e for e in events if e['event'] == 'set_parameter').items())
-    # Failed reset -> a new point; failed start -> retried; tilt -> stop with its reason.
+    # Failed reset -> a new point; failed start -> retried; tilt -> stop with its reason;
+    # unanswered stop -> retried.
     resets = [e for e in events if e['event'] == 'reset']
     assert [e['success'] for e in resets[:2]] == [False, True]
     assert (resets[0]['x'], resets[0]['y']) != (resets[1]['x'], resets[1]['y'])
@@ -71,10 +74,11 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     assert [e['success'] for e in starts[:2]] == [False, True]
     assert starts[1]['terrain_id'] == 'flat_001'
     assert kinds.index('stop') > kinds.index('start')
-    stop = next(e for e in events if e['event'] == 'stop')
-    assert stop['reason'] == 'roll_pitch'
-    assert stop['sim_time_s'] >= 3.0  # the stand-in tilts 3 s of sim time after the reset
-    assert kinds[kinds.index('stop') + 1] == 'reset'  # next run at another point
+    stops = [e for e in events if e['event'] == 'stop']
+    assert [e['reason'] for e in stops[:2]] == ['roll_pitch', 'roll_pitch']
+    assert stops[0]['sim_time_s'] >= 3.0  # the stand-in tilts 3 s of sim time after the reset
+    assert kinds[kinds.index('stop'):kinds.index('stop') + 3] == ['stop', 'stop', 'reset']
+    assert 'stop_recording did not answer in time' in ros_graph.log('supervisor')
     for reset in resets:
         assert math.hypot(reset['x'], reset['y']) == pytest.approx(RIM_RADIUS_M)
         yaw = reset['yaw']
@@ -101,6 +105,11 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     assert 3.0 < status.sim_time_s < 1000.0  # sim time by default (stand-in starts at 0)
     assert abs(status.wall_time - time.time()) < 5.0
     assert 'run flat_001_0001 ends: roll_pitch' in ros_graph.log('supervisor')
+    # The late answer to the timed-out stop is ignored (the node lives on).
+    assert wait_for(lambda: any(e['event'] == 'late_stop_answer'
+                                for e in read_events(events_path)), 5.0), logs()
+    time.sleep(0.3)
+    assert ros_graph.processes['supervisor'].poll() is None, logs()
     # SIGINT ends the node cleanly within the grace period (no SIGKILL needed).
     ros_graph.stop()
     assert ros_graph.processes['supervisor'].returncode == 0, logs()
