@@ -137,3 +137,41 @@ class HeightfieldWindow:
                 if hit[0] == self.body_id:
                     out[i + j] = hit[3][2]
         return out
+
+
+class PlaneGround:
+    """An infinite plane at the height of a flat terrain: the speed baseline of the benches."""
+
+    def __init__(self, client: int, terrain: Terrain) -> None:
+        """Create the plane; refuse terrains that are not flat."""
+        low, high = float(terrain.heights_m.min()), float(terrain.heights_m.max())
+        if high - low > 1e-9:
+            raise SimulationError(
+                f'a plane ground needs a flat terrain, but {terrain.terrain_id} spans '
+                f'{low:.4f}..{high:.4f} m; use the heightfield ground')
+        self.client = client
+        self.terrain = terrain
+        self.height_m = low
+        self.moves = 0
+        shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=client)
+        self.body_id = pybullet.createMultiBody(0, shape, basePosition=[0.0, 0.0, low],
+                                                physicsClientId=client)
+        pybullet.setCollisionFilterGroupMask(self.body_id, -1, 1 | GROUND_RAY_GROUP, -1,
+                                             physicsClientId=client)
+
+    @property
+    def centre_m(self) -> tuple[float, float]:
+        """The plane has no window: its centre is the origin."""
+        return 0.0, 0.0
+
+    def follow(self, x_m: float, y_m: float) -> bool:
+        """Nothing to follow."""
+        return False
+
+    def move_to(self, x_m: float, y_m: float) -> bool:
+        """Nothing to move."""
+        return False
+
+    def ray_heights(self, xy_m: np.ndarray) -> np.ndarray:
+        """The plane height everywhere."""
+        return np.full(len(xy_m), self.height_m)

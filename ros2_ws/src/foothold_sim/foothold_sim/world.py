@@ -16,7 +16,7 @@ import pybullet
 
 from foothold_sim.errors import SimulationError
 from foothold_sim.gait import CrawlGait, GaitConfig, GaitObservation, rot_z
-from foothold_sim.ground import HeightfieldWindow
+from foothold_sim.ground import HeightfieldWindow, PlaneGround
 from foothold_sim.robot_description import (
     FOOT_IDS,
     JOINT_NAMES,
@@ -38,6 +38,7 @@ class PhysicsConfig:
     solver_iterations: int = 50  # PyBullet default
     gravity_mps2: float = 9.81
     control_decimation: int = 2  # gait at 200 Hz: every 2 physics steps (docs/simulator.md)
+    ground: str = 'heightfield'  # or 'plane' (flat terrains only): the speed baseline
     window_size_px: int = 257  # heightfield window side, 2.56 m at 1 cm
     window_recentre_margin_m: float = 0.65  # re-centre when the trunk is this near an edge
     window_check_interval_steps: int = 40  # how often the window position is checked
@@ -85,8 +86,14 @@ class SimWorld:
                                            numSolverIterations=c.solver_iterations,
                                            physicsClientId=cid)
         pybullet.setGravity(0.0, 0.0, -c.gravity_mps2, physicsClientId=cid)
-        self.ground = HeightfieldWindow(cid, self.terrain, c.window_size_px,
-                                        c.window_recentre_margin_m)
+        if c.ground == 'plane':
+            self.ground = PlaneGround(cid, self.terrain)
+        elif c.ground == 'heightfield':
+            self.ground = HeightfieldWindow(cid, self.terrain, c.window_size_px,
+                                            c.window_recentre_margin_m)
+        else:
+            raise SimulationError(f"PhysicsConfig.ground must be 'heightfield' or 'plane', "
+                                  f'got {c.ground!r}')
         ground_kw = {}
         if c.contact_stiffness_n_per_m > 0.0:
             ground_kw = {'contactStiffness': c.contact_stiffness_n_per_m,
