@@ -27,6 +27,7 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import SetParameters
 from rclpy.client import Client
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -195,7 +196,8 @@ class RobotSupervisorNode(Node):
         self._reset = slot(ResetRobot, 'reset_robot')
         self._start = slot(StartRecording, 'start_recording')
         self._stop = slot(StopRecording, 'stop_recording')
-        self._set_rtf = slot(SetParameters, f'{param("simulator_node")}/set_parameters')
+        self._set_rtf = (slot(SetParameters, f'{param("simulator_node")}/set_parameters')
+                         if self._rtf_pending else None)
 
         self.create_timer(1.0 / param('cmd_vel_rate_hz'), self._publish_cmd_vel)  # sim time
         self.create_timer(TICK_PERIOD_S, self._advance, clock=self._steady)
@@ -288,7 +290,8 @@ class RobotSupervisorNode(Node):
     def _advance(self) -> None:
         """Issue the call the current state waits for (if not in flight); enforce time-outs."""
         for slot in (self._reset, self._start, self._stop, self._set_rtf):
-            slot.check_timeout()
+            if slot is not None:
+                slot.check_timeout()
         if self._rtf_pending:
             self._set_rtf.call(self._rtf_request(), self._on_rtf_done)
         state = self._machine.state
@@ -397,7 +400,8 @@ def main(args: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=SPIN_SLICE_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except SupervisorError as err:
+    except (SupervisorError, InvalidParameterTypeException,
+            InvalidParameterValueException) as err:
         rclpy.logging.get_logger(NODE_NAME).fatal(str(err))
         code = 1
     finally:
