@@ -144,6 +144,8 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
     with campaign:
         try:
             if terrains is None:
+                console.print(f'no --terrains: generating {DEFAULT_TERRAIN_COUNT} terrains into'
+                              f' {campaign.terrains_dir} (a few seconds each)')
                 terrain_dir = generate_default_terrains(campaign.terrains_dir, seed=config.seed)
                 terrains = load_terrain_set(terrain_dir)
             else:

@@ -9,14 +9,18 @@ from pathlib import Path
 
 from process_supervisor.errors import InputError
 from process_supervisor.process_group import Command
+from process_supervisor.ros_environment import (
+    DDS_PROFILE_OVERRIDE_VARIABLE,
+    DEFAULT_DDS_PROFILE,
+    REPO_ROOT,
+    dds_profile_path,
+    ros_environment,
+)
 from process_supervisor.terrain_choice import TerrainFile
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_INSTALL_DIR = REPO_ROOT / 'ros2_ws' / 'install'
-DEFAULT_DDS_PROFILE = REPO_ROOT / 'config' / 'fastdds_loopback.xml'
-# The one documented setting to use another DDS profile (same variable as env.sh).
-DDS_PROFILE_ENV = 'FOOTHOLD_DDS_PROFILE'
-RMW_IMPLEMENTATION = 'rmw_fastrtps_cpp'
+__all__ = ['DEFAULT_DDS_PROFILE', 'DEFAULT_INSTALL_DIR', 'GraphLaunch', 'RosGraph',
+           'graph_environment', 'resolve_dds_profile', 'ros_graph_commands']
 # Nodes run as fast as the CPU allows; the robot supervisor owns the simulation speed.
 SIM_REAL_TIME_FACTOR = 0.0
 # (node name, package, executable) of a graph, in spawn order.
@@ -105,17 +109,23 @@ class RosGraph:
             )
 
 
+def _with_profile(base_env: Mapping[str, str] | None, dds_profile: Path | None
+                  ) -> dict[str, str]:
+    """base_env (default os.environ) with an explicit profile as the documented override."""
+    env = dict(os.environ if base_env is None else base_env)
+    if dds_profile is not None:
+        env[DDS_PROFILE_OVERRIDE_VARIABLE] = str(Path(dds_profile).absolute())
+    return env
+
+
 def resolve_dds_profile(dds_profile: Path | None = None,
                         base_env: Mapping[str, str] | None = None) -> Path:
     """The Fast DDS profile to use: the argument, else $FOOTHOLD_DDS_PROFILE, else the repo's."""
-    env = os.environ if base_env is None else base_env
-    profile = Path(dds_profile or env.get(DDS_PROFILE_ENV) or DEFAULT_DDS_PROFILE)
-    if not profile.is_file():
-        raise InputError(
-            f'Fast DDS profile {profile} not found; no ROS process starts without one (it keeps'
-            f' DDS on loopback). Restore config/fastdds_loopback.xml or set {DDS_PROFILE_ENV}'
-        )
-    return profile.resolve()
+    try:
+        return dds_profile_path(_with_profile(base_env, dds_profile))
+    except FileNotFoundError as err:
+        message = f'{err} No ROS process starts without a DDS profile (it keeps DDS on loopback).'
+        raise InputError(message) from err
 
 
 def graph_environment(
@@ -125,10 +135,10 @@ def graph_environment(
     base_env: Mapping[str, str] | None = None,
 ) -> dict[str, str]:
     """Environment of every node of one graph: inherited, plus its domain and DDS settings."""
-    env = dict(os.environ if base_env is None else base_env)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(resolve_dds_profile(dds_profile, env))
-    env['RMW_IMPLEMENTATION'] = RMW_IMPLEMENTATION
+    resolve_dds_profile(dds_profile, base_env)  # refuse a missing profile with our message
+    # ROS_DOMAIN_ID, FASTRTPS_DEFAULT_PROFILES_FILE, RMW_IMPLEMENTATION: the project's one
+    # definition of a ROS process environment.
+    env = ros_environment(domain_id, _with_profile(base_env, dds_profile))
     # Logs land in files: flush them as they come, without colour codes.
     env['PYTHONUNBUFFERED'] = '1'
     env['RCUTILS_COLORIZED_OUTPUT'] = '0'

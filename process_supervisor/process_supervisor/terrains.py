@@ -90,8 +90,8 @@ def load_terrain_set(terrain_dir: Path) -> list[TerrainFile]:
     return terrains
 
 
-def generate_default_terrains(out_dir: Path, *, seed: int,
-                              count: int = DEFAULT_TERRAIN_COUNT) -> Path:
+def generate_default_terrains(out_dir: Path, *, seed: int, count: int = DEFAULT_TERRAIN_COUNT,
+                              size_px: int | None = None) -> Path:
     """Write a small default set of thesis-size terrains with foothold_sim; keep existing ones."""
     library = _terrain_library()
     if library is None:
@@ -102,7 +102,8 @@ def generate_default_terrains(out_dir: Path, *, seed: int,
         name = f'{DEFAULT_TERRAIN_PREFIX}{index:02d}'
         if (out_dir / f'{name}.json').exists():
             continue  # resumed campaign: keep the set it started with
-        config = library.TerrainConfig()
+        config = library.TerrainConfig() if size_px is None else library.TerrainConfig(
+            size_px=size_px)
         terrain = library.generate_terrain(config, seed=seed + index, terrain_id=name)
         library.save_terrain(terrain, out_dir)
     return out_dir

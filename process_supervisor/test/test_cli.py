@@ -141,3 +141,16 @@ def test_short_campaign_end_to_end(capsys, tmp_path: Path, terrain_dir: Path) ->
     assert 'footholds per hour' in out and 'files verified' in out
     session = json.loads((tmp_path / 'campaign' / 'sessions' / 's001.json').read_text())
     assert session['config']['seed'] == 11 and session['end_reason'] == 'duration reached'
+
+
+def test_default_terrain_set_is_generated_and_kept(tmp_path: Path) -> None:
+    """Without --terrains a set is generated with foothold_sim; a resumed run keeps it."""
+    pytest.importorskip('foothold_sim.terrain')
+    from process_supervisor.terrains import generate_default_terrains, load_terrain_set
+
+    folder = generate_default_terrains(tmp_path / 'terrains', seed=1, count=2, size_px=33)
+    terrains = load_terrain_set(folder)
+    assert [t.terrain_id for t in terrains] == ['default_00', 'default_01']
+    before = terrains[0].png.read_bytes()
+    generate_default_terrains(folder, seed=99, count=2, size_px=33)
+    assert terrains[0].png.read_bytes() == before

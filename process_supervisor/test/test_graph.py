@@ -54,7 +54,7 @@ def test_environment_sets_domain_profile_and_rmw() -> None:
     env = graph_environment(42, base_env={'HOME': '/home/x', 'ROS_DOMAIN_ID': '0'})
     assert env['HOME'] == '/home/x' and env['ROS_DOMAIN_ID'] == '42'
     assert env['RMW_IMPLEMENTATION'] == 'rmw_fastrtps_cpp'
-    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(DEFAULT_DDS_PROFILE.resolve())
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(DEFAULT_DDS_PROFILE)
 
 
 def test_profile_override_and_missing_profile(tmp_path: Path) -> None:
@@ -63,5 +63,5 @@ def test_profile_override_and_missing_profile(tmp_path: Path) -> None:
     other.write_text('<dds/>')
     env = graph_environment(1, base_env={'FOOTHOLD_DDS_PROFILE': str(other)})
     assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(other)
-    with pytest.raises(InputError, match='no ROS process starts without one'):
+    with pytest.raises(InputError, match='No ROS process starts without a DDS profile'):
         graph_environment(1, dds_profile=tmp_path / 'missing.xml')
