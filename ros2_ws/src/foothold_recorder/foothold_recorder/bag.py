@@ -31,17 +31,21 @@ CHUNK_SIZE_BYTES = 256 * 1024
 
 @dataclass(frozen=True)
 class TopicInfo:
-    """A recorded topic: name, type as `pkg/msg/Type`, and the QoS it was offered with."""
+    """A recorded topic: name, type as `pkg/msg/Type`, and the QoS it was offered with.
+
+    `depth` 0 means KEEP_ALL history.
+    """
 
     name: str
     type_name: str
     reliable: bool = True
-    depth: int = 100
+    depth: int = 0
 
     def offered_qos_profiles(self) -> str:
         """QoS metadata in the YAML form rosbag2 Jazzy writes (numeric enums)."""
+        history = 2 if self.depth == 0 else 1  # rmw: 1 KEEP_LAST, 2 KEEP_ALL
         return (
-            f'- history: 1\n  depth: {self.depth}\n'
+            f'- history: {history}\n  depth: {self.depth}\n'
             f'  reliability: {1 if self.reliable else 2}\n  durability: 2\n'
             f'  deadline:\n{_INFINITE}  lifespan:\n{_INFINITE}  liveliness: 1\n'
             f'  liveliness_lease_duration:\n{_INFINITE}'

@@ -25,3 +25,7 @@ class BagFormatError(FootholdRecorderError, ValueError):
 
 class MessageDefinitionError(FootholdRecorderError, LookupError):
     """The .msg definition of a type (or of one it nests) could not be found."""
+
+
+class RequestRefused(FootholdRecorderError):
+    """A start/stop request that cannot be served now; the message says why."""

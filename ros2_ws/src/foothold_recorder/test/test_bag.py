@@ -16,7 +16,7 @@ from foothold_recorder.message_definitions import message_definition
 
 TOPICS = {
     'quadruped_state': TopicInfo('/quadruped_state', 'foothold_msgs/msg/QuadrupedState'),
-    'cmd_vel': TopicInfo('/cmd_vel', 'geometry_msgs/msg/Twist', depth=10),
+    'cmd_vel': TopicInfo('/cmd_vel', 'geometry_msgs/msg/Twist'),
 }
 
 
@@ -87,7 +87,7 @@ def test_channels_carry_rosbag2_metadata(tmp_path: Path):
         schema = summary.schemas[channel.schema_id]
         assert channel.message_encoding == 'cdr'
         assert schema.encoding == 'ros2msg'
-        assert '- history: 1\n' in channel.metadata['offered_qos_profiles']
+        assert '- history: 2\n' in channel.metadata['offered_qos_profiles']
     state_schema = next(s for s in summary.schemas.values()
                         if s.name == 'foothold_msgs/msg/QuadrupedState').data.decode()
     assert '\nMSG: foothold_msgs/FootState\n' in state_schema

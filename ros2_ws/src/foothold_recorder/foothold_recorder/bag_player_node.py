@@ -1,0 +1,91 @@
+"""Bag player node: replays a recorded MCAP on its original topics, with /clock."""
+
+from __future__ import annotations
+
+import importlib
+import time
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from foothold_recorder.bag import bag_topics, read_bag
+from foothold_recorder.playback import PlaybackClock
+from foothold_recorder.topics import RECORDING_QOS
+
+SUBSCRIBER_WAIT_POLL_S = 0.05
+ACK_TIMEOUT_S = 30.0
+
+
+def message_class(type_name: str) -> type:
+    """Import the Python class of `pkg/msg/Type`."""
+    package, _, name = type_name.partition('/msg/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+class BagPlayerNode(Node):
+    """Publishes every message of a bag at its (scaled) recorded time."""
+
+    def __init__(self) -> None:
+        super().__init__('bag_player')
+        self.declare_parameter('bag', '', ParameterDescriptor(
+            description='Path of the .mcap bag to replay.'))
+        self.declare_parameter('rate', 1.0, ParameterDescriptor(
+            description='Playback rate factor: 1.0 original timing, 0 as fast as the '
+                        'subscribers take messages (reliable KEEP_ALL, no drops).',
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0)]))
+        self.declare_parameter('wait_for_subscribers_s', 10.0, ParameterDescriptor(
+            description='Wall seconds to wait for a subscriber on every topic before playing.'))
+        self.bag = self.get_parameter('bag').value
+        if not self.bag:
+            raise SystemExit('bag_player: parameter bag is required (-p bag:=run.mcap)')
+        self.rate = float(self.get_parameter('rate').value)
+        self.wait_s = float(self.get_parameter('wait_for_subscribers_s').value)
+        self._clock_publisher = self.create_publisher(Clock, '/clock', 10)
+        self._topic_publishers = {topic: self.create_publisher(message_class(type_name), topic,
+                                                         RECORDING_QOS)
+                            for topic, type_name in bag_topics(self.bag).items()}
+
+    def wait_for_subscribers(self) -> None:
+        """Wait (bounded) until every replayed topic has a subscriber, so none is lost."""
+        deadline = time.monotonic() + self.wait_s
+        while time.monotonic() < deadline and any(
+                p.get_subscription_count() == 0 for p in self._topic_publishers.values()):
+            time.sleep(SUBSCRIBER_WAIT_POLL_S)
+
+    def play(self) -> int:
+        """Replay the whole bag once; returns the number of messages published."""
+        clock = PlaybackClock(self.rate)
+        published = 0
+        for message in read_bag(self.bag):
+            delay = clock.delay_s(message.log_time_ns, time.monotonic())
+            if delay:
+                time.sleep(delay)
+            stamp = Clock()
+            stamp.clock.sec, stamp.clock.nanosec = divmod(message.log_time_ns, 1_000_000_000)
+            self._clock_publisher.publish(stamp)
+            self._topic_publishers[message.topic].publish(message.data)
+            published += 1
+        for publisher in self._topic_publishers.values():
+            publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=ACK_TIMEOUT_S))
+        return published
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = BagPlayerNode()
+    try:
+        node.wait_for_subscribers()
+        count = node.play()
+        node.get_logger().info(f'replayed {count} messages of {node.bag}')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

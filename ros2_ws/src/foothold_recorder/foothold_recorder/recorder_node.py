@@ -1,0 +1,106 @@
+"""Recorder node: start/stop services; each run becomes one JSON recording and one MCAP bag."""
+
+from __future__ import annotations
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+
+from foothold_msgs.srv import StartRecording, StopRecording
+from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
+from foothold_recorder.topics import (CMD_VEL_TOPIC, RECORDING_QOS, STATE_TOPIC,
+                                      QuadrupedState, Twist)
+
+
+SPIN_TIMEOUT_S = 0.1
+
+
+class RecorderNode(Node):
+    """Thin adapter: raw messages and service calls in, one call into RecorderSession each."""
+
+    def __init__(self) -> None:
+        super().__init__('recorder')
+        self.declare_parameter('output_dir', '', ParameterDescriptor(
+            description='Directory the runs are written to (created if missing).'))
+        self.declare_parameter('terrain_dir', '', ParameterDescriptor(
+            description='Directory of <terrain_id>.png/.json; when set, start_recording '
+                        'refuses terrain ids that are not in it.'))
+        output_dir = self.get_parameter('output_dir').value
+        if not output_dir:
+            raise SystemExit('recorder: parameter output_dir is required '
+                             '(--ros-args -p output_dir:=/path/to/recordings)')
+        self._session = RecorderSession(RecorderConfig(
+            output_dir=output_dir,
+            terrain_dir=self.get_parameter('terrain_dir').value or None))
+
+        self.create_subscription(QuadrupedState, STATE_TOPIC, self._on_state, RECORDING_QOS,
+                                 raw=True)
+        self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel, RECORDING_QOS,
+                                 raw=True)
+        self.create_service(StartRecording, 'start_recording', self._start)
+        self.create_service(StopRecording, 'stop_recording', self._stop)
+        self.get_logger().info(f'recording into {self._session.config.output_dir}')
+
+    def _on_state(self, data: bytes) -> None:
+        self._session.on_state(data)
+
+    def _on_cmd_vel(self, data: bytes) -> None:
+        self._session.on_cmd_vel(data, self.get_clock().now().nanoseconds)
+
+    def _start(self, request: StartRecording.Request,
+               response: StartRecording.Response) -> StartRecording.Response:
+        try:
+            response.recording_id = self._session.start(request.terrain_id, request.run_label)
+            response.success, response.message = True, f'recording {response.recording_id}'
+            self.get_logger().info(response.message)
+        except RequestRefused as err:
+            response.success, response.message = False, str(err)
+            self.get_logger().warning(f'start_recording refused: {err}')
+        return response
+
+    def _stop(self, request: StopRecording.Request,
+              response: StopRecording.Response) -> StopRecording.Response:
+        try:
+            result = self._session.stop(request.reason or 'requested')
+        except RequestRefused as err:
+            response.success, response.message = False, str(err)
+            self.get_logger().warning(f'stop_recording refused: {err}')
+            return response
+        response.success = True
+        response.footholds_recorded = result.footholds
+        response.paths_written = [str(p) for p in result.paths]
+        response.message = (f'{result.run_id}: {result.footholds} footholds, '
+                            f'{result.dropped} messages dropped, reason {result.reason}')
+        self.get_logger().info(response.message)
+        return response
+
+    def close(self, reason: str) -> None:
+        """Close the run in progress so that a clean shutdown keeps it."""
+        result = self._session.close_if_recording(reason)
+        if result is not None:
+            self.get_logger().info(f'closed {result.run_id} on {reason}')
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = RecorderNode()
+    # The EventsExecutor takes ~20k msg/s against ~4k for the default one (PLATFORM_NOTES).
+    # Its spin() (and spin_once() without a timeout) holds the GIL in a busy loop in this
+    # Jazzy wheel and never runs callbacks; spin_once with a timeout works.
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        while executor.context.ok():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close('shutdown')
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

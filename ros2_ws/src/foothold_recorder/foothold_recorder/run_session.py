@@ -1,0 +1,172 @@
+"""The recorder's logic without ROS: one run at a time, raw messages in, JSON + MCAP out."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+from rclpy.serialization import deserialize_message
+
+from foothold_recorder.bag import BagWriter
+from foothold_recorder.errors import RequestRefused
+from foothold_recorder.recording import (FootSample, RecordingWriter, RunRecorder,
+                                         command_from_twist, utc_now_iso)
+from foothold_recorder.topics import (CMD_VEL_TOPIC, RECORDED_TOPICS, STATE_TOPIC,
+                                      QuadrupedState, Twist)
+
+STATUS_OK = QuadrupedState.STATUS_OK
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """Where runs go, and which terrains exist (None: accept any non-empty terrain id)."""
+
+    output_dir: Path | str
+    terrain_dir: Path | str | None = None
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a finished run wrote."""
+
+    run_id: str
+    footholds: int
+    dropped: int
+    reason: str
+    paths: tuple[Path, ...] = field(default_factory=tuple)
+
+
+class _ActiveRun:
+    """Everything of the run in progress."""
+
+    def __init__(self, run_id: str, terrain_id: str, label: str, bag: BagWriter) -> None:
+        self.run_id = run_id
+        self.label = label
+        self.recorder = RunRecorder(terrain_id, run_id, date=utc_now_iso())
+        self.bag = bag
+        self.dropped = 0
+
+
+class RecorderSession:
+    """Serves start/stop and records state messages of the active run."""
+
+    def __init__(self, config: RecorderConfig) -> None:
+        self.config = config
+        self.output_dir = Path(config.output_dir)
+        try:
+            self.output_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise SystemExit(f'recorder: cannot create output_dir {self.output_dir}: {err}. '
+                             'Choose a writable directory.') from err
+        if not os.access(self.output_dir, os.W_OK):
+            raise SystemExit(f'recorder: output_dir {self.output_dir} is not writable.')
+        self._run: _ActiveRun | None = None
+        self._last_sequence: int | None = None
+        self._last_stamp_ns = 0
+        self._command = (0.0, 0.0)
+
+    @property
+    def recording(self) -> bool:
+        """Whether a run is in progress."""
+        return self._run is not None
+
+    def start(self, terrain_id: str, run_label: str = '') -> str:
+        """Open a new run on `terrain_id`; returns its id. Refuses while recording."""
+        if self._run is not None:
+            raise RequestRefused(f'already recording {self._run.run_id}; call stop_recording '
+                                 'first (nothing was changed)')
+        self._check_terrain(terrain_id)
+        run_id = self._new_run_id(terrain_id)
+        bag = BagWriter(self.output_dir / f'{run_id}.mcap', RECORDED_TOPICS).open()
+        self._run = _ActiveRun(run_id, terrain_id, run_label, bag)
+        return run_id
+
+    def stop(self, reason: str) -> RunResult:
+        """Finish the run in progress: write its JSON and close its bag under final names."""
+        run = self._run
+        if run is None:
+            raise RequestRefused('not recording; call start_recording first (nothing was '
+                                 'changed)')
+        self._run = None
+        extra = {'run_label': run.label, 'bag': f'{run.run_id}.mcap',
+                 'messages_dropped': run.dropped}
+        recording = run.recorder.finish(reason, extra=extra)
+        json_path = self.output_dir / f'{run.run_id}.json'
+        with RecordingWriter(json_path) as writer:
+            writer.write(recording)
+        bag_path = run.bag.finish()
+        return RunResult(run.run_id, len(recording.footholds), run.dropped, reason,
+                         (json_path, bag_path))
+
+    def close_if_recording(self, reason: str) -> RunResult | None:
+        """Finish the run in progress, if any (used on shutdown)."""
+        return self.stop(reason) if self._run is not None else None
+
+    def on_state(self, data: bytes) -> None:
+        """Record one serialized QuadrupedState of the simulator."""
+        msg = deserialize_message(data, QuadrupedState)
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        gap = self._sequence_gap(msg.sequence)
+        self._last_stamp_ns = stamp_ns
+        run = self._run
+        if run is None:
+            return
+        run.bag.write(STATE_TOPIC, data, stamp_ns)
+        recorder = run.recorder
+        recorder.count_message(STATE_TOPIC)
+        if gap:
+            run.dropped += gap
+            recorder.count_drop('sequence_gap', gap)
+        if msg.status != STATUS_OK:
+            recorder.count_drop('unhealthy_state')
+            return
+        pose, twist = msg.body_pose, msg.body_twist
+        recorder.add_sample(
+            stamp_ns * 1e-9,
+            (pose.position.x, pose.position.y, pose.position.z),
+            (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w),
+            (twist.linear.x, twist.linear.y, twist.linear.z),
+            (twist.angular.x, twist.angular.y, twist.angular.z),
+            *self._command,
+            [_foot_sample(foot) for foot in msg.feet])
+
+    def on_cmd_vel(self, data: bytes, stamp_ns: int | None = None) -> None:
+        """Keep the commanded speed and direction; bag it at the latest state stamp."""
+        twist = deserialize_message(data, Twist)
+        self._command = command_from_twist(twist.linear.x, twist.linear.y)
+        if self._run is not None:
+            self._run.bag.write(CMD_VEL_TOPIC, data, self._last_stamp_ns or (stamp_ns or 0))
+            self._run.recorder.count_message(CMD_VEL_TOPIC)
+
+    def _sequence_gap(self, sequence: int) -> int:
+        last, self._last_sequence = self._last_sequence, sequence
+        if last is None or sequence <= last:
+            return 0  # first message, or the simulator restarted its count
+        return sequence - last - 1
+
+    def _check_terrain(self, terrain_id: str) -> None:
+        if not terrain_id or '/' in terrain_id or terrain_id.startswith('.'):
+            raise RequestRefused(f'terrain_id {terrain_id!r} is not a terrain identifier; '
+                                 'pass the terrain file stem, e.g. terrain_000')
+        terrain_dir = self.config.terrain_dir
+        if terrain_dir is not None and not (Path(terrain_dir) / f'{terrain_id}.png').is_file():
+            raise RequestRefused(f'unknown terrain_id {terrain_id!r}: no {terrain_id}.png in '
+                                 f'{terrain_dir}')
+
+    def _new_run_id(self, terrain_id: str) -> str:
+        stamp = datetime.now(UTC).strftime('%Y%m%dT%H%M%S%f')[:-3]
+        base = f'run_{stamp}_{terrain_id}'
+        run_id, n = base, 1
+        while any((self.output_dir / f'{run_id}{suffix}').exists()
+                  for suffix in ('.json', '.mcap')):
+            run_id, n = f'{base}_{n}', n + 1
+        return run_id
+
+
+def _foot_sample(foot) -> FootSample:
+    p, q, f, t = (foot.contact_position, foot.foot_orientation, foot.contact_force,
+                  foot.contact_torque)
+    return FootSample(foot.foot_id, foot.in_contact, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w),
+                      (f.x, f.y, f.z), (t.x, t.y, t.z))

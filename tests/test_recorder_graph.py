@@ -1,0 +1,101 @@
+"""The recorder node in a real graph: service misuse, and record -> replay -> same footholds."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from rclpy.serialization import serialize_message
+
+from foothold_msgs.srv import StartRecording, StopRecording
+from foothold_recorder.recording import read_recording
+from foothold_recorder.run_session import RecorderConfig, RecorderSession
+from ros_graph import RosGraph
+from synthetic_states import crawl_states
+from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
+
+INSTALL = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'install'
+RECORDER = INSTALL / 'foothold_recorder' / 'lib' / 'foothold_recorder' / 'recorder'
+BAG_PLAYER = INSTALL / 'foothold_recorder' / 'lib' / 'foothold_recorder' / 'bag_player'
+
+
+def call(node, srv_type, name: str, request):
+    client = node.create_client(srv_type, name)
+    assert client.wait_for_service(timeout_sec=DISCOVERY_TIMEOUT_S), f'no service {name}'
+    future = client.call_async(request)
+    assert spin_until(node, future.done, DISCOVERY_TIMEOUT_S), f'{name} did not answer'
+    return future.result()
+
+
+def start_recorder(graph: RosGraph, out: Path, terrain_dir: Path | None = None, name='recorder'):
+    args = ['--ros-args', '-p', f'output_dir:={out}']
+    if terrain_dir is not None:
+        args += ['-p', f'terrain_dir:={terrain_dir}']
+    graph.start(name, [RECORDER, *args])
+
+
+def test_service_misuse_answers_false_and_changes_nothing(ros_graph: RosGraph, ros_node,
+                                                          tmp_path: Path):
+    out, terrains = tmp_path / 'out', tmp_path / 'terrains'
+    terrains.mkdir()
+    (terrains / 'terrain_000.png').write_bytes(b'')
+    start_recorder(ros_graph, out, terrains)
+
+    stop = call(ros_node, StopRecording, 'stop_recording', StopRecording.Request(reason='x'))
+    assert not stop.success and 'not recording' in stop.message
+
+    unknown = call(ros_node, StartRecording, 'start_recording',
+                   StartRecording.Request(terrain_id='terrain_999'))
+    assert not unknown.success and 'unknown terrain_id' in unknown.message
+
+    first = call(ros_node, StartRecording, 'start_recording',
+                 StartRecording.Request(terrain_id='terrain_000'))
+    assert first.success and first.recording_id
+    second = call(ros_node, StartRecording, 'start_recording',
+                  StartRecording.Request(terrain_id='terrain_000'))
+    assert not second.success and first.recording_id in second.message
+
+    done = call(ros_node, StopRecording, 'stop_recording',
+                StopRecording.Request(reason='test_done'))
+    assert done.success, ros_graph.log('recorder')
+    assert sorted(Path(p).suffix for p in done.paths_written) == ['.json', '.mcap']
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        Path(p).name for p in done.paths_written)  # one run, nothing else, no temp files
+    assert read_recording(Path(done.paths_written[0]).with_suffix('.json')).meta.stop_reason \
+        == 'test_done'
+
+
+def record_offline(out: Path) -> Path:
+    """The 'original' run: the recorder's own session fed directly with a known stream."""
+    session = RecorderSession(RecorderConfig(out))
+    session.start('terrain_000')
+    for state in crawl_states():
+        session.on_state(serialize_message(state))
+    result = session.stop('original')
+    return next(p for p in result.paths if p.suffix == '.mcap')
+
+
+def test_replayed_bag_gives_the_same_footholds(ros_graph: RosGraph, ros_node, tmp_path: Path):
+    original_bag = record_offline(tmp_path / 'original')
+    original = read_recording(original_bag.with_suffix('.json'))
+    assert len(original.footholds) >= 10
+
+    replay_out = tmp_path / 'replay'
+    start_recorder(ros_graph, replay_out)
+    started = call(ros_node, StartRecording, 'start_recording',
+                   StartRecording.Request(terrain_id='terrain_000'))
+    assert started.success
+    player = ros_graph.start('bag_player', [BAG_PLAYER, '--ros-args', '-p',
+                                            f'bag:={original_bag}', '-p', 'rate:=0.0'])
+    assert player.wait(timeout=60) == 0, ros_graph.log('bag_player')
+    stopped = call(ros_node, StopRecording, 'stop_recording',
+                   StopRecording.Request(reason='replayed'))
+    assert stopped.success, ros_graph.log('recorder')
+
+    replayed = read_recording(next(p for p in map(Path, stopped.paths_written)
+                                   if p.suffix == '.json'))
+    assert replayed.footholds == original.footholds
+    assert replayed.meta.message_drops == {}
+    with open(replayed_path := Path(stopped.paths_written[0]).with_suffix('.json')) as f:
+        assert json.load(f)  # plain JSON for any consumer
+    assert replayed_path.exists()
