@@ -14,7 +14,10 @@ import psutil
 from process_supervisor.campaign import Campaign, iso_time
 from process_supervisor.config import SupervisorConfig
 from process_supervisor.graph import GraphBuilder, graph_environment
-from process_supervisor.process_group import DEFAULT_PARENT_DEATH_SIGNAL, find_marked_processes
+from process_supervisor.process_group import (
+    DEFAULT_PARENT_DEATH_SIGNAL,
+    find_marked_processes,
+)
 from process_supervisor.shm_cleanup import ShmCleanupReport, clean_dead_shm_files
 from process_supervisor.states import WorkerState
 from process_supervisor.summary import campaign_summary

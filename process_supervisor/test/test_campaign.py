@@ -112,3 +112,15 @@ def test_line_cut_by_a_crash_is_fenced_off(tmp_path: Path) -> None:
     log.emit('start', worker='w', reason='x')
     log.close()
     assert [e['event'] for e in read_events(path)] == ['start', 'start']
+
+
+def test_events_round_trip(tmp_path: Path) -> None:
+    """What emit() writes, read_events() returns unchanged."""
+    path = tmp_path / 'events.jsonl'
+    log = EventLog(path, session='s001', clock=lambda: 1000.0)
+    written = [log.emit('crash', worker='s001-w0', reason='recorder (pid 1) exited with code 3',
+                        exits=[{'name': 'recorder', 'returncode': 3}]),
+               log.emit('session_end', reason='duration reached')]
+    log.close()
+    assert list(read_events(path)) == written
+    assert written[0]['time_iso'] == '1970-01-01T00:16:40.000+00:00'

@@ -1,6 +1,7 @@
 """Supervisor: several workers, failure isolation, summary, /dev/shm cleanup, orphans."""
 from __future__ import annotations
 
+import io
 import json
 import os
 import subprocess
@@ -80,3 +81,21 @@ def test_orphans_of_a_dead_session_are_killed(open_supervisor, fast_supervisor_c
         assert gone(orphan.pid)
     finally:
         orphan.kill()
+
+
+def test_progress_view_renders_workers_and_totals(open_supervisor, fast_supervisor_config
+                                                  ) -> None:
+    """The live table has a row per worker; the caption carries the totals and the rate."""
+    from rich.console import Console
+
+    from process_supervisor.progress import ProgressView, format_event
+
+    supervisor = open_supervisor(fast_supervisor_config(workers=2))
+    supervisor.start()
+    drive(supervisor, lambda: all(w.state is S.RUNNING for w in supervisor.workers))
+    view = ProgressView(Console(file=io.StringIO(), width=200), duration_s=60.0)
+    table = view.render(supervisor, time.monotonic())
+    assert table.row_count == 2
+    assert 'footholds/h' in view.totals_line(supervisor, time.monotonic())
+    start = supervisor.events.of_kind('start')[0]
+    assert format_event(start).startswith('s001-w0 start: graph 1 on t0')
