@@ -93,6 +93,12 @@ class BagWriter:
             self._sequence[topic.name] = 0
         return self
 
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+        """Store a named string map in the bag (the run's identity, its stop reason)."""
+        if self._writer is None:
+            raise BagFormatError(f'{self.path}: add_metadata() before open() or after finish()')
+        self._writer.add_metadata(name, {key: str(value) for key, value in data.items()})
+
     def write(self, topic: str, data: bytes, log_time_ns: int,
               publish_time_ns: int | None = None) -> None:
         """Append one serialized (CDR) message of a registered topic."""
@@ -166,6 +172,16 @@ def read_bag(path: str | os.PathLike[str]) -> Iterator[BagMessage]:
     except (McapError, EOFError, ValueError, OSError) as err:
         raise BagFormatError(f'{path}: not a complete MCAP bag ({err}); a bag whose '
                              'recording crashed is never renamed to its final name.') from err
+
+
+def bag_metadata(path: str | os.PathLike[str]) -> dict[str, dict[str, str]]:
+    """Return the bag's metadata records by name."""
+    try:
+        with open(path, 'rb') as stream:
+            return {record.name: dict(record.metadata)
+                    for record in make_reader(stream).iter_metadata()}
+    except (McapError, EOFError, ValueError, OSError) as err:
+        raise BagFormatError(f'{path}: cannot read the bag metadata ({err})') from err
 
 
 def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:

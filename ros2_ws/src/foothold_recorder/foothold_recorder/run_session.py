@@ -17,6 +17,9 @@ from foothold_recorder.topics import (CMD_VEL_TOPIC, RECORDED_TOPICS, STATE_TOPI
                                       QuadrupedState, Twist)
 
 STATUS_OK = QuadrupedState.STATUS_OK
+# Names of the MCAP metadata records that make a bag self-describing (see bag_recording.py).
+RUN_METADATA = 'foothold_run'
+RUN_END_METADATA = 'foothold_run_end'
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,8 @@ class RecorderSession:
         run_id = self._new_run_id(terrain_id)
         bag = BagWriter(self.output_dir / f'{run_id}.mcap', RECORDED_TOPICS).open()
         self._run = _ActiveRun(run_id, terrain_id, run_label, bag)
+        bag.add_metadata(RUN_METADATA, {'run_id': run_id, 'terrain_id': terrain_id,
+                                        'date': self._run.recorder.date, 'run_label': run_label})
         return run_id
 
     def stop(self, reason: str) -> RunResult:
@@ -96,6 +101,7 @@ class RecorderSession:
         json_path = self.output_dir / f'{run.run_id}.json'
         with RecordingWriter(json_path) as writer:
             writer.write(recording)
+        run.bag.add_metadata(RUN_END_METADATA, {'stop_reason': reason})
         bag_path = run.bag.finish()
         return RunResult(run.run_id, len(recording.footholds), run.dropped, reason,
                          (json_path, bag_path))
@@ -119,18 +125,7 @@ class RecorderSession:
         if gap:
             run.dropped += gap
             recorder.count_drop('sequence_gap', gap)
-        if msg.status != STATUS_OK:
-            recorder.count_drop('unhealthy_state')
-            return
-        pose, twist = msg.body_pose, msg.body_twist
-        recorder.add_sample(
-            stamp_ns * 1e-9,
-            (pose.position.x, pose.position.y, pose.position.z),
-            (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w),
-            (twist.linear.x, twist.linear.y, twist.linear.z),
-            (twist.angular.x, twist.angular.y, twist.angular.z),
-            *self._command,
-            [_foot_sample(foot) for foot in msg.feet])
+        add_state(recorder, msg, self._command)
 
     def on_cmd_vel(self, data: bytes, stamp_ns: int | None = None) -> None:
         """Keep the commanded speed and direction; bag it at the latest state stamp."""
@@ -163,6 +158,22 @@ class RecorderSession:
                   for suffix in ('.json', '.mcap')):
             run_id, n = f'{base}_{n}', n + 1
         return run_id
+
+
+def add_state(recorder: RunRecorder, msg: QuadrupedState, command: tuple[float, float]) -> None:
+    """Add one state message to a run; states the simulator flagged unhealthy are counted."""
+    if msg.status != STATUS_OK:
+        recorder.count_drop('unhealthy_state')
+        return
+    pose, twist = msg.body_pose, msg.body_twist
+    recorder.add_sample(
+        msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+        (pose.position.x, pose.position.y, pose.position.z),
+        (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w),
+        (twist.linear.x, twist.linear.y, twist.linear.z),
+        (twist.angular.x, twist.angular.y, twist.angular.z),
+        *command,
+        [_foot_sample(foot) for foot in msg.feet])
 
 
 def _foot_sample(foot) -> FootSample:

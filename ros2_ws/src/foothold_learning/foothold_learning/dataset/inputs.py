@@ -17,7 +17,16 @@ from foothold_recorder.recording import Recording, read_recording
 RecordingReader = Callable[[Path], Recording]
 HASH_BLOCK_BYTES = 1 << 20
 
-_READERS: dict[str, RecordingReader] = {'.json': read_recording}
+
+
+def _read_bag(path: Path) -> Recording:
+    """Rebuild a Recording from a run's bag (imported lazily: it needs the ROS interfaces)."""
+    from foothold_recorder.bag_recording import read_bag_as_recording
+
+    return read_bag_as_recording(path)
+
+
+_READERS: dict[str, RecordingReader] = {'.json': read_recording, '.mcap': _read_bag}
 # Errors a reader may raise for a bad file: the file is skipped and reported, never fatal.
 INPUT_ERRORS: tuple[type[BaseException], ...] = (FootholdRecorderError, OSError, ValueError)
 
@@ -63,6 +72,9 @@ def discover_inputs(paths: Iterable[str | os.PathLike[str]]
                 found.add(path.resolve())
         else:
             skipped.append((str(path), 'no such file or directory'))
+    # The recorder writes each run twice (JSON and MCAP): read the JSON, the bag only alone.
+    found = {path for path in found
+             if not (path.suffix.lower() == '.mcap' and path.with_suffix('.json') in found)}
     return sorted(found, key=str), skipped
 
 

@@ -1,0 +1,36 @@
+"""A Recording rebuilt from a run's MCAP bag alone, exactly as the recorder built its JSON."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from rclpy.serialization import deserialize_message
+
+from foothold_recorder.bag import bag_metadata, read_bag
+from foothold_recorder.errors import BagFormatError
+from foothold_recorder.recording import Recording, RunRecorder, command_from_twist
+from foothold_recorder.run_session import RUN_END_METADATA, RUN_METADATA, add_state
+from foothold_recorder.topics import CMD_VEL_TOPIC, STATE_TOPIC, QuadrupedState, Twist
+
+
+def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
+    """Replay a bag through the recorder's segmentation; refuses bags of unknown runs."""
+    path = Path(path)
+    metadata = bag_metadata(path)
+    run = metadata.get(RUN_METADATA)
+    if run is None:
+        raise BagFormatError(f'{path}: no {RUN_METADATA!r} metadata; only bags written by the '
+                             'Foothold recorder carry the terrain and run identity.')
+    recorder = RunRecorder(run['terrain_id'], run['run_id'], date=run['date'])
+    command = (0.0, 0.0)
+    for message in read_bag(path):
+        if message.topic == STATE_TOPIC:
+            recorder.count_message(STATE_TOPIC)
+            add_state(recorder, deserialize_message(message.data, QuadrupedState), command)
+        elif message.topic == CMD_VEL_TOPIC:
+            twist = deserialize_message(message.data, Twist)
+            command = command_from_twist(twist.linear.x, twist.linear.y)
+    stop_reason = metadata.get(RUN_END_METADATA, {}).get('stop_reason', 'unknown')
+    return recorder.finish(stop_reason, extra={'run_label': run.get('run_label', ''),
+                                               'source': 'bag'})

@@ -1,0 +1,102 @@
+"""The recorder's session without a graph: start/stop rules, drop counting, bag-alone reads."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from rclpy.serialization import serialize_message
+
+from foothold_msgs.msg import QuadrupedState
+from foothold_recorder.bag import partial_path
+from foothold_recorder.bag_recording import read_bag_as_recording
+from foothold_recorder.errors import RequestRefused
+from foothold_recorder.recording import read_recording
+from foothold_recorder.run_session import RecorderConfig, RecorderSession
+
+
+def states(n: int, swing_every: int = 10) -> list[QuadrupedState]:
+    """n samples at 100 Hz; the LF foot lifts for one sample every `swing_every` samples."""
+    out = []
+    for i in range(1, n + 1):
+        msg = QuadrupedState()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(i * 10_000_000, 1_000_000_000)
+        msg.sequence = i
+        msg.joint_positions = msg.joint_velocities = msg.joint_efforts = [0.0] * 12
+        for foot, foot_id in zip(msg.feet, ('LF', 'RF', 'LH', 'RH')):
+            foot.foot_id = foot_id
+            foot.in_contact = not (foot_id == 'LF' and i % swing_every == 0)
+            foot.contact_position.x = 0.0001 * i
+        out.append(msg)
+    return out
+
+
+def test_stop_while_idle_and_start_twice_are_refused(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    with pytest.raises(RequestRefused, match='not recording'):
+        session.stop('x')
+    run_id = session.start('terrain_000')
+    with pytest.raises(RequestRefused, match=f'already recording {run_id}'):
+        session.start('terrain_000')
+    assert session.recording
+
+
+def test_unknown_terrain_is_refused_when_a_terrain_dir_is_given(tmp_path: Path):
+    (tmp_path / 'terrain_001.png').write_bytes(b'')
+    session = RecorderSession(RecorderConfig(tmp_path / 'out', terrain_dir=tmp_path))
+    with pytest.raises(RequestRefused, match="unknown terrain_id 'terrain_002'"):
+        session.start('terrain_002')
+    with pytest.raises(RequestRefused, match='not a terrain identifier'):
+        session.start('')
+    assert session.start('terrain_001')
+
+
+def test_sequence_gaps_are_counted_as_drops(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_000')
+    stream = states(100)
+    for msg in stream[:40] + stream[45:]:  # five messages lost
+        session.on_state(serialize_message(msg))
+    result = session.stop('done')
+    assert result.dropped == 5
+    assert read_recording(result.paths[0]).meta.message_drops == {'sequence_gap': 5}
+
+
+def test_unhealthy_states_are_bagged_but_not_recorded_as_footholds(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_000')
+    stream = states(30)
+    for msg in stream[20:]:
+        msg.status = QuadrupedState.STATUS_EXPLODED
+    for msg in stream:
+        session.on_state(serialize_message(msg))
+    result = session.stop('sim_unhealthy')
+    recording = read_recording(result.paths[0])
+    assert len(recording.global_track.timestamps) == 20
+    assert recording.meta.message_drops == {'unhealthy_state': 10}
+
+
+def test_files_have_final_names_only_after_stop(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    run_id = session.start('terrain_000')
+    for msg in states(20):
+        session.on_state(serialize_message(msg))
+    assert not (tmp_path / f'{run_id}.mcap').exists()
+    assert partial_path(tmp_path / f'{run_id}.mcap').exists()
+    assert not (tmp_path / f'{run_id}.json').exists()
+    result = session.stop('done')
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in result.paths)
+
+
+def test_bag_alone_gives_the_same_recording_as_the_json(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_004', 'seed3_run0001')
+    for msg in states(200):
+        session.on_state(serialize_message(msg))
+    json_path, bag_path = session.stop('feet_in_air').paths
+    from_json, from_bag = read_recording(json_path), read_bag_as_recording(bag_path)
+    assert len(from_json.footholds) > 10
+    assert from_bag.footholds == from_json.footholds
+    assert from_bag.global_track == from_json.global_track
+    assert (from_bag.meta.terrain_id, from_bag.meta.stop_reason, from_bag.meta.run_id) == (
+        'terrain_004', 'feet_in_air', from_json.meta.run_id)
