@@ -106,6 +106,7 @@ class EventLog:
         self.clock = clock
         self.echo = echo
         self.records: deque[dict[str, Any]] = deque(maxlen=EVENTS_IN_MEMORY)
+        self.write_errors = 0
         self._file = None
         if path is not None:
             # Held open for the whole session; closed by close().
@@ -123,9 +124,16 @@ class EventLog:
         record.update(fields)
         self.records.append(record)
         if self._file is not None:
-            self._file.write(json.dumps(record, default=str) + '\n')
-            self._file.flush()
-            os.fsync(self._file.fileno())
+            try:
+                self._file.write(json.dumps(record, default=str) + '\n')
+                self._file.flush()
+                os.fsync(self._file.fileno())
+            except OSError as err:
+                # A full disk must not take the supervisor (and so every graph) down with it.
+                self.write_errors += 1
+                if self.write_errors == 1:
+                    print(f'warning: cannot write {self.path} ({err.strerror}); events are kept'
+                          ' in memory only until it works again', file=sys.stderr)
         if self.echo is not None:
             self.echo(record)
         return record
@@ -137,7 +145,8 @@ class EventLog:
     def close(self) -> None:
         """Close the file (idempotent)."""
         if self._file is not None:
-            self._file.close()
+            with contextlib.suppress(OSError):  # a full disk was reported at emit()
+                self._file.close()
             self._file = None
 
 

@@ -161,7 +161,12 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         with stop_on_signals(supervisor, console.print), \
                 ProgressView(console, config.duration_s) as view:
             supervisor.start()
-            reason = supervisor.run_for(config.duration_s, on_tick=view)
+            try:
+                reason = supervisor.run_for(config.duration_s, on_tick=view)
+            except BaseException as err:
+                # Even on a bug, the graphs get SIGINT first and the summary is written.
+                supervisor.stop(f'supervisor error: {err!r}')
+                raise
             summary = supervisor.stop(reason, on_tick=view)
         print_summary(summary, console)
         failed = [w.worker_id for w in supervisor.workers if w.state.value == 'FAILED']

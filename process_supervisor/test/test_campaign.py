@@ -124,3 +124,14 @@ def test_events_round_trip(tmp_path: Path) -> None:
     log.close()
     assert list(read_events(path)) == written
     assert written[0]['time_iso'] == '1970-01-01T00:16:40.000+00:00'
+
+
+@pytest.mark.skipif(not Path('/dev/full').exists(), reason='needs /dev/full')
+def test_full_disk_does_not_stop_the_event_log(capsys) -> None:
+    """Writing events to a full disk warns once and keeps the events in memory."""
+    log = EventLog(Path('/dev/full'), session='s001')
+    log.emit('crash', reason='a')
+    log.emit('crash', reason='b')
+    assert log.write_errors == 2 and len(log.of_kind('crash')) == 2
+    log.close()
+    assert capsys.readouterr().err.count('cannot write /dev/full') == 1
