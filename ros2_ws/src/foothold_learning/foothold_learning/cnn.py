@@ -8,7 +8,7 @@ sizes do not fit without some. Two choices, set by CnnConfig.padding:
   second pool then needs padding=1 on its 1x1 map, where it is the identity. No zeros are ever
   invented: zero-padding a normalised heightmap means "6 cm below the foot" and puts a fake
   cliff round every patch. It also makes the network exactly translation-equivariant, so a
-  whole terrain is scored fully-convolutionally (score_map) at ~150 kMAC per cell.
+  whole terrain is scored fully-convolutionally (cnn_map.score_map) at ~150 kMAC per cell.
 - 'same': zero 'same' padding as most image nets (even 10x10 kernel: explicit asymmetric
   ZeroPad2d((4, 5, 4, 5)), no padded-copy warning); 20 -> 20 -> 9 -> 9 -> 4, FC in 384.
   Score maps then go through batched patches (exact, ~10x slower).
@@ -30,11 +30,10 @@ import torch.nn.functional as F
 from torch import nn
 
 from foothold_learning.artifacts import atomic_path, read_json, write_json
-from foothold_learning.data import CENTER_PX, DEFAULT_HEIGHTMAP_SCALE_M, PATCH_SIZE_PX
+from foothold_learning.data import PATCH_SIZE_PX
 from foothold_learning.errors import ModelFileError
 
 CNN_FILE, CNN_META = 'cnn.pt', 'cnn.json'
-MAP_ROWS_PER_CHUNK = 16  # output rows scored at once: ~16 x 2049 cells, ~60 MB of activations
 PATCH_BATCH = 4096  # patches per forward() in the batched (exact reference) path
 
 
@@ -132,104 +131,6 @@ def predict_patches(model: FootholdCnn, heightmaps: np.ndarray,
         for start in range(0, data.shape[0], batch):
             out.append(model(data[start:start + batch]).numpy())
     return np.concatenate(out) if out else np.zeros(0, dtype=np.float32)
-
-
-def _folded_conv(conv: nn.Conv2d, norm: nn.Module) -> tuple[torch.Tensor, torch.Tensor]:
-    """Conv weights with an eval-mode BatchNorm folded in (identity norm: unchanged)."""
-    weight, bias = conv.weight.detach(), conv.bias.detach()
-    if isinstance(norm, nn.BatchNorm2d):
-        factor = norm.weight.detach() / torch.sqrt(norm.running_var + norm.eps)
-        weight = weight * factor[:, None, None, None]
-        bias = (bias - norm.running_mean) * factor + norm.bias.detach()
-    return weight, bias
-
-
-def _valid_centres(heights: np.ndarray) -> np.ndarray:
-    """Cells whose 20x20 patch (rows i-10..i+9) lies inside the map and is NaN-free."""
-    from scipy import ndimage
-    return ndimage.minimum_filter(np.isfinite(heights).astype(np.uint8), size=PATCH_SIZE_PX,
-                                  mode='constant', cval=0).astype(bool)
-
-
-def score_map(model: FootholdCnn, heights_m: np.ndarray,
-              scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M,
-              rows_per_chunk: int = MAP_ROWS_PER_CHUNK, progress=None,
-              force_batched: bool = False) -> np.ndarray:
-    """Score the 20x20 patch centred at every cell of a map (metres, NaN where invalid).
-
-    Each cell's patch is heights[i-10:i+10, j-10:j+10] normalised around heights[i, j] as
-    the dataset is. 'valid' nets run fully-convolutionally; others (or force_batched) run
-    patch batches through forward(). Both equal predict_patches() on the extracted patches.
-    """
-    model.eval()
-    heights = np.asarray(heights_m, dtype=np.float64)
-    valid = _valid_centres(heights)
-    filled = np.where(np.isfinite(heights), heights, 0.0)
-    before, after = CENTER_PX, PATCH_SIZE_PX - CENTER_PX - 1
-    padded = torch.from_numpy(np.pad(filled, ((before, after), (before, after))))
-    out = np.full(heights.shape, np.nan, dtype=np.float32)
-    fully_conv = model.config.padding == 'valid' and not force_batched
-    with torch.no_grad():
-        for r0 in range(0, heights.shape[0], rows_per_chunk):
-            r1 = min(r0 + rows_per_chunk, heights.shape[0])
-            cells = np.flatnonzero(valid[r0:r1].ravel())
-            if cells.size == 0:
-                continue
-            strip = padded[r0:r1 + PATCH_SIZE_PX - 1]
-            if fully_conv:
-                values = _strip_fully_conv(model, strip, cells, scale_m)
-            else:
-                values = _strip_batched(model, strip, cells, scale_m)
-            out[r0:r1].reshape(-1)[cells] = values
-            if progress is not None:
-                progress.update(r1 - r0)
-    return out
-
-
-def _strip_patches(strip: torch.Tensor, cells: np.ndarray) -> torch.Tensor:
-    """(n, 20, 20) raw patches of the chosen cells of one padded strip."""
-    columns = F.unfold(strip[None, None], PATCH_SIZE_PX)[0]  # (400, cells in strip)
-    return columns[:, torch.from_numpy(cells)].T.reshape(-1, PATCH_SIZE_PX, PATCH_SIZE_PX)
-
-
-def _strip_batched(model: FootholdCnn, strip: torch.Tensor, cells: np.ndarray,
-                   scale_m: float) -> np.ndarray:
-    """Reference path: extract and normalise every patch, run forward() in batches."""
-    patches = _strip_patches(strip, cells)
-    centre = patches[:, CENTER_PX:CENTER_PX + 1, CENTER_PX:CENTER_PX + 1]
-    normalised = (0.5 * (patches - centre) / scale_m + 0.5).float()
-    return predict_patches(model, normalised.numpy())
-
-
-def _strip_fully_conv(model: FootholdCnn, strip: torch.Tensor, cells: np.ndarray,
-                      scale_m: float) -> np.ndarray:
-    """Fully-convolutional path for 'valid' nets, exact up to float rounding.
-
-    conv1 on a patch normalised around its centre h_c equals conv1 on the raw map (scaled by
-    a = 0.5 / scale) minus a * h_c * sum(w) plus 0.5 * sum(w): a per-cell constant per filter.
-    ReLU and max are monotone, so pool1(relu(.)) = relu(maxpool_stride1(conv(map)) - const):
-    the map convolution and pooling are shared by all cells; the dilated gather (unfold,
-    dilation = pool stride) then feeds conv2 and the FC layers as matrix products.
-    """
-    cfg = model.config
-    gain = 0.5 / scale_m
-    w1, b1 = _folded_conv(model.conv1, model.bn1)
-    w2, b2 = _folded_conv(model.conv2, model.bn2)
-    raw = (strip * gain).float()[None, None]
-    conv = F.conv2d(raw, w1)  # (1, F1, h + 10, W + 10), top-left indexed
-    pooled = F.max_pool2d(conv, cfg.pool_kernel_px, stride=1)
-    gathered = F.unfold(pooled, cfg.conv2_kernel_px, dilation=cfg.pool_stride_px)[0]
-    index = torch.from_numpy(cells)
-    gathered = gathered[:, index].view(cfg.conv1_filters, cfg.conv2_kernel_px ** 2, -1)
-    width = strip.shape[1] - PATCH_SIZE_PX + 1
-    centre = strip[CENTER_PX:CENTER_PX + strip.shape[0] - PATCH_SIZE_PX + 1,
-                   CENTER_PX:CENTER_PX + width].reshape(-1)[index].float() * gain
-    weight_sum = w1.sum(dim=(1, 2, 3))
-    offset = (0.5 - centre)[None, :] * weight_sum[:, None] + b1[:, None]
-    hidden = F.relu(gathered + offset[:, None, :]).reshape(-1, cells.size)
-    hidden = F.relu(w2.reshape(cfg.conv2_filters, -1) @ hidden + b2[:, None])
-    values = model.head(hidden.T).squeeze(1)  # pool2 is the identity on 1x1, dropout off
-    return (values * model.slip_std_m + model.slip_mean_m).numpy()
 
 
 def save_cnn(directory: str | Path, model: FootholdCnn, metadata: dict,

@@ -16,6 +16,7 @@ GROUP = 'footholds'
 PATCH_SIZE_PX = 20  # thesis 3.1.6: 40x40 px extracted, rotated, cropped to 20x20
 CENTER_PX = 10  # the contract normalises around heightmap[10, 10]
 DEFAULT_HEIGHTMAP_SCALE_M = 0.06  # thesis 2.1.1: maximal terrain height deviation
+DEFAULT_PIXEL_PITCH_M = 0.01  # thesis 2.1.1: 1 px = 1 cm, patch pixels = terrain pixels
 # Bit i of filter_flags is filter_names[i] (thesis 2.2.1, in this order by contract).
 FILTER_NAMES = ('first_last', 'short_run', 'after_slip', 'short_touchdown')
 # Fields learning reads, with their per-row shape (None: any trailing shape).
@@ -50,6 +51,7 @@ class FootholdDataset:
     touchdown_position_m: np.ndarray | None
     heightmap_scale_m: float
     builder_version: str
+    pixel_pitch_m: float = DEFAULT_PIXEL_PITCH_M
 
     def __len__(self) -> int:
         """Number of footholds (rows)."""
@@ -127,8 +129,9 @@ def load_dataset(path: str | Path) -> FootholdDataset:
                     for name in OPTIONAL_FIELDS}
         names = group['filter_flags'].attrs.get('filter_names', FILTER_NAMES)
         filter_names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in names)
-        scale = float(group['heightmap'].attrs.get('heightmap_scale_m',
-                                                   DEFAULT_HEIGHTMAP_SCALE_M))
+        attrs = group['heightmap'].attrs
+        scale = float(attrs.get('heightmap_scale_m', DEFAULT_HEIGHTMAP_SCALE_M))
+        pitch = float(attrs.get('pixel_pitch_m', DEFAULT_PIXEL_PITCH_M))
     return FootholdDataset(
         path=str(path), sha256=file_sha256(path),
         heightmap=np.asarray(fields['heightmap'], dtype=np.float32),
@@ -138,7 +141,7 @@ def load_dataset(path: str | Path) -> FootholdDataset:
         filter_names=filter_names, run_id=fields['run_id'], terrain_id=fields['terrain_id'],
         foot_id=optional['foot_id'], body_yaw_rad=optional['body_yaw_rad'],
         touchdown_position_m=optional['touchdown_position_m'],
-        heightmap_scale_m=scale, builder_version=version)
+        heightmap_scale_m=scale, builder_version=version, pixel_pitch_m=pitch)
 
 
 def filter_mask(dataset: FootholdDataset, names: Sequence[str] | None = None) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -21,8 +22,14 @@ N_ISOLINES = 8
 COLOURS = {'mean': '0.5', 'svr': 'tab:orange', 'cnn': 'tab:blue'}
 
 
-def save_figure(fig: plt.Figure, path: str | Path, overwrite: bool = True) -> Path:
-    """Save a PNG atomically and close the figure."""
+def save_figure(fig: plt.Figure, path: str | Path | None,
+                overwrite: bool = True) -> Path | bytes:
+    """Save a PNG atomically and close the figure; without a path return the PNG bytes."""
+    if path is None:
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format='png', dpi=DPI, bbox_inches='tight')
+        plt.close(fig)
+        return buffer.getvalue()
     with atomic_path(path, overwrite) as tmp:
         fig.savefig(tmp, format='png', dpi=DPI, bbox_inches='tight')
     plt.close(fig)
@@ -77,7 +84,8 @@ def plot_learning_curve(curve: dict, path: str | Path) -> Path:
     return save_figure(fig, path)
 
 
-def plot_slip_histogram(slip_m: np.ndarray, boundary_m: float, path: str | Path) -> Path:
+def plot_slip_histogram(slip_m: np.ndarray, boundary_m: float,
+                        path: str | Path | None = None) -> Path | bytes:
     """Distribution of slip labels on a log count axis (thesis Fig 4.1)."""
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.hist(slip_m, bins=60, color='tab:blue')
@@ -93,9 +101,19 @@ def _stride(shape: tuple[int, int], limit: int) -> int:
     return max(1, int(np.ceil(max(shape) / limit)))
 
 
+def _heading_arrow(ax: plt.Axes, heading_rad: float | None, extent: tuple) -> None:
+    """Draw the walking direction as an arrow in the lower left corner."""
+    if heading_rad is None:
+        return
+    span = min(extent[1] - extent[0], extent[3] - extent[2])
+    x0, y0, length = extent[0] + 0.12 * span, extent[2] + 0.12 * span, 0.08 * span
+    ax.annotate('', xy=(x0 + length * np.cos(heading_rad), y0 + length * np.sin(heading_rad)),
+                xytext=(x0, y0), arrowprops={'arrowstyle': '->', 'color': 'k', 'lw': 2})
+
+
 def plot_scoremap(heights_m: np.ndarray, scores: dict[str, np.ndarray], path: str | Path,
                   title: str, resolution_m: float = 0.01,
-                  centre_m: float | None = None) -> Path:
+                  centre_m: float | None = None, heading_rad: float | None = None) -> Path:
     """The reviewer's figure (thesis 4.3): 3D shaded heights, isolines, score maps + isolines.
 
     Score maps share one diverging colour map and one colour bar, centred at centre_m (the
@@ -125,6 +143,7 @@ def plot_scoremap(heights_m: np.ndarray, scores: dict[str, np.ndarray], path: st
     lines = ax_iso.contour(x, y, heights, levels=levels, colors='k', linewidths=0.6)
     ax_iso.clabel(lines, fmt=lambda v: f'{v * 100:.1f} cm', fontsize=6)
     ax_iso.set(title='height isolines', xlabel='x [m]', ylabel='y [m]', aspect='equal')
+    _heading_arrow(ax_iso, heading_rad, extent)
     finite = np.concatenate([s[np.isfinite(s)] for s in scores.values()] or [np.zeros(1)])
     lo, hi = (np.percentile(finite, (1, 99)) if finite.size else (0.0, 1.0))
     centre = centre_m if centre_m is not None and lo < centre_m < hi else (lo + hi) / 2
@@ -137,6 +156,7 @@ def plot_scoremap(heights_m: np.ndarray, scores: dict[str, np.ndarray], path: st
                           cmap=SCORE_CMAP, norm=norm, interpolation='nearest')
         ax.contour(x, y, heights, levels=levels, colors='k', linewidths=0.5, alpha=0.7)
         ax.set(title=f'{name.upper()} predicted slip', xlabel='x [m]', ylabel='y [m]')
+        _heading_arrow(ax, heading_rad, extent)
     if image is not None:
         bar = fig.colorbar(image, ax=fig.axes[2:], orientation='horizontal', fraction=0.05,
                            pad=0.08)

@@ -8,7 +8,7 @@ Slow reference (thesis 4.2, Fig 4.6): extract and score the patches one by one.
 Fast path: resample the terrain once onto a grid aligned with the heading (same bilinear
 interpolation), so every patch becomes a plain 20x20 window of that grid; the SVR features are
 sliding-window filters (features.map_features) and the CNN runs fully-convolutionally
-(cnn.score_map). On grid cells both paths are equal up to float rounding; the grid map is then
+(cnn_map.score_map). On grid cells both paths are equal up to float rounding; the grid map is then
 resampled (bilinear) back onto the terrain's own cells for display.
 """
 
@@ -23,14 +23,17 @@ import torch
 from scipy import ndimage
 from tqdm import tqdm
 
-from foothold_learning.cnn import FootholdCnn, predict_patches, score_map
+from foothold_learning.cnn import FootholdCnn, predict_patches
+from foothold_learning.cnn_map import score_map
 from foothold_learning.data import CENTER_PX, DEFAULT_HEIGHTMAP_SCALE_M, PATCH_SIZE_PX
 from foothold_learning.errors import TerrainInputError
 from foothold_learning.features import map_features
+from foothold_learning.runtime import warn_if_spinning
 from foothold_learning.svr import predict_from_features
 
 RESOLUTION_M = 0.01  # docs/architecture.md: 1 px = 1 cm (thesis 2.1.1)
 INTERPOLATION_ORDER = 1  # bilinear, in both paths
+FULL_WEIGHT_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,8 @@ def as_terrain(terrain) -> TerrainInput:
     """Accept a foothold_sim Terrain, a path to one, or a plain (H, W) height array."""
     if isinstance(terrain, TerrainInput):
         return terrain
+    if isinstance(terrain, (str, Path)) and Path(terrain).suffix == '.npy':
+        return TerrainInput(np.load(terrain).astype(np.float64), Path(terrain).stem)
     if isinstance(terrain, (str, Path)):
         try:
             from foothold_sim.terrain import load_terrain
@@ -111,7 +116,7 @@ def _sample(heights: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarr
 
 def rotate_terrain(heights_m: np.ndarray, grid: HeadingGrid) -> np.ndarray:
     """The terrain resampled on the heading grid (NaN where the grid leaves the terrain)."""
-    i, j = np.mgrid[0:grid.shape[0], 0:grid.shape[1]]
+    i, j = np.ogrid[0:grid.shape[0], 0:grid.shape[1]]  # broadcast: no (H, W) index arrays
     rows, cols = grid.to_terrain(i, j)
     return _sample(np.asarray(heights_m, dtype=np.float64), rows, cols)
 
@@ -177,10 +182,18 @@ def score_grid_fast(rotated_m: np.ndarray, svr=None, cnn: FootholdCnn | None = N
 
 
 def to_terrain_frame(grid_map: np.ndarray, grid: HeadingGrid) -> np.ndarray:
-    """Resample a heading-grid map onto the terrain cells (bilinear; identity at heading 0)."""
-    rows, cols = np.mgrid[0:grid.terrain_shape[0], 0:grid.terrain_shape[1]]
+    """Resample a heading-grid map onto the terrain cells (bilinear; identity at heading 0).
+
+    A terrain cell is NaN only if a grid cell with non-zero interpolation weight is NaN, so
+    valid cells next to the NaN border are kept (plain map_coordinates would spread NaN).
+    """
+    rows, cols = np.ogrid[0:grid.terrain_shape[0], 0:grid.terrain_shape[1]]
     i, j = grid.from_terrain(rows, cols)
-    return _sample(grid_map, i, j)
+    finite = np.isfinite(grid_map)
+    values = _sample(np.where(finite, grid_map, 0.0), i, j)
+    weight = _sample(finite.astype(np.float64), i, j)
+    values[~(weight > 1.0 - FULL_WEIGHT_TOLERANCE)] = np.nan
+    return values
 
 
 @dataclass(frozen=True)
@@ -199,6 +212,7 @@ def score_terrain(terrain, heading_rad: float, svr=None, cnn: FootholdCnn | None
                   scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M, progress: bool = False,
                   threads: int = 2) -> ScoreMaps:
     """Fast path end to end: rotate once, score all grid cells, resample to terrain cells."""
+    warn_if_spinning(threads)
     torch.set_num_threads(threads)
     terrain = as_terrain(terrain)
     if min(terrain.heights_m.shape) < PATCH_SIZE_PX:

@@ -27,7 +27,7 @@ SVR_GAMMA = 'scale'
 GRID_FOLDS = 3
 DEFAULT_GRID = {'svr__C': (0.1, 1.0, 10.0), 'svr__epsilon': (1e-5, 1e-3, 1e-2),
                 'svr__gamma': ('scale', 0.05, 1.0)}
-PREDICT_CHUNK = 1 << 15  # feature rows per kernel block: 32k x n_sv floats
+PREDICT_BLOCK_ELEMENTS = 1 << 22  # kernel entries per block (rows x support vectors), 32 MB
 SVR_FILE, SVR_META = 'svr.joblib', 'svr.json'
 
 
@@ -108,30 +108,34 @@ def n_support_vectors(pipeline: Pipeline) -> int:
     return int(pipeline.named_steps['svr'].support_vectors_.shape[0])
 
 
-def predict_from_features(pipeline: Pipeline, features: np.ndarray,
-                          chunk: int = PREDICT_CHUNK, progress=None) -> np.ndarray:
+def predict_from_features(pipeline: Pipeline, features: np.ndarray, progress=None,
+                          dtype: torch.dtype = torch.float64) -> np.ndarray:
     """Predict from precomputed (M, 5) features in chunks with a BLAS RBF expansion.
 
     Evaluates exactly sklearn's decision function, sum_i a_i exp(-g |x - sv_i|^2) + b, in
-    float64 blocks on torch (multi-threaded exp), because libsvm's one-row-at-a-time predict
-    is single-threaded. Rows with NaN features give NaN.
+    blocks on torch (BLAS distances, multi-threaded exp), because libsvm's predict is
+    single-threaded. Rows with NaN features give NaN. float32 is ~2x faster and off by
+    ~1e-7 m; float64 matches sklearn to ~1e-15 m.
     """
     scaled = pipeline.named_steps['scaler'].transform(np.asarray(features, dtype=np.float64))
     svr = pipeline.named_steps['svr']
-    if svr.kernel != 'rbf':
-        return svr.predict(scaled)
-    support = torch.from_numpy(np.ascontiguousarray(svr.support_vectors_, dtype=np.float64))
-    dual = torch.from_numpy(np.ascontiguousarray(svr.dual_coef_[0], dtype=np.float64))
-    support_sq = (support * support).sum(dim=1)
-    gamma, intercept = float(svr._gamma), float(svr.intercept_[0])
     out = np.full(scaled.shape[0], np.nan)
     finite = np.flatnonzero(np.isfinite(scaled).all(axis=1))
+    if svr.kernel != 'rbf':
+        out[finite] = svr.predict(scaled[finite])
+        return out
+    support = torch.from_numpy(np.ascontiguousarray(svr.support_vectors_)).to(dtype)
+    dual = torch.from_numpy(np.ascontiguousarray(svr.dual_coef_[0])).to(dtype)
+    chunk = max(1, PREDICT_BLOCK_ELEMENTS // support.shape[0])
+    support_sq = (support * support).sum(dim=1)
+    gamma, intercept = float(svr._gamma), float(svr.intercept_[0])
     for start in range(0, finite.size, chunk):
         rows = finite[start:start + chunk]
-        x = torch.from_numpy(scaled[rows])
-        dist_sq = (x * x).sum(dim=1, keepdim=True) + support_sq - 2.0 * (x @ support.T)
-        kernel = torch.exp(dist_sq.clamp_(min=0.0).mul_(-gamma))
-        out[rows] = (kernel @ dual).numpy() + intercept
+        x = torch.from_numpy(scaled[rows]).to(dtype)
+        kernel = torch.addmm((x * x).sum(dim=1, keepdim=True) + support_sq, x, support.T,
+                             alpha=-2.0)  # squared distances
+        kernel.clamp_(min=0.0).mul_(-gamma).exp_()
+        out[rows] = (kernel @ dual).double().numpy() + intercept
         if progress is not None:
             progress.update(rows.size)
     return out

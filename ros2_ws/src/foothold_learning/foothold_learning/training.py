@@ -13,6 +13,7 @@ from tqdm import tqdm
 
 from foothold_learning.cnn import CnnConfig, FootholdCnn, predict_patches
 from foothold_learning.metrics import rmse
+from foothold_learning.runtime import warn_if_spinning
 
 TORCH_THREADS = 2  # the machine budget: 2 cores
 EPOCHS = 60  # the thesis does not say; Fig 4.8 shows the RMSE flat well before
@@ -48,6 +49,7 @@ class CnnRegressor:
             val_slip_m: np.ndarray | None = None) -> CnnRegressor:
         """Train; keep the weights of the epoch with the lowest validation RMSE (or the last)."""
         cfg = self.train_config
+        warn_if_spinning(cfg.threads)
         torch.set_num_threads(cfg.threads)
         torch.manual_seed(cfg.seed)
         generator = torch.Generator().manual_seed(cfg.seed)

@@ -11,7 +11,7 @@ import numpy as np
 import sklearn
 import torch
 
-from foothold_learning.artifacts import atomic_path, check_writable
+from foothold_learning.artifacts import atomic_path, check_writable, read_json
 from foothold_learning.cnn import CNN_META, CnnConfig, export_onnx, save_cnn
 from foothold_learning.data import FootholdDataset, load_dataset
 from foothold_learning.errors import ModelFileError
@@ -67,7 +67,8 @@ def _common_metadata(dataset: FootholdDataset, splits: Splits, seed: int) -> dic
     return {
         'dataset': {'path': str(Path(dataset.path).resolve()), 'sha256': dataset.sha256,
                     'builder_version': dataset.builder_version, 'n_rows': len(dataset),
-                    'heightmap_scale_m': dataset.heightmap_scale_m},
+                    'heightmap_scale_m': dataset.heightmap_scale_m,
+                    'pixel_pitch_m': dataset.pixel_pitch_m},
         'split': splits.summary(), 'seed': seed,
         'versions': {'python': platform.python_version(), 'numpy': np.__version__,
                      'sklearn': sklearn.__version__, 'torch': torch.__version__},
@@ -116,4 +117,4 @@ def train(dataset_path: str | Path, model: str, out_dir: str | Path,
         plot_training_curve(regressor.history_, regressor.best_epoch_,
                             out_dir / TRAINING_FIGURE)
     save_splits(out_dir / SPLIT_FILE.format(model=model), splits, overwrite)
-    return metadata
+    return read_json(out_dir / meta_name)

@@ -1,0 +1,207 @@
+"""`foothold evaluate`: the thesis chapter 5 table, scatter plots and a learning curve."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from foothold_learning.artifacts import atomic_path, write_json
+from foothold_learning.cnn import CnnConfig, load_cnn, predict_patches
+from foothold_learning.data import FootholdDataset, load_dataset
+from foothold_learning.errors import ModelFileError
+from foothold_learning.figures import plot_learning_curve, plot_scatter
+from foothold_learning.metrics import regression_metrics, rmse
+from foothold_learning.svr import SvrConfig, fit_svr, load_svr
+from foothold_learning.training import CnnRegressor, CnnTrainConfig
+from foothold_learning.workflow import SPLIT_FILE, load_splits
+
+# Thesis chapter 5, validation RMSE in metres (for the report's comparison row).
+THESIS_RMSE_M = {'mean': 0.03144315885, 'svr': 0.03001497502, 'cnn': 0.02209672532}
+CURVE_FRACTIONS = (0.1, 0.2, 0.4, 0.7, 1.0)
+CURVE_EPOCHS = 10  # a short CNN training per point: the curve's shape, not the best model
+PREDICTORS = ('mean', 'svr', 'cnn')
+METRICS_JSON, METRICS_MD = 'metrics.json', 'metrics.md'
+CURVE_JSON, CURVE_PNG = 'learning_curve.json', 'learning_curve.png'
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    """What `foothold evaluate` computes."""
+
+    learning_curve: bool = True
+    curve_fractions: tuple[float, ...] = CURVE_FRACTIONS
+    curve_epochs: int = CURVE_EPOCHS
+    seed: int = 0
+
+
+@dataclass
+class LoadedModels:
+    """Whatever models a directory holds, with their sidecars and the shared split."""
+
+    svr: object | None
+    svr_meta: dict | None
+    cnn: object | None
+    cnn_meta: dict | None
+    splits: dict[str, dict[str, np.ndarray]]
+
+    def metas(self) -> dict[str, dict]:
+        """Sidecars of the models present."""
+        return {k: m for k, m in (('svr', self.svr_meta), ('cnn', self.cnn_meta)) if m}
+
+
+def load_models(models_dir: str | Path, dataset: FootholdDataset | None = None) -> LoadedModels:
+    """Load svr/cnn from a directory; check they share one split and match the dataset."""
+    models_dir = Path(models_dir)
+    found = {name: (models_dir / SPLIT_FILE.format(model=name)).is_file()
+             for name in ('svr', 'cnn')}
+    if not any(found.values()):
+        raise ModelFileError(f'{models_dir} holds no trained model; run `foothold train`')
+    svr, svr_meta = load_svr(models_dir) if found['svr'] else (None, None)
+    cnn, cnn_meta = load_cnn(models_dir) if found['cnn'] else (None, None)
+    splits = {n: load_splits(models_dir / SPLIT_FILE.format(model=n)) for n in found
+              if found[n]}
+    names = list(splits)
+    if len(names) == 2:
+        for kind in ('balanced', 'natural'):
+            for set_name, rows in splits['svr'][kind].items():
+                if not np.array_equal(rows, splits['cnn'][kind][set_name]):
+                    raise ModelFileError(
+                        f'svr and cnn in {models_dir} were trained on different splits '
+                        f'({kind} {set_name} differs); retrain both with the same --seed, '
+                        '--filters and --holdout-terrain')
+    loaded = LoadedModels(svr, svr_meta, cnn, cnn_meta, splits[names[0]])
+    if dataset is not None:
+        for name, meta in loaded.metas().items():
+            if meta['dataset']['sha256'] != dataset.sha256:
+                raise ModelFileError(
+                    f'the {name} model was trained on dataset sha256 '
+                    f'{meta["dataset"]["sha256"][:12]}..., {dataset.path} is '
+                    f'{dataset.sha256[:12]}...; evaluate on the dataset it was trained on')
+    return loaded
+
+
+def svr_config_from_meta(meta: dict) -> SvrConfig:
+    """The SVR config a model was trained with, grid-search winner applied, grid off."""
+    values = dict(meta['config'])
+    best = (meta.get('grid_search') or {}).get('best_params', {})
+    values.update({k.removeprefix('svr__'): v for k, v in best.items()}, grid_search=False)
+    return SvrConfig(**values)
+
+
+def _predictions(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarray) -> dict:
+    """Predictions of every loaded model on some rows."""
+    out = {}
+    if models.svr is not None:
+        out['svr'] = models.svr.predict(dataset.heightmap_raw_m[rows])
+    if models.cnn is not None:
+        out['cnn'] = predict_patches(models.cnn, dataset.heightmap[rows])
+    return out
+
+
+def metrics_table(models: LoadedModels, dataset: FootholdDataset) -> dict:
+    """{set: {predictor: metrics}} for every non-empty set, balanced and natural."""
+    train_mean = float(dataset.slip_m[models.splits['balanced']['train']].mean())
+    table = {}
+    for kind in ('balanced', 'natural'):
+        for set_name in ('val', 'test'):
+            rows = models.splits[kind][set_name]
+            if rows.size == 0:
+                continue
+            target = dataset.slip_m[rows]
+            entry = {'mean': regression_metrics(np.full(rows.size, train_mean), target,
+                                                train_mean)}
+            for name, prediction in _predictions(models, dataset, rows).items():
+                entry[name] = regression_metrics(prediction, target, train_mean)
+            table[f'{set_name}_{kind}'] = entry
+    return table
+
+
+def learning_curve(models: LoadedModels, dataset: FootholdDataset,
+                   config: EvaluationConfig, progress: bool = True) -> dict:
+    """Validation RMSE after retraining on nested random fractions of the training set."""
+    rng = np.random.default_rng(config.seed)
+    train_rows = rng.permutation(models.splits['balanced']['train'])
+    val_rows = models.splits['balanced']['val']
+    target = dataset.slip_m[val_rows]
+    curve = {'fractions': list(config.curve_fractions), 'n_train': [], 'mean': [],
+             'cnn_epochs': config.curve_epochs}
+    for fraction in tqdm(config.curve_fractions, desc='learning curve', disable=not progress):
+        rows = np.sort(train_rows[:max(2, round(fraction * train_rows.size))])
+        slip = dataset.slip_m[rows]
+        curve['n_train'].append(int(rows.size))
+        curve['mean'].append(rmse(np.full(target.size, slip.mean()), target))
+        if models.svr_meta is not None:
+            pipeline, _ = fit_svr(dataset.heightmap_raw_m[rows], slip,
+                                  config=svr_config_from_meta(models.svr_meta))
+            curve.setdefault('svr', []).append(
+                rmse(pipeline.predict(dataset.heightmap_raw_m[val_rows]), target))
+        if models.cnn_meta is not None:
+            train = CnnTrainConfig(**models.cnn_meta['train_config'])
+            regressor = CnnRegressor(CnnConfig.from_dict(models.cnn_meta['architecture']),
+                                     replace(train, epochs=config.curve_epochs),
+                                     progress=False)
+            regressor.fit(dataset.heightmap[rows], slip, dataset.heightmap[val_rows], target)
+            curve.setdefault('cnn', []).append(
+                rmse(regressor.predict(dataset.heightmap[val_rows]), target))
+    return curve
+
+
+def markdown_table(table: dict, metas: dict[str, dict]) -> str:
+    """The chapter 5 table(s) as Markdown, one block per evaluated set."""
+    holdout = next(iter(metas.values()))['split']['config'].get('holdout_terrain')
+    names = {'val': 'validation (by run)',
+             'test': f'held-out terrain {holdout}' if holdout else 'test (by run)'}
+    lines = []
+    for key, entry in table.items():
+        set_name, kind = key.split('_')
+        lines += [f'### {names[set_name]}, {kind} (n = {entry["mean"]["n"]})', '',
+                  '| predictor | RMSE [m] | MAE [m] | RMSE / mean-predictor RMSE |',
+                  '|---|---|---|---|']
+        for name in PREDICTORS:
+            if name in entry:
+                m = entry[name]
+                lines.append(f'| {name} | {m["rmse_m"]:.5f} | {m["mae_m"]:.5f} | '
+                             f'{m["rmse_ratio_to_mean"]:.3f} |')
+        lines.append('')
+    lines += ['Thesis chapter 5 (its own validation set): '
+              + ', '.join(f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items()), '']
+    return '\n'.join(lines)
+
+
+def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Path,
+             config: EvaluationConfig | None = None, progress: bool = True,
+             overwrite: bool = False) -> dict:
+    """Write metrics.json/.md, scatter_<set>.png and the learning curve into out_dir."""
+    config = config or EvaluationConfig()
+    out_dir = Path(out_dir)
+    dataset = load_dataset(dataset_path)
+    models = load_models(models_dir, dataset)
+    table = metrics_table(models, dataset)
+    boundary = next(iter(models.metas().values()))['split']['config']['boundary_m']
+    files = []
+    for set_name in ('val', 'test'):
+        rows = models.splits['balanced'][set_name]
+        if rows.size == 0:
+            continue
+        target = dataset.slip_m[rows]
+        panels = {k: (v, target) for k, v in _predictions(models, dataset, rows).items()}
+        path = plot_scatter(panels, out_dir / f'scatter_{set_name}.png',
+                            f'{set_name} set, rebalanced', boundary)
+        files.append(path.name)
+    result = {'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
+              'models_dir': str(models_dir), 'table': table, 'thesis_rmse_m': THESIS_RMSE_M,
+              'split': next(iter(models.metas().values()))['split']}
+    if config.learning_curve:
+        curve = learning_curve(models, dataset, config, progress)
+        write_json(out_dir / CURVE_JSON, curve, overwrite)
+        plot_learning_curve(curve, out_dir / CURVE_PNG)
+        result['learning_curve'] = curve
+        files += [CURVE_JSON, CURVE_PNG]
+    result['files'] = files + [METRICS_JSON, METRICS_MD]
+    write_json(out_dir / METRICS_JSON, result, overwrite)
+    with atomic_path(out_dir / METRICS_MD, overwrite) as tmp:
+        tmp.write_text(markdown_table(table, models.metas()))
+    return result

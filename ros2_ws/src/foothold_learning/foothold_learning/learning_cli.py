@@ -1,0 +1,199 @@
+"""The `train`, `evaluate`, `scoremap` and `report` subcommands of the `foothold` CLI.
+
+The project CLI calls register(subparsers) and then `args.func(args)`; main() runs them alone.
+Every handler returns a process exit code; library errors become one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from foothold_learning.data import FILTER_NAMES
+from foothold_learning.errors import FootholdLearningError
+from foothold_learning.runtime import prepare_environment
+
+EXIT_OK, EXIT_ERROR = 0, 2
+prepare_environment()  # torch is imported lazily by the handlers, after this
+
+
+def _guarded(name: str, handler, args: argparse.Namespace) -> int:
+    """Run a handler; a FootholdLearningError becomes one line on stderr and exit code 2."""
+    try:
+        return handler(args)
+    except FootholdLearningError as err:
+        print(f'foothold {name}: error: {err}', file=sys.stderr)
+        return EXIT_ERROR
+
+
+def _train(args: argparse.Namespace) -> int:
+    """Train the requested model(s) into --out."""
+    from foothold_learning.cnn import CnnConfig
+    from foothold_learning.data import load_dataset
+    from foothold_learning.splits import SplitConfig
+    from foothold_learning.svr import SvrConfig
+    from foothold_learning.training import CnnTrainConfig
+    from foothold_learning.workflow import train
+
+    split = SplitConfig(filters=None if args.filters is None else tuple(args.filters),
+                        val_fraction=args.val_fraction, test_fraction=args.test_fraction,
+                        holdout_terrain=args.holdout_terrain, boundary_m=args.boundary_m,
+                        rebalance=not args.no_rebalance, seed=args.seed)
+    cnn_train = CnnTrainConfig(epochs=args.epochs, batch_size=args.batch_size,
+                               learning_rate=args.learning_rate,
+                               patience_epochs=args.patience, seed=args.seed)
+    cnn = CnnConfig(padding=args.padding, batch_norm=args.batch_norm)
+    svr = SvrConfig(C=args.svr_c, epsilon=args.svr_epsilon, grid_search=args.grid_search)
+    dataset = load_dataset(args.dataset)
+    models = ('svr', 'cnn') if args.model == 'both' else (args.model,)
+    for model in models:
+        meta = train(args.dataset, model, args.out, split, svr, cnn, cnn_train,
+                     overwrite=args.overwrite, progress=not args.quiet, dataset=dataset)
+        val = meta['metrics']['val_balanced']
+        print(f'{model}: validation RMSE {val["rmse_m"]:.5f} m (mean predictor '
+              f'{val["mean_rmse_m"]:.5f} m, n={val["n"]}) -> {Path(args.out) / meta["file"]}')
+    return EXIT_OK
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    """Write the chapter 5 table, scatter plots and learning curve into --out."""
+    from foothold_learning.evaluation import EvaluationConfig, evaluate, markdown_table
+
+    config = EvaluationConfig(learning_curve=not args.no_learning_curve,
+                              curve_fractions=tuple(args.curve_fractions),
+                              curve_epochs=args.curve_epochs, seed=args.seed)
+    result = evaluate(args.dataset, args.models, args.out, config,
+                      progress=not args.quiet, overwrite=args.overwrite)
+    print(markdown_table(result['table'], {'any': {'split': result['split']}}))
+    print('wrote ' + ', '.join(str(Path(args.out) / f) for f in result['files']))
+    return EXIT_OK
+
+
+def _scoremap(args: argparse.Namespace) -> int:
+    """Score the terrain for every --heading and write npz/png/json per heading."""
+    from foothold_learning.scoremap import as_terrain
+    from foothold_learning.scoring import write_scoremap
+
+    terrain = as_terrain(args.terrain)
+    for heading in args.heading:
+        summary = write_scoremap(terrain, args.models, heading, args.out, args.slow_region,
+                                 progress=not args.quiet, overwrite=args.overwrite)
+        timing = ', '.join(f'{k} {v:.2f} s' for k, v in summary['timings_s'].items())
+        print(f'heading {heading:g} deg: {timing} -> '
+              + ', '.join(str(Path(args.out) / f) for f in summary['files']))
+    return EXIT_OK
+
+
+def _report(args: argparse.Namespace) -> int:
+    """Assemble the HTML report from a campaign directory or explicit paths."""
+    from foothold_learning.report import REPORT_FILE, ReportInputs, write_report
+
+    if args.campaign is not None:
+        inputs = ReportInputs.from_campaign(args.campaign)
+        default_out = Path(args.campaign) / REPORT_FILE
+    else:
+        inputs = ReportInputs(args.dataset, args.models, args.evaluation, args.scoremaps)
+        default_out = Path(REPORT_FILE)
+    if all(v is None for v in vars(inputs).values()):
+        raise FootholdLearningError('nothing to report: give --campaign or some of '
+                                    '--dataset/--models/--evaluation/--scoremaps')
+    path = write_report(inputs, args.out or default_out)
+    print(f'wrote {path}')
+    return EXIT_OK
+
+
+def _add_train(subparsers) -> None:
+    """`foothold train`."""
+    p = subparsers.add_parser('train', help='train the SVR or the CNN scorer')
+    p.add_argument('dataset', type=Path, help='dataset .h5 (docs/architecture.md)')
+    p.add_argument('--model', choices=('svr', 'cnn', 'both'), required=True)
+    p.add_argument('--out', type=Path, required=True, help='model directory')
+    p.add_argument('--holdout-terrain', default=None,
+                   help='terrain id whose footholds are all the test set')
+    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--epochs', type=int, default=60, help='CNN epochs (max)')
+    p.add_argument('--patience', type=int, default=15, help='CNN early stopping, epochs')
+    p.add_argument('--batch-size', type=int, default=64)
+    p.add_argument('--learning-rate', type=float, default=1e-3)
+    p.add_argument('--padding', choices=('valid', 'same'), default='valid')
+    p.add_argument('--batch-norm', action='store_true', help='CNN variant (not thesis)')
+    p.add_argument('--filters', nargs='*', default=None, metavar='NAME',
+                   help=f'filters to apply (default all: {" ".join(FILTER_NAMES)}); '
+                        'give none to keep flagged rows')
+    p.add_argument('--boundary-m', type=float, default=0.02, help='little/heavy slip [m]')
+    p.add_argument('--no-rebalance', action='store_true')
+    p.add_argument('--val-fraction', type=float, default=0.2)
+    p.add_argument('--test-fraction', type=float, default=0.1)
+    p.add_argument('--svr-c', type=float, default=1.0)
+    p.add_argument('--svr-epsilon', type=float, default=1e-5)
+    p.add_argument('--grid-search', action='store_true',
+                   help='SVR: GridSearchCV over C/epsilon/gamma, GroupKFold by run')
+    p.add_argument('--overwrite', action='store_true')
+    p.add_argument('--quiet', action='store_true', help='no progress bars')
+    p.set_defaults(func=functools.partial(_guarded, 'train', _train))
+
+
+def _add_evaluate(subparsers) -> None:
+    """`foothold evaluate`."""
+    p = subparsers.add_parser('evaluate', help='RMSE table, scatter plots, learning curve')
+    p.add_argument('--dataset', type=Path, required=True)
+    p.add_argument('--models', type=Path, required=True)
+    p.add_argument('--out', type=Path, required=True)
+    p.add_argument('--no-learning-curve', action='store_true')
+    p.add_argument('--curve-fractions', type=float, nargs='+',
+                   default=[0.1, 0.2, 0.4, 0.7, 1.0])
+    p.add_argument('--curve-epochs', type=int, default=10)
+    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--overwrite', action='store_true')
+    p.add_argument('--quiet', action='store_true')
+    p.set_defaults(func=functools.partial(_guarded, 'evaluate', _evaluate))
+
+
+def _add_scoremap(subparsers) -> None:
+    """`foothold scoremap`."""
+    p = subparsers.add_parser('scoremap', help='score every cell of a terrain')
+    p.add_argument('terrain', help='terrain file (foothold_sim.terrain) or a .npy height array')
+    p.add_argument('--models', type=Path, required=True)
+    p.add_argument('--heading', type=float, nargs='+', required=True,
+                   help='walking direction(s) in degrees from +x towards +y')
+    p.add_argument('--out', type=Path, required=True)
+    p.add_argument('--slow-region', type=int, default=24,
+                   help='side in cells of the patch-by-patch reference region (0: skip)')
+    p.add_argument('--overwrite', action='store_true')
+    p.add_argument('--quiet', action='store_true')
+    p.set_defaults(func=functools.partial(_guarded, 'scoremap', _scoremap))
+
+
+def _add_report(subparsers) -> None:
+    """`foothold report`."""
+    p = subparsers.add_parser('report', help='one self-contained HTML page')
+    p.add_argument('--campaign', type=Path, default=None,
+                   help='directory with dataset.h5, models/, evaluation/, scoremaps/')
+    p.add_argument('--dataset', type=Path, default=None)
+    p.add_argument('--models', type=Path, default=None)
+    p.add_argument('--evaluation', type=Path, default=None)
+    p.add_argument('--scoremaps', type=Path, default=None)
+    p.add_argument('--out', type=Path, default=None, help='default: <campaign>/report.html')
+    p.set_defaults(func=functools.partial(_guarded, 'report', _report))
+
+
+def register(subparsers) -> None:
+    """Add train, evaluate, scoremap and report to an argparse subparsers object."""
+    for add in (_add_train, _add_evaluate, _add_scoremap, _add_report):
+        add(subparsers)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point for the learning subcommands alone."""
+    parser = argparse.ArgumentParser(prog='foothold', description=__doc__.splitlines()[0])
+    subparsers = parser.add_subparsers(dest='command', required=True)
+    register(subparsers)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

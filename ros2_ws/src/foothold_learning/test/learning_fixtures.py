@@ -1,0 +1,61 @@
+"""Shared fixtures of the learning tests: a planted-signal dataset and models trained on it.
+
+Import the fixture into a test module with `from learning_fixtures import campaign_fixture`
+(its name is `campaign`); importing this module first also prepares the OpenMP environment
+before torch is loaded. The
+expensive work is memoised per pytest session directory, so every module shares one dataset
+and one SVR + CNN even though pytest registers the fixture once per module.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+from foothold_learning.runtime import prepare_environment
+
+prepare_environment()  # before any test module imports torch
+
+import pytest
+from foothold_learning.cnn import CnnConfig
+from foothold_learning.splits import SplitConfig
+from foothold_learning.synthetic import SyntheticConfig, write_synthetic
+from foothold_learning.training import CnnTrainConfig
+from foothold_learning.workflow import train
+
+# A few thousand footholds: 3 terrains x 20 runs of 6..120 footholds (thesis-like filters).
+PLANTED = SyntheticConfig(n_terrains=3, runs_per_terrain=20, seed=7)
+CNN_TRAIN = CnnTrainConfig(epochs=20, patience_epochs=8, seed=0)
+SPLIT = SplitConfig(seed=0)
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """Paths of the shared dataset and model directory, and the models' sidecars."""
+
+    root: Path
+    dataset: Path
+    models: Path
+    svr_meta: dict
+    cnn_meta: dict
+
+
+@functools.cache
+def build_campaign(root: Path) -> Campaign:
+    """Write the planted dataset and train both models once per session directory."""
+    root.mkdir(parents=True, exist_ok=True)
+    dataset = write_synthetic(root / 'dataset.h5', PLANTED)
+    models = root / 'models'
+    svr_meta = train(dataset, 'svr', models, SPLIT, progress=False)
+    cnn_meta = train(dataset, 'cnn', models, SPLIT, cnn_config=CnnConfig(),
+                     cnn_train=CNN_TRAIN, progress=False)
+    return Campaign(root, dataset, models, svr_meta, cnn_meta)
+
+
+@pytest.fixture(scope='session', name='campaign')
+def campaign_fixture(tmp_path_factory: pytest.TempPathFactory) -> Campaign:
+    """The shared planted-signal dataset with an SVR and a CNN trained on it."""
+    return build_campaign(tmp_path_factory.getbasetemp() / 'learning_campaign')
+
+
