@@ -1,0 +1,42 @@
+"""Keep simulation time at a chosen multiple of wall time (0: as fast as possible)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+# Re-anchor after falling this far behind (a pause, a slow subscriber): never "catch up".
+MAX_LAG_S = 0.5
+
+
+class RealTimePacer:
+    """Sleeps so that sim time advances `real_time_factor` times as fast as wall time."""
+
+    def __init__(self, real_time_factor: float,
+                 clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
+        self._clock, self._sleep = clock, sleep
+        self.set_factor(real_time_factor)
+
+    def set_factor(self, real_time_factor: float) -> None:
+        """Change the factor; the pace restarts from now."""
+        if real_time_factor < 0:
+            raise ValueError(f'real_time_factor {real_time_factor} < 0; use 0 for as fast as '
+                             'possible or a positive multiple of real time')
+        self.factor = real_time_factor
+        self._anchor: tuple[float, float] | None = None
+
+    def wait(self, sim_time_s: float) -> None:
+        """Block until wall time has caught up with `sim_time_s` at the chosen factor."""
+        if self.factor == 0:
+            return
+        now = self._clock()
+        if self._anchor is None:
+            self._anchor = (now, sim_time_s)
+            return
+        wall0, sim0 = self._anchor
+        due = wall0 + (sim_time_s - sim0) / self.factor
+        if due > now:
+            self._sleep(due - now)
+        elif now - due > MAX_LAG_S:
+            self._anchor = (now, sim_time_s)

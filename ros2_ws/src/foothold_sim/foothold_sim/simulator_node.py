@@ -1,0 +1,170 @@
+"""Simulator node: PyBullet world, crawl gait, /clock and quadruped_state on sim time."""
+
+from __future__ import annotations
+
+import rclpy
+from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Empty
+
+from foothold_msgs.msg import QuadrupedState
+from foothold_msgs.srv import ResetRobot
+from foothold_sim.errors import FootholdSimError
+from foothold_sim.pacing import RealTimePacer
+from foothold_sim.state import HealthStatus
+from foothold_sim.state_message import to_message
+from foothold_sim.terrain import load_terrain
+from foothold_sim.world import PhysicsConfig, SimWorld
+
+# Reliable KEEP_ALL: a recorder slower than the simulator slows it down instead of losing
+# states (the same QoS as foothold_recorder.topics.RECORDING_QOS).
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10)
+HEALTH_LOG_PERIOD_S = 5.0
+
+
+def _descriptor(description: str, low: float | None = None,
+                high: float | None = None) -> ParameterDescriptor:
+    ranges = [] if low is None else [FloatingPointRange(from_value=low, to_value=high)]
+    return ParameterDescriptor(description=description, floating_point_range=ranges)
+
+
+class SimulatorNode(Node):
+    """Thin adapter around SimWorld; `advance()` is called by main() as fast as allowed."""
+
+    def __init__(self) -> None:
+        super().__init__('simulator')
+        defaults = PhysicsConfig()
+        self.declare_parameter('terrain_file', '', ParameterDescriptor(
+            description='Terrain <id>.png (with its <id>.json sidecar) to load at start.'))
+        self.declare_parameter('physics_timestep_s', defaults.timestep_s, _descriptor(
+            'Physics step, s.', 0.0005, 0.005))
+        self.declare_parameter('publish_rate_hz', 100.0, _descriptor(
+            'quadruped_state and /clock rate, Hz of sim time.', 1.0, 1000.0))
+        self.declare_parameter('real_time_factor', 0.0, _descriptor(
+            'Sim seconds per wall second; 0 = as fast as possible. Settable at run time.',
+            0.0, 1000.0))
+        self.declare_parameter('seed', 0, ParameterDescriptor(description='Random seed.'))
+        terrain_file = self.get_parameter('terrain_file').value
+        if not terrain_file:
+            raise SystemExit('simulator: parameter terrain_file is required '
+                             '(--ros-args -p terrain_file:=terrains/terrain_000.png)')
+        try:
+            terrain = load_terrain(terrain_file)
+        except FootholdSimError as err:
+            raise SystemExit(f'simulator: {err}') from err
+        timestep_s = float(self.get_parameter('physics_timestep_s').value)
+        self.world = SimWorld(terrain, PhysicsConfig(timestep_s=timestep_s),
+                              seed=int(self.get_parameter('seed').value))
+        rate_hz = float(self.get_parameter('publish_rate_hz').value)
+        self.steps_per_publish = max(1, round(1.0 / (rate_hz * timestep_s)))
+        self.pacer = RealTimePacer(float(self.get_parameter('real_time_factor').value))
+        self.paused = False
+        self.sequence = 0
+        self._last_health_log_s = -HEALTH_LOG_PERIOD_S
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self._state_publisher = self.create_publisher(QuadrupedState, 'quadruped_state',
+                                                      STATE_QOS)
+        self._clock_publisher = self.create_publisher(Clock, '/clock', CLOCK_QOS)
+        self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
+        self.create_service(ResetRobot, 'reset_robot', self._reset_robot)
+        self.create_service(Empty, 'pause_physics', self._pause)
+        self.create_service(Empty, 'unpause_physics', self._unpause)
+        self.get_logger().info(
+            f'terrain {terrain.terrain_id}, step {timestep_s * 1e3:.2f} ms, '
+            f'{self.steps_per_publish} steps per state, real-time factor {self.pacer.factor}')
+
+    def advance(self) -> None:
+        """Step one publishing period, then publish the state and the clock."""
+        if self.paused:
+            return
+        self.world.step(self.steps_per_publish)
+        status, reason = self.world.health_status()
+        if status is not HealthStatus.OK:
+            self._log_unhealthy(reason)
+        self.sequence += 1
+        msg = to_message(self.world.state(), self.sequence, status, reason)
+        clock = Clock()
+        clock.clock = msg.header.stamp
+        self._clock_publisher.publish(clock)
+        self._state_publisher.publish(msg)
+        self.pacer.wait(self.world.time_s)
+
+    def _log_unhealthy(self, reason: str) -> None:
+        now = self.world.time_s
+        if now - self._last_health_log_s >= HEALTH_LOG_PERIOD_S:
+            self._last_health_log_s = now
+            self.get_logger().error(f'simulation unhealthy at t={now:.2f} s: {reason}; states '
+                                    'are flagged until the next reset_robot')
+
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        self.world.set_command(msg.linear.x, msg.angular.z)
+
+    def _reset_robot(self, request: ResetRobot.Request,
+                     response: ResetRobot.Response) -> ResetRobot.Response:
+        try:
+            self.world.reset_robot(request.x, request.y, request.yaw)
+        except FootholdSimError as err:
+            response.success, response.message = False, str(err)
+            return response
+        self.world.set_command(0.0, 0.0)
+        self.pacer.set_factor(self.pacer.factor)
+        response.success = True
+        response.message = f'robot at ({request.x:.2f}, {request.y:.2f}), yaw {request.yaw:.2f}'
+        return response
+
+    def _pause(self, request: Empty.Request, response: Empty.Response) -> Empty.Response:
+        self.paused = True
+        return response
+
+    def _unpause(self, request: Empty.Request, response: Empty.Response) -> Empty.Response:
+        self.paused = False
+        self.pacer.set_factor(self.pacer.factor)
+        return response
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        for parameter in parameters:
+            if parameter.name == 'real_time_factor':
+                try:
+                    self.pacer.set_factor(float(parameter.value))
+                except (TypeError, ValueError) as err:
+                    return SetParametersResult(successful=False, reason=str(err))
+                self.get_logger().info(f'real-time factor {self.pacer.factor}')
+            elif parameter.name in ('terrain_file', 'physics_timestep_s', 'publish_rate_hz',
+                                    'seed'):
+                return SetParametersResult(
+                    successful=False, reason=f'{parameter.name} is read at start only; '
+                                             'restart the simulator to change it')
+        return SetParametersResult(successful=True)
+
+    def destroy_node(self) -> None:
+        self.world.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = SimulatorNode()
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.0 if not node.paused else 0.05)
+            node.advance()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:
+        if rclpy.ok():
+            raise  # a real failure; after a shutdown signal, publishing just races it
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
