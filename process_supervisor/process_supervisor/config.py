@@ -21,7 +21,8 @@ DEFAULT_FOOTHOLD_STALL_TIMEOUT_S = 600.0
 DEFAULT_STUCK_PROCESS_TIMEOUT_S = 10.0
 # Restart the graph every 30 min so leaks and slow instabilities never build up (thesis 3.1.3).
 DEFAULT_MAX_GRAPH_LIFETIME_S = 30 * 60.0
-DEFAULT_HEALTHY_UPTIME_S = 120.0
+# A graph RUNNING this long is healthy: a later failure is not a start problem.
+DEFAULT_HEALTHY_UPTIME_S = 30.0
 DEFAULT_MAX_FAST_FAILURES = 5
 DEFAULT_BACKOFF_INITIAL_S = 1.0
 DEFAULT_BACKOFF_FACTOR = 2.0
@@ -146,7 +147,7 @@ class WorkerConfig:
     stuck_process_timeout_s: float = DEFAULT_STUCK_PROCESS_TIMEOUT_S
     # Planned restart after this much uptime; None: never.
     max_graph_lifetime_s: float | None = DEFAULT_MAX_GRAPH_LIFETIME_S
-    # A failure within this uptime is a fast failure; a longer uptime resets the count.
+    # A failure before RUNNING or within this time of it is fast; longer in RUNNING resets.
     healthy_uptime_s: float = DEFAULT_HEALTHY_UPTIME_S
     # This many fast consecutive failures -> FAILED.
     max_fast_failures: int = DEFAULT_MAX_FAST_FAILURES

@@ -206,7 +206,7 @@ class Worker:
             self._fail(now, Cause.HANG, reason)
             return
         uptime_s = now - self._started_at
-        if uptime_s >= self.config.healthy_uptime_s:
+        if self._running_s(now) >= self.config.healthy_uptime_s:
             self.consecutive_fast_failures = 0
         lifetime_s = self.config.max_graph_lifetime_s
         if lifetime_s is not None and uptime_s >= lifetime_s:
@@ -309,6 +309,10 @@ class Worker:
                    domain_id=setup.domain_id, terrain=pick.terrain.terrain_id, seed=seed,
                    graph_dir=str(graph_dir))
 
+    def _running_s(self, now: float) -> float:
+        """Seconds the current graph has been RUNNING (0 before)."""
+        return 0.0 if self._running_since is None else now - self._running_since
+
     def _check_graph(self, now: float) -> bool:
         """Common checks of STARTING and RUNNING; True if a stop began."""
         if self._stop_requested:
@@ -360,7 +364,8 @@ class Worker:
         if restart is None:
             restart = self.config.restart_policy is not RestartPolicy.NEVER
         uptime_s = now - self._started_at
-        fast = self._running_since is None or uptime_s < self.config.healthy_uptime_s
+        # Fast: the graph never became RUNNING, or failed soon after (a start problem).
+        fast = self._running_since is None or self._running_s(now) < self.config.healthy_uptime_s
         self.consecutive_fast_failures = self.consecutive_fast_failures + 1 if fast else 0
         self._emit(cause.value, instance=self.instance, reason=reason,
                    uptime_s=round(uptime_s, 3), fast=fast,
