@@ -1,0 +1,29 @@
+"""Start the real three-node collection graph (simulator, robot supervisor, recorder)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ros_graph import RosGraph
+
+INSTALL = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'install'
+
+
+def executable(package: str, name: str) -> Path:
+    """Where `ros2 run <package> <name>` finds the node in the colcon install."""
+    return INSTALL / package / 'lib' / package / name
+
+
+def start_collection_graph(graph: RosGraph, terrain_png: Path, out: Path, seed: int = 0,
+                           supervisor_params: dict[str, object] | None = None) -> None:
+    """Start the three nodes of one graph; recordings go to `out`, the status to out/.."""
+    graph.start('simulator', [executable('foothold_sim', 'simulator'), '--ros-args',
+                              '-p', f'terrain_file:={terrain_png}', '-p', f'seed:={seed}'])
+    graph.start('recorder', [executable('foothold_recorder', 'recorder'), '--ros-args',
+                             '-p', f'output_dir:={out}',
+                             '-p', f'terrain_dir:={terrain_png.parent}'])
+    params = {'terrain_file': terrain_png, 'seed': seed,
+              'status_file': out.parent / 'status.json', **(supervisor_params or {})}
+    args = [arg for name, value in params.items() for arg in ('-p', f'{name}:={value}')]
+    graph.start('robot_supervisor', [executable('foothold_supervisor', 'robot_supervisor'),
+                                     '--ros-args', *args])

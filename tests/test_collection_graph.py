@@ -1,0 +1,107 @@
+"""End to end: the real three-node graph on a small generated terrain writes valid runs."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+
+from collection_graph import start_collection_graph
+from foothold_recorder.recording import read_recording
+from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
+from ros_graph import RosGraph
+
+TERRAIN_SIZE_PX = 513  # 5.12 m: small, so the rim is scaled down with it
+RIM_DIAMETER_M = 3.0
+# Forced deviation: the crawl does not cover 1 m in 4 s, so every run ends with `no_movement`
+# after the settle time plus 4 s of sim time, and a bounded test sees several completed runs.
+FORCED = {'rim_diameter_m': RIM_DIAMETER_M, 'no_movement_timeout_s': 4.0,
+          'no_movement_distance_m': 1.0}
+GRAPH_WALL_S = 45.0
+MIN_RUNS = 2
+# A contact point is the mean of the ball's contact points on 1 cm triangles: it lies on the
+# surface up to the triangulation and the foot's penetration.
+SURFACE_TOLERANCE_M = 0.01
+
+
+@pytest.fixture(scope='module')
+def collected(tmp_path_factory) -> dict:
+    """Run one graph until it has completed MIN_RUNS runs (or GRAPH_WALL_S passed)."""
+    root = tmp_path_factory.mktemp('collection')
+    terrain = generate_terrain(TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=11)
+    terrain_png = save_terrain(terrain, root / 'terrains')
+    out = root / 'worker' / 'recordings'
+    graph = RosGraph(root)
+    try:
+        start_collection_graph(graph, terrain_png, out, seed=5, supervisor_params=FORCED)
+        deadline = time.monotonic() + GRAPH_WALL_S
+        while time.monotonic() < deadline and len(list(out.glob('*.json'))) < MIN_RUNS:
+            if any(p.poll() is not None for p in graph.processes.values()):
+                break  # a node died: the assertions below show its log
+            time.sleep(0.5)
+        logs = {name: graph.log(name) for name in graph.processes}
+    finally:
+        graph.stop()
+    return {'terrain_png': terrain_png, 'out': out, 'logs': logs,
+            'status': json.loads((out.parent / 'status.json').read_text())}
+
+
+def test_graph_completes_runs_with_footholds_on_the_terrain(collected):
+    runs = sorted(collected['out'].glob('*.json'))
+    assert len(runs) >= MIN_RUNS, collected['logs']
+    terrain = load_terrain(collected['terrain_png'])
+    recordings = [read_recording(path) for path in runs]  # validates the documented schema
+    footholds = [f for r in recordings for f in r.footholds]
+    assert len(footholds) >= 4 * MIN_RUNS
+    touchdown = np.array([f.foot_position[0] for f in footholds])
+    surface = terrain.height_at(touchdown[:, 0], touchdown[:, 1])
+    assert np.abs(touchdown[:, 2] - surface).max() < SURFACE_TOLERANCE_M
+    for recording in recordings:
+        assert recording.meta.terrain_id == terrain.terrain_id
+        assert recording.meta.message_drops.get('sequence_gap', 0) == 0
+
+
+def test_forced_deviation_ends_runs_with_its_reason(collected):
+    clean_stops = [read_recording(p).meta.stop_reason for p in collected['out'].glob('*.json')]
+    # The last run may be closed by the shutdown at the end of the test.
+    assert clean_stops.count('no_movement') >= MIN_RUNS - 1, clean_stops
+    assert collected['status']['runs_completed'] >= MIN_RUNS - 1
+    assert collected['status']['last_stop_reason'] in ('no_movement', None)
+
+
+def test_bags_are_read_by_the_independent_rosbags_reader(collected):
+    bag = sorted(collected['out'].glob('*.mcap'))[0]
+    recording = read_recording(bag.with_suffix('.json'))
+    with AnyReader([bag]) as reader:
+        (state_connection,) = [c for c in reader.connections if c.topic == '/quadruped_state']
+        states = [reader.deserialize(raw, c.msgtype)
+                  for c, _, raw in reader.messages(connections=[state_connection])]
+    assert len(states) == len(recording.global_track.timestamps)
+    assert [foot.foot_id for foot in states[0].feet] == ['LF', 'RF', 'LH', 'RH']
+    assert states[-1].body_pose.position.x == pytest.approx(
+        recording.global_track.body_position[-1][0])
+
+
+def test_replaying_a_simulated_run_gives_the_same_footholds(collected, ros_graph, ros_node,
+                                                            tmp_path: Path):
+    from foothold_msgs.srv import StartRecording, StopRecording
+    from test_recorder_graph import BAG_PLAYER, call, start_recorder
+
+    bag = sorted(collected['out'].glob('*.mcap'))[0]
+    original = read_recording(bag.with_suffix('.json'))
+    start_recorder(ros_graph, tmp_path / 'replay')
+    assert call(ros_node, StartRecording, 'start_recording',
+                StartRecording.Request(terrain_id=original.meta.terrain_id)).success
+    player = ros_graph.start('bag_player', [BAG_PLAYER, '--ros-args', '-p', f'bag:={bag}',
+                                            '-p', 'rate:=0.0'])
+    assert player.wait(timeout=60) == 0, ros_graph.log('bag_player')
+    stopped = call(ros_node, StopRecording, 'stop_recording',
+                   StopRecording.Request(reason='replayed'))
+    replayed = read_recording(next(Path(p) for p in stopped.paths_written
+                                   if p.endswith('.json')))
+    assert len(replayed.footholds) == len(original.footholds) > 0
+    assert replayed.footholds == original.footholds
