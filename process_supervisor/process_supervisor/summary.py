@@ -49,7 +49,9 @@ def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dic
         'graphs': len(stops),
         'runs_started': runs_started,
         'runs_completed': runs_completed,
-        'runs_lost': max(runs_started - runs_completed, 0),
+        # Runs started whose recording is not whole on disk (a run the recorder closed on
+        # SIGINT after the last status file counts as kept).
+        'runs_lost': max(runs_started - recordings.runs_complete, 0),
         'footholds': footholds,
         'footholds_per_hour': round(footholds / wall_s * SECONDS_PER_HOUR, 1) if wall_s else 0.0,
         'sim_time_s': round(sim_time_s, 3),
