@@ -1,8 +1,12 @@
-"""Recording verification: whole files under final names, partials only under temp names."""
+"""Recording verification: whole files under final names, partials only under temp names.
+
+The files here are stand-in JSON, so they are read as plain JSON (not the recorder schema).
+"""
 from __future__ import annotations
 
 from pathlib import Path
 
+from process_supervisor.stand_in import read_json
 from process_supervisor.verify import MCAP_MAGIC, verify_recordings
 
 
@@ -19,7 +23,7 @@ def test_whole_runs_verify(tmp_path: Path) -> None:
     run(tmp_path / 's001-w0', 'a')
     run(tmp_path / 's001-w1', 'b')
     (tmp_path / 's001-w0' / '.c.mcap.partial').write_bytes(MCAP_MAGIC)
-    report = verify_recordings(tmp_path)
+    report = verify_recordings(tmp_path, read_json)
     assert report.verified and report.runs_complete == 2
     assert len(report.partial_files) == 1 and report.unpaired == []
 
@@ -28,7 +32,7 @@ def test_cut_files_under_final_names_fail(tmp_path: Path) -> None:
     """A cut MCAP or a cut JSON under a final name is reported corrupt."""
     run(tmp_path, 'cut_mcap', mcap=MCAP_MAGIC + b'no end')
     run(tmp_path, 'cut_json', json_text='{"run_id": ')
-    report = verify_recordings(tmp_path)
+    report = verify_recordings(tmp_path, read_json)
     assert not report.verified and len(report.corrupt) == 2
     assert report.runs_complete == 0
 
@@ -36,5 +40,5 @@ def test_cut_files_under_final_names_fail(tmp_path: Path) -> None:
 def test_half_a_run_is_unpaired(tmp_path: Path) -> None:
     """A JSON without its MCAP is listed as unpaired (a lost half), not corrupt."""
     (tmp_path / 'lone.json').write_text('{}')
-    report = verify_recordings(tmp_path)
+    report = verify_recordings(tmp_path, read_json)
     assert report.verified and report.unpaired == [str(tmp_path / 'lone')]
