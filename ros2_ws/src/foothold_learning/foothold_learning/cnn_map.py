@@ -17,7 +17,6 @@ from foothold_learning.cnn import FootholdCnn, predict_patches
 from foothold_learning.data import CENTER_PX, DEFAULT_HEIGHTMAP_SCALE_M, PATCH_SIZE_PX
 
 ROWS_PER_CHUNK = 8  # output rows per strip: 8 x 2049 cells, ~70 MB of activations
-PRECISIONS = {'float32': torch.float32, 'bfloat16': torch.bfloat16}
 HALO_BEFORE, HALO_AFTER = CENTER_PX, PATCH_SIZE_PX - CENTER_PX - 1  # patch rows i-10..i+9
 
 
@@ -39,15 +38,12 @@ def folded_conv(conv: nn.Conv2d, norm: nn.Module) -> tuple[torch.Tensor, torch.T
 
 def score_map(model: FootholdCnn, heights_m: np.ndarray,
               scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M, rows_per_chunk: int = ROWS_PER_CHUNK,
-              progress=None, force_batched: bool = False,
-              precision: str = 'float32') -> np.ndarray:
+              progress=None, force_batched: bool = False) -> np.ndarray:
     """Predicted slip (metres, float32) of the patch heights[i-10:i+10, j-10:j+10] of every cell.
 
     Each patch is normalised around its own centre heights[i, j] as the dataset is. Cells
     whose patch leaves the map or touches a NaN get NaN. Strips of rows are cropped to the
     columns that hold valid cells, so the NaN corners of a rotated map cost nothing.
-    precision='bfloat16' runs conv2 and the FC layers of the fully-convolutional path in
-    bfloat16 (on AMX / AVX512-BF16 CPUs ~3x faster products, ~1e-4 m off); float32 is exact.
     """
     model.eval()
     heights = np.asarray(heights_m, dtype=np.float64)
@@ -56,7 +52,6 @@ def score_map(model: FootholdCnn, heights_m: np.ndarray,
     padded = torch.from_numpy(np.pad(filled, ((HALO_BEFORE, HALO_AFTER),) * 2))
     out = np.full(heights.shape, np.nan, dtype=np.float32)
     fully_conv = model.config.padding == 'valid' and not force_batched
-    dtype = PRECISIONS[precision]
     with torch.no_grad():
         for r0 in range(0, heights.shape[0], rows_per_chunk):
             r1 = min(r0 + rows_per_chunk, heights.shape[0])
@@ -65,7 +60,7 @@ def score_map(model: FootholdCnn, heights_m: np.ndarray,
                 c0, c1 = int(columns[0]), int(columns[-1]) + 1
                 strip = padded[r0:r1 + PATCH_SIZE_PX - 1, c0:c1 + PATCH_SIZE_PX - 1]
                 if fully_conv:
-                    score = _strip_fully_conv(model, strip, scale_m, dtype)
+                    score = _strip_fully_conv(model, strip, scale_m)
                 else:
                     score = _strip_batched(model, strip, scale_m)
                 block = out[r0:r1, c0:c1]
@@ -85,8 +80,7 @@ def _strip_batched(model: FootholdCnn, strip: torch.Tensor, scale_m: float) -> n
     return predict_patches(model, normalised.numpy())
 
 
-def _strip_fully_conv(model: FootholdCnn, strip: torch.Tensor, scale_m: float,
-                      dtype: torch.dtype = torch.float32) -> np.ndarray:
+def _strip_fully_conv(model: FootholdCnn, strip: torch.Tensor, scale_m: float) -> np.ndarray:
     """Fully-convolutional scores of all cells of a strip, for 'valid' nets.
 
     conv1 on a patch normalised around its centre h_c equals conv1 on the raw map (scaled by
@@ -106,13 +100,12 @@ def _strip_fully_conv(model: FootholdCnn, strip: torch.Tensor, scale_m: float,
     centre = raw[0, 0, CENTER_PX:CENTER_PX + rows, CENTER_PX:CENTER_PX + cols].reshape(-1)
     offset = (0.5 - centre)[None, :] * w1.sum(dim=(1, 2, 3))[:, None] + b1[:, None]
     hidden.view(cfg.conv1_filters, -1, rows * cols).add_(offset[:, None, :]).clamp_(min=0.0)
-    hidden = torch.addmm(b2[:, None].to(dtype), w2.reshape(cfg.conv2_filters, -1).to(dtype),
-                         hidden.to(dtype)).clamp_(min=0)
+    hidden = torch.addmm(b2[:, None], w2.reshape(cfg.conv2_filters, -1), hidden).clamp_(min=0)
     for layer in model.head:  # pool2 is the identity on the 1x1 map; dropout is off
         if isinstance(layer, nn.Linear):
-            hidden = torch.addmm(layer.bias[:, None].to(dtype), layer.weight.to(dtype), hidden)
+            hidden = torch.addmm(layer.bias[:, None], layer.weight, hidden)
         elif isinstance(layer, nn.ReLU):
             hidden.clamp_(min=0.0)
         else:
             hidden = layer(hidden)
-    return (hidden[0].float() * model.slip_std_m + model.slip_mean_m).numpy()
+    return (hidden[0] * model.slip_std_m + model.slip_mean_m).numpy()

@@ -28,6 +28,7 @@ GRID_FOLDS = 3
 DEFAULT_GRID = {'svr__C': (0.1, 1.0, 10.0), 'svr__epsilon': (1e-5, 1e-3, 1e-2),
                 'svr__gamma': ('scale', 0.05, 1.0)}
 PREDICT_BLOCK_ELEMENTS = 1 << 22  # kernel entries per block (rows x support vectors), 32 MB
+# (measured: smaller blocks lose BLAS efficiency, fresh allocations per block page-fault)
 SVR_FILE, SVR_META = 'svr.joblib', 'svr.json'
 
 
@@ -126,16 +127,21 @@ def predict_from_features(pipeline: Pipeline, features: np.ndarray, progress=Non
         return out
     support = torch.from_numpy(np.ascontiguousarray(svr.support_vectors_)).to(dtype)
     dual = torch.from_numpy(np.ascontiguousarray(svr.dual_coef_[0])).to(dtype)
-    chunk = max(1, PREDICT_BLOCK_ELEMENTS // support.shape[0])
-    support_sq = (support * support).sum(dim=1)
     gamma, intercept = float(svr._gamma), float(svr.intercept_[0])
-    for start in range(0, finite.size, chunk):
-        rows = finite[start:start + chunk]
+    # exp(-g |x - s|^2) = exp(2 g x.s - g |s|^2 - g |x|^2), evaluated in one reused buffer
+    support_term = -gamma * (support * support).sum(dim=1)
+    rows_per_block = max(1, PREDICT_BLOCK_ELEMENTS // support.shape[0])
+    kernel_buffer = torch.empty(rows_per_block, support.shape[0], dtype=dtype)
+    result = torch.empty(rows_per_block, dtype=dtype)
+    for start in range(0, finite.size, rows_per_block):
+        rows = finite[start:start + rows_per_block]
         x = torch.from_numpy(scaled[rows]).to(dtype)
-        kernel = torch.addmm((x * x).sum(dim=1, keepdim=True) + support_sq, x, support.T,
-                             alpha=-2.0)  # squared distances
-        kernel.clamp_(min=0.0).mul_(-gamma).exp_()
-        out[rows] = (kernel @ dual).double().numpy() + intercept
+        kernel, value = kernel_buffer[:rows.size], result[:rows.size]
+        torch.mm(x, support.T, out=kernel)
+        kernel.mul_(2.0 * gamma).add_(support_term).add_((-gamma * (x * x).sum(dim=1))[:, None])
+        kernel.clamp_(max=0.0).exp_()
+        torch.mv(kernel, dual, out=value)
+        out[rows] = value.double().numpy() + intercept
         if progress is not None:
             progress.update(rows.size)
     return out

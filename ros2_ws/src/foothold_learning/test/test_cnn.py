@@ -60,14 +60,12 @@ def test_whole_map_scores_equal_patch_by_patch_scores(config):
     assert np.isnan(scores[:10]).all() and np.isnan(scores[:, 39:]).all()
 
 
-def test_trained_cnn_whole_map_equals_patches_and_bf16_is_close(campaign):
+def test_trained_cnn_whole_map_equals_patch_by_patch(campaign):
     model, _ = load_cnn(campaign.models)
     heights = synthetic_terrain(40, seed=4).astype(np.float64)
     expected = predict_patches(model, normalise(_patches_of(heights)))
     exact = score_map(model, heights)[10:31, 10:31].ravel()
     np.testing.assert_allclose(exact, expected, atol=1e-6, rtol=0)
-    fast = score_map(model, heights, precision='bfloat16')[10:31, 10:31].ravel()
-    assert np.max(np.abs(fast - expected)) < 2e-3
 
 
 def test_saved_cnn_loads_without_training_state_and_predicts_the_same(campaign, tmp_path):

@@ -1,0 +1,83 @@
+"""CLI smoke: train -> evaluate -> scoremap -> report on a tiny dataset, and error exits."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # --import-mode=importlib
+import learning_fixtures  # noqa: F401 (sets the OMP env before torch)
+
+# isort: split
+import argparse
+import json
+
+import numpy as np
+from foothold_learning.learning_cli import main, register
+from foothold_learning.synthetic import SyntheticConfig, synthetic_terrain, write_synthetic
+
+TINY = SyntheticConfig(n_terrains=2, runs_per_terrain=6, seed=1)
+
+
+def test_register_adds_the_four_subcommands():
+    parser = argparse.ArgumentParser(prog='foothold')
+    subparsers = parser.add_subparsers(dest='command')
+    register(subparsers)
+    assert set(subparsers.choices) >= {'train', 'evaluate', 'scoremap', 'report'}
+    args = parser.parse_args(['train', 'd.h5', '--model', 'svr', '--out', 'm'])
+    assert callable(args.func) and args.filters is None and args.seed == 0
+
+
+def test_train_evaluate_scoremap_report_write_their_files(tmp_path, capsys):
+    dataset = write_synthetic(tmp_path / 'dataset.h5', TINY)
+    models, evaluation = tmp_path / 'models', tmp_path / 'evaluation'
+    scoremaps = tmp_path / 'scoremaps'
+    np.save(tmp_path / 'hills.npy', synthetic_terrain(60, seed=2))
+    assert main(['train', str(dataset), '--model', 'both', '--out', str(models),
+                 '--epochs', '2', '--seed', '3', '--quiet',
+                 '--filters', 'first_last', 'short_run', 'after_slip',
+                 'short_touchdown']) == 0
+    assert 'validation RMSE' in capsys.readouterr().out
+    for name in ('svr.joblib', 'svr.json', 'svr_split.npz', 'cnn.pt', 'cnn.json',
+                 'cnn_split.npz', 'cnn_training.png'):
+        assert (models / name).stat().st_size > 0, name
+    assert json.loads((models / 'cnn.json').read_text())['seed'] == 3
+    assert main(['evaluate', '--dataset', str(dataset), '--models', str(models), '--out',
+                 str(evaluation), '--curve-fractions', '0.5', '1.0', '--curve-epochs', '1',
+                 '--quiet']) == 0
+    assert '| svr |' in capsys.readouterr().out
+    for name in ('metrics.json', 'metrics.md', 'scatter_val.png', 'learning_curve.png'):
+        assert (evaluation / name).stat().st_size > 0, name
+    assert main(['scoremap', str(tmp_path / 'hills.npy'), '--models', str(models),
+                 '--heading', '0', '45', '--out', str(scoremaps), '--slow-region', '6',
+                 '--quiet']) == 0
+    for stem in ('scoremap_hills_0deg', 'scoremap_hills_45deg'):
+        summary = json.loads((scoremaps / f'{stem}.json').read_text())
+        assert summary['slow_check']['cnn']['allclose'] and summary['slow_check']['svr'][
+            'allclose']
+        with np.load(scoremaps / f'{stem}.npz') as maps:
+            assert maps['svr'].shape == maps['cnn'].shape == (60, 60)
+        assert (scoremaps / f'{stem}.png').stat().st_size > 0
+    assert main(['report', '--campaign', str(tmp_path)]) == 0
+    page = (tmp_path / 'report.html').read_text()
+    assert page.count('data:image/png;base64,') >= 6
+    assert 'RMSE / mean RMSE' in page and 'Score maps' in page and 'terrain01' in page
+
+
+def test_errors_become_one_line_and_exit_code_2(tmp_path, capsys):
+    assert main(['train', str(tmp_path / 'missing.h5'), '--model', 'svr', '--out',
+                 str(tmp_path / 'm')]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith('foothold train: error:') and 'does not exist' in err
+    assert main(['evaluate', '--dataset', str(tmp_path / 'missing.h5'), '--models',
+                 str(tmp_path), '--out', str(tmp_path / 'e')]) == 2
+    assert main(['report', '--models', str(tmp_path / 'nothing')]) == 0
+
+
+def test_training_twice_into_one_directory_needs_overwrite(tmp_path, capsys):
+    dataset = write_synthetic(tmp_path / 'd.h5', TINY)
+    argv = ['train', str(dataset), '--model', 'svr', '--out', str(tmp_path / 'm'), '--quiet']
+    assert main(argv) == 0
+    assert main(argv) == 2
+    assert 'pass --overwrite' in capsys.readouterr().err
+    assert main([*argv, '--overwrite']) == 0
