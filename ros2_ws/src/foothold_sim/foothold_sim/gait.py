@@ -41,7 +41,8 @@ class GaitConfig:
     shift_duration_s: float = 0.6  # trunk shift before each swing
     swing_duration_s: float = 0.7  # nominal swing, lift-off to expected touchdown
     swing_apex_m: float = 0.10  # apex above the higher swing end: clears 6 cm terrain
-    lift_fraction: float = 0.15  # share of the swing at each end without horizontal motion
+    lift_fraction: float = 0.25  # share of the swing at each end without horizontal motion
+    rise_fraction: float = 0.4  # share of the swing spent rising to (and lowering from) apex
     touchdown_force_n: float = 15.0  # normal force that counts as touchdown
     touchdown_min_phase: float = 0.6  # contacts earlier in the swing are the lift-off's
     touchdown_search_depth_m: float = 0.06  # keep lowering this far below the expected height
@@ -367,8 +368,8 @@ class CrawlGait:
         self.phase, self._phase_start = Phase.SWING, obs.time_s
 
     def _swing_target(self, time_s: float) -> np.ndarray:
-        """Swing foot position: smooth rise to the apex and descent (zero vertical speed at both
-        ends, the horizontal move mostly above the lift-off/touchdown heights), then search."""
+        """Swing foot position: vertical lift, horizontal move near the apex, vertical descent
+        (zero speed at both ends, no scuffing of steps next to the feet), then search."""
         c = self.config
         sw = self._swing
         elapsed = time_s - self._phase_start
@@ -376,10 +377,13 @@ class CrawlGait:
         lift = c.lift_fraction
         pos = sw['start'] + smoothstep((s - lift) / (1.0 - 2.0 * lift)) * (sw['target']
                                                                            - sw['start'])
-        if s < 0.5:
-            z = sw['start'][2] + smoothstep(2.0 * s) * (sw['apex'] - sw['start'][2])
+        rise = c.rise_fraction
+        if s < rise:
+            z = sw['start'][2] + smoothstep(s / rise) * (sw['apex'] - sw['start'][2])
+        elif s < 1.0 - rise:
+            z = sw['apex']
         elif s < 1.0:
-            z = sw['apex'] + smoothstep(2.0 * s - 1.0) * (sw['target'][2] - sw['apex'])
+            z = sw['apex'] + smoothstep((s - 1.0 + rise) / rise) * (sw['target'][2] - sw['apex'])
         else:
             depth = (elapsed - c.swing_duration_s) * c.touchdown_search_speed_mps
             z = sw['target'][2] - min(depth, c.touchdown_search_depth_m)

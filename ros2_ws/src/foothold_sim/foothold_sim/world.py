@@ -42,7 +42,8 @@ class PhysicsConfig:
     window_size_px: int = 257  # heightfield window side, 2.56 m at 1 cm
     window_recentre_margin_m: float = 0.65  # re-centre when the trunk is this near an edge
     window_check_interval_steps: int = 40  # how often the window position is checked
-    lateral_friction: float = 0.7  # Coulomb friction foot-terrain (rubber on rock ~0.6-0.8)
+    lateral_friction: float = 0.6  # Coulomb friction foot-terrain (rubber on rock ~0.6-0.8):
+    # the low end makes feet slip off step edges (~2 % of footholds, docs/simulator.md)
     restitution: float = 0.0  # feet do not bounce
     contact_stiffness_n_per_m: float = 0.0  # 0: rigid contacts (PyBullet ERP); else soft
     contact_damping_n_s_per_m: float = 0.0
@@ -243,17 +244,21 @@ class SimWorld:
             return HealthStatus.EXPLODED, f'trunk rotation {np.linalg.norm(ang):.1f} rad/s'
         if np.max(np.abs(q[:, 1])) > c.max_joint_speed_radps:
             return HealthStatus.EXPLODED, f'joint speed {np.max(np.abs(q[:, 1])):.1f} rad/s'
-        surface = self.terrain.height_at(pos[0], pos[1])
-        if pos[2] < surface:
-            return HealthStatus.BELOW_TERRAIN, (
-                f'trunk centre {pos[2]:.3f} m is below the terrain surface {surface:.3f} m')
         links = pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid)
-        for foot_id, link in zip(FOOT_IDS, links):
-            x, y, z = link[0]
-            depth = self.terrain.height_at(x, y) - (z - self.robot.foot_radius_m)
-            if depth > self.robot.foot_radius_m:
-                return HealthStatus.BELOW_TERRAIN, (
-                    f'foot {foot_id} is {depth * 100:.1f} cm inside the terrain')
+        points = np.array([pos, *(link[0] for link in links)])  # trunk centre, 4 foot centres
+        surface = self.terrain.height_at(points[:, 0], points[:, 1])
+        if points[0, 2] < surface[0]:
+            return HealthStatus.BELOW_TERRAIN, (
+                f'trunk centre {points[0, 2]:.3f} m is below the terrain surface '
+                f'{surface[0]:.3f} m')
+        # A whole foot ball below the (bilinear) surface fell through; one radius of slack keeps
+        # feet at step edges, where bilinear and triangulated surfaces differ, from counting.
+        depth = surface[1:] - points[1:, 2]
+        if np.max(depth) > self.robot.foot_radius_m:
+            foot = int(np.argmax(depth))
+            return HealthStatus.BELOW_TERRAIN, (
+                f'foot {FOOT_IDS[foot]} centre is {depth[foot] * 100:.1f} cm below the terrain '
+                'surface')
         return HealthStatus.OK, ''
 
     # -- internals --------------------------------------------------------------------------
