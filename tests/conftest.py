@@ -7,9 +7,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from ros_graph import RosGraph
 
 from process_supervisor.ros_environment import ros_environment
-from ros_graph import RosGraph
 
 # The test process itself joins graphs as a participant: it needs the same DDS profile.
 os.environ.update(ros_environment())

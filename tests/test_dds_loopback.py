@@ -7,7 +7,6 @@ import time
 from pathlib import Path
 
 import psutil
-
 from ros_graph import RosGraph
 
 STANDIN = Path(__file__).parent / 'standins' / 'state_and_recording_standin.py'

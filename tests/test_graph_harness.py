@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import rclpy
+from ros_graph import RosGraph
 
 from foothold_msgs.msg import QuadrupedState
 from foothold_msgs.srv import StartRecording
-from ros_graph import RosGraph
 
 STANDIN = Path(__file__).parent / 'standins' / 'state_and_recording_standin.py'
 DISCOVERY_TIMEOUT_S = 20.0

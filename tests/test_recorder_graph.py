@@ -6,13 +6,13 @@ import json
 from pathlib import Path
 
 from rclpy.serialization import serialize_message
+from ros_graph import RosGraph
+from synthetic_states import crawl_states
+from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
 
 from foothold_msgs.srv import StartRecording, StopRecording
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
-from ros_graph import RosGraph
-from synthetic_states import crawl_states
-from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
 
 INSTALL = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'install'
 RECORDER = INSTALL / 'foothold_recorder' / 'lib' / 'foothold_recorder' / 'recorder'

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from foothold_recorder.errors import MessageDefinitionError
@@ -22,7 +22,7 @@ def _share_directories() -> list[Path]:
     return [Path(prefix) / 'share' for prefix in prefixes if prefix]
 
 
-@lru_cache(maxsize=None)
+@cache
 def msg_text(package: str, name: str) -> str:
     """Return the text of `<package>/msg/<name>.msg` from the ament share directories."""
     for share in _share_directories():
@@ -55,7 +55,7 @@ def nested_types(package: str, text: str) -> list[tuple[str, str]]:
     return found
 
 
-@lru_cache(maxsize=None)
+@cache
 def message_definition(type_name: str) -> str:
     """Return the schema text of `pkg/msg/Type` as rosbag2 writes it into MCAP."""
     package, _, name = type_name.partition('/msg/')

@@ -10,9 +10,13 @@ from rclpy.node import Node
 
 from foothold_msgs.srv import StartRecording, StopRecording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
-from foothold_recorder.topics import (CMD_VEL_TOPIC, RECORDING_QOS, STATE_TOPIC,
-                                      QuadrupedState, Twist)
-
+from foothold_recorder.topics import (
+    CMD_VEL_TOPIC,
+    RECORDING_QOS,
+    STATE_TOPIC,
+    QuadrupedState,
+    Twist,
+)
 
 SPIN_TIMEOUT_S = 0.1
 

@@ -11,10 +11,20 @@ from rclpy.serialization import deserialize_message
 
 from foothold_recorder.bag import BagWriter
 from foothold_recorder.errors import RequestRefused
-from foothold_recorder.recording import (FootSample, RecordingWriter, RunRecorder,
-                                         command_from_twist, utc_now_iso)
-from foothold_recorder.topics import (CMD_VEL_TOPIC, RECORDED_TOPICS, STATE_TOPIC,
-                                      QuadrupedState, Twist)
+from foothold_recorder.recording import (
+    FootSample,
+    RecordingWriter,
+    RunRecorder,
+    command_from_twist,
+    utc_now_iso,
+)
+from foothold_recorder.topics import (
+    CMD_VEL_TOPIC,
+    RECORDED_TOPICS,
+    STATE_TOPIC,
+    QuadrupedState,
+    Twist,
+)
 
 STATUS_OK = QuadrupedState.STATUS_OK
 # Names of the MCAP metadata records that make a bag self-describing (see bag_recording.py).

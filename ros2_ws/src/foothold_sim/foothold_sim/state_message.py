@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from foothold_msgs.msg import QuadrupedState
-
 from foothold_sim.state import HealthStatus, RobotState
 
 WORLD_FRAME = 'world'

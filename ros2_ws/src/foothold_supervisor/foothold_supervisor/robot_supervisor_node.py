@@ -13,8 +13,6 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
-from foothold_msgs.msg import QuadrupedState
-from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -35,6 +33,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
+from foothold_msgs.msg import QuadrupedState
+from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
 from foothold_supervisor.deviation import DeviationMonitor, DeviationThresholds, StateSample
 from foothold_supervisor.errors import StatusFileError, SupervisorError
 from foothold_supervisor.placement import RIM_DIAMETER_M, Placement, RimPlacer
@@ -46,6 +46,7 @@ from foothold_supervisor.run_state import (
 )
 from foothold_supervisor.status_file import SupervisorStatus, write_status_file
 from foothold_supervisor.terrain_info import check_rim_fits, read_terrain_info
+from foothold_supervisor.touchdowns import TouchdownCounter
 
 NODE_NAME = 'robot_supervisor'
 WALK_SPEED_MPS = 0.15  # ours: a slow static crawl; the thesis gives no speed
@@ -177,6 +178,7 @@ class RobotSupervisorNode(Node):
         check_rim_fits(self._terrain, param('rim_diameter_m'), self._thresholds.edge_margin_m)
         self._placer = RimPlacer(param('seed'), param('rim_diameter_m'))
         self._placement: Placement | None = None  # drawn, not yet sent
+        self._touchdowns = TouchdownCounter()
         self._monitor = DeviationMonitor(self._thresholds, self._terrain.half_extent_x_m,
                                          self._terrain.half_extent_y_m)
         self._machine = RunStateMachine(param('max_start_attempts'), param('max_stop_attempts'))
@@ -270,6 +272,7 @@ class RobotSupervisorNode(Node):
         if self._machine.state is not RunState.WALKING:
             return
         sample = sample_from_msg(msg)
+        self._touchdowns.update(sample.feet_in_contact)
         reason = self._monitor.update(sample)
         if reason is None:
             return
@@ -330,6 +333,7 @@ class RobotSupervisorNode(Node):
         if response is not None and response.success:
             self._machine.start_succeeded(response.recording_id)
             self._monitor.begin_run()
+            self._touchdowns.reset()
             self._publish_cmd_vel()
             self.get_logger().info(f'run {response.recording_id} started: walking')
         else:
@@ -343,12 +347,15 @@ class RobotSupervisorNode(Node):
         if response is not None and response.success:
             run_id = self._machine.current_run_id
             self._machine.stop_succeeded(response.footholds_recorded)
+            self._touchdowns.reset()
             self.get_logger().info(
                 f'run {run_id} stopped ({self._machine.last_stop_reason}): '
                 f'{response.footholds_recorded} footholds, {list(response.paths_written)}')
         else:
             why = 'no answer' if response is None else response.message
             state = self._machine.stop_failed()
+            if self._machine.current_run_id is None:  # given up: the run is lost
+                self._touchdowns.reset()
             self.get_logger().error(f'stop_recording failed ({why}); next: {state}')
         self._advance()
 
@@ -377,7 +384,7 @@ class RobotSupervisorNode(Node):
         status = SupervisorStatus(
             wall_time=time.time(), sim_time_s=self.get_clock().now().nanoseconds * 1e-9,
             runs_started=machine.runs_started, runs_completed=machine.runs_completed,
-            footholds_recorded=machine.footholds_recorded,
+            footholds_recorded=machine.footholds_recorded + self._touchdowns.count,
             current_run_id=machine.current_run_id, last_stop_reason=machine.last_stop_reason)
         try:
             write_status_file(self._status_file, status)

@@ -7,8 +7,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from process_supervisor.ros_environment import ros_environment
 from ros_graph import RosGraph
+
+from process_supervisor.ros_environment import ros_environment
 
 # Any rclpy context of the test process itself must use the same DDS profile.
 os.environ.update(ros_environment())

@@ -16,14 +16,15 @@ import time
 from pathlib import Path
 
 import rclpy
-from foothold_msgs.msg import QuadrupedState
-from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+
+from foothold_msgs.msg import QuadrupedState
+from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
 
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 TICK_S = 0.005  # wall period of the stand-in's loop

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from foothold_supervisor.errors import SupervisorConfigError
 from foothold_supervisor.placement import RIM_DIAMETER_M, RimPlacer, rim_placement
 

@@ -9,10 +9,11 @@ import time
 from pathlib import Path
 
 import pytest
+from ros_graph import RosGraph
+
 from foothold_sim.terrain import Terrain, save_terrain
 from foothold_supervisor.errors import StatusFileError
 from foothold_supervisor.status_file import read_status_file
-from ros_graph import RosGraph
 
 STANDIN = Path(__file__).parent / 'standin_sim_recorder.py'
 TIMEOUT_S = 40.0  # wall; the scenario below takes about 5 s on an idle machine

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from foothold_supervisor.errors import RunStateError, SupervisorConfigError
 from foothold_supervisor.run_state import TRANSITIONS, RunEvent, RunState, RunStateMachine
 

@@ -7,6 +7,7 @@ import os
 import threading
 
 import pytest
+
 from foothold_supervisor.errors import StatusFileError
 from foothold_supervisor.status_file import (
     SupervisorStatus,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from foothold_sim.terrain import Terrain, save_terrain
 from foothold_supervisor.errors import SupervisorConfigError
 from foothold_supervisor.terrain_info import TerrainInfo, check_rim_fits, read_terrain_info
