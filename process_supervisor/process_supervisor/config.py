@@ -5,7 +5,7 @@ import math
 import re
 import signal
 from dataclasses import asdict, dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +43,7 @@ _DURATION_UNITS_S = {'s': 1.0, 'm': 60.0, 'h': 3600.0, 'd': 86400.0}
 _DURATION_PART = re.compile(r'(\d+(?:\.\d*)?|\.\d+)([smhd])')
 
 
-class RestartPolicy(str, Enum):
+class RestartPolicy(StrEnum):
     """When a graph whose process exited is started again (supervisord's autorestart)."""
 
     ALWAYS = 'always'  # after any exit, whatever the exit code
@@ -51,7 +51,7 @@ class RestartPolicy(str, Enum):
     NEVER = 'never'  # never after an exit or a hang (planned lifetime restarts still happen)
 
 
-class TerrainOrder(str, Enum):
+class TerrainOrder(StrEnum):
     """How the terrain of each graph start is picked."""
 
     ROUND_ROBIN = 'round-robin'
@@ -192,7 +192,7 @@ class SupervisorConfig:
         _require(self.workers >= 1, f'--workers must be >= 1, got {self.workers}')
         last_domain = self.domain_id_base + self.workers - 1
         _require(
-            0 <= self.domain_id_base and last_domain <= MAX_DOMAIN_ID,
+            self.domain_id_base >= 0 and last_domain <= MAX_DOMAIN_ID,
             f'ROS_DOMAIN_IDs {self.domain_id_base}..{last_domain} are out of 0..{MAX_DOMAIN_ID}:'
             ' lower --domain-id-base or --workers',
         )

@@ -1,12 +1,12 @@
 """Worker states and the table of allowed transitions (supervisord-style)."""
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 from process_supervisor.errors import IllegalTransitionError
 
 
-class WorkerState(str, Enum):
+class WorkerState(StrEnum):
     """Life cycle of one worker, that is of one ROS graph and its successive restarts."""
 
     STOPPED = 'STOPPED'  # no graph; initial state and the state after a requested stop

@@ -21,7 +21,8 @@ WAIT_S = 15.0  # generous: two shared cores; the timeouts under test are far sho
 
 FAST = WorkerConfig(
     start_grace_period_s=5.0,
-    hang_timeout_s=1.0,
+    # Long enough that a stand-in descheduled on a loaded machine is not taken for hung.
+    hang_timeout_s=3.0,
     foothold_stall_timeout_s=None,
     stuck_process_timeout_s=0.3,
     max_graph_lifetime_s=None,

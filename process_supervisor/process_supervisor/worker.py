@@ -9,7 +9,7 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +35,7 @@ STATUS_FILE_NAME = 'status.json'
 HISTORY_LENGTH = 200
 
 
-class Cause(str, Enum):
+class Cause(StrEnum):
     """Why a graph was stopped; also the event name of that stop's first event."""
 
     CRASH = 'crash'  # a process exited with an unexpected code or was killed by a signal

@@ -47,11 +47,12 @@ def test_sigstopped_node_is_hung_and_restarted(make_worker) -> None:
 def test_frozen_sim_time_is_a_hang(make_worker) -> None:
     """A live graph whose status stops advancing is hung after hang_timeout_s."""
     frozen = StandInGraph(per_instance={1: {'robot_supervisor': ['--freeze-after', '0.3']}})
-    worker = make_worker(frozen)
+    config = replace(FAST, hang_timeout_s=1.0)
+    worker = make_worker(frozen, config)
     worker.start(time.monotonic())
     drive(worker, in_state(worker, S.RUNNING))
     took_s = drive(worker, lambda: bool(worker.events.of_kind('hang')))
-    assert took_s >= FAST.hang_timeout_s * 0.9
+    assert took_s >= config.hang_timeout_s * 0.9
     assert 'not updated for' in worker.events.of_kind('hang')[0]['reason']
     drive(worker, lambda: worker.instance == 2 and worker.state is S.RUNNING)
 
