@@ -52,8 +52,12 @@ def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dic
         # Runs started whose recording is not whole on disk (a run the recorder closed on
         # SIGINT after the last status file counts as kept).
         'runs_lost': max(runs_started - recordings.runs_complete, 0),
-        'footholds': footholds,
-        'footholds_per_hour': round(footholds / wall_s * SECONDS_PER_HOUR, 1) if wall_s else 0.0,
+        # Footholds in whole recordings on disk (exact); the robot supervisors' status files
+        # also count the runs that were lost, so that figure is kept separately.
+        'footholds': recordings.footholds,
+        'footholds_reported_by_graphs': footholds,
+        'footholds_per_hour': (round(recordings.footholds / wall_s * SECONDS_PER_HOUR, 1)
+                               if wall_s else 0.0),
         'sim_time_s': round(sim_time_s, 3),
         'graph_uptime_s': round(uptime_s, 3),
         'real_time_factor': round(sim_time_s / uptime_s, 3) if uptime_s else 0.0,

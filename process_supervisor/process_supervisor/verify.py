@@ -19,6 +19,7 @@ class RecordingsReport:
     """Counts and problems found under a recordings folder."""
 
     runs_complete: int = 0
+    footholds: int = 0  # footholds in the whole JSON recordings (what the dataset gets)
     json_files: int = 0
     mcap_files: int = 0
     partial_files: list[str] = field(default_factory=list)
@@ -33,7 +34,8 @@ class RecordingsReport:
     def to_json(self) -> dict[str, Any]:
         """Plain values for summary.json."""
         return {
-            'runs_complete': self.runs_complete, 'json_files': self.json_files,
+            'runs_complete': self.runs_complete, 'footholds': self.footholds,
+            'json_files': self.json_files,
             'mcap_files': self.mcap_files, 'partial_files': len(self.partial_files),
             'corrupt': self.corrupt, 'unpaired': self.unpaired, 'verified': self.verified,
         }
@@ -47,6 +49,14 @@ def read_recording_file(path: Path) -> Any:
         with open(path, encoding='utf-8') as file:
             return json.load(file)
     return read_recording(path)
+
+
+def _foothold_count(recording: Any) -> int:
+    """Footholds of a recording read by foothold_recorder, or of its plain JSON."""
+    footholds = getattr(recording, 'footholds', None)
+    if footholds is None and isinstance(recording, dict) and len(recording) == 1:
+        footholds = next(iter(recording.values())).get('footholds', {})
+    return len(footholds or ())
 
 
 def _mcap_whole(path: Path) -> bool:
@@ -75,8 +85,9 @@ def verify_recordings(root: Path, reader: RecordingReader | None = None) -> Reco
         if path.suffix == JSON_SUFFIX:
             report.json_files += 1
             try:
-                read(path)
+                recording = read(path)
                 json_stems.add(stem)
+                report.footholds += _foothold_count(recording)
             except Exception as err:  # noqa: BLE001 - any reader failure is a bad file
                 report.corrupt.append(f'{path}: {type(err).__name__}: {err}')
         elif path.suffix == MCAP_SUFFIX:

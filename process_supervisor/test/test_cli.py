@@ -137,7 +137,7 @@ def test_short_campaign_end_to_end(capsys, tmp_path: Path, terrain_dir: Path) ->
     out = capsys.readouterr().out
     assert code == 0
     summary = json.loads((tmp_path / 'campaign' / 'summary.json').read_text())
-    assert summary['footholds'] > 0 and summary['graphs'] == 2
+    assert summary['footholds_reported_by_graphs'] > 0 and summary['graphs'] == 2
     assert 'footholds per hour' in out and 'files verified' in out
     session = json.loads((tmp_path / 'campaign' / 'sessions' / 's001.json').read_text())
     assert session['config']['seed'] == 11 and session['end_reason'] == 'duration reached'
