@@ -55,8 +55,9 @@ def _foothold_count(recording: Any) -> int:
     """Footholds of a recording read by foothold_recorder, or of its plain JSON."""
     footholds = getattr(recording, 'footholds', None)
     if footholds is None and isinstance(recording, dict) and len(recording) == 1:
-        footholds = next(iter(recording.values())).get('footholds', {})
-    return len(footholds or ())
+        body = next(iter(recording.values()))
+        footholds = body.get('footholds') if isinstance(body, dict) else None
+    return len(footholds) if isinstance(footholds, (dict, list, tuple)) else 0
 
 
 def _mcap_whole(path: Path) -> bool:
@@ -87,9 +88,10 @@ def verify_recordings(root: Path, reader: RecordingReader | None = None) -> Reco
             try:
                 recording = read(path)
                 json_stems.add(stem)
-                report.footholds += _foothold_count(recording)
             except Exception as err:  # noqa: BLE001 - any reader failure is a bad file
                 report.corrupt.append(f'{path}: {type(err).__name__}: {err}')
+            else:
+                report.footholds += _foothold_count(recording)
         elif path.suffix == MCAP_SUFFIX:
             report.mcap_files += 1
             if _mcap_whole(path):
