@@ -7,6 +7,7 @@ import hashlib
 import h5py
 import numpy as np
 import pytest
+
 from foothold_learning.data import FILTER_NAMES, filter_counts, filter_mask, load_dataset
 from foothold_learning.errors import DatasetError
 from foothold_learning.synthetic import SyntheticConfig, make_synthetic, write_synthetic
@@ -48,7 +49,7 @@ def test_wrong_row_count_is_reported_with_shapes(small_file):
         load_dataset(small_file)
 
 
-def test_missing_file_and_non_hdf5_file_raise_dataset_error(tmp_path):
+def test_missing_file_and_non_hdf5_file_raise_a_clear_error(tmp_path):
     with pytest.raises(DatasetError, match='does not exist'):
         load_dataset(tmp_path / 'nope.h5')
     (tmp_path / 'text.h5').write_text('not hdf5')
@@ -65,3 +66,30 @@ def test_filters_are_chosen_by_name_and_unknown_names_rejected(small_file):
     assert filter_counts(dataset)['first_last'] == int(((flags & 1) != 0).sum())
     with pytest.raises(DatasetError, match='unknown filter'):
         filter_mask(dataset, ['no_such_filter'])
+
+
+def test_the_real_builder_output_loads(tmp_path):
+    builder = pytest.importorskip('foothold_learning.dataset')
+    synthetic = pytest.importorskip('foothold_learning.dataset.synthetic')
+    recording_io = pytest.importorskip('foothold_recorder.recording')
+    terrain_io = pytest.importorskip('foothold_sim.terrain')
+    terrain = terrain_io.generate_terrain(terrain_io.TerrainConfig(size_px=201), seed=0,
+                                          terrain_id='t_a')
+    terrain_io.save_terrain(terrain, tmp_path / 'terrains')
+    rng = np.random.default_rng(0)
+    files = []
+    for r in range(2):
+        recording = synthetic.synthetic_recording(
+            't_a', f'run-{r}', f'2024-05-01T12:00:0{r}.000+00:00', 24, rng,
+            start_xy=(-0.4, -0.2 + 0.3 * r), yaw_rad=0.4 * r, terrain=terrain)
+        files.append(recording_io.write_recording(
+            tmp_path / recording_io.default_filename(recording.meta), recording))
+    builder.build_dataset(files, tmp_path / 'terrains', tmp_path / 'built.h5')
+    dataset = load_dataset(tmp_path / 'built.h5')
+    assert len(dataset) > 0 and len(set(dataset.run_id)) == 2
+    assert set(dataset.terrain_id) == {'t_a'}
+    assert dataset.heightmap.shape[1:] == (20, 20)
+    assert dataset.filter_names == FILTER_NAMES
+    assert dataset.pixel_pitch_m == pytest.approx(0.01)
+    centre = dataset.heightmap[:, 10, 10]
+    np.testing.assert_allclose(centre, 0.5, atol=1e-6)

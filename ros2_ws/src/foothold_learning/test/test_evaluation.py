@@ -49,7 +49,7 @@ def test_models_trained_on_different_splits_are_refused(campaign, tmp_path):
         load_models(mixed)
 
 
-def test_evaluating_on_another_dataset_is_refused(campaign, tmp_path):
+def test_evaluating_on_other_data_than_the_training_file_is_refused(campaign, tmp_path):
     other = write_synthetic(tmp_path / 'other.h5', SyntheticConfig(runs_per_terrain=2))
     with pytest.raises(ModelFileError, match='sha256'):
         evaluate(other, campaign.models, tmp_path / 'out', CURVE, progress=False)

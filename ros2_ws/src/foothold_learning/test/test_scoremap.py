@@ -11,6 +11,7 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 # isort: split
 import numpy as np
 import pytest
+
 from foothold_learning.cnn import load_cnn
 from foothold_learning.errors import TerrainInputError
 from foothold_learning.scoremap import (
@@ -101,3 +102,15 @@ def test_terrain_objects_arrays_and_npy_files_are_accepted(tmp_path):
         as_terrain(np.zeros(5))
     with pytest.raises(TerrainInputError, match='smaller than one patch'):
         score_terrain(np.zeros((10, 10)), 0.0)
+
+
+def test_a_saved_foothold_sim_terrain_is_loaded_by_path(tmp_path):
+    terrain_module = pytest.importorskip('foothold_sim.terrain')
+    heights = synthetic_terrain(33, seed=8)
+    terrain = terrain_module.Terrain(terrain_id='hills', heights_m=heights, resolution_m=0.01)
+    path = terrain_module.save_terrain(terrain, tmp_path)
+    loaded = as_terrain(path)
+    assert loaded.terrain_id == 'hills' and loaded.resolution_m == pytest.approx(0.01)
+    np.testing.assert_allclose(loaded.heights_m, heights, atol=1e-5)
+    with pytest.raises(TerrainInputError, match='cannot load'):
+        as_terrain(tmp_path / 'missing.png')
