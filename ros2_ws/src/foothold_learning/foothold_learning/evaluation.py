@@ -180,7 +180,10 @@ def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Pa
     dataset = load_dataset(dataset_path)
     models = load_models(models_dir, dataset)
     table = metrics_table(models, dataset)
-    boundary = next(iter(models.metas().values()))['split']['config']['boundary_m']
+    split_config = next(iter(models.metas().values()))['split']['config']
+    boundary, holdout = split_config['boundary_m'], split_config.get('holdout_terrain')
+    titles = {'val': 'validation set (by run)',
+              'test': f'held-out terrain {holdout}' if holdout else 'test set (by run)'}
     files = []
     for set_name in ('val', 'test'):
         rows = models.splits['balanced'][set_name]
@@ -189,7 +192,7 @@ def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Pa
         target = dataset.slip_m[rows]
         panels = {k: (v, target) for k, v in _predictions(models, dataset, rows).items()}
         path = plot_scatter(panels, out_dir / f'scatter_{set_name}.png',
-                            f'{set_name} set, rebalanced', boundary)
+                            f'{titles[set_name]}, rebalanced', boundary)
         files.append(path.name)
     result = {'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
               'models_dir': str(models_dir), 'table': table, 'thesis_rmse_m': THESIS_RMSE_M,
