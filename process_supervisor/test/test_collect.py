@@ -47,7 +47,8 @@ def test_stop_writes_a_summary_with_the_numbers(open_supervisor, fast_supervisor
     on_disk = json.loads((tmp_path / 'campaign' / 'summary.json').read_text())
     assert on_disk == summary
     assert summary['graphs'] == 2 and summary['restarts_by_cause'] == {'lifetime': 1}
-    assert summary['footholds'] > 0 and summary['footholds_per_hour'] > 0
+    # Stand-in recordings hold no footholds: the graphs' own count is what moved.
+    assert summary['footholds_reported_by_graphs'] > 0 and summary['footholds'] == 0
     assert summary['real_time_factor'] > 0
     assert summary['recordings']['verified'] and summary['recordings']['runs_complete'] >= 1
     assert summary['recordings']['partial_files'] == 0  # SIGINT let the recorder finish
