@@ -18,7 +18,7 @@ class StopReason(StrEnum):
 
     SIM_UNHEALTHY = 'sim_unhealthy'  # QuadrupedState.status was not STATUS_OK
     ROLL_PITCH = 'roll_pitch'  # |roll| or |pitch| above the limit
-    TERRAIN_EDGE = 'terrain_edge'  # body within the confinement margin of the terrain edge
+    TERRAIN_EDGE = 'terrain_edge'  # body or a foot within the confinement margin of the edge
     FEET_IN_AIR = 'feet_in_air'  # more than two feet off the ground, for longer than debounce
     NO_MOVEMENT = 'no_movement'  # body stayed within a small distance for too long
 
@@ -65,6 +65,9 @@ class StateSample:
     y_m: float
     orientation_xyzw: tuple[float, float, float, float]
     feet_in_contact: tuple[bool, ...]
+    # Foot positions (x, y): the feet reach ~0.3 m ahead of the body, so a body-only check
+    # would let the front feet step off the terrain before the margin is reached.
+    feet_xy_m: tuple[tuple[float, float], ...] = ()
 
 
 def roll_pitch_rad(x: float, y: float, z: float, w: float) -> tuple[float, float]:
@@ -119,11 +122,12 @@ class DeviationMonitor:
         return None
 
     def _check_edge(self, sample: StateSample) -> StopReason | None:
-        """Body inside the confinement margin along the terrain's border."""
+        """Body or a foot inside the confinement margin along the terrain's border."""
         margin_m = self.thresholds.edge_margin_m
-        if (abs(sample.x_m) > self.half_extent_x_m - margin_m
-                or abs(sample.y_m) > self.half_extent_y_m - margin_m):
-            return StopReason.TERRAIN_EDGE
+        for x_m, y_m in ((sample.x_m, sample.y_m), *sample.feet_xy_m):
+            if (abs(x_m) > self.half_extent_x_m - margin_m
+                    or abs(y_m) > self.half_extent_y_m - margin_m):
+                return StopReason.TERRAIN_EDGE
         return None
 
     def _check_feet(self, sample: StateSample) -> StopReason | None:

@@ -105,7 +105,8 @@ def sample_from_msg(msg: QuadrupedState) -> StateSample:
         status_ok=msg.status == STATUS_OK,
         x_m=msg.body_pose.position.x, y_m=msg.body_pose.position.y,
         orientation_xyzw=(orientation.x, orientation.y, orientation.z, orientation.w),
-        feet_in_contact=tuple(foot.in_contact for foot in msg.feet))
+        feet_in_contact=tuple(foot.in_contact for foot in msg.feet),
+        feet_xy_m=tuple((foot.contact_position.x, foot.contact_position.y) for foot in msg.feet))
 
 
 class CallSlot:

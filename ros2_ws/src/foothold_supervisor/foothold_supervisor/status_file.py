@@ -7,6 +7,7 @@ the old one (rename is atomic within a file system).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -61,10 +62,8 @@ def write_status_file(path: str | os.PathLike, status: SupervisorStatus) -> None
             os.fsync(tmp.fileno())
         os.replace(tmp_name, target)
     except OSError as err:
-        try:
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp_name)
-        except FileNotFoundError:
-            pass
         raise StatusFileError(f'cannot write status file {target} ({err}); check free space '
                               'and permissions.') from err
 

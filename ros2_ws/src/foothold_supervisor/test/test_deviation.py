@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -194,3 +195,10 @@ def test_thesis_defaults():
             t.no_movement_timeout_s) == (40.0, 2, 0.2, 15.0)
     assert [str(r) for r in StopReason] == ['sim_unhealthy', 'roll_pitch', 'terrain_edge',
                                             'feet_in_air', 'no_movement']
+
+
+def test_a_front_foot_at_the_edge_stops_the_run_before_the_body_gets_there():
+    m = monitor()
+    body_inside = sample(SETTLE_S + 1, x_m=9.8, y_m=0.0)
+    feet = ((10.1, 0.2), (10.1, -0.2), (9.5, 0.2), (9.5, -0.2))
+    assert m.update(replace(body_inside, feet_xy_m=feet)) == StopReason.TERRAIN_EDGE

@@ -59,7 +59,8 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     def second_run_started() -> bool:
         return sum(e['event'] == 'start' and e['success'] for e in read_events(events_path)) >= 2
 
-    logs = lambda: ros_graph.log('supervisor') + ros_graph.log('standin')
+    def logs():
+        return ros_graph.log('supervisor') + ros_graph.log('standin')
     assert wait_for(second_run_started, TIMEOUT_S), logs()
     events = read_events(events_path)
     kinds = [e['event'] for e in events if e['event'] in ('reset', 'start', 'stop')]
