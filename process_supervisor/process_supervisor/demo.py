@@ -30,7 +30,7 @@ class DemoConfig:
     seed: int = 2016
     workers: int = 2
     collect_duration: str = '5m'
-    max_graph_lifetime: str = '3m'  # shows a planned restart within the demo
+    max_graph_lifetime: str = '2m'  # planned restarts within the demo (and more, shorter runs)
     cnn_epochs: int = 40
     heading_deg: float = 0.0
 
