@@ -1,0 +1,51 @@
+"""A run's bag alone builds the same dataset rows as its JSON; a run is never read twice."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import h5py
+import numpy as np
+from rclpy.serialization import serialize_message
+from synthetic_states import crawl_states
+
+from foothold_learning.dataset import build_dataset
+from foothold_recorder.run_session import RecorderConfig, RecorderSession
+from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+
+COMPARED = ('slip_m', 'heightmap', 'foot_id', 'foothold_index', 'touchdown_position_m')
+
+
+def record_runs(out: Path, terrain_id: str, count: int = 2) -> None:
+    """Runs written by the recorder's own session, JSON and MCAP side by side."""
+    session = RecorderSession(RecorderConfig(out))
+    for _ in range(count):
+        session.start(terrain_id)
+        for state in crawl_states(n_cycles=4):
+            session.on_state(serialize_message(state))
+        session.stop('test')
+
+
+def rows(path: Path) -> dict[str, np.ndarray]:
+    with h5py.File(path) as file:
+        return {name: file['footholds'][name][()] for name in COMPARED}
+
+
+def test_bags_alone_build_the_rows_of_the_json_recordings(tmp_path: Path):
+    terrain_png = save_terrain(generate_terrain(TerrainConfig(size_px=257), seed=3),
+                               tmp_path / 'terrains')
+    both = tmp_path / 'both'
+    record_runs(both, terrain_png.stem)
+    bags_only = tmp_path / 'bags_only'
+    bags_only.mkdir()
+    for bag in both.glob('*.mcap'):
+        shutil.copy(bag, bags_only / bag.name)
+
+    from_both = build_dataset([both], terrain_png.parent, tmp_path / 'both.h5')
+    from_bags = build_dataset([bags_only], terrain_png.parent, tmp_path / 'bags.h5')
+
+    assert from_both.footholds_in == from_bags.footholds_in > 0  # each run read once
+    expected, actual = rows(tmp_path / 'both.h5'), rows(tmp_path / 'bags.h5')
+    for name in COMPARED:
+        np.testing.assert_array_equal(actual[name], expected[name], err_msg=name)
