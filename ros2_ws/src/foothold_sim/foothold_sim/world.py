@@ -7,6 +7,7 @@ follows the robot (foothold_sim.ground). Choices and measurements: docs/simulato
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Self
@@ -234,16 +235,16 @@ class SimWorld:
         pos, quat = pybullet.getBasePositionAndOrientation(rid, physicsClientId=cid)
         lin, ang = pybullet.getBaseVelocity(rid, physicsClientId=cid)
         joints = pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid)
-        q = np.array([(j[0], j[1]) for j in joints])
-        values = np.concatenate((pos, quat, lin, ang, q.ravel()))
-        if not np.all(np.isfinite(values)):
+        joint_speed = max(abs(j[1]) for j in joints)
+        values = (*pos, *quat, *lin, *ang, *(j[0] for j in joints), joint_speed)
+        if not all(map(math.isfinite, values)):
             return HealthStatus.NAN, 'NaN or inf in the trunk or joint state'
-        if np.linalg.norm(lin) > c.max_linear_speed_mps:
-            return HealthStatus.EXPLODED, f'trunk speed {np.linalg.norm(lin):.1f} m/s'
-        if np.linalg.norm(ang) > c.max_angular_speed_radps:
-            return HealthStatus.EXPLODED, f'trunk rotation {np.linalg.norm(ang):.1f} rad/s'
-        if np.max(np.abs(q[:, 1])) > c.max_joint_speed_radps:
-            return HealthStatus.EXPLODED, f'joint speed {np.max(np.abs(q[:, 1])):.1f} rad/s'
+        if math.hypot(*lin) > c.max_linear_speed_mps:
+            return HealthStatus.EXPLODED, f'trunk speed {math.hypot(*lin):.1f} m/s'
+        if math.hypot(*ang) > c.max_angular_speed_radps:
+            return HealthStatus.EXPLODED, f'trunk rotation {math.hypot(*ang):.1f} rad/s'
+        if joint_speed > c.max_joint_speed_radps:
+            return HealthStatus.EXPLODED, f'joint speed {joint_speed:.1f} rad/s'
         links = pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid)
         points = np.array([pos, *(link[0] for link in links)])  # trunk centre, 4 foot centres
         surface = self.terrain.height_at(points[:, 0], points[:, 1])

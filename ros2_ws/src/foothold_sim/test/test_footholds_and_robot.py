@@ -5,6 +5,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 import pytest
+
 from foothold_sim.footholds import FootholdTracker
 from foothold_sim.robot_description import (
     FOOT_IDS,

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from foothold_sim.errors import GaitError
 from foothold_sim.gait import (
     CrawlGait,

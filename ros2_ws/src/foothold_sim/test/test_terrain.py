@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from foothold_sim.errors import TerrainConfigError
 from foothold_sim.terrain import Terrain, TerrainConfig, generate_terrain
 

@@ -6,6 +6,7 @@ import argparse
 import json
 
 import numpy as np
+
 from foothold_sim.terrain import load_terrain
 from foothold_sim.terrain_cli import main, register, terrain_seeds
 

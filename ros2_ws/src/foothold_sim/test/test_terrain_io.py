@@ -8,6 +8,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+
 from foothold_sim.errors import TerrainExistsError, TerrainFormatError
 from foothold_sim.terrain import (
     Terrain,

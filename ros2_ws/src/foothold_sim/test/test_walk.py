@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pybullet
+
 from foothold_sim.footholds import FootholdTracker
 from foothold_sim.terrain import Terrain, TerrainConfig, generate_terrain
 from foothold_sim.world import SimWorld

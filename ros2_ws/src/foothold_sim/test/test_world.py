@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pybullet
 import pytest
+
 from foothold_sim.errors import SimulationError
 from foothold_sim.kinematics import LegKinematics
 from foothold_sim.robot_description import FOOT_IDS, JOINT_NAMES
