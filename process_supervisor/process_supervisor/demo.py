@@ -29,7 +29,7 @@ class DemoConfig:
     terrain_size_px: int = 2049  # thesis 3.1.2: 2049 x 2049 px, 1 cm per pixel
     seed: int = 2016
     workers: int = 2
-    collect_duration: str = '5m'
+    collect_duration: str = '7m'
     max_graph_lifetime: str = '2m'  # planned restarts within the demo (and more, shorter runs)
     cnn_epochs: int = 40
     heading_deg: float = 0.0
@@ -113,7 +113,7 @@ def _print_results(out: Path) -> None:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `foothold demo`."""
     parser = subparsers.add_parser(
-        'demo', help='run the whole pipeline on an embedded default (about 10 minutes)',
+        'demo', help='run the whole pipeline on an embedded default (about 10 minutes after setup)',
         description='Generate terrains, collect with 2 supervised graphs, build the dataset, '
                     'train SVR and CNN, evaluate, score an unseen terrain, write the report.')
     parser.add_argument('--out', type=Path, default=None,

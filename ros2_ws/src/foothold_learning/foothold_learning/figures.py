@@ -14,6 +14,7 @@ from matplotlib.colors import LightSource, TwoSlopeNorm
 
 from foothold_learning.artifacts import atomic_path
 
+COLOUR_BAR_TICKS = 7
 SCORE_CMAP = 'RdBu_r'  # diverging: blue little slip, red heavy slip (thesis 4.2: red = bad)
 DPI = 110
 MAX_DISPLAY_PX = 600  # larger maps are shown strided (figures only, never the data)
@@ -160,6 +161,9 @@ def plot_scoremap(heights_m: np.ndarray, scores: dict[str, np.ndarray], path: st
     if image is not None:
         bar = fig.colorbar(image, ax=fig.axes[2:], orientation='horizontal', fraction=0.05,
                            pad=0.08)
-        bar.set_label('predicted slip [m] (blue: good foothold, red: bad)')
+        # A two-slope norm crowds linear ticks on its longer side: place them evenly in colour.
+        bar.set_ticks([norm.inverse(v) for v in np.linspace(0.0, 1.0, COLOUR_BAR_TICKS)])
+        bar.ax.xaxis.set_major_formatter(lambda v, _: f'{v * 100:.1f} cm')
+        bar.set_label('predicted slip (blue: good foothold, red: bad)')
     fig.suptitle(title)
     return save_figure(fig, path)
