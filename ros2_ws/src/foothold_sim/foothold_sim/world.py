@@ -16,7 +16,8 @@ import numpy as np
 import pybullet
 
 from foothold_sim.errors import SimulationError
-from foothold_sim.gait import CrawlGait, GaitConfig, GaitObservation, rot_z
+from foothold_sim.gait import CrawlGait, GaitConfig, GaitObservation
+from foothold_sim.geometry import rot_z
 from foothold_sim.ground import HeightfieldWindow, PlaneGround
 from foothold_sim.robot_description import (
     FOOT_IDS,
@@ -35,7 +36,7 @@ PLACEMENT_EDGE_MARGIN_M = 0.5  # the robot must be placed this far inside the te
 class PhysicsConfig:
     """Physics, contact and joint-drive parameters; units in the names."""
 
-    timestep_s: float = 0.0025  # 400 Hz: >= 10x real time, see docs/simulator.md
+    timestep_s: float = 0.0025  # 400 Hz: ~10x real time walking, as faithful as 1 ms (docs)
     solver_iterations: int = 50  # PyBullet default
     gravity_mps2: float = 9.81
     control_decimation: int = 2  # gait at 200 Hz: every 2 physics steps (docs/simulator.md)
@@ -44,7 +45,7 @@ class PhysicsConfig:
     window_recentre_margin_m: float = 0.65  # re-centre when the trunk is this near an edge
     window_check_interval_steps: int = 40  # how often the window position is checked
     lateral_friction: float = 0.6  # Coulomb friction foot-terrain (rubber on rock ~0.6-0.8):
-    # the low end makes feet slip off step edges (~2 % of footholds, docs/simulator.md)
+    # the low end makes feet slip off step edges (1-2 % of footholds, docs/simulator.md)
     restitution: float = 0.0  # feet do not bounce
     contact_stiffness_n_per_m: float = 0.0  # 0: rigid contacts (PyBullet ERP); else soft
     contact_damping_n_s_per_m: float = 0.0

@@ -8,11 +8,8 @@ import numpy as np
 import pytest
 
 from foothold_sim.errors import GaitError
-from foothold_sim.gait import (
-    CrawlGait,
-    GaitConfig,
-    GaitObservation,
-    Phase,
+from foothold_sim.gait import CrawlGait, GaitConfig, GaitObservation, Phase
+from foothold_sim.geometry import (
     closest_point_in_triangle,
     rot_z,
     shrink_triangle,
