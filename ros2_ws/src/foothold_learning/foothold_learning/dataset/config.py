@@ -6,7 +6,7 @@ import dataclasses
 import json
 from dataclasses import dataclass
 
-BUILDER_VERSION = '1.0.0'
+BUILDER_VERSION = '1.1.0'  # 1.1: label between loaded contacts
 SCHEMA_VERSION = 1
 FORMAT_NAME = 'foothold_dataset'
 # Bit i of filter_flags is FILTER_NAMES[i] (thesis 2.2.1; order fixed by docs/architecture.md).
@@ -36,6 +36,10 @@ class DatasetConfig:
     # control cycles; 50 ms also keeps at least 5 samples at 100 Hz for the slip estimate.
     min_stance_duration_s: float = 0.05
     min_stance_samples: int = 2  # fewer samples cannot show a slip: a false record
+    # Label: touchdown and lift-off are the first and last samples whose contact force is at
+    # least this. A swinging foot brushing a step face touches with 1-7 N (docs/simulator.md);
+    # counting those as stance made false 4 cm slips. A stance foot carries ~60-120 N.
+    loaded_contact_force_n: float = 10.0
     # Output layout.
     chunk_rows: int = 4096  # rows per HDF5 chunk (and per write)
     compression: str = 'gzip'  # readable by every HDF5 library (lzf is h5py-only)
@@ -58,6 +62,8 @@ class DatasetConfig:
                 problems.append(f'{name} must be >= 0')
         if self.min_stance_duration_s < 0:
             problems.append('min_stance_duration_s must be >= 0')
+        if self.loaded_contact_force_n < 0:
+            problems.append('loaded_contact_force_n must be >= 0')
         if self.chunk_rows < 1 or self.terrain_cache_size < 1:
             problems.append('chunk_rows and terrain_cache_size must be >= 1')
         if self.compression not in ('gzip', 'lzf', 'none'):

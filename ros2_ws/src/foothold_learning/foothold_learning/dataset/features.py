@@ -22,6 +22,27 @@ def wrap_angle(angle_rad: np.ndarray) -> np.ndarray:
     return (angle_rad + np.pi) % (2.0 * np.pi) - np.pi
 
 
+def loaded_bounds(forces_n: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                  threshold_n: float) -> tuple[np.ndarray, np.ndarray]:
+    """First and last sample index of each foothold whose contact force >= threshold_n.
+
+    A foothold with no such sample keeps its first and last samples (nothing better is known).
+    """
+    first, last = starts.copy(), starts + np.maximum(lengths, 1) - 1
+    has = lengths > 0
+    if not has.any():
+        return first, last
+    index = np.arange(forces_n.shape[0])
+    loaded = np.linalg.norm(forces_n, axis=1) >= threshold_n
+    big = forces_n.shape[0]
+    first_loaded = np.minimum.reduceat(np.where(loaded, index, big), starts[has])
+    last_loaded = np.maximum.reduceat(np.where(loaded, index, -1), starts[has])
+    found = last_loaded >= 0
+    sel = np.flatnonzero(has)[found]
+    first[sel], last[sel] = first_loaded[found], last_loaded[found]
+    return first, last
+
+
 def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
              run_id: str) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
     """Dataset rows of one run: (columns, path positions (M, 3), path times (M,)).
@@ -35,15 +56,16 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
     if n:
         positions = np.concatenate([f.foot_position for f in footholds])
         times = np.concatenate([f.timestamps for f in footholds])
+        forces = np.concatenate([f.force_profile for f in footholds])
     else:
-        positions, times = np.zeros((0, 3)), np.zeros(0)
+        positions, times, forces = np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
     has = lengths > 0
     # A NaN row after the samples stands in for the touchdown/lift-off of empty footholds.
     pad = positions.shape[0]
     padded_positions = np.vstack([positions, np.full((1, 3), np.nan)])
     padded_times = np.append(times, np.nan)
-    first = np.where(has, starts, pad)
-    last = np.where(has, starts + lengths - 1, pad)
+    first, last = loaded_bounds(forces, starts, lengths, config.loaded_contact_force_n)
+    first, last = np.where(has, first, pad), np.where(has, last, pad)
     p0, p1 = padded_positions[first], padded_positions[last]
     t0, t1 = padded_times[first], padded_times[last]
     slip = np.linalg.norm(p1 - p0, axis=1)
