@@ -100,6 +100,10 @@ def _report(args: argparse.Namespace) -> int:
     if all(v is None for v in vars(inputs).values()):
         raise FootholdLearningError('nothing to report: give --campaign or some of '
                                     '--dataset/--models/--evaluation/--scoremaps')
+    missing = [str(v) for v in vars(inputs).values() if v is not None and not Path(v).exists()]
+    if missing:
+        raise FootholdLearningError(f'{", ".join(missing)} does not exist; check the path '
+                                    '(nothing was written)')
     path = write_report(inputs, args.out or default_out)
     print(f'wrote {path}')
     return EXIT_OK

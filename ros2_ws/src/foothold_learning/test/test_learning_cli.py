@@ -71,7 +71,8 @@ def test_errors_become_one_line_and_exit_code_2(tmp_path, capsys):
     assert err.startswith('foothold train: error:') and 'does not exist' in err
     assert main(['evaluate', '--dataset', str(tmp_path / 'missing.h5'), '--models',
                  str(tmp_path), '--out', str(tmp_path / 'e')]) == 2
-    assert main(['report', '--models', str(tmp_path / 'nothing')]) == 0
+    assert main(['report', '--models', str(tmp_path / 'nothing')]) == 2
+    assert 'does not exist' in capsys.readouterr().err
 
 
 def test_training_twice_into_one_directory_needs_overwrite(tmp_path, capsys):
