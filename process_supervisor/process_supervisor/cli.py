@@ -128,6 +128,11 @@ def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
 def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None = None) -> int:
     """Run `collect`; 0 done, 1 a worker FAILED, 2 bad input (nothing started)."""
     console = Console(log_path=False)
+    # Nodes run in their graph's own folder: every path they get must be absolute.
+    args.out = args.out.absolute()
+    args.install = args.install.absolute()
+    if args.terrains is not None:
+        args.terrains = args.terrains.absolute()
     try:
         config = config_from_args(args)
         terrains = load_terrain_set(args.terrains) if args.terrains is not None else None

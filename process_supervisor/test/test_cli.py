@@ -154,3 +154,22 @@ def test_default_terrain_set_is_generated_and_kept(tmp_path: Path) -> None:
     before = terrains[0].png.read_bytes()
     generate_default_terrains(folder, seed=99, count=2, size_px=33)
     assert terrains[0].png.read_bytes() == before
+
+
+def test_relative_paths_reach_the_graph_as_absolute_paths(
+        capsys, tmp_path: Path, terrain_dir: Path, monkeypatch) -> None:
+    """Nodes run in their graph folder, so a relative --terrains must not reach them as is."""
+    launches = []
+
+    def recording_builder(launch):
+        launches.append(launch)
+        return StandInGraph()(launch)
+
+    monkeypatch.chdir(tmp_path)
+    code = cli.main(['collect', '--terrains', 'terrains', '--out', 'campaign', '--duration',
+                     '0.5s', '--seed', '1', '--shm-dir', str(tmp_path / 'shm'),
+                     '--domain-id-base', '61'], graph_builder=recording_builder)
+    assert code == 0 and launches
+    for launch in launches:
+        assert launch.terrain.png.is_absolute() and launch.terrain_dir.is_absolute()
+        assert launch.recordings_dir.is_absolute() and launch.status_file.is_absolute()
