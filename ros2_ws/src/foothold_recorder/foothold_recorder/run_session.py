@@ -93,6 +93,7 @@ class RecorderSession:
         self._check_terrain(terrain_id)
         run_id = self._new_run_id(terrain_id)
         bag = BagWriter(self.output_dir / f'{run_id}.mcap', RECORDED_TOPICS).open()
+        self._last_sequence = None  # gaps count from the run's first state
         self._run = _ActiveRun(run_id, terrain_id, run_label, bag)
         bag.add_metadata(RUN_METADATA, {'run_id': run_id, 'terrain_id': terrain_id,
                                         'date': self._run.recorder.date, 'run_label': run_label})
@@ -122,13 +123,13 @@ class RecorderSession:
 
     def on_state(self, data: bytes) -> None:
         """Record one serialized QuadrupedState of the simulator."""
+        run = self._run
+        if run is None:
+            return  # between runs nothing is kept, so nothing is decoded
         msg = deserialize_message(data, QuadrupedState)
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         gap = self._sequence_gap(msg.sequence)
         self._last_stamp_ns = stamp_ns
-        run = self._run
-        if run is None:
-            return
         run.bag.write(STATE_TOPIC, data, stamp_ns)
         recorder = run.recorder
         recorder.count_message(STATE_TOPIC)
