@@ -85,7 +85,8 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_FOOTHOLD_STALL_TIMEOUT_S,
         help=f'a new foothold within this (default {DEFAULT_FOOTHOLD_STALL_TIMEOUT_S:g}s; off)')
     add('--start-grace-period', type=_duration, default=DEFAULT_START_GRACE_PERIOD_S,
-        help=f'first status file within this (default {DEFAULT_START_GRACE_PERIOD_S:g}s)')
+        help=f'simulation running (status file) within this'
+             f' (default {DEFAULT_START_GRACE_PERIOD_S:g}s)')
     add('--seed', type=int, help='campaign seed (default: random, logged)')
     add('--terrain-order', choices=[o.value for o in TerrainOrder],
         default=TerrainOrder.ROUND_ROBIN.value)

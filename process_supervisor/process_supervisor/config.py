@@ -12,7 +12,7 @@ from typing import Any
 from process_supervisor.errors import ConfigError
 
 # Defaults. A full 2049 x 2049 heightfield takes about 20 s to build (PLATFORM_NOTES), so the
-# first status file can take a while: the grace period leaves three times that.
+# simulation can take a while to run (sim_time_s > 0): the grace period leaves three times that.
 DEFAULT_START_GRACE_PERIOD_S = 60.0
 DEFAULT_HANG_TIMEOUT_S = 60.0
 # No new foothold for this long while the simulation advances is a bad state too (the robot
@@ -137,7 +137,7 @@ class StopEscalation:
 class WorkerConfig:
     """Knobs of one worker's state machine (see docs/process_supervisor.md)."""
 
-    # STARTING: the first fresh status file must appear within this time of the spawn.
+    # STARTING: a fresh status file with sim_time_s > 0 must appear within this of the spawn.
     start_grace_period_s: float = DEFAULT_START_GRACE_PERIOD_S
     # RUNNING: sim_time_s must advance at least once within this time.
     hang_timeout_s: float = DEFAULT_HANG_TIMEOUT_S

@@ -113,7 +113,7 @@ def _print_results(out: Path) -> None:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `foothold demo`."""
     parser = subparsers.add_parser(
-        'demo', help='run the whole pipeline on an embedded default (about 10 minutes after setup)',
+        'demo', help='run the whole pipeline on an embedded default (~10 min after setup)',
         description='Generate terrains, collect with 2 supervised graphs, build the dataset, '
                     'train SVR and CNN, evaluate, score an unseen terrain, write the report.')
     parser.add_argument('--out', type=Path, default=None,

@@ -129,8 +129,13 @@ class LivenessMonitor:
 
     @property
     def ready(self) -> bool:
-        """True once a fresh, valid status file has been read."""
-        return self.status is not None
+        """True once a fresh, valid status file shows the simulation running (sim time > 0).
+
+        The robot supervisor writes its first status before the simulator has built its
+        terrain (20 s and more for a full heightfield); that wait belongs to the start grace
+        period, not to the hang timeout of a running graph.
+        """
+        return self.status is not None and self.status.sim_time_s > 0
 
     @property
     def new_recordings(self) -> int:

@@ -10,7 +10,7 @@ class WorkerState(StrEnum):
     """Life cycle of one worker, that is of one ROS graph and its successive restarts."""
 
     STOPPED = 'STOPPED'  # no graph; initial state and the state after a requested stop
-    STARTING = 'STARTING'  # graph spawned, waiting for its first status file
+    STARTING = 'STARTING'  # graph spawned, waiting for a status file with sim time > 0
     RUNNING = 'RUNNING'  # status file seen; watched for exits, hangs and its lifetime
     STOPPING = 'STOPPING'  # tearing the graph down: SIGINT -> SIGTERM -> SIGKILL
     BACKOFF = 'BACKOFF'  # graph gone after a failure; waiting before the next start
@@ -24,7 +24,7 @@ TRANSITIONS: dict[tuple[WorkerState, WorkerState], str] = {
     # STOPPED -> STARTING
     (S.STOPPED, S.STARTING): 'start requested: a terrain is chosen and the graph spawned',
     # STARTING -> RUNNING
-    (S.STARTING, S.RUNNING): 'all processes alive and a fresh status file appeared',
+    (S.STARTING, S.RUNNING): 'all processes alive and a fresh status file with sim time > 0',
     # STARTING -> STOPPING
     (S.STARTING, S.STOPPING): 'a process exited, no status file within the start grace '
     'period, a process is stuck, or stop requested',

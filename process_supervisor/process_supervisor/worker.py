@@ -177,7 +177,7 @@ class Worker:
 
     # ----- states -----------------------------------------------------------------------
     def _tick_starting(self, now: float) -> None:
-        """Wait for the first status file; fail on exit, stuck process or grace timeout."""
+        """Wait for the simulation to run; fail on exit, stuck process or grace timeout."""
         if self._check_graph(now):
             return
         assert self.monitor is not None and self.launch is not None
@@ -192,6 +192,10 @@ class Worker:
         if now - self._started_at >= grace_s:
             reason = (f'no valid status file {self.launch.status_file} within the start grace'
                       f' period of {grace_s:g} s')
+            if self.monitor.status is not None:
+                reason = (f'the simulation did not start within the start grace period of'
+                          f' {grace_s:g} s (sim_time_s still {self.monitor.status.sim_time_s:g}'
+                          f' in {self.launch.status_file})')
             if self.monitor.last_error:
                 reason += f' (last read error: {self.monitor.last_error})'
             self._fail(now, Cause.START_TIMEOUT, reason)

@@ -42,6 +42,16 @@ def test_ready_after_first_valid_status(tmp_path: Path) -> None:
     assert live.ready and live.status.footholds_recorded == 7
 
 
+def test_not_ready_before_the_simulation_runs(tmp_path: Path) -> None:
+    """The robot supervisor's status before the simulator is up (sim time 0) is not ready."""
+    live = monitor(tmp_path)
+    write_status(tmp_path / 'status.json', 0.0)
+    live.poll(1.0)
+    assert live.status is not None and not live.ready
+    write_status(tmp_path / 'status.json', 0.25)
+    live.poll(2.0)
+    assert live.ready
+
 def test_status_of_an_earlier_graph_does_not_count(tmp_path: Path) -> None:
     """A status written long before the spawn is left over, not a sign of life."""
     write_status(tmp_path / 'status.json', 100.0, wall_time=time.time() - 3600)

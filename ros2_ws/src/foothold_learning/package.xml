@@ -3,7 +3,7 @@
 <package format="3">
   <name>foothold_learning</name>
   <version>0.1.0</version>
-  <description>Offline learning: recordings to HDF5 dataset, SVR and CNN scorers, score maps, report.</description>
+  <description>Offline learning: recordings to HDF5, SVR and CNN scorers, score maps, report.</description>
   <maintainer email="foothold@example.com">Foothold developers</maintainer>
   <license>Apache-2.0</license>
 

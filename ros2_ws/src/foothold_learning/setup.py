@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='Foothold developers',
     maintainer_email='foothold@example.com',
-    description='Offline learning: recordings to HDF5 dataset, SVR and CNN scorers, score maps, report.',
+    description='Offline learning: recordings to HDF5, SVR and CNN scorers, score maps, report.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

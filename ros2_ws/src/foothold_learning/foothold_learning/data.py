@@ -93,10 +93,7 @@ def _read_field(group: h5py.Group, name: str, n_rows: int, where: str, version: 
             f'learning needs {sorted(REQUIRED_FIELDS)}. Rebuild the dataset with a builder '
             'that follows docs/architecture.md.')
     column = group[name]
-    if name in ('run_id', 'terrain_id'):
-        values = _strings(column)
-    else:
-        values = column[()]
+    values = _strings(column) if name in ('run_id', 'terrain_id') else column[()]
     expected = REQUIRED_FIELDS.get(name)
     if values.shape[0] != n_rows or (expected is not None and values.shape[1:] != expected):
         raise DatasetError(

@@ -18,6 +18,7 @@ from foothold_learning.runtime import prepare_environment
 prepare_environment()  # before any test module imports torch
 
 import pytest
+
 from foothold_learning.cnn import CnnConfig
 from foothold_learning.splits import SplitConfig
 from foothold_learning.synthetic import SyntheticConfig, write_synthetic

@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 import pytest
 import torch
+
 from foothold_learning.cnn import CnnConfig, FootholdCnn, load_cnn, predict_patches, save_cnn
 from foothold_learning.cnn_map import score_map
 from foothold_learning.errors import ModelFileError

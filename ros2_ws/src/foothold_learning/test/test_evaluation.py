@@ -12,6 +12,7 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 import shutil
 
 import pytest
+
 from foothold_learning.errors import ModelFileError
 from foothold_learning.evaluation import EvaluationConfig, evaluate, load_models
 from foothold_learning.splits import SplitConfig

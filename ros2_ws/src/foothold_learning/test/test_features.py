@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from foothold_learning.features import FEATURE_NAMES, disk_mask, map_features, patch_features
 
 STEP_M = 0.05

@@ -13,6 +13,7 @@ import argparse
 import json
 
 import numpy as np
+
 from foothold_learning.learning_cli import main, register
 from foothold_learning.synthetic import SyntheticConfig, synthetic_terrain, write_synthetic
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from foothold_learning.data import filter_mask, load_dataset
 from foothold_learning.errors import SplitError
 from foothold_learning.splits import SplitConfig, make_splits, rebalance
@@ -74,7 +75,7 @@ def test_holdout_terrain_is_the_whole_test_set_and_absent_from_training(dataset)
 
 
 def test_unknown_holdout_terrain_lists_the_known_ones(dataset):
-    with pytest.raises(SplitError, match="terrain00"):
+    with pytest.raises(SplitError, match='terrain00'):
         make_splits(dataset, SplitConfig(holdout_terrain='mars'))
 
 

@@ -11,6 +11,7 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 # isort: split
 import numpy as np
 import pytest
+
 from foothold_learning.data import load_dataset
 from foothold_learning.errors import ModelFileError
 from foothold_learning.features import FEATURE_NAMES, patch_features

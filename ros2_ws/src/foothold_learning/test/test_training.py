@@ -10,6 +10,7 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 
 # isort: split
 import numpy as np
+
 from foothold_learning.cnn import CnnConfig
 from foothold_learning.synthetic import SyntheticConfig, make_synthetic
 from foothold_learning.training import CnnRegressor, CnnTrainConfig
