@@ -57,7 +57,8 @@ HUNG_NODE = 'simulator'
 TICK_S = 0.1
 BACKOFF = BackoffPolicy(initial_s=0.5, factor=2.0, max_s=2.0)
 ESCALATION = StopEscalation()  # 15 s SIGINT, 5 s SIGTERM, 5 s SIGKILL: the defaults
-START_GRACE_PERIOD_S = 60.0  # the default: a real graph starts in 1-25 s on this machine
+# Spawn to sim time > 0: 1-5 s on a quiet machine, 55 s seen at a load average of 9.
+START_GRACE_PERIOD_S = 90.0
 HANG_TIMEOUT_S = 10.0
 # Longer than the hang timeout, so that the frozen sim time is what makes the graph hung.
 STUCK_PROCESS_TIMEOUT_S = 30.0
