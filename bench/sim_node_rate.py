@@ -16,17 +16,20 @@ from pathlib import Path
 import psutil
 
 from foothold_sim.terrain import Terrain, save_terrain
+from process_supervisor.domain_lease import lease_domains
 from process_supervisor.ros_environment import REPO_ROOT, ros_environment
 
 NODE = REPO_ROOT / 'ros2_ws' / 'install' / 'foothold_sim' / 'lib' / 'foothold_sim' / 'simulator'
-DOMAIN_ID = 231  # apart from tests (100-230) and campaigns (40+)
+FIRST_DOMAIN_ID = 150  # leased machine-wide, so a running campaign or test is not disturbed
 WARMUP_S = 5.0  # wall seconds after the first state before timing
 COMMAND_PERIOD_S = 0.2  # cmd_vel repeat period, wall
 
 
 def measure_node(terrain: Terrain, seconds: float, walk_speed_mps: float) -> dict:
     """Start the node on `terrain`, walk, return its real-time factor, CPU share and memory."""
-    os.environ.update(ros_environment(DOMAIN_ID))
+    lease = lease_domains(1, FIRST_DOMAIN_ID)[0]
+    domain_id = lease.domain_id
+    os.environ.update(ros_environment(domain_id))
     import rclpy
     from geometry_msgs.msg import Twist
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -37,9 +40,9 @@ def measure_node(terrain: Terrain, seconds: float, walk_speed_mps: float) -> dic
     with tempfile.TemporaryDirectory() as tmp:
         png = save_terrain(terrain, Path(tmp)).with_suffix('.png')
         node_process = subprocess.Popen(
-            [NODE, '--ros-args', '-p', f'terrain_file:={png}'], env=ros_environment(DOMAIN_ID),
+            [NODE, '--ros-args', '-p', f'terrain_file:={png}'], env=ros_environment(domain_id),
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-        rclpy.init(domain_id=DOMAIN_ID)
+        rclpy.init(domain_id=domain_id)
         probe = rclpy.create_node('sim_speed_probe')
         stamps: list[float] = []
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
@@ -78,6 +81,7 @@ def measure_node(terrain: Terrain, seconds: float, walk_speed_mps: float) -> dic
             except subprocess.TimeoutExpired:
                 os.killpg(node_process.pid, 9)
                 node_process.wait()
+            lease.release()
 
 
 def _spin_for(executor, publisher, twist, seconds: float) -> None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import itertools
 import os
 import signal
 import subprocess
@@ -12,18 +11,13 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from process_supervisor.domain_lease import lease_domains
 from process_supervisor.ros_environment import ros_environment
 
-# Domains 0..232 are valid for Fast DDS; start from an offset per pytest process so that
-# two test sessions on one machine (a developer and CI) rarely share a domain.
-_DOMAIN_FIRST, _DOMAIN_COUNT = 100, 100
-_domains = itertools.count((os.getpid() * 7) % _DOMAIN_COUNT)
+# Test graphs lease their domains machine-wide (process_supervisor.domain_lease), from 100
+# up, so a test run never talks to a campaign or another test run on the same machine.
+TEST_DOMAIN_FIRST = 100
 STOP_GRACE_S = 5.0
-
-
-def next_domain_id() -> int:
-    """Return a ROS_DOMAIN_ID that no other graph of this test session uses."""
-    return _DOMAIN_FIRST + next(_domains) % _DOMAIN_COUNT
 
 
 class RosGraph:
@@ -31,7 +25,8 @@ class RosGraph:
 
     def __init__(self, log_dir: Path, domain_id: int | None = None) -> None:
         self.log_dir = log_dir
-        self.domain_id = next_domain_id() if domain_id is None else domain_id
+        self._lease = lease_domains(1, TEST_DOMAIN_FIRST)[0] if domain_id is None else None
+        self.domain_id = self._lease.domain_id if self._lease is not None else domain_id
         self.env = ros_environment(self.domain_id)
         self.processes: dict[str, subprocess.Popen] = {}
 
@@ -62,6 +57,8 @@ class RosGraph:
                 process.wait(timeout=max(0.0, deadline - time.monotonic()))
             _signal_group(process, signal.SIGKILL)
             process.wait()
+        if self._lease is not None:
+            self._lease.release()
 
 
 def _signal_group(process: subprocess.Popen, sig: signal.Signals) -> None:

@@ -13,6 +13,7 @@ import psutil
 
 from process_supervisor.campaign import Campaign, iso_time
 from process_supervisor.config import SupervisorConfig
+from process_supervisor.domain_lease import lease_domains
 from process_supervisor.graph import GraphBuilder, graph_environment
 from process_supervisor.process_group import (
     DEFAULT_PARENT_DEATH_SIGNAL,
@@ -64,6 +65,9 @@ class Supervisor:
         )
         # A builder may say how to read what its recorder writes (stand-ins write plain JSON).
         self.recording_reader = getattr(graph_builder, 'read_recording', None)
+        # Held for the whole session: another campaign or a test run on this machine then
+        # picks other domains instead of talking to these graphs.
+        self._domain_leases = lease_domains(config.workers, config.domain_id_base)
         self.workers = [
             self._make_worker(i, graph_builder, dds_profile, base_env, parent_death_signal)
             for i in range(config.workers)
@@ -81,7 +85,7 @@ class Supervisor:
                      base_env: Mapping[str, str] | None, death_signal: Any) -> Worker:
         """Worker index with domain base + index and its own folders."""
         worker_id = self.campaign.worker_id(index)
-        domain_id = self.config.domain_id_base + index
+        domain_id = self._domain_leases[index].domain_id
         setup = WorkerSetup(
             index=index, worker_id=worker_id, domain_id=domain_id,
             worker_dir=self.campaign.worker_dir(worker_id),
@@ -189,6 +193,8 @@ class Supervisor:
         self.summary = campaign_summary(self.campaign.folder, self.recording_reader)
         self.campaign.write_summary(self.summary)
         self.campaign.update_session(ended=iso_time(time.time()), end_reason=reason)
+        for lease in self._domain_leases:
+            lease.release()
         self.finished = True
         return self.summary
 
