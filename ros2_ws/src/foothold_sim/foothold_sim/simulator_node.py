@@ -25,6 +25,9 @@ from foothold_sim.world import PhysicsConfig, SimWorld
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10)
 HEALTH_LOG_PERIOD_S = 5.0
+# One executor pass costs about 1 ms even with nothing to do, as much as 4 physics steps:
+# serve callbacks once per 10 states (0.1 s of sim time, ~10 ms of wall time at 10x).
+STATES_PER_SPIN = 10
 
 
 def _descriptor(description: str, low: float | None = None,
@@ -155,7 +158,8 @@ def main(args: list[str] | None = None) -> None:
     try:
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.0 if not node.paused else 0.05)
-            node.advance()
+            for _ in range(STATES_PER_SPIN):
+                node.advance()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
