@@ -6,12 +6,12 @@ from pathlib import Path
 
 from ros_graph import RosGraph
 
-INSTALL = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'install'
+from process_supervisor.graph import DEFAULT_INSTALL_DIR, node_executable
 
 
 def executable(package: str, name: str) -> Path:
     """Where `ros2 run <package> <name>` finds the node in the colcon install."""
-    return INSTALL / package / 'lib' / package / name
+    return node_executable(DEFAULT_INSTALL_DIR, package, name)
 
 
 def start_collection_graph(graph: RosGraph, terrain_png: Path, out: Path, seed: int = 0,

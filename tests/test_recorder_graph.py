@@ -13,10 +13,10 @@ from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
 from foothold_msgs.srv import StartRecording, StopRecording
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
+from process_supervisor.graph import DEFAULT_INSTALL_DIR, node_executable
 
-INSTALL = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'install'
-RECORDER = INSTALL / 'foothold_recorder' / 'lib' / 'foothold_recorder' / 'recorder'
-BAG_PLAYER = INSTALL / 'foothold_recorder' / 'lib' / 'foothold_recorder' / 'bag_player'
+RECORDER = node_executable(DEFAULT_INSTALL_DIR, 'foothold_recorder', 'recorder')
+BAG_PLAYER = node_executable(DEFAULT_INSTALL_DIR, 'foothold_recorder', 'bag_player')
 
 
 def call(node, srv_type, name: str, request):

@@ -1,4 +1,4 @@
-"""Fixtures for the end-to-end tests: real ROS graphs on the loopback DDS profile."""
+"""Pytest fixtures for real ROS graphs on the loopback DDS profile (loaded via pytest.ini)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ os.environ.update(ros_environment())
 
 @pytest.fixture
 def ros_graph(tmp_path: Path) -> Iterator[RosGraph]:
-    """A graph on its own ROS domain, torn down even when the test fails."""
+    """A graph on its own leased ROS domain, torn down even when the test fails."""
     graph = RosGraph(tmp_path)
     try:
         yield graph
