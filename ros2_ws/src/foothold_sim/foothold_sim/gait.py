@@ -47,8 +47,10 @@ class GaitConfig:
     standing_height_m: float = 0.34  # hip axis to foot-ball centre (knee bent ~72 deg)
     foot_offset_y_m: float = 0.03  # footholds this far outside the hips: wider support
     settle_duration_s: float = 0.5  # stand still after a reset before the first shift
-    shift_duration_s: float = 0.6  # trunk shift before each swing
-    swing_duration_s: float = 0.7  # nominal swing, lift-off to expected touchdown
+    # Timing: the fastest crawl that stays static on the rough benchmark terrain
+    # (bench/gait_speed): shorter shifts rock the trunk until feet lose contact.
+    shift_duration_s: float = 0.4  # trunk shift before each swing
+    swing_duration_s: float = 0.3  # nominal swing, lift-off to expected touchdown
     swing_apex_m: float = 0.10  # apex above the higher swing end: clears 6 cm terrain
     lift_fraction: float = 0.25  # share of the swing at each end without horizontal motion
     rise_fraction: float = 0.4  # share of the swing spent rising to (and lowering from) apex
@@ -57,7 +59,7 @@ class GaitConfig:
     touchdown_search_depth_m: float = 0.06  # keep lowering this far below the expected height
     touchdown_search_speed_mps: float = 0.2  # lowering speed after the nominal swing
     support_margin_m: float = 0.04  # CoM this far inside the support triangle (static margin)
-    max_stride_m: float = 0.22  # foot advance per cycle; limits the speed
+    max_stride_m: float = 0.16  # foot advance per cycle; limits the speed (0.057 m/s)
     max_speed_mps: float = 0.08
     max_yaw_rate_radps: float = 0.25
     max_lead_m: float = 0.10  # reference point never further than this ahead of the trunk

@@ -12,7 +12,7 @@ from foothold_sim.terrain import Terrain, TerrainConfig, generate_terrain
 from foothold_sim.world import SimWorld
 
 WALK_S = 60.0
-SPEED_MPS = 0.05  # the gait caps this at its stride limit (~0.042 m/s)
+SPEED_MPS = 0.05  # below the stride limit of the gait (0.16 m per 2.8 s cycle)
 HEADING_ERROR_BOUND_DEG = 10.0
 LATERAL_DEVIATION_BOUND_M = 0.10
 MIN_DISTANCE_M = 2.0  # in 60 s
