@@ -9,9 +9,11 @@ STAMPS := .stamps
 WS := ros2_ws
 IN_ENV := source ./env.sh &&
 
-# Only what changes the colcon install: package manifests, build files, interfaces.
+# Only what changes the colcon install: package manifests, build files, interfaces, and the
+# files of the ament_cmake Python module (symlinked one by one).
 BUILD_INPUTS := $(shell find $(WS)/src -name package.xml -o -name setup.py -o -name setup.cfg \
-	-o -name CMakeLists.txt -o -name '*.cmake' -o -name '*.msg' -o -name '*.srv')
+	-o -name CMakeLists.txt -o -name '*.cmake' -o -name '*.msg' -o -name '*.srv' \
+	-o -path '*/foothold_msgs_py/*.py')
 
 .PHONY: demo test setup clean-build
 

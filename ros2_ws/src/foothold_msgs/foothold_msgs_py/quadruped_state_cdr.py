@@ -1,0 +1,191 @@
+"""QuadrupedState to and from its CDR bytes without rclpy message objects.
+
+The state streams at 100 Hz of sim time, several times real time, into three processes. A
+`foothold_msgs.msg.QuadrupedState` is about 60 Python objects, and building, publishing or
+deserializing one costs 100-200 us; these functions pack and unpack the same bytes with
+`struct` in 5-15 us. The layout is that of rmw_fastrtps (XCDR1, little endian): every
+primitive is aligned to its size, counted from the end of the 4-byte encapsulation header.
+Tests check both directions against rclpy's serialize_message/deserialize_message.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+from typing import NamedTuple
+
+CDR_LE_HEADER = b'\x00\x01\x00\x00'  # encapsulation: plain CDR, little endian, no options
+_HEADER_SIZE = len(CDR_LE_HEADER)
+
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+_SEQUENCE_STATUS = struct.Struct('<QB')  # uint64 sequence, uint8 status
+_BODY = struct.Struct('<13d')  # Pose (position 3, orientation 4) + Twist (linear 3, angular 3)
+_FOOT_VECTORS = struct.Struct('<13d')  # contact_position 3, foot_orientation 4, force 3, torque 3
+_FEET = 4  # FootState[4] feet: a fixed-size array, no count on the wire
+
+
+class FootView(NamedTuple):
+    """One foothold_msgs/FootState as plain tuples (world frame, SI units)."""
+
+    foot_id: str
+    in_contact: bool
+    contact_position: tuple[float, float, float]
+    foot_orientation: tuple[float, float, float, float]  # x, y, z, w
+    contact_force: tuple[float, float, float]
+    contact_torque: tuple[float, float, float]
+
+
+class StateView(NamedTuple):
+    """One foothold_msgs/QuadrupedState as plain tuples (world frame, SI units)."""
+
+    stamp_sec: int
+    stamp_nanosec: int
+    frame_id: str
+    sequence: int
+    status: int
+    status_message: str
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float]  # x, y, z, w
+    linear_velocity: tuple[float, float, float]
+    angular_velocity: tuple[float, float, float]
+    joint_names: tuple[str, ...]
+    joint_positions: tuple[float, ...]
+    joint_velocities: tuple[float, ...]
+    joint_efforts: tuple[float, ...]
+    feet: tuple[FootView, ...]
+
+    @property
+    def stamp_ns(self) -> int:
+        """Header stamp in nanoseconds."""
+        return self.stamp_sec * 1_000_000_000 + self.stamp_nanosec
+
+    @property
+    def stamp_s(self) -> float:
+        """Header stamp in seconds."""
+        return self.stamp_sec + self.stamp_nanosec * 1e-9
+
+
+class StateDecodeError(ValueError):
+    """The bytes are not a little-endian CDR QuadrupedState."""
+
+
+# --- decoding ------------------------------------------------------------------------------
+
+def decode_quadruped_state(data: bytes) -> StateView:
+    """Unpack the serialized QuadrupedState `data` (as a raw subscription or a bag gives it)."""
+    if data[:2] != CDR_LE_HEADER[:2]:
+        raise StateDecodeError(
+            f'not a little-endian CDR message (encapsulation {bytes(data[:4]).hex()}, expected '
+            f'{CDR_LE_HEADER.hex()}); was it written by another middleware or byte order?')
+    try:
+        return _decode(data)
+    except (struct.error, IndexError, UnicodeDecodeError) as err:
+        raise StateDecodeError(f'QuadrupedState of {len(data)} bytes is truncated or corrupt: '
+                               f'{err}') from err
+
+
+def _decode(b: bytes) -> StateView:
+    sec, nanosec = _STAMP.unpack_from(b, 4)
+    frame_id, o = _string(b, 12)
+    o = _align(o, 8)
+    sequence, status = _SEQUENCE_STATUS.unpack_from(b, o)
+    status_message, o = _string(b, _align(o + 9, 4))
+    o = _align(o, 8)
+    body = _BODY.unpack_from(b, o)
+    o += _BODY.size
+    (count,) = _U32.unpack_from(b, o)
+    o += 4
+    names = []
+    for _ in range(count):
+        name, o = _string(b, _align(o, 4))
+        names.append(name)
+    arrays = []
+    for _ in range(3):  # joint_positions, joint_velocities, joint_efforts
+        values, o = _doubles(b, _align(o, 4))
+        arrays.append(values)
+    feet = []
+    for _ in range(_FEET):
+        foot_id, o = _string(b, _align(o, 4))
+        in_contact = b[o] != 0
+        o = _align(o + 1, 8)
+        v = _FOOT_VECTORS.unpack_from(b, o)
+        o += _FOOT_VECTORS.size
+        feet.append(FootView(foot_id, in_contact, v[0:3], v[3:7], v[7:10], v[10:13]))
+    return StateView(sec, nanosec, frame_id, sequence, status, status_message, body[0:3],
+                     body[3:7], body[7:10], body[10:13], tuple(names), *arrays, tuple(feet))
+
+
+def _align(offset: int, size: int) -> int:
+    """Next offset aligned to `size`, counted from the end of the encapsulation header."""
+    return offset + (-(offset - _HEADER_SIZE) % size)
+
+
+def _string(b: bytes, o: int) -> tuple[str, int]:
+    """A CDR string at aligned offset `o`: uint32 length with the NUL, bytes, NUL."""
+    (n,) = _U32.unpack_from(b, o)
+    if n == 0 or o + 4 + n > len(b):
+        raise StateDecodeError(f'QuadrupedState of {len(b)} bytes is truncated or corrupt: '
+                               f'a string at byte {o} claims {n} bytes')
+    return b[o + 4:o + 3 + n].decode(), o + 4 + n
+
+
+def _doubles(b: bytes, o: int) -> tuple[tuple[float, ...], int]:
+    """A CDR float64[] at aligned offset `o`: uint32 count, then aligned doubles."""
+    (n,) = _U32.unpack_from(b, o)
+    o += 4
+    if n == 0:
+        return (), o
+    o = _align(o, 8)
+    return struct.unpack_from(f'<{n}d', b, o), o + 8 * n
+
+
+# --- encoding ------------------------------------------------------------------------------
+
+class _Buffer:
+    """An append-only CDR buffer that aligns like the decoder."""
+
+    def __init__(self) -> None:
+        self.parts: list[bytes] = [CDR_LE_HEADER]
+        self.size = _HEADER_SIZE
+
+    def add(self, data: bytes, alignment: int = 1) -> None:
+        pad = -(self.size - _HEADER_SIZE) % alignment
+        if pad:
+            self.parts.append(b'\x00' * pad)
+        self.parts.append(data)
+        self.size += pad + len(data)
+
+    def string(self, text: str) -> None:
+        raw = text.encode()
+        self.add(_U32.pack(len(raw) + 1), 4)
+        self.add(raw + b'\x00')
+
+    def doubles(self, values: Sequence[float]) -> None:
+        self.add(_U32.pack(len(values)), 4)
+        if values:
+            self.add(struct.pack(f'<{len(values)}d', *values), 8)
+
+
+def encode_quadruped_state(state: StateView) -> bytes:
+    """Pack `state` into the bytes rclpy would publish for the same QuadrupedState."""
+    if len(state.feet) != _FEET:
+        raise ValueError(f'QuadrupedState has exactly {_FEET} feet, got {len(state.feet)}')
+    buf = _Buffer()
+    buf.add(_STAMP.pack(state.stamp_sec, state.stamp_nanosec))
+    buf.string(state.frame_id)
+    buf.add(_SEQUENCE_STATUS.pack(state.sequence, state.status), 8)
+    buf.string(state.status_message)
+    buf.add(_BODY.pack(*state.position, *state.orientation, *state.linear_velocity,
+                       *state.angular_velocity), 8)
+    buf.add(_U32.pack(len(state.joint_names)), 4)
+    for name in state.joint_names:
+        buf.string(name)
+    for values in (state.joint_positions, state.joint_velocities, state.joint_efforts):
+        buf.doubles(values)
+    for foot in state.feet:
+        buf.string(foot.foot_id)
+        buf.add(b'\x01' if foot.in_contact else b'\x00')
+        buf.add(_FOOT_VECTORS.pack(*foot.contact_position, *foot.foot_orientation,
+                                   *foot.contact_force, *foot.contact_torque), 8)
+    return b''.join(buf.parts)

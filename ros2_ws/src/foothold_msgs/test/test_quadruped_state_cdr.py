@@ -1,0 +1,114 @@
+"""The struct codec of QuadrupedState agrees with rclpy's serialization in both directions."""
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+
+from foothold_msgs.msg import QuadrupedState
+from foothold_msgs_py.quadruped_state_cdr import (
+    FootView,
+    StateDecodeError,
+    StateView,
+    decode_quadruped_state,
+    encode_quadruped_state,
+)
+
+FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
+
+
+def random_view(rng: np.random.Generator, joints: int = 12, status_message: str = '',
+                frame_id: str = 'world') -> StateView:
+    def vec(n: int) -> tuple[float, ...]:
+        return tuple(float(v) for v in rng.normal(size=n))
+
+    feet = tuple(FootView(foot_id, bool(rng.integers(2)), vec(3), vec(4), vec(3), vec(3))
+                 for foot_id in FOOT_IDS)
+    return StateView(int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9)), frame_id,
+                     int(rng.integers(0, 2**63)), int(rng.integers(0, 4)), status_message,
+                     vec(3), vec(4), vec(3), vec(3),
+                     tuple(f'{FOOT_IDS[i % 4]}_J{"x" * (i % 3)}{i}' for i in range(joints)),
+                     vec(joints), vec(joints), vec(joints), feet)
+
+
+def to_msg(view: StateView) -> QuadrupedState:
+    msg = QuadrupedState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = view.stamp_sec, view.stamp_nanosec
+    msg.header.frame_id = view.frame_id
+    msg.sequence, msg.status, msg.status_message = view.sequence, view.status, view.status_message
+    p, q = msg.body_pose.position, msg.body_pose.orientation
+    p.x, p.y, p.z = view.position
+    q.x, q.y, q.z, q.w = view.orientation
+    lin, ang = msg.body_twist.linear, msg.body_twist.angular
+    lin.x, lin.y, lin.z = view.linear_velocity
+    ang.x, ang.y, ang.z = view.angular_velocity
+    msg.joint_names = list(view.joint_names)
+    msg.joint_positions = list(view.joint_positions)
+    msg.joint_velocities = list(view.joint_velocities)
+    msg.joint_efforts = list(view.joint_efforts)
+    for out, foot in zip(msg.feet, view.feet, strict=True):
+        out.foot_id, out.in_contact = foot.foot_id, foot.in_contact
+        cp, fo = out.contact_position, out.foot_orientation
+        cp.x, cp.y, cp.z = foot.contact_position
+        fo.x, fo.y, fo.z, fo.w = foot.foot_orientation
+        f, t = out.contact_force, out.contact_torque
+        f.x, f.y, f.z = foot.contact_force
+        t.x, t.y, t.z = foot.contact_torque
+    return msg
+
+
+CASES = {
+    'typical': {},
+    'unhealthy with a message': {'status_message': 'foot LF 3.1 cm below the terrain'},
+    'non-ascii message': {'status_message': 'Fuß unter Gelände, 5 mm'},
+    'no joints': {'joints': 0},
+    'one joint, odd frame': {'joints': 1, 'frame_id': 'map_odd'},
+    'empty frame id': {'frame_id': ''},
+}
+
+
+@pytest.mark.parametrize('case', CASES)
+def test_decode_reads_what_rclpy_serialized(case):
+    rng = np.random.default_rng(len(case))
+    for _ in range(20):
+        view = random_view(rng, **CASES[case])
+        assert decode_quadruped_state(serialize_message(to_msg(view))) == view
+
+
+@pytest.mark.parametrize('case', CASES)
+def test_encode_writes_what_rclpy_reads(case):
+    rng = np.random.default_rng(100 + len(case))
+    for _ in range(20):
+        view = random_view(rng, **CASES[case])
+        data = encode_quadruped_state(view)
+        # Same length and fields; rclpy leaves its alignment padding uninitialised (and, for
+        # empty float64[], reserves 8 bytes it does not use at the end).
+        if view.joint_names:
+            assert len(data) == len(serialize_message(to_msg(view)))
+        assert deserialize_message(data, QuadrupedState) == to_msg(view)
+        assert decode_quadruped_state(data) == view
+
+
+def test_stamp_helpers():
+    view = random_view(np.random.default_rng(1))._replace(stamp_sec=12, stamp_nanosec=5_000_000)
+    assert view.stamp_ns == 12_005_000_000
+    assert view.stamp_s == pytest.approx(12.005)
+
+
+def test_truncated_bytes_are_refused_with_the_size():
+    data = encode_quadruped_state(random_view(np.random.default_rng(2)))
+    for cut in (3, 20, len(data) // 2, len(data) - 1):
+        with pytest.raises(StateDecodeError, match=f'{cut} bytes'):
+            decode_quadruped_state(data[:cut])
+
+
+def test_big_endian_bytes_are_refused():
+    data = bytearray(encode_quadruped_state(random_view(np.random.default_rng(3))))
+    data[1] = 0x00  # CDR_BE
+    with pytest.raises(StateDecodeError, match='little-endian'):
+        decode_quadruped_state(bytes(data))
+
+
+def test_encode_needs_four_feet():
+    view = random_view(np.random.default_rng(4))
+    with pytest.raises(ValueError, match='exactly 4 feet'):
+        encode_quadruped_state(view._replace(feet=view.feet[:3]))
