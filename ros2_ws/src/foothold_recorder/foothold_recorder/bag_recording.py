@@ -7,11 +7,12 @@ from pathlib import Path
 
 from rclpy.serialization import deserialize_message
 
+from foothold_msgs_py.quadruped_state_cdr import StateDecodeError, decode_quadruped_state
 from foothold_recorder.bag import bag_metadata, read_bag
 from foothold_recorder.errors import BagFormatError
 from foothold_recorder.recording import Recording, RunRecorder, command_from_twist
 from foothold_recorder.run_session import RUN_END_METADATA, RUN_METADATA, add_state
-from foothold_recorder.topics import CMD_VEL_TOPIC, STATE_TOPIC, QuadrupedState, Twist
+from foothold_recorder.topics import CMD_VEL_TOPIC, STATE_TOPIC, Twist
 
 
 def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
@@ -24,10 +25,14 @@ def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
                              'Foothold recorder carry the terrain and run identity.')
     recorder = RunRecorder(run['terrain_id'], run['run_id'], date=run['date'])
     command = (0.0, 0.0)
-    for message in read_bag(path):
+    for index, message in enumerate(read_bag(path)):
         if message.topic == STATE_TOPIC:
             recorder.count_message(STATE_TOPIC)
-            add_state(recorder, deserialize_message(message.data, QuadrupedState), command)
+            try:
+                state = decode_quadruped_state(message.data)
+            except StateDecodeError as err:
+                raise BagFormatError(f'{path}: message {index} on {STATE_TOPIC}: {err}') from err
+            add_state(recorder, state, command)
         elif message.topic == CMD_VEL_TOPIC:
             twist = deserialize_message(message.data, Twist)
             command = command_from_twist(twist.linear.x, twist.linear.y)

@@ -9,6 +9,11 @@ from pathlib import Path
 
 from rclpy.serialization import deserialize_message
 
+from foothold_msgs_py.quadruped_state_cdr import (
+    StateDecodeError,
+    StateView,
+    decode_quadruped_state,
+)
 from foothold_recorder.bag import BagWriter
 from foothold_recorder.errors import RequestRefused
 from foothold_recorder.recording import (
@@ -126,8 +131,12 @@ class RecorderSession:
         run = self._run
         if run is None:
             return  # between runs nothing is kept, so nothing is decoded
-        msg = deserialize_message(data, QuadrupedState)
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        try:
+            msg = decode_quadruped_state(data)  # ~15x faster than rclpy's deserialize
+        except StateDecodeError:
+            run.recorder.count_drop('undecodable_state')
+            return
+        stamp_ns = msg.stamp_ns
         gap = self._sequence_gap(msg.sequence)
         self._last_stamp_ns = stamp_ns
         run.bag.write(STATE_TOPIC, data, stamp_ns)
@@ -171,24 +180,11 @@ class RecorderSession:
         return run_id
 
 
-def add_state(recorder: RunRecorder, msg: QuadrupedState, command: tuple[float, float]) -> None:
-    """Add one state message to a run; states the simulator flagged unhealthy are counted."""
+def add_state(recorder: RunRecorder, msg: StateView, command: tuple[float, float]) -> None:
+    """Add one decoded state message to a run; states flagged unhealthy are counted."""
     if msg.status != STATUS_OK:
         recorder.count_drop('unhealthy_state')
         return
-    pose, twist = msg.body_pose, msg.body_twist
-    recorder.add_sample(
-        msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
-        (pose.position.x, pose.position.y, pose.position.z),
-        (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w),
-        (twist.linear.x, twist.linear.y, twist.linear.z),
-        (twist.angular.x, twist.angular.y, twist.angular.z),
-        *command,
-        [_foot_sample(foot) for foot in msg.feet])
-
-
-def _foot_sample(foot) -> FootSample:
-    p, q, f, t = (foot.contact_position, foot.foot_orientation, foot.contact_force,
-                  foot.contact_torque)
-    return FootSample(foot.foot_id, foot.in_contact, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w),
-                      (f.x, f.y, f.z), (t.x, t.y, t.z))
+    recorder.add_sample(msg.stamp_s, msg.position, msg.orientation, msg.linear_velocity,
+                        msg.angular_velocity, *command,
+                        [FootSample._make(foot) for foot in msg.feet])  # same field order

@@ -76,6 +76,19 @@ def test_unhealthy_states_are_bagged_but_not_recorded_as_footholds(tmp_path: Pat
     assert recording.meta.message_drops == {'unhealthy_state': 10}
 
 
+def test_undecodable_states_are_counted_and_the_run_goes_on(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_000')
+    stream = [serialize_message(msg) for msg in states(30)]
+    stream[10] = stream[10][:40]  # cut short
+    stream[11] = b'\x00\x00' + stream[11][2:]  # big-endian header
+    for data in stream:
+        session.on_state(data)
+    recording = read_recording(session.stop('done').paths[0])
+    assert len(recording.global_track.timestamps) == 28
+    assert recording.meta.message_drops == {'undecodable_state': 2, 'sequence_gap': 2}
+
+
 def test_files_have_final_names_only_after_stop(tmp_path: Path):
     session = RecorderSession(RecorderConfig(tmp_path))
     run_id = session.start('terrain_000')

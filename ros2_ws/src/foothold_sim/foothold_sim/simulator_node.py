@@ -16,7 +16,7 @@ from foothold_msgs.srv import ResetRobot
 from foothold_sim.errors import FootholdSimError
 from foothold_sim.pacing import RealTimePacer
 from foothold_sim.state import HealthStatus
-from foothold_sim.state_message import to_message
+from foothold_sim.state_message import to_cdr
 from foothold_sim.terrain import load_terrain
 from foothold_sim.world import PhysicsConfig, SimWorld
 
@@ -47,7 +47,10 @@ class SimulatorNode(Node):
         self.declare_parameter('physics_timestep_s', defaults.timestep_s, _descriptor(
             'Physics step, s.', 0.0005, 0.005))
         self.declare_parameter('publish_rate_hz', 100.0, _descriptor(
-            'quadruped_state and /clock rate, Hz of sim time.', 1.0, 1000.0))
+            'quadruped_state rate, Hz of sim time.', 1.0, 1000.0))
+        self.declare_parameter('clock_rate_hz', 20.0, _descriptor(
+            '/clock rate, Hz of sim time (at most publish_rate_hz); sim-time timers of other '
+            'nodes tick at this resolution.', 1.0, 1000.0))
         self.declare_parameter('real_time_factor', 0.0, _descriptor(
             'Sim seconds per wall second; 0 = as fast as possible. Settable at run time.',
             0.0, 1000.0))
@@ -65,6 +68,11 @@ class SimulatorNode(Node):
                               seed=int(self.get_parameter('seed').value))
         rate_hz = float(self.get_parameter('publish_rate_hz').value)
         self.steps_per_publish = max(1, round(1.0 / (rate_hz * timestep_s)))
+        clock_rate_hz = min(float(self.get_parameter('clock_rate_hz').value), rate_hz)
+        self.states_per_clock = max(1, round(rate_hz / clock_rate_hz))
+        # Once unhealthy, a state stays flagged until reset_robot: physics that exploded once
+        # is not trusted again even if its velocities come back.
+        self._unhealthy: tuple[HealthStatus, str] | None = None
         self.pacer = RealTimePacer(float(self.get_parameter('real_time_factor').value))
         self.paused = False
         self.sequence = 0
@@ -87,15 +95,21 @@ class SimulatorNode(Node):
         if self.paused:
             return
         self.world.step(self.steps_per_publish)
-        status, reason = self.world.health_status()
-        if status is not HealthStatus.OK:
+        if self._unhealthy is None:
+            status, reason = self.world.health_status()
+            if status is not HealthStatus.OK:
+                self._unhealthy = status, reason
+        if self._unhealthy is not None:
+            status, reason = self._unhealthy
             self._log_unhealthy(reason)
         self.sequence += 1
-        msg = to_message(self.world.state(), self.sequence, status, reason)
-        clock = Clock()
-        clock.clock = msg.header.stamp
-        self._clock_publisher.publish(clock)
-        self._state_publisher.publish(msg)
+        state = self.world.state()
+        if self.sequence % self.states_per_clock == 0:
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = divmod(round(state.time_s * 1e9),
+                                                          1_000_000_000)
+            self._clock_publisher.publish(clock)
+        self._state_publisher.publish(to_cdr(state, self.sequence, status, reason))
         self.pacer.wait(self.world.time_s)
 
     def _log_unhealthy(self, reason: str) -> None:
@@ -116,6 +130,7 @@ class SimulatorNode(Node):
             response.success, response.message = False, str(err)
             return response
         self.world.set_command(0.0, 0.0)
+        self._unhealthy = None
         self.pacer.set_factor(self.pacer.factor)
         response.success = True
         response.message = f'robot at ({request.x:.2f}, {request.y:.2f}), yaw {request.yaw:.2f}'
@@ -139,7 +154,7 @@ class SimulatorNode(Node):
                     return SetParametersResult(successful=False, reason=str(err))
                 self.get_logger().info(f'real-time factor {self.pacer.factor}')
             elif parameter.name in ('terrain_file', 'physics_timestep_s', 'publish_rate_hz',
-                                    'seed'):
+                                    'clock_rate_hz', 'seed'):
                 return SetParametersResult(
                     successful=False, reason=f'{parameter.name} is read at start only; '
                                              'restart the simulator to change it')

@@ -1,40 +1,32 @@
-"""RobotState (plain Python) to foothold_msgs/QuadrupedState, one field at a time."""
+"""RobotState (plain Python) to the serialized foothold_msgs/QuadrupedState the node publishes.
+
+The node publishes the CDR bytes (rclpy publishes bytes as they are): packing them with
+foothold_msgs_py costs ~10 us, building and converting a QuadrupedState object ~200 us.
+"""
 
 from __future__ import annotations
 
-from foothold_msgs.msg import QuadrupedState
+from foothold_msgs_py.quadruped_state_cdr import FootView, StateView, encode_quadruped_state
 from foothold_sim.state import HealthStatus, RobotState
 
 WORLD_FRAME = 'world'
 
 
-def to_message(state: RobotState, sequence: int, status: HealthStatus = HealthStatus.OK,
-               status_message: str = '') -> QuadrupedState:
-    """Build the QuadrupedState of `state`, stamped with its sim time."""
-    msg = QuadrupedState()
-    msg.header.frame_id = WORLD_FRAME
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(round(state.time_s * 1e9),
-                                                            1_000_000_000)
-    msg.sequence = sequence
-    msg.status = int(status)
-    msg.status_message = status_message
-    pose, twist = msg.body_pose, msg.body_twist
-    pose.position.x, pose.position.y, pose.position.z = state.base_position_m
-    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-     pose.orientation.w) = state.base_orientation_xyzw
-    twist.linear.x, twist.linear.y, twist.linear.z = state.base_linear_velocity_mps
-    twist.angular.x, twist.angular.y, twist.angular.z = state.base_angular_velocity_radps
-    msg.joint_names = list(state.joint_names)
-    msg.joint_positions = list(state.joint_positions_rad)
-    msg.joint_velocities = list(state.joint_velocities_radps)
-    msg.joint_efforts = list(state.joint_torques_nm)
-    for out, foot in zip(msg.feet, state.feet):
-        out.foot_id = foot.foot_id
-        out.in_contact = foot.in_contact
-        p, q = out.contact_position, out.foot_orientation
-        p.x, p.y, p.z = foot.contact_position_m
-        q.x, q.y, q.z, q.w = foot.foot_orientation_xyzw
-        f, t = out.contact_force, out.contact_torque
-        f.x, f.y, f.z = foot.contact_force_n
-        t.x, t.y, t.z = foot.contact_torque_nm
-    return msg
+def to_view(state: RobotState, sequence: int, status: HealthStatus = HealthStatus.OK,
+            status_message: str = '') -> StateView:
+    """The QuadrupedState fields of `state`, stamped with its sim time."""
+    sec, nanosec = divmod(round(state.time_s * 1e9), 1_000_000_000)
+    feet = tuple(FootView(f.foot_id, f.in_contact, f.contact_position_m,
+                          f.foot_orientation_xyzw, f.contact_force_n, f.contact_torque_nm)
+                 for f in state.feet)
+    return StateView(sec, nanosec, WORLD_FRAME, sequence, int(status), status_message,
+                     state.base_position_m, state.base_orientation_xyzw,
+                     state.base_linear_velocity_mps, state.base_angular_velocity_radps,
+                     state.joint_names, state.joint_positions_rad, state.joint_velocities_radps,
+                     state.joint_torques_nm, feet)
+
+
+def to_cdr(state: RobotState, sequence: int, status: HealthStatus = HealthStatus.OK,
+           status_message: str = '') -> bytes:
+    """The serialized QuadrupedState of `state`, ready for Publisher.publish."""
+    return encode_quadruped_state(to_view(state, sequence, status, status_message))

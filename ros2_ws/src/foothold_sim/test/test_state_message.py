@@ -1,10 +1,17 @@
-"""RobotState -> QuadrupedState: every field lands where the message says."""
+"""RobotState -> serialized QuadrupedState: rclpy reads every field where the message says."""
 
 from __future__ import annotations
 
+from rclpy.serialization import deserialize_message
+
+from foothold_msgs.msg import QuadrupedState
 from foothold_sim.robot_description import FOOT_IDS, JOINT_NAMES
 from foothold_sim.state import FootState, HealthStatus, RobotState
-from foothold_sim.state_message import to_message
+from foothold_sim.state_message import to_cdr
+
+
+def to_message(*args) -> QuadrupedState:
+    return deserialize_message(to_cdr(*args), QuadrupedState)
 
 
 def robot_state() -> RobotState:
@@ -24,7 +31,7 @@ def robot_state() -> RobotState:
 
 
 def test_fields_are_copied_and_stamped_with_sim_time():
-    msg = to_message(robot_state(), sequence=42)
+    msg = to_message(robot_state(), 42)
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (12, 345600000)
     assert msg.header.frame_id == 'world' and msg.sequence == 42
     assert msg.status == HealthStatus.OK == msg.STATUS_OK
@@ -33,6 +40,7 @@ def test_fields_are_copied_and_stamped_with_sim_time():
     assert msg.body_twist.linear.x == 0.04 and msg.body_twist.angular.z == 0.01
     assert list(msg.joint_names) == list(JOINT_NAMES)
     assert list(msg.joint_positions) == list(map(float, range(12)))
+    assert list(msg.joint_efforts) == [-2.0] * 12
     assert [foot.foot_id for foot in msg.feet] == list(FOOT_IDS)
     assert [foot.in_contact for foot in msg.feet] == [True, False, True, True]
     assert msg.feet[3].contact_force.z == 63.0 and msg.feet[2].contact_position.y == 0.2

@@ -35,6 +35,11 @@ from rclpy.task import Future
 
 from foothold_msgs.msg import QuadrupedState
 from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
+from foothold_msgs_py.quadruped_state_cdr import (
+    StateDecodeError,
+    StateView,
+    decode_quadruped_state,
+)
 from foothold_supervisor.deviation import DeviationMonitor, DeviationThresholds, StateSample
 from foothold_supervisor.errors import StatusFileError, SupervisorError
 from foothold_supervisor.placement import RIM_DIAMETER_M, Placement, RimPlacer
@@ -97,16 +102,13 @@ def _descriptor(description: str, value_range: tuple[float, float] | None = None
     return descriptor
 
 
-def sample_from_msg(msg: QuadrupedState) -> StateSample:
-    """The fields of a QuadrupedState the deviation monitor uses."""
-    orientation = msg.body_pose.orientation
+def sample_from_state(msg: StateView) -> StateSample:
+    """The fields of a decoded QuadrupedState the deviation monitor uses."""
     return StateSample(
-        stamp_s=msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
-        status_ok=msg.status == STATUS_OK,
-        x_m=msg.body_pose.position.x, y_m=msg.body_pose.position.y,
-        orientation_xyzw=(orientation.x, orientation.y, orientation.z, orientation.w),
+        stamp_s=msg.stamp_s, status_ok=msg.status == STATUS_OK,
+        x_m=msg.position[0], y_m=msg.position[1], orientation_xyzw=msg.orientation,
         feet_in_contact=tuple(foot.in_contact for foot in msg.feet),
-        feet_xy_m=tuple((foot.contact_position.x, foot.contact_position.y) for foot in msg.feet))
+        feet_xy_m=tuple(foot.contact_position[:2] for foot in msg.feet))
 
 
 class CallSlot:
@@ -190,7 +192,9 @@ class RobotSupervisorNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
         self._cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', CMD_VEL_QOS)
-        self.create_subscription(QuadrupedState, 'quadruped_state', self._on_state, STATE_QOS)
+        # Raw: the struct codec decodes a state ~15x faster than rclpy's deserialization.
+        self.create_subscription(QuadrupedState, 'quadruped_state', self._on_state, STATE_QOS,
+                                 raw=True)
 
         timeout_s = param('service_timeout_s')
 
@@ -268,11 +272,16 @@ class RobotSupervisorNode(Node):
 
     # --- callbacks -----------------------------------------------------------------------
 
-    def _on_state(self, msg: QuadrupedState) -> None:
+    def _on_state(self, data: bytes) -> None:
         """Feed the monitor while walking; on a deviation stop walking and stop the run."""
         if self._machine.state is not RunState.WALKING:
             return
-        sample = sample_from_msg(msg)
+        try:
+            sample = sample_from_state(decode_quadruped_state(data))
+        except StateDecodeError as err:
+            self.get_logger().error(f'ignoring a quadruped_state: {err}',
+                                    throttle_duration_sec=LOG_THROTTLE_S)
+            return
         self._touchdowns.update(sample.feet_in_contact)
         reason = self._monitor.update(sample)
         if reason is None:
