@@ -10,19 +10,23 @@ Cycle, per leg in the thesis order RF, LH, LF, RH:
    until the foot reports contact (or a timeout), then start the next leg's shift.
 Stance legs are commanded by inverse kinematics from the desired trunk pose (so they move the
 trunk there); the swing leg from the measured pose (so the foot goes where it should).
+
+`update` runs every tick: it works on plain floats (a handful of numbers per leg), which costs a
+fraction of numpy's per-call overhead; the once-per-phase planning keeps numpy.
 """
 
 from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from foothold_sim.errors import GaitError
 from foothold_sim.geometry import (
+    clamp,
     closest_point_in_triangle,
     rot_z,
     shrink_triangle,
@@ -119,6 +123,7 @@ class CrawlGait:
         self._nominal = self.kin.hips.copy()
         self._nominal[:, 1] += np.sign(self._nominal[:, 1]) * self.config.foot_offset_y_m
         self._nominal[:, 2] = -self.config.standing_height_m
+        self._nominal_centre = self._nominal.mean(axis=0).tolist()
         self.speed_mps = 0.0
         self.yaw_rate_radps = 0.0
         self.phase = Phase.STAND
@@ -147,11 +152,11 @@ class CrawlGait:
 
     def reset(self, obs: GaitObservation) -> None:
         """Start standing where the robot is now (after placement)."""
-        self._ref_xy = obs.base_position_m[:2].copy()
+        self._ref_xy = tuple(obs.base_position_m[:2].tolist())  # plain floats, see module doc
         self._ref_yaw = yaw_of(obs.base_rotation)
-        self._body_xy = self._ref_xy.copy()
-        self._body_xy_start = self._ref_xy.copy()
-        self._body_xy_goal = self._ref_xy.copy()
+        self._body_xy = self._ref_xy
+        self._body_xy_start = self._ref_xy
+        self._body_xy_goal = self._ref_xy
         self._height_ref = float(np.mean(obs.foot_positions_m[:, 2]))
         self._last_time = obs.time_s
         self._phase_start = obs.time_s
@@ -159,7 +164,7 @@ class CrawlGait:
         self._stance = np.ones(4, bool)
         self.phase = Phase.STAND
         self._swing = None
-        self._body_des = obs.base_position_m.copy()
+        self._body_des = tuple(obs.base_position_m.tolist())
         self._yaw_des = self._ref_yaw
         self._initialised = True
 
@@ -172,50 +177,55 @@ class CrawlGait:
         dt = max(obs.time_s - self._last_time, 0.0)
         self._last_time = obs.time_s
         yaw_meas = yaw_of(obs.base_rotation)
-        self._advance_reference(dt, obs.base_position_m[:2])
-        self._advance_phase(obs, dt)
-        stance_z = obs.foot_positions_m[self._stance, 2]
-        alpha = 1.0 - math.exp(-dt / c.height_filter_tau_s) if dt > 0.0 else 0.0
-        self._height_ref += alpha * (float(np.mean(stance_z)) - self._height_ref)
+        base = obs.base_position_m.tolist()
+        feet = obs.foot_positions_m.tolist()
+        self._advance_reference(dt, base)
+        self._advance_phase(obs, feet, dt)
+        self._filter_height(feet, dt)
         yaw_err = wrap_angle(self._ref_yaw - yaw_meas)
-        yaw_des = yaw_meas + float(np.clip(yaw_err, -c.yaw_error_clip_rad, c.yaw_error_clip_rad))
-        body_des = np.array([*self._body_xy, self._height_ref + c.standing_height_m])
-        self._body_des, self._yaw_des = body_des, yaw_des
-        rot_des_t = rot_z(yaw_des).T
-        feet_body = (obs.foot_positions_m - body_des) @ rot_des_t.T
+        yaw_des = yaw_meas + clamp(yaw_err, -c.yaw_error_clip_rad, c.yaw_error_clip_rad)
+        self._body_des = (*self._body_xy, self._height_ref + c.standing_height_m)
+        self._yaw_des = yaw_des
+        feet_body = _in_yawed_frame(feet, self._body_des, yaw_des)
         if self._swing is not None:
-            leg = self._swing['leg']
-            target = self._swing_target(obs.time_s)
-            feet_body[leg] = obs.base_rotation.T @ (target - obs.base_position_m)
+            feet_body[self._swing['leg']] = _in_trunk_frame(
+                self._swing_target(obs.time_s), base, obs.base_rotation.tolist())
         q_des = self.kin.inverse(feet_body)
-        return JointCommand(q_des_rad=q_des, tau_ff_nm=self._gravity_torques(obs),
+        return JointCommand(q_des_rad=q_des, tau_ff_nm=self._gravity_torques(obs, base, feet),
                             stance=self._stance.copy())
 
     # -- reference and phases ---------------------------------------------------------------
-    def _advance_reference(self, dt: float, base_xy: np.ndarray) -> None:
-        """Move the reference point along the commanded path, never too far ahead."""
+    def _advance_reference(self, dt: float, base: list[float]) -> None:
+        """Move the reference point along the commanded path, never too far ahead of `base`."""
         self._ref_yaw = wrap_angle(self._ref_yaw + self.yaw_rate_radps * dt)
-        heading = np.array([math.cos(self._ref_yaw), math.sin(self._ref_yaw)])
-        lead = float((self._ref_xy - base_xy) @ heading) * math.copysign(1.0, self.speed_mps)
+        hx, hy = math.cos(self._ref_yaw), math.sin(self._ref_yaw)
+        rx, ry = self._ref_xy
+        lead = ((rx - base[0]) * hx + (ry - base[1]) * hy) * math.copysign(1.0, self.speed_mps)
         if lead < self.config.max_lead_m:
-            self._ref_xy = self._ref_xy + heading * self.speed_mps * dt
+            self._ref_xy = (rx + hx * self.speed_mps * dt, ry + hy * self.speed_mps * dt)
+
+    def _filter_height(self, feet: list[list[float]], dt: float) -> None:
+        """Low-pass the trunk height target towards the mean height of the stance feet."""
+        stance_z = [foot[2] for foot, down in zip(feet, self._stance.tolist()) if down]
+        alpha = 1.0 - math.exp(-dt / self.config.height_filter_tau_s) if dt > 0.0 else 0.0
+        self._height_ref += alpha * (sum(stance_z) / len(stance_z) - self._height_ref)
 
     def _walking(self) -> bool:
         """True when the command asks for motion."""
         return abs(self.speed_mps) > 1e-6 or abs(self.yaw_rate_radps) > 1e-6
 
-    def _advance_phase(self, obs: GaitObservation, dt: float) -> None:
-        """Run the stand -> shift -> swing -> shift ... state machine."""
+    def _advance_phase(self, obs: GaitObservation, feet: list[list[float]], dt: float) -> None:
+        """Run the stand -> shift -> swing -> shift ... state machine (`feet`: obs's as lists)."""
         c = self.config
         elapsed = obs.time_s - self._phase_start
         if self.phase is Phase.STAND:
             alpha = 1.0 - math.exp(-dt / STAND_CENTRING_TAU_S)
-            self._body_xy = self._body_xy + alpha * (self._stand_point(obs) - self._body_xy)
+            self._body_xy = _lerp(self._body_xy, self._stand_point(feet), alpha)
             if self._walking() and elapsed >= c.settle_duration_s:
                 self._start_shift(obs)  # STAND -> SHIFT
         elif self.phase is Phase.SHIFT:
             s = smoothstep(elapsed / c.shift_duration_s)
-            self._body_xy = self._body_xy_start + s * (self._body_xy_goal - self._body_xy_start)
+            self._body_xy = _lerp(self._body_xy_start, self._body_xy_goal, s)
             if elapsed >= c.shift_duration_s:
                 self._start_swing(obs)  # SHIFT -> SWING
         elif self.phase is Phase.SWING:
@@ -239,11 +249,13 @@ class CrawlGait:
         c = self.config
         return c.touchdown_search_depth_m / c.touchdown_search_speed_mps
 
-    def _stand_point(self, obs: GaitObservation) -> np.ndarray:
+    def _stand_point(self, feet: list[list[float]]) -> tuple[float, float]:
         """Trunk xy that centres the trunk over its four feet."""
-        centre = obs.foot_positions_m[:, :2].mean(axis=0)
-        offset = (rot_z(self._ref_yaw) @ self._nominal.mean(axis=0))[:2]
-        return centre - offset
+        centre_x = sum(foot[0] for foot in feet) / len(feet)
+        centre_y = sum(foot[1] for foot in feet) / len(feet)
+        c, s = math.cos(self._ref_yaw), math.sin(self._ref_yaw)
+        nx, ny, _ = self._nominal_centre
+        return centre_x - (c * nx - s * ny), centre_y - (s * nx + c * ny)
 
     def _start_shift(self, obs: GaitObservation) -> None:
         """Choose the trunk goal inside the next support triangle (margin included)."""
@@ -252,11 +264,11 @@ class CrawlGait:
         others = [i for i in range(4) if i != leg]
         tri = shrink_triangle(obs.foot_positions_m[others, :2], c.support_margin_m)
         heading = np.array([math.cos(self._ref_yaw), math.sin(self._ref_yaw)])
-        wanted = self._ref_xy + heading * self.speed_mps * (c.shift_duration_s
-                                                            + c.swing_duration_s)
+        wanted = np.array(self._ref_xy) + heading * self.speed_mps * (c.shift_duration_s
+                                                                      + c.swing_duration_s)
         wanted = self._within_reach(wanted, obs.foot_positions_m[:, :2], heading)
-        self._body_xy_start = self._body_xy.copy()
-        self._body_xy_goal = closest_point_in_triangle(wanted, tri)
+        self._body_xy_start = self._body_xy
+        self._body_xy_goal = tuple(closest_point_in_triangle(wanted, tri).tolist())
         self.phase, self._phase_start = Phase.SHIFT, obs.time_s
 
     def _within_reach(self, wanted: np.ndarray, feet_xy: np.ndarray,
@@ -288,12 +300,13 @@ class CrawlGait:
         radius = self.robot.foot_radius_m
         target[2] = (self.height_fn(target[0], target[1]) + radius if self.height_fn
                      else start[2])
-        apex = max(start[2], target[2]) + c.swing_apex_m
-        self._swing = {'leg': leg, 'start': start, 'target': target, 'apex': apex}
+        apex = float(max(start[2], target[2]) + c.swing_apex_m)
+        self._swing = {'leg': leg, 'start': start.tolist(), 'target': target.tolist(),
+                       'apex': apex}
         self._stance[leg] = False
         self.phase, self._phase_start = Phase.SWING, obs.time_s
 
-    def _swing_target(self, time_s: float) -> np.ndarray:
+    def _swing_target(self, time_s: float) -> list[float]:
         """Swing foot position: vertical lift, horizontal move near the apex, vertical descent
         (zero speed at both ends, no scuffing of steps next to the feet), then search."""
         c = self.config
@@ -301,8 +314,7 @@ class CrawlGait:
         elapsed = time_s - self._phase_start
         s = elapsed / c.swing_duration_s
         lift = c.lift_fraction
-        pos = sw['start'] + smoothstep((s - lift) / (1.0 - 2.0 * lift)) * (sw['target']
-                                                                           - sw['start'])
+        x, y, _ = _lerp(sw['start'], sw['target'], smoothstep((s - lift) / (1.0 - 2.0 * lift)))
         rise = c.rise_fraction
         if s < rise:
             z = sw['start'][2] + smoothstep(s / rise) * (sw['apex'] - sw['start'][2])
@@ -313,24 +325,23 @@ class CrawlGait:
         else:
             depth = (elapsed - c.swing_duration_s) * c.touchdown_search_speed_mps
             z = sw['target'][2] - min(depth, c.touchdown_search_depth_m)
-        pos[2] = z
-        return pos
+        return [x, y, z]
 
-    def _gravity_torques(self, obs: GaitObservation) -> np.ndarray:
+    def _gravity_torques(self, obs: GaitObservation, base: list[float],
+                         feet: list[list[float]]) -> np.ndarray:
         """Joint torques of the stance legs carrying the weight (statics, tau = J^T f)."""
-        stance = self._stance
-        forces = np.zeros(4)
-        forces[stance] = support_forces(obs.foot_positions_m[stance, :2],
-                                        obs.base_position_m[:2], self.weight_n)
-        jac = self.kin.jacobian(obs.joint_positions_rad)
-        push_body = -obs.base_rotation[2]  # world -z in the trunk frame: the foot pushes down
-        # tau[leg, j] = sum_k jac[leg, k, j] * push_body[k] * force[leg]
-        return np.einsum('lkj,k->lj', jac, push_body) * forces[:, None]
+        legs = [leg for leg, down in enumerate(self._stance.tolist()) if down]
+        shares = support_forces([feet[leg][:2] for leg in legs], base[:2], self.weight_n)
+        down_body = [-v for v in obs.base_rotation[2].tolist()]  # world -z in the trunk frame
+        foot_forces = [[0.0, 0.0, 0.0] for _ in range(4)]  # the swing foot carries nothing
+        for leg, share in zip(legs, shares.tolist()):
+            foot_forces[leg] = [share * v for v in down_body]  # the foot pushes down
+        return self.kin.joint_torques(obs.joint_positions_rad, foot_forces)
 
     @property
     def body_target_m(self) -> np.ndarray:
         """Trunk position (3,) the stance legs drive towards (world frame)."""
-        return self._body_des.copy()
+        return np.array(self._body_des)
 
     @property
     def yaw_target_rad(self) -> float:
@@ -341,3 +352,25 @@ class CrawlGait:
     def swing_leg(self) -> str | None:
         """Foot id of the leg in swing, or None."""
         return None if self._swing is None else FOOT_IDS[self._swing['leg']]
+
+
+def _lerp(a: Sequence[float], b: Sequence[float], s: float) -> tuple[float, ...]:
+    """a + s (b - a), component-wise."""
+    return tuple([ai + s * (bi - ai) for ai, bi in zip(a, b)])
+
+
+def _in_yawed_frame(points: list[list[float]], origin: Sequence[float],
+                    yaw: float) -> list[list[float]]:
+    """World points (x, y, z) in the frame at `origin` turned by `yaw` about z:
+    rot_z(yaw)^T (p - origin)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    ox, oy, oz = origin
+    return [[(x - ox) * c + (y - oy) * s, (y - oy) * c - (x - ox) * s, z - oz]
+            for x, y, z in points]
+
+
+def _in_trunk_frame(point: Sequence[float], origin: Sequence[float],
+                    rotation: list[list[float]]) -> list[float]:
+    """World `point` in the frame at `origin` with trunk-to-world `rotation`: R^T (p - origin)."""
+    rx, ry, rz = (p - o for p, o in zip(point, origin))
+    return [rotation[0][j] * rx + rotation[1][j] * ry + rotation[2][j] * rz for j in range(3)]

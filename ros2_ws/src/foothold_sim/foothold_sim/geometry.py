@@ -1,15 +1,25 @@
-"""Small plane-geometry and statics helpers of the crawl gait (plain numpy)."""
+"""Small plane-geometry and statics helpers of the crawl gait (plain Python and numpy)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import numpy.typing as npt
+
+# support_forces solves its 3 x 3 system in closed form unless det / (Hadamard bound) is below
+# this: there Cramer's rule loses digits, and LAPACK also decides what counts as singular.
+MIN_DET_RATIO = 1e-6
+
+
+def clamp(value: float, low: float, high: float) -> float:
+    """`value` limited to [low, high]; NaN stays NaN, as with np.clip (a tenth of its time)."""
+    return min(max(value, low), high)
 
 
 def smoothstep(s: float) -> float:
     """C1 ramp from 0 to 1 on [0, 1] (clipped outside)."""
-    s = min(max(s, 0.0), 1.0)
+    s = clamp(s, 0.0, 1.0)
     return s * s * (3.0 - 2.0 * s)
 
 
@@ -71,22 +81,60 @@ def _inside(point: np.ndarray, tri: np.ndarray) -> bool:
     return all(s >= -1e-12 for s in signs) or all(s <= 1e-12 for s in signs)
 
 
-def support_forces(feet_xy: np.ndarray, com_xy: np.ndarray, weight_n: float) -> np.ndarray:
+def support_forces(feet_xy: npt.ArrayLike, com_xy: npt.ArrayLike,
+                   weight_n: float) -> np.ndarray:
     """Vertical foot forces (n,) carrying `weight_n` with zero moment about the CoM.
 
     Three feet: the barycentric coordinates of the CoM; four: the least-norm solution. Negative
     forces (CoM outside the support) are clipped and the rest rescaled to the weight.
     """
-    n = feet_xy.shape[0]
+    cx, cy = float(com_xy[0]), float(com_xy[1])
+    rel = [(x - cx, y - cy) for x, y in np.asarray(feet_xy, dtype=float).tolist()]
+    n = len(rel)
     if n == 0:
         return np.zeros(0)
+    forces = _least_norm_forces(rel, weight_n)
+    if forces is None:  # fewer than three feet, collinear or nearly so
+        forces = _least_norm_forces_lapack(rel, weight_n)
+    forces = [max(f, 0.0) for f in forces]  # NaN stays NaN, as with np.clip
+    total = sum(forces)
+    if not total > 1e-9:
+        return np.full(n, weight_n / n)
+    scale = weight_n / total
+    return np.array([f * scale for f in forces])
+
+
+def _least_norm_forces(rel: list[tuple[float, float]], weight_n: float) -> list[float] | None:
+    """Least-norm forces f with sum(f) = W and sum(f r) = 0 for feet at `rel` from the CoM,
+    f = A^T (A A^T)^-1 (W, 0, 0) with A = [1; x; y], by Cramer's rule on the 3 x 3 system
+    (a tenth of the time of np.linalg.solve); None when that system is too ill-conditioned."""
+    m01 = m02 = m11 = m12 = m22 = 0.0
+    for x, y in rel:
+        m01 += x
+        m02 += y
+        m11 += x * x
+        m12 += x * y
+        m22 += y * y
+    m00 = float(len(rel))
+    # First column of the cofactor matrix: (A A^T)^-1 (W, 0, 0) = W / det * cofactors.
+    c0 = m11 * m22 - m12 * m12
+    c1 = m02 * m12 - m01 * m22
+    c2 = m01 * m12 - m02 * m11
+    det = m00 * c0 + m01 * c1 + m02 * c2
+    # det <= m00 m11 m22 (Hadamard, the matrix is positive semi-definite); False on NaN.
+    if not det > MIN_DET_RATIO * m00 * m11 * m22:
+        return None
+    k0, k1, k2 = weight_n * c0 / det, weight_n * c1 / det, weight_n * c2 / det
+    return [k0 + k1 * x + k2 * y for x, y in rel]
+
+
+def _least_norm_forces_lapack(rel: list[tuple[float, float]], weight_n: float) -> np.ndarray:
+    """The same least-norm forces by LAPACK; equal shares when the system is singular."""
+    n = len(rel)
     a = np.empty((3, n))
     a[0] = 1.0
-    a[1:] = (feet_xy - com_xy).T
+    a[1:] = np.array(rel).T
     try:
-        forces = a.T @ np.linalg.solve(a @ a.T, np.array([weight_n, 0.0, 0.0]))
-    except np.linalg.LinAlgError:  # fewer than three feet or collinear feet
-        forces = np.full(n, weight_n / n)
-    forces = np.clip(forces, 0.0, None)
-    total = forces.sum()
-    return forces * (weight_n / total) if total > 1e-9 else np.full(n, weight_n / n)
+        return a.T @ np.linalg.solve(a @ a.T, np.array([weight_n, 0.0, 0.0]))
+    except np.linalg.LinAlgError:
+        return np.full(n, weight_n / n)

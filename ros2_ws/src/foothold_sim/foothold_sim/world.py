@@ -8,7 +8,6 @@ follows the robot (foothold_sim.ground). Choices and measurements: docs/simulato
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Self
 
@@ -16,7 +15,7 @@ import numpy as np
 import pybullet
 
 from foothold_sim.errors import SimulationError
-from foothold_sim.gait import CrawlGait, GaitConfig, GaitObservation
+from foothold_sim.gait import CrawlGait, GaitConfig, GaitObservation, JointCommand
 from foothold_sim.geometry import rot_z
 from foothold_sim.ground import HeightfieldWindow, PlaneGround
 from foothold_sim.robot_description import (
@@ -25,7 +24,7 @@ from foothold_sim.robot_description import (
     RobotParams,
     write_robot_urdf,
 )
-from foothold_sim.state import FootState, HealthStatus, RobotState
+from foothold_sim.state import FootState, HealthStatus, RobotState, Vec3
 from foothold_sim.terrain import Terrain
 
 PLACEMENT_CLEARANCE_M = 0.003  # feet start this far above the highest terrain under them
@@ -120,14 +119,16 @@ class SimWorld:
         pybullet.setJointMotorControlArray(self.robot_id, self.joint_ids,
                                            pybullet.VELOCITY_CONTROL, forces=[0.0] * 12,
                                            physicsClientId=cid)
-        self._kp = np.tile(np.asarray(c.joint_stiffness_nm_per_rad, float), 4)
-        self._kd_swing = np.asarray(c.joint_damping_nm_s_per_rad, float)
-        self._kd_stance = np.asarray(c.stance_joint_damping_nm_s_per_rad, float)
-        self._kd = np.tile(self._kd_stance, 4)
-        self._tau_limit = self.robot.joint_torque_limit_nm
-        self._q_des = np.zeros(12)
-        self._tau_ff = np.zeros(12)
-        self._tau = np.zeros(12)
+        # Joint drive gains and targets as lists of 12 floats: the drive runs every physics
+        # step, and plain floats are faster than numpy calls on 12 numbers.
+        self._kp = [float(k) for k in c.joint_stiffness_nm_per_rad] * 4
+        self._kd_swing = [float(k) for k in c.joint_damping_nm_s_per_rad]
+        self._kd_stance = [float(k) for k in c.stance_joint_damping_nm_s_per_rad]
+        self._kd = self._kd_stance * 4
+        self._tau_limit = float(self.robot.joint_torque_limit_nm)
+        self._q_des = [0.0] * 12
+        self._tau_ff = [0.0] * 12
+        self._tau = [0.0] * 12
 
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""
@@ -173,8 +174,8 @@ class SimWorld:
         for joint, angle in zip(self.joint_ids, q):
             pybullet.resetJointState(self.robot_id, joint, float(angle), 0.0,
                                      physicsClientId=cid)
-        self._q_des = q.copy()
-        self._tau_ff[:] = 0.0
+        self._q_des = q.tolist()
+        self._tau_ff = [0.0] * 12
         self.gait.reset(self._observe())
 
     def set_command(self, speed_mps: float, yaw_rate_radps: float = 0.0) -> None:
@@ -186,14 +187,10 @@ class SimWorld:
         c, cid, rid = self.config, self.client, self.robot_id
         for _ in range(n):
             joints = pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid)
-            q = np.fromiter((j[0] for j in joints), float, 12)
-            dq = np.fromiter((j[1] for j in joints), float, 12)
+            q = [j[0] for j in joints]
+            dq = [j[1] for j in joints]
             if self._steps % c.control_decimation == 0:
-                command = self.gait.update(self._observe(q))
-                self._q_des = command.q_des_rad.reshape(12)
-                self._tau_ff = command.tau_ff_nm.reshape(12)
-                self._kd = np.where(command.stance[:, None], self._kd_stance,
-                                    self._kd_swing).reshape(12)
+                self._take_command(self.gait.update(self._observe(np.array(q))))
             self._apply_joint_torques(q, dq)
             pybullet.stepSimulation(physicsClientId=cid)
             self._steps += 1
@@ -208,22 +205,22 @@ class SimWorld:
         lin, ang = pybullet.getBaseVelocity(rid, physicsClientId=cid)
         joints = pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid)
         links = pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid)
-        contacts = self._foot_contacts()
+        threshold = self.config.contact_force_threshold_n
         feet = []
-        for i, foot_id in enumerate(FOOT_IDS):
-            force, point, torque, normal = contacts[i]
-            in_contact = normal > self.config.contact_force_threshold_n
+        for foot_id, link, (force, point, torque, normal) in zip(FOOT_IDS, links,
+                                                                self._foot_contacts()):
+            in_contact = normal > threshold
             feet.append(FootState(
-                foot_id=foot_id, in_contact=bool(in_contact),
-                contact_position_m=_vec(point if in_contact else links[i][0]),
-                foot_orientation_xyzw=tuple(links[i][1]),
-                contact_force_n=_vec(force), contact_torque_nm=_vec(torque)))
+                foot_id=foot_id, in_contact=in_contact,
+                contact_position_m=point if in_contact else tuple(link[0]),
+                foot_orientation_xyzw=tuple(link[1]),
+                contact_force_n=force, contact_torque_nm=torque))
         return RobotState(
             time_s=self.time_s, base_position_m=tuple(pos), base_orientation_xyzw=tuple(quat),
             base_linear_velocity_mps=tuple(lin), base_angular_velocity_radps=tuple(ang),
             joint_names=JOINT_NAMES, joint_positions_rad=tuple(j[0] for j in joints),
             joint_velocities_radps=tuple(j[1] for j in joints),
-            joint_torques_nm=tuple(float(t) for t in self._tau), feet=tuple(feet))
+            joint_torques_nm=tuple(self._tau), feet=tuple(feet))
 
     def health(self) -> tuple[bool, str]:
         """(ok, reason): is the physics state usable? reason is '' when ok."""
@@ -246,20 +243,23 @@ class SimWorld:
             return HealthStatus.EXPLODED, f'trunk rotation {math.hypot(*ang):.1f} rad/s'
         if joint_speed > c.max_joint_speed_radps:
             return HealthStatus.EXPLODED, f'joint speed {joint_speed:.1f} rad/s'
-        links = pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid)
-        points = np.array([pos, *(link[0] for link in links)])  # trunk centre, 4 foot centres
-        surface = self.terrain.height_at(points[:, 0], points[:, 1])
-        if points[0, 2] < surface[0]:
+        feet = [link[0] for link in pybullet.getLinkStates(rid, self.foot_links,
+                                                           physicsClientId=cid)]
+        points = [pos, *feet]  # trunk centre, 4 foot centres
+        surface = self.terrain.height_at(np.array([p[0] for p in points]),
+                                         np.array([p[1] for p in points])).tolist()
+        if pos[2] < surface[0]:
             return HealthStatus.BELOW_TERRAIN, (
-                f'trunk centre {points[0, 2]:.3f} m is below the terrain surface '
-                f'{surface[0]:.3f} m')
+                f'trunk centre {pos[2]:.3f} m is below the terrain surface {surface[0]:.3f} m')
         # A whole foot ball below the (bilinear) surface fell through; one radius of slack keeps
         # feet at step edges, where bilinear and triangulated surfaces differ, from counting.
-        depth = surface[1:] - points[1:, 2]
-        if np.max(depth) > self.robot.foot_radius_m:
-            foot = int(np.argmax(depth))
+        # (All finite: the feet follow from the trunk pose and joint angles checked above.)
+        depth = [ground - foot[2] for ground, foot in zip(surface[1:], feet)]
+        deepest = max(depth)
+        if deepest > self.robot.foot_radius_m:
+            foot = depth.index(deepest)
             return HealthStatus.BELOW_TERRAIN, (
-                f'foot {FOOT_IDS[foot]} centre is {depth[foot] * 100:.1f} cm below the terrain '
+                f'foot {FOOT_IDS[foot]} centre is {deepest * 100:.1f} cm below the terrain '
                 'surface')
         return HealthStatus.OK, ''
 
@@ -273,13 +273,23 @@ class SimWorld:
         disc = dx ** 2 + dy ** 2 <= radius_m ** 2
         return float(np.max(t.height_at(x_m + dx[disc], y_m + dy[disc])))
 
-    def _apply_joint_torques(self, q: np.ndarray, dq: np.ndarray) -> None:
+    def _take_command(self, command: JointCommand) -> None:
+        """Hold the gait's joint targets, feed-forward torques and per-leg damping."""
+        self._q_des = command.q_des_rad.reshape(12).tolist()
+        self._tau_ff = command.tau_ff_nm.reshape(12).tolist()
+        self._kd = [kd for down in command.stance.tolist()
+                    for kd in (self._kd_stance if down else self._kd_swing)]
+
+    def _apply_joint_torques(self, q: list[float], dq: list[float]) -> None:
         """Torque-limited PD of every joint towards the gait's targets plus feed-forward."""
-        tau = self._kp * (self._q_des - q) - self._kd * dq + self._tau_ff
-        np.clip(tau, -self._tau_limit, self._tau_limit, out=tau)
+        limit = self._tau_limit
+        # min(max(t, -limit), limit) keeps NaN as np.clip does (t first).
+        tau = [min(max(kp * (q_des - qi) - kd * dqi + ff, -limit), limit)
+               for kp, q_des, qi, kd, dqi, ff in zip(self._kp, self._q_des, q, self._kd, dq,
+                                                     self._tau_ff)]
         self._tau = tau
         pybullet.setJointMotorControlArray(self.robot_id, self.joint_ids,
-                                           pybullet.TORQUE_CONTROL, forces=tau.tolist(),
+                                           pybullet.TORQUE_CONTROL, forces=tau,
                                            physicsClientId=self.client)
 
     def _foot_normal_forces(self) -> np.ndarray:
@@ -293,7 +303,7 @@ class SimWorld:
                 forces[i] += cp[9]
         return np.array(forces)
 
-    def _foot_contacts(self) -> list[tuple[list[float], list[float], list[float], float]]:
+    def _foot_contacts(self) -> list[tuple[Vec3, Vec3, Vec3, float]]:
         """Per foot: (force on the foot, force-weighted contact point, torque about that point,
         total normal force). Plain Python: a handful of points is faster than numpy."""
         per_foot: list[list] = [[], [], [], []]
@@ -303,35 +313,7 @@ class SimWorld:
             i = index.get(cp[3])
             if i is not None:
                 per_foot[i].append(cp)
-        out = []
-        for cps in per_foot:
-            force = [0.0, 0.0, 0.0]
-            centre = [0.0, 0.0, 0.0]
-            normal_total = 0.0
-            items = []
-            for cp in cps:
-                fn, f1, f2 = cp[9], cp[10], cp[12]
-                n, d1, d2 = cp[7], cp[11], cp[13]
-                # contactNormalOnB points from the ground to the foot: force on the foot.
-                f = [fn * n[k] + f1 * d1[k] + f2 * d2[k] for k in range(3)]
-                items.append((cp[6], f))
-                weight = max(0.0, fn)
-                normal_total += weight
-                for k in range(3):
-                    force[k] += f[k]
-                    centre[k] += weight * cp[6][k]
-            if normal_total > 0.0:
-                centre = [v / normal_total for v in centre]
-            elif items:
-                centre = [sum(p[k] for p, _ in items) / len(items) for k in range(3)]
-            torque = [0.0, 0.0, 0.0]
-            for p, f in items:
-                r = [p[k] - centre[k] for k in range(3)]
-                torque[0] += r[1] * f[2] - r[2] * f[1]
-                torque[1] += r[2] * f[0] - r[0] * f[2]
-                torque[2] += r[0] * f[1] - r[1] * f[0]
-            out.append((force, centre, torque, normal_total))
-        return out
+        return [_contact_resultant(cps) for cps in per_foot]
 
     def _observe(self, q: np.ndarray | None = None) -> GaitObservation:
         """Collect what the gait needs from PyBullet (joint angles `q` if already read)."""
@@ -349,7 +331,41 @@ class SimWorld:
             foot_normal_forces_n=self._foot_normal_forces())
 
 
-def _vec(values: Sequence[float]) -> tuple[float, float, float]:
-    """A 3-vector as a tuple of floats."""
-    return (float(values[0]), float(values[1]), float(values[2]))
+def _contact_resultant(points: list[tuple]) -> tuple[Vec3, Vec3, Vec3, float]:
+    """(force, force-weighted centre, torque about the centre, normal total) of one foot's
+    PyBullet contact points; written out per axis, as this runs for every point of every
+    state()."""
+    fx = fy = fz = 0.0
+    cx = cy = cz = 0.0
+    normal_total = 0.0
+    items = []
+    for cp in points:
+        fn, f1, f2 = cp[9], cp[10], cp[12]
+        (nx, ny, nz), (ax, ay, az), (bx, by, bz) = cp[7], cp[11], cp[13]
+        # contactNormalOnB points from the ground to the foot: force on the foot.
+        f = (fn * nx + f1 * ax + f2 * bx, fn * ny + f1 * ay + f2 * by,
+             fn * nz + f1 * az + f2 * bz)
+        p = cp[6]
+        items.append((p, f))
+        weight = max(0.0, fn)
+        normal_total += weight
+        fx += f[0]
+        fy += f[1]
+        fz += f[2]
+        cx += weight * p[0]
+        cy += weight * p[1]
+        cz += weight * p[2]
+    if normal_total > 0.0:
+        centre = (cx / normal_total, cy / normal_total, cz / normal_total)
+    elif items:
+        centre = tuple(sum(p[k] for p, _ in items) / len(items) for k in range(3))
+    else:
+        centre = (0.0, 0.0, 0.0)
+    tx = ty = tz = 0.0
+    for (px, py, pz), (gx, gy, gz) in items:
+        rx, ry, rz = px - centre[0], py - centre[1], pz - centre[2]
+        tx += ry * gz - rz * gy
+        ty += rz * gx - rx * gz
+        tz += rx * gy - ry * gx
+    return (fx, fy, fz), centre, (tx, ty, tz), normal_total
 
