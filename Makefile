@@ -10,10 +10,11 @@ WS := ros2_ws
 IN_ENV := source ./env.sh &&
 
 # Only what changes the colcon install: package manifests, build files, interfaces, and the
-# files of the ament_cmake Python module (symlinked one by one).
+# folder of the ament_cmake Python module (its files are symlinked one by one, so adding or
+# removing one needs a build; editing one does not).
 BUILD_INPUTS := $(shell find $(WS)/src -name package.xml -o -name setup.py -o -name setup.cfg \
 	-o -name CMakeLists.txt -o -name '*.cmake' -o -name '*.msg' -o -name '*.srv' \
-	-o -path '*/foothold_msgs_py/*.py')
+	-o -type d -name foothold_msgs_py)
 
 .PHONY: demo test setup clean-build
 

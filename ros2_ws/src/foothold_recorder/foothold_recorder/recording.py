@@ -13,10 +13,11 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
+from foothold_msgs_py.quadruped_state_cdr import FootView
 from foothold_recorder.errors import (
     RecorderStateError,
     RecordingExistsError,
@@ -184,15 +185,9 @@ def command_from_twist(linear_x_mps: float, linear_y_mps: float) -> tuple[float,
 # Incremental builder, called once per state message by the recorder node.
 
 
-class FootSample(NamedTuple):
-    """One foot in one state message (world frame, SI units, quaternion x, y, z, w)."""
-
-    foot_id: str
-    in_contact: bool
-    position: Sequence[float]
-    orientation: Sequence[float]
-    force: Sequence[float]
-    torque: Sequence[float]
+# One foot in one state message (world frame, SI units, quaternion x, y, z, w): the decoded
+# FootState itself, so the recorder feeds the decoder's output in unchanged.
+FootSample = FootView
 
 
 class _Rows:
@@ -305,8 +300,8 @@ class RunRecorder:
                     stance = _OpenStance(self._next_index, foot.foot_id, not first)
                     self._next_index += 1
                     self._open[foot.foot_id] = stance
-                stance.rows.append((time_s, *foot.position, *foot.orientation, *foot.force,
-                                    *foot.torque))
+                stance.rows.append((time_s, *foot.contact_position, *foot.foot_orientation,
+                                    *foot.contact_force, *foot.contact_torque))
             elif stance is not None:
                 self._closed.append(stance.close(liftoff_observed=True))
                 del self._open[foot.foot_id]

@@ -17,7 +17,6 @@ from foothold_msgs_py.quadruped_state_cdr import (
 from foothold_recorder.bag import BagWriter
 from foothold_recorder.errors import RequestRefused
 from foothold_recorder.recording import (
-    FootSample,
     RecordingWriter,
     RunRecorder,
     command_from_twist,
@@ -187,4 +186,4 @@ def add_state(recorder: RunRecorder, msg: StateView, command: tuple[float, float
         return
     recorder.add_sample(msg.stamp_s, msg.position, msg.orientation, msg.linear_velocity,
                         msg.angular_velocity, *command,
-                        [FootSample._make(foot) for foot in msg.feet])  # same field order
+                        msg.feet)

@@ -16,7 +16,7 @@ from foothold_msgs.srv import ResetRobot
 from foothold_sim.errors import FootholdSimError
 from foothold_sim.pacing import RealTimePacer
 from foothold_sim.state import HealthStatus
-from foothold_sim.state_message import to_cdr
+from foothold_sim.state_message import sim_stamp, to_cdr
 from foothold_sim.terrain import load_terrain
 from foothold_sim.world import PhysicsConfig, SimWorld
 
@@ -99,15 +99,15 @@ class SimulatorNode(Node):
             status, reason = self.world.health_status()
             if status is not HealthStatus.OK:
                 self._unhealthy = status, reason
-        if self._unhealthy is not None:
+        else:
             status, reason = self._unhealthy
+        if status is not HealthStatus.OK:
             self._log_unhealthy(reason)
         self.sequence += 1
         state = self.world.state()
         if self.sequence % self.states_per_clock == 0:
             clock = Clock()
-            clock.clock.sec, clock.clock.nanosec = divmod(round(state.time_s * 1e9),
-                                                          1_000_000_000)
+            clock.clock.sec, clock.clock.nanosec = sim_stamp(state.time_s)
             self._clock_publisher.publish(clock)
         self._state_publisher.publish(to_cdr(state, self.sequence, status, reason))
         self.pacer.wait(self.world.time_s)

@@ -12,10 +12,15 @@ from foothold_sim.state import HealthStatus, RobotState
 WORLD_FRAME = 'world'
 
 
+def sim_stamp(time_s: float) -> tuple[int, int]:
+    """(sec, nanosec) of a builtin_interfaces/Time for `time_s` of sim time."""
+    return divmod(round(time_s * 1e9), 1_000_000_000)
+
+
 def to_view(state: RobotState, sequence: int, status: HealthStatus = HealthStatus.OK,
             status_message: str = '') -> StateView:
     """The QuadrupedState fields of `state`, stamped with its sim time."""
-    sec, nanosec = divmod(round(state.time_s * 1e9), 1_000_000_000)
+    sec, nanosec = sim_stamp(state.time_s)
     feet = tuple(FootView(f.foot_id, f.in_contact, f.contact_position_m,
                           f.foot_orientation_xyzw, f.contact_force_n, f.contact_torque_nm)
                  for f in state.feet)
