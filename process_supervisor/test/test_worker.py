@@ -138,9 +138,11 @@ def test_missing_executable_is_a_spawn_error(make_worker, tmp_path: Path) -> Non
 def test_graph_processes_get_the_graph_environment(make_worker, tmp_path: Path) -> None:
     """Every node runs with its worker's ROS_DOMAIN_ID, the DDS profile and the RMW."""
     out = tmp_path / 'env.txt'
+    # Written aside and renamed, so the file never exists half-written when the test reads it.
     code = ('import os, time; keys = ("ROS_DOMAIN_ID", "FASTRTPS_DEFAULT_PROFILES_FILE",'
-            f' "RMW_IMPLEMENTATION"); open({str(out)!r}, "w").write(" ".join(os.environ[k]'
-            ' for k in keys)); time.sleep(30)')
+            f' "RMW_IMPLEMENTATION"); tmp = {str(out) + ".part"!r};'
+            ' open(tmp, "w").write(" ".join(os.environ[k] for k in keys));'
+            f' os.replace(tmp, {str(out)!r}); time.sleep(30)')
 
     def builder(launch):
         return [*StandInGraph()(launch)[:2], Command('recorder', (sys.executable, '-c', code))]
