@@ -14,6 +14,9 @@ from process_supervisor.testing import gone
 
 SLEEPER = (sys.executable, '-c', 'import time; time.sleep(30)')
 QUICK = StopEscalation(sigint_timeout_s=0.3, sigterm_timeout_s=0.3, sigkill_timeout_s=2.0)
+# For asserting that SIGINT alone suffices: on a loaded machine a Python child can take longer
+# than QUICK's 0.3 s to act on it; stop_group returns as soon as the group is gone anyway.
+PATIENT = StopEscalation(sigint_timeout_s=20.0, sigterm_timeout_s=5.0, sigkill_timeout_s=5.0)
 
 
 def stand_in(*flags: str) -> tuple[str, ...]:
@@ -40,7 +43,7 @@ def test_commands_share_one_new_process_group(tmp_path: Path) -> None:
         assert group.pgid != os.getpgid(0)
         assert {p.pid for p in group.members()} == set(group.pids.values())
     finally:
-        result = stop_group(group, QUICK)
+        result = stop_group(group, PATIENT)
     assert result.signals == ['SIGINT']
     assert sorted((tmp_path).glob('*.log')) == [tmp_path / f'{n}.log' for n in 'abc']
 

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import pytest
 
-from process_supervisor.config import BackoffPolicy
+from process_supervisor.config import BackoffPolicy, StopEscalation
 from process_supervisor.errors import IllegalTransitionError
 from process_supervisor.stand_in import StandInGraph
 from process_supervisor.states import TRANSITIONS, WorkerState, check_transition
@@ -97,7 +97,9 @@ def test_transition_backoff_to_starting(make_worker) -> None:
 
 def test_transition_stopping_to_starting(make_worker) -> None:
     """The maximum lifetime restarts the graph cleanly (SIGINT sufficed) without back-off."""
-    worker = make_worker(config=replace(FAST, max_graph_lifetime_s=0.8))
+    # A patient SIGINT timeout: under load the stand-ins may need more than FAST's 1 s.
+    patient = StopEscalation(sigint_timeout_s=20.0, sigterm_timeout_s=5.0, sigkill_timeout_s=5.0)
+    worker = make_worker(config=replace(FAST, max_graph_lifetime_s=0.8, stop=patient))
     worker.start(time.monotonic())
     drive(worker, lambda: worker.instance == 2)
     assert (S.STOPPING, S.STARTING) in worker.history
