@@ -54,7 +54,12 @@ def test_states_come_at_100_hz_of_sim_time_and_clock_at_20_hz(simulator, ros_nod
     clock = [stamp_s(c.clock) for c in received['clock']]
     assert len(clock) >= 30
     assert all(b - a == pytest.approx(0.05) for a, b in zip(clock, clock[1:]))
-    assert set(clock) <= {stamp_s(s.header.stamp) for s in received['states']}
+    # Every clock tick is the stamp of a state. The two subscriptions may match at slightly
+    # different times and clock can arrive ahead of the (larger) states: compare the overlap.
+    state_stamps = {(s.header.stamp.sec, s.header.stamp.nanosec) for s in received['states']}
+    ticks = [(c.clock.sec, c.clock.nanosec) for c in received['clock']]
+    compared = [t for t in ticks if min(state_stamps) <= t <= max(state_stamps)]
+    assert len(compared) >= 30 and set(compared) <= state_stamps
     state = states[-1]
     assert state.header.frame_id == 'world' and state.status == state.STATUS_OK
     assert [f.foot_id for f in state.feet] == ['LF', 'RF', 'LH', 'RH']
