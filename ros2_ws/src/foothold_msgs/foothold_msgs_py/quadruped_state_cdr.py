@@ -10,8 +10,8 @@ Tests check both directions against rclpy's serialize_message/deserialize_messag
 
 from __future__ import annotations
 
+import functools
 import struct
-from collections.abc import Sequence
 from typing import NamedTuple
 
 CDR_LE_HEADER = b'\x00\x01\x00\x00'  # encapsulation: plain CDR, little endian, no options
@@ -142,50 +142,77 @@ def _doubles(b: bytes, o: int) -> tuple[tuple[float, ...], int]:
 
 # --- encoding ------------------------------------------------------------------------------
 
-class _Buffer:
-    """An append-only CDR buffer that aligns like the decoder."""
+class _Layout:
+    """The struct format of one message shape (its strings and array lengths), built once.
 
-    def __init__(self) -> None:
-        self.parts: list[bytes] = [CDR_LE_HEADER]
-        self.size = _HEADER_SIZE
+    The simulator's states all share one shape, so after the first message encoding is one
+    `Struct.pack`. Offsets are counted from the end of the encapsulation header.
+    """
 
-    def add(self, data: bytes, alignment: int = 1) -> None:
-        pad = -(self.size - _HEADER_SIZE) % alignment
+    def __init__(self, frame_id: bytes, status_message: bytes, joint_names: tuple[str, ...],
+                 array_lengths: tuple[int, int, int], foot_ids: tuple[str, ...]) -> None:
+        self._codes: list[str] = ['<']
+        self._size = 0
+        self._aligned('iI')  # stamp
+        self._string(len(frame_id))
+        self._aligned('QB')  # sequence, status
+        self._string(len(status_message))
+        self._aligned('13d')  # body pose and twist
+        self._aligned('I')  # joint_names count
+        names = [name.encode() for name in joint_names]
+        for name in names:
+            self._string(len(name))
+        for n in array_lengths:
+            self._aligned('I')
+            if n:
+                self._aligned(f'{n}d')
+        ids = [foot_id.encode() for foot_id in foot_ids]
+        for foot_id in ids:
+            self._string(len(foot_id))
+            self._aligned('?')
+            self._aligned('13d')  # contact position, orientation, force, torque
+        self.struct = struct.Struct(''.join(self._codes))
+        self.names = (len(names), *(v for name in names for v in (len(name) + 1, name)))
+        self.foot_ids = [(len(foot_id) + 1, foot_id) for foot_id in ids]
+
+    def _aligned(self, code: str) -> None:
+        """Append `code` padded to the size of its first type (CDR aligns each primitive)."""
+        pad = -self._size % struct.calcsize('<' + code.lstrip('0123456789')[0])
         if pad:
-            self.parts.append(b'\x00' * pad)
-        self.parts.append(data)
-        self.size += pad + len(data)
+            self._codes.append(f'{pad}x')
+        self._codes.append(code)
+        self._size += pad + struct.calcsize('<' + code)
 
-    def string(self, text: str) -> None:
-        raw = text.encode()
-        self.add(_U32.pack(len(raw) + 1), 4)
-        self.add(raw + b'\x00')
+    def _string(self, length: int) -> None:
+        """A uint32 length (with the NUL) and the bytes; struct pads the NUL."""
+        self._aligned('I')
+        self._codes.append(f'{length + 1}s')
+        self._size += length + 1
 
-    def doubles(self, values: Sequence[float]) -> None:
-        self.add(_U32.pack(len(values)), 4)
-        if values:
-            self.add(struct.pack(f'<{len(values)}d', *values), 8)
+
+@functools.lru_cache(maxsize=32)
+def _layout(frame_id: bytes, status_message: bytes, joint_names: tuple[str, ...],
+            array_lengths: tuple[int, int, int], foot_ids: tuple[str, ...]) -> _Layout:
+    return _Layout(frame_id, status_message, joint_names, array_lengths, foot_ids)
 
 
 def encode_quadruped_state(state: StateView) -> bytes:
     """Pack `state` into the bytes rclpy would publish for the same QuadrupedState."""
-    if len(state.feet) != _FEET:
-        raise ValueError(f'QuadrupedState has exactly {_FEET} feet, got {len(state.feet)}')
-    buf = _Buffer()
-    buf.add(_STAMP.pack(state.stamp_sec, state.stamp_nanosec))
-    buf.string(state.frame_id)
-    buf.add(_SEQUENCE_STATUS.pack(state.sequence, state.status), 8)
-    buf.string(state.status_message)
-    buf.add(_BODY.pack(*state.position, *state.orientation, *state.linear_velocity,
-                       *state.angular_velocity), 8)
-    buf.add(_U32.pack(len(state.joint_names)), 4)
-    for name in state.joint_names:
-        buf.string(name)
-    for values in (state.joint_positions, state.joint_velocities, state.joint_efforts):
-        buf.doubles(values)
-    for foot in state.feet:
-        buf.string(foot.foot_id)
-        buf.add(b'\x01' if foot.in_contact else b'\x00')
-        buf.add(_FOOT_VECTORS.pack(*foot.contact_position, *foot.foot_orientation,
-                                   *foot.contact_force, *foot.contact_torque), 8)
-    return b''.join(buf.parts)
+    feet = state.feet
+    if len(feet) != _FEET:
+        raise ValueError(f'QuadrupedState has exactly {_FEET} feet, got {len(feet)}')
+    frame_id, message = state.frame_id.encode(), state.status_message.encode()
+    positions, velocities, efforts = (state.joint_positions, state.joint_velocities,
+                                      state.joint_efforts)
+    layout = _layout(frame_id, message, tuple(state.joint_names),
+                     (len(positions), len(velocities), len(efforts)),
+                     tuple(foot.foot_id for foot in feet))
+    values = [state.stamp_sec, state.stamp_nanosec, len(frame_id) + 1, frame_id,
+              state.sequence, state.status, len(message) + 1, message,
+              *state.position, *state.orientation, *state.linear_velocity,
+              *state.angular_velocity, *layout.names,
+              len(positions), *positions, len(velocities), *velocities, len(efforts), *efforts]
+    for (id_size, foot_id), foot in zip(layout.foot_ids, feet):
+        values += (id_size, foot_id, foot.in_contact, *foot.contact_position,
+                   *foot.foot_orientation, *foot.contact_force, *foot.contact_torque)
+    return CDR_LE_HEADER + layout.struct.pack(*values)

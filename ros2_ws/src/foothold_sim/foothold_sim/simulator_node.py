@@ -96,15 +96,15 @@ class SimulatorNode(Node):
             return
         self.world.step(self.steps_per_publish)
         if self._unhealthy is None:
-            status, reason = self.world.health_status()
+            state, status, reason = self.world.state_and_health()
             if status is not HealthStatus.OK:
                 self._unhealthy = status, reason
         else:
+            state = self.world.state()
             status, reason = self._unhealthy
         if status is not HealthStatus.OK:
             self._log_unhealthy(reason)
         self.sequence += 1
-        state = self.world.state()
         if self.sequence % self.states_per_clock == 0:
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = sim_stamp(state.time_s)

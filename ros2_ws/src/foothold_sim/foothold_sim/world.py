@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Self
+from typing import NamedTuple, Self
 
 import numpy as np
 import pybullet
@@ -58,6 +58,17 @@ class PhysicsConfig:
     max_linear_speed_mps: float = 10.0  # faster trunk motion means the physics exploded
     max_angular_speed_radps: float = 50.0
     max_joint_speed_radps: float = 100.0
+
+
+class _Reading(NamedTuple):
+    """One read of the robot's PyBullet state (tuples as PyBullet returns them)."""
+
+    position: tuple
+    orientation: tuple
+    linear_velocity: tuple
+    angular_velocity: tuple
+    joints: list  # getJointStates of the 12 joints
+    links: list  # getLinkStates of the 4 feet (world position first)
 
 
 class SimWorld:
@@ -200,27 +211,7 @@ class SimWorld:
 
     def state(self) -> RobotState:
         """The robot's state now (world frame)."""
-        cid, rid = self.client, self.robot_id
-        pos, quat = pybullet.getBasePositionAndOrientation(rid, physicsClientId=cid)
-        lin, ang = pybullet.getBaseVelocity(rid, physicsClientId=cid)
-        joints = pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid)
-        links = pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid)
-        threshold = self.config.contact_force_threshold_n
-        feet = []
-        for foot_id, link, (force, point, torque, normal) in zip(FOOT_IDS, links,
-                                                                self._foot_contacts()):
-            in_contact = normal > threshold
-            feet.append(FootState(
-                foot_id=foot_id, in_contact=in_contact,
-                contact_position_m=point if in_contact else tuple(link[0]),
-                foot_orientation_xyzw=tuple(link[1]),
-                contact_force_n=force, contact_torque_nm=torque))
-        return RobotState(
-            time_s=self.time_s, base_position_m=tuple(pos), base_orientation_xyzw=tuple(quat),
-            base_linear_velocity_mps=tuple(lin), base_angular_velocity_radps=tuple(ang),
-            joint_names=JOINT_NAMES, joint_positions_rad=tuple(j[0] for j in joints),
-            joint_velocities_radps=tuple(j[1] for j in joints),
-            joint_torques_nm=tuple(self._tau), feet=tuple(feet))
+        return self._state_of(self._read())
 
     def health(self) -> tuple[bool, str]:
         """(ok, reason): is the physics state usable? reason is '' when ok."""
@@ -229,12 +220,48 @@ class SimWorld:
 
     def health_status(self) -> tuple[HealthStatus, str]:
         """(HealthStatus, reason) detecting NaN, exploded velocities, falling through."""
-        c, cid, rid = self.config, self.client, self.robot_id
+        return self._health_of(self._read())
+
+    def state_and_health(self) -> tuple[RobotState, HealthStatus, str]:
+        """state() and health_status() from one read of PyBullet (what the node publishes)."""
+        reading = self._read()
+        return self._state_of(reading), *self._health_of(reading)
+
+    def _read(self) -> _Reading:
+        cid, rid = self.client, self.robot_id
         pos, quat = pybullet.getBasePositionAndOrientation(rid, physicsClientId=cid)
         lin, ang = pybullet.getBaseVelocity(rid, physicsClientId=cid)
-        joints = pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid)
+        return _Reading(pos, quat, lin, ang,
+                        pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid),
+                        pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid))
+
+    def _state_of(self, reading: _Reading) -> RobotState:
+        threshold = self.config.contact_force_threshold_n
+        feet = []
+        for foot_id, link, (force, point, torque, normal) in zip(FOOT_IDS, reading.links,
+                                                                self._foot_contacts()):
+            in_contact = normal > threshold
+            feet.append(FootState(
+                foot_id=foot_id, in_contact=in_contact,
+                contact_position_m=point if in_contact else tuple(link[0]),
+                foot_orientation_xyzw=tuple(link[1]),
+                contact_force_n=force, contact_torque_nm=torque))
+        joints = reading.joints
+        return RobotState(
+            time_s=self.time_s, base_position_m=tuple(reading.position),
+            base_orientation_xyzw=tuple(reading.orientation),
+            base_linear_velocity_mps=tuple(reading.linear_velocity),
+            base_angular_velocity_radps=tuple(reading.angular_velocity),
+            joint_names=JOINT_NAMES, joint_positions_rad=tuple(j[0] for j in joints),
+            joint_velocities_radps=tuple(j[1] for j in joints),
+            joint_torques_nm=tuple(self._tau), feet=tuple(feet))
+
+    def _health_of(self, reading: _Reading) -> tuple[HealthStatus, str]:
+        c = self.config
+        pos, lin, ang, joints = (reading.position, reading.linear_velocity,
+                                 reading.angular_velocity, reading.joints)
         joint_speed = max(abs(j[1]) for j in joints)
-        values = (*pos, *quat, *lin, *ang, *(j[0] for j in joints), joint_speed)
+        values = (*pos, *reading.orientation, *lin, *ang, *(j[0] for j in joints), joint_speed)
         if not all(map(math.isfinite, values)):
             return HealthStatus.NAN, 'NaN or inf in the trunk or joint state'
         if math.hypot(*lin) > c.max_linear_speed_mps:
@@ -243,18 +270,15 @@ class SimWorld:
             return HealthStatus.EXPLODED, f'trunk rotation {math.hypot(*ang):.1f} rad/s'
         if joint_speed > c.max_joint_speed_radps:
             return HealthStatus.EXPLODED, f'joint speed {joint_speed:.1f} rad/s'
-        feet = [link[0] for link in pybullet.getLinkStates(rid, self.foot_links,
-                                                           physicsClientId=cid)]
-        points = [pos, *feet]  # trunk centre, 4 foot centres
-        surface = self.terrain.height_at(np.array([p[0] for p in points]),
-                                         np.array([p[1] for p in points])).tolist()
-        if pos[2] < surface[0]:
+        surface = self.terrain.height_at_point
+        ground = surface(pos[0], pos[1])
+        if pos[2] < ground:
             return HealthStatus.BELOW_TERRAIN, (
-                f'trunk centre {pos[2]:.3f} m is below the terrain surface {surface[0]:.3f} m')
+                f'trunk centre {pos[2]:.3f} m is below the terrain surface {ground:.3f} m')
         # A whole foot ball below the (bilinear) surface fell through; one radius of slack keeps
         # feet at step edges, where bilinear and triangulated surfaces differ, from counting.
         # (All finite: the feet follow from the trunk pose and joint angles checked above.)
-        depth = [ground - foot[2] for ground, foot in zip(surface[1:], feet)]
+        depth = [surface(x, y) - z for (x, y, z), *_ in reading.links]
         deepest = max(depth)
         if deepest > self.robot.foot_radius_m:
             foot = depth.index(deepest)

@@ -62,6 +62,18 @@ def test_height_at_is_bilinear_and_vectorised():
     assert terrain.height_at(10.0, 10.0) == pytest.approx(3.0)  # outside: edge value
 
 
+def test_height_at_point_equals_the_vectorised_height_at():
+    terrain = generate_terrain(SMALL, seed=4)
+    x_min, x_max, y_min, y_max = terrain.extent_m
+    rng = np.random.default_rng(0)
+    # Inside, on the last pixel centre (row/col clamp) and beyond every edge.
+    x = np.concatenate([rng.uniform(x_min - 0.3, x_max + 0.3, 500), [x_max, x_min, 0.0]])
+    y = np.concatenate([rng.uniform(y_min - 0.3, y_max + 0.3, 500), [y_max, 0.0, y_min]])
+    expected = terrain.height_at(x, y)
+    assert [terrain.height_at_point(a, b) for a, b in zip(x.tolist(), y.tolist())] == \
+        expected.tolist()
+
+
 def test_flat_terrain():
     flat = Terrain.flat(65, height_m=0.02)
     assert flat.shape_px == (65, 65)

@@ -135,6 +135,15 @@ def test_state_layout_and_forward_kinematics(rough_world):
     assert state.foot('RH').foot_id == 'RH'
 
 
+def test_state_and_health_equals_state_and_health_status(rough_world):
+    rough_world.reset_robot(0.0, 0.0, 0.3)
+    rough_world.set_command(0.05)
+    rough_world.step(300)
+    assert rough_world.state_and_health() == (rough_world.state(),
+                                              *rough_world.health_status())
+    rough_world.set_command(0.0)
+
+
 def test_window_move_under_a_standing_robot_keeps_the_feet_still(rough_world):
     rough_world.reset_robot(0.3, 0.0, 0.0)
     rough_world.step(400)
@@ -166,3 +175,4 @@ def test_health_detects_falling_through_and_explosions():
                                                  physicsClientId=cid)
         status, reason = world.health_status()
         assert status is HealthStatus.BELOW_TERRAIN and 'below the terrain surface' in reason
+        assert world.state_and_health()[1:] == (status, reason)
