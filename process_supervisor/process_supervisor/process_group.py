@@ -207,6 +207,16 @@ class ProcessGroup:
             return []
         return find_group_processes(self.pgid, self.marker)
 
+    def describe_members(self) -> list[str]:
+        """'name (pid N, status)' of each live member: who held out when a stop escalates."""
+        names = {proc.pid: name for name, proc in self.processes.items()}
+        described = []
+        for proc in self.members():
+            with contextlib.suppress(psutil.Error):
+                name = names.get(proc.pid) or proc.name()
+                described.append(f'{name} (pid {proc.pid}, {proc.status()})')
+        return described
+
     def send(self, sig: signal.Signals) -> None:
         """Send sig to the whole group and to escaped marked processes; SIGCONT after."""
         if self.pgid is None:
@@ -245,6 +255,8 @@ class TeardownResult:
     """What a teardown took: signals sent, time, and processes that survived SIGKILL."""
 
     signals: list[str] = field(default_factory=list)
+    # Per escalated signal (after the first), the processes still alive when it was sent.
+    holdouts: dict[str, list[str]] = field(default_factory=dict)
     duration_s: float = 0.0
     survivors: list[int] = field(default_factory=list)
     exits: list[ExitInfo] = field(default_factory=list)
@@ -273,6 +285,8 @@ class Teardown:
         """Send the next signal of the escalation and arm its timeout."""
         self._phase += 1
         sig, timeout_s = self._phases[self._phase]
+        if self._phase > 0:
+            self.result.holdouts[sig.name] = self.group.describe_members()
         self.group.send(sig)
         self.result.signals.append(sig.name)
         self._deadline = now + timeout_s

@@ -415,6 +415,7 @@ class Worker:
             'stop', instance=self.instance, cause=self._stop_cause.value,
             reason=self._stop_reason, uptime_s=round(uptime_s, 3),
             signals=result.signals if result else [],
+            holdouts=result.holdouts if result else {},
             teardown_s=round(result.duration_s, 3) if result else 0.0,
             exits=[{'name': e.name, 'pid': e.pid, 'returncode': e.returncode}
                    for e in (result.exits if result else [])],

@@ -44,7 +44,8 @@ def test_commands_share_one_new_process_group(tmp_path: Path) -> None:
         assert {p.pid for p in group.members()} == set(group.pids.values())
     finally:
         result = stop_group(group, PATIENT)
-    assert result.signals == ['SIGINT']
+    logs = {log.name: log.read_text()[-500:] for log in tmp_path.glob('*.log')}
+    assert result.signals == ['SIGINT'], (result.holdouts, logs)
     assert sorted((tmp_path).glob('*.log')) == [tmp_path / f'{n}.log' for n in 'abc']
 
 
@@ -76,6 +77,9 @@ def test_escalation_reaches_sigkill_and_grandchildren(tmp_path: Path) -> None:
     grandchild = int(pid_file.read_text())
     result = stop_group(group, QUICK)
     assert result.signals == ['SIGINT', 'SIGTERM', 'SIGKILL']
+    holdouts = result.holdouts
+    assert list(holdouts) == ['SIGTERM', 'SIGKILL'] and len(holdouts['SIGKILL']) == 2
+    assert holdouts['SIGTERM'][0].startswith(f'stubborn (pid {group.pids["stubborn"]}, ')
     assert result.exits[0].returncode == -signal.SIGKILL
     assert result.survivors == []
     assert gone(grandchild) and gone(group.pids['stubborn'])
