@@ -248,7 +248,11 @@ class Supervisor:
 @contextlib.contextmanager
 def stop_on_signals(supervisor: Supervisor, announce: Callable[[str], None] | None = None
                     ) -> Iterator[None]:
-    """SIGINT/SIGTERM/SIGHUP: first one stops cleanly, a second one kills the graphs."""
+    """SIGINT/SIGTERM/SIGHUP: first one stops cleanly, a second one kills the graphs.
+
+    SIGINT is handled even if inherited as ignored (a supervisor started with `&` by a
+    script), so `kill -INT` stops it cleanly; an ignored SIGHUP (nohup) stays ignored.
+    """
     def handler(signum: int, frame: Any) -> None:
         name = signal.Signals(signum).name
         if supervisor.stop_requested:
@@ -261,7 +265,10 @@ def stop_on_signals(supervisor: Supervisor, announce: Callable[[str], None] | No
                      ' (send it again to kill at once)')
         supervisor.request_stop(f'{name} received')
 
-    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
+    # nohup ignores SIGHUP so that a campaign outlives its terminal: keep it ignored then.
+    wanted = [sig for sig in STOP_SIGNALS
+              if not (sig is signal.SIGHUP and signal.getsignal(sig) is signal.SIG_IGN)]
+    previous = {sig: signal.signal(sig, handler) for sig in wanted}
     try:
         yield
     finally:

@@ -63,15 +63,25 @@ class ExitInfo:
         return f'{self.name} (pid {self.pid}) {how}'
 
 
-def _death_signal_preexec(sig: signal.Signals | None) -> Callable[[], None] | None:
-    """A preexec_fn setting PR_SET_PDEATHSIG; libc is loaded here, before the fork."""
-    if sig is None or not Path('/proc/self').exists():
-        return None
-    prctl = ctypes.CDLL(None, use_errno=True).prctl
-    number = int(sig)
+def _child_preexec(death_signal: signal.Signals | None) -> Callable[[], None]:
+    """A preexec_fn giving every node default SIGINT/SIGQUIT and PR_SET_PDEATHSIG.
+
+    A supervisor started in the background by a script (`foothold collect ... &`, nohup in a
+    script) inherits SIGINT and SIGQUIT ignored, and exec keeps ignored signals ignored: the
+    nodes would then sit out the polite SIGINT of every stop. libc is loaded here, before
+    the fork; the child only makes the calls.
+    """
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.signal.restype = ctypes.c_void_p
+    libc.signal.argtypes = (ctypes.c_int, ctypes.c_void_p)
+    defaults = (int(signal.SIGINT), int(signal.SIGQUIT))
+    death = int(death_signal) if death_signal is not None and Path('/proc/self').exists() else 0
 
     def preexec() -> None:
-        prctl(_PR_SET_PDEATHSIG, number, 0, 0, 0)
+        for number in defaults:
+            libc.signal(number, None)  # SIG_DFL
+        if death:
+            libc.prctl(_PR_SET_PDEATHSIG, death, 0, 0, 0)
 
     return preexec
 
@@ -144,7 +154,7 @@ class ProcessGroup:
         its foreground group, so a Ctrl-C on the terminal reaches the supervisor only, which
         then stops the graphs in order.
         """
-        preexec = _death_signal_preexec(self.parent_death_signal)
+        preexec = _child_preexec(self.parent_death_signal)
         for command in self.commands:
             log = self._open_log(command.name)
             if log is not None:

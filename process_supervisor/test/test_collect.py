@@ -4,12 +4,14 @@ from __future__ import annotations
 import io
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
+from process_supervisor.collect import stop_on_signals
 from process_supervisor.stand_in import StandInGraph
 from process_supervisor.states import WorkerState
 from process_supervisor.testing import FAST, drive, gone
@@ -100,3 +102,20 @@ def test_progress_view_renders_workers_and_totals(open_supervisor, fast_supervis
     assert 'footholds/h' in view.totals_line(supervisor, time.monotonic())
     start = supervisor.events.of_kind('start')[0]
     assert format_event(start).startswith('s001-w0 start: graph 1 on t0')
+
+
+def test_signals_stop_cleanly_and_nohup_keeps_sighup_ignored(open_supervisor,
+                                                             fast_supervisor_config) -> None:
+    """Under nohup (SIGHUP ignored) a hangup does nothing; SIGTERM requests a clean stop."""
+    supervisor = open_supervisor(fast_supervisor_config())
+    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        with stop_on_signals(supervisor):
+            assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+            os.kill(os.getpid(), signal.SIGHUP)
+            assert not supervisor.stop_requested
+            os.kill(os.getpid(), signal.SIGTERM)
+            assert supervisor.stop_requested
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    finally:
+        signal.signal(signal.SIGHUP, previous)

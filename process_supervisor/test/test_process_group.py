@@ -49,6 +49,31 @@ def test_commands_share_one_new_process_group(tmp_path: Path) -> None:
     assert sorted((tmp_path).glob('*.log')) == [tmp_path / f'{n}.log' for n in 'abc']
 
 
+def ignored_signals(pid: int) -> int:
+    """SigIgn mask of a process (bit n-1 for signal n)."""
+    line = next(x for x in Path(f'/proc/{pid}/status').read_text().splitlines()
+                if x.startswith('SigIgn:'))
+    return int(line.split()[1], 16)
+
+
+def test_nodes_get_default_sigint_when_the_supervisor_ignores_it(tmp_path: Path) -> None:
+    """Started in the background by a script (SIGINT, SIGQUIT ignored), SIGINT still stops."""
+    ready = tmp_path / 'ready'
+    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGQUIT)}
+    try:
+        code = f'import pathlib, time; pathlib.Path({str(ready)!r}).touch(); time.sleep(30)'
+        group = ProcessGroup([Command('node', (sys.executable, '-c', code))], env=os.environ)
+        group.spawn()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    wait_for(ready)
+    mask = ignored_signals(group.pids['node'])
+    assert not mask & (1 << (signal.SIGINT - 1)) and not mask & (1 << (signal.SIGQUIT - 1))
+    result = stop_group(group, PATIENT)
+    assert result.signals == ['SIGINT'], result.holdouts
+
+
 def test_poll_reports_each_exit_once() -> None:
     """poll() returns a finished command once, with its exit code."""
     group = ProcessGroup([Command('quick', (sys.executable, '-c', 'raise SystemExit(4)')),

@@ -1,7 +1,7 @@
 """RobotState (plain Python) to the serialized foothold_msgs/QuadrupedState the node publishes.
 
 The node publishes the CDR bytes (rclpy publishes bytes as they are): packing them with
-foothold_msgs_py costs ~10 us, building and converting a QuadrupedState object ~200 us.
+foothold_msgs_py costs ~5 us, building and converting a QuadrupedState object ~200 us.
 """
 
 from __future__ import annotations
