@@ -24,7 +24,7 @@ from foothold_sim.robot_description import (
     RobotParams,
     write_robot_urdf,
 )
-from foothold_sim.state import FootState, HealthStatus, RobotState, Vec3
+from foothold_sim.state import FootState, HealthStatus, Quat, RobotState, Vec3
 from foothold_sim.terrain import Terrain
 
 PLACEMENT_CLEARANCE_M = 0.003  # feet start this far above the highest terrain under them
@@ -63,10 +63,10 @@ class PhysicsConfig:
 class _Reading(NamedTuple):
     """One read of the robot's PyBullet state (tuples as PyBullet returns them)."""
 
-    position: tuple
-    orientation: tuple
-    linear_velocity: tuple
-    angular_velocity: tuple
+    position: Vec3
+    orientation: Quat
+    linear_velocity: Vec3
+    angular_velocity: Vec3
     joints: list  # getJointStates of the 12 joints
     links: list  # getLinkStates of the 4 feet (world position first)
 
