@@ -143,20 +143,21 @@ def _doubles(b: bytes, o: int) -> tuple[tuple[float, ...], int]:
 # --- encoding ------------------------------------------------------------------------------
 
 class _Layout:
-    """The struct format of one message shape (its strings and array lengths), built once.
+    """The struct format of one message shape (string and array lengths, fixed names), built once.
 
     The simulator's states all share one shape, so after the first message encoding is one
     `Struct.pack`. Offsets are counted from the end of the encapsulation header.
     """
 
-    def __init__(self, frame_id: bytes, status_message: bytes, joint_names: tuple[str, ...],
-                 array_lengths: tuple[int, int, int], foot_ids: tuple[str, ...]) -> None:
+    def __init__(self, frame_id_length: int, status_message_length: int,
+                 joint_names: tuple[str, ...], array_lengths: tuple[int, int, int],
+                 foot_ids: tuple[str, ...]) -> None:
         self._codes: list[str] = ['<']
         self._size = 0
         self._aligned('iI')  # stamp
-        self._string(len(frame_id))
+        self._string(frame_id_length)
         self._aligned('QB')  # sequence, status
-        self._string(len(status_message))
+        self._string(status_message_length)
         self._aligned('13d')  # body pose and twist
         self._aligned('I')  # joint_names count
         names = [name.encode() for name in joint_names]
@@ -190,10 +191,9 @@ class _Layout:
         self._size += length + 1
 
 
-@functools.lru_cache(maxsize=32)
-def _layout(frame_id: bytes, status_message: bytes, joint_names: tuple[str, ...],
-            array_lengths: tuple[int, int, int], foot_ids: tuple[str, ...]) -> _Layout:
-    return _Layout(frame_id, status_message, joint_names, array_lengths, foot_ids)
+# Keyed by the encoded lengths of the two free strings, so changing status messages of the
+# same length share a layout.
+_layout = functools.lru_cache(maxsize=64)(_Layout)
 
 
 def encode_quadruped_state(state: StateView) -> bytes:
@@ -204,7 +204,7 @@ def encode_quadruped_state(state: StateView) -> bytes:
     frame_id, message = state.frame_id.encode(), state.status_message.encode()
     positions, velocities, efforts = (state.joint_positions, state.joint_velocities,
                                       state.joint_efforts)
-    layout = _layout(frame_id, message, tuple(state.joint_names),
+    layout = _layout(len(frame_id), len(message), tuple(state.joint_names),
                      (len(positions), len(velocities), len(efforts)),
                      tuple(foot.foot_id for foot in feet))
     values = [state.stamp_sec, state.stamp_nanosec, len(frame_id) + 1, frame_id,

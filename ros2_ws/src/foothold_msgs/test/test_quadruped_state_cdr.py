@@ -112,3 +112,12 @@ def test_encode_needs_four_feet():
     view = random_view(np.random.default_rng(4))
     with pytest.raises(ValueError, match='exactly 4 feet'):
         encode_quadruped_state(view._replace(feet=view.feet[:3]))
+
+
+def test_messages_of_one_shape_keep_their_own_strings_and_values():
+    """The encoder reuses one layout per shape: it must not reuse a previous state's text."""
+    rng = np.random.default_rng(5)
+    first = random_view(rng, status_message='trunk speed 60.1 m/s')
+    second = random_view(rng, status_message='trunk speed 71.9 m/s')  # same length
+    for view in (first, second, first):
+        assert deserialize_message(encode_quadruped_state(view), QuadrupedState) == to_msg(view)
