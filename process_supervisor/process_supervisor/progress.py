@@ -37,6 +37,11 @@ def format_event(record: dict[str, Any]) -> str | None:
         detail = (f'graph {record["instance"]} gone after {record["teardown_s"]:.1f} s'
                   f' ({" -> ".join(record["signals"]) or "no signal"}),'
                   f' {record["footholds"]} footholds')
+        holdouts = record.get('holdouts') or {}
+        if holdouts:  # a node sat out the polite signal: name it, it is worth a look
+            detail += '; needed ' + ', '.join(
+                f'{sig} for {" ".join(p.split(" (")[0] for p in procs) or "none"}'
+                for sig, procs in holdouts.items())
     elif event == 'restart':
         detail = f'after {record["cause"]} in {record["delay_s"]:g} s'
     elif event == 'shm_cleanup':

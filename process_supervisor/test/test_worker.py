@@ -12,6 +12,7 @@ import pytest
 
 from process_supervisor.config import RestartPolicy, StopEscalation
 from process_supervisor.process_group import Command
+from process_supervisor.progress import format_event
 from process_supervisor.stand_in import StandInGraph
 from process_supervisor.states import WorkerState
 from process_supervisor.testing import FAST, drive, gone, in_state
@@ -72,6 +73,8 @@ def test_stuck_graph_is_killed_with_escalation(make_worker, tmp_path: Path) -> N
     drive(worker, in_state(worker, S.STOPPED))
     stop = worker.events.of_kind('stop')[0]
     assert stop['signals'] == ['SIGINT', 'SIGTERM', 'SIGKILL']
+    assert stop['holdouts']['SIGTERM'][0].startswith('simulator (pid ')
+    assert '; needed SIGTERM for simulator' in format_event(stop)
     assert stop['survivors'] == []
     assert gone(grandchild)
 
