@@ -24,6 +24,11 @@ STATE_STYLES = {
 _QUIET_EVENTS = frozenset({'running', 'terrain_chosen'})
 
 
+def _names(processes: list[str]) -> str:
+    """'recorder simulator' from ProcessGroup.describe_members() entries 'name (pid N, ...)'."""
+    return ' '.join(entry.partition(' (')[0] for entry in processes) or 'none'
+
+
 def format_event(record: dict[str, Any]) -> str | None:
     """A log line for an event, None for routine ones not worth a line."""
     event = record['event']
@@ -39,9 +44,8 @@ def format_event(record: dict[str, Any]) -> str | None:
                   f' {record["footholds"]} footholds')
         holdouts = record.get('holdouts') or {}
         if holdouts:  # a node sat out the polite signal: name it, it is worth a look
-            detail += '; needed ' + ', '.join(
-                f'{sig} for {" ".join(p.split(" (")[0] for p in procs) or "none"}'
-                for sig, procs in holdouts.items())
+            detail += '; needed ' + ', '.join(f'{sig} for {_names(procs)}'
+                                              for sig, procs in holdouts.items())
     elif event == 'restart':
         detail = f'after {record["cause"]} in {record["delay_s"]:g} s'
     elif event == 'shm_cleanup':
