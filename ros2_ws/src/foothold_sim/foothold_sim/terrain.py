@@ -25,6 +25,8 @@ from foothold_sim.errors import TerrainConfigError
 # Heights are stored as 16-bit counts; generated terrains are quantised to exactly the values a
 # saved-and-loaded copy has, so the simulator and the dataset builder see identical heights.
 HEIGHT_COUNTS_MAX = 65535  # uint16 PNG full scale
+MAX_STEP_M = 0.3  # steps above this are walls for a 0.34 m tall crawl, not terrain
+MAX_SLOPE_DEG = 30.0  # beyond friction 0.8's limit with margin (atan 0.8 = 39 deg)
 
 
 @dataclass(frozen=True)
@@ -45,6 +47,11 @@ class TerrainConfig:
     high_freq_weight: float = 0.20  # share of the height range before the final rescale
     step_height_weight: float = 0.35  # step height as share of the range before rescale
     step_threshold_std: float = 0.5  # step where the blurred noise > this many std (~31 % up)
+    # Difficulty (thesis Outlook 5.1): None keeps the thesis terrain above, bit for bit. A step
+    # height makes the thresholded layer exactly this tall on top of the rough layers (which
+    # keep their share of max_height_m); a slope tilts the whole terrain, rising along +x.
+    step_height_m: float | None = None
+    slope_deg: float = 0.0
 
     def validate(self) -> None:
         """Raise TerrainConfigError when a value cannot give a valid terrain."""
@@ -58,6 +65,10 @@ class TerrainConfig:
         for name in ('low_freq_sigma_px', 'high_freq_sigma_px', 'step_sigma_px'):
             if getattr(self, name) <= 0.0:
                 problems.append(f'{name}={getattr(self, name)} must be > 0')
+        if self.step_height_m is not None and not 0.0 < self.step_height_m <= MAX_STEP_M:
+            problems.append(f'step_height_m={self.step_height_m} must be in (0, {MAX_STEP_M}]')
+        if not 0.0 <= self.slope_deg <= MAX_SLOPE_DEG:
+            problems.append(f'slope_deg={self.slope_deg} must be in [0, {MAX_SLOPE_DEG}]')
         weights = (self.low_freq_weight, self.high_freq_weight, self.step_height_weight)
         if min(weights) < 0.0 or sum(weights) <= 0.0:
             problems.append(f'layer weights {weights} must be >= 0 with a positive sum')
@@ -89,6 +100,16 @@ class Terrain:
         object.__setattr__(self, 'heights_m', heights)
         rows, cols = heights.shape
         object.__setattr__(self, '_origin_px', ((rows - 1) / 2.0, (cols - 1) / 2.0))
+
+    @property
+    def slope_deg(self) -> float:
+        """Tilt of the whole terrain along +x (deg, uphill for heading 0); 0 when unknown."""
+        return 0.0 if self.config is None else float(self.config.slope_deg)
+
+    @property
+    def step_height_m(self) -> float | None:
+        """Height of the thresholded steps (m), or None for the thesis mix of layers."""
+        return None if self.config is None else self.config.step_height_m
 
     @classmethod
     def flat(cls, size_px: int = 513, resolution_m: float = 0.01, height_m: float = 0.0,
@@ -195,6 +216,24 @@ def _unit_range(layer: np.ndarray) -> np.ndarray:
     return (layer - layer.min()) / span if span > 0.0 else np.zeros_like(layer)
 
 
+def _difficult_heights(config: TerrainConfig, low: np.ndarray, high: np.ndarray,
+                       step: np.ndarray) -> np.ndarray:
+    """Heights (float64, min 0) of a terrain with an explicit step height and/or a slope."""
+    weights = config.low_freq_weight + config.high_freq_weight + config.step_height_weight
+    rough_share = (config.low_freq_weight + config.high_freq_weight) / weights
+    rough = _unit_range(config.low_freq_weight * low + config.high_freq_weight * high)
+    if config.step_height_m is None:
+        total = _unit_range(config.low_freq_weight * low + config.high_freq_weight * high
+                            + config.step_height_weight * step) * config.max_height_m
+    else:
+        total = (rough.astype(np.float64) * config.max_height_m * rough_share
+                 + step * config.step_height_m)
+    size = config.size_px
+    x_m = (np.arange(size, dtype=np.float64) - (size - 1) / 2.0) * config.resolution_m
+    total = total + np.tan(np.radians(config.slope_deg)) * x_m[np.newaxis, :]
+    return total - total.min()
+
+
 def generate_terrain(config: TerrainConfig, seed: int,
                      terrain_id: str = 'terrain_000') -> Terrain:
     """Generate a terrain (thesis 2.1.1): two blurred-noise layers plus a thresholded step.
@@ -211,9 +250,15 @@ def generate_terrain(config: TerrainConfig, seed: int,
             > config.step_threshold_std).astype(np.float32)
     total = (config.low_freq_weight * low + config.high_freq_weight * high
              + config.step_height_weight * step)
-    counts = np.rint(_unit_range(total) * HEIGHT_COUNTS_MAX).astype(np.uint16)
+    if config.step_height_m is None and config.slope_deg == 0.0:
+        counts = np.rint(_unit_range(total) * HEIGHT_COUNTS_MAX).astype(np.uint16)
+        span_m = config.max_height_m
+    else:
+        total = _difficult_heights(config, low, high, step)
+        span_m = float(total.max())
+        counts = np.rint(total / span_m * HEIGHT_COUNTS_MAX).astype(np.uint16)
     # Same offset/scale as encode_heights derives from the float32 result: exact round trip.
-    scale = float(np.float32(config.max_height_m)) / HEIGHT_COUNTS_MAX
+    scale = float(np.float32(span_m)) / HEIGHT_COUNTS_MAX
     heights = decode_heights(counts, 0.0, scale)
     return Terrain(terrain_id=terrain_id, heights_m=heights, resolution_m=config.resolution_m,
                    seed=int(seed), config=config)

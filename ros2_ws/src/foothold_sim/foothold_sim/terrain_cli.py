@@ -55,8 +55,9 @@ def _run_generate(args: argparse.Namespace) -> int:
     if args.count < 1:
         print(f'terrain generate: --count must be >= 1, got {args.count}', file=sys.stderr)
         return 2
-    config = TerrainConfig(size_px=args.size_px)
     try:
+        config = TerrainConfig(size_px=args.size_px, slope_deg=args.slope_deg,
+                               step_height_m=args.step_height_m)
         paths = generate_set(args.count, args.seed, Path(args.out), config,
                              progress=not args.quiet)
     except FootholdSimError as err:
@@ -79,6 +80,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     gen.add_argument('--out', required=True, help='output directory (files never overwritten)')
     gen.add_argument('--size-px', type=int, default=TerrainConfig.size_px,
                      help=f'image side in pixels at 1 cm (default {TerrainConfig.size_px})')
+    gen.add_argument('--slope-deg', type=float, default=0.0,
+                     help='tilt the whole terrain by this angle, rising along +x (uphill '
+                          'for heading 0); default 0')
+    gen.add_argument('--step-height-m', type=float, default=None,
+                     help='height of the steps on top of the rough layers, m (default: the '
+                          'thesis mix, steps about 2 cm within 6 cm)')
     gen.add_argument('--quiet', action='store_true', help='no progress bar')
     gen.set_defaults(func=_run_generate)
     return terrain

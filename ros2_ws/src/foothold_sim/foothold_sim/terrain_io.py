@@ -31,6 +31,7 @@ FORMAT_VERSION = 1
 HEIGHT_FORMULA = 'height_m = offset_m + scale_m_per_count * pixel_value'
 X_FORMULA = 'x_m = (col - (width_px - 1) / 2) * resolution_m'
 Y_FORMULA = 'y_m = (row - (height_px - 1) / 2) * resolution_m'
+SLOPE_AXIS = 'rises along +x (uphill for heading 0)'
 PREVIEW_MAX_PX = 512  # preview image is subsampled to at most this many pixels a side
 PREVIEW_DPI = 80  # small preview files (~100 kB)
 REQUIRED_KEYS = ('format', 'format_version', 'terrain_id', 'width_px', 'height_px',
@@ -107,6 +108,8 @@ def terrain_metadata(terrain: Terrain, png_bytes: bytes, offset_m: float,
         'world_frame': {'x_formula': X_FORMULA, 'y_formula': Y_FORMULA,
                         'origin': 'terrain centre', 'png_row_0': 'most negative y'},
         'seed': terrain.seed,
+        'difficulty': {'slope_deg': terrain.slope_deg, 'slope_axis': SLOPE_AXIS,
+                       'step_height_m': terrain.step_height_m},
         'generator': None if terrain.config is None else {
             'name': 'foothold_sim.terrain.generate_terrain',
             'params': dataclasses.asdict(terrain.config)},

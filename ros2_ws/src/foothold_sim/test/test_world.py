@@ -176,3 +176,13 @@ def test_health_detects_falling_through_and_explosions():
         status, reason = world.health_status()
         assert status is HealthStatus.BELOW_TERRAIN and 'below the terrain surface' in reason
         assert world.state_and_health()[1:] == (status, reason)
+
+
+def test_rays_hit_a_sloped_terrain_after_a_window_move():
+    """A 20 deg slope spans metres of height: the pinned window must still show it exactly."""
+    terrain = generate_terrain(TerrainConfig(size_px=513, slope_deg=20.0, step_height_m=0.09),
+                               seed=22)
+    with SimWorld(terrain, PhysicsConfig(window_size_px=257)) as world:
+        world.reset_robot(1.2, -0.8, 0.0)
+        assert world.ground.centre_m == pytest.approx((1.2, -0.8), abs=0.006)
+        assert_ground_matches_image(world, np.random.default_rng(3))
