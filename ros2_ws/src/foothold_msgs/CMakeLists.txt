@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/StartRecording.srv"
   "srv/StopRecording.srv"
   "srv/ResetRobot.srv"
+  "srv/ScoreFootholds.srv"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

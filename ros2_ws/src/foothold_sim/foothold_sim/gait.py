@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from foothold_sim.errors import GaitError
+from foothold_sim.foothold_selection import SwingContext
 from foothold_sim.geometry import (
     clamp,
     closest_point_in_triangle,
@@ -128,6 +129,8 @@ class CrawlGait:
         self.yaw_rate_radps = 0.0
         self.phase = Phase.STAND
         self.touchdown_timeouts = 0
+        # Foothold selection hook (foothold_sim.foothold_selection): None = nominal footholds.
+        self.foothold_selector: Callable[[SwingContext], np.ndarray] | None = None
         self._initialised = False
 
     # -- commands ---------------------------------------------------------------------------
@@ -296,6 +299,8 @@ class CrawlGait:
         heading = np.array([math.cos(yaw_f), math.sin(yaw_f), 0.0])
         centre = np.array([*self._body_xy, 0.0])
         target = centre + rot_z(yaw_f) @ self._nominal[leg] + heading * lead
+        if self.foothold_selector is not None:
+            target[:2] = self.foothold_selector(self._swing_context(leg, target, yaw_f, obs))
         start = obs.foot_positions_m[leg].copy()
         radius = self.robot.foot_radius_m
         target[2] = (self.height_fn(target[0], target[1]) + radius if self.height_fn
@@ -305,6 +310,16 @@ class CrawlGait:
                        'apex': apex}
         self._stance[leg] = False
         self.phase, self._phase_start = Phase.SWING, obs.time_s
+
+    def _swing_context(self, leg: int, target: np.ndarray, yaw_f: float,
+                       obs: GaitObservation) -> SwingContext:
+        """What a foothold selector needs to know about the swing that starts now."""
+        stance_point = np.array(self._body_xy) + (rot_z(self._ref_yaw) @ self._nominal[leg])[:2]
+        n = len(self._order)
+        next_legs = tuple(self._order[(self._slot + k) % n] for k in range(1, n))
+        return SwingContext(leg=leg, nominal_xy=target[:2].copy(), heading_rad=yaw_f,
+                            feet_xy=obs.foot_positions_m[:, :2].copy(),
+                            stance_point_xy=stance_point, next_legs=next_legs)
 
     def _swing_target(self, time_s: float) -> list[float]:
         """Swing foot position: vertical lift, horizontal move near the apex, vertical descent
