@@ -15,10 +15,14 @@ def executable(package: str, name: str) -> Path:
 
 
 def start_collection_graph(graph: RosGraph, terrain_png: Path, out: Path, seed: int = 0,
-                           supervisor_params: dict[str, object] | None = None) -> None:
+                           supervisor_params: dict[str, object] | None = None,
+                           simulator_params: dict[str, object] | None = None) -> None:
     """Start the three nodes of one graph; recordings go to `out`, the status to out/.."""
+    extra = [arg for name, value in (simulator_params or {}).items()
+             for arg in ('-p', f'{name}:={value}')]
     graph.start('simulator', [executable('foothold_sim', 'simulator'), '--ros-args',
-                              '-p', f'terrain_file:={terrain_png}', '-p', f'seed:={seed}'])
+                              '-p', f'terrain_file:={terrain_png}', '-p', f'seed:={seed}',
+                              *extra])
     graph.start('recorder', [executable('foothold_recorder', 'recorder'), '--ros-args',
                              '-p', f'output_dir:={out}',
                              '-p', f'terrain_dir:={terrain_png.parent}'])

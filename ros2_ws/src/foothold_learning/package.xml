@@ -7,7 +7,10 @@
   <maintainer email="foothold@example.com">Foothold developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>foothold_msgs</exec_depend>
   <exec_depend>foothold_recorder</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>foothold_sim</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

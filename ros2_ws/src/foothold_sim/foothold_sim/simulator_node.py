@@ -15,6 +15,7 @@ from foothold_msgs.msg import QuadrupedState
 from foothold_msgs.srv import ResetRobot
 from foothold_sim.errors import FootholdSimError
 from foothold_sim.pacing import RealTimePacer
+from foothold_sim.selection_hook import attach_selection
 from foothold_sim.state import HealthStatus
 from foothold_sim.state_message import sim_stamp, to_cdr
 from foothold_sim.terrain import load_terrain
@@ -55,6 +56,9 @@ class SimulatorNode(Node):
             'Sim seconds per wall second; 0 = as fast as possible. Settable at run time.',
             0.0, 1000.0))
         self.declare_parameter('seed', 0, ParameterDescriptor(description='Random seed.'))
+        self.declare_parameter('foothold_selection', 'nominal', ParameterDescriptor(
+            description="'nominal' (the gait's own footholds) or the ScoreFootholds service "
+                        'to choose them with, e.g. /score_footholds (docs/closed_loop.md).'))
         terrain_file = self.get_parameter('terrain_file').value
         if not terrain_file:
             raise SystemExit('simulator: parameter terrain_file is required '
@@ -73,6 +77,8 @@ class SimulatorNode(Node):
         # Once unhealthy, a state stays flagged until reset_robot: physics that exploded once
         # is not trusted again even if its velocities come back.
         self._unhealthy: tuple[HealthStatus, str] | None = None
+        self.scorer_wait = attach_selection(self, self.world,
+                                            self.get_parameter('foothold_selection').value)
         self.pacer = RealTimePacer(float(self.get_parameter('real_time_factor').value))
         self.paused = False
         self.sequence = 0
@@ -154,13 +160,16 @@ class SimulatorNode(Node):
                     return SetParametersResult(successful=False, reason=str(err))
                 self.get_logger().info(f'real-time factor {self.pacer.factor}')
             elif parameter.name in ('terrain_file', 'physics_timestep_s', 'publish_rate_hz',
-                                    'clock_rate_hz', 'seed'):
+                                    'clock_rate_hz', 'seed', 'foothold_selection'):
                 return SetParametersResult(
                     successful=False, reason=f'{parameter.name} is read at start only; '
                                              'restart the simulator to change it')
         return SetParametersResult(successful=True)
 
     def destroy_node(self) -> None:
+        if self.scorer_wait is not None:
+            self.get_logger().info(self.scorer_wait.summary())
+            self.scorer_wait.close()
         self.world.close()
         super().destroy_node()
 

@@ -1,0 +1,147 @@
+"""Foothold scorers for closed-loop selection (issue 13): heuristic, svr and cnn.
+
+A scorer answers `score(foot_id, heading_rad, xy) -> (predicted_slip_m, valid)` for world-frame
+foot-ball centres, the signature `foothold_sim.foothold_selection.FootholdSelector` takes.
+Heights come from a `HeightSource` (one small interface: patches around points, and whether a
+point's patch lies on the map), so an elevation-map topic can replace the terrain file.
+
+Patches are the dataset's (`foothold_learning.dataset.heightmap`: the foot-centre patch turned
+into the heading, normalised relative to its centre pixel): a learned scorer sees exactly what
+it was trained on. On a sloped terrain the patch keeps the slope (relative to the centre pixel,
+a 20 deg slope adds +-3.6 cm across the 20 cm patch), so the normaliser maps it into the
+model's input range like any other height difference.
+
+The `heuristic` scorer has no learning: the height range (max - min, m) within
+`HEURISTIC_RADIUS_PX` of the foot centre after removing the least-squares plane of the whole
+patch (so a uniform slope scores 0 and a step edge under the ball scores its height). It is
+a height, not a slip, but on the same scale: the thesis's heavy slips happen at edges of a
+few centimetres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from foothold_learning.dataset.config import DatasetConfig
+from foothold_learning.dataset.heightmap import extract_patches, normalise_patches
+from foothold_learning.errors import ModelFileError
+
+MODEL_NAMES = ('heuristic', 'svr', 'cnn')
+HEURISTIC_RADIUS_PX = 3  # ball foot radius 2.5 cm (RobotParams.foot_radius_m) plus 0.5 cm
+FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
+
+
+class HeightSource(Protocol):
+    """Where heights come from: the terrain file today, an elevation map later."""
+
+    def patches_m(self, xy: np.ndarray, heading_rad: float) -> np.ndarray:
+        """Raw height patches (N, S, S) in metres around world points, turned to the heading."""
+
+    def on_map(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) bool: the whole patch of each point lies on the map."""
+
+
+class TerrainHeightSource:
+    """Heights from a loaded `foothold_sim.terrain.Terrain` (the gait's known map)."""
+
+    def __init__(self, terrain: object, config: DatasetConfig | None = None) -> None:
+        """Keep the terrain and the patch geometry; the margin is the rotated patch corner."""
+        self.terrain = terrain
+        self.config = config or DatasetConfig()
+        self._margin_m = (self.config.patch_size_px / 2 ** 0.5 + 1) * self.config.patch_pitch_m
+
+    def patches_m(self, xy: np.ndarray, heading_rad: float) -> np.ndarray:
+        """The dataset's patches (bilinear, one interpolation for all points)."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        return extract_patches(self.terrain, xy, np.full(len(xy), heading_rad), self.config)
+
+    def on_map(self, xy: np.ndarray) -> np.ndarray:
+        """Finite points whose rotated patch stays inside the terrain extent."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        x_min, x_max, y_min, y_max = self.terrain.extent_m
+        m = self._margin_m
+        with np.errstate(invalid='ignore'):
+            return (np.isfinite(xy).all(axis=1) & (xy[:, 0] >= x_min + m)
+                    & (xy[:, 0] <= x_max - m) & (xy[:, 1] >= y_min + m)
+                    & (xy[:, 1] <= y_max - m))
+
+
+def _plane_residual_operator(size_px: int) -> np.ndarray:
+    """(S*S, S*S) matrix that removes the least-squares plane from a flattened patch."""
+    rows, cols = np.mgrid[0:size_px, 0:size_px]
+    design = np.column_stack((np.ones(size_px * size_px), rows.ravel(), cols.ravel()))
+    return np.eye(size_px * size_px) - design @ np.linalg.pinv(design)
+
+
+@dataclass
+class PatchScorer:
+    """Score points with a patch model: `predict(raw_patches_m) -> slip_m`."""
+
+    name: str
+    source: HeightSource
+    predict: object  # Callable[[np.ndarray], np.ndarray]
+
+    def __call__(self, foot_id: str, heading_rad: float,
+                 xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted slip (m, NaN where invalid) and validity for each point."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        valid = self.source.on_map(xy) & np.isfinite(heading_rad)
+        slip = np.full(len(xy), np.nan)
+        if valid.any():
+            patches = self.source.patches_m(xy[valid], float(heading_rad))
+            slip[valid] = np.asarray(self.predict(patches), dtype=np.float64)
+        valid &= np.isfinite(slip)
+        return slip, valid
+
+
+def heuristic_predictor(config: DatasetConfig) -> object:
+    """Detrended height range within HEURISTIC_RADIUS_PX of the patch centre (m)."""
+    size, c = config.patch_size_px, config.centre_px
+    operator = _plane_residual_operator(size)
+    rows, cols = np.mgrid[0:size, 0:size]
+    disc = ((rows - c) ** 2 + (cols - c) ** 2 <= HEURISTIC_RADIUS_PX ** 2).ravel()
+    operator_disc = operator[disc]
+
+    def predict(patches_m: np.ndarray) -> np.ndarray:
+        flat = patches_m.reshape(len(patches_m), -1).astype(np.float64)
+        residual = flat @ operator_disc.T
+        return residual.max(axis=1) - residual.min(axis=1)
+
+    return predict
+
+
+def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig) -> object:
+    """The offline scorer of a `foothold train` folder: svr on metres, cnn on normalised."""
+    from foothold_learning.evaluation import load_models
+
+    models = load_models(models_dir)
+    if model == 'svr':
+        if models.svr is None:
+            raise ModelFileError(f'{models_dir} holds no svr model; train one with '
+                                 '`foothold train --model svr` or choose model cnn')
+        return models.svr.predict
+    from foothold_learning.cnn import predict_patches
+
+    if models.cnn is None:
+        raise ModelFileError(f'{models_dir} holds no cnn model; train one with '
+                             '`foothold train --model cnn` or choose model svr')
+    scale = float(models.cnn_meta['dataset'].get('heightmap_scale_m', config.heightmap_scale_m))
+    scaled = DatasetConfig(heightmap_scale_m=scale)
+    return lambda patches_m: predict_patches(models.cnn, normalise_patches(patches_m, scaled))
+
+
+def make_scorer(model: str, source: HeightSource, models_dir: str | Path | None = None,
+                config: DatasetConfig | None = None) -> PatchScorer:
+    """A scorer by name: 'heuristic' (no models needed), 'svr' or 'cnn' (from models_dir)."""
+    config = config or DatasetConfig()
+    if model == 'heuristic':
+        return PatchScorer('heuristic', source, heuristic_predictor(config))
+    if model not in MODEL_NAMES:
+        raise ModelFileError(f'unknown scorer model {model!r}; choose one of {MODEL_NAMES}')
+    if not models_dir:
+        raise ModelFileError(f'model {model} needs a models folder from `foothold train`')
+    return PatchScorer(model, source, learned_predictor(models_dir, model, config))

@@ -1,0 +1,145 @@
+"""Closed loop over ROS (issue 13): the scorer node, the simulator's wait, a guided run."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from collection_graph import executable, start_collection_graph
+from ros_graph import RosGraph
+from test_graph_harness import spin_until
+from test_recorder_graph import call
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros2_ws/src/foothold_learning/test'))
+from learning_fixtures import campaign_fixture  # noqa: E402, F401 (fixture)
+
+from foothold_learning.foothold_scorers import TerrainHeightSource, make_scorer  # noqa: E402
+from foothold_recorder.recording import read_recording  # noqa: E402
+from foothold_sim.terrain import (  # noqa: E402
+    TerrainConfig,
+    generate_terrain,
+    load_terrain,
+    save_terrain,
+)
+
+TERRAIN_SIZE_PX = 513
+DISCOVERY_TIMEOUT_S = 20.0
+SLOW_SCORER_S = 0.4
+STANDINS = Path(__file__).resolve().parent / 'standins'
+GUIDED_WALL_S = 60.0
+
+
+@pytest.fixture
+def terrain_png(tmp_path: Path) -> Path:
+    """A small rough terrain with 9 cm steps."""
+    config = TerrainConfig(size_px=TERRAIN_SIZE_PX, step_height_m=0.09)
+    return save_terrain(generate_terrain(config, seed=13), tmp_path / 'terrains')
+
+
+def score_request(foot: str, heading: float, xy: np.ndarray):
+    from geometry_msgs.msg import Point
+
+    from foothold_msgs.srv import ScoreFootholds
+
+    return ScoreFootholds.Request(foot_id=foot, heading=heading, candidates=[
+        Point(x=float(x), y=float(y), z=0.0) for x, y in xy])
+
+
+def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_requests(
+        ros_graph: RosGraph, ros_node, terrain_png: Path, campaign):
+    from nav_msgs.msg import OccupancyGrid
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+
+    from foothold_msgs.srv import ScoreFootholds
+
+    ros_graph.start('scorer', [executable('foothold_learning', 'scorer'), '--ros-args',
+                               '-p', f'terrain_file:={terrain_png}', '-p', 'model:=cnn',
+                               '-p', f'models:={campaign.models}'])
+    grids = []
+    ros_node.create_subscription(OccupancyGrid, 'foothold_scores', grids.append, QoSProfile(
+        depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    xy = np.array([[0.1, 0.2], [0.12, 0.2], [-1.0, 0.5], [30.0, 0.0]])
+    answer = call(ros_node, ScoreFootholds, 'score_footholds', score_request('LH', 0.7, xy))
+    assert answer.success, answer.message + ros_graph.log('scorer')
+    offline = make_scorer('cnn', TerrainHeightSource(load_terrain(terrain_png)),
+                          campaign.models)
+    expected, valid = offline('LH', 0.7, xy)
+    assert answer.model == 'cnn' and list(answer.valid) == valid.tolist() == [1, 1, 1, 0]
+    assert np.allclose(np.array(answer.predicted_slip_m)[:3], expected[:3], atol=1e-6)
+    for bad, reason in ((score_request('LH', 0.0, np.zeros((0, 2))), 'no candidates'),
+                        (score_request('LH', math.nan, xy), 'not finite'),
+                        (score_request('XX', 0.0, xy), 'unknown foot_id')):
+        refused = call(ros_node, ScoreFootholds, 'score_footholds', bad)
+        assert not refused.success and reason in refused.message
+    again = call(ros_node, ScoreFootholds, 'score_footholds', score_request('RF', 0.7, xy))
+    assert again.success and ros_graph.processes['scorer'].poll() is None  # the node lives
+    assert spin_until(ros_node, lambda: grids, DISCOVERY_TIMEOUT_S)
+    grid = grids[-1]
+    assert grid.header.frame_id == 'world' and grid.info.resolution == pytest.approx(0.02)
+    assert set(grid.data) <= set(range(-1, 101))
+
+
+def test_simulator_waits_for_a_slow_scorer_without_advancing_time(
+        ros_graph: RosGraph, ros_node, terrain_png: Path):
+    from geometry_msgs.msg import Twist
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from foothold_msgs.msg import QuadrupedState
+
+    ros_graph.start_python('slow_scorer', STANDINS / 'slow_scorer_standin.py', str(SLOW_SCORER_S))
+    ros_graph.start('simulator', [executable('foothold_sim', 'simulator'), '--ros-args',
+                                  '-p', f'terrain_file:={terrain_png}',
+                                  '-p', 'foothold_selection:=/score_footholds'])
+    arrivals = []
+    keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+    ros_node.create_subscription(
+        QuadrupedState, 'quadruped_state',
+        lambda m: arrivals.append((time.monotonic(), m.header.stamp.sec
+                                   + m.header.stamp.nanosec * 1e-9)), keep_all)
+    cmd_vel = ros_node.create_publisher(Twist, 'cmd_vel', 10)
+    assert spin_until(ros_node, lambda: len(arrivals) > 50, DISCOVERY_TIMEOUT_S), (
+        ros_graph.log('simulator'))
+    walk = Twist()
+    walk.linear.x = 0.05
+    for _ in range(5):
+        cmd_vel.publish(walk)
+        spin_until(ros_node, lambda: False, 0.1)
+    answered = lambda: ros_graph.log('slow_scorer').count('answered')  # noqa: E731
+    assert spin_until(ros_node, lambda: answered() >= 3, 30.0), ros_graph.log('simulator')
+    wall = np.array([a[0] for a in arrivals])
+    sim = np.array([a[1] for a in arrivals])
+    gaps = np.flatnonzero(np.diff(wall) > 0.75 * SLOW_SCORER_S)
+    assert len(gaps) >= 2, 'no state gap while the scorer was thinking'
+    assert np.allclose(np.diff(sim)[gaps], 0.01)  # one state period across each wait
+    assert np.allclose(np.diff(sim), 0.01)  # and simulated time never jumped
+
+
+def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path):
+    out = tmp_path / 'worker' / 'recordings'
+    graph = RosGraph(tmp_path)
+    try:
+        graph.start('scorer', [executable('foothold_learning', 'scorer'), '--ros-args',
+                               '-p', f'terrain_file:={terrain_png}', '-p', 'model:=heuristic'])
+        start_collection_graph(
+            graph, terrain_png, out, seed=2,
+            supervisor_params={'rim_diameter_m': 3.0, 'no_movement_timeout_s': 4.0,
+                               'no_movement_distance_m': 1.0},
+            simulator_params={'foothold_selection': '/score_footholds'})
+        deadline = time.monotonic() + GUIDED_WALL_S
+        while time.monotonic() < deadline and not list(out.glob('*.json')):
+            if any(p.poll() is not None for p in graph.processes.values()):
+                break
+            time.sleep(0.5)
+        logs = {name: graph.log(name) for name in graph.processes}
+    finally:
+        graph.stop()
+    runs = sorted(out.glob('*.json'))
+    assert runs, logs
+    recording = read_recording(runs[0])
+    assert len(recording.footholds) >= 4, logs
+    assert 'footholds chosen by /score_footholds' in logs['simulator']
+    assert 'first request answered' in logs['scorer']
