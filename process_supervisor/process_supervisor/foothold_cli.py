@@ -14,6 +14,7 @@ SUBCOMMAND_MODULES = (
     'process_supervisor.cli',
     'foothold_learning.dataset_cli',
     'foothold_learning.learning_cli',
+    'foothold_learning.walk_eval_cli',
     'process_supervisor.run_cli',
     'process_supervisor.demo',
 )

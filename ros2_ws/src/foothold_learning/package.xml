@@ -12,6 +12,7 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>foothold_sim</exec_depend>
+  <exec_depend>foothold_supervisor</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

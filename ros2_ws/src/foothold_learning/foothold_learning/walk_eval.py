@@ -1,0 +1,214 @@
+"""Closed-loop trials of `foothold walk-eval` (issue 13): one crawl per arm, paired per trial.
+
+A trial is a `TrialSpec` (terrain, start pose, heading, seed) and is run once per arm with
+exactly the same spec: `nominal` (the gait's own footholds) or a scorer (`heuristic`, `svr`,
+`cnn`) choosing them through `foothold_sim.foothold_selection`. The loop runs in-process on
+`SimWorld` (the simulator node's physics and gait, without ROS): the scorer is called inside
+the physics step exactly as the node's blocking `ScorerWait` is, so simulated time stops while
+it thinks, and the measured latency is the scorer's own (no DDS round trip).
+
+Each run ends as the robot supervisor would end it (its `DeviationMonitor`: roll/pitch over
+40 deg, more than two feet in the air, terrain edge, no movement), on crossing (reaching the
+start rim on the far side), or at a sim-time limit. Footholds and their slip are the
+dataset's: the run is recorded with the recorder's `RunRecorder` and labelled with the
+dataset builder's `run_rows`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+RIM_DIAMETER_M = 3.0  # start circle on the benchmark's small terrains (collection: 9.9 m)
+START_JITTER_RAD = math.radians(20.0)  # start on the low (-x) side, facing the centre
+WALK_SPEED_MPS = 0.15  # what the robot supervisor commands (the gait clips it)
+STATE_PERIOD_S = 0.01  # 100 Hz samples, as the simulator node publishes
+TIME_LIMIT_FACTOR = 2.5  # sim-time limit = factor * rim diameter / the gait's top speed
+FALL_REASONS = ('roll_pitch', 'feet_in_air')  # issue 13: a fall is one of these
+CROSSED = 'crossed'
+TIME_LIMIT = 'time_limit'
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One paired trial: every arm walks exactly this."""
+
+    terrain_file: str
+    terrain_id: str
+    level: str  # difficulty label, e.g. 'slope 10 deg, step 0.06 m'
+    run_index: int
+    seed: int
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+
+@dataclass
+class TrialResult:
+    """What one arm did on one trial."""
+
+    spec: TrialSpec
+    arm: str
+    stop_reason: str
+    sim_time_s: float
+    wall_time_s: float
+    distance_m: float
+    footholds: int
+    heavy_slips: int
+    slips_m: list[float]
+    latencies_s: list[float] = field(default_factory=list)
+    chosen_xy: list[list[float]] = field(default_factory=list)
+    nominal_xy: list[list[float]] = field(default_factory=list)
+    touchdowns_xy: list[list[float]] = field(default_factory=list)
+
+    @property
+    def fell(self) -> bool:
+        """A fall: roll/pitch or feet-in-air ended the run."""
+        return self.stop_reason in FALL_REASONS
+
+    @property
+    def crossed(self) -> bool:
+        """Reached the rim on the far side."""
+        return self.stop_reason == CROSSED
+
+    def to_json(self) -> dict:
+        """Plain dict for the results file."""
+        out = asdict(self)
+        out['fell'], out['crossed'] = self.fell, self.crossed
+        return out
+
+
+def level_label(slope_deg: float, step_height_m: float | None) -> str:
+    """Difficulty label of a terrain from its sidecar values."""
+    step = 'thesis steps' if step_height_m is None else f'step {step_height_m:.2f} m'
+    return f'slope {slope_deg:g} deg, {step}'
+
+
+def trial_seed(set_seed: int, terrain_index: int, run_index: int) -> int:
+    """Seed of trial (terrain, run), independent of the arm (the pairing)."""
+    child = np.random.SeedSequence([set_seed, terrain_index, run_index])
+    return int(child.generate_state(1, dtype=np.uint32)[0])
+
+
+def make_specs(terrain_files: list[Path], runs_per_terrain: int, set_seed: int,
+               rim_diameter_m: float = RIM_DIAMETER_M) -> list[TrialSpec]:
+    """Paired trial specs: start on the rim's low (-x) side facing the centre, uphill."""
+    from foothold_sim.terrain import load_terrain
+
+    specs = []
+    for t_index, path in enumerate(sorted(terrain_files)):
+        terrain = load_terrain(path)
+        for run in range(runs_per_terrain):
+            seed = trial_seed(set_seed, t_index, run)
+            rng = np.random.default_rng(seed)
+            angle = math.pi + float(rng.uniform(-START_JITTER_RAD, START_JITTER_RAD))
+            radius = 0.5 * rim_diameter_m
+            specs.append(TrialSpec(
+                terrain_file=str(path), terrain_id=terrain.terrain_id,
+                level=level_label(terrain.slope_deg, terrain.step_height_m), run_index=run,
+                seed=seed, x_m=radius * math.cos(angle), y_m=radius * math.sin(angle),
+                yaw_rad=math.atan2(-math.sin(angle), -math.cos(angle))))
+    return specs
+
+
+class _Foot:
+    """The recorder's view of a simulator FootState (attribute names of the decoded msg)."""
+
+    __slots__ = ('foot_id', 'in_contact', 'contact_position', 'foot_orientation',
+                 'contact_force', 'contact_torque')
+
+    def __init__(self, foot) -> None:
+        self.foot_id = foot.foot_id
+        self.in_contact = foot.in_contact
+        self.contact_position = foot.contact_position_m
+        self.foot_orientation = foot.foot_orientation_xyzw
+        self.contact_force = foot.contact_force_n
+        self.contact_torque = foot.contact_torque_nm
+
+
+def _monitor(terrain):
+    from foothold_supervisor.deviation import DeviationMonitor, DeviationThresholds
+
+    x_min, x_max, y_min, y_max = terrain.extent_m
+    return DeviationMonitor(DeviationThresholds(), 0.5 * (x_max - x_min), 0.5 * (y_max - y_min))
+
+
+def _sample(state):
+    from foothold_supervisor.deviation import StateSample
+
+    return StateSample(stamp_s=state.time_s, status_ok=True, x_m=state.base_position_m[0],
+                       y_m=state.base_position_m[1],
+                       orientation_xyzw=state.base_orientation_xyzw,
+                       feet_in_contact=tuple(f.in_contact for f in state.feet),
+                       feet_xy_m=tuple(f.contact_position_m[:2] for f in state.feet))
+
+
+def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RIM_DIAMETER_M,
+              record_dir: Path | None = None) -> TrialResult:
+    """Walk one trial with one arm; `scorer` None = nominal footholds."""
+    from foothold_learning.dataset.config import DatasetConfig
+    from foothold_learning.dataset.features import run_rows
+    from foothold_recorder.recording import RunRecorder, write_recording
+    from foothold_sim.foothold_selection import FootholdSelector
+    from foothold_sim.state import HealthStatus
+    from foothold_sim.terrain import load_terrain
+    from foothold_sim.world import SimWorld
+
+    terrain = load_terrain(spec.terrain_file)
+    config = DatasetConfig()
+    run_id = f'{spec.terrain_id}_run{spec.run_index:03d}_{arm}'
+    recorder = RunRecorder(spec.terrain_id, run_id)
+    monitor = _monitor(terrain)
+    started = time.perf_counter()
+    with SimWorld(terrain, seed=spec.seed) as world:
+        selector = None
+        if scorer is not None:
+            selector = FootholdSelector(scorer)
+            world.gait.foothold_selector = selector
+        world.reset_robot(spec.x_m, spec.y_m, spec.yaw_rad)
+        world.set_command(WALK_SPEED_MPS, 0.0)
+        steps = max(1, round(STATE_PERIOD_S / world.config.timestep_s))
+        c = world.gait.config
+        top_speed = min(c.max_speed_mps, c.max_stride_m / c.cycle_duration_s)
+        limit_s = TIME_LIMIT_FACTOR * rim_diameter_m / top_speed
+        start_xy = np.array([spec.x_m, spec.y_m])
+        reason = TIME_LIMIT
+        while world.time_s < limit_s:
+            world.step(steps)
+            state, status, _ = world.state_and_health()
+            if status is not HealthStatus.OK:
+                reason = 'sim_unhealthy'
+                break
+            recorder.add_sample(state.time_s, state.base_position_m, state.base_orientation_xyzw,
+                                state.base_linear_velocity_mps, state.base_angular_velocity_radps,
+                                WALK_SPEED_MPS, 0.0, [_Foot(f) for f in state.feet])
+            stop = monitor.update(_sample(state))
+            if stop is not None:
+                reason = str(stop)
+                break
+            xy = np.array(state.base_position_m[:2])
+            if np.hypot(*xy) >= 0.5 * rim_diameter_m and float(xy @ start_xy) < 0.0:
+                reason = CROSSED
+                break
+        end_xy = np.array(world.state().base_position_m[:2])
+        sim_time_s = world.time_s
+    recording = recorder.finish(reason)
+    if record_dir is not None:
+        record_dir.mkdir(parents=True, exist_ok=True)
+        write_recording(record_dir / f'{run_id}.json', recording)
+    columns, _, _ = run_rows(recording, terrain, config, run_id)
+    slips = columns['slip_m'][np.isfinite(columns['slip_m'])]
+    history = selector.history if selector is not None else []
+    return TrialResult(
+        spec=spec, arm=arm, stop_reason=reason, sim_time_s=sim_time_s,
+        wall_time_s=time.perf_counter() - started,
+        distance_m=float(np.hypot(*(end_xy - start_xy))), footholds=int(slips.size),
+        heavy_slips=int(np.sum(slips > config.slip_threshold_m)), slips_m=slips.tolist(),
+        latencies_s=[h.latency_s for h in history],
+        chosen_xy=[h.chosen_xy.tolist() for h in history],
+        nominal_xy=[h.nominal_xy.tolist() for h in history],
+        touchdowns_xy=columns['touchdown_position_m'][:, :2].tolist())

@@ -1,0 +1,127 @@
+"""`foothold walk-eval`: the closed-loop benchmark of issue 13 (docs/closed_loop.md)."""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from pathlib import Path
+
+ARMS = ('nominal', 'heuristic', 'svr', 'cnn')
+DEFAULT_SEED = 0
+DEFAULT_THREADS = 1  # issue 13's latency target is for one core
+
+
+def _parse_arms(text: str) -> list[str]:
+    arms = [a.strip() for a in text.split(',') if a.strip()]
+    unknown = [a for a in arms if a not in ARMS]
+    if not arms or unknown:
+        raise argparse.ArgumentTypeError(
+            f'arms {unknown or text!r} not understood; choose from {",".join(ARMS)}')
+    return list(dict.fromkeys(arms))
+
+
+def _scorer_for(arm: str, terrain_file: str, models: str | None, cache: dict):
+    """The in-process scorer of an arm on one terrain (models loaded once per arm)."""
+    if arm == 'nominal':
+        return None
+    from foothold_learning.foothold_scorers import PatchScorer, TerrainHeightSource, make_scorer
+    from foothold_sim.terrain import load_terrain
+
+    source = TerrainHeightSource(load_terrain(terrain_file))
+    if arm not in cache:
+        cache[arm] = make_scorer(arm, source, models).predict
+    return PatchScorer(arm, source, cache[arm])
+
+
+def run_walk_eval(args: argparse.Namespace) -> int:
+    """Handler: paired trials for every arm, then the table, figures and the top view."""
+    from foothold_learning.errors import FootholdLearningError
+    from foothold_learning.runtime import prepare_environment
+
+    prepare_environment()
+    import torch
+
+    from foothold_learning.walk_eval import make_specs, run_trial
+    from foothold_learning.walk_eval_report import top_view, write_outputs
+    from foothold_learning.walk_eval_stats import check_pairing, metrics_table
+
+    torch.set_num_threads(args.threads)
+    terrains = sorted(Path(args.terrains).glob('*.json'))
+    terrains = [p for p in terrains if p.name != 'terrain_set.json']
+    if not terrains:
+        print(f'walk-eval: no terrains (<id>.json + .png) in {args.terrains}; make some with '
+              '`foothold terrain generate`', file=sys.stderr)
+        return 2
+    learned = [a for a in args.arms if a in ('svr', 'cnn')]
+    if learned and not args.models:
+        print(f'walk-eval: arms {learned} need --models (a `foothold train` folder)',
+              file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    if (out / 'walk_eval.json').exists():
+        print(f'walk-eval: {out}/walk_eval.json exists; choose a new --out', file=sys.stderr)
+        return 1
+    specs = make_specs(terrains, args.runs_per_terrain, args.seed, args.rim_diameter_m)
+    cache: dict = {}
+    results = []
+    started = time.perf_counter()
+    try:
+        for k, spec in enumerate(specs):
+            for arm in args.arms:
+                scorer = _scorer_for(arm, spec.terrain_file, args.models, cache)
+                record = out / 'recordings' / arm if args.record else None
+                result = run_trial(spec, arm, scorer, args.rim_diameter_m, record)
+                results.append(result)
+                print(f'[{k + 1}/{len(specs)}] {spec.terrain_id} run {spec.run_index} {arm}: '
+                      f'{result.stop_reason}, {result.distance_m:.2f} m, '
+                      f'{result.heavy_slips}/{result.footholds} heavy, '
+                      f'{result.wall_time_s:.0f} s', flush=True)
+    except FootholdLearningError as err:
+        print(f'walk-eval: {err}', file=sys.stderr)
+        return 1
+    check_pairing(results)
+    table = metrics_table(results, args.seed)
+    meta = {'command': ' '.join(sys.argv), 'arms': args.arms, 'terrains': [str(p) for p in
+                                                                          terrains],
+            'runs_per_terrain': args.runs_per_terrain, 'seed': args.seed,
+            'rim_diameter_m': args.rim_diameter_m, 'torch_threads': args.threads,
+            'wall_s': time.perf_counter() - started, 'machine': platform.platform()}
+    payload = write_outputs(results, table, out, meta)
+    guided = [a for a in ('cnn', 'svr', 'heuristic') if a in args.arms]
+    if 'nominal' in args.arms and guided:
+        spec = specs[0]
+        pick = lambda arm: next(r for r in results if r.spec == spec and r.arm == arm)  # noqa
+        top_view(pick('nominal'), pick(guided[0]),
+                 _scorer_for(guided[0], spec.terrain_file, args.models, cache),
+                 out / 'walk_eval_top_view.png')
+    print((out / 'walk_eval.md').read_text())
+    print(f'wrote {", ".join(payload["files"])} and walk_eval.json to {out}')
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add `walk-eval` to a CLI's subparsers."""
+    from foothold_learning.walk_eval import RIM_DIAMETER_M
+
+    parser = subparsers.add_parser(
+        'walk-eval', help='closed-loop benchmark: nominal vs scorer-chosen footholds',
+        description='Paired crawl trials per arm on held-out terrains (docs/closed_loop.md).')
+    parser.add_argument('--terrains', required=True, help='folder of held-out terrains')
+    parser.add_argument('--models', help='`foothold train` folder (for the svr and cnn arms)')
+    parser.add_argument('--arms', type=_parse_arms, default=list(ARMS),
+                        help=f'comma-separated arms (default {",".join(ARMS)})')
+    parser.add_argument('--runs-per-terrain', type=int, default=2,
+                        help='paired trials per terrain (default 2)')
+    parser.add_argument('--out', required=True, help='output folder')
+    parser.add_argument('--seed', type=int, default=DEFAULT_SEED,
+                        help='seed of the trial start poses (the same for every arm)')
+    parser.add_argument('--rim-diameter-m', type=float, default=RIM_DIAMETER_M,
+                        help=f'start circle and crossing rim (default {RIM_DIAMETER_M} m)')
+    parser.add_argument('--threads', type=int, default=DEFAULT_THREADS,
+                        help='torch threads of the scorers (default 1: one core)')
+    parser.add_argument('--record', action='store_true',
+                        help='keep every trial as an ordinary recording in OUT/recordings/ARM')
+    parser.set_defaults(func=run_walk_eval)
+    return parser

@@ -1,0 +1,84 @@
+"""walk-eval: paired trials (same specs and seeds per arm) and its intervals."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from foothold_learning.walk_eval import TrialResult, TrialSpec, make_specs, trial_seed
+from foothold_learning.walk_eval_cli import run_walk_eval
+from foothold_learning.walk_eval_stats import (
+    bootstrap_interval,
+    cell_metrics,
+    check_pairing,
+    wilson_interval,
+)
+from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+
+
+def synthetic_result(arm: str, run: int, fell: bool, footholds: int, heavy: int,
+                     distance_m: float) -> TrialResult:
+    spec = TrialSpec('t.json', 'terrain_000', 'slope 0 deg', run, trial_seed(0, 0, run),
+                     -1.5, 0.0, 0.0)
+    slips = [0.03] * heavy + [0.005] * (footholds - heavy)
+    return TrialResult(spec, arm, 'roll_pitch' if fell else 'crossed', 100.0, 10.0,
+                       distance_m, footholds, heavy, slips, latencies_s=[0.001, 0.003])
+
+
+def test_wilson_interval_matches_known_values():
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert wilson_interval(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    assert wilson_interval(10, 10)[1] == pytest.approx(1.0)
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+def test_bootstrap_interval_brackets_the_mean_and_is_exact_for_constants():
+    values = np.random.default_rng(1).normal(2.0, 1.0, 200)
+    low, high = bootstrap_interval(values, np.mean, seed=0)
+    assert low < values.mean() < high and high - low == pytest.approx(0.28, abs=0.06)
+    assert bootstrap_interval(np.full(5, 3.0), np.mean, seed=0) == (3.0, 3.0)
+
+
+def test_cell_metrics_on_a_synthetic_table():
+    results = [synthetic_result('cnn', 0, False, 50, 5, 3.0),
+               synthetic_result('cnn', 1, True, 50, 15, 1.0)]
+    m = cell_metrics(results)
+    assert m['heavy_slips_per_100'] == pytest.approx(20.0)
+    low, high = m['heavy_slips_per_100_ci']
+    assert (low, high) == pytest.approx(tuple(100 * v for v in wilson_interval(20, 100)))
+    assert m['falls_per_100_m'] == pytest.approx(25.0)  # 1 fall in 4 m
+    assert m['crossing_share'] == 0.5 and m['falls'] == 1
+    assert m['mean_slip_m'] == pytest.approx((20 * 0.03 + 80 * 0.005) / 100)
+    assert m['speed_mps'] == pytest.approx(0.02)
+    assert m['latency_ms_median'] == pytest.approx(2.0)
+
+
+def test_pairing_is_checked():
+    paired = [synthetic_result(arm, run, False, 10, 1, 2.0)
+              for arm in ('nominal', 'cnn') for run in (0, 1)]
+    check_pairing(paired)
+    with pytest.raises(ValueError, match='pairing broken'):
+        check_pairing(paired[:3])
+
+
+def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
+    terrain = generate_terrain(TerrainConfig(size_px=257, slope_deg=5.0), seed=3)
+    save_terrain(terrain, tmp_path / 'terrains')
+    specs = make_specs([tmp_path / 'terrains' / 'terrain_000.json'], 2, set_seed=4)
+    assert len({s.seed for s in specs}) == 2 and specs[0].x_m < 0  # starts low, uphill
+    args = type('Args', (), dict(
+        terrains=str(tmp_path / 'terrains'), models=None, arms=['nominal', 'heuristic'],
+        runs_per_terrain=1, out=str(tmp_path / 'out'), seed=4, rim_diameter_m=0.3,
+        threads=1, record=True))()
+    assert run_walk_eval(args) == 0
+    payload = json.loads((tmp_path / 'out' / 'walk_eval.json').read_text())
+    nominal, heuristic = payload['trials']
+    assert nominal['spec'] == heuristic['spec'] and nominal['arm'] != heuristic['arm']
+    assert nominal['spec']['seed'] == specs[0].seed
+    assert heuristic['latencies_s'] and not nominal['latencies_s']
+    assert (tmp_path / 'out' / 'walk_eval_top_view.png').is_file()
+    assert len(list((tmp_path / 'out' / 'recordings').rglob('*.json'))) == 2
+    assert 'heuristic' in (tmp_path / 'out' / 'walk_eval.md').read_text()
