@@ -26,6 +26,9 @@ import numpy as np
 RIM_DIAMETER_M = 3.0  # start circle on the benchmark's small terrains (collection: 9.9 m)
 START_JITTER_RAD = math.radians(20.0)  # start on the low (-x) side, facing the centre
 WALK_SPEED_MPS = 0.15  # what the robot supervisor commands (the gait clips it)
+# Stand this long after placement before walking (the supervisor's settle time): a crawl
+# that starts before its feet have landed falls over on slopes of 5 deg and more.
+STAND_BEFORE_WALK_S = 2.0
 STATE_PERIOD_S = 0.01  # 100 Hz samples, as the simulator node publishes
 TIME_LIMIT_FACTOR = 2.5  # sim-time limit = factor * rim diameter / the gait's top speed
 FALL_REASONS = ('roll_pitch', 'feet_in_air')  # issue 13: a fall is one of these
@@ -100,7 +103,7 @@ def make_specs(terrain_files: list[Path], runs_per_terrain: int, set_seed: int,
     from foothold_sim.terrain import load_terrain
 
     specs = []
-    for t_index, path in enumerate(sorted(terrain_files)):
+    for t_index, path in enumerate(terrain_files):
         terrain = load_terrain(path)
         for run in range(runs_per_terrain):
             seed = trial_seed(set_seed, t_index, run)
@@ -170,14 +173,17 @@ def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RI
             selector = FootholdSelector(scorer)
             world.gait.foothold_selector = selector
         world.reset_robot(spec.x_m, spec.y_m, spec.yaw_rad)
-        world.set_command(WALK_SPEED_MPS, 0.0)
+        walk_from_s = world.time_s + STAND_BEFORE_WALK_S
         steps = max(1, round(STATE_PERIOD_S / world.config.timestep_s))
         c = world.gait.config
         top_speed = min(c.max_speed_mps, c.max_stride_m / c.cycle_duration_s)
         limit_s = TIME_LIMIT_FACTOR * rim_diameter_m / top_speed
         start_xy = np.array([spec.x_m, spec.y_m])
         reason = TIME_LIMIT
+        limit_s += walk_from_s
         while world.time_s < limit_s:
+            if world.time_s >= walk_from_s:
+                world.set_command(WALK_SPEED_MPS, 0.0)
             world.step(steps)
             state, status, _ = world.state_and_health()
             if status is not HealthStatus.OK:
@@ -195,7 +201,7 @@ def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RI
                 reason = CROSSED
                 break
         end_xy = np.array(world.state().base_position_m[:2])
-        sim_time_s = world.time_s
+        sim_time_s = max(world.time_s - walk_from_s, 0.0)  # walking time: speed
     recording = recorder.finish(reason)
     if record_dir is not None:
         record_dir.mkdir(parents=True, exist_ok=True)

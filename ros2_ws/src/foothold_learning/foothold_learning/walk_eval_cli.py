@@ -48,8 +48,9 @@ def run_walk_eval(args: argparse.Namespace) -> int:
     from foothold_learning.walk_eval_stats import check_pairing, metrics_table
 
     torch.set_num_threads(args.threads)
-    terrains = sorted(Path(args.terrains).glob('*.json'))
-    terrains = [p for p in terrains if p.name != 'terrain_set.json']
+    folders = [args.terrains] if isinstance(args.terrains, str) else args.terrains
+    terrains = [p for folder in folders for p in sorted(Path(folder).glob('*.json'))
+                if p.name != 'terrain_set.json']
     if not terrains:
         print(f'walk-eval: no terrains (<id>.json + .png) in {args.terrains}; make some with '
               '`foothold terrain generate`', file=sys.stderr)
@@ -108,7 +109,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         'walk-eval', help='closed-loop benchmark: nominal vs scorer-chosen footholds',
         description='Paired crawl trials per arm on held-out terrains (docs/closed_loop.md).')
-    parser.add_argument('--terrains', required=True, help='folder of held-out terrains')
+    parser.add_argument('--terrains', required=True, nargs='+',
+                        help='folder(s) of held-out terrains, e.g. one per difficulty level')
     parser.add_argument('--models', help='`foothold train` folder (for the svr and cnn arms)')
     parser.add_argument('--arms', type=_parse_arms, default=list(ARMS),
                         help=f'comma-separated arms (default {",".join(ARMS)})')
