@@ -14,7 +14,9 @@ from scipy import ndimage
 from torch import nn
 
 from foothold_learning.cnn import FootholdCnn, predict_patches
-from foothold_learning.data import CENTER_PX, DEFAULT_HEIGHTMAP_SCALE_M, PATCH_SIZE_PX
+from foothold_learning.contract import CENTRE_PX as CENTER_PX
+from foothold_learning.contract import HEIGHTMAP_SCALE_M as DEFAULT_HEIGHTMAP_SCALE_M
+from foothold_learning.contract import PATCH_SIZE_PX, normalise_patches
 
 ROWS_PER_CHUNK = 8  # output rows per strip: 8 x 2049 cells, ~70 MB of activations
 HALO_BEFORE, HALO_AFTER = CENTER_PX, PATCH_SIZE_PX - CENTER_PX - 1  # patch rows i-10..i+9
@@ -75,9 +77,7 @@ def _strip_batched(model: FootholdCnn, strip: torch.Tensor, scale_m: float) -> n
     """Reference path: extract and normalise every patch of a strip, run forward()."""
     columns = F.unfold(strip[None, None], PATCH_SIZE_PX)[0]  # (400, cells)
     patches = columns.T.reshape(-1, PATCH_SIZE_PX, PATCH_SIZE_PX)
-    centre = patches[:, CENTER_PX:CENTER_PX + 1, CENTER_PX:CENTER_PX + 1]
-    normalised = (0.5 * (patches - centre) / scale_m + 0.5).float()
-    return predict_patches(model, normalised.numpy())
+    return predict_patches(model, normalise_patches(patches.numpy(), scale_m))
 
 
 def _strip_fully_conv(model: FootholdCnn, strip: torch.Tensor, scale_m: float) -> np.ndarray:

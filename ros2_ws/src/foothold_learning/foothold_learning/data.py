@@ -10,15 +10,16 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from foothold_learning import contract
 from foothold_learning.errors import DatasetError
 
 GROUP = 'footholds'
-PATCH_SIZE_PX = 20  # thesis 3.1.6: 40x40 px extracted, rotated, cropped to 20x20
-CENTER_PX = 10  # the contract normalises around heightmap[10, 10]
-DEFAULT_HEIGHTMAP_SCALE_M = 0.06  # thesis 2.1.1: maximal terrain height deviation
-DEFAULT_PIXEL_PITCH_M = 0.01  # thesis 2.1.1: 1 px = 1 cm, patch pixels = terrain pixels
-# Bit i of filter_flags is filter_names[i] (thesis 2.2.1, in this order by contract).
-FILTER_NAMES = ('first_last', 'short_run', 'after_slip', 'short_touchdown')
+# The patch-and-label contract's constants, under the names learning code imports from here.
+PATCH_SIZE_PX = contract.PATCH_SIZE_PX
+CENTER_PX = contract.CENTRE_PX
+DEFAULT_HEIGHTMAP_SCALE_M = contract.HEIGHTMAP_SCALE_M
+DEFAULT_PIXEL_PITCH_M = contract.PIXEL_PITCH_M
+FILTER_NAMES = contract.FILTER_NAMES
 # Fields learning reads, with their per-row shape (None: any trailing shape).
 REQUIRED_FIELDS = {
     'heightmap': (PATCH_SIZE_PX, PATCH_SIZE_PX),

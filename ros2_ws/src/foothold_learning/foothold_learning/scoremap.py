@@ -1,8 +1,9 @@
 """Score every cell of a terrain for one walking direction with the SVR and the CNN.
 
-Patch convention (the dataset's, docs/learning.md): patch[r, c] is the terrain height at
-touchdown + (c - 10) px along the walking direction + (r - 10) px to its left, bilinearly
-interpolated; at heading 0 it is heights[row-10:row+10, col-10:col+10].
+Patch convention: the patch contract's (foothold_learning.contract): patch[r, c] is the
+terrain height at the centre + (c - 10) px along the walking direction + (r - 10) px to its
+left, bilinearly interpolated; at heading 0 it is heights[row-10:row+10, col-10:col+10].
+Score maps use the contract's NaN edge: a patch that leaves the terrain is not scored.
 
 Slow reference (thesis 4.2, Fig 4.6): extract and score the patches one by one.
 Fast path: resample the terrain once onto a grid aligned with the heading (same bilinear
@@ -20,19 +21,19 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from scipy import ndimage
 from tqdm import tqdm
 
+from foothold_learning import contract
 from foothold_learning.cnn import FootholdCnn, predict_patches
 from foothold_learning.cnn_map import score_map
-from foothold_learning.data import CENTER_PX, DEFAULT_HEIGHTMAP_SCALE_M, PATCH_SIZE_PX
+from foothold_learning.contract import HEIGHTMAP_SCALE_M as DEFAULT_HEIGHTMAP_SCALE_M
+from foothold_learning.contract import PATCH_SIZE_PX
 from foothold_learning.errors import TerrainInputError
 from foothold_learning.features import map_features
 from foothold_learning.runtime import warn_if_spinning
 from foothold_learning.svr import predict_from_features
 
-RESOLUTION_M = 0.01  # docs/architecture.md: 1 px = 1 cm (thesis 2.1.1)
-INTERPOLATION_ORDER = 1  # bilinear, in both paths
+RESOLUTION_M = contract.PIXEL_PITCH_M
 FULL_WEIGHT_TOLERANCE = 1e-9
 
 
@@ -109,9 +110,8 @@ def heading_grid(terrain_shape: tuple[int, int], heading_rad: float) -> HeadingG
 
 
 def _sample(heights: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """Bilinear heights at fractional (row, col); NaN outside the terrain."""
-    return ndimage.map_coordinates(heights, [rows, cols], order=INTERPOLATION_ORDER,
-                                   mode='constant', cval=np.nan)
+    """Bilinear heights at fractional (row, col); NaN outside the terrain (contract)."""
+    return contract.sample_heights(heights, rows, cols, contract.EDGE_NAN, np.float64)
 
 
 def rotate_terrain(heights_m: np.ndarray, grid: HeadingGrid) -> np.ndarray:
@@ -124,19 +124,13 @@ def rotate_terrain(heights_m: np.ndarray, grid: HeadingGrid) -> np.ndarray:
 def extract_patches(heights_m: np.ndarray, centres_rc: np.ndarray,
                     heading_rad: float) -> np.ndarray:
     """(n, 20, 20) patches in metres at fractional terrain (row, col) centres, one heading."""
-    offsets = np.arange(PATCH_SIZE_PX, dtype=np.float64) - CENTER_PX
-    along, left = offsets[None, :], offsets[:, None]  # patch cols forward, rows to the left
-    cos, sin = np.cos(heading_rad), np.sin(heading_rad)
-    centres = np.asarray(centres_rc, dtype=np.float64).reshape(-1, 2)
-    rows = centres[:, 0, None, None] + along * sin + left * cos
-    cols = centres[:, 1, None, None] + along * cos - left * sin
-    return _sample(np.asarray(heights_m, dtype=np.float64), rows, cols)
+    return contract.extract_patches_rc(heights_m, centres_rc, heading_rad,
+                                       edge=contract.EDGE_NAN, dtype=np.float64)
 
 
 def normalise(patches_m: np.ndarray, scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M) -> np.ndarray:
-    """The dataset's normalisation: 0.5 * (h - h[10, 10]) / scale + 0.5, float32."""
-    centre = patches_m[..., CENTER_PX:CENTER_PX + 1, CENTER_PX:CENTER_PX + 1]
-    return (0.5 * (patches_m - centre) / scale_m + 0.5).astype(np.float32)
+    """The contract's normaliser: 0.5 * (h - h[10, 10]) / scale + 0.5, float32."""
+    return contract.normalise_patches(patches_m, scale_m)
 
 
 def score_patches_slow(heights_m: np.ndarray, centres_rc: np.ndarray, heading_rad: float,

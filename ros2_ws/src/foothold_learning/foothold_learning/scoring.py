@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.artifacts import atomic_path, write_json
-from foothold_learning.data import DEFAULT_HEIGHTMAP_SCALE_M
+from foothold_learning.contract import HEIGHTMAP_SCALE_M as DEFAULT_HEIGHTMAP_SCALE_M
 from foothold_learning.errors import TerrainInputError
 from foothold_learning.evaluation import load_models
 from foothold_learning.figures import plot_scoremap

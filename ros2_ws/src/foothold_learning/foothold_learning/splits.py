@@ -21,10 +21,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from foothold_learning import contract
 from foothold_learning.data import FootholdDataset, filter_mask
 from foothold_learning.errors import SplitError
 
-SLIP_BOUNDARY_M = 0.02  # thesis 4.1: 0..0.02 m is little slip, above is heavy slip
+SLIP_BOUNDARY_M = contract.HEAVY_SLIP_BOUNDARY_M  # little slip <= 2 cm < heavy slip
 VAL_FRACTION = 0.2  # thesis 4.1: validation is 20 % of the dataset
 TEST_FRACTION = 0.1  # ours: a by-run test set the CNN's early stopping never saw
 SET_NAMES = ('train', 'val', 'test')

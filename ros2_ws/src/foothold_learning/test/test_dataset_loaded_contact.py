@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from foothold_learning.dataset.features import loaded_bounds
+from foothold_learning.contract import loaded_bounds
 
 THRESHOLD_N = 10.0
 

@@ -6,11 +6,12 @@ import dataclasses
 import json
 from dataclasses import dataclass
 
+from foothold_learning import contract
+
 BUILDER_VERSION = '1.1.0'  # 1.1: label between loaded contacts
 SCHEMA_VERSION = 1
 FORMAT_NAME = 'foothold_dataset'
-# Bit i of filter_flags is FILTER_NAMES[i] (thesis 2.2.1; order fixed by docs/architecture.md).
-FILTER_NAMES = ('first_last', 'short_run', 'after_slip', 'short_touchdown')
+FILTER_NAMES = contract.FILTER_NAMES
 FILTER_BITS = {name: 1 << i for i, name in enumerate(FILTER_NAMES)}
 # Dataset foot codes (docs/architecture.md): 0 LF, 1 RF, 2 LH, 3 RH.
 FOOT_NAMES = ('LF', 'RF', 'LH', 'RH')
@@ -22,14 +23,15 @@ class DatasetConfig:
     """What the builder computes and how it filters; saved as JSON in every dataset file."""
 
     # Heightmap (thesis 3.1.6): a 40 x 40 px patch rotated by the body yaw, cropped to 20 x 20.
-    extract_size_px: int = 40
-    patch_size_px: int = 20
-    patch_pitch_m: float = 0.01  # thesis 2.1.1: 1 px = 1 cm, the terrain resolution
-    heightmap_scale_m: float = 0.06  # thesis 2.1.1: 6 cm full height range (architecture.md)
+    # Defaults are the patch-and-label contract's (foothold_learning.contract).
+    extract_size_px: int = contract.EXTRACT_SIZE_PX
+    patch_size_px: int = contract.PATCH_SIZE_PX
+    patch_pitch_m: float = contract.PIXEL_PITCH_M  # 1 px = 1 cm, the terrain resolution
+    heightmap_scale_m: float = contract.HEIGHTMAP_SCALE_M
     # Filters (thesis 2.2.1).
     edge_footholds: int = 4  # first_last: the first and last 4 footholds of a run
     min_run_footholds: int = 10  # short_run: runs with fewer footholds are flagged whole
-    slip_threshold_m: float = 0.02  # after_slip: a slip above this (thesis 4.1 bins at 2 cm)
+    slip_threshold_m: float = contract.HEAVY_SLIP_BOUNDARY_M  # after_slip: a heavy slip
     after_slip_footholds: int = 4  # after_slip: this many footholds after a slip
     # short_touchdown: stances shorter than this. Our choice (the thesis gives none): a crawl
     # stance lasts about a second, while taps and contact chatter while tripping last a few
@@ -37,9 +39,8 @@ class DatasetConfig:
     min_stance_duration_s: float = 0.05
     min_stance_samples: int = 2  # fewer samples cannot show a slip: a false record
     # Label: touchdown and lift-off are the first and last samples whose contact force is at
-    # least this. A swinging foot brushing a step face touches with 1-7 N (docs/simulator.md);
-    # counting those as stance made false 4 cm slips. A stance foot carries ~60-120 N.
-    loaded_contact_force_n: float = 10.0
+    # least this (contract.loaded_bounds; docs/simulator.md).
+    loaded_contact_force_n: float = contract.LOADED_CONTACT_FORCE_N
     # Output layout.
     chunk_rows: int = 4096  # rows per HDF5 chunk (and per write)
     compression: str = 'gzip'  # readable by every HDF5 library (lzf is h5py-only)

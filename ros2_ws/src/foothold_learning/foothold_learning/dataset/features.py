@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from foothold_learning.contract import loaded_bounds, slip_between
 from foothold_learning.dataset.config import FOOT_CODES, DatasetConfig
 from foothold_learning.dataset.filters import run_filter_flags
-from foothold_learning.dataset.heightmap import extract_patches, normalise_patches
+from foothold_learning.dataset.heightmap import dataset_patches
 from foothold_learning.errors import DatasetError
 from foothold_recorder.recording import Recording
 
@@ -20,27 +21,6 @@ def quaternion_yaw(xyzw: np.ndarray) -> np.ndarray:
 def wrap_angle(angle_rad: np.ndarray) -> np.ndarray:
     """Angles wrapped to [-pi, pi)."""
     return (angle_rad + np.pi) % (2.0 * np.pi) - np.pi
-
-
-def loaded_bounds(forces_n: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
-                  threshold_n: float) -> tuple[np.ndarray, np.ndarray]:
-    """First and last sample index of each foothold whose contact force >= threshold_n.
-
-    A foothold with no such sample keeps its first and last samples (nothing better is known).
-    """
-    first, last = starts.copy(), starts + np.maximum(lengths, 1) - 1
-    has = lengths > 0
-    if not has.any():
-        return first, last
-    index = np.arange(forces_n.shape[0])
-    loaded = np.linalg.norm(forces_n, axis=1) >= threshold_n
-    big = forces_n.shape[0]
-    first_loaded = np.minimum.reduceat(np.where(loaded, index, big), starts[has])
-    last_loaded = np.maximum.reduceat(np.where(loaded, index, -1), starts[has])
-    found = last_loaded >= 0
-    sel = np.flatnonzero(has)[found]
-    first[sel], last[sel] = first_loaded[found], last_loaded[found]
-    return first, last
 
 
 def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
@@ -68,7 +48,7 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
     first, last = np.where(has, first, pad), np.where(has, last, pad)
     p0, p1 = padded_positions[first], padded_positions[last]
     t0, t1 = padded_times[first], padded_times[last]
-    slip = np.linalg.norm(p1 - p0, axis=1)
+    slip = slip_between(padded_positions, first, last)
     distance = np.linalg.norm(positions - np.repeat(p0, lengths, axis=0), axis=1)
     max_displacement = np.full(n, np.nan)
     if has.any():
@@ -80,10 +60,11 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
     duration = t1 - t0
     finite = np.isfinite(slip) & np.isfinite(max_displacement) & np.isfinite(yaw)
     flags = run_filter_flags(slip, duration, lengths, finite, config)
-    raw = extract_patches(terrain, np.nan_to_num(p0[:, :2]), np.nan_to_num(yaw), config)
+    centre, heading = np.nan_to_num(p0), np.nan_to_num(yaw)
+    patches = dataset_patches(terrain, centre[:, :2], heading, config)
     columns = {
-        'heightmap': normalise_patches(raw, config),
-        'heightmap_raw_m': raw,
+        'heightmap': patches.heightmap,
+        'heightmap_raw_m': patches.heightmap_raw_m,
         'slip_m': slip,
         'max_displacement_m': max_displacement,
         'slip_direction_body_rad': direction,
@@ -96,6 +77,8 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
         'body_yaw_rad': yaw,
         'touchdown_position_m': p0,
         'liftoff_position_m': p1,
+        'patch_centre_m': centre,
+        'patch_heading_rad': heading,
         'touchdown_time_s': t0,
         'stance_duration_s': duration,
         'path_start': starts,

@@ -62,6 +62,10 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
         'body_yaw_rad': Field(f4, (), 'rad', 'body yaw at touchdown, world frame'),
         'touchdown_position_m': Field(f4, (3,), 'm', 'contact point at touchdown, world'),
         'liftoff_position_m': Field(f4, (3,), 'm', 'last contact point before lift-off, world'),
+        'patch_centre_m': Field(f8, (3,), 'm', 'world point the patch is centred on (its xy; '
+                                'contract.patches_for_points input)'),
+        'patch_heading_rad': Field(f8, (), 'rad', 'heading of the patch (body yaw at '
+                                   'touchdown), float64 as the builder used it'),
         'touchdown_time_s': Field(f8, (), 's', 'sim time of touchdown'),
         'stance_duration_s': Field(f4, (), 's', 'last minus first stance sample time'),
         'path_start': Field(i8, (), '1', 'first row of this foothold in /foot_paths'),
