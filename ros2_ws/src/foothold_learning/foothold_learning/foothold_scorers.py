@@ -2,14 +2,15 @@
 
 A scorer answers `score(foot_id, heading_rad, xy) -> (predicted_slip_m, valid)` for world-frame
 foot-ball centres, the signature `foothold_sim.foothold_selection.FootholdSelector` takes.
-Heights come from a `HeightSource` (one small interface: patches around points, and whether a
-point's patch lies on the map), so an elevation-map topic can replace the terrain file.
+Heights come from a `HeightSource` (one small interface: the contract's patches around points),
+so an elevation-map topic can replace the terrain file.
 
-Patches are the dataset's (`foothold_learning.dataset.heightmap`: the foot-centre patch turned
-into the heading, normalised relative to its centre pixel): a learned scorer sees exactly what
-it was trained on. On a sloped terrain the patch keeps the slope (relative to the centre pixel,
-a 20 deg slope adds +-3.6 cm across the 20 cm patch), so the normaliser maps it into the
-model's input range like any other height difference.
+Patches come from the one patch contract (`foothold_learning.contract.patches_for_points`:
+the foot-centre patch turned into the heading, normalised relative to its centre pixel), the
+function the dataset builder calls: a learned scorer sees exactly what it was trained on, and
+a candidate whose patch leaves the map (the contract's `inside` false) is not valid. On a
+sloped terrain the patch keeps the slope relative to its centre pixel (20 deg: +-3.6 cm across
+the 20 cm patch), which the normaliser maps into the input range like any other height.
 
 The `heuristic` scorer has no learning: the height range (max - min, m) within
 `HEURISTIC_RADIUS_PX` of the foot centre after removing the least-squares plane of the whole
@@ -26,8 +27,8 @@ from typing import Protocol
 
 import numpy as np
 
+from foothold_learning import contract
 from foothold_learning.dataset.config import DatasetConfig
-from foothold_learning.dataset.heightmap import extract_patches, normalise_patches
 from foothold_learning.errors import ModelFileError
 
 MODEL_NAMES = ('heuristic', 'svr', 'cnn')
@@ -38,36 +39,26 @@ FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 class HeightSource(Protocol):
     """Where heights come from: the terrain file today, an elevation map later."""
 
-    def patches_m(self, xy: np.ndarray, heading_rad: float) -> np.ndarray:
-        """Raw height patches (N, S, S) in metres around world points, turned to the heading."""
-
-    def on_map(self, xy: np.ndarray) -> np.ndarray:
-        """(N,) bool: the whole patch of each point lies on the map."""
+    def patches(self, xy: np.ndarray, heading_rad: float) -> contract.FootholdPatches:
+        """The contract's patches (raw, normalised, inside) around world points."""
 
 
 class TerrainHeightSource:
     """Heights from a loaded `foothold_sim.terrain.Terrain` (the gait's known map)."""
 
     def __init__(self, terrain: object, config: DatasetConfig | None = None) -> None:
-        """Keep the terrain and the patch geometry; the margin is the rotated patch corner."""
+        """Keep the terrain and the dataset's patch geometry."""
         self.terrain = terrain
         self.config = config or DatasetConfig()
-        self._margin_m = (self.config.patch_size_px / 2 ** 0.5 + 1) * self.config.patch_pitch_m
 
-    def patches_m(self, xy: np.ndarray, heading_rad: float) -> np.ndarray:
-        """The dataset's patches (bilinear, one interpolation for all points)."""
+    def patches(self, xy: np.ndarray, heading_rad: float) -> contract.FootholdPatches:
+        """contract.patches_for_points on the terrain (one interpolation for all points)."""
+        c = self.config
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        return extract_patches(self.terrain, xy, np.full(len(xy), heading_rad), self.config)
-
-    def on_map(self, xy: np.ndarray) -> np.ndarray:
-        """Finite points whose rotated patch stays inside the terrain extent."""
-        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        x_min, x_max, y_min, y_max = self.terrain.extent_m
-        m = self._margin_m
-        with np.errstate(invalid='ignore'):
-            return (np.isfinite(xy).all(axis=1) & (xy[:, 0] >= x_min + m)
-                    & (xy[:, 0] <= x_max - m) & (xy[:, 1] >= y_min + m)
-                    & (xy[:, 1] <= y_max - m))
+        return contract.patches_for_points(self.terrain.heights_m, xy, heading_rad,
+                                           float(self.terrain.resolution_m),
+                                           c.heightmap_scale_m, c.patch_size_px,
+                                           c.patch_pitch_m)
 
 
 def _plane_residual_operator(size_px: int) -> np.ndarray:
@@ -79,21 +70,28 @@ def _plane_residual_operator(size_px: int) -> np.ndarray:
 
 @dataclass
 class PatchScorer:
-    """Score points with a patch model: `predict(raw_patches_m) -> slip_m`."""
+    """Score points with a patch model: `predict(contract patches) -> slip_m`."""
 
     name: str
     source: HeightSource
-    predict: object  # Callable[[np.ndarray], np.ndarray]
+    predict: object  # Callable[[contract.FootholdPatches], np.ndarray]
 
     def __call__(self, foot_id: str, heading_rad: float,
                  xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Predicted slip (m, NaN where invalid) and validity for each point."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        valid = self.source.on_map(xy) & np.isfinite(heading_rad)
+        valid = np.isfinite(xy).all(axis=1) & np.isfinite(heading_rad)
         slip = np.full(len(xy), np.nan)
         if valid.any():
-            patches = self.source.patches_m(xy[valid], float(heading_rad))
-            slip[valid] = np.asarray(self.predict(patches), dtype=np.float64)
+            patches = self.source.patches(xy[valid], float(heading_rad))
+            scored = np.flatnonzero(valid)[patches.inside]
+            valid[:] = False
+            valid[scored] = True
+            if scored.size:
+                inside = contract.FootholdPatches(patches.heightmap[patches.inside],
+                                                  patches.heightmap_raw_m[patches.inside],
+                                                  patches.inside[patches.inside])
+                slip[scored] = np.asarray(self.predict(inside), dtype=np.float64)
         valid &= np.isfinite(slip)
         return slip, valid
 
@@ -106,8 +104,9 @@ def heuristic_predictor(config: DatasetConfig) -> object:
     disc = ((rows - c) ** 2 + (cols - c) ** 2 <= HEURISTIC_RADIUS_PX ** 2).ravel()
     operator_disc = operator[disc]
 
-    def predict(patches_m: np.ndarray) -> np.ndarray:
-        flat = patches_m.reshape(len(patches_m), -1).astype(np.float64)
+    def predict(patches: contract.FootholdPatches) -> np.ndarray:
+        raw = patches.heightmap_raw_m
+        flat = raw.reshape(len(raw), -1).astype(np.float64)
         residual = flat @ operator_disc.T
         return residual.max(axis=1) - residual.min(axis=1)
 
@@ -123,15 +122,18 @@ def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig)
         if models.svr is None:
             raise ModelFileError(f'{models_dir} holds no svr model; train one with '
                                  '`foothold train --model svr` or choose model cnn')
-        return models.svr.predict
+        return lambda patches: models.svr.predict(patches.heightmap_raw_m)
     from foothold_learning.cnn import predict_patches
 
     if models.cnn is None:
         raise ModelFileError(f'{models_dir} holds no cnn model; train one with '
                              '`foothold train --model cnn` or choose model svr')
     scale = float(models.cnn_meta['dataset'].get('heightmap_scale_m', config.heightmap_scale_m))
-    scaled = DatasetConfig(heightmap_scale_m=scale)
-    return lambda patches_m: predict_patches(models.cnn, normalise_patches(patches_m, scaled))
+    if abs(scale - config.heightmap_scale_m) > 1e-12:
+        raise ModelFileError(f'the cnn in {models_dir} learnt a {scale} m normaliser, the '
+                             f'scorer uses {config.heightmap_scale_m} m; pass a matching '
+                             'DatasetConfig')
+    return lambda patches: predict_patches(models.cnn, patches.heightmap)
 
 
 def make_scorer(model: str, source: HeightSource, models_dir: str | Path | None = None,
