@@ -22,6 +22,28 @@ def _parse_arms(text: str) -> list[str]:
     return list(dict.fromkeys(arms))
 
 
+def trained_terrains(models: str, terrains: list[Path]) -> tuple[list[str], str]:
+    """Walk-eval terrains whose image the models' dataset was built from, and a note when
+    this cannot be checked (the dataset or its terrain folder moved)."""
+    import json
+
+    import h5py
+
+    metas = [Path(models) / f'{m}.json' for m in ('svr', 'cnn')]
+    paths = {json.loads(p.read_text())['dataset'].get('path') for p in metas if p.is_file()}
+    digests: set[str] = set()
+    for path in paths:
+        if not path or not Path(path).is_file():
+            return [], f'cannot check held-out terrains: dataset {path} is not there'
+        with h5py.File(path, 'r') as f:
+            folder = Path(str(f.attrs.get('terrains_dir', '')))
+        if not folder.is_dir():
+            return [], f'cannot check held-out terrains: {folder} is not there'
+        digests |= {json.loads(p.read_text()).get('png_sha256') for p in folder.glob('*.json')}
+    same = [str(p) for p in terrains if json.loads(p.read_text()).get('png_sha256') in digests]
+    return same, ''
+
+
 def _scorer_for(arm: str, terrain_file: str, models: str | None, cache: dict):
     """The in-process scorer of an arm on one terrain (models loaded once per arm)."""
     if arm == 'nominal':
@@ -60,6 +82,15 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         print(f'walk-eval: arms {learned} need --models (a `foothold train` folder)',
               file=sys.stderr)
         return 2
+    if args.models:
+        same, note = trained_terrains(args.models, terrains)
+        if same:
+            print(f'walk-eval: the models were trained on {", ".join(same)}; the benchmark '
+                  'needs held-out terrains (generate them with another --seed)',
+                  file=sys.stderr)
+            return 2
+        if note:
+            print(f'walk-eval: warning: {note}', file=sys.stderr)
     out = Path(args.out)
     if (out / 'walk_eval.json').exists():
         print(f'walk-eval: {out}/walk_eval.json exists; choose a new --out', file=sys.stderr)

@@ -82,3 +82,22 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     assert (tmp_path / 'out' / 'walk_eval_top_view.png').is_file()
     assert len(list((tmp_path / 'out' / 'recordings').rglob('*.json'))) == 2
     assert 'heuristic' in (tmp_path / 'out' / 'walk_eval.md').read_text()
+
+
+def test_terrains_the_models_were_trained_on_are_found(tmp_path):
+    import h5py
+
+    from foothold_learning.walk_eval_cli import trained_terrains
+
+    config = TerrainConfig(size_px=65)
+    train = save_terrain(generate_terrain(config, seed=1), tmp_path / 'train')
+    held_out = save_terrain(generate_terrain(config, seed=2), tmp_path / 'eval')
+    with h5py.File(tmp_path / 'd.h5', 'w') as f:
+        f.attrs['terrains_dir'] = str(tmp_path / 'train')
+    (tmp_path / 'models').mkdir()
+    (tmp_path / 'models' / 'cnn.json').write_text(json.dumps(
+        {'dataset': {'path': str(tmp_path / 'd.h5')}}))
+    assert trained_terrains(str(tmp_path / 'models'), [train, held_out]) == ([str(train)], '')
+    (tmp_path / 'd.h5').unlink()
+    same, note = trained_terrains(str(tmp_path / 'models'), [train])
+    assert not same and 'cannot check' in note
