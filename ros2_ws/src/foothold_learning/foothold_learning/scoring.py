@@ -13,6 +13,7 @@ from foothold_learning.errors import TerrainInputError
 from foothold_learning.evaluation import load_models
 from foothold_learning.figures import plot_scoremap
 from foothold_learning.scoremap import as_terrain, score_patches_slow, score_terrain
+from foothold_learning.scoremap_zoom import plot_scoremap_zoom
 
 SLOW_REGION_PX = 24  # side of the square of grid cells scored patch by patch (reference)
 FAST_SLOW_ATOL_M = 1e-6  # fast and slow must agree to a micrometre of slip
@@ -73,6 +74,8 @@ def write_scoremap(terrain, models_dir: str | Path, heading_deg: float,
     plot_scoremap(terrain.heights_m, maps.scores, out_dir / f'{stem}.png',
                   f'{terrain.terrain_id}, walking direction {heading_deg:g} deg',
                   terrain.resolution_m, centre_m=boundary, heading_rad=heading)
+    plot_scoremap_zoom(terrain.heights_m, maps.scores, out_dir / f'{stem}_zoom.png',
+                       terrain.terrain_id, terrain.resolution_m, centre_m=boundary)
     cells = int(np.prod(maps.grid.shape))
     scored = int(max(np.isfinite(v).sum() for v in maps.grid_scores.values()))
     summary = {'terrain_id': terrain.terrain_id, 'heading_deg': heading_deg,
@@ -82,7 +85,7 @@ def write_scoremap(terrain, models_dir: str | Path, heading_deg: float,
                'timings_s': maps.timings, 'slow_check': check,
                'models': {k: str(Path(models_dir) / m['file'])
                           for k, m in models.metas().items()},
-               'files': [f'{stem}.npz', f'{stem}.png', f'{stem}.json']}
+               'files': [f'{stem}.npz', f'{stem}.png', f'{stem}_zoom.png', f'{stem}.json']}
     if check:
         fast_s = maps.timings.get('cnn_s', 0.0) + maps.timings.get('svr_s', 0.0)
         summary['speedup_vs_slow'] = check['slow_s_per_cell'] / max(fast_s / scored, 1e-12)
