@@ -61,11 +61,10 @@ class TerrainHeightSource:
                                            c.patch_pitch_m)
 
 
-def _plane_residual_operator(size_px: int) -> np.ndarray:
-    """(S*S, S*S) matrix that removes the least-squares plane from a flattened patch."""
+def _plane_design(size_px: int) -> np.ndarray:
+    """(S*S, 3) design matrix [1, row, col] of a least-squares plane over a patch."""
     rows, cols = np.mgrid[0:size_px, 0:size_px]
-    design = np.column_stack((np.ones(size_px * size_px), rows.ravel(), cols.ravel()))
-    return np.eye(size_px * size_px) - design @ np.linalg.pinv(design)
+    return np.column_stack((np.ones(size_px * size_px), rows.ravel(), cols.ravel()))
 
 
 @dataclass
@@ -99,15 +98,18 @@ class PatchScorer:
 def heuristic_predictor(config: DatasetConfig) -> object:
     """Detrended height range within HEURISTIC_RADIUS_PX of the patch centre (m)."""
     size, c = config.patch_size_px, config.centre_px
-    operator = _plane_residual_operator(size)
+    design = _plane_design(size)
+    fit = np.linalg.pinv(design)  # (3, S*S): plane coefficients of a flattened patch
     rows, cols = np.mgrid[0:size, 0:size]
     disc = ((rows - c) ** 2 + (cols - c) ** 2 <= HEURISTIC_RADIUS_PX ** 2).ravel()
-    operator_disc = operator[disc]
+    design_disc = design[disc]
 
     def predict(patches: contract.FootholdPatches) -> np.ndarray:
         raw = patches.heightmap_raw_m
         flat = raw.reshape(len(raw), -1).astype(np.float64)
-        residual = flat @ operator_disc.T
+        # einsum, not BLAS: a few hundred thousand products, and BLAS threads only contend
+        coef = np.einsum('nk,jk->nj', flat, fit)
+        residual = flat[:, disc] - np.einsum('nj,dj->nd', coef, design_disc)
         return residual.max(axis=1) - residual.min(axis=1)
 
     return predict
