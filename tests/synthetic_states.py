@@ -6,6 +6,7 @@ from foothold_msgs.msg import QuadrupedState
 
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 CRAWL_ORDER = ('RF', 'LH', 'LF', 'RH')  # thesis 3.1.1
+FOOT_RADIUS_M = 0.025
 
 
 def crawl_states(n_cycles: int = 3, steps_per_phase: int = 20,
@@ -33,6 +34,9 @@ def crawl_states(n_cycles: int = 3, steps_per_phase: int = 20,
                     foot.in_contact = foot_id != swing_foot
                     foot.contact_position.x = 0.3 * i + 0.001 * step
                     foot.contact_position.y = 0.1 * cycle
+                    foot.foot_position.x = foot.contact_position.x  # ball centre above it
+                    foot.foot_position.y = foot.contact_position.y
+                    foot.foot_position.z = FOOT_RADIUS_M
                     foot.contact_force.z = 55.0
                 states.append(msg)
     return states

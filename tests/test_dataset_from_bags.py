@@ -14,12 +14,14 @@ from foothold_learning.dataset import build_dataset
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
-COMPARED = ('slip_m', 'heightmap', 'foot_id', 'foothold_index', 'touchdown_position_m')
+COMPARED = ('slip_m', 'foot_slip_m', 'has_foot_centre', 'heightmap', 'foot_id', 'foothold_index',
+            'touchdown_position_m', 'foot_touchdown_position_m')
 
 
-def record_runs(out: Path, terrain_id: str, count: int = 2) -> None:
+def record_runs(out: Path, terrain_png: Path, count: int = 2) -> None:
     """Runs written by the recorder's own session, JSON and MCAP side by side."""
-    session = RecorderSession(RecorderConfig(out))
+    terrain_id = terrain_png.stem
+    session = RecorderSession(RecorderConfig(out, terrain_dir=terrain_png.parent))
     for _ in range(count):
         session.start(terrain_id)
         for state in crawl_states(n_cycles=4):
@@ -36,7 +38,7 @@ def test_bags_alone_build_the_rows_of_the_json_recordings(tmp_path: Path):
     terrain_png = save_terrain(generate_terrain(TerrainConfig(size_px=257), seed=3),
                                tmp_path / 'terrains')
     both = tmp_path / 'both'
-    record_runs(both, terrain_png.stem)
+    record_runs(both, terrain_png)
     bags_only = tmp_path / 'bags_only'
     bags_only.mkdir()
     for bag in both.glob('*.mcap'):
@@ -46,6 +48,8 @@ def test_bags_alone_build_the_rows_of_the_json_recordings(tmp_path: Path):
     from_bags = build_dataset([bags_only], terrain_png.parent, tmp_path / 'bags.h5')
 
     assert from_both.footholds_in == from_bags.footholds_in > 0  # each run read once
+    assert from_both.warnings == from_bags.warnings == []  # both bound to their terrain
     expected, actual = rows(tmp_path / 'both.h5'), rows(tmp_path / 'bags.h5')
     for name in COMPARED:
         np.testing.assert_array_equal(actual[name], expected[name], err_msg=name)
+    assert actual['has_foot_centre'].all()

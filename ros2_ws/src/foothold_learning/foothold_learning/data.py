@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +32,12 @@ REQUIRED_FIELDS = {
     'terrain_id': (),
 }
 OPTIONAL_FIELDS = ('foot_id', 'body_yaw_rad', 'touchdown_position_m')
+# Training labels (--target): the ball-centre slip (default; what a planner places) or the
+# contact-point slip of the thesis (docs/dataset_schema.md).
+TARGET_FOOT = 'foot'
+TARGET_CONTACT = 'contact'
+TARGETS = (TARGET_FOOT, TARGET_CONTACT)
+FOOT_LABEL_FIELDS = ('foot_slip_m', 'has_foot_centre')
 VERSION_ATTRS = ('builder_version', 'schema_version', 'version')
 HASH_CHUNK_BYTES = 1 << 20
 
@@ -42,7 +50,7 @@ class FootholdDataset:
     sha256: str
     heightmap: np.ndarray  # (N, 20, 20) float32, normalised (contract)
     heightmap_raw_m: np.ndarray  # (N, 20, 20) float32, metres
-    slip_m: np.ndarray  # (N,) float32, metres (thesis 2.1: contact to lift-off distance)
+    slip_m: np.ndarray  # (N,) float32, metres: the training label of `target`
     filter_flags: np.ndarray  # (N,) uint8, bit i = filter_names[i]
     filter_names: tuple[str, ...]
     run_id: np.ndarray  # (N,) str
@@ -53,6 +61,11 @@ class FootholdDataset:
     heightmap_scale_m: float
     builder_version: str
     pixel_pitch_m: float = DEFAULT_PIXEL_PITCH_M
+    target: str = TARGET_CONTACT  # which label slip_m is (TARGETS)
+    contact_slip_m: np.ndarray | None = None  # (N,) contact-point label (slip_m in the file)
+    foot_slip_m: np.ndarray | None = None  # (N,) ball-centre label; None: file has none
+    patch_centre: str = TARGET_CONTACT  # where the patches are centred ('foot' | 'contact')
+    rows_dropped: int = 0  # rows of the file left out for this target (no ball centre)
 
     def __len__(self) -> int:
         """Number of footholds (rows)."""
@@ -103,8 +116,15 @@ def _read_field(group: h5py.Group, name: str, n_rows: int, where: str, version: 
     return values
 
 
-def load_dataset(path: str | Path) -> FootholdDataset:
-    """Read a dataset file whole; raise DatasetError naming any missing or malformed field."""
+def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset:
+    """Read a dataset file whole; raise DatasetError naming any missing or malformed field.
+
+    `target` picks the label in `slip_m`: 'foot' (ball centre), 'contact' (contact point), or
+    None: 'foot' when the file has ball-centre labels, else 'contact' (files built before
+    builder 1.2). Rows without a ball centre (recordings of format 1) are dropped with a
+    warning for target 'foot', and for any target when the patches are centred on the ball
+    (their patches sit on the contact point).
+    """
     path = Path(path)
     if not path.is_file():
         raise DatasetError(f'dataset {path} does not exist; build it with `foothold dataset`')
@@ -125,12 +145,14 @@ def load_dataset(path: str | Path) -> FootholdDataset:
                   for name in REQUIRED_FIELDS}
         optional = {name: (group[name][()] if name in group else None)
                     for name in OPTIONAL_FIELDS}
+        foot = {name: group[name][()] for name in FOOT_LABEL_FIELDS if name in group}
+        centre = attrs_text(group['heightmap'].attrs.get('patch_centre', TARGET_CONTACT))
         names = group['filter_flags'].attrs.get('filter_names', FILTER_NAMES)
         filter_names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in names)
         attrs = group['heightmap'].attrs
         scale = float(attrs.get('heightmap_scale_m', DEFAULT_HEIGHTMAP_SCALE_M))
         pitch = float(attrs.get('pixel_pitch_m', DEFAULT_PIXEL_PITCH_M))
-    return FootholdDataset(
+    dataset = FootholdDataset(
         path=str(path), sha256=file_sha256(path),
         heightmap=np.asarray(fields['heightmap'], dtype=np.float32),
         heightmap_raw_m=np.asarray(fields['heightmap_raw_m'], dtype=np.float32),
@@ -139,7 +161,50 @@ def load_dataset(path: str | Path) -> FootholdDataset:
         filter_names=filter_names, run_id=fields['run_id'], terrain_id=fields['terrain_id'],
         foot_id=optional['foot_id'], body_yaw_rad=optional['body_yaw_rad'],
         touchdown_position_m=optional['touchdown_position_m'],
-        heightmap_scale_m=scale, builder_version=version, pixel_pitch_m=pitch)
+        heightmap_scale_m=scale, builder_version=version, pixel_pitch_m=pitch,
+        contact_slip_m=np.asarray(fields['slip_m'], dtype=np.float32),
+        foot_slip_m=(np.asarray(foot['foot_slip_m'], dtype=np.float32)
+                     if len(foot) == len(FOOT_LABEL_FIELDS) else None),
+        patch_centre=centre)
+    return select_target(dataset, target, foot.get('has_foot_centre'))
+
+
+def attrs_text(value: object) -> str:
+    """An HDF5 string attribute as str."""
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def select_target(dataset: FootholdDataset, target: str | None,
+                  has_foot_centre: np.ndarray | None) -> FootholdDataset:
+    """The dataset with slip_m = the chosen label and only the rows usable for it."""
+    if target is not None and target not in TARGETS:
+        raise DatasetError(f'unknown target {target!r}; choose one of {TARGETS}')
+    if dataset.foot_slip_m is None or has_foot_centre is None:
+        if target == TARGET_FOOT:
+            raise DatasetError(
+                f'{dataset.path} has no ball-centre label foot_slip_m (builder version '
+                f'{dataset.builder_version}); rebuild it from recordings of format 2 or use '
+                '--target contact')
+        return dataclasses.replace(dataset, target=TARGET_CONTACT)
+    target = target or TARGET_FOOT
+    has = np.asarray(has_foot_centre, dtype=bool)
+    keep = has if (target == TARGET_FOOT or dataset.patch_centre == TARGET_FOOT) else None
+    if keep is not None and not keep.all():
+        warnings.warn(
+            f'{dataset.path}: dropped {int((~keep).sum())} of {keep.size} footholds whose '
+            f'recording has no ball centre (format 1) for target {target!r} with patches on '
+            f'the {dataset.patch_centre} centre', stacklevel=3)
+    label = dataset.foot_slip_m if target == TARGET_FOOT else dataset.contact_slip_m
+    dataset = dataclasses.replace(dataset, target=target, slip_m=label)
+    return dataset if keep is None or keep.all() else subset_rows(dataset, keep)
+
+
+def subset_rows(dataset: FootholdDataset, keep: np.ndarray) -> FootholdDataset:
+    """The dataset restricted to the rows where `keep` is true."""
+    rows = {field.name: getattr(dataset, field.name)[keep]
+            for field in dataclasses.fields(dataset)
+            if isinstance(getattr(dataset, field.name), np.ndarray)}
+    return dataclasses.replace(dataset, **rows, rows_dropped=int((~keep).sum()))
 
 
 def filter_mask(dataset: FootholdDataset, names: Sequence[str] | None = None) -> np.ndarray:

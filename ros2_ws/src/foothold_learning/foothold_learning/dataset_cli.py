@@ -6,7 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from foothold_learning.dataset.config import DatasetConfig
+from foothold_learning.dataset.config import PATCH_CENTRES, DatasetConfig
 
 EXIT_OK = 0
 EXIT_ERROR = 1
@@ -36,6 +36,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     build.add_argument('--min-stance-duration-s', type=float, default=None,
                        help='short_touchdown filter threshold '
                             f'(default {defaults.min_stance_duration_s})')
+    build.add_argument('--centre', choices=PATCH_CENTRES, default=None,
+                       help='centre patches on the ball centre at touchdown (foot, default: '
+                            'where a planner places the foot) or on the contact point')
     build.add_argument('--no-progress', action='store_true', help='no progress bar')
     build.set_defaults(func=_run_build)
 
@@ -56,6 +59,8 @@ def _config_from_args(args: argparse.Namespace) -> DatasetConfig | None:
     overrides = {name: getattr(args, name) for name in ('slip_threshold_m',
                                                         'min_stance_duration_s')
                  if getattr(args, name) is not None}
+    if args.centre is not None:
+        overrides['patch_centre'] = args.centre
     if not overrides:
         return None
     return DatasetConfig(**overrides)

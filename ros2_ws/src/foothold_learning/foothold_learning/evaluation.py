@@ -173,11 +173,11 @@ def markdown_table(table: dict, metas: dict[str, dict]) -> str:
 
 def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Path,
              config: EvaluationConfig | None = None, progress: bool = True,
-             overwrite: bool = False) -> dict:
+             overwrite: bool = False, target: str | None = None) -> dict:
     """Write metrics.json/.md, scatter_<set>.png and the learning curve into out_dir."""
     config = config or EvaluationConfig()
     out_dir = Path(out_dir)
-    dataset = load_dataset(dataset_path)
+    dataset = load_dataset(dataset_path, target)
     models = load_models(models_dir, dataset)
     table = metrics_table(models, dataset)
     split_config = next(iter(models.metas().values()))['split']['config']

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from foothold_learning.data import FILTER_NAMES
+from foothold_learning.data import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.runtime import prepare_environment
 
@@ -47,7 +47,7 @@ def _train(args: argparse.Namespace) -> int:
                                patience_epochs=args.patience, seed=args.seed)
     cnn = CnnConfig(padding=args.padding, batch_norm=args.batch_norm)
     svr = SvrConfig(C=args.svr_c, epsilon=args.svr_epsilon, grid_search=args.grid_search)
-    dataset = load_dataset(args.dataset)
+    dataset = load_dataset(args.dataset, args.target)
     models = ('svr', 'cnn') if args.model == 'both' else (args.model,)
     for model in models:
         meta = train(args.dataset, model, args.out, split, svr, cnn, cnn_train,
@@ -66,7 +66,7 @@ def _evaluate(args: argparse.Namespace) -> int:
                               curve_fractions=tuple(args.curve_fractions),
                               curve_epochs=args.curve_epochs, seed=args.seed)
     result = evaluate(args.dataset, args.models, args.out, config,
-                      progress=not args.quiet, overwrite=args.overwrite)
+                      progress=not args.quiet, overwrite=args.overwrite, target=args.target)
     print(markdown_table(result['table'], {'any': {'split': result['split']}}))
     print('wrote ' + ', '.join(str(Path(args.out) / f) for f in result['files']))
     return EXIT_OK
@@ -109,6 +109,13 @@ def _report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def add_target_argument(parser: argparse.ArgumentParser) -> None:
+    """--target: which slip label the models learn and are scored on."""
+    parser.add_argument('--target', choices=TARGETS, default=None,
+                        help='label: foot = ball-centre slip (default when the dataset has '
+                             'it), contact = contact-point slip (docs/dataset_schema.md)')
+
+
 def _add_train(subparsers) -> None:
     """`foothold train`."""
     p = subparsers.add_parser('train', help='train the SVR or the CNN scorer')
@@ -128,6 +135,7 @@ def _add_train(subparsers) -> None:
                    help=f'filters to apply (default all: {" ".join(FILTER_NAMES)}); '
                         'give none to keep flagged rows')
     p.add_argument('--boundary-m', type=float, default=0.02, help='little/heavy slip [m]')
+    add_target_argument(p)
     p.add_argument('--no-rebalance', action='store_true')
     p.add_argument('--val-fraction', type=float, default=0.2)
     p.add_argument('--test-fraction', type=float, default=0.1)
@@ -147,6 +155,7 @@ def _add_evaluate(subparsers) -> None:
     p.add_argument('--models', type=Path, required=True)
     p.add_argument('--out', type=Path, required=True)
     p.add_argument('--no-learning-curve', action='store_true')
+    add_target_argument(p)
     p.add_argument('--curve-fractions', type=float, nargs='+',
                    default=[0.1, 0.2, 0.4, 0.7, 1.0])
     p.add_argument('--curve-epochs', type=int, default=10)

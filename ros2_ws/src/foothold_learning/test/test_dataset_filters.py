@@ -20,7 +20,7 @@ def _flags(n, slips=None, stance_samples=None, config=DEFAULT) -> np.ndarray:
     recording = synthetic_recording('flat', 'r', DATE, n, np.random.default_rng(1),
                                     slip_m=slip, slip_direction_body_rad=np.zeros(n),
                                     stance_samples=stance_samples, roll_noise_m=0.0)
-    columns, _, _ = run_rows(recording, Terrain.flat(401), config, 'r')
+    columns, _ = run_rows(recording, Terrain.flat(401), config, 'r')
     assert columns['filter_flags'].shape == (n,)
     return columns['filter_flags']
 

@@ -32,7 +32,7 @@ def _run(slips, directions, yaw=0.0, **kwargs):
 
 def test_slip_is_touchdown_to_liftoff_distance_and_direction_is_in_body_frame() -> None:
     yaw = 0.8
-    recording, (columns, _, _) = _run([0.0, 0.03, 0.01, 0.05], [0.0, np.pi / 2, -2.0, np.pi],
+    recording, (columns, _) = _run([0.0, 0.03, 0.01, 0.05], [0.0, np.pi / 2, -2.0, np.pi],
                                       yaw=yaw)
     np.testing.assert_allclose(columns['slip_m'], [0.0, 0.03, 0.01, 0.05], atol=1e-12)
     np.testing.assert_allclose(columns['max_displacement_m'], [0.0, 0.03, 0.01, 0.05],
@@ -63,7 +63,7 @@ def test_slip_counts_height_change_and_max_displacement_sees_a_return() -> None:
     position[k // 2, 0] += 0.04  # and jumps 4 cm forward once in the middle
     moved = dataclasses.replace(foothold, foot_position=position)
     recording = dataclasses.replace(recording, footholds=(recording.footholds[0], moved))
-    columns, _, _ = run_rows(recording, _flat(), CONFIG, 'r')
+    columns, _ = run_rows(recording, _flat(), CONFIG, 'r')
     assert columns['slip_m'][1] == pytest.approx(0.03)  # 3D: the vertical part counts
     expected = np.hypot(0.04, position[k // 2, 2])
     assert columns['max_displacement_m'][1] == pytest.approx(expected)
@@ -71,8 +71,8 @@ def test_slip_counts_height_change_and_max_displacement_sees_a_return() -> None:
 
 def test_foot_paths_are_ragged_with_starts_and_lengths() -> None:
     lengths = np.array([STANCE_SAMPLES, 5, STANCE_SAMPLES])
-    recording, (columns, positions, times) = _run([0.01, 0.02, 0.0], [0, 0, 0],
-                                                  stance_samples=lengths)
+    recording, (columns, paths) = _run([0.01, 0.02, 0.0], [0, 0, 0], stance_samples=lengths)
+    positions, times = paths['position_m'], paths['time_s']
     np.testing.assert_array_equal(columns['path_length'], lengths)
     np.testing.assert_array_equal(columns['path_start'], [0, lengths[0], lengths[:2].sum()])
     for i, foothold in enumerate(recording.footholds):
@@ -87,7 +87,8 @@ def test_empty_foothold_gets_nan_labels_and_is_flagged() -> None:
                      foot_position=np.zeros((0, 3)), foot_orientation=np.zeros((0, 4)),
                      force_profile=np.zeros((0, 3)), torque_profile=np.zeros((0, 3)))
     recording = dataclasses.replace(recording, footholds=recording.footholds + (empty,))
-    columns, positions, _ = run_rows(recording, _flat(), CONFIG, 'r')
+    columns, paths = run_rows(recording, _flat(), CONFIG, 'r')
     assert np.isnan(columns['slip_m'][2]) and columns['path_length'][2] == 0
+    assert np.isnan(columns['foot_slip_m'][2])
     assert columns['filter_flags'][2] & 8  # short_touchdown
-    assert positions.shape[0] == columns['path_length'].sum()
+    assert paths['position_m'].shape[0] == columns['path_length'].sum()

@@ -21,7 +21,11 @@ _U32 = struct.Struct('<I')
 _STAMP = struct.Struct('<iI')  # builtin_interfaces/Time: int32 sec, uint32 nanosec
 _SEQUENCE_STATUS = struct.Struct('<QB')  # uint64 sequence, uint8 status
 _BODY = struct.Struct('<13d')  # Pose (position 3, orientation 4) + Twist (linear 3, angular 3)
-_FOOT_VECTORS = struct.Struct('<13d')  # contact_position 3, foot_orientation 4, force 3, torque 3
+# contact_position 3, foot_position 3, foot_orientation 4, contact_force 3, contact_torque 3
+_FOOT_VECTORS = struct.Struct('<16d')
+# FootState before foot_position existed (bags of format 1): the same without foot_position.
+_FOOT_VECTORS_V1 = struct.Struct('<13d')
+ABSENT_POSITION = (float('nan'),) * 3  # foot_position of a state that did not carry one
 _FEET = 4  # FootState[4] feet: a fixed-size array, no count on the wire
 
 
@@ -31,6 +35,7 @@ class FootView(NamedTuple):
     foot_id: str
     in_contact: bool
     contact_position: tuple[float, float, float]
+    foot_position: tuple[float, float, float]  # centre of the ball foot, always set
     foot_orientation: tuple[float, float, float, float]  # x, y, z, w
     contact_force: tuple[float, float, float]
     contact_torque: tuple[float, float, float]
@@ -72,20 +77,24 @@ class StateDecodeError(ValueError):
 
 # --- decoding ------------------------------------------------------------------------------
 
-def decode_quadruped_state(data: bytes) -> StateView:
-    """Unpack the serialized QuadrupedState `data` (as a raw subscription or a bag gives it)."""
+def decode_quadruped_state(data: bytes, with_foot_position: bool = True) -> StateView:
+    """Unpack the serialized QuadrupedState `data` (as a raw subscription or a bag gives it).
+
+    with_foot_position=False reads the older FootState without foot_position (bags recorded
+    before it existed); foot_position is then ABSENT_POSITION (NaN).
+    """
     if data[:2] != CDR_LE_HEADER[:2]:
         raise StateDecodeError(
             f'not a little-endian CDR message (encapsulation {bytes(data[:4]).hex()}, expected '
             f'{CDR_LE_HEADER.hex()}); was it written by another middleware or byte order?')
     try:
-        return _decode(data)
+        return _decode(data, with_foot_position)
     except (struct.error, IndexError, UnicodeDecodeError) as err:
         raise StateDecodeError(f'QuadrupedState of {len(data)} bytes is truncated or corrupt: '
                                f'{err}') from err
 
 
-def _decode(b: bytes) -> StateView:
+def _decode(b: bytes, with_foot_position: bool) -> StateView:
     sec, nanosec = _STAMP.unpack_from(b, 4)
     frame_id, o = _string(b, 12)
     o = _align(o, 8)
@@ -109,9 +118,16 @@ def _decode(b: bytes) -> StateView:
         foot_id, o = _string(b, _align(o, 4))
         in_contact = b[o] != 0
         o = _align(o + 1, 8)
-        v = _FOOT_VECTORS.unpack_from(b, o)
-        o += _FOOT_VECTORS.size
-        feet.append(FootView(foot_id, in_contact, v[0:3], v[3:7], v[7:10], v[10:13]))
+        if with_foot_position:
+            v = _FOOT_VECTORS.unpack_from(b, o)
+            o += _FOOT_VECTORS.size
+            feet.append(FootView(foot_id, in_contact, v[0:3], v[3:6], v[6:10], v[10:13],
+                                 v[13:16]))
+        else:
+            v = _FOOT_VECTORS_V1.unpack_from(b, o)
+            o += _FOOT_VECTORS_V1.size
+            feet.append(FootView(foot_id, in_contact, v[0:3], ABSENT_POSITION, v[3:7],
+                                 v[7:10], v[10:13]))
     return StateView(sec, nanosec, frame_id, sequence, status, status_message, body[0:3],
                      body[3:7], body[7:10], body[10:13], tuple(names), *arrays, tuple(feet))
 
@@ -151,7 +167,7 @@ class _Layout:
 
     def __init__(self, frame_id_length: int, status_message_length: int,
                  joint_names: tuple[str, ...], array_lengths: tuple[int, int, int],
-                 foot_ids: tuple[str, ...]) -> None:
+                 foot_ids: tuple[str, ...], foot_doubles: int = _FOOT_VECTORS.size // 8) -> None:
         self._codes: list[str] = ['<']
         self._size = 0
         self._aligned('iI')  # stamp
@@ -171,7 +187,7 @@ class _Layout:
         for foot_id in ids:
             self._string(len(foot_id))
             self._aligned('?')
-            self._aligned('13d')  # contact position, orientation, force, torque
+            self._aligned(f'{foot_doubles}d')  # positions, orientation, force, torque
         self.struct = struct.Struct(''.join(self._codes))
         self.names = (len(names), *(v for name in names for v in (len(name) + 1, name)))
         self.foot_ids = [(len(foot_id) + 1, foot_id) for foot_id in ids]
@@ -196,8 +212,12 @@ class _Layout:
 _layout = functools.lru_cache(maxsize=64)(_Layout)
 
 
-def encode_quadruped_state(state: StateView) -> bytes:
-    """Pack `state` into the bytes rclpy would publish for the same QuadrupedState."""
+def encode_quadruped_state(state: StateView, with_foot_position: bool = True) -> bytes:
+    """Pack `state` into the bytes rclpy would publish for the same QuadrupedState.
+
+    with_foot_position=False writes the older FootState without foot_position (to convert or
+    test bags of recording format 1).
+    """
     feet = state.feet
     if len(feet) != _FEET:
         raise ValueError(f'QuadrupedState has exactly {_FEET} feet, got {len(feet)}')
@@ -206,13 +226,15 @@ def encode_quadruped_state(state: StateView) -> bytes:
                                       state.joint_efforts)
     layout = _layout(len(frame_id), len(message), tuple(state.joint_names),
                      (len(positions), len(velocities), len(efforts)),
-                     tuple(foot.foot_id for foot in feet))
+                     tuple(foot.foot_id for foot in feet),
+                     (_FOOT_VECTORS if with_foot_position else _FOOT_VECTORS_V1).size // 8)
     values = [state.stamp_sec, state.stamp_nanosec, len(frame_id) + 1, frame_id,
               state.sequence, state.status, len(message) + 1, message,
               *state.position, *state.orientation, *state.linear_velocity,
               *state.angular_velocity, *layout.names,
               len(positions), *positions, len(velocities), *velocities, len(efforts), *efforts]
     for (id_size, foot_id), foot in zip(layout.foot_ids, feet):
-        values += (id_size, foot_id, foot.in_contact, *foot.contact_position,
+        centre = foot.foot_position if with_foot_position else ()
+        values += (id_size, foot_id, foot.in_contact, *foot.contact_position, *centre,
                    *foot.foot_orientation, *foot.contact_force, *foot.contact_torque)
     return CDR_LE_HEADER + layout.struct.pack(*values)

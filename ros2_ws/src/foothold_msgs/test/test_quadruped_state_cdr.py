@@ -21,7 +21,8 @@ def random_view(rng: np.random.Generator, joints: int = 12, status_message: str 
     def vec(n: int) -> tuple[float, ...]:
         return tuple(float(v) for v in rng.normal(size=n))
 
-    feet = tuple(FootView(foot_id, bool(rng.integers(2)), vec(3), vec(4), vec(3), vec(3))
+    feet = tuple(FootView(foot_id, bool(rng.integers(2)), vec(3), vec(3), vec(4), vec(3),
+                           vec(3))
                  for foot_id in FOOT_IDS)
     return StateView(int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9)), frame_id,
                      int(rng.integers(0, 2**63)), int(rng.integers(0, 4)), status_message,
@@ -49,6 +50,8 @@ def to_msg(view: StateView) -> QuadrupedState:
         out.foot_id, out.in_contact = foot.foot_id, foot.in_contact
         cp, fo = out.contact_position, out.foot_orientation
         cp.x, cp.y, cp.z = foot.contact_position
+        fp = out.foot_position
+        fp.x, fp.y, fp.z = foot.foot_position
         fo.x, fo.y, fo.z, fo.w = foot.foot_orientation
         f, t = out.contact_force, out.contact_torque
         f.x, f.y, f.z = foot.contact_force
@@ -121,3 +124,28 @@ def test_messages_of_one_shape_keep_their_own_strings_and_values():
     second = random_view(rng, status_message='trunk speed 71.9 m/s')  # same length
     for view in (first, second, first):
         assert deserialize_message(encode_quadruped_state(view), QuadrupedState) == to_msg(view)
+
+
+def test_foot_position_round_trips_beside_the_contact_point():
+    """foot_position is its own field: a codec that dropped or swapped it would fail here."""
+    view = random_view(np.random.default_rng(6))
+    feet = tuple(foot._replace(contact_position=(1.0 + i, 2.0, 3.0),
+                               foot_position=(-1.0 - i, -2.0, 0.025))
+                 for i, foot in enumerate(view.feet))
+    view = view._replace(feet=feet)
+    msg = deserialize_message(encode_quadruped_state(view), QuadrupedState)
+    assert [(f.foot_position.x, f.foot_position.z) for f in msg.feet] == [
+        (-1.0 - i, 0.025) for i in range(4)]
+    assert msg.feet[2].contact_position.x == 3.0
+    assert decode_quadruped_state(serialize_message(msg)).feet == feet
+
+
+def test_states_without_foot_position_decode_with_it_absent():
+    """Bags of recording format 1 hold FootState without foot_position: read as NaN."""
+    view = random_view(np.random.default_rng(7))
+    old = encode_quadruped_state(view, with_foot_position=False)
+    assert len(encode_quadruped_state(view)) - len(old) == 4 * 3 * 8
+    decoded = decode_quadruped_state(old, with_foot_position=False)
+    assert all(np.isnan(foot.foot_position).all() for foot in decoded.feet)
+    assert decoded.feet == tuple(f._replace(foot_position=decoded.feet[0].foot_position)
+                                 for f in view.feet)

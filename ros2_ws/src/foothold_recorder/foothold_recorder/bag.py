@@ -155,6 +155,7 @@ class BagMessage:
     type_name: str
     data: bytes
     log_time_ns: int
+    schema_text: str = ''  # the ros2msg definition the bag stored for the type
 
 
 def read_bag(path: str | os.PathLike[str]) -> Iterator[BagMessage]:
@@ -168,7 +169,8 @@ def read_bag(path: str | os.PathLike[str]) -> Iterator[BagMessage]:
                 raise BagFormatError(f'{path}: MCAP profile {header.profile!r}, expected '
                                      f"'{PROFILE}'; is this a ROS 2 bag?")
             for schema, channel, message in reader.iter_messages(log_time_order=True):
-                yield BagMessage(channel.topic, schema.name, message.data, message.log_time)
+                yield BagMessage(channel.topic, schema.name, message.data, message.log_time,
+                                 schema.data.decode(errors='replace'))
     except (McapError, EOFError, ValueError, OSError) as err:
         raise BagFormatError(f'{path}: not a complete MCAP bag ({err}); a bag whose '
                              'recording crashed is never renamed to its final name.') from err

@@ -8,11 +8,20 @@ from pathlib import Path
 from rclpy.serialization import deserialize_message
 
 from foothold_msgs_py.quadruped_state_cdr import StateDecodeError, decode_quadruped_state
-from foothold_recorder.bag import bag_metadata, read_bag
+from foothold_recorder.bag import BagMessage, bag_metadata, read_bag
 from foothold_recorder.errors import BagFormatError
 from foothold_recorder.recording import Recording, RunRecorder, command_from_twist
 from foothold_recorder.run_session import RUN_END_METADATA, RUN_METADATA, add_state
+from foothold_recorder.terrain_binding import binding_from_metadata
 from foothold_recorder.topics import CMD_VEL_TOPIC, STATE_TOPIC, Twist
+
+# The schema line that bags written since recording format 2 carry in FootState.
+FOOT_POSITION_FIELD = 'geometry_msgs/Point foot_position'
+
+
+def has_foot_position(message: BagMessage) -> bool:
+    """Whether the bag's QuadrupedState schema has FootState.foot_position (format 2)."""
+    return FOOT_POSITION_FIELD in message.schema_text
 
 
 def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
@@ -23,13 +32,17 @@ def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
     if run is None:
         raise BagFormatError(f'{path}: no {RUN_METADATA!r} metadata; only bags written by the '
                              'Foothold recorder carry the terrain and run identity.')
-    recorder = RunRecorder(run['terrain_id'], run['run_id'], date=run['date'])
+    recorder = RunRecorder(run['terrain_id'], run['run_id'], date=run['date'],
+                           terrain=binding_from_metadata(run))
     command = (0.0, 0.0)
+    with_foot_position = None  # from the bag's schema, once
     for index, message in enumerate(read_bag(path)):
         if message.topic == STATE_TOPIC:
             recorder.count_message(STATE_TOPIC)
+            if with_foot_position is None:
+                with_foot_position = has_foot_position(message)
             try:
-                state = decode_quadruped_state(message.data)
+                state = decode_quadruped_state(message.data, with_foot_position)
             except StateDecodeError as err:
                 raise BagFormatError(f'{path}: message {index} on {STATE_TOPIC}: {err}') from err
             add_state(recorder, state, command)

@@ -26,7 +26,9 @@ from foothold_recorder.errors import (
 from foothold_recorder.ndarray_json import decode_ndarray, encode_ndarray
 
 FORMAT_NAME = 'foothold_recording'
-FORMAT_VERSION = 1
+# 2: footholds carry foot_centre (the ball centre) and meta.terrain the terrain's png_sha256.
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)  # version 1 loads with foot_centre and the terrain binding absent
 # Foot identifiers, in the order foothold_msgs/QuadrupedState lists its feet (FootState.msg).
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 # Rows preallocated per growable buffer; doubled when full (amortised O(1) appends).
@@ -41,6 +43,8 @@ FOOTHOLD_ARRAYS = {
     'force_profile': 3,     # N, world frame, acting on the foot
     'torque_profile': 3,    # N m, world frame, about the contact point
 }
+# Optional array (format 2; absent in version 1 and in runs rebuilt from version-1 bags).
+FOOT_CENTRE = 'foot_centre'  # m, world frame, centre of the ball foot (FootState.foot_position)
 GLOBAL_ARRAYS = {
     'timestamps': 0,          # s, sim time
     'body_position': 3,       # m, world frame
@@ -82,6 +86,7 @@ class Foothold:
     torque_profile: np.ndarray
     touchdown_observed: bool = True  # False: the foot was already down when recording began
     liftoff_observed: bool = True    # False: the recording stopped during this stance
+    foot_centre: np.ndarray | None = None  # (K, 3) ball centre; None: not recorded (format 1)
 
     def __post_init__(self) -> None:
         where = f'foothold {self.index}'
@@ -92,6 +97,9 @@ class Foothold:
             array = _checked_array(getattr(self, name), columns, rows, f'{where}.{name}')
             rows = array.shape[0]
             object.__setattr__(self, name, array)
+        if self.foot_centre is not None:
+            centre = _checked_array(self.foot_centre, 3, rows, f'{where}.{FOOT_CENTRE}')
+            object.__setattr__(self, FOOT_CENTRE, centre)
 
     @property
     def n_samples(self) -> int:
@@ -103,7 +111,10 @@ class Foothold:
             return NotImplemented
         return ((self.index, self.foot_id, self.touchdown_observed, self.liftoff_observed)
                 == (other.index, other.foot_id, other.touchdown_observed, other.liftoff_observed)
-                and _arrays_equal(self, other, FOOTHOLD_ARRAYS))
+                and _arrays_equal(self, other, FOOTHOLD_ARRAYS)
+                and (self.foot_centre is None) == (other.foot_centre is None)
+                and (self.foot_centre is None
+                     or np.array_equal(self.foot_centre, other.foot_centre)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,6 +153,9 @@ class RunMeta:
     message_counts: Mapping[str, int] = field(default_factory=dict)  # per topic, received
     message_drops: Mapping[str, int] = field(default_factory=dict)   # per topic/cause, dropped
     extra: Mapping[str, Any] = field(default_factory=dict)           # free JSON-able fields
+    # The terrain the run walked on (format 2): png_sha256, width_px, height_px, resolution_m.
+    # None: not known (format 1, or a recorder started without a terrain folder).
+    terrain: Mapping[str, Any] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -224,13 +238,16 @@ class _OpenStance:
         self.index = index
         self.foot_id = foot_id
         self.touchdown_observed = touchdown_observed
-        self.rows = _Rows(14, INITIAL_FOOTHOLD_ROWS)
+        self.rows = _Rows(17, INITIAL_FOOTHOLD_ROWS)
 
     def close(self, liftoff_observed: bool) -> Foothold:
         data = self.rows.columns()
+        centre = data[:, 14:17]
+        # States without a ball centre (version-1 bags) give NaN rows: the field is absent.
+        centre = None if np.isnan(centre).all() and centre.shape[0] else centre
         return Foothold(self.index, self.foot_id, data[:, 0], data[:, 1:4], data[:, 4:8],
                         data[:, 8:11], data[:, 11:14], self.touchdown_observed,
-                        liftoff_observed)
+                        liftoff_observed, centre)
 
 
 class RunRecorder:
@@ -240,8 +257,10 @@ class RunRecorder:
     recorder node can call it once per message.
     """
 
-    def __init__(self, terrain_id: str, run_id: str, date: str | None = None) -> None:
+    def __init__(self, terrain_id: str, run_id: str, date: str | None = None,
+                 terrain: Mapping[str, Any] | None = None) -> None:
         self.terrain_id = terrain_id
+        self.terrain = dict(terrain) if terrain is not None else None
         self.run_id = run_id
         self.date = date if date is not None else utc_now_iso()
         self._global = _Rows(16, INITIAL_GLOBAL_ROWS)
@@ -301,7 +320,8 @@ class RunRecorder:
                     self._next_index += 1
                     self._open[foot.foot_id] = stance
                 stance.rows.append((time_s, *foot.contact_position, *foot.foot_orientation,
-                                    *foot.contact_force, *foot.contact_torque))
+                                    *foot.contact_force, *foot.contact_torque,
+                                    *foot.foot_position))
             elif stance is not None:
                 self._closed.append(stance.close(liftoff_observed=True))
                 del self._open[foot.foot_id]
@@ -316,7 +336,7 @@ class RunRecorder:
         track = GlobalTrack(data[:, 0], data[:, 1:4], data[:, 4:8], data[:, 8:11],
                             data[:, 11:14], data[:, 14], data[:, 15])
         meta = RunMeta(self.terrain_id, self.date, self.run_id, stop_reason, dict(self._counts),
-                       dict(self._drops), dict(extra or {}))
+                       dict(self._drops), dict(extra or {}), self.terrain)
         self._result = Recording(meta, tuple(footholds), track)
         self._open.clear()
         self._closed = []
@@ -331,12 +351,15 @@ def _meta_to_json(meta: RunMeta) -> dict[str, Any]:
     return {'format': FORMAT_NAME, 'format_version': FORMAT_VERSION,
             'terrain_id': meta.terrain_id, 'date': meta.date, 'run_id': meta.run_id,
             'stop_reason': meta.stop_reason, 'message_counts': dict(meta.message_counts),
-            'message_drops': dict(meta.message_drops), 'extra': dict(meta.extra)}
+            'message_drops': dict(meta.message_drops), 'extra': dict(meta.extra),
+            **({'terrain': dict(meta.terrain)} if meta.terrain is not None else {})}
 
 
 def _foothold_to_json(foothold: Foothold) -> dict[str, Any]:
     out: dict[str, Any] = {'foot_id': foothold.foot_id}
     out.update({name: encode_ndarray(getattr(foothold, name)) for name in FOOTHOLD_ARRAYS})
+    if foothold.foot_centre is not None:
+        out[FOOT_CENTRE] = encode_ndarray(foothold.foot_centre)
     out['touchdown_observed'] = foothold.touchdown_observed
     out['liftoff_observed'] = foothold.liftoff_observed
     return out
@@ -485,18 +508,20 @@ def _parse_meta(meta: Any, where: str) -> RunMeta:
             f'{where}.format is {meta.get("format")!r}, expected {FORMAT_NAME!r}: '
             'not a foothold recording')
     version = meta.get('format_version')
-    if version != FORMAT_VERSION:
+    if isinstance(version, bool) or version not in READABLE_VERSIONS:
         raise RecordingFormatError(
-            f'{where}.format_version is {version!r}; this reader reads version '
-            f'{FORMAT_VERSION}: update foothold_recorder to read newer files')
+            f'{where}.format_version is {version!r}; this reader reads versions '
+            f'{", ".join(map(str, READABLE_VERSIONS))}: update foothold_recorder to read '
+            'newer files')
     extra = _field(meta, 'extra', dict, where)
+    terrain = _field(meta, 'terrain', dict, where) if 'terrain' in meta else None
     return RunMeta(
         terrain_id=_field(meta, 'terrain_id', str, where), date=_field(meta, 'date', str, where),
         run_id=_field(meta, 'run_id', str, where),
         stop_reason=_field(meta, 'stop_reason', str, where),
         message_counts=_int_map(meta.get('message_counts'), f'{where}.message_counts'),
         message_drops=_int_map(meta.get('message_drops'), f'{where}.message_drops'),
-        extra=extra)
+        extra=extra, terrain=terrain)
 
 
 def _parse_foothold(key: str, value: Any, where: str) -> Foothold:
@@ -505,11 +530,14 @@ def _parse_foothold(key: str, value: Any, where: str) -> Foothold:
         raise RecordingFormatError(f'{where}: keys must be decimal indices, values objects')
     arrays = {name: decode_ndarray(value.get(name), f'{where}.{name}')
               for name in FOOTHOLD_ARRAYS}
+    centre = (decode_ndarray(value[FOOT_CENTRE], f'{where}.{FOOT_CENTRE}')
+              if FOOT_CENTRE in value else None)
     try:
         return Foothold(
             index=int(key), foot_id=_field(value, 'foot_id', str, where), **arrays,
             touchdown_observed=_field(value, 'touchdown_observed', bool, where),
-            liftoff_observed=_field(value, 'liftoff_observed', bool, where))
+            liftoff_observed=_field(value, 'liftoff_observed', bool, where),
+            foot_centre=centre)
     except RecordingFormatError as err:
         raise RecordingFormatError(f'{where}: {err}') from err
 

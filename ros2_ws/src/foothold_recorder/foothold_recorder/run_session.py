@@ -22,6 +22,7 @@ from foothold_recorder.recording import (
     command_from_twist,
     utc_now_iso,
 )
+from foothold_recorder.terrain_binding import binding_to_metadata, terrain_binding
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
     RECORDED_TOPICS,
@@ -58,10 +59,11 @@ class RunResult:
 class _ActiveRun:
     """Everything of the run in progress."""
 
-    def __init__(self, run_id: str, terrain_id: str, label: str, bag: BagWriter) -> None:
+    def __init__(self, run_id: str, terrain_id: str, label: str, bag: BagWriter,
+                 terrain: dict | None) -> None:
         self.run_id = run_id
         self.label = label
-        self.recorder = RunRecorder(terrain_id, run_id, date=utc_now_iso())
+        self.recorder = RunRecorder(terrain_id, run_id, date=utc_now_iso(), terrain=terrain)
         self.bag = bag
         self.dropped = 0
 
@@ -95,12 +97,15 @@ class RecorderSession:
             raise RequestRefused(f'already recording {self._run.run_id}; call stop_recording '
                                  'first (nothing was changed)')
         self._check_terrain(terrain_id)
+        terrain_dir = self.config.terrain_dir
+        binding = terrain_binding(terrain_dir, terrain_id) if terrain_dir is not None else None
         run_id = self._new_run_id(terrain_id)
         bag = BagWriter(self.output_dir / f'{run_id}.mcap', RECORDED_TOPICS).open()
         self._last_sequence = None  # gaps count from the run's first state
-        self._run = _ActiveRun(run_id, terrain_id, run_label, bag)
+        self._run = _ActiveRun(run_id, terrain_id, run_label, bag, binding)
         bag.add_metadata(RUN_METADATA, {'run_id': run_id, 'terrain_id': terrain_id,
-                                        'date': self._run.recorder.date, 'run_label': run_label})
+                                        'date': self._run.recorder.date, 'run_label': run_label,
+                                        **binding_to_metadata(binding)})
         return run_id
 
     def stop(self, reason: str) -> RunResult:

@@ -31,8 +31,9 @@ DT_S = 0.01
 
 def _feet(contacts: dict[str, bool], k: int) -> list[FootSample]:
     """Four foot samples whose values encode the sample number k (to check what was kept)."""
-    return [FootSample(f, contacts[f], (k, i, 0.01 * k), (0.0, 0.0, 0.0, 1.0),
-                       (0.0, 0.0, 90.0 + k), (0.0, 0.1 * i, 0.0)) for i, f in enumerate(FOOT_IDS)]
+    return [FootSample(f, contacts[f], (k, i, 0.01 * k), (k, i, 0.01 * k + 0.025),
+                       (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 90.0 + k), (0.0, 0.1 * i, 0.0))
+            for i, f in enumerate(FOOT_IDS)]
 
 
 def _run(contact_pattern: list[dict[str, bool]], run_id: str = 'run-1') -> RunRecorder:
@@ -66,6 +67,7 @@ def test_segmentation_opens_at_touchdown_and_closes_at_liftoff() -> None:
     np.testing.assert_array_equal(lf1.foot_position[:, 0], [2, 3, 4])
     np.testing.assert_array_equal(lf1.force_profile[:, 2], [92, 93, 94])
     np.testing.assert_array_equal(lf2.foot_position[:, 0], [7, 8, 9])
+    np.testing.assert_array_equal(lf1.foot_centre[:, 2], 0.01 * np.array([2, 3, 4]) + 0.025)
     assert lf1.touchdown_observed and lf1.liftoff_observed
     assert lf2.touchdown_observed and not lf2.liftoff_observed  # cut by the stop
     assert not rf.touchdown_observed and not rf.liftoff_observed  # down at start and at stop
@@ -88,7 +90,7 @@ def test_segmentation_counts_crawl_footholds_and_drops_non_monotonic_time() -> N
 
 def test_unknown_foot_id_is_refused() -> None:
     recorder = RunRecorder('t', 'r')
-    bad = FootSample('XX', True, (0, 0, 0), (0, 0, 0, 1), (0, 0, 0), (0, 0, 0))
+    bad = FootSample('XX', True, (0, 0, 0), (0, 0, 0), (0, 0, 0, 1), (0, 0, 0), (0, 0, 0))
     with pytest.raises(ValueError, match='XX'):
         recorder.add_sample(0.0, (0, 0, 0), (0, 0, 0, 1), (0, 0, 0), (0, 0, 0), 0, 0, [bad])
 
@@ -204,6 +206,9 @@ def _flip_base64(body: dict) -> None:
     (lambda b: b['global'].update(body_quaternion=b['global']['body_position']),
      'expected \\(K, 4\\)'),
     (lambda b: b['meta'].update(date='other'), 'meta.date'),
+    (lambda b: b['footholds']['4'].update(foot_centre=b['footholds']['4']['foot_orientation']),
+     'foot_centre: shape'),
+    (lambda b: b['meta'].update(format_version='2'), 'format_version is .2.'),
 ])
 def test_wrong_schema_is_refused_with_a_clear_message(tmp_path: Path, mutate,
                                                       message: str) -> None:
@@ -224,3 +229,32 @@ def test_not_json_object_is_refused(tmp_path: Path) -> None:
 def test_command_from_twist() -> None:
     speed, direction = command_from_twist(0.0, 0.2)
     assert speed == pytest.approx(0.2) and direction == pytest.approx(np.pi / 2)
+
+
+def test_format_2_stores_the_ball_centre_and_the_terrain(tmp_path: Path) -> None:
+    recorder = _run(_crawl_pattern(40))
+    recorder.terrain = {'png_sha256': 'ab' * 32, 'width_px': 9, 'height_px': 9,
+                        'resolution_m': 0.01}
+    recording = recorder.finish('stopped')
+    path = write_recording(tmp_path / 'run.json', recording)
+    body = json.loads(path.read_text())[recording.key]
+    assert body['meta']['format_version'] == 2
+    assert body['meta']['terrain']['png_sha256'] == 'ab' * 32
+    assert all('foot_centre' in f for f in body['footholds'].values())
+    again = read_recording(path)
+    assert again == recording and again.meta.terrain == recording.meta.terrain
+    assert again.footholds[3].foot_centre.shape == (again.footholds[3].n_samples, 3)
+
+
+def test_version_1_recording_loads_with_the_new_fields_absent(tmp_path: Path) -> None:
+    def to_version_1(body: dict) -> None:
+        body['meta']['format_version'] = 1
+        for foothold in body['footholds'].values():
+            del foothold['foot_centre']
+
+    recording = read_recording(_mutated(tmp_path, to_version_1))
+    assert len(recording.footholds) == len(_sample_recording().footholds)
+    assert all(f.foot_centre is None for f in recording.footholds)
+    assert recording.meta.terrain is None
+    np.testing.assert_array_equal(recording.footholds[2].foot_position,
+                                  _sample_recording().footholds[2].foot_position)

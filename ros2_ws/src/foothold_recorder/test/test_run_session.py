@@ -2,17 +2,22 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
 
 from foothold_msgs.msg import QuadrupedState
-from foothold_recorder.bag import partial_path
-from foothold_recorder.bag_recording import read_bag_as_recording
+from foothold_msgs_py.quadruped_state_cdr import decode_quadruped_state, encode_quadruped_state
+from foothold_recorder.bag import bag_metadata, partial_path, read_bag
+from foothold_recorder.bag_recording import FOOT_POSITION_FIELD, read_bag_as_recording
 from foothold_recorder.errors import RequestRefused
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
+from foothold_sim.terrain import TerrainConfig, generate_terrain
+from foothold_sim.terrain_io import save_terrain
 
 
 def states(n: int, swing_every: int = 10) -> list[QuadrupedState]:
@@ -113,3 +118,65 @@ def test_bag_alone_gives_the_same_recording_as_the_json(tmp_path: Path):
     assert from_bag.global_track == from_json.global_track
     assert (from_bag.meta.terrain_id, from_bag.meta.stop_reason, from_bag.meta.run_id) == (
         'terrain_004', 'feet_in_air', from_json.meta.run_id)
+
+
+def test_run_meta_binds_the_terrain_by_its_png_sha256(tmp_path: Path):
+    terrain = generate_terrain(TerrainConfig(size_px=65), seed=2, terrain_id='terrain_007')
+    sidecar = json.loads(save_terrain(terrain, tmp_path / 'terrains').read_text())
+    session = RecorderSession(RecorderConfig(tmp_path / 'out', terrain_dir=tmp_path / 'terrains'))
+    session.start('terrain_007')
+    for msg in states(50):
+        session.on_state(serialize_message(msg))
+    json_path, bag_path = session.stop('done').paths
+    expected = {'png_sha256': sidecar['png_sha256'], 'width_px': 65, 'height_px': 65,
+                'resolution_m': 0.01}
+    assert read_recording(json_path).meta.terrain == expected
+    assert json.loads(json_path.read_text())[read_recording(json_path).key]['meta'][
+        'terrain']['png_sha256'] == sidecar['png_sha256']
+    assert read_bag_as_recording(bag_path).meta.terrain == expected
+
+
+def _as_format_1_bag(bag: Path, out: Path) -> Path:
+    """The same run as a bag of recording format 1: FootState without foot_position."""
+    from mcap.writer import Writer
+
+    with open(out, 'wb') as stream:
+        writer = Writer(stream)
+        writer.start(profile='ros2', library='test')
+        channels = {}
+        for message in read_bag(bag):
+            if message.topic not in channels:
+                schema = message.schema_text.replace(f'{FOOT_POSITION_FIELD} ', '# was: ')
+                channels[message.topic] = writer.register_channel(
+                    message.topic, 'cdr', writer.register_schema(
+                        message.type_name, 'ros2msg', schema.encode()))
+            data = message.data
+            if message.topic == '/quadruped_state':
+                data = encode_quadruped_state(decode_quadruped_state(data),
+                                              with_foot_position=False)
+            writer.add_message(channels[message.topic], message.log_time_ns, data,
+                               message.log_time_ns)
+        for name, record in bag_metadata(bag).items():
+            writer.add_metadata(name, {k: v for k, v in record.items() if k != 'terrain'})
+        writer.finish()
+    return out
+
+
+def test_format_1_bag_loads_with_the_ball_centre_absent(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_004')
+    stream = states(120)
+    for i, msg in enumerate(stream):
+        for foot in msg.feet:
+            foot.foot_position.x, foot.foot_position.z = 0.0001 * i, 0.025
+        session.on_state(serialize_message(msg))
+    json_path, bag_path = session.stop('done').paths
+    new = read_bag_as_recording(bag_path)
+    assert all(f.foot_centre is not None for f in new.footholds)
+    assert new.footholds[3].foot_centre[0, 2] == 0.025
+    old = read_bag_as_recording(_as_format_1_bag(bag_path, tmp_path / 'old.mcap'))
+    assert [f.foot_centre for f in old.footholds] == [None] * len(new.footholds)
+    for before, after in zip(new.footholds, old.footholds, strict=True):
+        np.testing.assert_array_equal(before.foot_position, after.foot_position)
+        np.testing.assert_array_equal(before.force_profile, after.force_profile)
+    assert old.meta.terrain is None

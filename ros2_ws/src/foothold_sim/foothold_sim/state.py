@@ -29,6 +29,7 @@ class FootState:
     foot_id: str  # 'LF', 'RF', 'LH' or 'RH'
     in_contact: bool  # total contact normal force above PhysicsConfig.contact_force_threshold_n
     contact_position_m: Vec3  # force-weighted mean contact point; foot centre when in the air
+    foot_position_m: Vec3  # centre of the ball foot, always (the point a planner places)
     foot_orientation_xyzw: Quat
     contact_force_n: Vec3  # sum of contact forces acting on the foot
     contact_torque_nm: Vec3  # moment of those forces about contact_position_m

@@ -21,7 +21,7 @@ def to_view(state: RobotState, sequence: int, status: HealthStatus = HealthStatu
             status_message: str = '') -> StateView:
     """The QuadrupedState fields of `state`, stamped with its sim time."""
     sec, nanosec = sim_stamp(state.time_s)
-    feet = tuple(FootView(f.foot_id, f.in_contact, f.contact_position_m,
+    feet = tuple(FootView(f.foot_id, f.in_contact, f.contact_position_m, f.foot_position_m,
                           f.foot_orientation_xyzw, f.contact_force_n, f.contact_torque_nm)
                  for f in state.feet)
     return StateView(sec, nanosec, WORLD_FRAME, sequence, int(status), status_message,

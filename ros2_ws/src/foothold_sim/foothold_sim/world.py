@@ -244,6 +244,7 @@ class SimWorld:
             feet.append(FootState(
                 foot_id=foot_id, in_contact=in_contact,
                 contact_position_m=point if in_contact else tuple(link[0]),
+                foot_position_m=tuple(link[0]),
                 foot_orientation_xyzw=tuple(link[1]),
                 contact_force_n=force, contact_torque_nm=torque))
         joints = reading.joints

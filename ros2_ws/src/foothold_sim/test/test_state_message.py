@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from rclpy.serialization import deserialize_message
 
 from foothold_msgs.msg import QuadrupedState
@@ -19,7 +20,8 @@ def robot_state() -> RobotState:
                            contact_position_m=(i, 0.1 * i, 0.02),
                            foot_orientation_xyzw=(0.0, 0.0, 0.0, 1.0),
                            contact_force_n=(0.0, 1.0, 60.0 + i),
-                           contact_torque_nm=(0.0, 0.0, 0.1 * i))
+                           contact_torque_nm=(0.0, 0.0, 0.1 * i),
+                           foot_position_m=(i, 0.1 * i - 0.01, 0.045))
                  for i, foot_id in enumerate(FOOT_IDS))
     return RobotState(time_s=12.3456, base_position_m=(1.0, 2.0, 0.45),
                       base_orientation_xyzw=(0.0, 0.0, 0.3826834, 0.9238795),
@@ -44,6 +46,8 @@ def test_fields_are_copied_and_stamped_with_sim_time():
     assert [foot.foot_id for foot in msg.feet] == list(FOOT_IDS)
     assert [foot.in_contact for foot in msg.feet] == [True, False, True, True]
     assert msg.feet[3].contact_force.z == 63.0 and msg.feet[2].contact_position.y == 0.2
+    assert [foot.foot_position.z for foot in msg.feet] == [0.045] * 4
+    assert msg.feet[2].foot_position.y == pytest.approx(0.19)
 
 
 def test_unhealthy_states_carry_their_flag_and_reason():

@@ -11,6 +11,8 @@ from foothold_sim.state import HealthStatus
 from foothold_sim.terrain import TerrainConfig, generate_terrain
 from foothold_sim.world import SimWorld
 
+FOOT_SURFACE_TOLERANCE_M = 0.002  # penetration and the force-weighted mean of points
+
 
 def numpy_contacts(world: SimWorld, link: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """(force, force-weighted centre, torque about it, normal total) of one foot link."""
@@ -48,6 +50,11 @@ def test_state_contacts_equal_numpy_sums_while_walking_on_rough_terrain():
                 assert foot.contact_torque_nm == pytest.approx(torque, abs=1e-9)
                 expected = centre if foot.in_contact else link_state[0]  # foot centre
                 assert foot.contact_position_m == pytest.approx(expected, abs=1e-12)
+                assert foot.foot_position_m == pytest.approx(link_state[0], abs=1e-12)
+                if foot.in_contact:  # the contact point lies on the ball's surface
+                    gap = np.linalg.norm(np.subtract(foot.contact_position_m,
+                                                     foot.foot_position_m))
+                    assert gap < world.robot.foot_radius_m + FOOT_SURFACE_TOLERANCE_M
             swings |= {f.foot_id for f in state.feet if not f.in_contact}
             assert max(map(abs, state.joint_torques_nm)) <= world.robot.joint_torque_limit_nm
         assert swings == set(FOOT_IDS)  # every foot was seen in the air and on the ground

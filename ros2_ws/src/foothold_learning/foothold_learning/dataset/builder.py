@@ -14,6 +14,7 @@ import h5py
 import numpy as np
 from tqdm import tqdm
 
+from foothold_learning import contract
 from foothold_learning.dataset.config import FILTER_NAMES, DatasetConfig
 from foothold_learning.dataset.features import run_rows
 from foothold_learning.dataset.filters import flag_counts
@@ -29,7 +30,12 @@ from foothold_learning.dataset.inputs import (
     file_sha256,
     reader_for,
 )
-from foothold_learning.dataset.terrains import TerrainCache, TerrainLoader, default_terrain_loader
+from foothold_learning.dataset.terrains import (
+    TerrainCache,
+    TerrainLoader,
+    check_terrain_binding,
+    default_terrain_loader,
+)
 from foothold_learning.errors import DatasetError, OutputExistsError
 
 # Errors that odd but well-formed data could still raise while labelling one file: that file
@@ -51,6 +57,12 @@ class BuildReport:
     filtered: dict[str, int] = field(default_factory=lambda: dict.fromkeys(FILTER_NAMES, 0))
     footholds_flagged: int = 0
     footholds_kept: int = 0
+    # Heavy slips (contract.HEAVY_SLIP_BOUNDARY_M) among the kept footholds, per label.
+    heavy_contact_label: int = 0
+    heavy_foot_label: int = 0
+    kept_with_foot_centre: int = 0  # kept footholds whose recording has the ball centre
+    footholds_without_foot_centre: int = 0  # all footholds from recordings of format 1
+    warnings: list[dict[str, str]] = field(default_factory=list)
     rows_in_file: int = 0
     elapsed_s: float = 0.0
 
@@ -58,8 +70,21 @@ class BuildReport:
         """List an input that was not used, with the reason."""
         self.skipped.append({'path': str(path), 'reason': reason})
 
-    def count(self, flags: np.ndarray) -> None:
-        """Add one run's footholds and filter flags to the totals."""
+    def warn(self, path: str | Path, reason: str) -> None:
+        """List an input that was used despite a problem, with the problem."""
+        self.warnings.append({'path': str(path), 'reason': reason})
+
+    def count(self, columns: dict[str, np.ndarray]) -> None:
+        """Add one run's footholds, filter flags and labels to the totals."""
+        flags = columns['filter_flags']
+        kept = flags == 0
+        has_centre = columns['has_foot_centre'].astype(bool)
+        self.heavy_contact_label += int(np.count_nonzero(
+            contract.is_heavy_slip(columns['slip_m'][kept])))
+        self.heavy_foot_label += int(np.count_nonzero(
+            contract.is_heavy_slip(columns['foot_slip_m'][kept & has_centre])))
+        self.kept_with_foot_centre += int(np.count_nonzero(kept & has_centre))
+        self.footholds_without_foot_centre += int(np.count_nonzero(~has_centre))
         self.footholds_in += int(flags.shape[0])
         for name, n in flag_counts(flags).items():
             self.filtered[name] += n
@@ -71,9 +96,18 @@ class BuildReport:
         """JSON-able form (stored in /build_reports)."""
         return asdict(self)
 
+    def heavy_rates(self) -> tuple[float, float]:
+        """Heavy-slip rate of the kept footholds under the contact and the ball-centre label."""
+        contact = self.heavy_contact_label / self.footholds_kept if self.footholds_kept else 0.0
+        foot = (self.heavy_foot_label / self.kept_with_foot_centre
+                if self.kept_with_foot_centre else float('nan'))
+        return contact, foot
+
     def summary(self) -> str:
         """A few lines for the terminal."""
         rate = self.footholds_in / self.elapsed_s if self.elapsed_s > 0 else 0.0
+        contact, foot = self.heavy_rates()
+        boundary = contract.HEAVY_SLIP_BOUNDARY_M
         lines = [
             f'dataset {self.mode}: {self.output}',
             f'  inputs: {self.inputs_found} found, {self.inputs_read} read, '
@@ -81,8 +115,17 @@ class BuildReport:
             f'  footholds: {self.footholds_in} in, {self.footholds_kept} kept, '
             f'{self.footholds_flagged} flagged by a filter ({self.rows_in_file} rows in file)',
             '  flagged by filter: ' + ', '.join(f'{k} {v}' for k, v in self.filtered.items()),
+            f'  heavy slip (> {boundary} m) of kept footholds: ball-centre label (foot_slip_m) '
+            f'{self.heavy_foot_label} of {self.kept_with_foot_centre} ({100 * foot:.1f} %), '
+            f'contact-point label (slip_m) {self.heavy_contact_label} of '
+            f'{self.footholds_kept} ({100 * contact:.1f} %)',
             f'  time: {self.elapsed_s:.1f} s ({rate:.0f} footholds/s)',
         ]
+        if self.footholds_without_foot_centre:
+            lines.append(f'  warning: {self.footholds_without_foot_centre} footholds come from '
+                         'recordings without the ball centre (format 1): foot_slip_m is NaN, '
+                         'patches on the contact point; --target foot drops them')
+        lines += [f'  warning {w["path"]}: {w["reason"]}' for w in self.warnings]
         lines += [f'  skipped {s["path"]}: {s["reason"]}' for s in self.skipped]
         return '\n'.join(lines)
 
@@ -185,16 +228,19 @@ def _add_files(files: list[Path], writer: DatasetAppender, terrains_dir: Path,
         try:
             recording = reader_for(path)(path)
             terrain = cache.get(recording.meta.terrain_id)
+            unchecked = check_terrain_binding(recording, cache)
             run_id = f'{recording.meta.run_id}@{recording.meta.date}'
-            columns, positions, times = run_rows(recording, terrain, config, run_id)
+            columns, paths = run_rows(recording, terrain, config, run_id)
         except (DatasetError, *INPUT_ERRORS, *DATA_ERRORS) as err:
             report.skip(path, f'{type(err).__name__}: {err}')
             continue
+        if unchecked:
+            report.warn(path, unchecked)
         added[digest] = path
-        writer.add_run(columns, positions, times, {
+        writer.add_run(columns, paths, {
             'path': str(path), 'sha256': digest, 'recording_key': recording.key,
             'run_id': run_id, 'terrain_id': recording.meta.terrain_id})
         report.inputs_read += 1
-        report.count(columns['filter_flags'])
+        report.count(columns)
         bar.set_postfix(footholds=report.footholds_in, skipped=len(report.skipped),
                         refresh=False)

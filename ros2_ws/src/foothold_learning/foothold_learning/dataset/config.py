@@ -8,14 +8,19 @@ from dataclasses import dataclass
 
 from foothold_learning import contract
 
-BUILDER_VERSION = '1.1.0'  # 1.1: label between loaded contacts
-SCHEMA_VERSION = 1
+BUILDER_VERSION = '1.2.0'  # 1.1: label between loaded contacts; 1.2: ball-centre label, centre
+SCHEMA_VERSION = 2  # 2: foot_slip_m, has_foot_centre, foot_*_position_m, patch_centre_m
 FORMAT_NAME = 'foothold_dataset'
 FILTER_NAMES = contract.FILTER_NAMES
 FILTER_BITS = {name: 1 << i for i, name in enumerate(FILTER_NAMES)}
 # Dataset foot codes (docs/architecture.md): 0 LF, 1 RF, 2 LH, 3 RH.
 FOOT_NAMES = ('LF', 'RF', 'LH', 'RH')
 FOOT_CODES = {name: code for code, name in enumerate(FOOT_NAMES)}
+# Where the patch is centred (docs/dataset_schema.md): the ball centre at touchdown, which a
+# planner chooses, or the loaded contact point at touchdown (thesis; jumps at step edges).
+PATCH_CENTRE_FOOT = 'foot'
+PATCH_CENTRE_CONTACT = 'contact'
+PATCH_CENTRES = (PATCH_CENTRE_FOOT, PATCH_CENTRE_CONTACT)
 
 
 @dataclass(frozen=True)
@@ -41,6 +46,7 @@ class DatasetConfig:
     # Label: touchdown and lift-off are the first and last samples whose contact force is at
     # least this (contract.loaded_bounds; docs/simulator.md).
     loaded_contact_force_n: float = contract.LOADED_CONTACT_FORCE_N
+    patch_centre: str = PATCH_CENTRE_FOOT  # one of PATCH_CENTRES
     # Output layout.
     chunk_rows: int = 4096  # rows per HDF5 chunk (and per write)
     compression: str = 'gzip'  # readable by every HDF5 library (lzf is h5py-only)
@@ -67,6 +73,8 @@ class DatasetConfig:
             problems.append('loaded_contact_force_n must be >= 0')
         if self.chunk_rows < 1 or self.terrain_cache_size < 1:
             problems.append('chunk_rows and terrain_cache_size must be >= 1')
+        if self.patch_centre not in PATCH_CENTRES:
+            problems.append(f'patch_centre must be one of {PATCH_CENTRES}')
         if self.compression not in ('gzip', 'lzf', 'none'):
             problems.append("compression must be 'gzip', 'lzf' or 'none'")
         if problems:

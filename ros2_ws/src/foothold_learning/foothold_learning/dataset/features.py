@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from foothold_learning.contract import loaded_bounds, slip_between
-from foothold_learning.dataset.config import FOOT_CODES, DatasetConfig
+from foothold_learning.dataset.config import FOOT_CODES, PATCH_CENTRE_FOOT, DatasetConfig
 from foothold_learning.dataset.filters import run_filter_flags
 from foothold_learning.dataset.heightmap import dataset_patches
 from foothold_learning.errors import DatasetError
@@ -24,9 +24,13 @@ def wrap_angle(angle_rad: np.ndarray) -> np.ndarray:
 
 
 def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
-             run_id: str) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
-    """Dataset rows of one run: (columns, path positions (M, 3), path times (M,)).
+             run_id: str) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Dataset rows of one run: (columns, path columns of all stance samples).
 
+    Two labels, between the same loaded samples (contract.loaded_bounds): `slip_m` of the
+    contact point and `foot_slip_m` of the ball centre (NaN where the recording has none).
+    The patch is centred on the ball centre (config.patch_centre 'foot', falling back to the
+    contact point for footholds without one) or on the contact point ('contact').
     Column `path_start` is relative to this run's first path sample; the writer offsets it.
     """
     footholds = recording.footholds
@@ -37,8 +41,12 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
         positions = np.concatenate([f.foot_position for f in footholds])
         times = np.concatenate([f.timestamps for f in footholds])
         forces = np.concatenate([f.force_profile for f in footholds])
+        centres = np.concatenate([f.foot_centre if f.foot_centre is not None
+                                  else np.full((f.n_samples, 3), np.nan) for f in footholds])
     else:
         positions, times, forces = np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
+        centres = np.zeros((0, 3))
+    has_centre = np.array([f.foot_centre is not None for f in footholds], dtype=bool)
     has = lengths > 0
     # A NaN row after the samples stands in for the touchdown/lift-off of empty footholds.
     pad = positions.shape[0]
@@ -49,6 +57,9 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
     p0, p1 = padded_positions[first], padded_positions[last]
     t0, t1 = padded_times[first], padded_times[last]
     slip = slip_between(padded_positions, first, last)
+    padded_centres = np.vstack([centres, np.full((1, 3), np.nan)])
+    c0, c1 = padded_centres[first], padded_centres[last]
+    foot_slip = slip_between(padded_centres, first, last)
     distance = np.linalg.norm(positions - np.repeat(p0, lengths, axis=0), axis=1)
     max_displacement = np.full(n, np.nan)
     if has.any():
@@ -59,13 +70,17 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
     direction = wrap_angle(np.arctan2(delta[:, 1], delta[:, 0]) - yaw)
     duration = t1 - t0
     finite = np.isfinite(slip) & np.isfinite(max_displacement) & np.isfinite(yaw)
-    flags = run_filter_flags(slip, duration, lengths, finite, config)
-    centre, heading = np.nan_to_num(p0), np.nan_to_num(yaw)
+    # after_slip: a heavy slip under either label disturbs the footholds after it.
+    flags = run_filter_flags(np.fmax(slip, foot_slip), duration, lengths, finite, config)
+    on_ball = has_centre[:, None] if config.patch_centre == PATCH_CENTRE_FOOT else False
+    centre, heading = np.nan_to_num(np.where(on_ball, c0, p0)), np.nan_to_num(yaw)
     patches = dataset_patches(terrain, centre[:, :2], heading, config)
     columns = {
         'heightmap': patches.heightmap,
         'heightmap_raw_m': patches.heightmap_raw_m,
         'slip_m': slip,
+        'foot_slip_m': foot_slip,
+        'has_foot_centre': has_centre,
         'max_displacement_m': max_displacement,
         'slip_direction_body_rad': direction,
         'filter_flags': flags,
@@ -77,6 +92,8 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
         'body_yaw_rad': yaw,
         'touchdown_position_m': p0,
         'liftoff_position_m': p1,
+        'foot_touchdown_position_m': c0,
+        'foot_liftoff_position_m': c1,
         'patch_centre_m': centre,
         'patch_heading_rad': heading,
         'touchdown_time_s': t0,
@@ -84,8 +101,9 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
         'path_start': starts,
         'path_length': lengths,
     }
-    path_time = times - np.repeat(t0, lengths)
-    return columns, positions, path_time
+    paths = {'position_m': positions, 'foot_centre_m': centres,
+             'time_s': times - np.repeat(t0, lengths)}
+    return columns, paths
 
 
 def _body_quaternion_at(recording: Recording, times_s: np.ndarray) -> np.ndarray:

@@ -49,6 +49,9 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
         'heightmap': Field(f4, s, '1', 'normalised patch 0.5 * (h - h[c, c]) / scale + 0.5'),
         'heightmap_raw_m': Field(f4, s, 'm', 'terrain height patch, same pixels as heightmap'),
         'slip_m': Field(f4, (), 'm', '3D distance touchdown to lift-off contact point'),
+        'foot_slip_m': Field(f4, (), 'm', '3D distance touchdown to lift-off ball centre, same '
+                             'loaded samples; NaN without a recorded ball centre'),
+        'has_foot_centre': Field(u1, (), '1', '1: the recording has the ball centre (format 2)'),
         'max_displacement_m': Field(f4, (), 'm', 'largest 3D distance from touchdown in stance'),
         'slip_direction_body_rad': Field(f4, (), 'rad', 'direction of touchdown->lift-off in '
                                          'body xy at touchdown yaw, 0 forward, +pi/2 left'),
@@ -62,6 +65,8 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
         'body_yaw_rad': Field(f4, (), 'rad', 'body yaw at touchdown, world frame'),
         'touchdown_position_m': Field(f4, (3,), 'm', 'contact point at touchdown, world'),
         'liftoff_position_m': Field(f4, (3,), 'm', 'last contact point before lift-off, world'),
+        'foot_touchdown_position_m': Field(f4, (3,), 'm', 'ball centre at touchdown, world'),
+        'foot_liftoff_position_m': Field(f4, (3,), 'm', 'ball centre at lift-off, world'),
         'patch_centre_m': Field(f8, (3,), 'm', 'world point the patch is centred on (its xy; '
                                 'contract.patches_for_points input)'),
         'patch_heading_rad': Field(f8, (), 'rad', 'heading of the patch (body yaw at '
@@ -75,6 +80,7 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
 
 PATH_FIELDS = {
     'position_m': Field(np.float32, (3,), 'm', 'contact point during stance, world frame'),
+    'foot_centre_m': Field(np.float32, (3,), 'm', 'ball centre during stance (NaN: absent)'),
     'time_s': Field(np.float32, (), 's', 'time since touchdown'),
 }
 INPUT_FIELDS = {
@@ -132,6 +138,7 @@ def create_layout(h5: h5py.File, config: DatasetConfig, terrains_dir: str) -> No
         footholds[name].attrs['orientation'] = (
             'patch[row, col]: +col = forward (body x at touchdown yaw), +row = left (body y); '
             'patch[c, c] = touchdown point; imshow(origin="lower") shows it from above')
+        footholds[name].attrs['patch_centre'] = config.patch_centre
     _create_columns(h5.create_group(PATHS, track_order=True), PATH_FIELDS,
                     config.chunk_rows * PATH_CHUNK_FACTOR, config)
     _create_columns(h5.create_group(INPUTS, track_order=True), INPUT_FIELDS, INPUT_CHUNK_ROWS,
@@ -180,8 +187,8 @@ class DatasetAppender:
         """Sha256 of every input already in the file."""
         return set(self._h5[INPUTS]['sha256'].asstr()[()])
 
-    def add_run(self, columns: dict[str, np.ndarray], path_position_m: np.ndarray,
-                path_time_s: np.ndarray, source: dict[str, object]) -> None:
+    def add_run(self, columns: dict[str, np.ndarray], paths: dict[str, np.ndarray],
+                source: dict[str, object]) -> None:
         """Queue one run's rows (path_start relative to the run) and its /inputs row."""
         n = columns['slip_m'].shape[0]
         for name, spec in self._fields.items():
@@ -193,14 +200,14 @@ class DatasetAppender:
                 value = columns[name]
             self._rows[name].append(np.asarray(value, dtype=spec.dtype if spec.dtype is not
                                                STRING else object))
-        self._paths['position_m'].append(path_position_m.astype(np.float32))
-        self._paths['time_s'].append(path_time_s.astype(np.float32))
+        for name in PATH_FIELDS:
+            self._paths[name].append(paths[name].astype(np.float32))
         source = {**source, 'n_footholds': n, 'first_row': self.n_rows}
         for name, spec in INPUT_FIELDS.items():
             dtype = object if spec.dtype is STRING else spec.dtype
             self._inputs[name].append(np.array([source[name]], dtype=dtype))
         self.n_rows += n
-        self.n_path += path_time_s.shape[0]
+        self.n_path += paths['time_s'].shape[0]
         self.n_inputs += 1
         self._buffered += n
         if self._buffered >= self._config.chunk_rows:

@@ -6,17 +6,15 @@ The reader table is the hook for other formats: a bag reader registers itself wi
 
 from __future__ import annotations
 
-import hashlib
 import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from foothold_recorder.errors import FootholdRecorderError
 from foothold_recorder.recording import Recording, read_recording
+from foothold_recorder.terrain_binding import file_sha256  # noqa: F401 (identifies inputs)
 
 RecordingReader = Callable[[Path], Recording]
-HASH_BLOCK_BYTES = 1 << 20
-
 
 
 def _read_bag(path: Path) -> Recording:
@@ -76,12 +74,3 @@ def discover_inputs(paths: Iterable[str | os.PathLike[str]]
     found = {path for path in found
              if not (path.suffix.lower() == '.mcap' and path.with_suffix('.json') in found)}
     return sorted(found, key=str), skipped
-
-
-def file_sha256(path: Path) -> str:
-    """Sha256 hex digest of a file's bytes (identifies an input across builds)."""
-    digest = hashlib.sha256()
-    with open(path, 'rb') as stream:
-        for block in iter(lambda: stream.read(HASH_BLOCK_BYTES), b''):
-            digest.update(block)
-    return digest.hexdigest()

@@ -10,6 +10,7 @@ import h5py
 import numpy as np
 from matplotlib.figure import Figure  # pyplot-free: renders with Agg, no display needed
 
+from foothold_learning import contract
 from foothold_learning.dataset.config import FILTER_NAMES, FOOT_NAMES, DatasetConfig
 from foothold_learning.dataset.h5store import FOOTHOLDS, PATHS, read_columns
 from foothold_learning.dataset.heightmap import path_in_patch_px
@@ -93,7 +94,8 @@ def patch_gallery(rows: np.ndarray, h5: h5py.File, config: DatasetConfig, title:
     """Normalised patches with the stance contact path in red (thesis Figs 4.3 and 4.4)."""
     group, paths = h5[FOOTHOLDS], h5[PATHS]
     fig = Figure(figsize=(2.6 * GALLERY_COLUMNS, 2.9 * GALLERY_ROWS + 0.4))
-    fig.suptitle(title + '  (+col forward, +row left; red: contact path, o touchdown)')
+    fig.suptitle(title + '  (+col forward, +row left; red: contact path, blue: ball centre, '
+                 'o patch centre)')
     for k in range(GALLERY_COLUMNS * GALLERY_ROWS):
         ax = fig.add_subplot(GALLERY_ROWS, GALLERY_COLUMNS, k + 1)
         ax.set_xticks([])
@@ -105,21 +107,54 @@ def patch_gallery(rows: np.ndarray, h5: h5py.File, config: DatasetConfig, title:
         image = ax.imshow(group['heightmap'][i], origin='lower', cmap='gray',
                           vmin=PATCH_GREY_RANGE[0], vmax=PATCH_GREY_RANGE[1])
         start, length = int(group['path_start'][i]), int(group['path_length'][i])
-        xy = paths['position_m'][start:start + length, :2]
-        touchdown = group['touchdown_position_m'][i, :2]
-        prow, pcol = path_in_patch_px(xy, touchdown, float(group['body_yaw_rad'][i]), config)
-        ax.plot(pcol, prow, color='red', linewidth=1.2)
+        centre, heading = patch_centre_and_heading(group, i)
+        for name, colour in (('position_m', 'red'), ('foot_centre_m', 'tab:blue')):
+            if name in paths:
+                xy = paths[name][start:start + length, :2]
+                prow, pcol = path_in_patch_px(xy, centre, heading, config)
+                ax.plot(pcol, prow, color=colour, linewidth=1.2)
         ax.plot([config.centre_px], [config.centre_px], 'o', color='red', markersize=3)
         ax.set_xlim(-0.5, config.patch_size_px - 0.5)
         ax.set_ylim(-0.5, config.patch_size_px - 0.5)
         fired = fired_filters(int(group['filter_flags'][i])) or ['kept']
-        ax.set_title(f'{FOOT_NAMES[group["foot_id"][i]]} slip {group["slip_m"][i] * 100:.1f} cm'
+        ax.set_title(f'{FOOT_NAMES[group["foot_id"][i]]} {label_text(group, i)}'
                      f'\n{", ".join(fired)}', fontsize=8)
     fig.tight_layout(rect=(0.0, 0.0, 0.92, 1.0))
     if rows.size:
         bar_axes = fig.add_axes((0.93, 0.15, 0.015, 0.7))
         fig.colorbar(image, cax=bar_axes, label='X (0.5 = touchdown height, 0.25 = 3 cm)')
     return _save(fig, path)
+
+
+def patch_centre_and_heading(group: h5py.Group, i: int) -> tuple[np.ndarray, float]:
+    """World xy and heading the patch of row i is centred on (older files: the touchdown)."""
+    if 'patch_centre_m' in group:
+        return group['patch_centre_m'][i, :2], float(group['patch_heading_rad'][i])
+    return group['touchdown_position_m'][i, :2], float(group['body_yaw_rad'][i])
+
+
+def label_text(group: h5py.Group, i: int) -> str:
+    """Both labels of row i in cm (ball centre first, where the file has it)."""
+    contact = f'contact {group["slip_m"][i] * 100:.1f} cm'
+    if 'foot_slip_m' in group and group['has_foot_centre'][i]:
+        return f'ball {group["foot_slip_m"][i] * 100:.1f} / {contact}'
+    return contact
+
+
+def heavy_slip_rates(h5: h5py.File) -> dict[str, dict[str, float]]:
+    """Heavy-slip rate (> contract boundary) of the unfiltered footholds under each label."""
+    group = h5[FOOTHOLDS]
+    kept = group['filter_flags'][()] == 0
+    labels = {'contact (slip_m)': (group['slip_m'][()], kept)}
+    if 'foot_slip_m' in group:
+        has = group['has_foot_centre'][()].astype(bool)
+        labels['ball centre (foot_slip_m)'] = (group['foot_slip_m'][()], kept & has)
+    out = {}
+    for name, (slip, rows) in labels.items():
+        heavy = int(np.count_nonzero(contract.is_heavy_slip(slip[rows])))
+        n = int(np.count_nonzero(rows))
+        out[name] = {'footholds': n, 'heavy': heavy, 'rate': heavy / n if n else float('nan')}
+    return out
 
 
 def _gallery_rows(slip: np.ndarray, flags: np.ndarray, threshold_m: float,
@@ -176,6 +211,14 @@ def plot_dataset(dataset_path: str | os.PathLike[str], out_dir: str | os.PathLik
         for name, rows in _gallery_rows(slip, flags, config.slip_threshold_m, rng).items():
             written.append(patch_gallery(rows, h5, config, titles[name],
                                          out / f'patches_{name}.png'))
+        rates = heavy_slip_rates(h5)
+        boundary = contract.HEAVY_SLIP_BOUNDARY_M
+        lines = [f'heavy slip (> {boundary} m) of unfiltered footholds, per label:'] + [
+            f'  {name}: {r["heavy"]} of {r["footholds"]} ({100 * r["rate"]:.1f} %)'
+            for name, r in rates.items()]
+        rates_path = out / 'heavy_slip_rates.txt'
+        rates_path.write_text('\n'.join(lines) + '\n')
+        written.append(rates_path)
         (out / 'last_build_report.json').write_text(
             json.dumps(json.loads(h5.attrs.get('last_report_json', '{}')), indent=2) + '\n')
     return written

@@ -19,6 +19,7 @@ SPEED_MPS = 0.1
 SAMPLE_DT_S = 0.02  # 50 Hz state samples
 STANCE_SAMPLES = 24  # 0.48 s stance; a new touchdown every STANCE_SAMPLES // 3 samples
 ROLL_NOISE_M = 0.0005  # contact point wobble of a rolling ball foot
+FOOT_RADIUS_M = 0.025  # the ball centre sits this far above a flat contact
 
 
 def _yaw_quaternion(yaw_rad: float) -> tuple[float, float, float, float]:
@@ -31,12 +32,15 @@ def synthetic_recording(terrain_id: str, run_id: str, date: str, n_footholds: in
                         slip_direction_body_rad: np.ndarray | None = None,
                         stance_samples: np.ndarray | None = None, terrain: object = None,
                         dt_s: float = SAMPLE_DT_S,
-                        roll_noise_m: float = ROLL_NOISE_M) -> Recording:
+                        roll_noise_m: float = ROLL_NOISE_M,
+                        with_foot_centre: bool = True) -> Recording:
     """A run of `n_footholds` crawl footholds walking straight at `yaw_rad` from `start_xy`.
 
     Each foothold slips by `slip_m[i]` (default: mostly millimetres, a few centimetres) in
     body direction `slip_direction_body_rad[i]`, linearly over its `stance_samples[i]` samples.
-    With `terrain`, contact heights follow it (terrain.height_at), otherwise z = 0.
+    With `terrain`, contact heights follow it (terrain.height_at), otherwise z = 0. The ball
+    centre sits FOOT_RADIUS_M above the contact point (None with with_foot_centre=False, as
+    in recordings of format 1).
     """
     if slip_m is None:
         heavy = rng.random(n_footholds) < 0.03
@@ -65,10 +69,12 @@ def synthetic_recording(terrain_id: str, run_id: str, date: str, n_footholds: in
               + rng.normal(0.0, roll_noise_m, (k.shape[0], 2)) * (ramp > 0))
         z = terrain.height_at(xy[:, 0], xy[:, 1]) if terrain is not None else np.zeros(len(k))
         force = np.column_stack([np.zeros(len(k)), np.zeros(len(k)), np.full(len(k), 75.0)])
+        contact = np.column_stack([xy, z])
+        centre = contact + (0.0, 0.0, FOOT_RADIUS_M) if with_foot_centre else None
         footholds.append(Foothold(
-            index=i, foot_id=foot, timestamps=t, foot_position=np.column_stack([xy, z]),
+            index=i, foot_id=foot, timestamps=t, foot_position=contact,
             foot_orientation=np.tile(quaternion, (len(k), 1)), force_profile=force,
-            torque_profile=np.zeros((len(k), 3))))
+            torque_profile=np.zeros((len(k), 3)), foot_centre=centre))
     n_samples = (n_footholds - 1) * step + STANCE_SAMPLES + 1 if n_footholds else 1
     t = np.arange(n_samples) * dt_s
     body_xy = start + np.outer(SPEED_MPS * t, heading)
