@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from foothold_learning.contract import HEAVY_SLIP_BOUNDARY_M
 from foothold_learning.data import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.runtime import prepare_environment
@@ -134,7 +135,8 @@ def _add_train(subparsers) -> None:
     p.add_argument('--filters', nargs='*', default=None, metavar='NAME',
                    help=f'filters to apply (default all: {" ".join(FILTER_NAMES)}); '
                         'give none to keep flagged rows')
-    p.add_argument('--boundary-m', type=float, default=0.02, help='little/heavy slip [m]')
+    p.add_argument('--boundary-m', type=float, default=HEAVY_SLIP_BOUNDARY_M,
+                   help='little/heavy slip [m]')
     add_target_argument(p)
     p.add_argument('--no-rebalance', action='store_true')
     p.add_argument('--val-fraction', type=float, default=0.2)

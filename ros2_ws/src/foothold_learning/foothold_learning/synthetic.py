@@ -17,9 +17,10 @@ import h5py
 import numpy as np
 from scipy import ndimage
 
+from foothold_learning.contract import HEIGHTMAP_SCALE_M, normalise_patches
 from foothold_learning.data import CENTER_PX, FILTER_NAMES, GROUP, PATCH_SIZE_PX
 
-SCALE_M = 0.06  # contract heightmap_scale_m
+SCALE_M = HEIGHTMAP_SCALE_M
 FIRST_LAST_N = 4  # thesis 2.2.1
 SHORT_RUN_N = 10  # thesis 2.2.1
 BUILDER_VERSION = 'synthetic-1'
@@ -89,9 +90,8 @@ def make_synthetic(cfg: SyntheticConfig = SyntheticConfig()) -> dict[str, np.nda
     flagged = flags != 0
     slip[flagged] = rng.uniform(0.0, 0.08, int(flagged.sum()))  # filtered rows are junk
     raw = relative + rng.uniform(0.0, 0.03, n)[:, None, None]
-    centre = raw[:, CENTER_PX:CENTER_PX + 1, CENTER_PX:CENTER_PX + 1]
     return {
-        'heightmap': (0.5 * (raw - centre) / SCALE_M + 0.5).astype(np.float32),
+        'heightmap': normalise_patches(raw, SCALE_M),
         'heightmap_raw_m': raw.astype(np.float32), 'slip_m': slip.astype(np.float32),
         'filter_flags': flags, 'run_id': np.asarray(run_ids),
         'terrain_id': np.asarray(terrain_ids), 'foot_id': (np.arange(n) % 4).astype(np.uint8),
