@@ -145,7 +145,8 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
                   for name in REQUIRED_FIELDS}
         optional = {name: (group[name][()] if name in group else None)
                     for name in OPTIONAL_FIELDS}
-        foot = {name: group[name][()] for name in FOOT_LABEL_FIELDS if name in group}
+        foot = {name: _read_field(group, name, n_rows, str(path), version)
+                for name in FOOT_LABEL_FIELDS if name in group}
         centre = attrs_text(group['heightmap'].attrs.get('patch_centre', TARGET_CONTACT))
         names = group['filter_flags'].attrs.get('filter_names', FILTER_NAMES)
         filter_names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in names)
