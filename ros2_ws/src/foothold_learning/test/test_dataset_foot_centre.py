@@ -163,9 +163,9 @@ def campaign_dataset(tmp_path: Path) -> Path:
                                                                 runs_per_terrain=2, seed=1))
 
 
-def test_cli_builds_either_centre_and_plot_reports_both_rates(tmp_path: Path, terrains: Path,
-                                                              capsys) -> None:
-    from foothold_learning.dataset.plots import plot_dataset
+def test_cli_builds_either_centre_and_reports_both_rates(tmp_path: Path, terrains: Path,
+                                                        capsys) -> None:
+    from foothold_learning.dataset.plots import heavy_slip_rates
     from foothold_learning.dataset_cli import main
 
     folder = tmp_path / 'rec'
@@ -175,10 +175,9 @@ def test_cli_builds_either_centre_and_plot_reports_both_rates(tmp_path: Path, te
     out = tmp_path / 'c.h5'
     assert main(['dataset', 'build', str(folder), '--terrains', str(terrains / 'right'),
                  '--out', str(out), '--centre', 'contact', '--no-progress']) == 0
-    assert 'ball-centre label (foot_slip_m)' in capsys.readouterr().out
+    assert 'ball-centre label (foot_slip_m) 0 of 8' in capsys.readouterr().out
     with h5py.File(out, 'r') as h5:
         assert h5['footholds/heightmap'].attrs['patch_centre'] == 'contact'
-    written = plot_dataset(out, tmp_path / 'figures', terrains_dir=terrains / 'right')
-    rates = (tmp_path / 'figures' / 'heavy_slip_rates.txt').read_text()
-    assert tmp_path / 'figures' / 'heavy_slip_rates.txt' in written
-    assert 'ball centre (foot_slip_m): 0 of 8' in rates and 'contact (slip_m): 0 of 8' in rates
+        rates = heavy_slip_rates(h5)
+    assert rates['ball centre (foot_slip_m)'] == {'footholds': 8, 'heavy': 0, 'rate': 0.0}
+    assert rates['contact (slip_m)']['footholds'] == 8

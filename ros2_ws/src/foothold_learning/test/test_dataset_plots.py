@@ -49,6 +49,8 @@ def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
         data = (figures / name).read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 5000, name
     assert (figures / 'last_build_report.json').is_file()
+    rates = (figures / 'heavy_slip_rates.txt').read_text()
+    assert 'ball centre (foot_slip_m):' in rates and 'contact (slip_m):' in rates
 
 
 def test_cli_reports_missing_inputs(tmp_path: Path, capsys) -> None:
