@@ -46,6 +46,9 @@ def write_json_atomic(path: Path, data: Any) -> None:
     """Write JSON to a temporary name, fsync, rename: the file is always whole."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f'.{path.name}.', suffix='.partial')
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)  # file-mode policy: open()'s (docs/reliability.md)
         with os.fdopen(fd, 'w', encoding='utf-8') as out:
             json.dump(data, out, indent=2, sort_keys=True)
             out.write('\n')

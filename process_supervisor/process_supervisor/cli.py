@@ -43,6 +43,7 @@ from process_supervisor.progress import ProgressView, format_event
 from process_supervisor.summary import print_summary
 from process_supervisor.terrains import (
     DEFAULT_TERRAIN_COUNT,
+    check_supervisor_rules,
     generate_default_terrains,
     load_terrain_set,
 )
@@ -141,6 +142,9 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         check = getattr(builder, 'check', None)
         if check is not None:
             check()
+        if isinstance(builder, RosGraph):  # stand-in graphs run no robot supervisor
+            for terrain in terrains or ():
+                check_supervisor_rules(terrain)
         dds_profile = resolve_dds_profile(args.dds_profile)
         base_env = sourced_environment(args.install) if isinstance(builder, RosGraph) else None
         campaign = Campaign.open(args.out, argv=sys.argv, echo=_echo(console))
@@ -152,7 +156,8 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
             if terrains is None:
                 console.print(f'no --terrains: generating {DEFAULT_TERRAIN_COUNT} terrains into'
                               f' {campaign.terrains_dir} (a few seconds each)')
-                terrain_dir = generate_default_terrains(campaign.terrains_dir, seed=config.seed)
+                terrain_dir = generate_default_terrains(campaign.terrains_dir, seed=config.seed,
+                                                        campaign_id=campaign.campaign_id)
                 terrains = load_terrain_set(terrain_dir)
             else:
                 terrain_dir = args.terrains

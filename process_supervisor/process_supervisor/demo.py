@@ -19,6 +19,9 @@ from pathlib import Path
 from process_supervisor.ros_environment import REPO_ROOT
 
 DEFAULT_OUT = REPO_ROOT / 'demo_out'
+# The unseen terrain's id must not be one of the collection terrains' (terrain_000, ...):
+# a score map of `terrain_000` would read as one of a training terrain.
+UNSEEN_PREFIX = 'unseen'
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,7 @@ def stage_commands(config: DemoConfig, out: Path) -> list[tuple[str, list[str]]]
           str(config.seed), '--out', str(terrains), *size]),
         ('generate a terrain that is never used for training',
          ['terrain', 'generate', '--count', '1', '--seed', str(config.seed + 1000),
-          '--out', str(holdout), *size]),
+          '--out', str(holdout), '--prefix', UNSEEN_PREFIX, *size]),
         (f'collect for {config.collect_duration} with {config.workers} supervised graphs',
          ['collect', '--terrains', str(terrains), '--out', str(out / 'campaign'),
           '--workers', str(config.workers), '--duration', config.collect_duration,
@@ -62,8 +65,8 @@ def stage_commands(config: DemoConfig, out: Path) -> list[tuple[str, list[str]]]
          ['evaluate', '--dataset', str(dataset), '--models', str(models), '--out',
           str(out / 'evaluation')]),
         ('score the unseen terrain',
-         ['scoremap', str(holdout / 'terrain_000.png'), '--models', str(models), '--heading',
-          str(config.heading_deg), '--out', str(out / 'scoremaps')]),
+         ['scoremap', str(holdout / f'{UNSEEN_PREFIX}_000.png'), '--models', str(models),
+          '--heading', str(config.heading_deg), '--out', str(out / 'scoremaps')]),
         ('write the report', ['report', '--campaign', str(out)]),
     ]
 

@@ -7,6 +7,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from process_supervisor.cli_shell import OneLineParser, run_command
+
 # Each module contributes its subcommands through `register(subparsers)`; modules are
 # imported only to declare arguments, heavy imports stay inside the command handlers.
 SUBCOMMAND_MODULES = (
@@ -21,7 +23,7 @@ SUBCOMMAND_MODULES = (
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the parser with the subcommands of every installed package."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog='foothold',
         description='Foothold: learn from simulation which footholds of a legged robot slip.',
     )
@@ -38,9 +40,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Parse the command line and run the chosen subcommand; returns the exit code."""
+    """Parse the command line and run the chosen subcommand; returns the exit code.
+
+    Errors follow one convention (process_supervisor.cli_shell): one line, exit code 2 for
+    bad input, 1 for a failed run, 130 on Ctrl-C.
+    """
     args = build_parser().parse_args(argv)
-    return int(args.func(args) or 0)
+    return run_command(args.func, args)
 
 
 if __name__ == '__main__':

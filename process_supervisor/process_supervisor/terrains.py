@@ -10,6 +10,9 @@ from process_supervisor.terrain_choice import TerrainFile
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 DEFAULT_TERRAIN_COUNT = 4
 DEFAULT_TERRAIN_PREFIX = 'default_'
+# Default ids carry this many hex digits of the campaign id: two campaigns' default_00 are
+# different terrains and must not share an id in one dataset (issue #14).
+CAMPAIGN_ID_DIGITS = 8
 # foothold_sim.terrain_io writes <id>_preview.png next to every terrain; it is not a terrain.
 PREVIEW_SUFFIX = '_preview'
 
@@ -82,6 +85,35 @@ def _load_with_foothold_sim(terrain: TerrainFile) -> None:
                          f' refused {terrain.png}: {err}; regenerate the terrain') from err
 
 
+def check_supervisor_rules(terrain: TerrainFile) -> None:
+    """Refuse a terrain the robot supervisor would refuse at start (size, rim, margins).
+
+    Uses the supervisor's own check with its defaults (9.9 m rim, 0.2 m edge margin), so
+    a terrain too small fails here, before any graph starts, and not in a worker log.
+    """
+    try:
+        from foothold_supervisor.deviation import DeviationThresholds
+        from foothold_supervisor.errors import SupervisorError
+        from foothold_supervisor.placement import RIM_DIAMETER_M
+        from foothold_supervisor.terrain_info import check_rim_fits, read_terrain_info
+    except ModuleNotFoundError as err:
+        if err.name is not None and err.name.startswith('foothold_supervisor'):
+            return  # checked by the supervisor itself at start
+        raise
+    try:
+        info = read_terrain_info(terrain.png)
+        check_rim_fits(info, RIM_DIAMETER_M, DeviationThresholds().edge_margin_m)
+    except SupervisorError as err:
+        raise InputError(f'terrain {terrain.terrain_id} ({terrain.png}): {err}') from err
+
+
+def default_terrain_id(index: int, campaign_id: str | None) -> str:
+    """default_<8 hex digits of the campaign id>_<index>; default_<index> without an id."""
+    if not campaign_id:
+        return f'{DEFAULT_TERRAIN_PREFIX}{index:02d}'
+    return f'{DEFAULT_TERRAIN_PREFIX}{campaign_id[:CAMPAIGN_ID_DIGITS]}_{index:02d}'
+
+
 def load_terrain_set(terrain_dir: Path) -> list[TerrainFile]:
     """Find and validate every terrain of a folder."""
     terrains = find_terrains(terrain_dir)
@@ -91,7 +123,8 @@ def load_terrain_set(terrain_dir: Path) -> list[TerrainFile]:
 
 
 def generate_default_terrains(out_dir: Path, *, seed: int, count: int = DEFAULT_TERRAIN_COUNT,
-                              size_px: int | None = None) -> Path:
+                              size_px: int | None = None, campaign_id: str | None = None
+                              ) -> Path:
     """Write a small default set of thesis-size terrains with foothold_sim; keep existing ones."""
     library = _terrain_library()
     if library is None:
@@ -99,8 +132,9 @@ def generate_default_terrains(out_dir: Path, *, seed: int, count: int = DEFAULT_
                          ' generate a default set: pass --terrains DIR or build the workspace')
     out_dir.mkdir(parents=True, exist_ok=True)
     for index in range(count):
-        name = f'{DEFAULT_TERRAIN_PREFIX}{index:02d}'
-        if (out_dir / f'{name}.json').exists():
+        name = default_terrain_id(index, campaign_id)
+        legacy = default_terrain_id(index, None)  # campaigns started before ids had one
+        if (out_dir / f'{name}.json').exists() or (out_dir / f'{legacy}.json').exists():
             continue  # resumed campaign: keep the set it started with
         config = library.TerrainConfig() if size_px is None else library.TerrainConfig(
             size_px=size_px)

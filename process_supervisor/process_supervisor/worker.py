@@ -15,6 +15,7 @@ from typing import Any
 
 from process_supervisor.campaign import EventLog
 from process_supervisor.config import RestartPolicy, WorkerConfig, format_duration
+from process_supervisor.exit_report import describe_exit
 from process_supervisor.graph import GraphBuilder, GraphLaunch
 from process_supervisor.liveness import LivenessMonitor, stuck_processes
 from process_supervisor.process_group import (
@@ -351,7 +352,7 @@ class Worker:
         """A node process ended: crash or expected exit, restart as the policy says."""
         expected = all(e.returncode in self.config.expected_exit_codes for e in exits)
         cause = Cause.EXIT if expected else Cause.CRASH
-        reason = '; '.join(e.describe() for e in exits)
+        reason = '; '.join(self._describe_exit(e) for e in exits)
         if self.state is S.STARTING:
             reason += ' during start'
         policy = self.config.restart_policy
@@ -361,6 +362,13 @@ class Worker:
         details = [{'name': e.name, 'pid': e.pid, 'returncode': e.returncode,
                     'signal': e.signal_name} for e in exits]
         self._fail(now, cause, reason, restart=restart, exits=details)
+
+    def _describe_exit(self, exit_info: ExitInfo) -> str:
+        """An exit with the node's last log line and log path (crashes only)."""
+        if exit_info.returncode in self.config.expected_exit_codes or self.launch is None:
+            return exit_info.describe()
+        return describe_exit(exit_info.describe(),
+                             self.launch.graph_dir / f'{exit_info.name}.log')
 
     def _fail(self, now: float, cause: Cause, reason: str, *, restart: bool | None = None,
               **fields: Any) -> None:

@@ -9,7 +9,6 @@ from collections.abc import Sequence
 from foothold_learning.dataset.config import DatasetConfig
 
 EXIT_OK = 0
-EXIT_ERROR = 1
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -53,39 +52,35 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def _config_from_args(args: argparse.Namespace) -> DatasetConfig | None:
     """A config with the overridden thresholds, or None to use the default / stored one."""
+    from foothold_learning.errors import DatasetError
+
     overrides = {name: getattr(args, name) for name in ('slip_threshold_m',
                                                         'min_stance_duration_s')
                  if getattr(args, name) is not None}
     if not overrides:
         return None
-    return DatasetConfig(**overrides)
+    try:
+        return DatasetConfig(**overrides)
+    except ValueError as err:
+        raise DatasetError(f'{err}; fix the threshold flags') from None
 
 
+# Errors are raised, not printed: the `foothold` shell (process_supervisor.cli_shell) turns
+# them into one line and the exit code of the convention (2 bad input, 1 failed run).
 def _run_build(args: argparse.Namespace) -> int:
     from foothold_learning.dataset.builder import build_dataset
-    from foothold_learning.errors import FootholdLearningError
 
-    try:
-        report = build_dataset(args.recordings, args.terrains, args.out,
-                               config=_config_from_args(args), append=args.append,
-                               progress=not args.no_progress)
-    except (FootholdLearningError, ValueError) as err:
-        print(f'foothold dataset build: {err}', file=sys.stderr)
-        return EXIT_ERROR
+    report = build_dataset(args.recordings, args.terrains, args.out,
+                           config=_config_from_args(args), append=args.append,
+                           progress=not args.no_progress)
     print(report.summary())
     return EXIT_OK
 
 
 def _run_plot(args: argparse.Namespace) -> int:
     from foothold_learning.dataset.plots import plot_dataset
-    from foothold_learning.errors import FootholdLearningError
 
-    try:
-        written = plot_dataset(args.dataset, args.out, terrains_dir=args.terrains,
-                               seed=args.seed)
-    except (FootholdLearningError, OSError, KeyError) as err:
-        print(f'foothold dataset plot: {err}', file=sys.stderr)
-        return EXIT_ERROR
+    written = plot_dataset(args.dataset, args.out, terrains_dir=args.terrains, seed=args.seed)
     for path in written:
         print(path)
     return EXIT_OK

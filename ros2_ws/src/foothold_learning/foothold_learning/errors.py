@@ -6,6 +6,8 @@ from __future__ import annotations
 class FootholdLearningError(Exception):
     """Base class: every error the learning tools raise on purpose derives from it."""
 
+    exit_code = 2  # CLI convention (docs/reliability.md): 2 bad input, 1 failed run
+
 
 class DatasetError(FootholdLearningError):
     """The dataset file is missing, unreadable or does not follow the dataset contract."""

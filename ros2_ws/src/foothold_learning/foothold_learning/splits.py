@@ -163,6 +163,10 @@ def make_splits(dataset: FootholdDataset, config: SplitConfig = SplitConfig()) -
             balanced[name] = members[positions]
         else:
             balanced[name] = members
+    empty = [name for name in ('train', 'val') if balanced[name].size == 0]
+    if config.rebalance and empty:
+        raise SplitError(f'no footholds above the boundary {config.boundary_m:g} m in the '
+                         f'{" and ".join(empty)} set; lower --boundary-m or pass --no-rebalance')
     return Splits(config=config, n_rows=len(dataset), n_filtered_out=int((~keep).sum()),
                   natural=natural, balanced=balanced, counts=counts,
                   runs={k: tuple(sorted(v)) for k, v in assigned.items()})

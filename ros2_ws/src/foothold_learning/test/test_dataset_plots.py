@@ -8,9 +8,9 @@ import numpy as np
 
 from foothold_learning.dataset.plots import fired_filters
 from foothold_learning.dataset.synthetic import synthetic_recording
-from foothold_learning.dataset_cli import main
 from foothold_recorder.recording import default_filename, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from process_supervisor.foothold_cli import main
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
@@ -35,7 +35,7 @@ def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
                  '--no-progress']) == 0
     assert '180 in' in capsys.readouterr().out
     assert main(['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out),
-                 '--no-progress']) == 1  # refuses to overwrite
+                 '--no-progress']) == 2  # refuses to overwrite
     assert '--append' in capsys.readouterr().err
     assert main(['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out),
                  '--append', '--no-progress']) == 0
@@ -54,7 +54,7 @@ def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
 def test_cli_reports_missing_inputs(tmp_path: Path, capsys) -> None:
     code = main(['dataset', 'build', str(tmp_path / 'nothing'), '--terrains', str(tmp_path),
                  '--out', str(tmp_path / 'ds.h5'), '--no-progress'])
-    assert code == 1 and 'no recordings found' in capsys.readouterr().err
+    assert code == 2 and 'no recordings found' in capsys.readouterr().err
     assert not (tmp_path / 'ds.h5').exists()
 
 

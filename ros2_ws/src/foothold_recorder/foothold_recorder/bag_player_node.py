@@ -11,7 +11,9 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from foothold_recorder.bag import bag_topics, read_bag
+from foothold_recorder.bag import read_bag
+from foothold_recorder.bag_checks import check_rate, playable_topics
+from foothold_recorder.errors import BagFormatError
 from foothold_recorder.playback import PlaybackClock
 from foothold_recorder.topics import RECORDING_QOS
 
@@ -41,12 +43,16 @@ class BagPlayerNode(Node):
         self.bag = self.get_parameter('bag').value
         if not self.bag:
             raise SystemExit('bag_player: parameter bag is required (-p bag:=run.mcap)')
-        self.rate = float(self.get_parameter('rate').value)
+        try:
+            self.rate = check_rate(self.get_parameter('rate').value)
+            topics = playable_topics(self.bag)
+        except (ValueError, BagFormatError) as err:
+            raise SystemExit(f'bag_player: {err}') from None
         self.wait_s = float(self.get_parameter('wait_for_subscribers_s').value)
         self._clock_publisher = self.create_publisher(Clock, '/clock', 10)
         self._topic_publishers = {topic: self.create_publisher(message_class(type_name), topic,
                                                          RECORDING_QOS)
-                            for topic, type_name in bag_topics(self.bag).items()}
+                            for topic, type_name in topics.items()}
 
     def wait_for_subscribers(self) -> None:
         """Wait (bounded) until every replayed topic has a subscriber, so none is lost."""
@@ -75,13 +81,19 @@ class BagPlayerNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
-    node = BagPlayerNode()
+    try:
+        node = BagPlayerNode()
+    except SystemExit:
+        rclpy.try_shutdown()
+        raise
     try:
         node.wait_for_subscribers()
         count = node.play()
         node.get_logger().info(f'replayed {count} messages of {node.bag}')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except BagFormatError as err:  # damage found mid-bag: what was published stays published
+        raise SystemExit(f'bag_player: {err}') from None
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

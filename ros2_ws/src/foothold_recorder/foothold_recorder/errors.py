@@ -6,6 +6,8 @@ from __future__ import annotations
 class FootholdRecorderError(Exception):
     """Base class of every error raised by foothold_recorder."""
 
+    exit_code = 2  # CLI convention (docs/reliability.md): 2 bad input, 1 failed run
+
 
 class RecordingFormatError(FootholdRecorderError, ValueError):
     """A recording file is truncated, corrupt or not in the documented schema."""
@@ -17,6 +19,8 @@ class RecordingExistsError(FootholdRecorderError, FileExistsError):
 
 class RecorderStateError(FootholdRecorderError, RuntimeError):
     """A recorder or writer was used out of order (e.g. a sample after finish())."""
+
+    exit_code = 1
 
 
 class BagFormatError(FootholdRecorderError, ValueError):

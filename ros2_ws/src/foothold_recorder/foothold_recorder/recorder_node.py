@@ -9,6 +9,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from foothold_msgs.srv import StartRecording, StopRecording
+from foothold_msgs_py.input_checks import RejectionLog, identifier_problem
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
@@ -43,6 +44,7 @@ class RecorderNode(Node):
                                  raw=True)
         self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel, RECORDING_QOS,
                                  raw=True)
+        self._rejections = RejectionLog(self.get_logger().warning)
         self.create_service(StartRecording, 'start_recording', self._start)
         self.create_service(StopRecording, 'stop_recording', self._stop)
         self.get_logger().info(f'recording into {self._session.config.output_dir}')
@@ -55,6 +57,12 @@ class RecorderNode(Node):
 
     def _start(self, request: StartRecording.Request,
                response: StartRecording.Response) -> StartRecording.Response:
+        problem = (identifier_problem('terrain_id', request.terrain_id)
+                   or identifier_problem('run_label', request.run_label, allow_empty=True))
+        if problem is not None:
+            self._rejections.reject('start_recording_bad_id', problem)
+            response.success, response.message = False, f'{problem} (nothing was changed)'
+            return response
         try:
             response.recording_id = self._session.start(request.terrain_id, request.run_label)
             response.success, response.message = True, f'recording {response.recording_id}'

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from foothold_msgs_py.file_mode import give_usual_mode
 from foothold_msgs_py.quadruped_state_cdr import FootView
 from foothold_recorder.errors import (
     RecorderStateError,
@@ -366,6 +367,7 @@ class RecordingWriter:
                 'choose another file name (e.g. default_filename(meta))')
         fd, tmp = tempfile.mkstemp(prefix=f'.{self.path.name}.', suffix='.tmp',
                                    dir=self.path.parent)
+        give_usual_mode(fd)  # mkstemp makes 0600; the file-mode policy is open()'s
         self._tmp_path = Path(tmp)
         self._file = os.fdopen(fd, 'w', encoding='utf-8')
         return self
@@ -485,6 +487,10 @@ def _parse_meta(meta: Any, where: str) -> RunMeta:
             f'{where}.format is {meta.get("format")!r}, expected {FORMAT_NAME!r}: '
             'not a foothold recording')
     version = meta.get('format_version')
+    if not isinstance(version, int) or isinstance(version, bool):
+        raise RecordingFormatError(
+            f'{where}.format_version is {version!r}, not an integer: the file was not written '
+            'by foothold_recorder (or was edited); re-record the run or restore the file')
     if version != FORMAT_VERSION:
         raise RecordingFormatError(
             f'{where}.format_version is {version!r}; this reader reads version '

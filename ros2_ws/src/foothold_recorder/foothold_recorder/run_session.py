@@ -9,6 +9,7 @@ from pathlib import Path
 
 from rclpy.serialization import deserialize_message
 
+from foothold_msgs_py.input_checks import non_finite
 from foothold_msgs_py.quadruped_state_cdr import (
     StateDecodeError,
     StateView,
@@ -149,6 +150,10 @@ class RecorderSession:
     def on_cmd_vel(self, data: bytes, stamp_ns: int | None = None) -> None:
         """Keep the commanded speed and direction; bag it at the latest state stamp."""
         twist = deserialize_message(data, Twist)
+        if non_finite(x=twist.linear.x, y=twist.linear.y) is not None:
+            if self._run is not None:  # only finite commands are kept (issue #14)
+                self._run.recorder.count_drop('cmd_vel_not_finite')
+            return
         self._command = command_from_twist(twist.linear.x, twist.linear.y)
         if self._run is not None:
             self._run.bag.write(CMD_VEL_TOPIC, data, self._last_stamp_ns or (stamp_ns or 0))

@@ -6,6 +6,8 @@ from __future__ import annotations
 class FootholdSimError(Exception):
     """Base class of every error raised on purpose by foothold_sim."""
 
+    exit_code = 2  # CLI convention (docs/reliability.md): 2 bad input, 1 failed run
+
 
 class TerrainFormatError(FootholdSimError):
     """A terrain file pair (.png + .json) is missing, malformed or inconsistent."""
@@ -21,6 +23,8 @@ class TerrainConfigError(FootholdSimError):
 
 class SimulationError(FootholdSimError):
     """The physics simulation cannot continue (bad placement, lost ground, exploded state)."""
+
+    exit_code = 1
 
 
 class GaitError(FootholdSimError):

@@ -9,6 +9,20 @@ from collections.abc import Callable
 MAX_LAG_S = 0.5
 
 
+MAX_REAL_TIME_FACTOR = 1000.0  # the simulator's parameter range
+
+
+def checked_real_time_factor(value: object) -> float:
+    """A real-time factor in [0, MAX_REAL_TIME_FACTOR]; ValueError naming the bad value."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f'real_time_factor must be a number, got {value!r}')
+    factor = float(value)
+    if not 0.0 <= factor <= MAX_REAL_TIME_FACTOR:  # also refuses NaN
+        raise ValueError(f'real_time_factor {factor} is outside [0, {MAX_REAL_TIME_FACTOR:g}];'
+                         ' use 0 for as fast as possible or a positive multiple of real time')
+    return factor
+
+
 class RealTimePacer:
     """Sleeps so that sim time advances `real_time_factor` times as fast as wall time."""
 

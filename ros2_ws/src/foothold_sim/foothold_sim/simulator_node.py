@@ -13,8 +13,9 @@ from std_srvs.srv import Empty
 
 from foothold_msgs.msg import QuadrupedState
 from foothold_msgs.srv import ResetRobot
+from foothold_msgs_py.input_checks import RejectionLog, non_finite
 from foothold_sim.errors import FootholdSimError
-from foothold_sim.pacing import RealTimePacer
+from foothold_sim.pacing import RealTimePacer, checked_real_time_factor
 from foothold_sim.state import HealthStatus
 from foothold_sim.state_message import sim_stamp, to_cdr
 from foothold_sim.terrain import load_terrain
@@ -77,6 +78,7 @@ class SimulatorNode(Node):
         self.paused = False
         self.sequence = 0
         self._last_health_log_s = -HEALTH_LOG_PERIOD_S
+        self.rejections = RejectionLog(self.get_logger().warning)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._state_publisher = self.create_publisher(QuadrupedState, 'quadruped_state',
@@ -120,10 +122,19 @@ class SimulatorNode(Node):
                                     'are flagged until the next reset_robot')
 
     def _on_cmd_vel(self, msg: Twist) -> None:
+        bad = non_finite(**{'linear.x': msg.linear.x, 'angular.z': msg.angular.z})
+        if bad is not None:
+            self.rejections.reject('cmd_vel_not_finite', f'{bad}; the message is dropped')
+            return
         self.world.set_command(msg.linear.x, msg.angular.z)
 
     def _reset_robot(self, request: ResetRobot.Request,
                      response: ResetRobot.Response) -> ResetRobot.Response:
+        bad = non_finite(x=request.x, y=request.y, yaw=request.yaw)
+        if bad is not None:
+            self.rejections.reject('reset_robot_not_finite', bad)
+            response.success, response.message = False, f'{bad}: x, y and yaw must be finite'
+            return response
         try:
             self.world.reset_robot(request.x, request.y, request.yaw)
         except FootholdSimError as err:
@@ -149,7 +160,7 @@ class SimulatorNode(Node):
         for parameter in parameters:
             if parameter.name == 'real_time_factor':
                 try:
-                    self.pacer.set_factor(float(parameter.value))
+                    self.pacer.set_factor(checked_real_time_factor(parameter.value))
                 except (TypeError, ValueError) as err:
                     return SetParametersResult(successful=False, reason=str(err))
                 self.get_logger().info(f'real-time factor {self.pacer.factor}')

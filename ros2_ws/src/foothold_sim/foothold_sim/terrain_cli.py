@@ -12,11 +12,15 @@ from pathlib import Path
 
 import numpy as np
 
-from foothold_sim.errors import FootholdSimError
+from foothold_sim.errors import TerrainConfigError, TerrainExistsError
 from foothold_sim.terrain import TerrainConfig, generate_terrain
-from foothold_sim.terrain_io import save_terrain
+from foothold_sim.terrain_io import save_terrain, terrain_paths
 
 TERRAIN_SET_FILE = 'terrain_set.json'  # the resolved config of a whole set, next to it
+DEFAULT_PREFIX = 'terrain'
+# A thesis-size terrain takes seconds and ~10 MB: a set beyond this is a typo, not a plan.
+MAX_TERRAIN_COUNT = 1000
+SEED_MAX = 2**32 - 1  # numpy SeedSequence takes a non-negative seed
 
 
 def terrain_seeds(seed: int, count: int) -> list[int]:
@@ -25,43 +29,57 @@ def terrain_seeds(seed: int, count: int) -> list[int]:
     return [int(child.generate_state(1, dtype=np.uint32)[0]) for child in children]
 
 
-def terrain_id(index: int) -> str:
+def terrain_id(index: int, prefix: str = DEFAULT_PREFIX) -> str:
     """Identifier of the index-th terrain of a set: terrain_000, terrain_001, ..."""
-    return f'terrain_{index:03d}'
+    return f'{prefix}_{index:03d}'
+
+
+def check_set_request(count: int, seed: int, prefix: str) -> None:
+    """TerrainConfigError for a count, seed or prefix that cannot make a set."""
+    if not 1 <= count <= MAX_TERRAIN_COUNT:
+        raise TerrainConfigError(f'--count {count} is outside [1, {MAX_TERRAIN_COUNT}]; '
+                                 'generate a set of at most that many terrains')
+    if not 0 <= seed <= SEED_MAX:
+        raise TerrainConfigError(f'--seed {seed} is out of range; pass an integer in '
+                                 f'[0, {SEED_MAX}]')
+    if not prefix or not all(c.isalnum() or c in '_-' for c in prefix) or not prefix.isascii():
+        raise TerrainConfigError(f'--prefix {prefix!r} must be letters, digits, _ or -')
 
 
 def generate_set(count: int, seed: int, out_dir: Path, config: TerrainConfig,
-                 progress: bool = True) -> list[Path]:
-    """Generate and save `count` terrains into `out_dir`; return the JSON sidecar paths."""
+                 progress: bool = True, prefix: str = DEFAULT_PREFIX) -> list[Path]:
+    """Generate and save `count` terrains into `out_dir`; return the JSON sidecar paths.
+
+    Refuses before writing anything if a terrain of the set exists already; the set file
+    always describes the terrains written last (never a stale seed).
+    """
     from tqdm import tqdm
 
+    check_set_request(count, seed, prefix)
+    ids = [terrain_id(i, prefix) for i in range(count)]
+    existing = [str(p) for i in ids for p in terrain_paths(out_dir, i) if p.exists()]
+    if existing:
+        raise TerrainExistsError(f'refusing to overwrite {existing[0]} (and {len(existing) - 1}'
+                                 ' more); remove them or choose another --out')
     out_dir.mkdir(parents=True, exist_ok=True)
     seeds = terrain_seeds(seed, count)
     paths = []
     for index in tqdm(range(count), desc='terrains', unit='terrain', disable=not progress):
-        terrain = generate_terrain(config, seeds[index], terrain_id=terrain_id(index))
+        terrain = generate_terrain(config, seeds[index], terrain_id=ids[index])
         paths.append(save_terrain(terrain, out_dir))
     manifest = {'set_seed': seed, 'count': count, 'terrain_seeds': seeds,
-                'terrain_ids': [terrain_id(i) for i in range(count)],
-                'config': dataclasses.asdict(config)}
-    manifest_path = out_dir / TERRAIN_SET_FILE
-    if not manifest_path.exists():
-        manifest_path.write_text(json.dumps(manifest, indent=2) + '\n')
+                'terrain_ids': ids, 'config': dataclasses.asdict(config)}
+    tmp = out_dir / f'.{TERRAIN_SET_FILE}.tmp'
+    tmp.write_text(json.dumps(manifest, indent=2) + '\n')
+    tmp.replace(out_dir / TERRAIN_SET_FILE)  # the terrains are new: so is their set
     return paths
 
 
 def _run_generate(args: argparse.Namespace) -> int:
-    """Handler of `terrain generate`."""
-    if args.count < 1:
-        print(f'terrain generate: --count must be >= 1, got {args.count}', file=sys.stderr)
-        return 2
+    """Handler of `terrain generate`; errors are raised for the `foothold` shell to map."""
     config = TerrainConfig(size_px=args.size_px)
-    try:
-        paths = generate_set(args.count, args.seed, Path(args.out), config,
-                             progress=not args.quiet)
-    except FootholdSimError as err:
-        print(f'terrain generate: {err}', file=sys.stderr)
-        return 1
+    paths = generate_set(args.count, args.seed, Path(args.out), config,
+                         progress=not args.quiet, prefix=args.prefix)
     print(f'wrote {len(paths)} terrains of {args.size_px} x {args.size_px} px to {args.out}')
     return 0
 
@@ -79,6 +97,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     gen.add_argument('--out', required=True, help='output directory (files never overwritten)')
     gen.add_argument('--size-px', type=int, default=TerrainConfig.size_px,
                      help=f'image side in pixels at 1 cm (default {TerrainConfig.size_px})')
+    gen.add_argument('--prefix', default=DEFAULT_PREFIX,
+                     help=f'terrain ids are <prefix>_000, ... (default {DEFAULT_PREFIX})')
     gen.add_argument('--quiet', action='store_true', help='no progress bar')
     gen.set_defaults(func=_run_generate)
     return terrain

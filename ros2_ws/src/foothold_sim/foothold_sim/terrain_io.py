@@ -174,6 +174,11 @@ def _read_metadata(json_path: Path, png_path: Path) -> dict:
         raise TerrainFormatError(
             f'{json_path}: format is {meta.get("format")!r}, expected {FORMAT_NAME!r}; this '
             'file was not written by foothold_sim.terrain.save_terrain.')
+    version = meta.get('format_version')
+    if not isinstance(version, int) or isinstance(version, bool):
+        raise TerrainFormatError(
+            f'{json_path}: format_version is {version!r}, not an integer: the sidecar was '
+            'edited or not written by save_terrain; regenerate the terrain.')
     if meta.get('format_version') != FORMAT_VERSION:
         raise TerrainFormatError(
             f'{json_path}: format_version {meta.get("format_version")!r} is not supported '
@@ -195,10 +200,13 @@ def _read_counts(png_path: Path, meta: dict, json_path: Path) -> np.ndarray:
             f'{png_path}: sha256 {digest[:12]}... does not match {meta["png_sha256"][:12]}... '
             f'recorded in {json_path.name}; the image was changed or corrupted. Regenerate it.')
     counts = cv2.imdecode(np.frombuffer(png_bytes, np.uint8), cv2.IMREAD_UNCHANGED)
-    if counts is None or counts.ndim != 2 or counts.dtype != np.uint16:
-        got = None if counts is None else f'{counts.dtype} {counts.shape}'
+    if counts is None:
         raise TerrainFormatError(
-            f'{png_path}: expected a single-channel 16-bit PNG, got {got}')
+            f'{png_path}: cannot be decoded as a PNG image (truncated or corrupt); regenerate '
+            'the terrain or restore the file')
+    if counts.ndim != 2 or counts.dtype != np.uint16:
+        raise TerrainFormatError(f'{png_path}: expected a single-channel 16-bit PNG, got '
+                                 f'{counts.dtype} {counts.shape}; regenerate the terrain')
     expected = (meta['height_px'], meta['width_px'])
     if counts.shape != expected:
         raise TerrainFormatError(

@@ -8,7 +8,8 @@ import json
 import numpy as np
 
 from foothold_sim.terrain import load_terrain
-from foothold_sim.terrain_cli import main, register, terrain_seeds
+from foothold_sim.terrain_cli import register, terrain_seeds
+from process_supervisor.foothold_cli import main
 
 
 def test_generate_writes_a_set(tmp_path, capsys):
@@ -26,7 +27,7 @@ def test_generate_writes_a_set(tmp_path, capsys):
     assert not np.array_equal(first.heights_m, second.heights_m)
     assert json.loads((out / 'terrain_set.json').read_text())['set_seed'] == 3
     assert 'wrote 2 terrains' in capsys.readouterr().out
-    assert main(argv) == 1  # second run: refuses to overwrite
+    assert main(argv) == 2  # second run: refuses to overwrite
     assert 'refusing to overwrite' in capsys.readouterr().err
 
 

@@ -27,10 +27,11 @@ from foothold_learning.dataset.inputs import (
     INPUT_ERRORS,
     discover_inputs,
     file_sha256,
-    reader_for,
 )
+from foothold_learning.dataset.recovery import read_with_recovery
 from foothold_learning.dataset.terrains import TerrainCache, TerrainLoader, default_terrain_loader
 from foothold_learning.errors import DatasetError, OutputExistsError
+from foothold_msgs_py.file_mode import give_usual_mode
 
 # Errors that odd but well-formed data could still raise while labelling one file: that file
 # is skipped and reported (with the error type), the build goes on.
@@ -47,6 +48,7 @@ class BuildReport:
     inputs_read: int = 0
     inputs_already_present: int = 0
     skipped: list[dict[str, str]] = field(default_factory=list)
+    recovered: list[str] = field(default_factory=list)
     footholds_in: int = 0
     filtered: dict[str, int] = field(default_factory=lambda: dict.fromkeys(FILTER_NAMES, 0))
     footholds_flagged: int = 0
@@ -77,18 +79,29 @@ class BuildReport:
         lines = [
             f'dataset {self.mode}: {self.output}',
             f'  inputs: {self.inputs_found} found, {self.inputs_read} read, '
-            f'{self.inputs_already_present} already present, {len(self.skipped)} skipped',
+            f'{self.inputs_already_present} already present, {len(self.skipped)} skipped, '
+            f'{len(self.recovered)} recovered from their bag',
             f'  footholds: {self.footholds_in} in, {self.footholds_kept} kept, '
             f'{self.footholds_flagged} flagged by a filter ({self.rows_in_file} rows in file)',
             '  flagged by filter: ' + ', '.join(f'{k} {v}' for k, v in self.filtered.items()),
             f'  time: {self.elapsed_s:.1f} s ({rate:.0f} footholds/s)',
         ]
         lines += [f'  skipped {s["path"]}: {s["reason"]}' for s in self.skipped]
+        lines += [f'  recovered {line}' for line in self.recovered]
         return '\n'.join(lines)
+
+
+def _read_nothing_message(report: BuildReport) -> str:
+    """Why a build that read no recording writes no dataset."""
+    first = report.skipped[0] if report.skipped else {'path': '-', 'reason': 'none given'}
+    return (f'read none of the {report.inputs_found} recordings, so no dataset was written '
+            f'({len(report.skipped)} skipped; first: {first["path"]}: {first["reason"]}); '
+            'check --terrains and the recordings')
 
 
 def _new_temp_beside(path: Path) -> Path:
     fd, name = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
+    give_usual_mode(fd)  # mkstemp makes 0600; the file-mode policy is open()'s
     os.close(fd)
     return Path(name)
 
@@ -146,6 +159,8 @@ def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | 
             writer = DatasetAppender(h5, config)
             _add_files(files, writer, terrains, config, report, progress,
                        terrain_loader or default_terrain_loader())
+            if report.inputs_read == 0 and report.inputs_already_present == 0:
+                raise DatasetError(_read_nothing_message(report))
             writer.flush()
             report.rows_in_file = writer.n_rows
             report.elapsed_s = round(time.perf_counter() - started, 3)
@@ -183,7 +198,7 @@ def _add_files(files: list[Path], writer: DatasetAppender, terrains_dir: Path,
             report.skip(path, f'same content (sha256) as {added[digest]}; used once')
             continue
         try:
-            recording = reader_for(path)(path)
+            recording, recovered = read_with_recovery(path)
             terrain = cache.get(recording.meta.terrain_id)
             run_id = f'{recording.meta.run_id}@{recording.meta.date}'
             columns, positions, times = run_rows(recording, terrain, config, run_id)
@@ -191,6 +206,8 @@ def _add_files(files: list[Path], writer: DatasetAppender, terrains_dir: Path,
             report.skip(path, f'{type(err).__name__}: {err}')
             continue
         added[digest] = path
+        if recovered is not None:
+            report.recovered.append(recovered.describe())
         writer.add_run(columns, positions, times, {
             'path': str(path), 'sha256': digest, 'recording_key': recording.key,
             'run_id': run_id, 'terrain_id': recording.meta.terrain_id})

@@ -1,0 +1,46 @@
+"""Recovery instead of loss: a run whose JSON is damaged is rebuilt from its MCAP bag.
+
+The recorder writes every run twice; the bag holds every state message, so a truncated or
+corrupt `run_*.json` next to an intact `run_*.mcap` loses nothing (issue #14).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from foothold_learning.dataset.inputs import INPUT_ERRORS, reader_for
+from foothold_recorder.recording import Recording
+
+BAG_SUFFIX = '.mcap'
+
+
+@dataclass(frozen=True)
+class Recovered:
+    """A run read from its bag because its JSON could not be read."""
+
+    json_path: Path
+    bag_path: Path
+    json_error: str
+
+    def describe(self) -> str:
+        """One line for the build report."""
+        return f'{self.json_path} unreadable ({self.json_error}); rebuilt from {self.bag_path}'
+
+
+def read_with_recovery(path: Path) -> tuple[Recording, Recovered | None]:
+    """Read one input; a JSON that fails is replaced by its sibling bag when that reads."""
+    reader = reader_for(path)
+    try:
+        return reader(path), None
+    except INPUT_ERRORS as err:
+        bag = path.with_suffix(BAG_SUFFIX)
+        if path.suffix.lower() != '.json' or not bag.is_file():
+            raise
+        json_error = f'{type(err).__name__}: {err}'
+    try:
+        recording = reader_for(bag)(bag)
+    except INPUT_ERRORS as bag_err:
+        raise type(bag_err)(f'{json_error}; its bag {bag.name} is unreadable too: '
+                            f'{bag_err}') from bag_err
+    return recording, Recovered(path, bag, json_error)
