@@ -49,3 +49,26 @@ def test_bags_alone_build_the_rows_of_the_json_recordings(tmp_path: Path):
     expected, actual = rows(tmp_path / 'both.h5'), rows(tmp_path / 'bags.h5')
     for name in COMPARED:
         np.testing.assert_array_equal(actual[name], expected[name], err_msg=name)
+
+
+def test_a_truncated_json_is_recovered_from_its_bag(tmp_path: Path):
+    """Recovery instead of loss: the run's bag rebuilds the run its cut JSON lost."""
+    terrain_png = save_terrain(generate_terrain(TerrainConfig(size_px=257), seed=3),
+                               tmp_path / 'terrains')
+    runs = tmp_path / 'runs'
+    record_runs(runs, terrain_png.stem)
+    intact = build_dataset([runs], terrain_png.parent, tmp_path / 'intact.h5')
+    cut = sorted(runs.glob('*.json'))[0]
+    cut.write_bytes(cut.read_bytes()[: cut.stat().st_size // 2])
+
+    report = build_dataset([runs], terrain_png.parent, tmp_path / 'recovered.h5')
+
+    assert report.inputs_read == 2 and not report.skipped
+    assert len(report.recovered) == 1 and cut.name in report.recovered[0]
+    assert cut.with_suffix('.mcap').name in report.recovered[0]
+    assert '1 recovered from their bag' in report.summary()
+    assert report.footholds_in == intact.footholds_in
+    expected, actual = rows(tmp_path / 'intact.h5'), rows(tmp_path / 'recovered.h5')
+    for name in COMPARED:
+        np.testing.assert_array_equal(np.sort(actual[name], axis=0),
+                                      np.sort(expected[name], axis=0), err_msg=name)

@@ -182,6 +182,9 @@ def main(argv: list[str] | None = None) -> int:
         now = time.monotonic()
         elapsed = now - start
         if args.exit_after is not None and elapsed >= args.exit_after:
+            # Like a real node, say why on the way out: the supervisor shows this line.
+            print(f'{args.role}: exiting with code {args.exit_code} (--exit-after)',
+                  file=sys.stderr, flush=True)
             return args.exit_code
         if args.stop_self_after is not None and elapsed >= args.stop_self_after:
             args.stop_self_after = None

@@ -156,6 +156,17 @@ def test_default_terrain_set_is_generated_and_kept(tmp_path: Path) -> None:
     assert terrains[0].png.read_bytes() == before
 
 
+def test_default_terrain_ids_differ_between_campaigns(tmp_path: Path) -> None:
+    """Two campaigns' default terrains never share an id (they are different terrains)."""
+    pytest.importorskip('foothold_sim.terrain')
+    from process_supervisor.terrains import generate_default_terrains, load_terrain_set
+
+    ids = [[t.terrain_id for t in load_terrain_set(generate_default_terrains(
+        tmp_path / name, seed=1, count=1, size_px=33, campaign_id=campaign))]
+        for name, campaign in (('a', 'f00dcafe0123'), ('b', '0badbeef4567'))]
+    assert ids == [['default_f00dcafe_00'], ['default_0badbeef_00']]
+
+
 def test_relative_paths_reach_the_graph_as_absolute_paths(
         capsys, tmp_path: Path, terrain_dir: Path, monkeypatch) -> None:
     """Nodes run in their graph folder, so a relative --terrains must not reach them as is."""

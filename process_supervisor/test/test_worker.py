@@ -31,6 +31,19 @@ def test_crash_restarts_with_growing_backoff(make_worker) -> None:
     assert worker.stats.restarts['crash'] == 3
 
 
+def test_crash_reason_shows_the_last_log_line_and_the_log_path(make_worker) -> None:
+    """The console line of a crash says why (the node's last line) and where its log is."""
+    crashing = StandInGraph({'recorder': ['--exit-after', '0.2', '--exit-code', '3']})
+    worker = make_worker(crashing, replace(FAST, max_fast_failures=10))
+    worker.start(time.monotonic())
+    drive(worker, lambda: bool(worker.events.of_kind('crash')))
+    reason = worker.events.of_kind('crash')[0]['reason']
+    assert 'exited with code 3: recorder: exiting with code 3 (--exit-after)' in reason
+    log = Path(reason.rsplit('(log ', 1)[1].rstrip(')'))
+    assert log.name == 'recorder.log' and log.is_file()
+    assert str(log) in format_event(worker.events.of_kind('crash')[0])
+
+
 def test_sigstopped_node_is_hung_and_restarted(make_worker) -> None:
     """A node stopped with SIGSTOP is seen by psutil, the graph restarted, the node gone."""
     worker = make_worker()

@@ -41,3 +41,19 @@ def test_register_into_a_project_cli():
     args = parser.parse_args(['terrain', 'generate', '--count', '1', '--seed', '0',
                               '--out', 'x'])
     assert args.size_px == 2049 and callable(args.func)
+
+
+def test_regenerated_set_gets_a_fresh_set_file_and_a_prefix(tmp_path):
+    """terrain_set.json never keeps the seed of terrains that are gone."""
+    out = tmp_path / 'set'
+    argv = ['terrain', 'generate', '--count', '1', '--seed', '3', '--out', str(out),
+            '--size-px', '33', '--quiet']
+    assert main(argv) == 0
+    for path in out.glob('terrain_000*'):
+        path.unlink()
+    assert main([*argv[:5], '8', *argv[6:]]) == 0  # seed 8 this time
+    manifest = json.loads((out / 'terrain_set.json').read_text())
+    assert manifest['set_seed'] == 8 and manifest['terrain_ids'] == ['terrain_000']
+    assert main([*argv, '--prefix', 'unseen']) == 0
+    assert (out / 'unseen_000.png').is_file()
+    assert load_terrain(out / 'unseen_000.png').terrain_id == 'unseen_000'
