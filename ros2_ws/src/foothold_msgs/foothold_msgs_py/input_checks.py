@@ -59,3 +59,16 @@ class RejectionLog:
         self.counts[cause] = self.counts.get(cause, 0) + 1
         if self.counts[cause] == 1:
             self._log(f'rejected {cause}: {detail} (further ones are counted, not logged)')
+
+
+def start_up_parameter_errors() -> tuple[type[Exception], ...]:
+    """rclpy's errors for a bad `-p name:=value` at start (caught in each node's main)."""
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
+    return InvalidParameterTypeException, InvalidParameterValueException
+
+
+def bad_start_parameter(node_name: str, err: Exception) -> SystemExit:
+    """SystemExit with one line naming the bad start-up parameter and what to do."""
+    return SystemExit(f'{node_name}: {err}; fix the -p value (see the parameter table in '
+                      'README.md)')

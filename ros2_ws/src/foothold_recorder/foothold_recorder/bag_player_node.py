@@ -11,6 +11,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from foothold_msgs_py.input_checks import bad_start_parameter, start_up_parameter_errors
 from foothold_recorder.bag import read_bag
 from foothold_recorder.bag_checks import check_rate, playable_topics
 from foothold_recorder.errors import BagFormatError
@@ -83,6 +84,9 @@ def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     try:
         node = BagPlayerNode()
+    except start_up_parameter_errors() as err:
+        rclpy.try_shutdown()
+        raise bad_start_parameter('bag_player', err) from None
     except SystemExit:
         rclpy.try_shutdown()
         raise

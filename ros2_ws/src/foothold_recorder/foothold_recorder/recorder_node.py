@@ -9,7 +9,13 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from foothold_msgs.srv import StartRecording, StopRecording
-from foothold_msgs_py.input_checks import RejectionLog, identifier_problem
+from foothold_msgs_py.input_checks import (
+    RejectionLog,
+    bad_start_parameter,
+    identifier_problem,
+    reason_problem,
+    start_up_parameter_errors,
+)
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
@@ -74,6 +80,11 @@ class RecorderNode(Node):
 
     def _stop(self, request: StopRecording.Request,
               response: StopRecording.Response) -> StopRecording.Response:
+        problem = reason_problem(request.reason)
+        if problem is not None:
+            self._rejections.reject('stop_recording_bad_reason', problem)
+            response.success, response.message = False, f'{problem} (still recording)'
+            return response
         try:
             result = self._session.stop(request.reason or 'requested')
         except RequestRefused as err:
@@ -97,7 +108,11 @@ class RecorderNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
-    node = RecorderNode()
+    try:
+        node = RecorderNode()
+    except start_up_parameter_errors() as err:
+        rclpy.try_shutdown()
+        raise bad_start_parameter('recorder', err) from None
     # The EventsExecutor takes ~20k msg/s against ~4k for the default one (PLATFORM_NOTES).
     # Its spin() (and spin_once() without a timeout) holds the GIL in a busy loop in this
     # Jazzy wheel and never runs callbacks; spin_once with a timeout works.

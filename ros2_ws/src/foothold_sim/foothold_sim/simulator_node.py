@@ -13,7 +13,12 @@ from std_srvs.srv import Empty
 
 from foothold_msgs.msg import QuadrupedState
 from foothold_msgs.srv import ResetRobot
-from foothold_msgs_py.input_checks import RejectionLog, non_finite
+from foothold_msgs_py.input_checks import (
+    RejectionLog,
+    bad_start_parameter,
+    non_finite,
+    start_up_parameter_errors,
+)
 from foothold_sim.errors import FootholdSimError
 from foothold_sim.pacing import RealTimePacer, checked_real_time_factor
 from foothold_sim.state import HealthStatus
@@ -178,7 +183,11 @@ class SimulatorNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
-    node = SimulatorNode()
+    try:
+        node = SimulatorNode()
+    except start_up_parameter_errors() as err:
+        rclpy.try_shutdown()
+        raise bad_start_parameter('simulator', err) from None
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
