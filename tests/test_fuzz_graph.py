@@ -134,6 +134,9 @@ def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(fuzz_grap
         .successful
     rtf = prober.call('sim_get', GetParameters.Request(names=['real_time_factor']))
     assert rtf.values[0].double_value == 0.0
+    moved = Parameter('output_dir', value='/tmp/elsewhere').to_parameter_msg()
+    refused = prober.call('rec_set', SetParameters.Request(parameters=[moved])).results[0]
+    assert not refused.successful and 'read at start only' in refused.reason
     reset = prober.call('reset_robot', ResetRobot.Request(x=0.0, y=0.0, yaw=0.5))
     assert reset.success, reset.message
     assert prober.call('sup_get', GetParameters.Request(names=['seed'])).values[0] \

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -26,6 +26,7 @@ from foothold_recorder.topics import (
 )
 
 SPIN_TIMEOUT_S = 0.1
+START_ONLY_PARAMETERS = ('output_dir', 'terrain_dir')
 
 
 class RecorderNode(Node):
@@ -51,6 +52,7 @@ class RecorderNode(Node):
         self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel, RECORDING_QOS,
                                  raw=True)
         self._rejections = RejectionLog(self.get_logger().warning)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_service(StartRecording, 'start_recording', self._start)
         self.create_service(StopRecording, 'stop_recording', self._stop)
         self.get_logger().info(f'recording into {self._session.config.output_dir}')
@@ -98,6 +100,15 @@ class RecorderNode(Node):
                             f'{result.dropped} messages dropped, reason {result.reason}')
         self.get_logger().info(response.message)
         return response
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        """Refuse changes of the start-only parameters instead of ignoring them silently."""
+        for parameter in parameters:
+            if parameter.name in START_ONLY_PARAMETERS:
+                return SetParametersResult(
+                    successful=False, reason=f'{parameter.name} is read at start only; '
+                                             'restart the recorder to change it')
+        return SetParametersResult(successful=True)
 
     def close(self, reason: str) -> None:
         """Close the run in progress so that a clean shutdown keeps it."""
