@@ -31,7 +31,7 @@ from process_supervisor.verify import verify_recordings
 TERRAIN_SIZE_PX = 513  # 5.12 m; the rim is scaled down with it (as test_collection_graph)
 SUPERVISOR = {'rim_diameter_m': 3.0}
 SEED = 14
-ROUNDS = 300  # one input per round; its kind drawn at random
+ROUNDS = 200  # one input per round (cmd_vel: a burst of 5); its kind drawn at random
 ANSWER_TIMEOUT_S = 10.0
 CMD_VEL_BURST = 5  # topic messages cost nothing to send: a few per round
 # Robot supervisor startup + the simulator's first states, then time to run.

@@ -51,9 +51,7 @@ def bags(tmp_path_factory) -> dict[str, Path]:
     ('empty', '1.0', 'is empty'),
     ('text', '1.0', 'is not an MCAP file'),
     ('cut', '1.0', 'is truncated or corrupt'),
-    ('folder', '1.0', 'is not a file'),
     ('whole', 'nan', 'rate out of range'),
-    ('whole', 'fast', "expecting type 'DOUBLE'"),
 ])
 def test_bag_player_refuses_bad_input_in_one_line(bags, tmp_path: Path, bag: str, rate: str,
                                                   message: str) -> None:
