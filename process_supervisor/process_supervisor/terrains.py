@@ -12,7 +12,7 @@ DEFAULT_TERRAIN_COUNT = 4
 DEFAULT_TERRAIN_PREFIX = 'default_'
 # Default ids carry this many hex digits of the campaign id: two campaigns' default_00 are
 # different terrains and must not share an id in one dataset (issue #14).
-CAMPAIGN_ID_DIGITS = 8
+CAMPAIGN_ID_DIGITS = 12  # 48 bits of a uuid4: 1,000 campaigns collide with p ~ 2e-9
 # foothold_sim.terrain_io writes <id>_preview.png next to every terrain; it is not a terrain.
 PREVIEW_SUFFIX = '_preview'
 
@@ -108,7 +108,7 @@ def check_supervisor_rules(terrain: TerrainFile) -> None:
 
 
 def default_terrain_id(index: int, campaign_id: str | None) -> str:
-    """default_<8 hex digits of the campaign id>_<index>; default_<index> without an id."""
+    """default_<12 hex digits of the campaign id>_<index>; default_<index> without an id."""
     if not campaign_id:
         return f'{DEFAULT_TERRAIN_PREFIX}{index:02d}'
     return f'{DEFAULT_TERRAIN_PREFIX}{campaign_id[:CAMPAIGN_ID_DIGITS]}_{index:02d}'

@@ -164,7 +164,7 @@ def test_default_terrain_ids_differ_between_campaigns(tmp_path: Path) -> None:
     ids = [[t.terrain_id for t in load_terrain_set(generate_default_terrains(
         tmp_path / name, seed=1, count=1, size_px=33, campaign_id=campaign))]
         for name, campaign in (('a', 'f00dcafe0123'), ('b', '0badbeef4567'))]
-    assert ids == [['default_f00dcafe_00'], ['default_0badbeef_00']]
+    assert ids == [['default_f00dcafe0123_00'], ['default_0badbeef4567_00']]
 
 
 def test_relative_paths_reach_the_graph_as_absolute_paths(
@@ -184,3 +184,14 @@ def test_relative_paths_reach_the_graph_as_absolute_paths(
     for launch in launches:
         assert launch.terrain.png.is_absolute() and launch.terrain_dir.is_absolute()
         assert launch.recordings_dir.is_absolute() and launch.status_file.is_absolute()
+
+
+def test_demo_names_its_unseen_terrain_unlike_a_collection_terrain(tmp_path: Path) -> None:
+    """make demo's score map is of `unseen_000`, never of an id the models trained on."""
+    from process_supervisor.demo import DemoConfig, stage_commands
+
+    stages = dict(stage_commands(DemoConfig(), tmp_path))
+    unseen = stages['generate a terrain that is never used for training']
+    assert unseen[unseen.index('--prefix') + 1] == 'unseen'
+    assert '--prefix' not in stages['generate the collection terrains']
+    assert Path(stages['score the unseen terrain'][1]).name == 'unseen_000.png'
