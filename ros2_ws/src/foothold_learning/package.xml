@@ -7,6 +7,7 @@
   <maintainer email="foothold@example.com">Foothold developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>foothold_msgs</exec_depend>
   <exec_depend>foothold_recorder</exec_depend>
   <exec_depend>foothold_sim</exec_depend>
 
