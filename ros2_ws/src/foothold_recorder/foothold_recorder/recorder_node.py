@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from foothold_msgs.srv import StartRecording, StopRecording
+from foothold_msgs_py.input_checks import (
+    RejectionLog,
+    bad_start_parameter,
+    identifier_problem,
+    reason_problem,
+    start_up_parameter_errors,
+)
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
@@ -19,6 +26,7 @@ from foothold_recorder.topics import (
 )
 
 SPIN_TIMEOUT_S = 0.1
+START_ONLY_PARAMETERS = ('output_dir', 'terrain_dir')
 
 
 class RecorderNode(Node):
@@ -43,6 +51,8 @@ class RecorderNode(Node):
                                  raw=True)
         self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel, RECORDING_QOS,
                                  raw=True)
+        self._rejections = RejectionLog(self.get_logger().warning)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_service(StartRecording, 'start_recording', self._start)
         self.create_service(StopRecording, 'stop_recording', self._stop)
         self.get_logger().info(f'recording into {self._session.config.output_dir}')
@@ -55,6 +65,12 @@ class RecorderNode(Node):
 
     def _start(self, request: StartRecording.Request,
                response: StartRecording.Response) -> StartRecording.Response:
+        problem = (identifier_problem('terrain_id', request.terrain_id)
+                   or identifier_problem('run_label', request.run_label, allow_empty=True))
+        if problem is not None:
+            self._rejections.reject('start_recording_bad_id', problem)
+            response.success, response.message = False, f'{problem} (nothing was changed)'
+            return response
         try:
             response.recording_id = self._session.start(request.terrain_id, request.run_label)
             response.success, response.message = True, f'recording {response.recording_id}'
@@ -66,6 +82,11 @@ class RecorderNode(Node):
 
     def _stop(self, request: StopRecording.Request,
               response: StopRecording.Response) -> StopRecording.Response:
+        problem = reason_problem(request.reason)
+        if problem is not None:
+            self._rejections.reject('stop_recording_bad_reason', problem)
+            response.success, response.message = False, f'{problem} (still recording)'
+            return response
         try:
             result = self._session.stop(request.reason or 'requested')
         except RequestRefused as err:
@@ -80,6 +101,15 @@ class RecorderNode(Node):
         self.get_logger().info(response.message)
         return response
 
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        """Refuse changes of the start-only parameters instead of ignoring them silently."""
+        for parameter in parameters:
+            if parameter.name in START_ONLY_PARAMETERS:
+                return SetParametersResult(
+                    successful=False, reason=f'{parameter.name} is read at start only; '
+                                             'restart the recorder to change it')
+        return SetParametersResult(successful=True)
+
     def close(self, reason: str) -> None:
         """Close the run in progress so that a clean shutdown keeps it."""
         result = self._session.close_if_recording(reason)
@@ -89,7 +119,11 @@ class RecorderNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
-    node = RecorderNode()
+    try:
+        node = RecorderNode()
+    except start_up_parameter_errors() as err:
+        rclpy.try_shutdown()
+        raise bad_start_parameter('recorder', err) from None
     # The EventsExecutor takes ~20k msg/s against ~4k for the default one (PLATFORM_NOTES).
     # Its spin() (and spin_once() without a timeout) holds the GIL in a busy loop in this
     # Jazzy wheel and never runs callbacks; spin_once with a timeout works.
