@@ -156,6 +156,17 @@ def test_default_terrain_set_is_generated_and_kept(tmp_path: Path) -> None:
     assert terrains[0].png.read_bytes() == before
 
 
+def test_default_terrain_ids_differ_between_campaigns(tmp_path: Path) -> None:
+    """Two campaigns' default terrains never share an id (they are different terrains)."""
+    pytest.importorskip('foothold_sim.terrain')
+    from process_supervisor.terrains import generate_default_terrains, load_terrain_set
+
+    ids = [[t.terrain_id for t in load_terrain_set(generate_default_terrains(
+        tmp_path / name, seed=1, count=1, size_px=33, campaign_id=campaign))]
+        for name, campaign in (('a', 'f00dcafe0123'), ('b', '0badbeef4567'))]
+    assert ids == [['default_f00dcafe0123_00'], ['default_0badbeef4567_00']]
+
+
 def test_relative_paths_reach_the_graph_as_absolute_paths(
         capsys, tmp_path: Path, terrain_dir: Path, monkeypatch) -> None:
     """Nodes run in their graph folder, so a relative --terrains must not reach them as is."""
@@ -173,3 +184,14 @@ def test_relative_paths_reach_the_graph_as_absolute_paths(
     for launch in launches:
         assert launch.terrain.png.is_absolute() and launch.terrain_dir.is_absolute()
         assert launch.recordings_dir.is_absolute() and launch.status_file.is_absolute()
+
+
+def test_demo_names_its_unseen_terrain_unlike_a_collection_terrain(tmp_path: Path) -> None:
+    """make demo's score map is of `unseen_000`, never of an id the models trained on."""
+    from process_supervisor.demo import DemoConfig, stage_commands
+
+    stages = dict(stage_commands(DemoConfig(), tmp_path))
+    unseen = stages['generate a terrain that is never used for training']
+    assert unseen[unseen.index('--prefix') + 1] == 'unseen'
+    assert '--prefix' not in stages['generate the collection terrains']
+    assert Path(stages['score the unseen terrain'][1]).name == 'unseen_000.png'

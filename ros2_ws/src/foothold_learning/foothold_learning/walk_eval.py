@@ -11,7 +11,7 @@ Each run ends as the robot supervisor would end it (its `DeviationMonitor`: roll
 40 deg, more than two feet in the air, terrain edge, no movement), on crossing (reaching the
 start rim on the far side), or at a sim-time limit. Footholds and their slip are the
 dataset's: the run is recorded with the recorder's `RunRecorder` and labelled with the
-dataset builder's `run_rows`.
+dataset builder's `run_rows` (the ball-centre slip `foot_slip_m`, the default training label).
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ STAND_BEFORE_WALK_S = 2.0
 STATE_PERIOD_S = 0.01  # 100 Hz samples, as the simulator node publishes
 TIME_LIMIT_FACTOR = 2.5  # sim-time limit = factor * rim diameter / the gait's top speed
 FALL_REASONS = ('roll_pitch', 'feet_in_air')  # issue 13: a fall is one of these
+LABEL_COLUMN = 'foot_slip_m'  # the training label (ball-centre slip, foothold_learning.data)
 CROSSED = 'crossed'
 TIME_LIMIT = 'time_limit'
 
@@ -121,13 +122,14 @@ def make_specs(terrain_files: list[Path], runs_per_terrain: int, set_seed: int,
 class _Foot:
     """The recorder's view of a simulator FootState (attribute names of the decoded msg)."""
 
-    __slots__ = ('foot_id', 'in_contact', 'contact_position', 'foot_orientation',
-                 'contact_force', 'contact_torque')
+    __slots__ = ('foot_id', 'in_contact', 'contact_position', 'foot_position',
+                 'foot_orientation', 'contact_force', 'contact_torque')
 
     def __init__(self, foot) -> None:
         self.foot_id = foot.foot_id
         self.in_contact = foot.in_contact
         self.contact_position = foot.contact_position_m
+        self.foot_position = foot.foot_position_m
         self.foot_orientation = foot.foot_orientation_xyzw
         self.contact_force = foot.contact_force_n
         self.contact_torque = foot.contact_torque_nm
@@ -156,6 +158,7 @@ def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RI
     from foothold_learning.dataset.config import DatasetConfig
     from foothold_learning.dataset.features import run_rows
     from foothold_recorder.recording import RunRecorder, write_recording
+    from foothold_recorder.terrain_binding import terrain_binding
     from foothold_sim.foothold_selection import FootholdSelector
     from foothold_sim.state import HealthStatus
     from foothold_sim.terrain import load_terrain
@@ -164,7 +167,8 @@ def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RI
     terrain = load_terrain(spec.terrain_file)
     config = DatasetConfig()
     run_id = f'{spec.terrain_id}_run{spec.run_index:03d}_{arm}'
-    recorder = RunRecorder(spec.terrain_id, run_id)
+    binding = terrain_binding(Path(spec.terrain_file).parent, spec.terrain_id)
+    recorder = RunRecorder(spec.terrain_id, run_id, terrain=binding)
     monitor = _monitor(terrain)
     started = time.perf_counter()
     with SimWorld(terrain, seed=spec.seed) as world:
@@ -206,8 +210,8 @@ def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RI
     if record_dir is not None:
         record_dir.mkdir(parents=True, exist_ok=True)
         write_recording(record_dir / f'{run_id}.json', recording)
-    columns, _, _ = run_rows(recording, terrain, config, run_id)
-    slips = columns['slip_m'][np.isfinite(columns['slip_m'])]
+    columns, _ = run_rows(recording, terrain, config, run_id)
+    slips = columns[LABEL_COLUMN][np.isfinite(columns[LABEL_COLUMN])]
     history = selector.history if selector is not None else []
     return TrialResult(
         spec=spec, arm=arm, stop_reason=reason, sim_time_s=sim_time_s,
@@ -217,4 +221,4 @@ def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RI
         latencies_s=[h.latency_s for h in history],
         chosen_xy=[h.chosen_xy.tolist() for h in history],
         nominal_xy=[h.nominal_xy.tolist() for h in history],
-        touchdowns_xy=columns['touchdown_position_m'][:, :2].tolist())
+        touchdowns_xy=columns['foot_touchdown_position_m'][:, :2].tolist())

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from rclpy.serialization import deserialize_message
 
+from foothold_msgs_py.input_checks import non_finite
 from foothold_msgs_py.quadruped_state_cdr import (
     StateDecodeError,
     StateView,
@@ -22,6 +23,7 @@ from foothold_recorder.recording import (
     command_from_twist,
     utc_now_iso,
 )
+from foothold_recorder.terrain_binding import binding_to_metadata, terrain_binding
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
     RECORDED_TOPICS,
@@ -58,10 +60,11 @@ class RunResult:
 class _ActiveRun:
     """Everything of the run in progress."""
 
-    def __init__(self, run_id: str, terrain_id: str, label: str, bag: BagWriter) -> None:
+    def __init__(self, run_id: str, terrain_id: str, label: str, bag: BagWriter,
+                 terrain: dict | None) -> None:
         self.run_id = run_id
         self.label = label
-        self.recorder = RunRecorder(terrain_id, run_id, date=utc_now_iso())
+        self.recorder = RunRecorder(terrain_id, run_id, date=utc_now_iso(), terrain=terrain)
         self.bag = bag
         self.dropped = 0
 
@@ -95,12 +98,15 @@ class RecorderSession:
             raise RequestRefused(f'already recording {self._run.run_id}; call stop_recording '
                                  'first (nothing was changed)')
         self._check_terrain(terrain_id)
+        terrain_dir = self.config.terrain_dir
+        binding = terrain_binding(terrain_dir, terrain_id) if terrain_dir is not None else None
         run_id = self._new_run_id(terrain_id)
         bag = BagWriter(self.output_dir / f'{run_id}.mcap', RECORDED_TOPICS).open()
         self._last_sequence = None  # gaps count from the run's first state
-        self._run = _ActiveRun(run_id, terrain_id, run_label, bag)
+        self._run = _ActiveRun(run_id, terrain_id, run_label, bag, binding)
         bag.add_metadata(RUN_METADATA, {'run_id': run_id, 'terrain_id': terrain_id,
-                                        'date': self._run.recorder.date, 'run_label': run_label})
+                                        'date': self._run.recorder.date, 'run_label': run_label,
+                                        **binding_to_metadata(binding)})
         return run_id
 
     def stop(self, reason: str) -> RunResult:
@@ -149,6 +155,10 @@ class RecorderSession:
     def on_cmd_vel(self, data: bytes, stamp_ns: int | None = None) -> None:
         """Keep the commanded speed and direction; bag it at the latest state stamp."""
         twist = deserialize_message(data, Twist)
+        if non_finite(x=twist.linear.x, y=twist.linear.y) is not None:
+            if self._run is not None:  # only finite commands are kept (issue #14)
+                self._run.recorder.count_drop('cmd_vel_not_finite')
+            return
         self._command = command_from_twist(twist.linear.x, twist.linear.y)
         if self._run is not None:
             self._run.bag.write(CMD_VEL_TOPIC, data, self._last_stamp_ns or (stamp_ns or 0))

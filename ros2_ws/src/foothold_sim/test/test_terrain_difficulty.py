@@ -10,7 +10,7 @@ import pytest
 
 from foothold_sim.errors import TerrainConfigError
 from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
-from foothold_sim.terrain_cli import main
+from process_supervisor.foothold_cli import main
 
 SIZE_PX = 129
 
@@ -69,5 +69,6 @@ def test_cli_writes_the_difficulty(tmp_path, capsys):
     loaded = load_terrain(out / 'terrain_000.json')
     assert (loaded.slope_deg, loaded.step_height_m) == (5.0, 0.06)
     assert main(['terrain', 'generate', '--count', '1', '--seed', '1', '--out',
-                 str(tmp_path / 'bad'), '--size-px', '65', '--slope-deg', '50', '--quiet']) == 1
+                 str(tmp_path / 'bad'), '--size-px', '65', '--slope-deg', '50', '--quiet']) == 2
     assert 'slope_deg=50.0' in capsys.readouterr().err
+    assert not (tmp_path / 'bad').exists()  # refused before anything was created

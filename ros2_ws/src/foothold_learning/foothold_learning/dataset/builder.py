@@ -14,6 +14,7 @@ import h5py
 import numpy as np
 from tqdm import tqdm
 
+from foothold_learning import contract
 from foothold_learning.dataset.config import FILTER_NAMES, DatasetConfig
 from foothold_learning.dataset.features import run_rows
 from foothold_learning.dataset.filters import flag_counts
@@ -27,10 +28,16 @@ from foothold_learning.dataset.inputs import (
     INPUT_ERRORS,
     discover_inputs,
     file_sha256,
-    reader_for,
 )
-from foothold_learning.dataset.terrains import TerrainCache, TerrainLoader, default_terrain_loader
+from foothold_learning.dataset.recovery import read_with_recovery
+from foothold_learning.dataset.terrains import (
+    TerrainCache,
+    TerrainLoader,
+    check_terrain_binding,
+    default_terrain_loader,
+)
 from foothold_learning.errors import DatasetError, OutputExistsError
+from foothold_msgs_py.file_mode import give_usual_mode
 
 # Errors that odd but well-formed data could still raise while labelling one file: that file
 # is skipped and reported (with the error type), the build goes on.
@@ -47,10 +54,17 @@ class BuildReport:
     inputs_read: int = 0
     inputs_already_present: int = 0
     skipped: list[dict[str, str]] = field(default_factory=list)
+    recovered: list[str] = field(default_factory=list)
     footholds_in: int = 0
     filtered: dict[str, int] = field(default_factory=lambda: dict.fromkeys(FILTER_NAMES, 0))
     footholds_flagged: int = 0
     footholds_kept: int = 0
+    # Heavy slips (contract.HEAVY_SLIP_BOUNDARY_M) among the kept footholds, per label.
+    heavy_contact_label: int = 0
+    heavy_foot_label: int = 0
+    kept_with_foot_centre: int = 0  # kept footholds whose recording has the ball centre
+    footholds_without_foot_centre: int = 0  # all footholds from recordings of format 1
+    warnings: list[dict[str, str]] = field(default_factory=list)
     rows_in_file: int = 0
     elapsed_s: float = 0.0
 
@@ -58,8 +72,21 @@ class BuildReport:
         """List an input that was not used, with the reason."""
         self.skipped.append({'path': str(path), 'reason': reason})
 
-    def count(self, flags: np.ndarray) -> None:
-        """Add one run's footholds and filter flags to the totals."""
+    def warn(self, path: str | Path, reason: str) -> None:
+        """List an input that was used despite a problem, with the problem."""
+        self.warnings.append({'path': str(path), 'reason': reason})
+
+    def count(self, columns: dict[str, np.ndarray]) -> None:
+        """Add one run's footholds, filter flags and labels to the totals."""
+        flags = columns['filter_flags']
+        kept = flags == 0
+        has_centre = columns['has_foot_centre'].astype(bool)
+        self.heavy_contact_label += int(np.count_nonzero(
+            contract.is_heavy_slip(columns['slip_m'][kept])))
+        self.heavy_foot_label += int(np.count_nonzero(
+            contract.is_heavy_slip(columns['foot_slip_m'][kept & has_centre])))
+        self.kept_with_foot_centre += int(np.count_nonzero(kept & has_centre))
+        self.footholds_without_foot_centre += int(np.count_nonzero(~has_centre))
         self.footholds_in += int(flags.shape[0])
         for name, n in flag_counts(flags).items():
             self.filtered[name] += n
@@ -71,24 +98,53 @@ class BuildReport:
         """JSON-able form (stored in /build_reports)."""
         return asdict(self)
 
+    def heavy_rates(self) -> tuple[float, float]:
+        """Heavy-slip rate of the kept footholds under the contact and the ball-centre label."""
+        contact = self.heavy_contact_label / self.footholds_kept if self.footholds_kept else 0.0
+        foot = (self.heavy_foot_label / self.kept_with_foot_centre
+                if self.kept_with_foot_centre else float('nan'))
+        return contact, foot
+
     def summary(self) -> str:
         """A few lines for the terminal."""
         rate = self.footholds_in / self.elapsed_s if self.elapsed_s > 0 else 0.0
+        contact, foot = self.heavy_rates()
+        boundary = contract.HEAVY_SLIP_BOUNDARY_M
         lines = [
             f'dataset {self.mode}: {self.output}',
             f'  inputs: {self.inputs_found} found, {self.inputs_read} read, '
-            f'{self.inputs_already_present} already present, {len(self.skipped)} skipped',
+            f'{self.inputs_already_present} already present, {len(self.skipped)} skipped, '
+            f'{len(self.recovered)} recovered from their bag',
             f'  footholds: {self.footholds_in} in, {self.footholds_kept} kept, '
             f'{self.footholds_flagged} flagged by a filter ({self.rows_in_file} rows in file)',
             '  flagged by filter: ' + ', '.join(f'{k} {v}' for k, v in self.filtered.items()),
+            f'  heavy slip (> {boundary} m) of kept footholds: ball-centre label (foot_slip_m) '
+            f'{self.heavy_foot_label} of {self.kept_with_foot_centre} ({100 * foot:.1f} %), '
+            f'contact-point label (slip_m) {self.heavy_contact_label} of '
+            f'{self.footholds_kept} ({100 * contact:.1f} %)',
             f'  time: {self.elapsed_s:.1f} s ({rate:.0f} footholds/s)',
         ]
+        if self.footholds_without_foot_centre:
+            lines.append(f'  warning: {self.footholds_without_foot_centre} footholds come from '
+                         'recordings without the ball centre (format 1): foot_slip_m is NaN, '
+                         'patches on the contact point; --target foot drops them')
+        lines += [f'  warning {w["path"]}: {w["reason"]}' for w in self.warnings]
         lines += [f'  skipped {s["path"]}: {s["reason"]}' for s in self.skipped]
+        lines += [f'  recovered {line}' for line in self.recovered]
         return '\n'.join(lines)
+
+
+def _read_nothing_message(report: BuildReport) -> str:
+    """Why a build that read no recording writes no dataset."""
+    first = report.skipped[0] if report.skipped else {'path': '-', 'reason': 'none given'}
+    return (f'read none of the {report.inputs_found} recordings, so no dataset was written '
+            f'({len(report.skipped)} skipped; first: {first["path"]}: {first["reason"]}); '
+            'check --terrains and the recordings')
 
 
 def _new_temp_beside(path: Path) -> Path:
     fd, name = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
+    give_usual_mode(fd)  # mkstemp makes 0600; the file-mode policy is open()'s
     os.close(fd)
     return Path(name)
 
@@ -146,6 +202,8 @@ def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | 
             writer = DatasetAppender(h5, config)
             _add_files(files, writer, terrains, config, report, progress,
                        terrain_loader or default_terrain_loader())
+            if report.inputs_read == 0 and report.inputs_already_present == 0:
+                raise DatasetError(_read_nothing_message(report))
             writer.flush()
             report.rows_in_file = writer.n_rows
             report.elapsed_s = round(time.perf_counter() - started, 3)
@@ -183,18 +241,23 @@ def _add_files(files: list[Path], writer: DatasetAppender, terrains_dir: Path,
             report.skip(path, f'same content (sha256) as {added[digest]}; used once')
             continue
         try:
-            recording = reader_for(path)(path)
+            recording, recovered = read_with_recovery(path)
             terrain = cache.get(recording.meta.terrain_id)
+            unchecked = check_terrain_binding(recording, cache)
             run_id = f'{recording.meta.run_id}@{recording.meta.date}'
-            columns, positions, times = run_rows(recording, terrain, config, run_id)
+            columns, paths = run_rows(recording, terrain, config, run_id)
         except (DatasetError, *INPUT_ERRORS, *DATA_ERRORS) as err:
             report.skip(path, f'{type(err).__name__}: {err}')
             continue
+        if unchecked:
+            report.warn(path, unchecked)
         added[digest] = path
-        writer.add_run(columns, positions, times, {
+        if recovered is not None:
+            report.recovered.append(recovered.describe())
+        writer.add_run(columns, paths, {
             'path': str(path), 'sha256': digest, 'recording_key': recording.key,
             'run_id': run_id, 'terrain_id': recording.meta.terrain_id})
         report.inputs_read += 1
-        report.count(columns['filter_flags'])
+        report.count(columns)
         bar.set_postfix(footholds=report.footholds_in, skipped=len(report.skipped),
                         refresh=False)
