@@ -104,9 +104,11 @@ def _link_latest(out: Path) -> None:
 
 
 def _print_results(out: Path) -> None:
+    """The evaluation tables: RMSE against same-kind baselines, heavy-slip ranking metrics."""
     table = out / 'evaluation' / 'metrics.md'
     if table.is_file():
-        print(f'\nRMSE table ({table}):\n{table.read_text()}')
+        print(f'\nRMSE against same-kind baselines and heavy-slip ranking (ROC-AUC, average '
+              f'precision, tail rates) ({table}):\n{table.read_text()}')
     print(f'report: {out / "report.html"}  (open it in a browser)')
 
 

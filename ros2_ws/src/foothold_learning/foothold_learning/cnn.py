@@ -12,6 +12,11 @@ sizes do not fit without some. Two choices, set by CnnConfig.padding:
 - 'same': zero 'same' padding as most image nets (even 10x10 kernel: explicit asymmetric
   ZeroPad2d((4, 5, 4, 5)), no padded-copy warning); 20 -> 20 -> 9 -> 9 -> 4, FC in 384.
   Score maps then go through batched patches (exact, ~10x slower).
+- 'replicate': the 'same' sizes, but the border is padded with its edge heights instead of
+  zeros, so no fake cliff is invented round the patch.
+
+Variants (CNN_VARIANTS, `--cnn-variant`): 'thesis' is the thesis layers with 'valid' padding;
+'modern' is 'replicate' padding plus BatchNorm2d after each convolution (ours, not thesis).
 
 Activations: ReLU after both convolutions and both hidden FC layers (thesis 2.5: ReLU, the
 common choice); linear output. The net predicts standardised slip; the training set's mean and
@@ -51,7 +56,7 @@ class CnnConfig:
     conv2_kernel_px: int = 5
     dropout2: float = 0.2
     fc_sizes: tuple[int, ...] = (500, 250)
-    padding: str = 'valid'  # 'valid' or 'same', see module docstring
+    padding: str = 'valid'  # 'valid', 'same' or 'replicate', see module docstring
     batch_norm: bool = False  # ours, optional: BatchNorm2d after each convolution
 
     @classmethod
@@ -63,10 +68,30 @@ class CnnConfig:
         return cls(**kwargs)
 
 
-def _same_pad(kernel: int) -> nn.ZeroPad2d:
-    """Asymmetric zero padding that keeps the size for an even or odd kernel."""
+PADDINGS = ('valid', 'same', 'replicate')
+CNN_VARIANTS = {
+    'thesis': CnnConfig(),  # thesis 4.3.1 layers, no invented border
+    'modern': CnnConfig(padding='replicate', batch_norm=True),  # ours: size-keeping + BN
+}
+
+
+def cnn_variant(name: str) -> CnnConfig:
+    """The architecture of a named variant (see CNN_VARIANTS)."""
+    if name not in CNN_VARIANTS:
+        raise ValueError(f'CNN variant must be one of {sorted(CNN_VARIANTS)}, not {name!r}')
+    return CNN_VARIANTS[name]
+
+
+def variant_name(config: CnnConfig) -> str | None:
+    """The variant a config is, or None for a custom architecture."""
+    return next((name for name, c in CNN_VARIANTS.items() if c == config), None)
+
+
+def _same_pad(kernel: int, mode: str) -> nn.Module:
+    """Asymmetric padding that keeps the size for an even or odd kernel (zeros or edges)."""
     before, after = (kernel - 1) // 2, kernel // 2
-    return nn.ZeroPad2d((before, after, before, after))
+    pads = (before, after, before, after)
+    return nn.ReplicationPad2d(pads) if mode == 'replicate' else nn.ZeroPad2d(pads)
 
 
 class FootholdCnn(nn.Module):
@@ -75,16 +100,16 @@ class FootholdCnn(nn.Module):
     def __init__(self, config: CnnConfig = CnnConfig(), slip_mean_m: float = 0.0,
                  slip_std_m: float = 1.0) -> None:
         super().__init__()
-        if config.padding not in ('valid', 'same'):
-            raise ValueError(f"padding must be 'valid' or 'same', not {config.padding!r}")
-        same = config.padding == 'same'
+        if config.padding not in PADDINGS:
+            raise ValueError(f'padding must be one of {PADDINGS}, not {config.padding!r}')
+        same = config.padding != 'valid'
         self.config = config
-        self.pad1 = _same_pad(config.conv1_kernel_px) if same else nn.Identity()
+        self.pad1 = _same_pad(config.conv1_kernel_px, config.padding) if same else nn.Identity()
         self.conv1 = nn.Conv2d(1, config.conv1_filters, config.conv1_kernel_px)
         self.bn1 = nn.BatchNorm2d(config.conv1_filters) if config.batch_norm else nn.Identity()
         self.pool1 = nn.MaxPool2d(config.pool_kernel_px, config.pool_stride_px)
         self.drop1 = nn.Dropout(config.dropout1)
-        self.pad2 = _same_pad(config.conv2_kernel_px) if same else nn.Identity()
+        self.pad2 = _same_pad(config.conv2_kernel_px, config.padding) if same else nn.Identity()
         self.conv2 = nn.Conv2d(config.conv1_filters, config.conv2_filters,
                                config.conv2_kernel_px)
         self.bn2 = nn.BatchNorm2d(config.conv2_filters) if config.batch_norm else nn.Identity()

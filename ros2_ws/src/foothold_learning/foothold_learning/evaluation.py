@@ -13,16 +13,18 @@ from foothold_learning.cnn import CnnConfig, load_cnn, predict_patches
 from foothold_learning.data import FootholdDataset, load_dataset
 from foothold_learning.errors import ModelFileError
 from foothold_learning.figures import plot_learning_curve, plot_scatter
-from foothold_learning.metrics import regression_metrics, rmse
+from foothold_learning.metrics import rmse
+from foothold_learning.scorecard import score_splits
 from foothold_learning.svr import SvrConfig, fit_svr, load_svr
+from foothold_learning.tables import scorecard_markdown
 from foothold_learning.training import CnnRegressor, CnnTrainConfig
 from foothold_learning.workflow import SPLIT_FILE, load_splits
 
 # Thesis chapter 5, validation RMSE in metres (for the report's comparison row).
 THESIS_RMSE_M = {'mean': 0.03144315885, 'svr': 0.03001497502, 'cnn': 0.02209672532}
 CURVE_FRACTIONS = (0.1, 0.2, 0.4, 0.7, 1.0)
-CURVE_EPOCHS = 10  # a short CNN training per point: the curve's shape, not the best model
-PREDICTORS = ('mean', 'svr', 'cnn')
+CURVE_SEEDS = 3  # subsets and CNN seeds per point: the error bars
+PREDICTORS = ('mean', 'median', 'svr', 'cnn')
 METRICS_JSON, METRICS_MD = 'metrics.json', 'metrics.md'
 CURVE_JSON, CURVE_PNG = 'learning_curve.json', 'learning_curve.png'
 
@@ -33,7 +35,7 @@ class EvaluationConfig:
 
     learning_curve: bool = True
     curve_fractions: tuple[float, ...] = CURVE_FRACTIONS
-    curve_epochs: int = CURVE_EPOCHS
+    curve_seeds: int = CURVE_SEEDS
     seed: int = 0
 
 
@@ -101,72 +103,88 @@ def _predictions(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarra
     return out
 
 
-def metrics_table(models: LoadedModels, dataset: FootholdDataset) -> dict:
-    """{set: {predictor: metrics}} for every non-empty set, balanced and natural."""
-    train_mean = float(dataset.slip_m[models.splits['balanced']['train']].mean())
-    table = {}
-    for kind in ('balanced', 'natural'):
-        for set_name in ('val', 'test'):
-            rows = models.splits[kind][set_name]
-            if rows.size == 0:
-                continue
-            target = dataset.slip_m[rows]
-            entry = {'mean': regression_metrics(np.full(rows.size, train_mean), target,
-                                                train_mean)}
-            for name, prediction in _predictions(models, dataset, rows).items():
-                entry[name] = regression_metrics(prediction, target, train_mean)
-            table[f'{set_name}_{kind}'] = entry
-    return table
+def metrics_table(models: LoadedModels, dataset: FootholdDataset, boundary_m: float) -> dict:
+    """{'<set>_<kind>': scorecard} for every non-empty validation/test set (scorecard.py)."""
+    return score_splits(lambda rows: _predictions(models, dataset, rows), dataset.slip_m,
+                        models.splits, boundary_m)
+
+
+def _curve_point(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarray,
+                 val_rows: np.ndarray, seed_offset: int) -> dict:
+    """Validation RMSE of the mean, SVR and CNN retrained on `rows` with the full budget."""
+    slip, target = dataset.slip_m[rows], dataset.slip_m[val_rows]
+    point = {'mean': rmse(np.full(target.size, slip.mean()), target)}
+    if models.svr_meta is not None:
+        pipeline, _ = fit_svr(dataset.heightmap_raw_m[rows], slip,
+                              config=svr_config_from_meta(models.svr_meta))
+        point['svr'] = rmse(pipeline.predict(dataset.heightmap_raw_m[val_rows]), target)
+    if models.cnn_meta is not None:
+        train = CnnTrainConfig(**models.cnn_meta['train_config'])
+        regressor = CnnRegressor(CnnConfig.from_dict(models.cnn_meta['architecture']),
+                                 replace(train, seed=train.seed + seed_offset),
+                                 progress=False)
+        regressor.fit(dataset.heightmap[rows], slip, dataset.heightmap[val_rows], target)
+        point['cnn'] = rmse(regressor.predict(dataset.heightmap[val_rows]), target)
+        point['cnn_epochs_run'] = regressor.n_epochs_run_
+    return point
 
 
 def learning_curve(models: LoadedModels, dataset: FootholdDataset,
                    config: EvaluationConfig, progress: bool = True) -> dict:
-    """Validation RMSE after retraining on nested random fractions of the training set."""
-    rng = np.random.default_rng(config.seed)
-    train_rows = rng.permutation(models.splits['balanced']['train'])
-    val_rows = models.splits['balanced']['val']
-    target = dataset.slip_m[val_rows]
-    curve = {'fractions': list(config.curve_fractions), 'n_train': [], 'mean': [],
-             'cnn_epochs': config.curve_epochs}
-    for fraction in tqdm(config.curve_fractions, desc='learning curve', disable=not progress):
-        rows = np.sort(train_rows[:max(2, round(fraction * train_rows.size))])
-        slip = dataset.slip_m[rows]
-        curve['n_train'].append(int(rows.size))
-        curve['mean'].append(rmse(np.full(target.size, slip.mean()), target))
-        if models.svr_meta is not None:
-            pipeline, _ = fit_svr(dataset.heightmap_raw_m[rows], slip,
-                                  config=svr_config_from_meta(models.svr_meta))
-            curve.setdefault('svr', []).append(
-                rmse(pipeline.predict(dataset.heightmap_raw_m[val_rows]), target))
-        if models.cnn_meta is not None:
-            train = CnnTrainConfig(**models.cnn_meta['train_config'])
-            regressor = CnnRegressor(CnnConfig.from_dict(models.cnn_meta['architecture']),
-                                     replace(train, epochs=config.curve_epochs),
-                                     progress=False)
-            regressor.fit(dataset.heightmap[rows], slip, dataset.heightmap[val_rows], target)
-            curve.setdefault('cnn', []).append(
-                rmse(regressor.predict(dataset.heightmap[val_rows]), target))
+    """Validation RMSE after retraining on nested random fractions, for several seeds.
+
+    Every point trains the CNN with the full model's own budget (its epochs and early-stopping
+    patience on the same validation set), so a flat tail is not a fixed-epoch artefact. Seed
+    k draws its own nested subsets and trains the CNN with the model's seed + k; seed 0 at
+    fraction 1.0 therefore repeats the full model's training.
+    """
+    train_all, val_rows = models.splits['balanced']['train'], models.splits['balanced']['val']
+    seeds = [config.seed + k for k in range(config.curve_seeds)]
+    per_seed: dict[str, list[list[float]]] = {}
+    n_train = [max(2, round(f * train_all.size)) for f in config.curve_fractions]
+    bar = tqdm(total=len(seeds) * len(n_train), desc='learning curve', unit='fit',
+               disable=not progress)
+    for k, seed in enumerate(seeds):
+        order = np.random.default_rng(seed).permutation(train_all)
+        points = []
+        for n in n_train:
+            rows = np.sort(order[:n])  # sorted as the model's own: fraction 1.0 = model rows
+            points.append(_curve_point(models, dataset, rows, val_rows, k))
+            bar.update()
+        for name in points[0]:
+            per_seed.setdefault(name, []).append([p[name] for p in points])
+    bar.close()
+    epochs_run = per_seed.pop('cnn_epochs_run', None)
+    curve = {'fractions': list(config.curve_fractions), 'n_train': n_train, 'seeds': seeds,
+             'set': 'validation (rebalanced)', 'rmse_m': {}}
+    for name, values in per_seed.items():
+        values = np.asarray(values)
+        curve['rmse_m'][name] = {'mean': values.mean(axis=0).tolist(),
+                                 'std': values.std(axis=0).tolist(),
+                                 'per_seed': values.tolist()}
+    if epochs_run is not None:
+        train = models.cnn_meta['train_config']
+        curve['cnn_budget'] = {'epochs': train['epochs'],
+                               'patience_epochs': train['patience_epochs'],
+                               'epochs_run_per_seed': epochs_run}
     return curve
 
 
-def markdown_table(table: dict, metas: dict[str, dict]) -> str:
-    """The chapter 5 table(s) as Markdown, one block per evaluated set."""
-    holdout = next(iter(metas.values()))['split']['config'].get('holdout_terrain')
+def set_title(set_name: str, kind: str, holdout: str | None) -> str:
+    """'validation (by run), natural' or 'held-out terrain X, rebalanced'."""
     names = {'val': 'validation (by run)',
              'test': f'held-out terrain {holdout}' if holdout else 'test (by run)'}
+    return f'{names[set_name]}, {"natural" if kind == "natural" else "rebalanced"}'
+
+
+def markdown_table(table: dict, split: dict) -> str:
+    """The chapter 5 table and the heavy-slip ranking as Markdown, one block per set."""
+    holdout = split['config'].get('holdout_terrain')
     lines = []
-    for key, entry in table.items():
+    for key, card in table.items():
         set_name, kind = key.split('_')
-        lines += [f'### {names[set_name]}, {kind} (n = {entry["mean"]["n"]})', '',
-                  '| predictor | RMSE [m] | MAE [m] | RMSE / mean-predictor RMSE |',
-                  '|---|---|---|---|']
-        for name in PREDICTORS:
-            if name in entry:
-                m = entry[name]
-                lines.append(f'| {name} | {m["rmse_m"]:.5f} | {m["mae_m"]:.5f} | '
-                             f'{m["rmse_ratio_to_mean"]:.3f} |')
-        lines.append('')
-    lines += ['Thesis chapter 5 (its own validation set): '
+        lines += scorecard_markdown(set_title(set_name, kind, holdout), card)
+    lines += ['Thesis chapter 5 (its own validation set, rebalanced mean): '
               + ', '.join(f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items()), '']
     return '\n'.join(lines)
 
@@ -179,11 +197,9 @@ def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Pa
     out_dir = Path(out_dir)
     dataset = load_dataset(dataset_path)
     models = load_models(models_dir, dataset)
-    table = metrics_table(models, dataset)
-    split_config = next(iter(models.metas().values()))['split']['config']
-    boundary, holdout = split_config['boundary_m'], split_config.get('holdout_terrain')
-    titles = {'val': 'validation set (by run)',
-              'test': f'held-out terrain {holdout}' if holdout else 'test set (by run)'}
+    split = next(iter(models.metas().values()))['split']
+    boundary, holdout = split['config']['boundary_m'], split['config'].get('holdout_terrain')
+    table = metrics_table(models, dataset, boundary)
     files = []
     for set_name in ('val', 'test'):
         rows = models.splits['balanced'][set_name]
@@ -192,11 +208,11 @@ def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Pa
         target = dataset.slip_m[rows]
         panels = {k: (v, target) for k, v in _predictions(models, dataset, rows).items()}
         path = plot_scatter(panels, out_dir / f'scatter_{set_name}.png',
-                            f'{titles[set_name]}, rebalanced', boundary)
+                            set_title(set_name, 'balanced', holdout), boundary)
         files.append(path.name)
     result = {'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
               'models_dir': str(models_dir), 'table': table, 'thesis_rmse_m': THESIS_RMSE_M,
-              'split': next(iter(models.metas().values()))['split']}
+              'split': split}
     if config.learning_curve:
         curve = learning_curve(models, dataset, config, progress)
         write_json(out_dir / CURVE_JSON, curve, overwrite)
@@ -206,5 +222,5 @@ def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Pa
     result['files'] = files + [METRICS_JSON, METRICS_MD]
     write_json(out_dir / METRICS_JSON, result, overwrite)
     with atomic_path(out_dir / METRICS_MD, overwrite) as tmp:
-        tmp.write_text(markdown_table(table, models.metas()))
+        tmp.write_text(markdown_table(table, split))
     return result

@@ -20,7 +20,8 @@ DPI = 110
 MAX_DISPLAY_PX = 600  # larger maps are shown strided (figures only, never the data)
 MAX_SURFACE_PX = 150  # the 3D surface mesh is coarser still
 N_ISOLINES = 8
-COLOURS = {'mean': '0.5', 'svr': 'tab:orange', 'cnn': 'tab:blue'}
+COLOURS = {'mean': '0.5', 'median': '0.7', 'svr': 'tab:orange', 'cnn': 'tab:blue',
+           'cnn_thesis': 'tab:blue', 'cnn_modern': 'tab:green'}
 
 
 def save_figure(fig: plt.Figure, path: str | Path | None,
@@ -72,14 +73,17 @@ def plot_scatter(panels: dict[str, tuple[np.ndarray, np.ndarray]], path: str | P
 
 
 def plot_learning_curve(curve: dict, path: str | Path) -> Path:
-    """Validation RMSE against the number of training footholds, per model."""
+    """Validation RMSE against training footholds per model: mean +- std over seeds."""
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    for name in ('mean', 'svr', 'cnn'):
-        if name in curve:
-            ax.plot(curve['n_train'], curve[name], 'o-', label=name,
-                    color=COLOURS[name])
+    for name, values in curve['rmse_m'].items():
+        ax.errorbar(curve['n_train'], values['mean'], yerr=values['std'], fmt='o-',
+                    capsize=3, label=name, color=COLOURS.get(name, 'k'))
+    budget = curve.get('cnn_budget')
+    note = (f', CNN up to {budget["epochs"]} epochs, patience {budget["patience_epochs"]}'
+            if budget else '')
     ax.set(xlabel='training footholds', ylabel='validation RMSE [m]', xscale='log',
-           title='Learning curve')
+           title=f'Learning curve (mean +- std over {len(curve["seeds"])} seeds{note})')
+    ax.title.set_fontsize(9)
     ax.legend()
     ax.grid(alpha=0.3, which='both')
     return save_figure(fig, path)

@@ -15,8 +15,13 @@ from pathlib import Path
 from foothold_learning.data import FILTER_NAMES
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.runtime import prepare_environment
+from foothold_learning.splits import SLIP_BOUNDARY_M, TEST_FRACTION, VAL_FRACTION
 
 EXIT_OK, EXIT_ERROR = 0, 2
+# Names of cnn.CNN_VARIANTS and cnn.PADDINGS (kept here so `foothold --help` does not import
+# torch; test_learning_cli holds them equal). Numeric defaults left None come from the configs.
+CNN_VARIANT_NAMES = ('modern', 'thesis')
+PADDING_NAMES = ('valid', 'same', 'replicate')
 prepare_environment()  # torch is imported lazily by the handlers, after this
 
 
@@ -29,45 +34,103 @@ def _guarded(name: str, handler, args: argparse.Namespace) -> int:
         return EXIT_ERROR
 
 
+def _given(config, **values):
+    """The config with the options the user gave (not None) replacing its defaults."""
+    from dataclasses import replace
+
+    return replace(config, **{k: v for k, v in values.items() if v is not None})
+
+
+def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
+    """The SplitConfig the training options ask for."""
+    from foothold_learning.splits import SplitConfig
+
+    return SplitConfig(filters=None if args.filters is None else tuple(args.filters),
+                       val_fraction=args.val_fraction,
+                       test_fraction=getattr(args, 'test_fraction', TEST_FRACTION),
+                       holdout_terrain=holdout_terrain, boundary_m=args.boundary_m,
+                       rebalance=not args.no_rebalance, seed=args.seed)
+
+
+def _cnn_train_config(args: argparse.Namespace):
+    """The CnnTrainConfig the training options ask for."""
+    from foothold_learning.training import CnnTrainConfig
+
+    return _given(CnnTrainConfig(), epochs=args.epochs, batch_size=args.batch_size,
+                  learning_rate=args.learning_rate, patience_epochs=args.patience,
+                  seed=args.seed)
+
+
+def _svr_config(args: argparse.Namespace):
+    """The SvrConfig the training options ask for."""
+    from foothold_learning.svr import SvrConfig
+
+    return _given(SvrConfig(), C=args.svr_c, epsilon=args.svr_epsilon,
+                  grid_search=getattr(args, 'grid_search', False))
+
+
 def _train(args: argparse.Namespace) -> int:
     """Train the requested model(s) into --out."""
-    from foothold_learning.cnn import CnnConfig
+    from dataclasses import replace
+
+    from foothold_learning.cnn import cnn_variant
     from foothold_learning.data import load_dataset
-    from foothold_learning.splits import SplitConfig
-    from foothold_learning.svr import SvrConfig
-    from foothold_learning.training import CnnTrainConfig
     from foothold_learning.workflow import train
 
-    split = SplitConfig(filters=None if args.filters is None else tuple(args.filters),
-                        val_fraction=args.val_fraction, test_fraction=args.test_fraction,
-                        holdout_terrain=args.holdout_terrain, boundary_m=args.boundary_m,
-                        rebalance=not args.no_rebalance, seed=args.seed)
-    cnn_train = CnnTrainConfig(epochs=args.epochs, batch_size=args.batch_size,
-                               learning_rate=args.learning_rate,
-                               patience_epochs=args.patience, seed=args.seed)
-    cnn = CnnConfig(padding=args.padding, batch_norm=args.batch_norm)
-    svr = SvrConfig(C=args.svr_c, epsilon=args.svr_epsilon, grid_search=args.grid_search)
+    split = _split_config(args, args.holdout_terrain)
+    cnn = cnn_variant(args.cnn_variant)
+    if args.padding is not None:
+        cnn = replace(cnn, padding=args.padding)
+    if args.batch_norm:
+        cnn = replace(cnn, batch_norm=True)
     dataset = load_dataset(args.dataset)
     models = ('svr', 'cnn') if args.model == 'both' else (args.model,)
     for model in models:
-        meta = train(args.dataset, model, args.out, split, svr, cnn, cnn_train,
-                     overwrite=args.overwrite, progress=not args.quiet, dataset=dataset)
+        meta = train(args.dataset, model, args.out, split, _svr_config(args), cnn,
+                     _cnn_train_config(args), overwrite=args.overwrite,
+                     progress=not args.quiet, dataset=dataset)
         val = meta['metrics']['val_balanced']
         print(f'{model}: validation RMSE {val["rmse_m"]:.5f} m (mean predictor '
               f'{val["mean_rmse_m"]:.5f} m, n={val["n"]}) -> {Path(args.out) / meta["file"]}')
     return EXIT_OK
 
 
+def _cross_validate(args: argparse.Namespace) -> int:
+    """Leave-one-terrain-out: train per fold, write crossval.json/.md, print the tables."""
+    from foothold_learning.crossval import CrossValConfig, cross_validate_terrain
+    from foothold_learning.crossval_tables import crossval_markdown
+
+    config = _given(CrossValConfig(split=_split_config(args), svr=_svr_config(args),
+                                   cnn_variants=tuple(args.cnn_variant),
+                                   cnn_train=_cnn_train_config(args), seed=args.seed),
+                    n_bootstrap=args.bootstrap)
+    result = cross_validate_terrain(args.dataset, args.out, config, progress=not args.quiet,
+                                    overwrite=args.overwrite)
+    print(crossval_markdown(result))
+    print('wrote ' + ', '.join(str(Path(args.out) / f) for f in result['files']))
+    return EXIT_OK
+
+
 def _evaluate(args: argparse.Namespace) -> int:
-    """Write the chapter 5 table, scatter plots and learning curve into --out."""
+    """Write the chapter 5 table, scatter plots and learning curve (or cross-validate)."""
+    if args.cross_validate is not None:
+        if args.models is not None:
+            raise FootholdLearningError(
+                '--cross-validate trains its own models per fold; drop --models (the '
+                'training options such as --epochs and --cnn-variant set what it trains)')
+        return _cross_validate(args)
+    if args.models is None:
+        raise FootholdLearningError('give --models DIR (from `foothold train`) or '
+                                    '--cross-validate terrain')
     from foothold_learning.evaluation import EvaluationConfig, evaluate, markdown_table
 
-    config = EvaluationConfig(learning_curve=not args.no_learning_curve,
-                              curve_fractions=tuple(args.curve_fractions),
-                              curve_epochs=args.curve_epochs, seed=args.seed)
+    config = _given(EvaluationConfig(learning_curve=not args.no_learning_curve,
+                                     seed=args.seed),
+                    curve_fractions=args.curve_fractions and tuple(args.curve_fractions),
+                    curve_seeds=args.curve_seeds)
     result = evaluate(args.dataset, args.models, args.out, config,
                       progress=not args.quiet, overwrite=args.overwrite)
-    print(markdown_table(result['table'], {'any': {'split': result['split']}}))
+    print(markdown_table(result['table'], result['split']))
     print('wrote ' + ', '.join(str(Path(args.out) / f) for f in result['files']))
     return EXIT_OK
 
@@ -109,6 +172,26 @@ def _report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_training_options(p: argparse.ArgumentParser) -> None:
+    """Options shared by `train` and `evaluate --cross-validate` (what gets trained)."""
+    p.add_argument('--seed', type=int, default=0,
+                   help='split, CNN and (evaluate) learning-curve / bootstrap seed')
+    p.add_argument('--epochs', type=int, default=None, help='CNN epochs (max; default 60)')
+    p.add_argument('--patience', type=int, default=None,
+                   help='CNN early stopping: epochs without validation improvement (15)')
+    p.add_argument('--batch-size', type=int, default=None, help='CNN batch (64)')
+    p.add_argument('--learning-rate', type=float, default=None, help='Adam (1e-3)')
+    p.add_argument('--filters', nargs='*', default=None, metavar='NAME',
+                   help=f'filters to apply (default all: {" ".join(FILTER_NAMES)}); '
+                        'give none to keep flagged rows')
+    p.add_argument('--boundary-m', type=float, default=SLIP_BOUNDARY_M,
+                   help='little/heavy slip boundary [m]')
+    p.add_argument('--no-rebalance', action='store_true')
+    p.add_argument('--val-fraction', type=float, default=VAL_FRACTION)
+    p.add_argument('--svr-c', type=float, default=None, help='SVR C (thesis 1.0)')
+    p.add_argument('--svr-epsilon', type=float, default=None, help='SVR epsilon (1e-5)')
+
+
 def _add_train(subparsers) -> None:
     """`foothold train`."""
     p = subparsers.add_parser('train', help='train the SVR or the CNN scorer')
@@ -117,22 +200,14 @@ def _add_train(subparsers) -> None:
     p.add_argument('--out', type=Path, required=True, help='model directory')
     p.add_argument('--holdout-terrain', default=None,
                    help='terrain id whose footholds are all the test set')
-    p.add_argument('--seed', type=int, default=0)
-    p.add_argument('--epochs', type=int, default=60, help='CNN epochs (max)')
-    p.add_argument('--patience', type=int, default=15, help='CNN early stopping, epochs')
-    p.add_argument('--batch-size', type=int, default=64)
-    p.add_argument('--learning-rate', type=float, default=1e-3)
-    p.add_argument('--padding', choices=('valid', 'same'), default='valid')
-    p.add_argument('--batch-norm', action='store_true', help='CNN variant (not thesis)')
-    p.add_argument('--filters', nargs='*', default=None, metavar='NAME',
-                   help=f'filters to apply (default all: {" ".join(FILTER_NAMES)}); '
-                        'give none to keep flagged rows')
-    p.add_argument('--boundary-m', type=float, default=0.02, help='little/heavy slip [m]')
-    p.add_argument('--no-rebalance', action='store_true')
-    p.add_argument('--val-fraction', type=float, default=0.2)
-    p.add_argument('--test-fraction', type=float, default=0.1)
-    p.add_argument('--svr-c', type=float, default=1.0)
-    p.add_argument('--svr-epsilon', type=float, default=1e-5)
+    _add_training_options(p)
+    p.add_argument('--cnn-variant', choices=CNN_VARIANT_NAMES, default='thesis',
+                   help="CNN architecture: 'thesis' (4.3.1, valid padding) or 'modern' "
+                        '(replicate padding + batch norm)')
+    p.add_argument('--padding', choices=PADDING_NAMES, default=None,
+                   help="override the variant's padding")
+    p.add_argument('--batch-norm', action='store_true', help='add batch norm (not thesis)')
+    p.add_argument('--test-fraction', type=float, default=TEST_FRACTION)
     p.add_argument('--grid-search', action='store_true',
                    help='SVR: GridSearchCV over C/epsilon/gamma, GroupKFold by run')
     p.add_argument('--overwrite', action='store_true')
@@ -142,17 +217,30 @@ def _add_train(subparsers) -> None:
 
 def _add_evaluate(subparsers) -> None:
     """`foothold evaluate`."""
-    p = subparsers.add_parser('evaluate', help='RMSE table, scatter plots, learning curve')
+    p = subparsers.add_parser(
+        'evaluate', help='RMSE and ranking tables, scatter plots, learning curve; or '
+                         'leave-one-terrain-out cross-validation')
     p.add_argument('--dataset', type=Path, required=True)
-    p.add_argument('--models', type=Path, required=True)
+    p.add_argument('--models', type=Path, default=None,
+                   help='model directory of `foothold train` (not with --cross-validate)')
     p.add_argument('--out', type=Path, required=True)
     p.add_argument('--no-learning-curve', action='store_true')
-    p.add_argument('--curve-fractions', type=float, nargs='+',
-                   default=[0.1, 0.2, 0.4, 0.7, 1.0])
-    p.add_argument('--curve-epochs', type=int, default=10)
-    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--curve-fractions', type=float, nargs='+', default=None,
+                   help='learning curve: fractions of the training set (0.1 0.2 0.4 0.7 1)')
+    p.add_argument('--curve-seeds', type=int, default=None,
+                   help='learning curve: subsets and CNN seeds per point, the error bars (3)')
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true')
+    cv = p.add_argument_group(
+        'cross-validation', 'with --cross-validate terrain: every terrain held out once, '
+                            'SVR and CNN variant(s) trained per fold with these options')
+    cv.add_argument('--cross-validate', choices=('terrain',), default=None,
+                    help='leave-one-terrain-out folds; writes crossval.{json,md}')
+    cv.add_argument('--cnn-variant', nargs='+', choices=CNN_VARIANT_NAMES,
+                    default=['thesis', 'modern'], help='CNN variants compared on the folds')
+    cv.add_argument('--bootstrap', type=int, default=None,
+                    help='paired bootstrap resamples (10000)')
+    _add_training_options(cv)
     p.set_defaults(func=functools.partial(_guarded, 'evaluate', _evaluate))
 
 

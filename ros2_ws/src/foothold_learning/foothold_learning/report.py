@@ -14,9 +14,10 @@ import numpy as np
 from foothold_learning.artifacts import atomic_path, read_json
 from foothold_learning.data import filter_counts, filter_mask, load_dataset
 from foothold_learning.errors import FootholdLearningError
-from foothold_learning.evaluation import METRICS_JSON, PREDICTORS, THESIS_RMSE_M
+from foothold_learning.evaluation import METRICS_JSON, THESIS_RMSE_M, set_title
 from foothold_learning.figures import plot_slip_histogram
 from foothold_learning.splits import SLIP_BOUNDARY_M
+from foothold_learning.tables import NOT_SHOWN, fmt, set_heading
 from foothold_learning.workflow import TRAINING_FIGURE
 
 REPORT_FILE = 'report.html'
@@ -127,16 +128,36 @@ def _evaluation_section(evaluation: Path) -> str:
         return ''
     result = read_json(path)
     parts = ['<h2>Evaluation</h2>']
-    for key, entry in result['table'].items():
-        parts.append(f'<h3>{html.escape(key)} (n = {entry["mean"]["n"]})</h3>')
-        parts.append(_table(['predictor', 'RMSE [m]', 'MAE [m]', 'RMSE / mean RMSE'],
-                            [[p, entry[p]['rmse_m'], entry[p]['mae_m'],
-                              entry[p]['rmse_ratio_to_mean']]
-                             for p in PREDICTORS if p in entry]))
+    holdout = result['split']['config'].get('holdout_terrain')
+    for key, card in result['table'].items():
+        parts.append(_scorecard_html(set_title(*key.split('_'), holdout), card))
     parts.append('<p>Thesis chapter 5 (its validation set): ' + ', '.join(
         f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items()) + '.</p>')
     for name in ('scatter_val.png', 'scatter_test.png', 'learning_curve.png'):
         parts.append(_image(evaluation / name, alt=name))
+    return ''.join(parts)
+
+
+def _scorecard_html(title: str, card: dict) -> str:
+    """One evaluated set: size, baseline source, warning, regression and ranking tables."""
+    base, small = card['baseline'], card['warning'] is not None
+    parts = [f'<h3>{html.escape(title)} ({html.escape(set_heading(card))})</h3>',
+             f'<p>Constant baselines from the {base["train_set"]} (n = {base["n_train"]}): '
+             f'mean {base["mean_m"]:.5f} m, median {base["median_m"]:.5f} m.</p>']
+    if small:
+        parts.append(f'<p><b>Warning</b>: {html.escape(card["warning"])}.</p>')
+    parts.append(_table(['predictor', 'RMSE [m]', 'MAE [m]', 'RMSE / mean RMSE'],
+                        [[p, m['rmse_m'], m['mae_m'],
+                          NOT_SHOWN if small else m['rmse_ratio_to_mean']]
+                         for p, m in card['regression'].items()]))
+    if 'ranking' in card and not small:
+        tail = round(100 * card['tail_fraction'])
+        parts.append(_table(
+            ['predictor', 'ROC-AUC', f'average precision (base rate {fmt(card["heavy_rate"], 3)})',
+             f'heavy rate, safest {tail} %', f'heavy rate, riskiest {tail} %'],
+            [[p, fmt(r['roc_auc'], 3), fmt(r['average_precision'], 3),
+              fmt(r['heavy_rate_safest'], 3), fmt(r['heavy_rate_riskiest'], 3)]
+             for p, r in card['ranking'].items()]))
     return ''.join(parts)
 
 

@@ -16,6 +16,7 @@ from foothold_learning.cnn import CNN_META, CnnConfig, export_onnx, save_cnn
 from foothold_learning.data import FootholdDataset, load_dataset
 from foothold_learning.errors import ModelFileError
 from foothold_learning.metrics import regression_metrics
+from foothold_learning.scorecard import KINDS, training_baseline
 from foothold_learning.splits import SET_NAMES, SplitConfig, Splits, make_splits
 from foothold_learning.svr import SVR_META, SvrConfig, fit_svr, save_svr
 from foothold_learning.training import CnnRegressor, CnnTrainConfig
@@ -50,15 +51,21 @@ def _inputs(dataset: FootholdDataset, model: str) -> np.ndarray:
 
 
 def set_metrics(predict, dataset: FootholdDataset, splits: Splits, model: str) -> dict:
-    """Metrics of one model and of the mean predictor on every non-empty set."""
-    train_mean = float(dataset.slip_m[splits.balanced['train']].mean())
+    """Metrics of one model and of the training-mean predictor on every non-empty set.
+
+    The mean predictor of a set is the mean of the training set of the same kind (natural or
+    rebalanced), see scorecard.py.
+    """
     inputs, out = _inputs(dataset, model), {}
-    for kind in ('balanced', 'natural'):
-        for name, rows in getattr(splits, kind).items():
+    for kind in KINDS:
+        sets = getattr(splits, kind)
+        baseline = training_baseline(dataset.slip_m, sets['train'], kind)
+        for name, rows in sets.items():
             if rows.size:
                 target = dataset.slip_m[rows]
-                out[f'{name}_{kind}'] = regression_metrics(predict(inputs[rows]), target,
-                                                           train_mean)
+                out[f'{name}_{kind}'] = {
+                    **regression_metrics(predict(inputs[rows]), target, baseline.mean_m),
+                    'mean_from': baseline.train_set}
     return out
 
 

@@ -15,14 +15,24 @@ import numpy as np
 import pytest
 import torch
 
-from foothold_learning.cnn import CnnConfig, FootholdCnn, load_cnn, predict_patches, save_cnn
+from foothold_learning.cnn import (
+    CNN_VARIANTS,
+    PADDINGS,
+    CnnConfig,
+    FootholdCnn,
+    cnn_variant,
+    load_cnn,
+    predict_patches,
+    save_cnn,
+    variant_name,
+)
 from foothold_learning.cnn_map import score_map
 from foothold_learning.errors import ModelFileError
 from foothold_learning.scoremap import normalise
 from foothold_learning.synthetic import synthetic_terrain
 
 
-@pytest.mark.parametrize('padding', ['valid', 'same'])
+@pytest.mark.parametrize('padding', ['valid', 'same', 'replicate'])
 def test_thesis_layers_give_one_slip_per_patch_without_warnings(padding):
     with warnings.catch_warnings():
         warnings.simplefilter('error')
@@ -45,7 +55,7 @@ def _patches_of(heights: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize('config', [CnnConfig(), CnnConfig(batch_norm=True),
-                                    CnnConfig(padding='same')])
+                                    CnnConfig(padding='same'), CNN_VARIANTS['modern']])
 def test_whole_map_scores_equal_patch_by_patch_scores(config):
     torch.manual_seed(0)
     model = FootholdCnn(config, 0.02, 0.01)
@@ -90,3 +100,17 @@ def test_loading_a_missing_or_mismatched_cnn_says_what_is_wrong(tmp_path):
     (tmp_path / 'cnn.json').write_text(meta)
     with pytest.raises(ModelFileError, match='does not match'):
         load_cnn(tmp_path)
+
+
+def test_variants_are_the_thesis_layers_and_a_replicate_padded_batch_norm_net():
+    from foothold_learning.learning_cli import CNN_VARIANT_NAMES, PADDING_NAMES
+
+    assert set(CNN_VARIANT_NAMES) == set(CNN_VARIANTS) and set(PADDING_NAMES) == set(PADDINGS)
+    assert cnn_variant('thesis') == CnnConfig()
+    modern = FootholdCnn(cnn_variant('modern'))
+    assert isinstance(modern.pad1, torch.nn.ReplicationPad2d)
+    assert isinstance(modern.bn2, torch.nn.BatchNorm2d)
+    assert variant_name(CnnConfig(padding='replicate', batch_norm=True)) == 'modern'
+    assert variant_name(CnnConfig(padding='same')) is None
+    with pytest.raises(ValueError, match='thesis'):
+        cnn_variant('resnet')

@@ -1,4 +1,4 @@
-"""`evaluate`: the chapter 5 table on one validation set, figures, consistency checks."""
+"""`evaluate`: scorecards with same-kind baselines, figures, learning curve, consistency."""
 
 from __future__ import annotations
 
@@ -11,22 +11,31 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 # isort: split
 import shutil
 
+import numpy as np
 import pytest
 
+from foothold_learning.data import load_dataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.evaluation import EvaluationConfig, evaluate, load_models
+from foothold_learning.evaluation import (
+    EvaluationConfig,
+    evaluate,
+    load_models,
+)
+from foothold_learning.metrics import rmse
 from foothold_learning.splits import SplitConfig
 from foothold_learning.synthetic import SyntheticConfig, write_synthetic
-from foothold_learning.workflow import train
+from foothold_learning.workflow import load_splits, train
 
-CURVE = EvaluationConfig(curve_fractions=(0.3, 1.0), curve_epochs=2)
+CURVE = EvaluationConfig(curve_fractions=(0.3, 1.0), curve_seeds=2)
 
 
-def test_table_compares_mean_svr_cnn_on_the_same_sets_and_writes_figures(campaign, tmp_path):
+def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(campaign,
+                                                                             tmp_path):
+    """Also: the learning curve retrains every point with the full budget, several seeds."""
     result = evaluate(campaign.dataset, campaign.models, tmp_path, CURVE, progress=False)
     table = result['table']
     assert {'val_balanced', 'test_balanced', 'val_natural', 'test_natural'} <= set(table)
-    val = table['val_balanced']
+    val = table['val_balanced']['regression']
     assert val['mean']['rmse_ratio_to_mean'] == pytest.approx(1.0)
     assert val['cnn']['rmse_m'] < val['svr']['rmse_m'] < val['mean']['rmse_m']
     assert val['svr']['n'] == val['cnn']['n'] == campaign.cnn_meta['split']['balanced']['val']
@@ -35,9 +44,53 @@ def test_table_compares_mean_svr_cnn_on_the_same_sets_and_writes_figures(campaig
     for name in ('scatter_val.png', 'scatter_test.png', 'learning_curve.png',
                  'learning_curve.json', 'metrics.json', 'metrics.md'):
         assert (tmp_path / name).stat().st_size > 0
-    curve = result['learning_curve']
-    assert len(curve['n_train']) == len(curve['svr']) == len(curve['cnn']) == 2
-    assert '| cnn |' in (tmp_path / 'metrics.md').read_text()
+    text = (tmp_path / 'metrics.md').read_text()
+    assert '| cnn |' in text and 'median of natural training set' in text
+    assert 'ROC-AUC' in text and 'riskiest 10 %' in text
+    _check_learning_curve(result['learning_curve'], campaign)
+
+
+def test_natural_set_baselines_are_the_natural_training_mean_and_median(campaign, tmp_path):
+    result = evaluate(campaign.dataset, campaign.models, tmp_path,
+                      EvaluationConfig(learning_curve=False), progress=False)
+    dataset = load_dataset(campaign.dataset)
+    splits = load_splits(campaign.models / 'cnn_split.npz')
+    natural = dataset.slip_m[splits['natural']['train']].astype(np.float64)
+    balanced = dataset.slip_m[splits['balanced']['train']].astype(np.float64)
+    assert abs(natural.mean() - balanced.mean()) > 1e-3  # the bias the issue found
+    for key in ('val_natural', 'test_natural'):
+        card = result['table'][key]
+        assert card['baseline']['kind'] == 'natural'
+        assert card['baseline']['mean_m'] == pytest.approx(natural.mean(), abs=1e-9)
+        assert card['baseline']['median_m'] == pytest.approx(np.median(natural), abs=1e-9)
+        target = dataset.slip_m[splits['natural'][key.split('_')[0]]]
+        assert card['regression']['mean']['rmse_m'] == pytest.approx(
+            rmse(np.full(target.size, natural.mean()), target), abs=1e-9)
+        assert set(card['ranking']) == {'svr', 'cnn'}
+    assert result['table']['val_balanced']['baseline']['mean_m'] == pytest.approx(
+        balanced.mean(), abs=1e-9)
+    assert 'ranking' not in result['table']['val_balanced']
+    # the model sidecars use the same-kind baseline too
+    sidecar = campaign.cnn_meta['metrics']['val_natural']
+    assert sidecar['mean_rmse_m'] == pytest.approx(
+        result['table']['val_natural']['regression']['mean']['rmse_m'], abs=1e-9)
+
+
+def _check_learning_curve(curve: dict, campaign) -> None:
+    """Every point trained with the models' budget, per seed, with error bars."""
+    assert curve['seeds'] == [0, 1]
+    assert curve['cnn_budget']['epochs'] == campaign.cnn_meta['train_config']['epochs']
+    assert curve['cnn_budget']['patience_epochs'] == campaign.cnn_meta['train_config'][
+        'patience_epochs']
+    for name in ('mean', 'svr', 'cnn'):
+        values = curve['rmse_m'][name]
+        assert np.asarray(values['per_seed']).shape == (2, 2)
+        assert values['std'][0] > 0  # different subsets per seed
+    # seed 0 at the full training set repeats the models' own training
+    metrics = campaign.cnn_meta['metrics']['val_balanced']
+    assert curve['rmse_m']['cnn']['per_seed'][0][-1] == pytest.approx(metrics['rmse_m'],
+                                                                       abs=1e-6)
+    assert curve['rmse_m']['svr']['std'][-1] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_models_trained_on_different_splits_are_refused(campaign, tmp_path):

@@ -44,7 +44,7 @@ def test_train_evaluate_scoremap_report_write_their_files(tmp_path, capsys):
         assert (models / name).stat().st_size > 0, name
     assert json.loads((models / 'cnn.json').read_text())['seed'] == 3
     assert main(['evaluate', '--dataset', str(dataset), '--models', str(models), '--out',
-                 str(evaluation), '--curve-fractions', '0.5', '1.0', '--curve-epochs', '1',
+                 str(evaluation), '--curve-fractions', '0.5', '1.0', '--curve-seeds', '2',
                  '--quiet']) == 0
     assert '| svr |' in capsys.readouterr().out
     for name in ('metrics.json', 'metrics.md', 'scatter_val.png', 'learning_curve.png'):

@@ -1,0 +1,171 @@
+"""`foothold evaluate --cross-validate terrain`: every terrain held out once.
+
+One fold per terrain of the dataset: that terrain's footholds are the test set, the other
+terrains' runs are split by run into training and validation exactly as `foothold train
+--holdout-terrain` does (splits.make_splits). Per fold the SVR and every requested CNN variant
+are trained from scratch (the CNN stops early on the fold's validation set) and scored on the
+held-out terrain with the scorecard of `foothold evaluate` (baselines from the fold's own
+training sets). Across folds: mean +- std, and paired comparisons (paired.py) of each CNN
+against the SVR and of the CNN variants against each other.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field, replace
+from itertools import combinations
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from foothold_learning.artifacts import atomic_path, check_writable, write_json
+from foothold_learning.cnn import cnn_variant
+from foothold_learning.crossval_tables import crossval_markdown
+from foothold_learning.data import FootholdDataset, filter_mask, load_dataset
+from foothold_learning.errors import SplitError
+from foothold_learning.paired import N_BOOTSTRAP, paired_comparison
+from foothold_learning.scorecard import KINDS, score_set, training_baseline
+from foothold_learning.splits import SplitConfig, Splits, make_splits
+from foothold_learning.svr import SvrConfig, fit_svr
+from foothold_learning.training import CnnRegressor, CnnTrainConfig
+
+CV_JSON, CV_MD = 'crossval.json', 'crossval.md'
+CNN_VARIANTS_DEFAULT = ('thesis', 'modern')
+# (set, metric, lower is better): what the paired comparisons and the summary look at
+COMPARED = (('test_natural', 'rmse_m', True), ('test_natural', 'roc_auc', False),
+            ('test_natural', 'average_precision', False), ('test_balanced', 'rmse_m', True))
+PRIMARY = ('test_natural', 'rmse_m')  # the comparison each CNN vs SVR claim rests on
+
+
+@dataclass(frozen=True)
+class CrossValConfig:
+    """What a leave-one-terrain-out run trains; split.holdout_terrain is set per fold."""
+
+    split: SplitConfig = SplitConfig()
+    svr: SvrConfig = SvrConfig()
+    cnn_variants: tuple[str, ...] = CNN_VARIANTS_DEFAULT
+    cnn_train: CnnTrainConfig = field(default_factory=CnnTrainConfig)
+    n_bootstrap: int = N_BOOTSTRAP
+    seed: int = 0  # of the bootstrap
+
+
+def model_names(config: CrossValConfig) -> list[str]:
+    """'svr' and 'cnn_<variant>' for every variant, in table order."""
+    return ['svr'] + [f'cnn_{v}' for v in config.cnn_variants]
+
+
+def terrain_folds(dataset: FootholdDataset, split: SplitConfig) -> list[tuple[str, Splits]]:
+    """One (terrain, Splits) per terrain with filtered footholds, that terrain as test."""
+    terrains = sorted(set(dataset.terrain_id[filter_mask(dataset, split.filters)]))
+    if len(terrains) < 2:
+        raise SplitError(f'cross-validation by terrain needs at least 2 terrains with '
+                         f'footholds; {dataset.path} has {terrains}')
+    return [(t, make_splits(dataset, replace(split, holdout_terrain=t))) for t in terrains]
+
+
+def _fit_fold(dataset: FootholdDataset, splits: Splits, config: CrossValConfig) -> tuple:
+    """Train every model of one fold; returns {name: predict(rows)} and training notes."""
+    train_rows, val_rows = splits.balanced['train'], splits.balanced['val']
+    slip = dataset.slip_m
+    started = time.perf_counter()
+    svr, _ = fit_svr(dataset.heightmap_raw_m[train_rows], slip[train_rows],
+                     dataset.run_id[train_rows], config.svr)
+    predictors = {'svr': lambda rows: svr.predict(dataset.heightmap_raw_m[rows])}
+    notes = {'svr': {'fit_seconds': time.perf_counter() - started}}
+    for variant in config.cnn_variants:
+        started = time.perf_counter()
+        regressor = CnnRegressor(cnn_variant(variant), config.cnn_train, progress=False).fit(
+            dataset.heightmap[train_rows], slip[train_rows], dataset.heightmap[val_rows],
+            slip[val_rows])
+        predictors[f'cnn_{variant}'] = (
+            lambda rows, r=regressor: r.predict(dataset.heightmap[rows]))
+        notes[f'cnn_{variant}'] = {'fit_seconds': time.perf_counter() - started,
+                                   'best_epoch': regressor.best_epoch_,
+                                   'epochs_run': regressor.n_epochs_run_}
+    return predictors, notes
+
+
+def _score_fold(dataset: FootholdDataset, splits: Splits, predictors: dict,
+                boundary_m: float) -> dict:
+    """Scorecards of the held-out terrain, natural and rebalanced."""
+    cards = {}
+    for kind in KINDS:
+        sets = getattr(splits, kind)
+        rows = sets['test']
+        if rows.size == 0:
+            continue
+        baseline = training_baseline(dataset.slip_m, sets['train'], kind)
+        predictions = {name: predict(rows) for name, predict in predictors.items()}
+        cards[f'test_{kind}'] = score_set(predictions, dataset.slip_m[rows], baseline,
+                                          boundary_m, ranking=kind == 'natural')
+    return cards
+
+
+def fold_value(fold: dict, set_key: str, metric: str, model: str) -> float | None:
+    """One number of one fold, or None if the set is absent or too small to say anything."""
+    card = fold['sets'].get(set_key)
+    if card is None or card['warning'] is not None:
+        return None
+    group = card['ranking'] if metric in ('roc_auc', 'average_precision') else \
+        card['regression']
+    value = group.get(model, {}).get(metric)
+    return None if value is None else float(value)
+
+
+def summarise(folds: list[dict], models: list[str], config: CrossValConfig) -> dict:
+    """Mean +- std over usable folds per (set, metric, model), and the paired comparisons."""
+    summary, comparisons = {}, []
+    for set_key, metric, lower in COMPARED:
+        baselines = ['mean', 'median'] if metric == 'rmse_m' else []
+        for model in baselines + models:
+            values = [fold_value(f, set_key, metric, model) for f in folds]
+            used = [v for v in values if v is not None]
+            summary[f'{set_key}.{metric}.{model}'] = {
+                'n_folds': len(used), 'mean': float(np.mean(used)) if used else None,
+                'std': float(np.std(used)) if used else None}
+        cnns = [m for m in models if m != 'svr']
+        pairs = [(c, 'svr') for c in cnns] + [(b, a) for a, b in combinations(cnns, 2)]
+        for a, b in pairs:
+            both = [(fold_value(f, set_key, metric, a), fold_value(f, set_key, metric, b),
+                     f['terrain']) for f in folds]
+            both = [x for x in both if x[0] is not None and x[1] is not None]
+            if not both:
+                continue
+            result = paired_comparison([x[0] for x in both], [x[1] for x in both], (a, b),
+                                       f'{set_key} {metric}', lower, config.n_bootstrap,
+                                       seed=config.seed)
+            result['terrains'] = [x[2] for x in both]
+            result['primary'] = (set_key, metric) == PRIMARY and b == 'svr'
+            comparisons.append(result)
+    return {'summary': summary, 'comparisons': comparisons}
+
+
+def cross_validate_terrain(dataset_path: str | Path, out_dir: str | Path,
+                           config: CrossValConfig | None = None, progress: bool = True,
+                           overwrite: bool = False) -> dict:
+    """Run every leave-one-terrain-out fold; write crossval.json and crossval.md."""
+    config = config or CrossValConfig()
+    out_dir = Path(out_dir)
+    for name in (CV_JSON, CV_MD):
+        check_writable(out_dir / name, overwrite)
+    dataset = load_dataset(dataset_path)
+    folds_in = terrain_folds(dataset, config.split)
+    models, folds = model_names(config), []
+    bar = tqdm(folds_in, desc='terrain folds', unit='fold', disable=not progress)
+    for terrain, splits in bar:
+        bar.set_postfix_str(terrain)
+        predictors, notes = _fit_fold(dataset, splits, config)
+        folds.append({'terrain': terrain, 'split': splits.summary(), 'training': notes,
+                      'sets': _score_fold(dataset, splits, predictors,
+                                          config.split.boundary_m)})
+    result = {'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
+              'cross_validation': 'leave one terrain out',
+              'config': {**asdict(config), 'cnn_architectures': {
+                  v: asdict(cnn_variant(v)) for v in config.cnn_variants}},
+              'models': models, 'folds': folds, **summarise(folds, models, config),
+              'files': [CV_JSON, CV_MD]}
+    write_json(out_dir / CV_JSON, result, overwrite)
+    with atomic_path(out_dir / CV_MD, overwrite) as tmp:
+        tmp.write_text(crossval_markdown(result))
+    return result
