@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.artifacts import atomic_path, read_json
+from foothold_learning.crossval import CV_JSON
 from foothold_learning.data import filter_counts, filter_mask, load_dataset
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.evaluation import METRICS_JSON, THESIS_RMSE_M, set_title
@@ -138,6 +139,28 @@ def _evaluation_section(evaluation: Path) -> str:
     return ''.join(parts)
 
 
+def _crossval_section(evaluation: Path) -> str:
+    """Leave-one-terrain-out summary and paired tests, if crossval.json is there."""
+    path = evaluation / CV_JSON
+    if not path.is_file():
+        return ''
+    result = read_json(path)
+    rows = [[key, value['n_folds'], value['mean'], value['std']]
+            for key, value in result['summary'].items() if value['mean'] is not None]
+    tests = [[c['a'], c['b'], c['metric'], f'{c["wins_a"]} / {c["wins_b"]} / {c["ties"]}',
+              f'{c["sign_test_p"]:.3g}', c['mean_difference'],
+              f'[{c["bootstrap_ci"][0]:.4g}, {c["bootstrap_ci"][1]:.4g}]']
+             for c in result['comparisons']]
+    verdicts = ''.join(f'<li>{html.escape(c["verdict"])}</li>'
+                       for c in result['comparisons'] if c['primary'])
+    return ''.join([
+        f'<h2>Leave-one-terrain-out cross-validation ({len(result["folds"])} folds)</h2>',
+        _table(['set.metric.model', 'folds used', 'mean', 'std'], rows),
+        _table(['a', 'b', 'metric', 'folds a / b / ties', 'sign test p', 'mean a - b', 'CI'],
+               tests),
+        f'<ul>{verdicts}</ul>'])
+
+
 def _scorecard_html(title: str, card: dict) -> str:
     """One evaluated set: size, baseline source, warning, regression and ranking tables."""
     base, small = card['baseline'], card['warning'] is not None
@@ -186,6 +209,7 @@ def write_report(inputs: ReportInputs, out_path: str | Path, overwrite: bool = T
         sections.append(_models_section(Path(inputs.models)))
     if inputs.evaluation is not None:
         sections.append(_evaluation_section(Path(inputs.evaluation)))
+        sections.append(_crossval_section(Path(inputs.evaluation)))
     if inputs.scoremaps is not None:
         sections.append(_scoremap_section(Path(inputs.scoremaps)))
     page = (f'<!DOCTYPE html><html><head><meta charset="utf-8"><title>Foothold report'

@@ -18,6 +18,7 @@ from foothold_learning.crossval import terrain_folds
 from foothold_learning.data import load_dataset
 from foothold_learning.errors import SplitError
 from foothold_learning.learning_cli import main
+from foothold_learning.report import ReportInputs, write_report
 from foothold_learning.splits import SplitConfig
 from foothold_learning.synthetic import SyntheticConfig, write_synthetic
 
@@ -78,6 +79,8 @@ def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp
         assert card['baseline']['mean_m'] == pytest.approx(natural_train.mean(), abs=1e-9)
         assert card['n'] == splits.natural['test'].size
         assert set(card['ranking']) == {'svr', 'cnn_thesis', 'cnn_modern'}
+    page = write_report(ReportInputs(evaluation=out), tmp_path / 'report.html').read_text()
+    assert 'Leave-one-terrain-out cross-validation (4 folds)' in page
     assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
                  '--out', str(out), '--quiet']) == 2  # refuses to overwrite
     assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
