@@ -67,6 +67,7 @@ def terrain_folds(dataset: FootholdDataset, split: SplitConfig) -> list[tuple[st
 def _fit_fold(dataset: FootholdDataset, splits: Splits, config: CrossValConfig) -> tuple:
     """Train every model of one fold; returns {name: predict(rows)} and training notes."""
     train_rows, val_rows = splits.balanced['train'], splits.balanced['val']
+    training_baseline(dataset.slip_m, train_rows, 'balanced')  # a clear error if empty
     slip = dataset.slip_m
     started = time.perf_counter()
     svr, _ = fit_svr(dataset.heightmap_raw_m[train_rows], slip[train_rows],

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from foothold_learning.errors import SplitError
 from foothold_learning.metrics import (
     TAIL_FRACTION,
     ranking_metrics,
@@ -39,6 +40,10 @@ class Baseline:
 def training_baseline(slip_m: np.ndarray, train_rows: np.ndarray, kind: str) -> Baseline:
     """Mean and median of the training label over `train_rows` (a set of the given kind)."""
     slip = np.asarray(slip_m, dtype=np.float64)[train_rows]
+    if slip.size == 0:
+        raise SplitError(f'the {TRAIN_SET_NAMES[kind]} is empty (rebalancing keeps as many '
+                         'little slips as heavy ones, and there are none above the boundary)'
+                         '; lower --boundary-m or pass --no-rebalance')
     return Baseline(kind, TRAIN_SET_NAMES[kind], int(slip.size), float(slip.mean()),
                     float(np.median(slip)))
 

@@ -14,7 +14,7 @@ import json
 import numpy as np
 import pytest
 
-from foothold_learning.crossval import terrain_folds
+from foothold_learning.crossval import CrossValConfig, cross_validate_terrain, terrain_folds
 from foothold_learning.data import load_dataset
 from foothold_learning.errors import SplitError
 from foothold_learning.learning_cli import main
@@ -86,3 +86,10 @@ def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp
     assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
                  '--models', str(tmp_path), '--out', str(tmp_path / 'x')]) == 2
     assert 'drop --models' in capsys.readouterr().err
+
+
+def test_a_boundary_above_every_label_is_a_clear_error(dataset_path, tmp_path):
+    config = CrossValConfig(split=SplitConfig(boundary_m=1.0))
+    with pytest.raises(SplitError, match='lower --boundary-m'):
+        cross_validate_terrain(dataset_path, tmp_path, config, progress=False)
+    assert not (tmp_path / 'crossval.json').exists()
