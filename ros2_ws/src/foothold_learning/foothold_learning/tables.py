@@ -21,9 +21,9 @@ def _ordered(names) -> list[str]:
 
 
 def set_heading(card: dict) -> str:
-    """'n = .., .. heavy slips (> .. m, base rate ..)'."""
-    return (f'n = {card["n"]} footholds, {card["n_heavy"]} heavy slips (> '
-            f'{card["boundary_m"]:g} m, base rate {fmt(card["heavy_rate"], 3)})')
+    """'n = .. footholds, .. heavy slips > .. m, base rate ..'."""
+    return (f'n = {card["n"]} footholds, {card["n_heavy"]} heavy slips > '
+            f'{card["boundary_m"]:g} m, base rate {fmt(card["heavy_rate"], 3)}')
 
 
 def scorecard_markdown(title: str, card: dict) -> list[str]:
