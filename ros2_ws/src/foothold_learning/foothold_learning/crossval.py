@@ -144,13 +144,17 @@ def summarise(folds: list[dict], models: list[str], config: CrossValConfig) -> d
 
 def cross_validate_terrain(dataset_path: str | Path, out_dir: str | Path,
                            config: CrossValConfig | None = None, progress: bool = True,
-                           overwrite: bool = False) -> dict:
-    """Run every leave-one-terrain-out fold; write crossval.json and crossval.md."""
+                           overwrite: bool = False,
+                           dataset: FootholdDataset | None = None) -> dict:
+    """Run every leave-one-terrain-out fold; write crossval.json and crossval.md.
+
+    `dataset`: the already loaded file at dataset_path (e.g. with a chosen label target).
+    """
     config = config or CrossValConfig()
     out_dir = Path(out_dir)
     for name in (CV_JSON, CV_MD):
         check_writable(out_dir / name, overwrite)
-    dataset = load_dataset(dataset_path)
+    dataset = dataset if dataset is not None else load_dataset(dataset_path)
     folds_in = terrain_folds(dataset, config.split)
     models, folds = model_names(config), []
     bar = tqdm(folds_in, desc='terrain folds', unit='fold', disable=not progress)
