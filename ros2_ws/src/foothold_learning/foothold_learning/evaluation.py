@@ -1,4 +1,4 @@
-"""`foothold evaluate`: the thesis chapter 5 table, scatter plots and a learning curve."""
+"""`foothold evaluate`: chapter 5 tables with same-kind baselines, ranking, scatter, curve."""
 
 from __future__ import annotations
 
@@ -24,7 +24,6 @@ from foothold_learning.workflow import SPLIT_FILE, load_splits
 THESIS_RMSE_M = {'mean': 0.03144315885, 'svr': 0.03001497502, 'cnn': 0.02209672532}
 CURVE_FRACTIONS = (0.1, 0.2, 0.4, 0.7, 1.0)
 CURVE_SEEDS = 3  # subsets and CNN seeds per point: the error bars
-PREDICTORS = ('mean', 'median', 'svr', 'cnn')
 METRICS_JSON, METRICS_MD = 'metrics.json', 'metrics.md'
 CURVE_JSON, CURVE_PNG = 'learning_curve.json', 'learning_curve.png'
 
