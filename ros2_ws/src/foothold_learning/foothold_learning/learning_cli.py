@@ -22,6 +22,11 @@ EXIT_OK, EXIT_ERROR = 0, 2
 # torch; test_learning_cli holds them equal). Numeric defaults left None come from the configs.
 CNN_VARIANT_NAMES = ('modern', 'thesis')
 PADDING_NAMES = ('valid', 'same', 'replicate')
+# Options of `evaluate` that belong to one mode only (defaults None/False: "not given").
+CROSS_VALIDATION_OPTIONS = ('cnn_variant', 'bootstrap', 'epochs', 'patience', 'batch_size',
+                            'learning_rate', 'filters', 'boundary_m', 'no_rebalance',
+                            'val_fraction', 'svr_c', 'svr_epsilon')
+CURVE_OPTIONS = ('no_learning_curve', 'curve_fractions', 'curve_seeds')
 prepare_environment()  # torch is imported lazily by the handlers, after this
 
 
@@ -45,11 +50,11 @@ def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
     """The SplitConfig the training options ask for."""
     from foothold_learning.splits import SplitConfig
 
-    return SplitConfig(filters=None if args.filters is None else tuple(args.filters),
-                       val_fraction=args.val_fraction,
-                       test_fraction=getattr(args, 'test_fraction', TEST_FRACTION),
-                       holdout_terrain=holdout_terrain, boundary_m=args.boundary_m,
-                       rebalance=not args.no_rebalance, seed=args.seed)
+    return _given(SplitConfig(filters=None if args.filters is None else tuple(args.filters),
+                              holdout_terrain=holdout_terrain,
+                              rebalance=not args.no_rebalance, seed=args.seed),
+                  val_fraction=args.val_fraction, boundary_m=args.boundary_m,
+                  test_fraction=getattr(args, 'test_fraction', None))
 
 
 def _cnn_train_config(args: argparse.Namespace):
@@ -101,14 +106,20 @@ def _cross_validate(args: argparse.Namespace) -> int:
     from foothold_learning.crossval_tables import crossval_markdown
 
     config = _given(CrossValConfig(split=_split_config(args), svr=_svr_config(args),
-                                   cnn_variants=tuple(args.cnn_variant),
                                    cnn_train=_cnn_train_config(args), seed=args.seed),
-                    n_bootstrap=args.bootstrap)
+                    n_bootstrap=args.bootstrap,
+                    cnn_variants=args.cnn_variant and tuple(args.cnn_variant))
     result = cross_validate_terrain(args.dataset, args.out, config, progress=not args.quiet,
                                     overwrite=args.overwrite)
     print(crossval_markdown(result))
     print('wrote ' + ', '.join(str(Path(args.out) / f) for f in result['files']))
     return EXIT_OK
+
+
+def _options_given(args: argparse.Namespace, names: tuple[str, ...]) -> list[str]:
+    """The options among `names` the user set (their defaults are None or False)."""
+    return ['--' + n.replace('_', '-') for n in names
+            if getattr(args, n) is not None and getattr(args, n) is not False]
 
 
 def _evaluate(args: argparse.Namespace) -> int:
@@ -118,10 +129,18 @@ def _evaluate(args: argparse.Namespace) -> int:
             raise FootholdLearningError(
                 '--cross-validate trains its own models per fold; drop --models (the '
                 'training options such as --epochs and --cnn-variant set what it trains)')
+        ignored = _options_given(args, CURVE_OPTIONS)
+        if ignored:
+            raise FootholdLearningError(f'{", ".join(ignored)} set the learning curve of '
+                                        '--models; --cross-validate does not draw one')
         return _cross_validate(args)
     if args.models is None:
         raise FootholdLearningError('give --models DIR (from `foothold train`) or '
                                     '--cross-validate terrain')
+    ignored = _options_given(args, CROSS_VALIDATION_OPTIONS)
+    if ignored:
+        raise FootholdLearningError(f'{", ".join(ignored)} only apply with --cross-validate '
+                                    'terrain; the models in --models are already trained')
     from foothold_learning.evaluation import EvaluationConfig, evaluate, markdown_table
 
     config = _given(EvaluationConfig(learning_curve=not args.no_learning_curve,
@@ -184,10 +203,11 @@ def _add_training_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--filters', nargs='*', default=None, metavar='NAME',
                    help=f'filters to apply (default all: {" ".join(FILTER_NAMES)}); '
                         'give none to keep flagged rows')
-    p.add_argument('--boundary-m', type=float, default=SLIP_BOUNDARY_M,
-                   help='little/heavy slip boundary [m]')
+    p.add_argument('--boundary-m', type=float, default=None,
+                   help=f'little/heavy slip boundary [m] (default {SLIP_BOUNDARY_M:g})')
     p.add_argument('--no-rebalance', action='store_true')
-    p.add_argument('--val-fraction', type=float, default=VAL_FRACTION)
+    p.add_argument('--val-fraction', type=float, default=None,
+                   help=f'validation share of the footholds, whole runs ({VAL_FRACTION:g})')
     p.add_argument('--svr-c', type=float, default=None, help='SVR C (thesis 1.0)')
     p.add_argument('--svr-epsilon', type=float, default=None, help='SVR epsilon (1e-5)')
 
@@ -207,7 +227,8 @@ def _add_train(subparsers) -> None:
     p.add_argument('--padding', choices=PADDING_NAMES, default=None,
                    help="override the variant's padding")
     p.add_argument('--batch-norm', action='store_true', help='add batch norm (not thesis)')
-    p.add_argument('--test-fraction', type=float, default=TEST_FRACTION)
+    p.add_argument('--test-fraction', type=float, default=None,
+                   help=f'by-run test share without --holdout-terrain ({TEST_FRACTION:g})')
     p.add_argument('--grid-search', action='store_true',
                    help='SVR: GridSearchCV over C/epsilon/gamma, GroupKFold by run')
     p.add_argument('--overwrite', action='store_true')
@@ -236,8 +257,8 @@ def _add_evaluate(subparsers) -> None:
                             'SVR and CNN variant(s) trained per fold with these options')
     cv.add_argument('--cross-validate', choices=('terrain',), default=None,
                     help='leave-one-terrain-out folds; writes crossval.{json,md}')
-    cv.add_argument('--cnn-variant', nargs='+', choices=CNN_VARIANT_NAMES,
-                    default=['thesis', 'modern'], help='CNN variants compared on the folds')
+    cv.add_argument('--cnn-variant', nargs='+', choices=CNN_VARIANT_NAMES, default=None,
+                    help='CNN variants compared on the folds (default: thesis modern)')
     cv.add_argument('--bootstrap', type=int, default=None,
                     help='paired bootstrap resamples (10000)')
     _add_training_options(cv)

@@ -86,6 +86,12 @@ def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp
     assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
                  '--models', str(tmp_path), '--out', str(tmp_path / 'x')]) == 2
     assert 'drop --models' in capsys.readouterr().err
+    assert main(['evaluate', '--dataset', str(dataset_path), '--models', str(tmp_path),
+                 '--out', str(tmp_path / 'x'), '--epochs', '3']) == 2
+    assert '--epochs only apply with --cross-validate' in capsys.readouterr().err
+    assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
+                 '--out', str(tmp_path / 'x'), '--curve-seeds', '2']) == 2
+    assert '--curve-seeds set the learning curve' in capsys.readouterr().err
 
 
 def test_a_boundary_above_every_label_is_a_clear_error(dataset_path, tmp_path):
