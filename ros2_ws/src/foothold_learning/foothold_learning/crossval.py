@@ -24,13 +24,14 @@ from foothold_learning.cnn import cnn_variant
 from foothold_learning.crossval_tables import crossval_markdown
 from foothold_learning.data import FootholdDataset, filter_mask, load_dataset
 from foothold_learning.errors import SplitError
+from foothold_learning.figures import plot_crossval
 from foothold_learning.paired import N_BOOTSTRAP, paired_comparison
 from foothold_learning.scorecard import KINDS, score_set, training_baseline
 from foothold_learning.splits import SplitConfig, Splits, make_splits
 from foothold_learning.svr import SvrConfig, fit_svr
 from foothold_learning.training import CnnRegressor, CnnTrainConfig
 
-CV_JSON, CV_MD = 'crossval.json', 'crossval.md'
+CV_JSON, CV_MD, CV_PNG = 'crossval.json', 'crossval.md', 'crossval.png'
 CNN_VARIANTS_DEFAULT = ('thesis', 'modern')
 # (set, metric, lower is better): what the paired comparisons and the summary look at
 COMPARED = (('test_natural', 'rmse_m', True), ('test_natural', 'roc_auc', False),
@@ -152,7 +153,7 @@ def cross_validate_terrain(dataset_path: str | Path, out_dir: str | Path,
     """
     config = config or CrossValConfig()
     out_dir = Path(out_dir)
-    for name in (CV_JSON, CV_MD):
+    for name in (CV_JSON, CV_MD, CV_PNG):
         check_writable(out_dir / name, overwrite)
     dataset = dataset if dataset is not None else load_dataset(dataset_path)
     folds_in = terrain_folds(dataset, config.split)
@@ -169,7 +170,8 @@ def cross_validate_terrain(dataset_path: str | Path, out_dir: str | Path,
               'config': {**asdict(config), 'cnn_architectures': {
                   v: asdict(cnn_variant(v)) for v in config.cnn_variants}},
               'models': models, 'folds': folds, **summarise(folds, models, config),
-              'files': [CV_JSON, CV_MD]}
+              'files': [CV_JSON, CV_MD, CV_PNG]}
+    plot_crossval(result, out_dir / CV_PNG)
     write_json(out_dir / CV_JSON, result, overwrite)
     with atomic_path(out_dir / CV_MD, overwrite) as tmp:
         tmp.write_text(crossval_markdown(result))

@@ -171,3 +171,24 @@ def plot_scoremap(heights_m: np.ndarray, scores: dict[str, np.ndarray], path: st
         bar.set_label('predicted slip (blue: good foothold, red: bad)')
     fig.suptitle(title)
     return save_figure(fig, path)
+
+
+def plot_crossval(result: dict, path: str | Path) -> Path:
+    """Per held-out terrain: natural RMSE and ROC-AUC of every model (paired across folds)."""
+    from foothold_learning.crossval import fold_value  # the one rule for usable folds
+
+    terrains = [f['terrain'] for f in result['folds']]
+    panels = (('rmse_m', 'RMSE [m]', ['mean', *result['models']]),
+              ('roc_auc', 'ROC-AUC', result['models']))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    for ax, (metric, label, names) in zip(axes, panels):
+        for name in names:
+            values = [fold_value(f, 'test_natural', metric, name) for f in result['folds']]
+            ax.plot(terrains, [np.nan if v is None else v for v in values], 'o-', label=name,
+                    color=COLOURS.get(name))
+        ax.set(xlabel='held-out terrain', ylabel=label, title=f'natural held-out {label}')
+        ax.tick_params(axis='x', labelrotation=45)
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    fig.suptitle('Leave-one-terrain-out (folds too small to say anything are gaps)')
+    return save_figure(fig, path)

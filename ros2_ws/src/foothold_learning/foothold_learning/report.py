@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.artifacts import atomic_path, read_json
-from foothold_learning.crossval import CV_JSON
+from foothold_learning.crossval import CV_JSON, CV_PNG
 from foothold_learning.data import filter_counts, filter_mask, load_dataset
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.evaluation import METRICS_JSON, THESIS_RMSE_M, set_title
@@ -158,7 +158,7 @@ def _crossval_section(evaluation: Path) -> str:
         _table(['set.metric.model', 'folds used', 'mean', 'std'], rows),
         _table(['a', 'b', 'metric', 'folds a / b / ties', 'sign test p', 'mean a - b', 'CI'],
                tests),
-        f'<ul>{verdicts}</ul>'])
+        f'<ul>{verdicts}</ul>', _image(evaluation / CV_PNG, alt='cross-validation')])
 
 
 def _scorecard_html(title: str, card: dict) -> str:

@@ -62,6 +62,7 @@ def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp
     printed = capsys.readouterr().out
     assert 'Paired comparisons across folds' in printed and 'cnn_modern' in printed
     result = json.loads((out / 'crossval.json').read_text())
+    assert (out / 'crossval.png').stat().st_size > 0
     assert (out / 'crossval.md').read_text() in printed
     assert [f['terrain'] for f in result['folds']] == [f'terrain{i:02d}' for i in range(4)]
     assert result['models'] == ['svr', 'cnn_thesis', 'cnn_modern']
