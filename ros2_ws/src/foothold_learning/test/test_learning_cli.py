@@ -83,3 +83,11 @@ def test_training_twice_into_one_directory_needs_overwrite(tmp_path, capsys):
     assert main(argv) == 2
     assert 'pass --overwrite' in capsys.readouterr().err
     assert main([*argv, '--overwrite']) == 0
+
+
+def test_train_cnn_variant_modern_records_its_architecture(tmp_path):
+    dataset = write_synthetic(tmp_path / 'd.h5', TINY)
+    assert main(['train', str(dataset), '--model', 'cnn', '--out', str(tmp_path / 'm'),
+                 '--cnn-variant', 'modern', '--epochs', '1', '--quiet']) == 0
+    architecture = json.loads((tmp_path / 'm' / 'cnn.json').read_text())['architecture']
+    assert architecture['padding'] == 'replicate' and architecture['batch_norm'] is True
