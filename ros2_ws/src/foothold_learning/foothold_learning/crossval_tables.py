@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from foothold_learning.paired import format_ci
 from foothold_learning.tables import NOT_SHOWN, fmt
 
 METRIC_TITLES = {'rmse_m': 'RMSE [m]', 'roc_auc': 'ROC-AUC',
@@ -68,7 +69,7 @@ def _comparisons(result: dict) -> list[str]:
                    'sign test p', 'mean a - b', 'CI', 'primary']),
              _row(['---'] * 8)]
     for c in comparisons:
-        ci = f'[{c["bootstrap_ci"][0]:.4g}, {c["bootstrap_ci"][1]:.4g}]'
+        ci = format_ci(c)
         lines.append(_row([c['a'], c['b'], c['metric'],
                            f'{c["wins_a"]} / {c["wins_b"]} / {c["ties"]}',
                            f'{c["sign_test_p"]:.3g}', f'{c["mean_difference"]:.4g}', ci,

@@ -38,7 +38,7 @@ def paired_comparison(a: np.ndarray, b: np.ndarray, names: tuple[str, str], metr
     wins, losses = int(better.sum()), int(worse.sum())
     n = int(diff.size)
     p_value = float(binomtest(wins, wins + losses, 0.5).pvalue) if wins + losses else 1.0
-    low = high = float(diff.mean()) if n else float('nan')
+    low = high = float(diff.mean()) if n > 1 else float('nan')  # one fold has no interval
     if n > 1 and np.ptp(diff) > 0:
         interval = bootstrap((diff,), np.mean, n_resamples=n_bootstrap,
                              confidence_level=confidence, method='percentile',
@@ -55,14 +55,26 @@ def paired_comparison(a: np.ndarray, b: np.ndarray, names: tuple[str, str], metr
     return result
 
 
+def folds(n: int) -> str:
+    """'1 fold', '4 folds'."""
+    return f'{n} fold' + ('' if n == 1 else 's')
+
+
+def format_ci(c: dict) -> str:
+    """'[low, high]', or '-' without an interval (fewer than 2 folds; None after JSON)."""
+    low, high = c['bootstrap_ci']
+    if low is None or low != low:
+        return '-'
+    return f'[{low:.4g}, {high:.4g}]'
+
+
 def verdict(c: dict) -> str:
     """One sentence; it names a better model only when the sign test and the CI agree."""
-    ci = f'{100 * c["confidence"]:.0f} % CI of mean {c["a"]} - {c["b"]}'
-    evidence = (f'{c["a"]} better on {c["wins_a"]} of {c["n_folds"]} folds, {c["b"]} on '
-                f'{c["wins_b"]}; sign test p = {c["sign_test_p"]:.3g}; {ci} '
-                f'[{c["bootstrap_ci"][0]:.4g}, {c["bootstrap_ci"][1]:.4g}]')
+    ci = f'{100 * c["confidence"]:.0f} % CI of mean {c["a"]} - {c["b"]} {format_ci(c)}'
+    evidence = (f'{c["a"]} better on {c["wins_a"]} of {folds(c["n_folds"])}, {c["b"]} on '
+                f'{c["wins_b"]}; sign test p = {c["sign_test_p"]:.3g}; {ci}')
     low, high = c['bootstrap_ci']
-    excludes_zero = low > 0 or high < 0
+    excludes_zero = low is not None and (low > 0 or high < 0)  # NaN compares False
     if c['sign_test_p'] < c['alpha'] and excludes_zero:
         a_better = (c['mean_difference'] < 0) == c['lower_is_better']
         winner, loser = (c['a'], c['b']) if a_better else (c['b'], c['a'])
@@ -70,6 +82,6 @@ def verdict(c: dict) -> str:
     why = (f'sign test p >= {c["alpha"]:g}' if c['sign_test_p'] >= c['alpha']
            else 'the CI includes 0')
     if c['smallest_possible_p'] >= c['alpha']:
-        why += (f'; with {c["n_folds"]} folds no sign test can reach p < {c["alpha"]:g}, '
+        why += (f'; with {folds(c["n_folds"])} no sign test can reach p < {c["alpha"]:g}, '
                 f'the smallest possible p is {c["smallest_possible_p"]:.3g}')
     return f'no claim on {c["metric"]}: {why} ({evidence}).'

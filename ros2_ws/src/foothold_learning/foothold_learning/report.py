@@ -17,6 +17,7 @@ from foothold_learning.data import filter_counts, filter_mask, load_dataset
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.evaluation import METRICS_JSON, THESIS_RMSE_M, set_title
 from foothold_learning.figures import plot_slip_histogram
+from foothold_learning.paired import format_ci
 from foothold_learning.splits import SLIP_BOUNDARY_M
 from foothold_learning.tables import NOT_SHOWN, fmt, set_heading
 from foothold_learning.workflow import TRAINING_FIGURE
@@ -149,7 +150,7 @@ def _crossval_section(evaluation: Path) -> str:
             for key, value in result['summary'].items() if value['mean'] is not None]
     tests = [[c['a'], c['b'], c['metric'], f'{c["wins_a"]} / {c["wins_b"]} / {c["ties"]}',
               f'{c["sign_test_p"]:.3g}', c['mean_difference'],
-              f'[{c["bootstrap_ci"][0]:.4g}, {c["bootstrap_ci"][1]:.4g}]']
+              format_ci(c)]
              for c in result['comparisons']]
     verdicts = ''.join(f'<li>{html.escape(c["verdict"])}</li>'
                        for c in result['comparisons'] if c['primary'])

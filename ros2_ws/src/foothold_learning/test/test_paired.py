@@ -41,3 +41,9 @@ def test_ties_are_left_out_and_higher_is_better_metrics_flip_the_sign():
 def test_unequal_fold_counts_are_refused():
     with pytest.raises(ValueError, match='equal 1-D shapes'):
         paired_comparison(np.zeros(3), np.zeros(4), ('a', 'b'), 'rmse_m')
+
+
+def test_one_fold_has_no_interval_and_no_claim():
+    c = paired_comparison(np.array([0.004]), np.array([0.005]), ('cnn', 'svr'), 'rmse_m')
+    assert np.isnan(c['bootstrap_ci']).all() and c['sign_test_p'] == 1.0
+    assert c['verdict'].startswith('no claim') and 'with 1 fold no sign test' in c['verdict']
