@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import secrets
 import sys
 from pathlib import Path
@@ -10,7 +11,7 @@ from typing import Any
 from rich.console import Console
 
 from process_supervisor.campaign import Campaign
-from process_supervisor.collect import Supervisor, stop_on_signals
+from process_supervisor.collect import stop_on_signals
 from process_supervisor.config import (
     DEFAULT_BACKOFF_INITIAL_S,
     DEFAULT_BACKOFF_MAX_S,
@@ -40,6 +41,7 @@ from process_supervisor.graph import (
     sourced_environment,
 )
 from process_supervisor.progress import ProgressView, format_event
+from process_supervisor.ray_backend import add_ray_arguments, backend_supervisor
 from process_supervisor.summary import print_summary
 from process_supervisor.terrains import (
     DEFAULT_TERRAIN_COUNT,
@@ -104,6 +106,7 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
     add('--sigint-timeout', type=_duration, default=DEFAULT_SIGINT_TIMEOUT_S,
         help='time a graph gets after SIGINT before SIGTERM')
     add('--shm-dir', type=Path, default=DEFAULT_SHM_DIR)
+    add_ray_arguments(parser)
 
 
 def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
@@ -147,7 +150,7 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
     except ProcessSupervisorError as err:
         print(f'{PROG}: error: {err}', file=sys.stderr)
         return EXIT_BAD_INPUT
-    with campaign:
+    with campaign, contextlib.ExitStack() as backend:
         try:
             if terrains is None:
                 console.print(f'no --terrains: generating {DEFAULT_TERRAIN_COUNT} terrains into'
@@ -156,9 +159,9 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
                 terrains = load_terrain_set(terrain_dir)
             else:
                 terrain_dir = args.terrains
-            supervisor = Supervisor(campaign, config, terrains, terrain_dir=terrain_dir,
-                                    graph_builder=builder, dds_profile=dds_profile,
-                                    base_env=base_env)
+            supervisor = backend_supervisor(args, backend, campaign, config, terrains,
+                                            terrain_dir=terrain_dir, graph_builder=builder,
+                                            dds_profile=dds_profile, base_env=base_env)
         except ProcessSupervisorError as err:
             print(f'{PROG}: error: {err}', file=sys.stderr)
             return EXIT_BAD_INPUT

@@ -21,7 +21,7 @@ STATE_STYLES = {
     WorkerState.RUNNING: 'green', WorkerState.STARTING: 'cyan', WorkerState.STOPPING: 'yellow',
     WorkerState.BACKOFF: 'magenta', WorkerState.FAILED: 'bold red', WorkerState.STOPPED: 'dim',
 }
-_QUIET_EVENTS = frozenset({'running', 'terrain_chosen'})
+_QUIET_EVENTS = frozenset({'running', 'terrain_chosen', 'run_received'})
 
 
 def _names(processes: list[str]) -> str:
@@ -50,6 +50,8 @@ def format_event(record: dict[str, Any]) -> str | None:
         detail = f'after {record["cause"]} in {record["delay_s"]:g} s'
     elif event == 'shm_cleanup':
         detail = f'removed {record["removed"]} dead Fast DDS files from /dev/shm'
+    if record.get('node'):  # --backend ray: say where it happened
+        detail = f'{detail} [{record["node"]}]'.lstrip()
     return f'{who} {event}: {detail}'.rstrip(': ')
 
 
@@ -93,13 +95,21 @@ class ProgressView:
         elapsed_s = supervisor.elapsed_s(now)
         rate = totals.footholds / elapsed_s * SECONDS_PER_HOUR if elapsed_s > 0 else 0.0
         budget = f' of {format_duration(self.duration_s)}' if self.duration_s else ''
+        per_node = getattr(supervisor, 'footholds_per_node', None)
+        nodes = ''
+        if per_node is not None:  # --backend ray: footholds landed at the driver, by node
+            nodes = '; landed by node: ' + (', '.join(
+                f'{node} {count}' for node, count in per_node().items()) or 'none yet')
         return (f'{totals.footholds} footholds, {totals.runs_completed} runs,'
                 f' {sum(totals.restarts.values())} restarts, {rate:.0f} footholds/h,'
-                f' {format_duration(elapsed_s)}{budget}')
+                f' {format_duration(elapsed_s)}{budget}{nodes}')
 
     def render(self, supervisor: Supervisor, now: float) -> Table:
         """One row per worker, totals in the caption."""
         table = Table(title='Foothold collection', caption=self.totals_line(supervisor, now))
+        with_node = any(hasattr(worker, 'node') for worker in supervisor.workers)
+        if with_node:
+            table.add_column('node')
         for column in ('worker', 'domain', 'state', 'graph', 'terrain', 'uptime', 'runs',
                        'footholds', 'restarts', 'last event'):
             table.add_column(column)
@@ -107,7 +117,9 @@ class ProgressView:
             stats = worker.live_stats()
             terrain = worker.launch.terrain.terrain_id if worker.launch else '-'
             style = STATE_STYLES.get(worker.state, '')
+            node = [getattr(worker, 'node', None) or '-'] if with_node else []
             table.add_row(
+                *node,
                 worker.worker_id, str(worker.setup.domain_id),
                 f'[{style}]{worker.state.value}[/]', str(worker.instance), terrain,
                 format_duration(worker.uptime_s(now)), str(stats.runs_completed),

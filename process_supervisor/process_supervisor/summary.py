@@ -42,7 +42,7 @@ def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dic
         per_worker[e.get('worker', '?')]['footholds'] += int(e.get('footholds', 0))
         per_worker[e.get('worker', '?')]['graphs'] += 1
     recordings = verify_recordings(folder / RECORDINGS_DIR, reader)
-    return {
+    summary = {
         'campaign': str(folder),
         'sessions': sorted({e.get('session', '?') for e in events}),
         'wall_time_s': round(wall_s, 3),
@@ -69,6 +69,26 @@ def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dic
         'per_worker': {w: dict(c) for w, c in sorted(per_worker.items())},
         'recordings': recordings.to_json(),
     }
+    per_node = _per_node(events)
+    if per_node:  # --backend ray
+        summary['per_node'] = per_node
+    return summary
+
+
+def _per_node(events: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Runs and footholds landed at the driver, by the Ray node that recorded them."""
+    per_node: dict[str, dict[str, Any]] = {}
+    for event in events:
+        node = event.get('node')
+        if node is None or event['event'] not in ('run_received', 'actor_ready'):
+            continue
+        entry = per_node.setdefault(node, {'runs': 0, 'footholds': 0, 'workers': []})
+        if event['event'] == 'run_received':
+            entry['runs'] += 1
+            entry['footholds'] += int(event.get('footholds', 0))
+        elif event.get('worker') not in entry['workers']:
+            entry['workers'].append(event.get('worker'))
+    return dict(sorted(per_node.items()))
 
 
 def print_summary(summary: dict[str, Any], console: Console) -> None:
@@ -93,6 +113,9 @@ def print_summary(summary: dict[str, Any], console: Console) -> None:
         ('files verified', 'yes' if recordings['verified'] else
          f'NO: {len(recordings["corrupt"])} corrupt'),
     ]
+    for node, entry in summary.get('per_node', {}).items():
+        rows.append((f'node {node}', f'{entry["footholds"]} footholds in {entry["runs"]} runs'
+                     f' ({", ".join(entry["workers"])})'))
     for row in rows:
         table.add_row(*row)
     console.print(table)

@@ -51,7 +51,7 @@ def read_recording_file(path: Path) -> Any:
     return read_recording(path)
 
 
-def _foothold_count(recording: Any) -> int:
+def foothold_count(recording: Any) -> int:
     """Footholds of a recording read by foothold_recorder, or of its plain JSON."""
     footholds = getattr(recording, 'footholds', None)
     if footholds is None and isinstance(recording, dict) and len(recording) == 1:
@@ -60,7 +60,7 @@ def _foothold_count(recording: Any) -> int:
     return len(footholds) if isinstance(footholds, (dict, list, tuple)) else 0
 
 
-def _mcap_whole(path: Path) -> bool:
+def mcap_whole(path: Path) -> bool:
     """An MCAP file starts and ends with the magic; a cut one lacks the trailing magic."""
     size = path.stat().st_size
     if size < 2 * len(MCAP_MAGIC):
@@ -91,10 +91,10 @@ def verify_recordings(root: Path, reader: RecordingReader | None = None) -> Reco
             except Exception as err:  # noqa: BLE001 - any reader failure is a bad file
                 report.corrupt.append(f'{path}: {type(err).__name__}: {err}')
             else:
-                report.footholds += _foothold_count(recording)
+                report.footholds += foothold_count(recording)
         elif path.suffix == MCAP_SUFFIX:
             report.mcap_files += 1
-            if _mcap_whole(path):
+            if mcap_whole(path):
                 mcap_stems.add(stem)
             else:
                 report.corrupt.append(f'{path}: not a whole MCAP file (magic missing)')
