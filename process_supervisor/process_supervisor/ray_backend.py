@@ -426,6 +426,9 @@ def add_ray_arguments(parser: argparse.ArgumentParser) -> None:
     add('--ray-max-restarts', type=int, default=DEFAULT_MAX_ACTOR_RESTARTS,
         help=f'restarts of a dead worker actor (default {DEFAULT_MAX_ACTOR_RESTARTS}; -1: no'
         ' limit)')
+    add('--ray-stage-dir', type=Path, default=DEFAULT_STAGE_ROOT,
+        help='where each node keeps finished runs until the driver has them, and the graph'
+        f' logs (default {DEFAULT_STAGE_ROOT})')
     add('--ray-shared-terrains', action='store_true',
         help='the --terrains folder exists at the same path on every node (else terrains are'
         ' shipped to the nodes and checked by sha256)')
@@ -446,6 +449,7 @@ def backend_supervisor(args: argparse.Namespace, stack: contextlib.ExitStack,
     ray_config = RayBackendConfig(
         address=args.ray_address, cpus_per_worker=args.ray_cpus_per_worker,
         max_actor_restarts=args.ray_max_restarts, shared_terrains=args.ray_shared_terrains,
+        stage_root=args.ray_stage_dir.absolute(),
     )
     stack.enter_context(ray_session(ray_config))
     return RaySupervisor(campaign, config, terrains, terrain_dir=terrain_dir,

@@ -1,0 +1,219 @@
+"""--backend ray on a real two-node Ray cluster on this machine (ray.cluster_utils.Cluster).
+
+One cluster serves the whole module (starting one costs seconds). Graphs are the stand-ins:
+the point is the actors, the transfer of runs and the faults, not ROS.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from process_supervisor.campaign import EVENTS_FILE, Campaign, read_events
+from process_supervisor.config import SupervisorConfig
+from process_supervisor.graph import DEFAULT_DDS_PROFILE
+from process_supervisor.process_group import find_marked_processes
+from process_supervisor.stand_in import StandInGraph
+from process_supervisor.terrains import find_terrains
+from process_supervisor.testing import FAST, gone
+from process_supervisor.worker import MARKER_ENV
+
+ray = pytest.importorskip('ray')
+from ray.cluster_utils import Cluster  # noqa: E402
+
+from process_supervisor.ray_backend import (  # noqa: E402
+    SUBREAPER_ENV,
+    RayBackendConfig,
+    RaySupervisor,
+)
+
+OBJECT_STORE_BYTES = 80 * 1024 * 1024
+# Dead nodes are noticed within a few seconds instead of the default ~30 s.
+FAST_HEALTH_CHECKS = {'health_check_period_ms': 500, 'health_check_failure_threshold': 3}
+WAIT_S = 60.0  # actors start in seconds on an idle machine; two shared cores are not idle
+TICK_S = 0.1
+DOMAIN_BASE = 150
+
+
+@pytest.fixture(scope='module')
+def cluster() -> Iterator[tuple[Cluster, object]]:
+    """Head and one more node, one CPU each; the driver (this process) is connected."""
+    os.environ[SUBREAPER_ENV] = 'true'
+    node_args = {'num_cpus': 1, 'object_store_memory': OBJECT_STORE_BYTES}
+    cluster = Cluster(initialize_head=True, head_node_args={
+        **node_args, 'include_dashboard': False, '_system_config': FAST_HEALTH_CHECKS})
+    second = cluster.add_node(**node_args)
+    ray.init(address=cluster.address, log_to_driver=False)
+    yield cluster, second
+    ray.shutdown()
+    cluster.shutdown()
+
+
+@pytest.fixture
+def open_ray_supervisor(tmp_path: Path, terrain_dir: Path, cluster: tuple[Cluster, object],
+                        request: pytest.FixtureRequest) -> Callable[..., RaySupervisor]:
+    """A RaySupervisor on stand-in graphs, stopped at teardown."""
+    def make(builder: StandInGraph | None = None) -> RaySupervisor:
+        config = SupervisorConfig(workers=2, tick_interval_s=TICK_S, shm_dir=tmp_path / 'shm',
+                                  shm_min_age_s=0.0, seed=3, domain_id_base=DOMAIN_BASE,
+                                  worker=replace(FAST, start_grace_period_s=20.0))
+        campaign = Campaign.open(tmp_path / 'campaign', argv=['test'])
+        supervisor = RaySupervisor(
+            campaign, config, find_terrains(terrain_dir), terrain_dir=terrain_dir,
+            graph_builder=builder or StandInGraph(), dds_profile=DEFAULT_DDS_PROFILE,
+            ray_config=RayBackendConfig(stage_root=tmp_path / 'nodes'))
+
+        def close() -> None:
+            """A failed test still stops its actors and graphs."""
+            if supervisor.started and not supervisor.finished:
+                supervisor.stop('test teardown')
+            campaign.close()
+
+        request.addfinalizer(close)
+        return supervisor
+
+    return make
+
+
+def _drive(supervisor: RaySupervisor, until: Callable[[], bool], what: str) -> None:
+    """Tick until the condition holds."""
+    deadline = time.monotonic() + WAIT_S
+    while not until():
+        assert time.monotonic() < deadline, f'not within {WAIT_S:g} s: {what}'
+        supervisor.tick()
+        time.sleep(TICK_S)
+
+
+def _received(supervisor: RaySupervisor, worker_id: str) -> int:
+    """Runs of that worker landed at the driver so far."""
+    return sum(1 for e in supervisor.events.of_kind('run_received') if e['worker'] == worker_id)
+
+
+def _no_graph_left(campaign_id: str) -> bool:
+    """No process of any of the campaign's graphs is alive on this machine."""
+    return not find_marked_processes(MARKER_ENV, f'{campaign_id}:')
+
+
+def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
+        open_ray_supervisor: Callable[..., RaySupervisor], tmp_path: Path) -> None:
+    """One actor per node; a killed node process restarts the graph, a killed actor the slot."""
+    supervisor = open_ray_supervisor()
+    supervisor.start()
+    w0, w1 = supervisor.workers
+    _drive(supervisor, lambda: _received(supervisor, w0.worker_id) >= 1
+           and _received(supervisor, w1.worker_id) >= 1, 'runs from both slots')
+    assert w0.node != w1.node  # one CPU per node: Ray had to spread them
+
+    os.kill(w0.graph_pids['simulator'], signal.SIGKILL)
+    _drive(supervisor, lambda: any(e['worker'] == w0.worker_id and e['cause'] == 'crash'
+                                   for e in supervisor.events.of_kind('restart')),
+           'graph restart after its simulator was killed')
+    crash = next(e for e in supervisor.events.of_kind('crash') if e['worker'] == w0.worker_id)
+    assert crash['node'] == w0.node and crash['exits'][0]['signal'] == 'SIGKILL'
+
+    first_pid = w1.report.pid
+    ray.kill(w1.actor, no_restart=False)
+    _drive(supervisor, lambda: supervisor.events.of_kind('actor_restarted'), 'actor restart')
+    lost = supervisor.events.of_kind('actor_lost')[0]
+    assert lost['worker'] == w1.worker_id and lost['node'] and lost['cause']
+    before = _received(supervisor, w1.worker_id)
+    _drive(supervisor, lambda: _received(supervisor, w1.worker_id) > before,
+           'runs from the restarted actor')
+    assert w1.report.pid != first_pid and w1.instance >= 2  # graph numbers go on
+
+    summary = supervisor.stop('test done')
+    received = len(supervisor.events.of_kind('run_received'))
+    recordings = summary['recordings']
+    assert recordings['verified'] and recordings['partial_files'] == 0
+    assert recordings['runs_complete'] == received  # every landed run, nothing else
+    assert set(summary['per_node']) == {w0.node, w1.node}
+    assert _no_graph_left(supervisor.campaign.campaign_id)
+    staged = [p for p in (tmp_path / 'nodes').rglob('recordings/*')
+              if not p.name.startswith('.')]  # the killed actor's cut run stays partial
+    assert staged == []  # every finished run reached the driver before the actors went
+
+
+def test_losing_a_node_keeps_the_runs_that_arrived_and_the_other_node_goes_on(
+        open_ray_supervisor: Callable[..., RaySupervisor],
+        cluster: tuple[Cluster, object]) -> None:
+    """The raylet of one node dies mid-campaign: its slot is lost, the other keeps landing."""
+    ray_cluster, second = cluster
+    supervisor = open_ray_supervisor()
+    supervisor.start()
+    _drive(supervisor, lambda: all(_received(supervisor, w.worker_id) >= 1
+                                   for w in supervisor.workers), 'runs from both slots')
+    doomed_id = second.node_id[:8]
+    doomed = next(w for w in supervisor.workers if w.node.endswith(doomed_id))
+    survivor = next(w for w in supervisor.workers if w is not doomed)
+    graph_pids = list(doomed.graph_pids.values())
+
+    ray_cluster.remove_node(second, allow_graceful=False)
+    _drive(supervisor, lambda: supervisor.events.of_kind('actor_lost'), 'the lost actor noticed')
+    lost = supervisor.events.of_kind('actor_lost')[0]
+    assert lost['worker'] == doomed.worker_id and lost['node'] == doomed.node
+    arrived = _received(supervisor, doomed.worker_id)
+    before = _received(supervisor, survivor.worker_id)
+    _drive(supervisor, lambda: _received(supervisor, survivor.worker_id) >= before + 2,
+           'runs from the surviving node')
+    _drive(supervisor, lambda: all(gone(pid) for pid in graph_pids),
+           "the lost node's graph processes gone")
+
+    summary = supervisor.stop('test done')
+    assert summary['recordings']['verified']
+    assert summary['per_node'][doomed.node]['runs'] == arrived  # kept, none half-written
+    assert summary['recordings']['runs_complete'] == len(
+        supervisor.events.of_kind('run_received'))
+
+
+CLI_SCRIPT = """
+import sys
+from process_supervisor.cli import main
+from process_supervisor.stand_in import StandInGraph
+sys.exit(main(sys.argv[1:], graph_builder=StandInGraph()))
+"""
+
+
+def test_ctrl_c_of_the_driver_stops_every_actor_and_leaves_no_graph(
+        cluster: tuple[Cluster, object], tmp_path: Path, terrain_dir: Path) -> None:
+    """`foothold collect --backend ray` as a separate driver process, stopped by SIGINT."""
+    ray_cluster, _ = cluster
+    out = tmp_path / 'campaign'
+    argv = [sys.executable, '-c', CLI_SCRIPT, 'collect', '--backend', 'ray', '--ray-address',
+            ray_cluster.address, '--ray-stage-dir', str(tmp_path / 'nodes'),
+            '--terrains', str(terrain_dir), '--out', str(out), '--workers', '1',
+            '--domain-id-base', str(DOMAIN_BASE), '--shm-dir', str(tmp_path / 'shm'),
+            '--seed', '5']
+    driver = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + WAIT_S
+        while not any(e['event'] == 'run_received' for e in read_events(out / EVENTS_FILE)):
+            assert driver.poll() is None, driver.stdout.read().decode()
+            assert time.monotonic() < deadline, 'no run landed'
+            time.sleep(0.2)
+        driver.send_signal(signal.SIGINT)
+        output = driver.communicate(timeout=WAIT_S)[0].decode()
+    finally:
+        if driver.poll() is None:
+            driver.kill()
+    assert driver.returncode == 0, output
+    events = list(read_events(out / EVENTS_FILE))
+    kinds = [e['event'] for e in events]
+    assert kinds.index('actor_stopped') < kinds.index('session_end')
+    actor_pids = [e['pid'] for e in events if e['event'] == 'actor_ready']
+    campaign_id = json.loads((out / 'campaign.json').read_text())['campaign_id']
+    deadline = time.monotonic() + WAIT_S
+    while not (_no_graph_left(campaign_id) and all(gone(pid) for pid in actor_pids)):
+        assert time.monotonic() < deadline, 'graph or actor processes left behind'
+        time.sleep(0.2)
+    stop = next(e for e in events if e['event'] == 'stop')
+    assert stop['signals'] == ['SIGINT']  # the nodes got the polite signal and took it
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['recordings']['verified'] and summary['recordings']['runs_complete'] >= 1
