@@ -51,7 +51,7 @@ def format_event(record: dict[str, Any]) -> str | None:
     elif event == 'shm_cleanup':
         detail = f'removed {record["removed"]} dead Fast DDS files from /dev/shm'
     if record.get('node'):  # --backend ray: say where it happened
-        detail = f'{detail} [{record["node"]}]'.lstrip()
+        detail = f'{detail}; node {record["node"]}' if detail else f'node {record["node"]}'
     return f'{who} {event}: {detail}'.rstrip(': ')
 
 
