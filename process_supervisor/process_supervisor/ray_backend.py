@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import hashlib
 import os
 from collections import Counter, defaultdict
@@ -50,11 +51,20 @@ DEFAULT_OBJECT_STORE_BYTES = 200 * 1024 * 1024
 PICKS_AHEAD = 2
 # After a failed call, the next one to a restarting or pending actor goes out this much later.
 RETRY_AFTER_S = 1.0
+# A chunk not fetched within this is lost with its actor (its node is probably gone).
+FETCH_TIMEOUT_S = 60.0
+# Ray starts workers at nice 15 and graphs inherit it: on a busy machine they then get a
+# fraction of the CPU a local graph gets (bench/ray_vs_local: 0.68 of local footholds/h).
+# Ray honours this variable in an actor's runtime_env (its job supervisor uses it the same way).
+NICENESS_ENV = 'RAY_worker_niceness'
+GRAPH_NICENESS = 0
 # Graph trees die with their Ray worker even if a node process escaped PR_SET_PDEATHSIG.
 SUBREAPER_ENV = 'RAY_kill_child_processes_on_worker_exit_with_raylet_subreaper'
 _FIRST_LINE_CHARS = 200
 S = WorkerState
 BACKENDS = ('local', 'ray')
+# Runs being fetched are checked here, outside recordings/, before their final rename.
+INCOMING_DIR = '.incoming'
 
 
 @dataclass(frozen=True)
@@ -178,6 +188,7 @@ class RemoteSlot:
         self.actor = actor_class.options(
             num_cpus=config.cpus_per_worker, max_restarts=config.max_actor_restarts,
             max_task_retries=0, scheduling_strategy='SPREAD',
+            runtime_env={'env_vars': {NICENESS_ENV: str(GRAPH_NICENESS)}},
         ).remote(self.spec, self.owner.config.terrain_order)
         self.state = S.STARTING
         self.last_reason = 'waiting for a Ray node with a free CPU'
@@ -282,29 +293,34 @@ class RemoteSlot:
         import ray
 
         target = self.owner.campaign.recordings_dir(self.worker_id)
-        size = sum(f.size_bytes for f in offer.files)
+        incoming = self.owner.campaign.folder / INCOMING_DIR / self.worker_id
+        # A resend (its acknowledgement was lost with an actor): checked, not counted twice.
+        resend = all((target / shipped.name).exists() for shipped in offer.files)
+        fetch = functools.partial(ray.get, timeout=FETCH_TIMEOUT_S)
         try:
-            footholds = receive_run(offer, target, ray.get, self.owner.recording_reader)
+            footholds = receive_run(offer, target, incoming, fetch, self.owner.recording_reader)
         except TransferError as err:
             self.owner.events.emit('run_rejected', worker=self.worker_id, node=node,
                                    run=offer.stem, reason=str(err))
             self._rejected.append(offer.stem)
             return
-        except (ray.exceptions.ObjectLostError, ray.exceptions.RayActorError) as err:
-            # The actor died before the driver had the chunks: the run is not counted.
+        except ray.exceptions.RayError as err:
+            # The chunks died with their actor or node: the run is not counted.
             self.owner.events.emit('run_lost', worker=self.worker_id, node=node,
                                    run=offer.stem, reason=_first_line(err))
+            return
+        self._acked.append(offer.stem)
+        if resend:
             return
         self.runs_received += 1
         self.footholds_received += footholds
         self.owner.events.emit('run_received', worker=self.worker_id, node=node,
-                               run=offer.stem, footholds=footholds, bytes=size)
-        self._acked.append(offer.stem)
+                               run=offer.stem, footholds=footholds,
+                               bytes=sum(f.size_bytes for f in offer.files))
 
     def _on_actor_error(self, now: float, err: Exception) -> None:
         """The actor died or is unreachable: Ray restarts it (maybe elsewhere); log it once."""
         self._retry_at = now + RETRY_AFTER_S
-        self._acked, self._rejected = [], []
         if self._lost:
             return
         self._lost = True

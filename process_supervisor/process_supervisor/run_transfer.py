@@ -142,14 +142,17 @@ def discard_run(recordings_dir: Path, stem: str) -> None:
             (recordings_dir / f'{stem}{suffix}').unlink()
 
 
-def receive_run(offer: RunOffer, target_dir: Path, get: Get,
+def receive_run(offer: RunOffer, target_dir: Path, staging_dir: Path, get: Get,
                 reader: RecordingReader | None = None) -> int:
     """Land a run under target_dir after checking it as verify.py does; its footholds.
 
-    The files are checked in a staging folder first, so a bad run never gets a final name.
+    The files are checked in staging_dir first (outside the recordings tree, so a driver
+    that dies mid-transfer leaves nothing that looks whole), so a bad run never gets a final
+    name.
     """
-    staging = target_dir.parent / f'.{target_dir.name}.incoming'
-    landed = [land_file(shipped, staging, get) for shipped in offer.files]
+    for shipped in offer.files:  # left by a driver that died mid-transfer
+        (staging_dir / shipped.name).unlink(missing_ok=True)
+    landed = [land_file(shipped, staging_dir, get) for shipped in offer.files]
     try:
         footholds = _check_run(landed, reader or read_recording_file)
         target_dir.mkdir(parents=True, exist_ok=True)

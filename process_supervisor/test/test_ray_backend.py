@@ -111,6 +111,8 @@ def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
     _drive(supervisor, lambda: _received(supervisor, w0.worker_id) >= 1
            and _received(supervisor, w1.worker_id) >= 1, 'runs from both slots')
     assert w0.node != w1.node  # one CPU per node: Ray had to spread them
+    # Graphs run at the niceness of a local graph, not at Ray's worker niceness of 15.
+    assert {os.getpriority(os.PRIO_PROCESS, pid) for pid in w0.graph_pids.values()} == {0}
 
     os.kill(w0.graph_pids['simulator'], signal.SIGKILL)
     _drive(supervisor, lambda: any(e['worker'] == w0.worker_id and e['cause'] == 'crash'

@@ -70,12 +70,14 @@ def test_a_damaged_chunk_is_refused_and_leaves_no_file(tmp_path: Path) -> None:
 def test_a_run_travels_only_when_whole_and_is_verified_on_arrival(tmp_path: Path) -> None:
     """Partial runs are not offered; a landed run passes verify.py; a cut MCAP is refused."""
     node, driver = tmp_path / 'node', tmp_path / 'driver' / 's001-w0'
+    incoming = tmp_path / '.incoming' / 's001-w0'
     _write_run(node, 'run_1', footholds=5)
     (node / '.run_2.mcap.partial').write_bytes(MCAP_MAGIC)
     (node / 'run_3.mcap').write_bytes(MCAP_MAGIC)  # its JSON is not written yet
     assert finished_runs(node) == ['run_1']
     store = Store()
-    assert receive_run(offer_run(node, 'run_1', store.put), driver, store.get, read_json) == 5
+    assert receive_run(offer_run(node, 'run_1', store.put), driver, incoming, store.get,
+                       read_json) == 5
     report = verify_recordings(driver.parent, read_json)
     assert report.runs_complete == 1 and report.verified and not report.partial_files
     discard_run(node, 'run_1')
@@ -84,5 +86,7 @@ def test_a_run_travels_only_when_whole_and_is_verified_on_arrival(tmp_path: Path
     _write_run(node, 'run_4')
     (node / 'run_4.mcap').write_bytes(MCAP_MAGIC + b'cut')
     with pytest.raises(TransferError, match='MCAP'):
-        receive_run(offer_run(node, 'run_4', store.put), driver, store.get, read_json)
+        receive_run(offer_run(node, 'run_4', store.put), driver, incoming, store.get,
+                    read_json)
     assert sorted(p.name for p in driver.iterdir()) == ['run_1.json', 'run_1.mcap']
+    assert list(incoming.iterdir()) == []
