@@ -36,8 +36,10 @@ from process_supervisor.ray_backend import (  # noqa: E402
 )
 
 OBJECT_STORE_BYTES = 80 * 1024 * 1024
-# Dead nodes are noticed within a few seconds instead of the default ~30 s.
-FAST_HEALTH_CHECKS = {'health_check_period_ms': 500, 'health_check_failure_threshold': 3}
+# Dead nodes are noticed within about 5 s; a raylet starved by a loaded machine is not.
+FAST_HEALTH_CHECKS = {'health_check_period_ms': 1000, 'health_check_failure_threshold': 5}
+# Ray gives a raylet a fixed 30 s to register; on two busy cores that can pass once.
+CLUSTER_START_ATTEMPTS = 2
 WAIT_S = 60.0  # actors start in seconds on an idle machine; two shared cores are not idle
 TICK_S = 0.1
 DOMAIN_BASE = 150
@@ -46,15 +48,26 @@ DOMAIN_BASE = 150
 @pytest.fixture(scope='module')
 def cluster() -> Iterator[tuple[Cluster, object]]:
     """Head and one more node, one CPU each; the driver (this process) is connected."""
-    os.environ[SUBREAPER_ENV] = 'true'
+    subreaper_before = os.environ.get(SUBREAPER_ENV)
+    os.environ[SUBREAPER_ENV] = 'true'  # read by the raylets started below
     node_args = {'num_cpus': 1, 'object_store_memory': OBJECT_STORE_BYTES}
-    cluster = Cluster(initialize_head=True, head_node_args={
-        **node_args, 'include_dashboard': False, '_system_config': FAST_HEALTH_CHECKS})
-    second = cluster.add_node(**node_args)
+    for attempt in range(1, CLUSTER_START_ATTEMPTS + 1):
+        cluster = Cluster()
+        try:
+            cluster.add_node(**node_args, include_dashboard=False,
+                             _system_config=FAST_HEALTH_CHECKS)
+            second = cluster.add_node(**node_args)
+            break
+        except Exception:  # noqa: BLE001 - Ray's startup timeout is a bare Exception
+            cluster.shutdown()
+            if attempt == CLUSTER_START_ATTEMPTS:
+                raise
     ray.init(address=cluster.address, log_to_driver=False)
     yield cluster, second
     ray.shutdown()
     cluster.shutdown()
+    if subreaper_before is None:
+        os.environ.pop(SUBREAPER_ENV, None)
 
 
 @pytest.fixture
