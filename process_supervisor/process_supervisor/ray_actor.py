@@ -148,12 +148,10 @@ class QueuedPicks:
         self.terrains = terrains
         self.order = order
         self.queue: deque[tuple[str, int]] = deque()
-        self.used = 0
         self._fallback = 0
 
     def choose(self) -> TerrainPick:
         """The driver's next pick (a local round-robin one if none arrived yet)."""
-        self.used += 1
         if self.queue:
             terrain_id, index = self.queue.popleft()
         else:

@@ -381,46 +381,35 @@ class RaySupervisor(Supervisor):
         """Ship terrains and the DDS profile; create the slots (actors start at start())."""
         import ray
 
-        from process_supervisor.terrain_choice import TerrainChooser
-
-        self.campaign = campaign
-        self.config = config
         self.ray_config = ray_config
-        self.terrains = list(terrains)
-        self.terrains_by_id = {t.terrain_id: t for t in self.terrains}
-        self.terrain_dir = Path(terrain_dir)
-        earlier_picks = sum(
-            1 for e in campaign.previous_events() if e['event'] == 'terrain_chosen'
-        )
-        self.chooser = TerrainChooser(
-            self.terrains, config.terrain_order, seed=config.seed, session=campaign.session,
-            start_index=earlier_picks,
-        )
-        self.recording_reader = getattr(graph_builder, 'read_recording', None)
-        self._domain_leases = []
+        self.terrains_by_id = {t.terrain_id: t for t in terrains}
         shipments = None if ray_config.shared_terrains else tuple(
             TerrainShipment(t.terrain_id, ship_file(t.png, ray.put), ship_file(t.sidecar, ray.put))
-            for t in self.terrains)
+            for t in terrains)
         install = graph_builder.install_dir if isinstance(graph_builder, RosGraph) else None
-        specs = [SlotSpec(
-            campaign_id=campaign.campaign_id, session=campaign.session, index=index,
-            worker_id=campaign.worker_id(index), campaign_seed=config.seed,
-            domain_id_base=config.domain_id_base, worker_config=config.worker,
-            graph_builder=graph_builder, dds_profile=ship_file(dds_profile, ray.put),
-            terrains=shipments, terrain_set_sha256=_terrain_set_sha256(self.terrains),
-            shared_terrain_dir=self.terrain_dir if ray_config.shared_terrains else None,
+        self._slot_spec = functools.partial(
+            SlotSpec, campaign_id=campaign.campaign_id, session=campaign.session,
+            campaign_seed=config.seed, domain_id_base=config.domain_id_base,
+            worker_config=config.worker, graph_builder=graph_builder,
+            dds_profile=ship_file(dds_profile, ray.put), terrains=shipments,
+            terrain_set_sha256=_terrain_set_sha256(terrains),
+            shared_terrain_dir=Path(terrain_dir) if ray_config.shared_terrains else None,
             install_dir=install, shm_dir=config.shm_dir, shm_min_age_s=config.shm_min_age_s,
             stage_root=ray_config.stage_root, chunk_bytes=ray_config.chunk_bytes,
-        ) for index in range(config.workers)]
-        self.workers = [RemoteSlot(self, index, spec) for index, spec in enumerate(specs)]
-        self.started = False
-        self.finished = False
-        self.stop_requested = False
-        self.stop_reason = None
-        self.summary = None
-        self._start_mono = 0.0
-        self._next_shm_cleanup = None
-        self._last_periodic_cleanup = 0.0
+        )
+        # The local Supervisor's set-up (chooser, events, counters); its workers are slots.
+        super().__init__(campaign, config, terrains, terrain_dir=terrain_dir,
+                         graph_builder=graph_builder, dds_profile=dds_profile)
+        # Domains are leased by each actor on its node, not here on the driver.
+        for lease in self._domain_leases:
+            lease.release()
+        self._domain_leases = []
+
+    def _make_worker(self, index: int, builder: GraphBuilder, dds_profile: Path | None,
+                     base_env: Mapping[str, str] | None, death_signal: Any) -> RemoteSlot:
+        """Slot index: an actor to be, with its spec."""
+        spec = self._slot_spec(index=index, worker_id=self.campaign.worker_id(index))
+        return RemoteSlot(self, index, spec)
 
     def footholds_per_node(self) -> dict[str, int]:
         """Footholds in runs landed so far, by the node that recorded them."""
