@@ -19,6 +19,7 @@ from process_supervisor.config import (
     DEFAULT_HANG_TIMEOUT_S,
     DEFAULT_MAX_FAST_FAILURES,
     DEFAULT_MAX_GRAPH_LIFETIME_S,
+    DEFAULT_RUNS_PER_GRAPH,
     DEFAULT_SHM_DIR,
     DEFAULT_SIGINT_TIMEOUT_S,
     DEFAULT_START_GRACE_PERIOD_S,
@@ -40,6 +41,7 @@ from process_supervisor.graph import (
     sourced_environment,
 )
 from process_supervisor.progress import ProgressView, format_event
+from process_supervisor.run_plan import numbered_runs_seed
 from process_supervisor.summary import print_summary
 from process_supervisor.terrains import (
     DEFAULT_TERRAIN_COUNT,
@@ -75,7 +77,12 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         f' set of {DEFAULT_TERRAIN_COUNT} generated into <out>/terrains)')
     add('--out', type=Path, required=True, help='campaign folder (new, or earlier to resume)')
     add('--workers', type=int, default=1, help='graphs run in parallel (default 1)')
-    add('--duration', type=_duration, help='campaign length, e.g. 8h (default: until Ctrl-C)')
+    add('--duration', type=_duration, help='campaign length, e.g. 8h (default: until Ctrl-C,'
+        ' or until the --runs are done)')
+    add('--runs', type=int, help="numbered runs 0..N-1 instead of a duration: run i's terrain"
+        ' and placement come from (--seed, i), so a repetition gives the same footholds')
+    add('--runs-per-graph', type=int, default=DEFAULT_RUNS_PER_GRAPH,
+        help=f'numbered runs one graph is given (default {DEFAULT_RUNS_PER_GRAPH})')
     add('--max-graph-lifetime', type=_optional_duration, default=DEFAULT_MAX_GRAPH_LIFETIME_S,
         help=f'planned graph restart (default {format_duration(DEFAULT_MAX_GRAPH_LIFETIME_S)};'
         ' off to disable)')
@@ -121,6 +128,7 @@ def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
     seed = args.seed if args.seed is not None else secrets.randbelow(SEED_RANGE)
     return SupervisorConfig(
         workers=args.workers, domain_id_base=args.domain_id_base, duration_s=args.duration,
+        runs=args.runs, runs_per_graph=args.runs_per_graph,
         terrain_order=TerrainOrder(args.terrain_order), seed=seed, shm_dir=args.shm_dir,
         worker=worker,
     )
@@ -145,6 +153,12 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         base_env = sourced_environment(args.install) if isinstance(builder, RosGraph) else None
         campaign = Campaign.open(args.out, argv=sys.argv, echo=_echo(console))
     except ProcessSupervisorError as err:
+        print(f'{PROG}: error: {err}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        config = numbered_runs_seed(config, campaign, given=args.seed is not None)
+    except ProcessSupervisorError as err:
+        campaign.close()
         print(f'{PROG}: error: {err}', file=sys.stderr)
         return EXIT_BAD_INPUT
     with campaign:

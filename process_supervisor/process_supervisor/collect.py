@@ -11,7 +11,7 @@ from typing import Any
 
 import psutil
 
-from process_supervisor.campaign import Campaign, iso_time
+from process_supervisor.campaign import RECORDINGS_DIR, Campaign, iso_time
 from process_supervisor.config import SupervisorConfig
 from process_supervisor.domain_lease import lease_domains
 from process_supervisor.graph import GraphBuilder, graph_environment
@@ -19,6 +19,7 @@ from process_supervisor.process_group import (
     DEFAULT_PARENT_DEATH_SIGNAL,
     find_marked_processes,
 )
+from process_supervisor.run_plan import RunPlan
 from process_supervisor.shm_cleanup import ShmCleanupReport, clean_dead_shm_files
 from process_supervisor.states import WorkerState
 from process_supervisor.summary import campaign_summary
@@ -63,6 +64,9 @@ class Supervisor:
             self.terrains, config.terrain_order, seed=config.seed, session=campaign.session,
             start_index=earlier_picks,
         )
+        self.runs = None if config.runs is None else RunPlan(
+            config.runs, config.seed, self.terrains, config.terrain_order,
+            campaign.folder / RECORDINGS_DIR, config.runs_per_graph)
         # A builder may say how to read what its recorder writes (stand-ins write plain JSON).
         self.recording_reader = getattr(graph_builder, 'read_recording', None)
         # Held for the whole session: another campaign or a test run on this machine then
@@ -97,7 +101,7 @@ class Supervisor:
         return Worker(setup, self.config.worker, build_graph=builder, environment=env,
                       terrains=self.chooser, events=self.events,
                       on_graph_gone=self._schedule_shm_cleanup,
-                      parent_death_signal=death_signal)
+                      parent_death_signal=death_signal, runs=self.runs)
 
     # ----- API --------------------------------------------------------------------------
     @property
@@ -187,9 +191,11 @@ class Supervisor:
             time.sleep(self.config.shm_min_age_s)
             self._clean_shm('session end')
         totals = self.totals()
+        numbered = {} if self.runs is None else {
+            'numbered_runs_done': len(self.runs.completed()), 'numbered_runs': self.runs.runs}
         self.events.emit('session_end', reason=reason, footholds=totals.footholds,
                          runs_completed=totals.runs_completed,
-                         restarts=dict(totals.restarts))
+                         restarts=dict(totals.restarts), **numbered)
         self.summary = campaign_summary(self.campaign.folder, self.recording_reader)
         self.campaign.write_summary(self.summary)
         self.campaign.update_session(ended=iso_time(time.time()), end_reason=reason)

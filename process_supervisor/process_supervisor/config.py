@@ -38,6 +38,9 @@ MAX_DOMAIN_ID = 232
 DEFAULT_SHM_DIR = Path('/dev/shm')
 DEFAULT_SHM_MIN_AGE_S = 2.0
 DEFAULT_SHM_CLEANUP_INTERVAL_S = 300.0
+# Numbered runs one graph is given at a time (all on one terrain); ours: a few minutes of work
+# at ~10 s of wall time per run, so a lost graph costs little and workers end close together.
+DEFAULT_RUNS_PER_GRAPH = 20
 
 _DURATION_UNITS_S = {'s': 1.0, 'm': 60.0, 'h': 3600.0, 'd': 86400.0}
 _DURATION_PART = re.compile(r'(\d+(?:\.\d*)?|\.\d+)([smhd])')
@@ -176,8 +179,11 @@ class SupervisorConfig:
     workers: int = 1
     # Worker i runs with ROS_DOMAIN_ID = domain_id_base + i, isolating the graphs.
     domain_id_base: int = DEFAULT_DOMAIN_ID_BASE
-    # Campaign length; None: until Ctrl-C / SIGTERM.
+    # Campaign length; None: until Ctrl-C / SIGTERM (or until the numbered runs are done).
     duration_s: float | None = None
+    # Numbered runs 0..runs-1 (terrain and placements from seed and index); None: endless.
+    runs: int | None = None
+    runs_per_graph: int = DEFAULT_RUNS_PER_GRAPH
     tick_interval_s: float = DEFAULT_TICK_INTERVAL_S
     terrain_order: TerrainOrder = TerrainOrder.ROUND_ROBIN
     seed: int = 0
@@ -197,6 +203,9 @@ class SupervisorConfig:
             ' lower --domain-id-base or --workers',
         )
         _require(self.duration_s is None or self.duration_s > 0, '--duration must be > 0')
+        _require(self.runs is None or self.runs >= 1, f'--runs must be >= 1, got {self.runs}')
+        _require(self.runs_per_graph >= 1,
+                 f'--runs-per-graph must be >= 1, got {self.runs_per_graph}')
         _require(self.tick_interval_s > 0, 'tick_interval_s must be > 0')
         _require(self.shm_min_age_s >= 0, 'shm_min_age_s must be >= 0')
         _require(self.shm_cleanup_interval_s > 0, 'shm_cleanup_interval_s must be > 0')

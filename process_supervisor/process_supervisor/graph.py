@@ -48,6 +48,8 @@ class GraphLaunch:
     graph_dir: Path
     status_file: Path
     recordings_dir: Path
+    # Numbered runs of this graph ('0,3,6', the robot supervisor's `runs`); '': endless runs.
+    runs: str = ''
 
 
 GraphBuilder = Callable[[GraphLaunch], Sequence[Command]]
@@ -70,17 +72,21 @@ def ros_graph_commands(
             '-p', f'terrain_file:={terrain}',
             '-p', f'real_time_factor:={SIM_REAL_TIME_FACTOR}',
             '-p', f'seed:={launch.seed}',
+            '-p', 'lockstep:=true',
         )),
         Command('robot_supervisor', (
             exe['robot_supervisor'], '--ros-args',
             '-p', f'terrain_file:={terrain}',
             '-p', f'seed:={launch.seed}',
             '-p', f'status_file:={launch.status_file}',
+            '-p', 'lockstep:=true',
+            '-p', f'runs:="{launch.runs}"',  # quoted: '5' alone would parse as an integer
         )),
         Command('recorder', (
             exe['recorder'], '--ros-args',
             '-p', f'output_dir:={launch.recordings_dir}',
             '-p', f'terrain_dir:={launch.terrain_dir}',
+            '-p', f'reproducible:={"true" if launch.runs else "false"}',
         )),
     ]
 

@@ -67,3 +67,14 @@ def graph_seed(campaign_seed: int, session: int, worker_index: int, instance: in
     """Seed of one graph start: reproducible, and different across sessions of a campaign."""
     key = f'graph:{campaign_seed}:{session}:{worker_index}:{instance}'
     return random.Random(key).randrange(SEED_RANGE)
+
+
+def run_terrain(terrains: Sequence[TerrainFile], order: TerrainOrder, seed: int,
+                run_index: int) -> TerrainFile:
+    """Terrain of numbered run `run_index`: from (seed, index) alone, whoever runs it."""
+    ordered = sorted(terrains, key=lambda t: t.terrain_id)
+    if not ordered:
+        raise InputError('no terrains to choose from')
+    if TerrainOrder(order) is TerrainOrder.ROUND_ROBIN:
+        return ordered[run_index % len(ordered)]
+    return random.Random(f'run-terrain:{seed}:{run_index}').choice(ordered)

@@ -23,8 +23,9 @@ from process_supervisor.process_group import (
     ProcessGroup,
     Teardown,
 )
+from process_supervisor.run_plan import RunBatch, RunPlan
 from process_supervisor.states import TERMINAL_STATES, WorkerState, check_transition
-from process_supervisor.terrain_choice import TerrainChooser, graph_seed
+from process_supervisor.terrain_choice import TerrainChooser, TerrainPick, graph_seed
 
 S = WorkerState
 # Environment variable carried by every process of a graph (and inherited by its children):
@@ -44,6 +45,7 @@ class Cause(StrEnum):
     START_TIMEOUT = 'start_timeout'  # no status file within the start grace period
     SPAWN_ERROR = 'spawn_error'  # a command could not be started
     LIFETIME = 'lifetime'  # planned restart after the maximum graph lifetime
+    RUNS_DONE = 'runs_done'  # planned restart: the graph did all the numbered runs it was given
     STOP = 'stop'  # stop requested (end of campaign, Ctrl-C, SIGTERM)
 
 
@@ -90,8 +92,11 @@ class Worker:
         events: EventLog,
         on_graph_gone: Callable[[float], None] | None = None,
         parent_death_signal: Any = DEFAULT_PARENT_DEATH_SIGNAL,
+        runs: RunPlan | None = None,
     ) -> None:
-        """Nothing starts before start(now)."""
+        """Nothing starts before start(now); `runs`: numbered runs instead of endless ones."""
+        self.runs = runs
+        self.batch: RunBatch | None = None
         self.setup = setup
         self.config = config
         self.build_graph = build_graph
@@ -138,7 +143,8 @@ class Worker:
             return
         self.consecutive_fast_failures = 0
         self._stop_requested = self._force = False
-        self._launch_graph(now)
+        if self._claim_runs():
+            self._launch_graph(now)
 
     def request_stop(self, *, force: bool = False) -> None:
         """Ask for a stop; tick() carries it out (force: SIGKILL without waiting)."""
@@ -219,6 +225,12 @@ class Worker:
                        uptime_s=round(uptime_s, 3))
             self.consecutive_fast_failures = 0
             self._begin_stop(now, Cause.LIFETIME, reason, after=S.STARTING)
+            return
+        if self.batch is not None and self.runs is not None and self.runs.batch_done(
+                self.batch, self.setup.recordings_dir):
+            reason = f'all {len(self.batch.indices)} numbered runs of the graph are recorded'
+            self.consecutive_fast_failures = 0
+            self._begin_stop(now, Cause.RUNS_DONE, reason, after=S.STARTING)
 
     def _tick_stopping(self, now: float) -> None:
         """Escalate the teardown; once the graph is gone, go where the stop was headed."""
@@ -240,7 +252,10 @@ class Worker:
             self.backoff_until = now + self._backoff_s
             self._transition(S.BACKOFF)
         elif after is S.STARTING:
-            self._launch_graph(now)
+            if self._claim_runs():
+                self._launch_graph(now)
+            else:
+                self._transition(S.STOPPED)
         elif after is S.FAILED:
             self._transition(S.FAILED)
             self._emit('failed', reason=(
@@ -256,7 +271,10 @@ class Worker:
             self._transition(S.STOPPED)
             return
         if self.backoff_until is not None and now >= self.backoff_until:
-            self._launch_graph(now)
+            if self._claim_runs():
+                self._launch_graph(now)
+            else:
+                self._transition(S.STOPPED)
 
     # ----- helpers ----------------------------------------------------------------------
     def _transition(self, target: WorkerState) -> None:
@@ -268,6 +286,15 @@ class Worker:
     def _emit(self, event: str, **fields: Any) -> None:
         """One event of this worker."""
         self.events.emit(event, worker=self.worker_id, **fields)
+
+    def _claim_runs(self) -> bool:
+        """Numbered runs: claim the next graph's batch; False when none is left to do."""
+        if self.runs is None:
+            return True
+        self.batch = self.runs.claim()
+        if self.batch is None:
+            self._emit('runs_exhausted', reason='every numbered run is recorded or claimed')
+        return self.batch is not None
 
     def _launch_graph(self, now: float) -> None:
         """-> STARTING: choose the terrain and seed, spawn the graph's process group."""
@@ -281,6 +308,11 @@ class Worker:
         setup = self.setup
         pick = self.terrains.choose()
         seed = graph_seed(setup.campaign_seed, setup.session, setup.index, self.instance)
+        runs = ''
+        if self.batch is not None:
+            # Placements come from (campaign seed, run index): the campaign seed goes as is.
+            pick = TerrainPick(self.batch.terrain, pick.pick_index, pick.order)
+            seed, runs = setup.campaign_seed, self.batch.as_parameter()
         graph_dir = setup.worker_dir / f'graph-{self.instance:04d}'
         graph_dir.mkdir(parents=True, exist_ok=True)
         setup.recordings_dir.mkdir(parents=True, exist_ok=True)
@@ -288,11 +320,11 @@ class Worker:
             worker_id=setup.worker_id, worker_index=setup.index, instance=self.instance,
             domain_id=setup.domain_id, terrain=pick.terrain, terrain_dir=setup.terrain_dir,
             seed=seed, graph_dir=graph_dir, status_file=graph_dir / STATUS_FILE_NAME,
-            recordings_dir=setup.recordings_dir,
+            recordings_dir=setup.recordings_dir, runs=runs,
         )
         self._emit('terrain_chosen', instance=self.instance, terrain=pick.terrain.terrain_id,
                    terrain_file=str(pick.terrain.png), order=pick.order.value,
-                   pick=pick.pick_index, seed=seed)
+                   pick=pick.pick_index, seed=seed, runs=runs)
         self.monitor = LivenessMonitor(
             self.launch.status_file, setup.recordings_dir, self.config,
             spawned_wall=time.time(), now=now,
@@ -428,5 +460,8 @@ class Worker:
             status_read_errors=monitor.read_errors if monitor else 0,
         )
         self.graph, self.monitor, self._teardown = None, None, None
+        if self.batch is not None and self.runs is not None:
+            self.runs.release(self.batch)  # unfinished runs go to the next graph
+            self.batch = None
         if self.on_graph_gone is not None:
             self.on_graph_gone(now)

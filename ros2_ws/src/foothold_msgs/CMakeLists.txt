@@ -10,6 +10,7 @@ find_package(geometry_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FootState.msg"
   "msg/QuadrupedState.msg"
+  "msg/SimGrant.msg"
   "srv/StartRecording.srv"
   "srv/StopRecording.srv"
   "srv/ResetRobot.srv"

@@ -29,3 +29,7 @@ class MessageDefinitionError(FootholdRecorderError, LookupError):
 
 class RequestRefused(FootholdRecorderError):
     """A start/stop request that cannot be served now; the message says why."""
+
+
+class RecorderBehind(RequestRefused):
+    """A stop names a run end the recorder has not received yet; calling again will work."""

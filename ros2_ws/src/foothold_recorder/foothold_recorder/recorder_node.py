@@ -9,6 +9,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from foothold_msgs.srv import StartRecording, StopRecording
+from foothold_recorder.errors import RecorderBehind
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
@@ -31,13 +32,17 @@ class RecorderNode(Node):
         self.declare_parameter('terrain_dir', '', ParameterDescriptor(
             description='Directory of <terrain_id>.png/.json; when set, start_recording '
                         'refuses terrain ids that are not in it.'))
+        self.declare_parameter('reproducible', False, ParameterDescriptor(
+            description='Numbered campaign runs: name runs run_<run_label>_<terrain_id>, and '
+                        'drop (not write) a run cut short by a shutdown.'))
         output_dir = self.get_parameter('output_dir').value
         if not output_dir:
             raise SystemExit('recorder: parameter output_dir is required '
                              '(--ros-args -p output_dir:=/path/to/recordings)')
         self._session = RecorderSession(RecorderConfig(
             output_dir=output_dir,
-            terrain_dir=self.get_parameter('terrain_dir').value or None))
+            terrain_dir=self.get_parameter('terrain_dir').value or None,
+            reproducible=bool(self.get_parameter('reproducible').value)))
 
         self.create_subscription(QuadrupedState, STATE_TOPIC, self._on_state, RECORDING_QOS,
                                  raw=True)
@@ -51,12 +56,13 @@ class RecorderNode(Node):
         self._session.on_state(data)
 
     def _on_cmd_vel(self, data: bytes) -> None:
-        self._session.on_cmd_vel(data, self.get_clock().now().nanoseconds)
+        self._session.on_cmd_vel(data)
 
     def _start(self, request: StartRecording.Request,
                response: StartRecording.Response) -> StartRecording.Response:
         try:
-            response.recording_id = self._session.start(request.terrain_id, request.run_label)
+            response.recording_id = self._session.start(request.terrain_id, request.run_label,
+                                                        request.start_stamp_s)
             response.success, response.message = True, f'recording {response.recording_id}'
             self.get_logger().info(response.message)
         except RequestRefused as err:
@@ -67,7 +73,10 @@ class RecorderNode(Node):
     def _stop(self, request: StopRecording.Request,
               response: StopRecording.Response) -> StopRecording.Response:
         try:
-            result = self._session.stop(request.reason or 'requested')
+            result = self._session.stop(request.reason or 'requested', request.end_stamp_s)
+        except RecorderBehind as err:
+            response.success, response.behind, response.message = False, True, str(err)
+            return response
         except RequestRefused as err:
             response.success, response.message = False, str(err)
             self.get_logger().warning(f'stop_recording refused: {err}')

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -15,13 +16,14 @@ from foothold_msgs_py.quadruped_state_cdr import (
     decode_quadruped_state,
 )
 from foothold_recorder.bag import BagWriter
-from foothold_recorder.errors import RequestRefused
+from foothold_recorder.errors import RecorderBehind, RequestRefused
 from foothold_recorder.recording import (
     RecordingWriter,
     RunRecorder,
     command_from_twist,
     utc_now_iso,
 )
+from foothold_recorder.run_tail import RUN_END_TAIL_S, RunTail
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
     RECORDED_TOPICS,
@@ -34,6 +36,10 @@ STATUS_OK = QuadrupedState.STATUS_OK
 # Names of the MCAP metadata records that make a bag self-describing (see bag_recording.py).
 RUN_METADATA = 'foothold_run'
 RUN_END_METADATA = 'foothold_run_end'
+# A label that can name files (numbered campaign runs: 'r000042').
+FILE_SAFE_LABEL = re.compile(r'[A-Za-z0-9][A-Za-z0-9_-]*')
+# A state stamped this close to a requested end counts as the end (float round-off only).
+END_TOLERANCE_NS = 50_000
 
 
 @dataclass(frozen=True)
@@ -42,6 +48,10 @@ class RecorderConfig:
 
     output_dir: Path | str
     terrain_dir: Path | str | None = None
+    # Numbered campaigns: name a run run_<label>_<terrain> (the same in every repetition), and
+    # on shutdown drop the run in progress instead of writing it cut short (it is run again).
+    reproducible: bool = False
+    end_tail_s: float = RUN_END_TAIL_S  # sim time held back for a stop that names its end
 
 
 @dataclass(frozen=True)
@@ -58,12 +68,23 @@ class RunResult:
 class _ActiveRun:
     """Everything of the run in progress."""
 
-    def __init__(self, run_id: str, terrain_id: str, label: str, bag: BagWriter) -> None:
+    def __init__(self, run_id: str, terrain_id: str, label: str, bag: BagWriter,
+                 start_ns: int, tail_s: float) -> None:
         self.run_id = run_id
         self.label = label
         self.recorder = RunRecorder(terrain_id, run_id, date=utc_now_iso())
         self.bag = bag
         self.dropped = 0
+        self.start_ns = start_ns  # states stamped up to this belong to the run before
+        self.tail: RunTail[tuple] = RunTail(self._commit, tail_s)
+
+    def _commit(self, item: tuple) -> None:
+        """Write one held-back message for good: bag, then (for a state) the recording."""
+        topic, data, stamp_ns, msg, command = item
+        self.bag.write(topic, data, stamp_ns)
+        self.recorder.count_message(topic)
+        if msg is not None:
+            add_state(self.recorder, msg, command)
 
 
 class RecorderSession:
@@ -81,7 +102,6 @@ class RecorderSession:
             raise SystemExit(f'recorder: output_dir {self.output_dir} is not writable.')
         self._run: _ActiveRun | None = None
         self._last_sequence: int | None = None
-        self._last_stamp_ns = 0
         self._command = (0.0, 0.0)
 
     @property
@@ -89,29 +109,47 @@ class RecorderSession:
         """Whether a run is in progress."""
         return self._run is not None
 
-    def start(self, terrain_id: str, run_label: str = '') -> str:
-        """Open a new run on `terrain_id`; returns its id. Refuses while recording."""
+    def start(self, terrain_id: str, run_label: str = '', start_stamp_s: float = 0.0) -> str:
+        """Open a new run on `terrain_id`; returns its id. Refuses while recording.
+
+        States stamped up to `start_stamp_s` (sim time) are left out: they belong to the run
+        before, and a recorder behind the simulator may still be receiving them.
+        """
         if self._run is not None:
             raise RequestRefused(f'already recording {self._run.run_id}; call stop_recording '
                                  'first (nothing was changed)')
         self._check_terrain(terrain_id)
-        run_id = self._new_run_id(terrain_id)
+        run_id = self._new_run_id(terrain_id, run_label)
         bag = BagWriter(self.output_dir / f'{run_id}.mcap', RECORDED_TOPICS).open()
         self._last_sequence = None  # gaps count from the run's first state
-        self._run = _ActiveRun(run_id, terrain_id, run_label, bag)
+        self._run = _ActiveRun(run_id, terrain_id, run_label, bag,
+                               int(round(start_stamp_s * 1e9)), self.config.end_tail_s)
         bag.add_metadata(RUN_METADATA, {'run_id': run_id, 'terrain_id': terrain_id,
                                         'date': self._run.recorder.date, 'run_label': run_label})
         return run_id
 
-    def stop(self, reason: str) -> RunResult:
-        """Finish the run in progress: write its JSON and close its bag under final names."""
+    def stop(self, reason: str, end_stamp_s: float = 0.0) -> RunResult:
+        """Finish the run in progress: write its JSON and close its bag under final names.
+
+        `end_stamp_s` > 0 ends the run at that sim time: later states are left out. Raises
+        RecorderBehind (nothing changed) while the state at that time has not arrived yet.
+        """
         run = self._run
         if run is None:
             raise RequestRefused('not recording; call start_recording first (nothing was '
                                  'changed)')
+        end_ns = int(round(end_stamp_s * 1e9)) + END_TOLERANCE_NS if end_stamp_s > 0 else None
+        newest_ns = run.tail.newest_ns
+        if end_ns is not None and (newest_ns is None or newest_ns + 2 * END_TOLERANCE_NS < end_ns):
+            raise RecorderBehind(f'the state at t={end_stamp_s:.3f} s has not arrived yet; call '
+                                 'stop_recording again (nothing was changed)')
+        if end_ns is not None and run.tail.committed_ns is not None \
+                and run.tail.committed_ns > end_ns:
+            run.recorder.count_drop('written_before_end_was_known')
         self._run = None
+        after_end = run.tail.flush(end_ns)
         extra = {'run_label': run.label, 'bag': f'{run.run_id}.mcap',
-                 'messages_dropped': run.dropped}
+                 'messages_dropped': run.dropped, 'messages_after_end': after_end}
         recording = run.recorder.finish(reason, extra=extra)
         json_path = self.output_dir / f'{run.run_id}.json'
         with RecordingWriter(json_path) as writer:
@@ -122,8 +160,14 @@ class RecorderSession:
                          (json_path, bag_path))
 
     def close_if_recording(self, reason: str) -> RunResult | None:
-        """Finish the run in progress, if any (used on shutdown)."""
-        return self.stop(reason) if self._run is not None else None
+        """Finish the run in progress, if any (used on shutdown); reproducible: drop it."""
+        if self._run is None:
+            return None
+        if self.config.reproducible:
+            run, self._run = self._run, None
+            run.bag.abort()
+            return RunResult(run.run_id, 0, run.dropped, f'{reason} (discarded)')
+        return self.stop(reason)
 
     def on_state(self, data: bytes) -> None:
         """Record one serialized QuadrupedState of the simulator."""
@@ -136,23 +180,23 @@ class RecorderSession:
             run.recorder.count_drop('undecodable_state')
             return
         stamp_ns = msg.stamp_ns
+        if stamp_ns <= run.start_ns:
+            return  # a late state of the run before
         gap = self._sequence_gap(msg.sequence)
-        self._last_stamp_ns = stamp_ns
-        run.bag.write(STATE_TOPIC, data, stamp_ns)
-        recorder = run.recorder
-        recorder.count_message(STATE_TOPIC)
         if gap:
             run.dropped += gap
-            recorder.count_drop('sequence_gap', gap)
-        add_state(recorder, msg, self._command)
+            run.recorder.count_drop('sequence_gap', gap)
+        run.tail.add(stamp_ns, (STATE_TOPIC, data, stamp_ns, msg, self._command))
 
-    def on_cmd_vel(self, data: bytes, stamp_ns: int | None = None) -> None:
+    def on_cmd_vel(self, data: bytes) -> None:
         """Keep the commanded speed and direction; bag it at the latest state stamp."""
         twist = deserialize_message(data, Twist)
         self._command = command_from_twist(twist.linear.x, twist.linear.y)
-        if self._run is not None:
-            self._run.bag.write(CMD_VEL_TOPIC, data, self._last_stamp_ns or (stamp_ns or 0))
-            self._run.recorder.count_message(CMD_VEL_TOPIC)
+        run = self._run
+        if run is not None:
+            # Logged at the run's latest state (sim time), so the bag stays in stamp order.
+            log_ns = run.tail.newest_ns if run.tail.newest_ns is not None else run.start_ns
+            run.tail.add(log_ns, (CMD_VEL_TOPIC, data, log_ns, None, None))
 
     def _sequence_gap(self, sequence: int) -> int:
         last, self._last_sequence = self._last_sequence, sequence
@@ -169,9 +213,12 @@ class RecorderSession:
             raise RequestRefused(f'unknown terrain_id {terrain_id!r}: no {terrain_id}.png in '
                                  f'{terrain_dir}')
 
-    def _new_run_id(self, terrain_id: str) -> str:
-        stamp = datetime.now(UTC).strftime('%Y%m%dT%H%M%S%f')[:-3]
-        base = f'run_{stamp}_{terrain_id}'
+    def _new_run_id(self, terrain_id: str, run_label: str) -> str:
+        if self.config.reproducible and FILE_SAFE_LABEL.fullmatch(run_label):
+            base = f'run_{run_label}_{terrain_id}'
+        else:
+            stamp = datetime.now(UTC).strftime('%Y%m%dT%H%M%S%f')[:-3]
+            base = f'run_{stamp}_{terrain_id}'
         run_id, n = base, 1
         while any((self.output_dir / f'{run_id}{suffix}').exists()
                   for suffix in ('.json', '.mcap')):

@@ -11,9 +11,10 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Empty
 
-from foothold_msgs.msg import QuadrupedState
+from foothold_msgs.msg import QuadrupedState, SimGrant
 from foothold_msgs.srv import ResetRobot
 from foothold_sim.errors import FootholdSimError
+from foothold_sim.lockstep import Grant, LockstepGate
 from foothold_sim.pacing import RealTimePacer
 from foothold_sim.state import HealthStatus
 from foothold_sim.state_message import sim_stamp, to_cdr
@@ -24,10 +25,13 @@ from foothold_sim.world import PhysicsConfig, SimWorld
 # states (the same QoS as foothold_recorder.topics.RECORDING_QOS).
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10)
+GRANT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 HEALTH_LOG_PERIOD_S = 5.0
 # One executor pass costs about 1 ms even with nothing to do, as much as 4 physics steps:
 # serve callbacks once per 10 states (0.1 s of sim time, ~10 ms of wall time at 10x).
 STATES_PER_SPIN = 10
+# Wall time one executor wait lasts while paused or held by the lockstep gate.
+HELD_SPIN_TIMEOUT_S = 0.05
 
 
 def _descriptor(description: str, low: float | None = None,
@@ -55,6 +59,12 @@ class SimulatorNode(Node):
             'Sim seconds per wall second; 0 = as fast as possible. Settable at run time.',
             0.0, 1000.0))
         self.declare_parameter('seed', 0, ParameterDescriptor(description='Random seed.'))
+        self.declare_parameter('lockstep', False, ParameterDescriptor(
+            description='Step only as far as the robot supervisor granted on sim_grant, and '
+                        'take the command from the grants (docs/simulator.md). Read at start.'))
+        self.declare_parameter('lockstep_subscribers', 2, ParameterDescriptor(
+            description='lockstep: publish no state before this many quadruped_state readers '
+                        'are matched (robot supervisor and recorder). Read at start.'))
         terrain_file = self.get_parameter('terrain_file').value
         if not terrain_file:
             raise SystemExit('simulator: parameter terrain_file is required '
@@ -76,6 +86,8 @@ class SimulatorNode(Node):
         self.pacer = RealTimePacer(float(self.get_parameter('real_time_factor').value))
         self.paused = False
         self.sequence = 0
+        self.gate = LockstepGate(bool(self.get_parameter('lockstep').value), self.world.time_s,
+                                 int(self.get_parameter('lockstep_subscribers').value))
         self._last_health_log_s = -HEALTH_LOG_PERIOD_S
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -83,6 +95,7 @@ class SimulatorNode(Node):
                                                       STATE_QOS)
         self._clock_publisher = self.create_publisher(Clock, '/clock', CLOCK_QOS)
         self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
+        self.create_subscription(SimGrant, 'sim_grant', self._on_grant, GRANT_QOS)
         self.create_service(ResetRobot, 'reset_robot', self._reset_robot)
         self.create_service(Empty, 'pause_physics', self._pause)
         self.create_service(Empty, 'unpause_physics', self._unpause)
@@ -90,10 +103,17 @@ class SimulatorNode(Node):
             f'terrain {terrain.terrain_id}, step {timestep_s * 1e3:.2f} ms, '
             f'{self.steps_per_publish} steps per state, real-time factor {self.pacer.factor}')
 
-    def advance(self) -> None:
-        """Step one publishing period, then publish the state and the clock."""
-        if self.paused:
-            return
+    @property
+    def held(self) -> bool:
+        """True while paused, or while the lockstep gate holds the next state back."""
+        next_s = self.world.time_s + self.steps_per_publish * self.world.config.timestep_s
+        readers = self._state_publisher.get_subscription_count() if self.gate.enabled else 0
+        return self.paused or not self.gate.may_advance(next_s, readers)
+
+    def advance(self) -> bool:
+        """Step one publishing period, then publish the state and the clock; False if held."""
+        if self.held:
+            return False
         self.world.step(self.steps_per_publish)
         if self._unhealthy is None:
             state, status, reason = self.world.state_and_health()
@@ -111,6 +131,7 @@ class SimulatorNode(Node):
             self._clock_publisher.publish(clock)
         self._state_publisher.publish(to_cdr(state, self.sequence, status, reason))
         self.pacer.wait(self.world.time_s)
+        return True
 
     def _log_unhealthy(self, reason: str) -> None:
         now = self.world.time_s
@@ -120,7 +141,12 @@ class SimulatorNode(Node):
                                     'are flagged until the next reset_robot')
 
     def _on_cmd_vel(self, msg: Twist) -> None:
-        self.world.set_command(msg.linear.x, msg.angular.z)
+        if self.gate.takes_cmd_vel:
+            self.world.set_command(msg.linear.x, msg.angular.z)
+
+    def _on_grant(self, msg: SimGrant) -> None:
+        if self.gate.on_grant(Grant(msg.run_start_s, msg.until_s, msg.linear_x, msg.angular_z)):
+            self.world.set_command(*self.gate.command)
 
     def _reset_robot(self, request: ResetRobot.Request,
                      response: ResetRobot.Response) -> ResetRobot.Response:
@@ -130,6 +156,7 @@ class SimulatorNode(Node):
             response.success, response.message = False, str(err)
             return response
         self.world.set_command(0.0, 0.0)
+        self.gate.on_reset(self.world.time_s)
         self._unhealthy = None
         self.pacer.set_factor(self.pacer.factor)
         response.success = True
@@ -154,7 +181,8 @@ class SimulatorNode(Node):
                     return SetParametersResult(successful=False, reason=str(err))
                 self.get_logger().info(f'real-time factor {self.pacer.factor}')
             elif parameter.name in ('terrain_file', 'physics_timestep_s', 'publish_rate_hz',
-                                    'clock_rate_hz', 'seed'):
+                                    'clock_rate_hz', 'seed', 'lockstep',
+                                    'lockstep_subscribers'):
                 return SetParametersResult(
                     successful=False, reason=f'{parameter.name} is read at start only; '
                                              'restart the simulator to change it')
@@ -172,9 +200,10 @@ def main(args: list[str] | None = None) -> None:
     executor.add_node(node)
     try:
         while rclpy.ok():
-            executor.spin_once(timeout_sec=0.0 if not node.paused else 0.05)
+            executor.spin_once(timeout_sec=HELD_SPIN_TIMEOUT_S if node.held else 0.0)
             for _ in range(STATES_PER_SPIN):
-                node.advance()
+                if not node.advance():
+                    break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:

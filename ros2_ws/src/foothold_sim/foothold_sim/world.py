@@ -89,6 +89,9 @@ class SimWorld:
             raise
         self.gait = CrawlGait(gait_config, self.robot, height_fn=terrain.height_at)
         self._steps = 0
+        # Steps since the last reset: the gait and the window checks count from the reset, so a
+        # run does not depend on the sim time it started at (lockstep, docs/simulator.md).
+        self._run_steps = 0
         self.reset_robot(0.0, 0.0, 0.0)
 
     # -- construction -----------------------------------------------------------------------
@@ -114,6 +117,12 @@ class SimWorld:
         # Bullet multiplies the friction (and restitution) of the two bodies: feet carry 1.
         pybullet.changeDynamics(self.ground.body_id, -1, lateralFriction=c.lateral_friction,
                                 restitution=c.restitution, physicsClientId=cid, **ground_kw)
+        self._load_robot()
+
+    def _load_robot(self) -> None:
+        """Load the robot body, free its joints from the default motors, set the drive gains."""
+        c, cid = self.config, self.client
+        self._body_stepped = False
         urdf = write_robot_urdf(self.robot)
         self.robot_id = pybullet.loadURDF(str(urdf), [0.0, 0.0, 1.0],
                                           flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
@@ -162,11 +171,19 @@ class SimWorld:
         return self._steps * self.config.timestep_s
 
     def reset_robot(self, x_m: float, y_m: float, yaw_rad: float) -> None:
-        """Place the robot standing at (x, y) facing yaw, feet just above the local terrain."""
+        """Place the robot standing at (x, y) facing yaw, feet just above the local terrain.
+
+        A robot that has walked is replaced by a freshly loaded body first: Bullet keeps
+        contact-pair bookkeeping across a teleport, and it changes the next run at the 1e-6 m
+        level (measured). With a fresh body a run is the same whatever ran before it.
+        """
         if not self.terrain.contains(x_m, y_m, PLACEMENT_EDGE_MARGIN_M):
             raise SimulationError(
                 f'cannot place the robot at ({x_m:.2f}, {y_m:.2f}) m: it must be at least '
                 f'{PLACEMENT_EDGE_MARGIN_M} m inside the terrain extent {self.terrain.extent_m}')
+        if self._body_stepped:
+            pybullet.removeBody(self.robot_id, physicsClientId=self.client)
+            self._load_robot()  # ~7 ms
         self.ground.move_to(x_m, y_m)
         rot = rot_z(yaw_rad)
         nominal = self.gait.nominal_feet_m
@@ -187,6 +204,7 @@ class SimWorld:
                                      physicsClientId=cid)
         self._q_des = q.tolist()
         self._tau_ff = [0.0] * 12
+        self._run_steps = 0
         self.gait.reset(self._observe())
 
     def set_command(self, speed_mps: float, yaw_rate_radps: float = 0.0) -> None:
@@ -200,12 +218,14 @@ class SimWorld:
             joints = pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid)
             q = [j[0] for j in joints]
             dq = [j[1] for j in joints]
-            if self._steps % c.control_decimation == 0:
+            if self._run_steps % c.control_decimation == 0:
                 self._take_command(self.gait.update(self._observe(np.array(q))))
             self._apply_joint_torques(q, dq)
             pybullet.stepSimulation(physicsClientId=cid)
+            self._body_stepped = True
             self._steps += 1
-            if self._steps % c.window_check_interval_steps == 0:
+            self._run_steps += 1
+            if self._run_steps % c.window_check_interval_steps == 0:
                 pos, _ = pybullet.getBasePositionAndOrientation(rid, physicsClientId=cid)
                 self.ground.follow(pos[0], pos[1])
 
@@ -349,8 +369,8 @@ class SimWorld:
             q = np.array([j[0] for j in joints])
         links = pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid)
         return GaitObservation(
-            time_s=self.time_s, base_position_m=np.array(pos), base_rotation=rot,
-            joint_positions_rad=q.reshape(4, 3),
+            time_s=self._run_steps * self.config.timestep_s, base_position_m=np.array(pos),
+            base_rotation=rot, joint_positions_rad=q.reshape(4, 3),
             foot_positions_m=np.array([link[0] for link in links]),
             foot_normal_forces_n=self._foot_normal_forces())
 

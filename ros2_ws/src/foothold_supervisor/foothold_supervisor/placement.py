@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,8 +38,11 @@ def rim_placement(rng: np.random.Generator, rim_diameter_m: float = RIM_DIAMETER
 class RimPlacer:
     """A seeded, repeatable sequence of rim placements (one per run)."""
 
-    def __init__(self, seed: int, rim_diameter_m: float = RIM_DIAMETER_M) -> None:
-        """Store the diameter and seed a private generator (no global numpy state)."""
+    def __init__(self, seed: int | Sequence[int], rim_diameter_m: float = RIM_DIAMETER_M) -> None:
+        """Store the diameter and seed a private generator (no global numpy state).
+
+        A sequence seed, e.g. (campaign seed, run index), gives a run its own placements.
+        """
         rim_placement(np.random.default_rng(0), rim_diameter_m)  # validate early
         self.rim_diameter_m = rim_diameter_m
         self._rng = np.random.default_rng(seed)
@@ -46,3 +50,11 @@ class RimPlacer:
     def next(self) -> Placement:
         """Return the start pose of the next run."""
         return rim_placement(self._rng, self.rim_diameter_m)
+
+
+def run_placer(campaign_seed: int, run_index: int,
+               rim_diameter_m: float = RIM_DIAMETER_M) -> RimPlacer:
+    """The placements of run `run_index` of a campaign: its first is the run's start pose, the
+    next ones replace refused resets. They depend on (seed, index) only, never on which graph
+    or worker does the run."""
+    return RimPlacer((campaign_seed, run_index), rim_diameter_m)

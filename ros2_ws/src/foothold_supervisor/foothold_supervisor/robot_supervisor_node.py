@@ -33,16 +33,18 @@ from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
-from foothold_msgs.msg import QuadrupedState
+from foothold_msgs.msg import QuadrupedState, SimGrant
 from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
 from foothold_msgs_py.quadruped_state_cdr import (
     StateDecodeError,
     StateView,
     decode_quadruped_state,
 )
+from foothold_supervisor.clearance import GRANT_WINDOW_S, Clearance
 from foothold_supervisor.deviation import DeviationMonitor, DeviationThresholds, StateSample
 from foothold_supervisor.errors import StatusFileError, SupervisorError
-from foothold_supervisor.placement import RIM_DIAMETER_M, Placement, RimPlacer
+from foothold_supervisor.placement import RIM_DIAMETER_M, Placement
+from foothold_supervisor.run_list import RunList, parse_run_indices
 from foothold_supervisor.run_state import (
     MAX_START_ATTEMPTS,
     MAX_STOP_ATTEMPTS,
@@ -63,10 +65,12 @@ LOG_THROTTLE_S = 5.0  # wall time between two 'waiting for service' messages
 SPIN_SLICE_S = 0.5  # wall time; longest single wait of the executor loop
 STATUS_OK = QuadrupedState.STATUS_OK
 
-# The state arrives at up to a few kHz; the monitor only needs the newest samples, so a
-# best-effort subscription (compatible with reliable publishers too) with a short queue.
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                       reliability=ReliabilityPolicy.BEST_EFFORT)
+# Every state is judged (a skipped one could hide the deviation, and then the run's end would
+# depend on CPU timing): reliable, and deeper than a lockstep simulator can run ahead (one
+# grant window, 50 states by default). A free-running simulator may still outrun it.
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                       reliability=ReliabilityPolicy.RELIABLE)
+GRANT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 CMD_VEL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE)
 
@@ -102,10 +106,15 @@ def _descriptor(description: str, value_range: tuple[float, float] | None = None
     return descriptor
 
 
-def sample_from_state(msg: StateView) -> StateSample:
-    """The fields of a decoded QuadrupedState the deviation monitor uses."""
+def sample_from_state(msg: StateView, origin_ns: int = 0) -> StateSample:
+    """The fields of a decoded QuadrupedState the deviation monitor uses.
+
+    The stamp is counted from `origin_ns` in whole nanoseconds: a run's thresholds then fall
+    on the same sample whatever sim time the run started at (float sums of absolute times
+    round differently).
+    """
     return StateSample(
-        stamp_s=msg.stamp_s, status_ok=msg.status == STATUS_OK,
+        stamp_s=(msg.stamp_ns - origin_ns) * 1e-9, status_ok=msg.status == STATUS_OK,
         x_m=msg.position[0], y_m=msg.position[1], orientation_xyzw=msg.orientation,
         feet_in_contact=tuple(foot.in_contact for foot in msg.feet),
         feet_xy_m=tuple(foot.contact_position[:2] for foot in msg.feet))
@@ -179,7 +188,13 @@ class RobotSupervisorNode(Node):
         self._thresholds = DeviationThresholds(
             **{name: param(name) for name in THRESHOLD_PARAMETERS})
         check_rim_fits(self._terrain, param('rim_diameter_m'), self._thresholds.edge_margin_m)
-        self._placer = RimPlacer(param('seed'), param('rim_diameter_m'))
+        self._runs = RunList(param('seed'), param('rim_diameter_m'),
+                             parse_run_indices(param('runs')))
+        self._lockstep = param('lockstep')
+        self._clearance = Clearance(param('grant_window_s'))
+        self._end_stamp_s = 0.0  # stamp of the state that ended the run being stopped
+        self._behind_since_ns: int | None = None
+        self._run_origin_ns = 0  # lockstep: the run's start; stamps count from it
         self._placement: Placement | None = None  # drawn, not yet sent
         self._touchdowns = TouchdownCounter()
         self._monitor = DeviationMonitor(self._thresholds, self._terrain.half_extent_x_m,
@@ -192,6 +207,7 @@ class RobotSupervisorNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
         self._cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', CMD_VEL_QOS)
+        self._grant_pub = self.create_publisher(SimGrant, 'sim_grant', GRANT_QOS)
         # Raw: the struct codec decodes a state ~15x faster than rclpy's deserialization.
         self.create_subscription(QuadrupedState, 'quadruped_state', self._on_state, STATE_QOS,
                                  raw=True)
@@ -232,6 +248,15 @@ class RobotSupervisorNode(Node):
                 'terrain PNG (or its JSON sidecar) the simulator loaded; gives the terrain id '
                 '(file stem) and the edge. Required')),
             ('seed', 0, _descriptor('seed of the random rim placements', (0, 2**31 - 1), True)),
+            ('runs', '', _descriptor(
+                'comma-separated indices of the numbered runs to do (placements from seed and '
+                'index), then stop; empty = endless runs')),
+            ('lockstep', False, _descriptor(
+                'grant the simulator sim time on sim_grant and reset only once it is held '
+                '(the simulator must run with lockstep:=true too)')),
+            ('grant_window_s', GRANT_WINDOW_S, _descriptor(
+                'lockstep: how far past the last judged state the simulator may run, s sim '
+                'time', (0.01, 60.0))),
             ('status_file', '', _descriptor(
                 'JSON status file for the process supervisor, replaced atomically; empty = '
                 'none')),
@@ -274,24 +299,45 @@ class RobotSupervisorNode(Node):
 
     def _on_state(self, data: bytes) -> None:
         """Feed the monitor while walking; on a deviation stop walking and stop the run."""
-        if self._machine.state is not RunState.WALKING:
+        walking = self._machine.state is RunState.WALKING
+        if not (walking or self._lockstep):
             return
         try:
-            sample = sample_from_state(decode_quadruped_state(data))
+            view = decode_quadruped_state(data)
         except StateDecodeError as err:
             self.get_logger().error(f'ignoring a quadruped_state: {err}',
                                     throttle_duration_sec=LOG_THROTTLE_S)
             return
+        stamp_s = view.stamp_s
+        if self._lockstep:
+            self._clearance.saw_state(stamp_s)
+        if not walking:
+            if self._machine.state is RunState.RESETTING and self._clearance.sim_held():
+                self._advance()  # the reset waited for the simulator to stand still
+            return
+        sample = sample_from_state(view, self._run_origin_ns)
         self._touchdowns.update(sample.feet_in_contact)
         reason = self._monitor.update(sample)
         if reason is None:
+            if self._lockstep:
+                self._grant(self._clearance.judged(stamp_s))
             return
+        self._clearance.end_run()
+        self._end_stamp_s = stamp_s
         self._machine.deviation(str(reason))
         self._cmd_vel_pub.publish(Twist())
         self.get_logger().info(
             f'run {self._machine.current_run_id} ends: {reason} at x={sample.x_m:.2f} '
-            f'y={sample.y_m:.2f} m, sim t={sample.stamp_s:.2f} s')
+            f'y={sample.y_m:.2f} m, sim t={stamp_s:.2f} s')
         self._advance()
+
+    def _grant(self, until_s: float | None) -> None:
+        """Publish a new limit (None: nothing new) with the run's command."""
+        if until_s is None:
+            return
+        self._grant_pub.publish(SimGrant(
+            run_start_s=self._clearance.run_start_s, until_s=until_s,
+            linear_x=self._walk_speed_mps, angular_z=0.0))
 
     def _publish_cmd_vel(self) -> None:
         """Repeat the walk command while walking, a stand command otherwise."""
@@ -311,9 +357,14 @@ class RobotSupervisorNode(Node):
         if state is RunState.IDLE:
             self._machine.begin()
             state = self._machine.state
-        if state is RunState.RESETTING and not self._reset.busy:
+        if state is RunState.RESETTING and self._runs.done:
+            self._machine.finish()
+            self.get_logger().info('all runs of this graph are done')
+        elif state is RunState.RESETTING and self._lockstep and not self._clearance.sim_held():
+            pass  # the simulator runs out its last grant first: the reset time is then fixed
+        elif state is RunState.RESETTING and not self._reset.busy:
             # Draw only when the call goes out: the placements depend on the seed alone.
-            placement = self._placement = self._placement or self._placer.next()
+            placement = self._placement = self._placement or self._runs.next_placement()
             request = ResetRobot.Request(x=placement.x_m, y=placement.y_m, yaw=placement.yaw_rad)
             if self._reset.call(request, self._on_reset_done):
                 self._placement = None
@@ -321,11 +372,13 @@ class RobotSupervisorNode(Node):
                     f'reset to x={placement.x_m:.3f} y={placement.y_m:.3f} m, '
                     f'yaw={math.degrees(placement.yaw_rad):.1f} deg')
         elif state is RunState.STARTING_RECORDING:
-            label = f'seed{self._param("seed")}_run{self._machine.runs_started + 1:04d}'
-            self._start.call(StartRecording.Request(terrain_id=self._terrain.terrain_id,
-                                                    run_label=label), self._on_start_done)
+            start_s = self._clearance.sim_time_s if self._lockstep else 0.0
+            self._start.call(StartRecording.Request(
+                terrain_id=self._terrain.terrain_id, run_label=self._runs.label(),
+                start_stamp_s=start_s), self._on_start_done)
         elif state is RunState.STOPPING:
-            self._stop.call(StopRecording.Request(reason=self._machine.stop_reason),
+            self._stop.call(StopRecording.Request(reason=self._machine.stop_reason,
+                                                  end_stamp_s=self._end_stamp_s),
                             self._on_stop_done)
 
     def _on_reset_done(self, response: ResetRobot.Response | None) -> None:
@@ -345,6 +398,9 @@ class RobotSupervisorNode(Node):
             self._monitor.begin_run()
             self._touchdowns.reset()
             self._publish_cmd_vel()
+            if self._lockstep:
+                self._grant(self._clearance.begin_run())
+                self._run_origin_ns = round(self._clearance.run_start_s * 1e9)
             self.get_logger().info(f'run {response.recording_id} started: walking')
         else:
             why = 'no answer' if response is None else response.message
@@ -354,9 +410,13 @@ class RobotSupervisorNode(Node):
 
     def _on_stop_done(self, response: StopRecording.Response | None) -> None:
         """Run written: count it and begin the next; refused: retry (or give it up)."""
+        if response is not None and response.behind and self._recorder_may_catch_up():
+            return  # the recorder has not got the run's last state yet: ask again next tick
+        self._behind_since_ns = None
         if response is not None and response.success:
             run_id = self._machine.current_run_id
             self._machine.stop_succeeded(response.footholds_recorded)
+            self._runs.finished()
             self._touchdowns.reset()
             self.get_logger().info(
                 f'run {run_id} stopped ({self._machine.last_stop_reason}): '
@@ -365,9 +425,17 @@ class RobotSupervisorNode(Node):
             why = 'no answer' if response is None else response.message
             state = self._machine.stop_failed()
             if self._machine.current_run_id is None:  # given up: the run is lost
+                self._runs.finished()
                 self._touchdowns.reset()
             self.get_logger().error(f'stop_recording failed ({why}); next: {state}')
         self._advance()
+
+    def _recorder_may_catch_up(self) -> bool:
+        """True while a recorder that is behind has had less than the service time-out."""
+        now_ns = self._steady.now().nanoseconds
+        if self._behind_since_ns is None:
+            self._behind_since_ns = now_ns
+        return now_ns - self._behind_since_ns < self._param('service_timeout_s') * 1e9
 
     def _rtf_request(self) -> SetParameters.Request:
         """SetParameters request for the simulator's real_time_factor."""

@@ -22,6 +22,7 @@ class RunState(StrEnum):
     STARTING_RECORDING = 'starting_recording'  # start_recording, robot standing
     WALKING = 'walking'  # cmd_vel forward, deviations watched
     STOPPING = 'stopping'  # stop_recording with the deviation's reason
+    DONE = 'done'  # every run of the graph's list is done; nothing more happens
 
 
 class RunEvent(StrEnum):
@@ -37,6 +38,7 @@ class RunEvent(StrEnum):
     STOP_SUCCEEDED = 'stop_succeeded'
     STOP_FAILED = 'stop_failed'
     STOP_GAVE_UP = 'stop_gave_up'
+    FINISH = 'finish'
 
 
 TRANSITIONS: dict[tuple[RunState, RunEvent], RunState] = {
@@ -60,6 +62,8 @@ TRANSITIONS: dict[tuple[RunState, RunEvent], RunState] = {
     (RunState.STOPPING, RunEvent.STOP_FAILED): RunState.STOPPING,
     # STOPPING -> RESETTING: the recorder does not stop the run; leave it and go on
     (RunState.STOPPING, RunEvent.STOP_GAVE_UP): RunState.RESETTING,
+    # RESETTING -> DONE: the list of runs given to this graph is used up
+    (RunState.RESETTING, RunEvent.FINISH): RunState.DONE,
 }
 
 
@@ -136,6 +140,10 @@ class RunStateMachine:
         self.current_run_id = None
         self.stop_reason = None
         return self.state
+
+    def finish(self) -> RunState:
+        """No run is left to do."""
+        return self._fire(RunEvent.FINISH)
 
     def stop_failed(self) -> RunState:
         """stop_recording failed: retry, or give the run up after too many failures."""
