@@ -81,6 +81,9 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         ' or until the --runs are done)')
     add('--runs', type=int, help="numbered runs 0..N-1 instead of a duration: run i's terrain"
         ' and placement come from (--seed, i), so a repetition gives the same footholds')
+    add('--free-running', action='store_true',
+        help='let the simulator run ahead of the robot supervisor (no lockstep; runs then'
+        ' depend on CPU timing)')
     add('--runs-per-graph', type=int, default=DEFAULT_RUNS_PER_GRAPH,
         help=f'numbered runs one graph is given (default {DEFAULT_RUNS_PER_GRAPH})')
     add('--max-graph-lifetime', type=_optional_duration, default=DEFAULT_MAX_GRAPH_LIFETIME_S,
@@ -128,7 +131,7 @@ def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
     seed = args.seed if args.seed is not None else secrets.randbelow(SEED_RANGE)
     return SupervisorConfig(
         workers=args.workers, domain_id_base=args.domain_id_base, duration_s=args.duration,
-        runs=args.runs, runs_per_graph=args.runs_per_graph,
+        runs=args.runs, runs_per_graph=args.runs_per_graph, lockstep=not args.free_running,
         terrain_order=TerrainOrder(args.terrain_order), seed=seed, shm_dir=args.shm_dir,
         worker=worker,
     )

@@ -101,7 +101,8 @@ class Supervisor:
         return Worker(setup, self.config.worker, build_graph=builder, environment=env,
                       terrains=self.chooser, events=self.events,
                       on_graph_gone=self._schedule_shm_cleanup,
-                      parent_death_signal=death_signal, runs=self.runs)
+                      parent_death_signal=death_signal, runs=self.runs,
+                      lockstep=self.config.lockstep)
 
     # ----- API --------------------------------------------------------------------------
     @property

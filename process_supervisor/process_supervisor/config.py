@@ -184,6 +184,9 @@ class SupervisorConfig:
     # Numbered runs 0..runs-1 (terrain and placements from seed and index); None: endless.
     runs: int | None = None
     runs_per_graph: int = DEFAULT_RUNS_PER_GRAPH
+    # Graphs in lockstep (the simulator never runs ahead of the robot supervisor's decisions);
+    # False: the simulator runs free, as before, and runs depend on CPU timing.
+    lockstep: bool = True
     tick_interval_s: float = DEFAULT_TICK_INTERVAL_S
     terrain_order: TerrainOrder = TerrainOrder.ROUND_ROBIN
     seed: int = 0
@@ -204,6 +207,9 @@ class SupervisorConfig:
         )
         _require(self.duration_s is None or self.duration_s > 0, '--duration must be > 0')
         _require(self.runs is None or self.runs >= 1, f'--runs must be >= 1, got {self.runs}')
+        _require(self.lockstep or self.runs is None,
+                 '--runs needs lockstep graphs (they make a run independent of CPU speed):'
+                 ' drop --free-running')
         _require(self.runs_per_graph >= 1,
                  f'--runs-per-graph must be >= 1, got {self.runs_per_graph}')
         _require(self.tick_interval_s > 0, 'tick_interval_s must be > 0')

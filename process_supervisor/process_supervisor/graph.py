@@ -50,6 +50,7 @@ class GraphLaunch:
     recordings_dir: Path
     # Numbered runs of this graph ('0,3,6', the robot supervisor's `runs`); '': endless runs.
     runs: str = ''
+    lockstep: bool = True  # simulator and robot supervisor in lockstep (docs/simulator.md)
 
 
 GraphBuilder = Callable[[GraphLaunch], Sequence[Command]]
@@ -66,20 +67,21 @@ def ros_graph_commands(
     """The simulator, robot supervisor and recorder commands of one graph start."""
     exe = {name: str(node_executable(install_dir, pkg, ex)) for name, pkg, ex in GRAPH_NODES}
     terrain = str(launch.terrain.png)
+    lockstep = 'true' if launch.lockstep else 'false'
     return [
         Command('simulator', (
             exe['simulator'], '--ros-args',
             '-p', f'terrain_file:={terrain}',
             '-p', f'real_time_factor:={SIM_REAL_TIME_FACTOR}',
             '-p', f'seed:={launch.seed}',
-            '-p', 'lockstep:=true',
+            '-p', f'lockstep:={lockstep}',
         )),
         Command('robot_supervisor', (
             exe['robot_supervisor'], '--ros-args',
             '-p', f'terrain_file:={terrain}',
             '-p', f'seed:={launch.seed}',
             '-p', f'status_file:={launch.status_file}',
-            '-p', 'lockstep:=true',
+            '-p', f'lockstep:={lockstep}',
             '-p', f'runs:="{launch.runs}"',  # quoted: '5' alone would parse as an integer
         )),
         Command('recorder', (

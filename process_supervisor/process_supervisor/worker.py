@@ -93,9 +93,11 @@ class Worker:
         on_graph_gone: Callable[[float], None] | None = None,
         parent_death_signal: Any = DEFAULT_PARENT_DEATH_SIGNAL,
         runs: RunPlan | None = None,
+        lockstep: bool = True,
     ) -> None:
         """Nothing starts before start(now); `runs`: numbered runs instead of endless ones."""
         self.runs = runs
+        self.lockstep = lockstep
         self.batch: RunBatch | None = None
         self.setup = setup
         self.config = config
@@ -320,7 +322,7 @@ class Worker:
             worker_id=setup.worker_id, worker_index=setup.index, instance=self.instance,
             domain_id=setup.domain_id, terrain=pick.terrain, terrain_dir=setup.terrain_dir,
             seed=seed, graph_dir=graph_dir, status_file=graph_dir / STATUS_FILE_NAME,
-            recordings_dir=setup.recordings_dir, runs=runs,
+            recordings_dir=setup.recordings_dir, runs=runs, lockstep=self.lockstep,
         )
         self._emit('terrain_chosen', instance=self.instance, terrain=pick.terrain.terrain_id,
                    terrain_file=str(pick.terrain.png), order=pick.order.value,

@@ -1,6 +1,7 @@
 """Graph commands from an install prefix and the environment of every node."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -34,13 +35,23 @@ def test_commands_follow_the_node_contract(tmp_path: Path) -> None:
     png = str(tmp_path / 'terrains' / 't0.png')
     assert sim.argv == (str(install / 'foothold_sim/lib/foothold_sim/simulator'), '--ros-args',
                         '-p', f'terrain_file:={png}', '-p', 'real_time_factor:=0.0',
-                        '-p', 'seed:=1234')
+                        '-p', 'seed:=1234', '-p', 'lockstep:=true')
     assert robot.argv[0].endswith('foothold_supervisor/lib/foothold_supervisor/robot_supervisor')
     assert f'status_file:={tmp_path / "g" / "status.json"}' in robot.argv
     assert 'seed:=1234' in robot.argv and f'terrain_file:={png}' in robot.argv
     assert recorder.argv[0].endswith('foothold_recorder/lib/foothold_recorder/recorder')
     assert f'output_dir:={tmp_path / "rec" / "s001-w0"}' in recorder.argv
     assert f'terrain_dir:={tmp_path / "terrains"}' in recorder.argv
+    assert 'lockstep:=true' in robot.argv and 'runs:=""' in robot.argv
+    assert 'reproducible:=false' in recorder.argv
+
+
+def test_numbered_runs_and_free_running_reach_the_nodes(tmp_path: Path) -> None:
+    """A batch goes to the robot supervisor (quoted: a lone index stays a string)."""
+    sim, robot, recorder = ros_graph_commands(
+        dataclasses.replace(launch(tmp_path), runs='5', lockstep=False), tmp_path)
+    assert 'runs:="5"' in robot.argv and 'reproducible:=true' in recorder.argv
+    assert 'lockstep:=false' in sim.argv and 'lockstep:=false' in robot.argv
 
 
 def test_missing_install_is_refused_with_advice(tmp_path: Path) -> None:

@@ -10,7 +10,7 @@ from rclpy.serialization import serialize_message
 from foothold_msgs.msg import QuadrupedState
 from foothold_recorder.bag import partial_path
 from foothold_recorder.bag_recording import read_bag_as_recording
-from foothold_recorder.errors import RequestRefused
+from foothold_recorder.errors import RecorderBehind, RequestRefused
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 
@@ -113,3 +113,59 @@ def test_bag_alone_gives_the_same_recording_as_the_json(tmp_path: Path):
     assert from_bag.global_track == from_json.global_track
     assert (from_bag.meta.terrain_id, from_bag.meta.stop_reason, from_bag.meta.run_id) == (
         'terrain_004', 'feet_in_air', from_json.meta.run_id)
+
+
+def test_stop_at_a_stamp_leaves_later_states_out_of_json_and_bag(tmp_path: Path):
+    """The supervisor ends a run at the state it judged, whatever arrived after it."""
+    def record(n: int, root: Path):
+        session = RecorderSession(RecorderConfig(root))
+        session.start('terrain_000')
+        for msg in states(n):
+            session.on_state(serialize_message(msg))
+        return session.stop('no_movement', end_stamp_s=1.5)  # the state of sample 150
+    short, long = record(160, tmp_path / 'a'), record(200, tmp_path / 'b')
+    recordings = [read_recording(r.paths[0]) for r in (short, long)]
+    assert recordings[0].footholds == recordings[1].footholds
+    assert recordings[0].global_track == recordings[1].global_track
+    assert recordings[0].global_track.timestamps[-1] == pytest.approx(1.5)
+    assert recordings[1].meta.extra['messages_after_end'] == 50
+    assert read_bag_as_recording(long.paths[1]).global_track == recordings[1].global_track
+
+
+def test_stop_before_the_end_state_arrived_is_refused_and_changes_nothing(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_000')
+    stream = states(200)
+    for msg in stream[:100]:
+        session.on_state(serialize_message(msg))
+    with pytest.raises(RecorderBehind, match='has not arrived yet'):
+        session.stop('roll_pitch', end_stamp_s=1.5)
+    assert session.recording
+    for msg in stream[100:]:
+        session.on_state(serialize_message(msg))
+    recording = read_recording(session.stop('roll_pitch', end_stamp_s=1.5).paths[0])
+    assert len(recording.global_track.timestamps) == 150
+
+
+def test_states_up_to_the_start_stamp_belong_to_the_run_before(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_000', start_stamp_s=0.5)
+    for msg in states(100):
+        session.on_state(serialize_message(msg))
+    recording = read_recording(session.stop('done').paths[0])
+    assert recording.global_track.timestamps[0] == pytest.approx(0.51)
+    assert recording.meta.message_drops == {}
+
+
+def test_reproducible_runs_are_named_by_label_and_a_cut_run_is_dropped(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path, reproducible=True))
+    assert session.start('terrain_000', 'r000007') == 'run_r000007_terrain_000'
+    for msg in states(50):
+        session.on_state(serialize_message(msg))
+    session.stop('done')
+    session.start('terrain_000', 'r000008')
+    for msg in states(50):
+        session.on_state(serialize_message(msg))
+    assert session.close_if_recording('shutdown').footholds == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        'run_r000007_terrain_000.json', 'run_r000007_terrain_000.mcap']

@@ -79,6 +79,14 @@ def test_stopping_retries_then_gives_the_run_up():
     assert machine.last_stop_reason == 'terrain_edge'
 
 
+def test_resetting_to_done_when_the_runs_are_used_up():
+    machine = RunStateMachine()
+    machine.begin()
+    assert machine.finish() is RunState.DONE
+    with pytest.raises(RunStateError):
+        machine.begin()
+
+
 def test_second_run_counts_up():
     machine = walking()
     machine.deviation('roll_pitch')
