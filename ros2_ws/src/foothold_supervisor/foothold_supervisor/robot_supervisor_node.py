@@ -366,7 +366,7 @@ class RobotSupervisorNode(Node):
             # Draw only when the call goes out: the placements depend on the seed alone.
             placement = self._placement = self._placement or self._runs.next_placement()
             request = ResetRobot.Request(x=placement.x_m, y=placement.y_m, yaw=placement.yaw_rad)
-            if self._reset.call(request, self._on_reset_done):
+            if self._reset.call(request, self._on_reset_done) and not self._runs.numbered:
                 self._placement = None
                 self.get_logger().info(
                     f'reset to x={placement.x_m:.3f} y={placement.y_m:.3f} m, '
@@ -387,7 +387,11 @@ class RobotSupervisorNode(Node):
             self._machine.reset_succeeded()
         else:
             why = 'no answer' if response is None else response.message
-            self.get_logger().warning(f'reset_robot failed ({why}); trying another point')
+            if response is not None:
+                self._placement = None  # refused: this point never works
+            # Numbered runs retry an unanswered reset, or a start given up, at the same point:
+            # the run must not depend on how long a service took.
+            self.get_logger().warning(f'reset_robot failed ({why}); trying again')
             self._machine.reset_failed()
         self._advance()
 
@@ -395,6 +399,7 @@ class RobotSupervisorNode(Node):
         """Recording started: walk; refused: retry (or reset afresh)."""
         if response is not None and response.success:
             self._machine.start_succeeded(response.recording_id)
+            self._placement = None
             self._monitor.begin_run()
             self._touchdowns.reset()
             self._publish_cmd_vel()
