@@ -13,7 +13,7 @@ from collections.abc import Callable
 from typing import Generic, TypeVar
 
 Item = TypeVar('Item')
-# Sim time kept back: 4 grant windows of the default 0.5 s (foothold_supervisor.clearance).
+# Sim time kept back: twice the default grant window of 1 s (foothold_supervisor.clearance).
 RUN_END_TAIL_S = 2.0
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from foothold_supervisor.errors import SupervisorConfigError
 
-GRANT_WINDOW_S = 0.5  # ours: 50 states at 100 Hz; ~50 ms of wall time at 10x real time
+GRANT_WINDOW_S = 1.0  # ours: 100 states at 100 Hz; renewed at half, ~50 ms of wall time at 10x
 # Same-instant tolerance for stamps (whole physics steps of >= 0.5 ms; float round-off only).
 TIME_TOLERANCE_S = 5e-5
 

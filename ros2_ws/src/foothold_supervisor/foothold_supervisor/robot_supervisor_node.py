@@ -67,7 +67,7 @@ STATUS_OK = QuadrupedState.STATUS_OK
 
 # Every state is judged (a skipped one could hide the deviation, and then the run's end would
 # depend on CPU timing): reliable, and deeper than a lockstep simulator can run ahead (one
-# grant window, 50 states by default). A free-running simulator may still outrun it.
+# grant window, 100 states by default). A free-running simulator may still outrun it.
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                        reliability=ReliabilityPolicy.RELIABLE)
 GRANT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
