@@ -16,6 +16,7 @@ from foothold_msgs_py.input_checks import (
     reason_problem,
     start_up_parameter_errors,
 )
+from foothold_recorder.errors import RecorderBehind
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
@@ -39,13 +40,17 @@ class RecorderNode(Node):
         self.declare_parameter('terrain_dir', '', ParameterDescriptor(
             description='Directory of <terrain_id>.png/.json; when set, start_recording '
                         'refuses terrain ids that are not in it.'))
+        self.declare_parameter('reproducible', False, ParameterDescriptor(
+            description='Numbered campaign runs: name runs run_<run_label>_<terrain_id>, and '
+                        'drop (not write) a run cut short by a shutdown.'))
         output_dir = self.get_parameter('output_dir').value
         if not output_dir:
             raise SystemExit('recorder: parameter output_dir is required '
                              '(--ros-args -p output_dir:=/path/to/recordings)')
         self._session = RecorderSession(RecorderConfig(
             output_dir=output_dir,
-            terrain_dir=self.get_parameter('terrain_dir').value or None))
+            terrain_dir=self.get_parameter('terrain_dir').value or None,
+            reproducible=bool(self.get_parameter('reproducible').value)))
 
         self.create_subscription(QuadrupedState, STATE_TOPIC, self._on_state, RECORDING_QOS,
                                  raw=True)
@@ -61,7 +66,7 @@ class RecorderNode(Node):
         self._session.on_state(data)
 
     def _on_cmd_vel(self, data: bytes) -> None:
-        self._session.on_cmd_vel(data, self.get_clock().now().nanoseconds)
+        self._session.on_cmd_vel(data)
 
     def _start(self, request: StartRecording.Request,
                response: StartRecording.Response) -> StartRecording.Response:
@@ -72,7 +77,8 @@ class RecorderNode(Node):
             response.success, response.message = False, f'{problem} (nothing was changed)'
             return response
         try:
-            response.recording_id = self._session.start(request.terrain_id, request.run_label)
+            response.recording_id = self._session.start(request.terrain_id, request.run_label,
+                                                        request.start_stamp_s)
             response.success, response.message = True, f'recording {response.recording_id}'
             self.get_logger().info(response.message)
         except RequestRefused as err:
@@ -88,7 +94,10 @@ class RecorderNode(Node):
             response.success, response.message = False, f'{problem} (still recording)'
             return response
         try:
-            result = self._session.stop(request.reason or 'requested')
+            result = self._session.stop(request.reason or 'requested', request.end_stamp_s)
+        except RecorderBehind as err:
+            response.success, response.behind, response.message = False, True, str(err)
+            return response
         except RequestRefused as err:
             response.success, response.message = False, str(err)
             self.get_logger().warning(f'stop_recording refused: {err}')
