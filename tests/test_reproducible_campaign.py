@@ -18,6 +18,7 @@ from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from process_supervisor.cli import main as collect_main
 from process_supervisor.graph import RosGraph
 from process_supervisor.process_group import Command
+from process_supervisor.terrains import check_supervisor_rules
 
 # Domains of this test only (faults 210+, graph harness 100-199, campaigns 40+, soak 80+).
 DOMAIN_ID_BASE = 216
@@ -36,6 +37,9 @@ class ShortRuns(RosGraph):
     def __call__(self, launch):
         return [Command(c.name, c.argv + SHORT_RUNS) if c.name == 'robot_supervisor' else c
                 for c in super().__call__(launch)]
+
+    def check_terrain(self, terrain) -> None:
+        check_supervisor_rules(terrain, rim_diameter_m=3.0)
 
 
 def collect(terrains: Path, out: Path, *extra: str) -> None:

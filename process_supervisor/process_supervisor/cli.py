@@ -47,7 +47,6 @@ from process_supervisor.run_plan import numbered_runs_seed
 from process_supervisor.summary import print_summary
 from process_supervisor.terrains import (
     DEFAULT_TERRAIN_COUNT,
-    check_supervisor_rules,
     generate_default_terrains,
     load_terrain_set,
 )
@@ -156,9 +155,10 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         check = getattr(builder, 'check', None)
         if check is not None:
             check()
-        if isinstance(builder, RosGraph):  # stand-in graphs run no robot supervisor
+        check_terrain = getattr(builder, 'check_terrain', None)  # stand-ins have no rules
+        if check_terrain is not None:
             for terrain in terrains or ():
-                check_supervisor_rules(terrain)
+                check_terrain(terrain)
         dds_profile = resolve_dds_profile(args.dds_profile)
         base_env = sourced_environment(args.install) if isinstance(builder, RosGraph) else None
         campaign = Campaign.open(args.out, argv=sys.argv, echo=_echo(console))

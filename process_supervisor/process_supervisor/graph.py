@@ -17,6 +17,7 @@ from process_supervisor.ros_environment import (
     ros_environment,
 )
 from process_supervisor.terrain_choice import TerrainFile
+from process_supervisor.terrains import check_supervisor_rules
 
 DEFAULT_INSTALL_DIR = REPO_ROOT / 'ros2_ws' / 'install'
 __all__ = ['DEFAULT_DDS_PROFILE', 'DEFAULT_INSTALL_DIR', 'GraphLaunch', 'RosGraph',
@@ -115,6 +116,10 @@ class RosGraph:
                 f'node executables missing or not executable: {", ".join(missing)}; build the'
                 f' workspace (make setup, or colcon build in ros2_ws) or pass --install'
             )
+
+    def check_terrain(self, terrain: TerrainFile) -> None:
+        """Refuse a terrain its robot supervisor would refuse at start (rim, margins)."""
+        check_supervisor_rules(terrain)
 
 
 def _with_profile(base_env: Mapping[str, str] | None, dds_profile: Path | None

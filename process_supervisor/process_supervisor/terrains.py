@@ -85,11 +85,12 @@ def _load_with_foothold_sim(terrain: TerrainFile) -> None:
                          f' refused {terrain.png}: {err}; regenerate the terrain') from err
 
 
-def check_supervisor_rules(terrain: TerrainFile) -> None:
+def check_supervisor_rules(terrain: TerrainFile, rim_diameter_m: float | None = None) -> None:
     """Refuse a terrain the robot supervisor would refuse at start (size, rim, margins).
 
-    Uses the supervisor's own check with its defaults (9.9 m rim, 0.2 m edge margin), so
-    a terrain too small fails here, before any graph starts, and not in a worker log.
+    Uses the supervisor's own check with its defaults (9.9 m rim, 0.2 m edge margin, or the
+    rim the graph passes it), so a terrain too small fails here, before any graph starts, and
+    not in a worker log.
     """
     try:
         from foothold_supervisor.deviation import DeviationThresholds
@@ -102,7 +103,8 @@ def check_supervisor_rules(terrain: TerrainFile) -> None:
         raise
     try:
         info = read_terrain_info(terrain.png)
-        check_rim_fits(info, RIM_DIAMETER_M, DeviationThresholds().edge_margin_m)
+        rim = RIM_DIAMETER_M if rim_diameter_m is None else rim_diameter_m
+        check_rim_fits(info, rim, DeviationThresholds().edge_margin_m)
     except SupervisorError as err:
         raise InputError(f'terrain {terrain.terrain_id} ({terrain.png}): {err}') from err
 
