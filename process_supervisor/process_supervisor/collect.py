@@ -9,14 +9,13 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import psutil
-
 from process_supervisor.campaign import RECORDINGS_DIR, Campaign, iso_time
 from process_supervisor.config import SupervisorConfig
 from process_supervisor.domain_lease import lease_domains
 from process_supervisor.graph import GraphBuilder, graph_environment
 from process_supervisor.process_group import (
     DEFAULT_PARENT_DEATH_SIGNAL,
+    end_processes,
     find_marked_processes,
 )
 from process_supervisor.run_plan import RunPlan
@@ -241,13 +240,7 @@ class Supervisor:
         if not orphans:
             return
         pids = [proc.pid for proc in orphans]
-        for proc in orphans:
-            with contextlib.suppress(psutil.Error):
-                proc.terminate()
-        _, alive = psutil.wait_procs(orphans, timeout=ORPHAN_TERM_TIMEOUT_S)
-        for proc in alive:
-            with contextlib.suppress(psutil.Error):
-                proc.kill()
+        alive = end_processes(orphans, ORPHAN_TERM_TIMEOUT_S)
         self.events.emit('orphans_killed', pids=pids, killed=[p.pid for p in alive],
                          reason='graph processes of an earlier session of this campaign')
 

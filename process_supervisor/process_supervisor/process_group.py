@@ -118,6 +118,18 @@ def find_marked_processes(key: str, prefix: str) -> list[psutil.Process]:
     return found
 
 
+def end_processes(procs: Sequence[psutil.Process], timeout_s: float) -> list[psutil.Process]:
+    """SIGTERM each, SIGKILL the ones still alive after timeout_s; returns those killed."""
+    for proc in procs:
+        with contextlib.suppress(psutil.Error):
+            proc.terminate()
+    _, alive = psutil.wait_procs(procs, timeout=timeout_s)
+    for proc in alive:
+        with contextlib.suppress(psutil.Error):
+            proc.kill()
+    return alive
+
+
 class ProcessGroup:
     """Commands started as one process group; the first one leads it."""
 

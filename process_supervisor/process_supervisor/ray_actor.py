@@ -22,12 +22,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import psutil
-
 from process_supervisor.config import TerrainOrder, WorkerConfig
 from process_supervisor.domain_lease import lease_domains
 from process_supervisor.graph import GraphBuilder, graph_environment, sourced_environment
-from process_supervisor.process_group import find_marked_processes
+from process_supervisor.process_group import end_processes, find_marked_processes
 from process_supervisor.run_transfer import (
     DEFAULT_CHUNK_BYTES,
     RunOffer,
@@ -312,13 +310,7 @@ class SlotActor:
         orphans = find_marked_processes(MARKER_ENV, prefix)
         if not orphans:
             return
-        for proc in orphans:
-            with contextlib.suppress(psutil.Error):
-                proc.terminate()
-        _, alive = psutil.wait_procs(orphans, timeout=ORPHAN_TERM_TIMEOUT_S)
-        for proc in alive:
-            with contextlib.suppress(psutil.Error):
-                proc.kill()
+        alive = end_processes(orphans, ORPHAN_TERM_TIMEOUT_S)
         self.events.emit('orphans_killed', worker=self.spec.worker_id,
                          pids=[p.pid for p in orphans], killed=[p.pid for p in alive],
                          reason='graph processes of an earlier incarnation of this slot')
