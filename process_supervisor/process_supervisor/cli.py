@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import secrets
 import sys
 from pathlib import Path
@@ -10,7 +11,7 @@ from typing import Any
 from rich.console import Console
 
 from process_supervisor.campaign import Campaign
-from process_supervisor.collect import Supervisor, stop_on_signals
+from process_supervisor.collect import stop_on_signals
 from process_supervisor.config import (
     DEFAULT_BACKOFF_INITIAL_S,
     DEFAULT_BACKOFF_MAX_S,
@@ -19,6 +20,7 @@ from process_supervisor.config import (
     DEFAULT_HANG_TIMEOUT_S,
     DEFAULT_MAX_FAST_FAILURES,
     DEFAULT_MAX_GRAPH_LIFETIME_S,
+    DEFAULT_RUNS_PER_GRAPH,
     DEFAULT_SHM_DIR,
     DEFAULT_SIGINT_TIMEOUT_S,
     DEFAULT_START_GRACE_PERIOD_S,
@@ -40,10 +42,11 @@ from process_supervisor.graph import (
     sourced_environment,
 )
 from process_supervisor.progress import ProgressView, format_event
+from process_supervisor.ray_backend import add_ray_arguments, backend_supervisor
+from process_supervisor.run_plan import numbered_runs_seed
 from process_supervisor.summary import print_summary
 from process_supervisor.terrains import (
     DEFAULT_TERRAIN_COUNT,
-    check_supervisor_rules,
     generate_default_terrains,
     load_terrain_set,
 )
@@ -76,7 +79,15 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         f' set of {DEFAULT_TERRAIN_COUNT} generated into <out>/terrains)')
     add('--out', type=Path, required=True, help='campaign folder (new, or earlier to resume)')
     add('--workers', type=int, default=1, help='graphs run in parallel (default 1)')
-    add('--duration', type=_duration, help='campaign length, e.g. 8h (default: until Ctrl-C)')
+    add('--duration', type=_duration, help='campaign length, e.g. 8h (default: until Ctrl-C,'
+        ' or until the --runs are done)')
+    add('--runs', type=int, help="numbered runs 0..N-1 instead of a duration: run i's terrain"
+        ' and placement come from (--seed, i), so a repetition gives the same footholds')
+    add('--free-running', action='store_true',
+        help='let the simulator run ahead of the robot supervisor (no lockstep; runs then'
+        ' depend on CPU timing)')
+    add('--runs-per-graph', type=int, default=DEFAULT_RUNS_PER_GRAPH,
+        help=f'numbered runs one graph is given (default {DEFAULT_RUNS_PER_GRAPH})')
     add('--max-graph-lifetime', type=_optional_duration, default=DEFAULT_MAX_GRAPH_LIFETIME_S,
         help=f'planned graph restart (default {format_duration(DEFAULT_MAX_GRAPH_LIFETIME_S)};'
         ' off to disable)')
@@ -105,6 +116,7 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
     add('--sigint-timeout', type=_duration, default=DEFAULT_SIGINT_TIMEOUT_S,
         help='time a graph gets after SIGINT before SIGTERM')
     add('--shm-dir', type=Path, default=DEFAULT_SHM_DIR)
+    add_ray_arguments(parser)
 
 
 def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
@@ -122,6 +134,7 @@ def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
     seed = args.seed if args.seed is not None else secrets.randbelow(SEED_RANGE)
     return SupervisorConfig(
         workers=args.workers, domain_id_base=args.domain_id_base, duration_s=args.duration,
+        runs=args.runs, runs_per_graph=args.runs_per_graph, lockstep=not args.free_running,
         terrain_order=TerrainOrder(args.terrain_order), seed=seed, shm_dir=args.shm_dir,
         worker=worker,
     )
@@ -142,16 +155,23 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         check = getattr(builder, 'check', None)
         if check is not None:
             check()
-        if isinstance(builder, RosGraph):  # stand-in graphs run no robot supervisor
+        check_terrain = getattr(builder, 'check_terrain', None)  # stand-ins have no rules
+        if check_terrain is not None:
             for terrain in terrains or ():
-                check_supervisor_rules(terrain)
+                check_terrain(terrain)
         dds_profile = resolve_dds_profile(args.dds_profile)
         base_env = sourced_environment(args.install) if isinstance(builder, RosGraph) else None
         campaign = Campaign.open(args.out, argv=sys.argv, echo=_echo(console))
     except ProcessSupervisorError as err:
         print(f'{PROG}: error: {err}', file=sys.stderr)
         return EXIT_BAD_INPUT
-    with campaign:
+    try:
+        config = numbered_runs_seed(config, campaign, given=args.seed is not None)
+    except ProcessSupervisorError as err:
+        campaign.close()
+        print(f'{PROG}: error: {err}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    with campaign, contextlib.ExitStack() as backend:
         try:
             if terrains is None:
                 console.print(f'no --terrains: generating {DEFAULT_TERRAIN_COUNT} terrains into'
@@ -161,9 +181,9 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
                 terrains = load_terrain_set(terrain_dir)
             else:
                 terrain_dir = args.terrains
-            supervisor = Supervisor(campaign, config, terrains, terrain_dir=terrain_dir,
-                                    graph_builder=builder, dds_profile=dds_profile,
-                                    base_env=base_env)
+            supervisor = backend_supervisor(args, backend, campaign, config, terrains,
+                                            terrain_dir=terrain_dir, graph_builder=builder,
+                                            dds_profile=dds_profile, base_env=base_env)
         except ProcessSupervisorError as err:
             print(f'{PROG}: error: {err}', file=sys.stderr)
             return EXIT_BAD_INPUT

@@ -17,6 +17,7 @@ from process_supervisor.ros_environment import (
     ros_environment,
 )
 from process_supervisor.terrain_choice import TerrainFile
+from process_supervisor.terrains import check_supervisor_rules
 
 DEFAULT_INSTALL_DIR = REPO_ROOT / 'ros2_ws' / 'install'
 __all__ = ['DEFAULT_DDS_PROFILE', 'DEFAULT_INSTALL_DIR', 'GraphLaunch', 'RosGraph',
@@ -48,6 +49,9 @@ class GraphLaunch:
     graph_dir: Path
     status_file: Path
     recordings_dir: Path
+    # Numbered runs of this graph ('0,3,6', the robot supervisor's `runs`); '': endless runs.
+    runs: str = ''
+    lockstep: bool = True  # simulator and robot supervisor in lockstep (docs/simulator.md)
 
 
 GraphBuilder = Callable[[GraphLaunch], Sequence[Command]]
@@ -64,23 +68,28 @@ def ros_graph_commands(
     """The simulator, robot supervisor and recorder commands of one graph start."""
     exe = {name: str(node_executable(install_dir, pkg, ex)) for name, pkg, ex in GRAPH_NODES}
     terrain = str(launch.terrain.png)
+    lockstep = 'true' if launch.lockstep else 'false'
     return [
         Command('simulator', (
             exe['simulator'], '--ros-args',
             '-p', f'terrain_file:={terrain}',
             '-p', f'real_time_factor:={SIM_REAL_TIME_FACTOR}',
             '-p', f'seed:={launch.seed}',
+            '-p', f'lockstep:={lockstep}',
         )),
         Command('robot_supervisor', (
             exe['robot_supervisor'], '--ros-args',
             '-p', f'terrain_file:={terrain}',
             '-p', f'seed:={launch.seed}',
             '-p', f'status_file:={launch.status_file}',
+            '-p', f'lockstep:={lockstep}',
+            '-p', f'runs:="{launch.runs}"',  # quoted: '5' alone would parse as an integer
         )),
         Command('recorder', (
             exe['recorder'], '--ros-args',
             '-p', f'output_dir:={launch.recordings_dir}',
             '-p', f'terrain_dir:={launch.terrain_dir}',
+            '-p', f'reproducible:={"true" if launch.runs else "false"}',
         )),
     ]
 
@@ -107,6 +116,10 @@ class RosGraph:
                 f'node executables missing or not executable: {", ".join(missing)}; build the'
                 f' workspace (make setup, or colcon build in ros2_ws) or pass --install'
             )
+
+    def check_terrain(self, terrain: TerrainFile) -> None:
+        """Refuse a terrain its robot supervisor would refuse at start (rim, margins)."""
+        check_supervisor_rules(terrain)
 
 
 def _with_profile(base_env: Mapping[str, str] | None, dds_profile: Path | None
