@@ -184,7 +184,7 @@ class SlotActor:
         """Set up on this node: orphans, shm, domain lease, terrains, environment."""
         import ray
 
-        _restore_child_signals()
+        restore_child_signals()
         self._ray = ray
         self.spec = spec
         self.incarnation = f'{os.getpid()}-{time.time_ns()}'
@@ -331,8 +331,13 @@ class SlotActor:
         return folder, terrains
 
 
-def _restore_child_signals() -> None:
-    """Default SIGCHLD, so Popen sees real exit codes (Ray workers ignore it)."""
+def restore_child_signals() -> None:
+    """Default SIGCHLD, so Popen sees real exit codes.
+
+    Ray's core sets SIGCHLD to SIG_IGN with sigaction in its workers and in a driver after
+    ray.init (signal.getsignal does not show it): waitpid then fails with ECHILD and Python
+    reports every child's exit code as 0.
+    """
     with contextlib.suppress(ValueError):  # only the main thread may set handlers
         signal.signal(signal.SIGCHLD, signal.SIG_DFL)
 

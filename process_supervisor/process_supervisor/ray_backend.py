@@ -31,6 +31,7 @@ from process_supervisor.ray_actor import (
     SlotReport,
     SlotSpec,
     TerrainShipment,
+    restore_child_signals,
 )
 from process_supervisor.run_transfer import (
     DEFAULT_CHUNK_BYTES,
@@ -106,6 +107,7 @@ def ray_session(config: RayBackendConfig) -> Iterator[None]:
         raise InputError(f'cannot connect to Ray at {config.address}: {err}; start it with'
                          ' `ray start --head` (README "More than one machine") or leave out'
                          ' --ray-address to start one here') from err
+    restore_child_signals()
     try:
         yield
     finally:

@@ -16,24 +16,23 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+import ray  # pinned in requirements.lock: a missing Ray fails these tests, never skips them
+from ray.cluster_utils import Cluster
 
 from process_supervisor.campaign import EVENTS_FILE, Campaign, read_events
 from process_supervisor.config import SupervisorConfig
 from process_supervisor.graph import DEFAULT_DDS_PROFILE
 from process_supervisor.process_group import find_marked_processes
-from process_supervisor.stand_in import StandInGraph
-from process_supervisor.terrains import find_terrains
-from process_supervisor.testing import FAST, gone
-from process_supervisor.worker import MARKER_ENV
-
-ray = pytest.importorskip('ray')
-from ray.cluster_utils import Cluster  # noqa: E402
-
-from process_supervisor.ray_backend import (  # noqa: E402
+from process_supervisor.ray_actor import restore_child_signals
+from process_supervisor.ray_backend import (
     SUBREAPER_ENV,
     RayBackendConfig,
     RaySupervisor,
 )
+from process_supervisor.stand_in import StandInGraph
+from process_supervisor.terrains import find_terrains
+from process_supervisor.testing import FAST, gone
+from process_supervisor.worker import MARKER_ENV
 
 OBJECT_STORE_BYTES = 80 * 1024 * 1024
 # Dead nodes are noticed within about 5 s; a raylet starved by a loaded machine is not.
@@ -63,6 +62,7 @@ def cluster() -> Iterator[tuple[Cluster, object]]:
             if attempt == CLUSTER_START_ATTEMPTS:
                 raise
     ray.init(address=cluster.address, log_to_driver=False)
+    restore_child_signals()  # or every later test in this process reads exit codes as 0
     yield cluster, second
     ray.shutdown()
     cluster.shutdown()
