@@ -7,6 +7,7 @@ Every handler returns a process exit code; library errors become one line on std
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import sys
 from collections.abc import Sequence
@@ -160,12 +161,14 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _scoremap(args: argparse.Namespace) -> int:
     """Score the terrain for every --heading and write npz/png/json per heading."""
     from foothold_learning.scoremap import as_terrain
+    from foothold_learning.scoremap_zoom import ZoomWindow
     from foothold_learning.scoring import write_scoremap
 
     terrain = as_terrain(args.terrain)
     for heading in args.heading:
         summary = write_scoremap(terrain, args.models, heading, args.out, args.slow_region,
-                                 progress=not args.quiet, overwrite=args.overwrite)
+                                 progress=not args.quiet, overwrite=args.overwrite,
+                                 zoom=ZoomWindow(tuple(args.zoom_centre), args.zoom_size_m))
         timing = ', '.join(f'{k} {v:.2f} s' for k, v in summary['timings_s'].items())
         print(f'heading {heading:g} deg: {timing} -> '
               + ', '.join(str(Path(args.out) / f) for f in summary['files']))
@@ -178,13 +181,16 @@ def _report(args: argparse.Namespace) -> int:
 
     if args.campaign is not None:
         inputs = ReportInputs.from_campaign(args.campaign)
+        if args.walk_eval is not None:
+            inputs = dataclasses.replace(inputs, walk_eval=args.walk_eval)
         default_out = Path(args.campaign) / REPORT_FILE
     else:
-        inputs = ReportInputs(args.dataset, args.models, args.evaluation, args.scoremaps)
+        inputs = ReportInputs(args.dataset, args.models, args.evaluation, args.scoremaps,
+                              args.walk_eval)
         default_out = Path(REPORT_FILE)
     if all(v is None for v in vars(inputs).values()):
         raise FootholdLearningError('nothing to report: give --campaign or some of '
-                                    '--dataset/--models/--evaluation/--scoremaps')
+                                    '--dataset/--models/--evaluation/--scoremaps/--walk-eval')
     missing = [str(v) for v in vars(inputs).values() if v is not None and not Path(v).exists()]
     if missing:
         raise FootholdLearningError(f'{", ".join(missing)} does not exist; check the path '
@@ -287,6 +293,12 @@ def _add_scoremap(subparsers) -> None:
     p.add_argument('--out', type=Path, required=True)
     p.add_argument('--slow-region', type=int, default=24,
                    help='side in cells of the patch-by-patch reference region (0: skip)')
+    p.add_argument('--zoom-centre', type=float, nargs=2, default=(0.0, 0.0),
+                   metavar=('X', 'Y'),
+                   help='centre of the zoomed window in metres, terrain frame (default 0 0: '
+                        'the terrain centre)')
+    p.add_argument('--zoom-size-m', type=float, default=3.0,
+                   help='side of the square zoomed window in metres (3)')
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true')
     p.set_defaults(func=functools.partial(_guarded, 'scoremap', _scoremap))
@@ -296,11 +308,15 @@ def _add_report(subparsers) -> None:
     """`foothold report`."""
     p = subparsers.add_parser('report', help='one self-contained HTML page')
     p.add_argument('--campaign', type=Path, default=None,
-                   help='directory with dataset.h5, models/, evaluation/, scoremaps/')
+                   help='directory with dataset.h5, models/, evaluation/, scoremaps/, '
+                        'walk_eval/')
     p.add_argument('--dataset', type=Path, default=None)
     p.add_argument('--models', type=Path, default=None)
     p.add_argument('--evaluation', type=Path, default=None)
     p.add_argument('--scoremaps', type=Path, default=None)
+    p.add_argument('--walk-eval', type=Path, default=None,
+                   help='a `foothold walk-eval --out` folder (default with --campaign: '
+                        '<campaign>/walk_eval if it exists)')
     p.add_argument('--out', type=Path, default=None, help='default: <campaign>/report.html')
     p.set_defaults(func=functools.partial(_guarded, 'report', _report))
 

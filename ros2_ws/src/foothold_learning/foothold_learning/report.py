@@ -18,6 +18,7 @@ from foothold_learning.errors import FootholdLearningError
 from foothold_learning.evaluation import METRICS_JSON, THESIS_RMSE_M, set_title
 from foothold_learning.figures import plot_slip_histogram
 from foothold_learning.paired import format_ci
+from foothold_learning.report_walk_eval import WALK_EVAL_DIR, walk_eval_section
 from foothold_learning.splits import SLIP_BOUNDARY_M
 from foothold_learning.tables import NOT_SHOWN, fmt, set_heading
 from foothold_learning.workflow import TRAINING_FIGURE
@@ -37,17 +38,19 @@ class ReportInputs:
     models: Path | None = None
     evaluation: Path | None = None
     scoremaps: Path | None = None
+    walk_eval: Path | None = None
 
     @classmethod
     def from_campaign(cls, campaign: str | Path) -> ReportInputs:
-        """Campaign layout: dataset.h5 (or the one *.h5), models/, evaluation/, scoremaps/."""
+        """Campaign layout: dataset.h5 (or the one *.h5), models/, evaluation/, scoremaps/,
+        walk_eval/."""
         root = Path(campaign)
         if not root.is_dir():
             raise FootholdLearningError(f'campaign directory {root} does not exist')
         datasets = ([root / 'dataset.h5'] if (root / 'dataset.h5').is_file()
                     else sorted(root.glob('*.h5')) + sorted(root.glob('dataset/*.h5')))
         sub = {name: (root / name if (root / name).is_dir() else None)
-               for name in ('models', 'evaluation', 'scoremaps')}
+               for name in ('models', 'evaluation', 'scoremaps', WALK_EVAL_DIR)}
         return cls(datasets[0] if datasets else None, **sub)
 
 
@@ -196,6 +199,8 @@ def _scoremap_section(scoremaps: Path) -> str:
         parts.append(f'<h3>{html.escape(meta["terrain_id"])}, heading {meta["heading_deg"]}'
                      f' deg</h3><p>{timing}; fast vs slow max |diff| {check}</p>')
         parts.append(_image(meta_path.with_suffix('.png'), alt=meta_path.stem))
+        parts.append(_image(meta_path.with_name(f'{meta_path.stem}_zoom.png'),
+                            alt=f'{meta_path.stem} zoom'))
     return ''.join(parts) if len(parts) > 1 else ''
 
 
@@ -213,6 +218,8 @@ def write_report(inputs: ReportInputs, out_path: str | Path, overwrite: bool = T
         sections.append(_crossval_section(Path(inputs.evaluation)))
     if inputs.scoremaps is not None:
         sections.append(_scoremap_section(Path(inputs.scoremaps)))
+    if inputs.walk_eval is not None:
+        sections.append(walk_eval_section(Path(inputs.walk_eval), _image))
     page = (f'<!DOCTYPE html><html><head><meta charset="utf-8"><title>Foothold report'
             f'</title><style>{STYLE}</style></head><body>{"".join(sections)}</body></html>')
     with atomic_path(out_path, overwrite) as tmp:

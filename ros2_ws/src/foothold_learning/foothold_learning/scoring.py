@@ -13,7 +13,7 @@ from foothold_learning.errors import TerrainInputError
 from foothold_learning.evaluation import load_models
 from foothold_learning.figures import plot_scoremap
 from foothold_learning.scoremap import as_terrain, score_patches_slow, score_terrain
-from foothold_learning.scoremap_zoom import plot_scoremap_zoom
+from foothold_learning.scoremap_zoom import ZoomWindow, plot_scoremap_zoom
 
 SLOW_REGION_PX = 24  # side of the square of grid cells scored patch by patch (reference)
 FAST_SLOW_ATOL_M = 1e-6  # fast and slow must agree to a micrometre of slip
@@ -50,9 +50,12 @@ def compare_slow(maps, models, slow_region_px: int, scale_m: float) -> dict:
 
 def write_scoremap(terrain, models_dir: str | Path, heading_deg: float,
                    out_dir: str | Path, slow_region_px: int = SLOW_REGION_PX,
-                   progress: bool = True, overwrite: bool = False) -> dict:
+                   progress: bool = True, overwrite: bool = False,
+                   zoom: ZoomWindow | None = None) -> dict:
     """Score with every model in models_dir; write <stem>.npz, .json and the 4-panel .png."""
     terrain = as_terrain(terrain)
+    zoom = zoom or ZoomWindow()
+    zoom.check(terrain.heights_m.shape, terrain.resolution_m)  # before the slow part
     models = load_models(models_dir)
     meta = next(iter(models.metas().values()))['dataset']
     scale = float(meta.get('heightmap_scale_m', DEFAULT_HEIGHTMAP_SCALE_M))
@@ -75,13 +78,15 @@ def write_scoremap(terrain, models_dir: str | Path, heading_deg: float,
                   f'{terrain.terrain_id}, walking direction {heading_deg:g} deg',
                   terrain.resolution_m, centre_m=boundary, heading_rad=heading)
     plot_scoremap_zoom(terrain.heights_m, maps.scores, out_dir / f'{stem}_zoom.png',
-                       terrain.terrain_id, terrain.resolution_m, centre_m=boundary)
+                       terrain.terrain_id, terrain.resolution_m, centre_xy_m=zoom.centre_xy_m,
+                       half_m=zoom.size_m / 2.0, centre_m=boundary)
     cells = int(np.prod(maps.grid.shape))
     scored = int(max(np.isfinite(v).sum() for v in maps.grid_scores.values()))
     summary = {'terrain_id': terrain.terrain_id, 'heading_deg': heading_deg,
                'terrain_shape': list(terrain.heights_m.shape),
                'grid_shape': list(maps.grid.shape), 'grid_cells': cells,
                'scored_cells': scored,
+               'zoom': {'centre_xy_m': list(zoom.centre_xy_m), 'size_m': zoom.size_m},
                'timings_s': maps.timings, 'slow_check': check,
                'models': {k: str(Path(models_dir) / m['file'])
                           for k, m in models.metas().items()},

@@ -27,8 +27,11 @@ SVR_GAMMA = 'scale'
 GRID_FOLDS = 3
 DEFAULT_GRID = {'svr__C': (0.1, 1.0, 10.0), 'svr__epsilon': (1e-5, 1e-3, 1e-2),
                 'svr__gamma': ('scale', 0.05, 1.0)}
-PREDICT_BLOCK_ELEMENTS = 1 << 22  # kernel entries per block (rows x support vectors), 32 MB
-# (measured: smaller blocks lose BLAS efficiency, fresh allocations per block page-fault)
+# Kernel entries per block (rows x support vectors), 1 MB in float64: the block stays in the
+# CPU cache between the matmul, exp and mat-vec passes. Measured on 100k x 5876 entries, 2
+# threads: 1 << 22 (32 MB, the old size) 2.0 s, 1 << 19 1.4 s, 1 << 17 1.2 s, 1 << 15 2.5 s.
+PREDICT_BLOCK_ELEMENTS = 1 << 17
+PROGRESS_ROWS = 1 << 16  # update a progress bar every this many rows (tqdm costs ~us)
 SVR_FILE, SVR_META = 'svr.joblib', 'svr.json'
 
 
@@ -111,12 +114,14 @@ def n_support_vectors(pipeline: Pipeline) -> int:
 
 def predict_from_features(pipeline: Pipeline, features: np.ndarray, progress=None,
                           dtype: torch.dtype = torch.float64) -> np.ndarray:
-    """Predict from precomputed (M, 5) features in chunks with a BLAS RBF expansion.
+    """Predict from precomputed (M, 5) features in cache-sized blocks with one matmul each.
 
-    Evaluates exactly sklearn's decision function, sum_i a_i exp(-g |x - sv_i|^2) + b, in
-    blocks on torch (BLAS distances, multi-threaded exp), because libsvm's predict is
-    single-threaded. Rows with NaN features give NaN. float32 is ~2x faster and off by
-    ~1e-7 m; float64 matches sklearn to ~1e-15 m.
+    Evaluates exactly sklearn's decision function, sum_i a_i exp(-g |x - sv_i|^2) + b, on
+    torch (libsvm's predict is single-threaded). The exponent 2g x.s - g|s|^2 - g|x|^2 is one
+    matrix product of augmented rows [x, |x|^2, 1] and [2g s, -g, -g|s|^2], so a block needs
+    only three passes (matmul, exp, mat-vec) while it is in cache. Rows with NaN features give
+    NaN. float64 matches sklearn to ~1e-13 m; float32 is off by up to ~3e-5 m (summing
+    thousands of terms), so it is not the default.
     """
     scaled = pipeline.named_steps['scaler'].transform(np.asarray(features, dtype=np.float64))
     svr = pipeline.named_steps['svr']
@@ -125,25 +130,30 @@ def predict_from_features(pipeline: Pipeline, features: np.ndarray, progress=Non
     if svr.kernel != 'rbf':
         out[finite] = svr.predict(scaled[finite])
         return out
-    support = torch.from_numpy(np.ascontiguousarray(svr.support_vectors_)).to(dtype)
-    dual = torch.from_numpy(np.ascontiguousarray(svr.dual_coef_[0])).to(dtype)
     gamma, intercept = float(svr._gamma), float(svr.intercept_[0])
-    # exp(-g |x - s|^2) = exp(2 g x.s - g |s|^2 - g |x|^2), evaluated in one reused buffer
-    support_term = -gamma * (support * support).sum(dim=1)
+    support = torch.from_numpy(np.ascontiguousarray(svr.support_vectors_, dtype=np.float64))
+    support_aug = torch.cat((2.0 * gamma * support,
+                             torch.full((support.shape[0], 1), -gamma, dtype=torch.float64),
+                             -gamma * (support * support).sum(dim=1, keepdim=True)), dim=1)
+    support_aug = support_aug.T.contiguous().to(dtype)
+    dual = torch.from_numpy(np.ascontiguousarray(svr.dual_coef_[0])).to(dtype)
+    x = torch.from_numpy(scaled[finite])
+    x_aug = torch.cat((x, (x * x).sum(dim=1, keepdim=True),
+                       torch.ones((x.shape[0], 1), dtype=torch.float64)), dim=1).to(dtype)
     rows_per_block = max(1, PREDICT_BLOCK_ELEMENTS // support.shape[0])
     kernel_buffer = torch.empty(rows_per_block, support.shape[0], dtype=dtype)
-    result = torch.empty(rows_per_block, dtype=dtype)
-    for start in range(0, finite.size, rows_per_block):
-        rows = finite[start:start + rows_per_block]
-        x = torch.from_numpy(scaled[rows]).to(dtype)
-        kernel, value = kernel_buffer[:rows.size], result[:rows.size]
-        torch.mm(x, support.T, out=kernel)
-        kernel.mul_(2.0 * gamma).add_(support_term).add_((-gamma * (x * x).sum(dim=1))[:, None])
-        kernel.clamp_(max=0.0).exp_()
-        torch.mv(kernel, dual, out=value)
-        out[rows] = value.double().numpy() + intercept
-        if progress is not None:
-            progress.update(rows.size)
+    result = torch.empty(x.shape[0], dtype=dtype)
+    reported = 0
+    for start in range(0, x.shape[0], rows_per_block):
+        stop = min(start + rows_per_block, x.shape[0])
+        kernel = kernel_buffer[:stop - start]
+        torch.mm(x_aug[start:stop], support_aug, out=kernel)
+        kernel.clamp_(max=0.0).exp_()  # the exponent is <= 0 up to rounding
+        torch.mv(kernel, dual, out=result[start:stop])
+        if progress is not None and (stop - reported >= PROGRESS_ROWS or stop == x.shape[0]):
+            progress.update(stop - reported)
+            reported = stop
+    out[finite] = result.double().numpy() + intercept
     return out
 
 

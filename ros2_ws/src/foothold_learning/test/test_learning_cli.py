@@ -51,7 +51,7 @@ def test_train_evaluate_scoremap_report_write_their_files(tmp_path, capsys):
         assert (evaluation / name).stat().st_size > 0, name
     assert main(['scoremap', str(tmp_path / 'hills.npy'), '--models', str(models),
                  '--heading', '0', '45', '--out', str(scoremaps), '--slow-region', '6',
-                 '--quiet']) == 0
+                 '--zoom-centre', '0.1', '-0.05', '--zoom-size-m', '0.2', '--quiet']) == 0
     for stem in ('scoremap_hills_0deg', 'scoremap_hills_45deg'):
         summary = json.loads((scoremaps / f'{stem}.json').read_text())
         assert summary['slow_check']['cnn']['allclose'] and summary['slow_check']['svr'][
@@ -59,9 +59,12 @@ def test_train_evaluate_scoremap_report_write_their_files(tmp_path, capsys):
         with np.load(scoremaps / f'{stem}.npz') as maps:
             assert maps['svr'].shape == maps['cnn'].shape == (60, 60)
         assert (scoremaps / f'{stem}.png').stat().st_size > 0
+        assert summary['zoom'] == {'centre_xy_m': [0.1, -0.05], 'size_m': 0.2}
+        assert (scoremaps / f'{stem}_zoom.png').stat().st_size > 0
     assert main(['report', '--campaign', str(tmp_path)]) == 0
     page = (tmp_path / 'report.html').read_text()
-    assert page.count('data:image/png;base64,') >= 6
+    assert page.count('data:image/png;base64,') >= 8  # incl. both zoom windows
+    assert 'alt="scoremap_hills_45deg zoom"' in page
     assert 'RMSE / mean RMSE' in page and 'Score maps' in page and 'terrain01' in page
 
 
@@ -74,6 +77,13 @@ def test_errors_become_one_line_and_exit_code_2(tmp_path, capsys):
                  str(tmp_path), '--out', str(tmp_path / 'e')]) == 2
     assert main(['report', '--models', str(tmp_path / 'nothing')]) == 2
     assert 'does not exist' in capsys.readouterr().err
+    np.save(tmp_path / 'flat.npy', np.zeros((60, 60)))
+    assert main(['scoremap', str(tmp_path / 'flat.npy'), '--models', str(tmp_path),
+                 '--heading', '0', '--out', str(tmp_path), '--zoom-size-m', '0']) == 2
+    assert '--zoom-size-m 0 is smaller than' in capsys.readouterr().err
+    assert main(['scoremap', str(tmp_path / 'flat.npy'), '--models', str(tmp_path),
+                 '--heading', '0', '--out', str(tmp_path), '--zoom-centre', '5', '0']) == 2
+    assert 'off the terrain' in capsys.readouterr().err
 
 
 def test_training_twice_into_one_directory_needs_overwrite(tmp_path, capsys):

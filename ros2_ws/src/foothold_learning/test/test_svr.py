@@ -16,10 +16,12 @@ from foothold_learning.data import load_dataset
 from foothold_learning.errors import ModelFileError
 from foothold_learning.features import FEATURE_NAMES, patch_features
 from foothold_learning.svr import (
+    PREDICT_BLOCK_ELEMENTS,
     SvrConfig,
     fit_svr,
     load_svr,
     make_svr_pipeline,
+    n_support_vectors,
     predict_from_features,
     save_svr,
 )
@@ -48,6 +50,30 @@ def test_chunked_rbf_expansion_equals_sklearn_predict(campaign):
     fast = predict_from_features(pipeline, features)
     assert np.isnan(fast[3])
     np.testing.assert_allclose(np.delete(fast, 3), expected, rtol=0, atol=1e-12)
+
+
+def test_blocked_rbf_expansion_equals_sklearn_on_thousands_of_patches(campaign):
+    """Many blocks (incl. a partial last one) and outlying patches: the score-map fast path."""
+    pipeline, _ = load_svr(campaign.models)
+    patches = load_dataset(campaign.dataset).heightmap_raw_m.astype(np.float64)
+    rng = np.random.default_rng(0)
+    patches = np.concatenate((patches, patches[:500] * rng.uniform(0.0, 8.0, (500, 1, 1))))
+    assert patches.shape[0] >= 2000
+    rows_per_block = PREDICT_BLOCK_ELEMENTS // n_support_vectors(pipeline)
+    assert patches.shape[0] % rows_per_block and patches.shape[0] > 10 * rows_per_block
+    progress = Counter()
+    fast = predict_from_features(pipeline, patch_features(patches), progress=progress)
+    np.testing.assert_allclose(fast, pipeline.predict(patches), rtol=0, atol=1e-9)
+    assert progress.n == patches.shape[0]
+
+
+class Counter:
+    """The part of a tqdm bar predict_from_features uses."""
+
+    n = 0
+
+    def update(self, rows: int) -> None:
+        self.n += rows
 
 
 def test_saved_svr_loads_and_predicts_the_same(campaign, tmp_path):

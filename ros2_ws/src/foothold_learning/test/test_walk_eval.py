@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 
 import numpy as np
 import pytest
 
+from foothold_learning.learning_cli import main
 from foothold_learning.walk_eval import TrialResult, TrialSpec, make_specs, trial_seed
 from foothold_learning.walk_eval_cli import run_walk_eval
+from foothold_learning.walk_eval_report import FIGURE_METRICS
 from foothold_learning.walk_eval_stats import (
     bootstrap_interval,
     cell_metrics,
@@ -82,6 +85,24 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     assert (tmp_path / 'out' / 'walk_eval_top_view.png').is_file()
     assert len(list((tmp_path / 'out' / 'recordings').rglob('*.json'))) == 2
     assert 'heuristic' in (tmp_path / 'out' / 'walk_eval.md').read_text()
+    assert_report_embeds_walk_eval(tmp_path, payload)
+
+
+def assert_report_embeds_walk_eval(tmp_path, payload):
+    """`foothold report` shows the table, every metric figure and the top view."""
+    assert main(['report', '--walk-eval', str(tmp_path / 'out'), '--out',
+                 str(tmp_path / 'r.html')]) == 0
+    page = (tmp_path / 'r.html').read_text()
+    figures = [f for f in payload['files'] if f.endswith('.png')]
+    assert len(figures) == len(FIGURE_METRICS)
+    for name in figures + ['paired top view']:
+        assert f'alt="{name}" src="data:image/png;base64,' in page, name
+    assert '<th>heavy slips / 100</th>' in page and '<td>heuristic</td>' in page
+    campaign = tmp_path / 'campaign'
+    shutil.copytree(tmp_path / 'out', campaign / 'walk_eval', ignore=shutil.ignore_patterns(
+        'recordings'))
+    assert main(['report', '--campaign', str(campaign)]) == 0
+    assert 'alt="paired top view"' in (campaign / 'report.html').read_text()
 
 
 def test_terrains_the_models_were_trained_on_are_found(tmp_path):
