@@ -148,7 +148,9 @@ def predict_from_features(pipeline: Pipeline, features: np.ndarray, progress=Non
         stop = min(start + rows_per_block, x.shape[0])
         kernel = kernel_buffer[:stop - start]
         torch.mm(x_aug[start:stop], support_aug, out=kernel)
-        kernel.clamp_(max=0.0).exp_()  # the exponent is <= 0 up to rounding
+        # The exponent is <= 0 up to rounding (~1e-13): exp of it is <= 1 + 1e-13, so no
+        # clamp pass (it cost ~20 % of the time).
+        kernel.exp_()
         torch.mv(kernel, dual, out=result[start:stop])
         if progress is not None and (stop - reported >= PROGRESS_ROWS or stop == x.shape[0]):
             progress.update(stop - reported)
