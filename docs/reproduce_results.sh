@@ -48,6 +48,6 @@ mkdir -p "$TABLES" "$FIGURES"
 cp "$OUT/dataset_build.txt" "$OUT/figures/heavy_slip_rates.txt" "$OUT/crossval/crossval.md" \
     "$OUT/crossval/crossval.json" "$OUT/evaluation/metrics.md" "$TABLES/"
 cp "$OUT/crossval_contact/crossval.md" "$TABLES/crossval_contact_label.md"
-cp "$OUT"/crossval/*.png "$OUT"/evaluation/*.png "$OUT"/figures/*.png "$OUT"/scoremaps/*.png \
-    "$FIGURES/" 2>/dev/null || true
+cp "$OUT"/crossval/*.png "$OUT"/evaluation/*.png "$OUT"/scoremaps/*.png \
+    "$OUT"/figures/{slip_histogram,footholds_on_terrain_000,patches_*}.png "$FIGURES/"
 echo "tables in $TABLES, figures in $FIGURES, report $OUT/report.html"
