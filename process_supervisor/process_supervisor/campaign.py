@@ -27,6 +27,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, Self
 
+from foothold_msgs_py.atomic_file import write_json
 from process_supervisor.errors import CampaignLockedError, InputError
 
 CAMPAIGN_FILE = 'campaign.json'
@@ -43,22 +44,8 @@ _MAX_SESSIONS = 999
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
-    """Write JSON to a temporary name, fsync, rename: the file is always whole."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f'.{path.name}.', suffix='.partial')
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)  # file-mode policy: open()'s (docs/reliability.md)
-        with os.fdopen(fd, 'w', encoding='utf-8') as out:
-            json.dump(data, out, indent=2, sort_keys=True)
-            out.write('\n')
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    """Replace `path` with `data` as JSON, atomically: the file is always whole."""
+    write_json(path, data, replace=True, indent=2, sort_keys=True)
 
 
 def _create_json(path: Path, data: Any) -> bool:

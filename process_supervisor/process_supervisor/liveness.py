@@ -1,21 +1,18 @@
 """Decide from outside ROS whether a graph makes progress: status file, recordings, psutil.
 
-The robot supervisor node replaces its status file atomically at least once per wall second:
-`{"wall_time", "sim_time_s", "runs_started", "runs_completed", "footholds_recorded",
-"current_run_id", "last_stop_reason"}` (docs/architecture.md). The recorder writes
+The robot supervisor node replaces its status file atomically at least once per wall second
+(schema: foothold_msgs_py.status_schema, shared with the writer). The recorder writes
 `<run_id>.json` / `.mcap` under their final names only when complete.
 """
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import psutil
 
+from foothold_msgs_py.status_schema import SupervisorStatus, read_status
 from process_supervisor.config import WorkerConfig
 
 # A status whose wall_time is older than the spawn by more than this is left over from an
@@ -23,53 +20,6 @@ from process_supervisor.config import WorkerConfig
 STATUS_CLOCK_SLACK_S = 5.0
 RECORDING_SUFFIX = '.json'
 STUCK_STATUSES = frozenset({psutil.STATUS_STOPPED, psutil.STATUS_TRACING_STOP})
-
-
-@dataclass(frozen=True)
-class GraphStatus:
-    """One status file of the robot supervisor node, validated."""
-
-    wall_time: float
-    sim_time_s: float
-    runs_started: int
-    runs_completed: int
-    footholds_recorded: int
-    current_run_id: str | None
-    last_stop_reason: str | None
-
-    @classmethod
-    def from_json(cls, data: Any) -> GraphStatus:
-        """Validate a parsed status file; TypeError/ValueError say which field is wrong."""
-        if not isinstance(data, Mapping):
-            raise TypeError('the status file is not a JSON object')
-        try:
-            return cls(
-                wall_time=float(data['wall_time']),
-                sim_time_s=float(data['sim_time_s']),
-                runs_started=int(data['runs_started']),
-                runs_completed=int(data['runs_completed']),
-                footholds_recorded=int(data['footholds_recorded']),
-                current_run_id=_optional_str(data.get('current_run_id')),
-                last_stop_reason=_optional_str(data.get('last_stop_reason')),
-            )
-        except KeyError as err:
-            raise ValueError(f'the status file has no field {err.args[0]!r}') from err
-        except (TypeError, ValueError) as err:
-            raise ValueError(f'the status file has a field of the wrong type: {err}') from err
-
-
-def _optional_str(value: Any) -> str | None:
-    """A string field that may be null."""
-    return None if value is None else str(value)
-
-
-def read_status(path: Path) -> GraphStatus | None:
-    """Read and validate a status file; None if it does not exist yet."""
-    try:
-        text = path.read_text(encoding='utf-8')
-    except FileNotFoundError:
-        return None
-    return GraphStatus.from_json(json.loads(text))
 
 
 def count_recordings(recordings_dir: Path) -> int:
@@ -114,7 +64,7 @@ class LivenessMonitor:
         self.recordings_dir = recordings_dir
         self.config = config
         self.spawned_wall = spawned_wall
-        self.status: GraphStatus | None = None
+        self.status: SupervisorStatus | None = None
         self.read_errors = 0
         self.last_error: str | None = None
         self._file_id: tuple[int, int, int] | None = None

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from foothold_msgs_py.atomic_file import AtomicFile, FinalNameTakenError, publish
 from process_supervisor.errors import ProcessSupervisorError
 from process_supervisor.verify import (
     JSON_SUFFIX,
@@ -94,26 +94,24 @@ def land_file(shipped: ShippedFile, target_dir: Path, get: Get) -> Path:
         raise TransferError(f'{target} exists with other content than the incoming'
                             f' {shipped.name} (sha256 {shipped.sha256[:12]}); kept the old file')
     target_dir.mkdir(parents=True, exist_ok=True)
-    tmp = target_dir / f'.{shipped.name}.{os.getpid()}{PARTIAL_MARK}'
+    landing = AtomicFile(target)
     digest = hashlib.sha256()
     size = 0
     try:
-        with open(tmp, 'wb') as out:
-            for chunk in shipped.chunks:
-                data = get([chunk])[0]
-                digest.update(data)
-                size += len(data)
-                out.write(data)
-            out.flush()
-            os.fsync(out.fileno())
+        for chunk in shipped.chunks:
+            data = get([chunk])[0]
+            digest.update(data)
+            size += len(data)
+            landing.file.write(data)
         if size != shipped.size_bytes or digest.hexdigest() != shipped.sha256:
             raise TransferError(
                 f'{shipped.name} arrived with {size} bytes, sha256 {digest.hexdigest()[:12]};'
                 f' sent {shipped.size_bytes} bytes, sha256 {shipped.sha256[:12]}')
-        os.replace(tmp, target)
+        landing.commit()
+    except FinalNameTakenError as err:
+        raise TransferError(f'{target} appeared while landing {shipped.name}; kept it') from err
     finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        landing.abort()
     return target
 
 
@@ -158,11 +156,12 @@ def receive_run(offer: RunOffer, target_dir: Path, staging_dir: Path, get: Get,
         target_dir.mkdir(parents=True, exist_ok=True)
         for path in landed:  # MCAP first, JSON last: verify pairs them by name
             final = target_dir / path.name
-            if final.exists():
+            try:
+                publish(path, final)  # never overwrites, even in a race
+            except FinalNameTakenError:
                 if sha256_of(final) != sha256_of(path):
-                    raise TransferError(f'{final} exists with other content; kept the old file')
-                continue
-            os.replace(path, final)
+                    raise TransferError(
+                        f'{final} exists with other content; kept the old file') from None
     finally:
         for path in landed:
             with contextlib.suppress(FileNotFoundError):

@@ -19,6 +19,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from foothold_msgs_py.atomic_file import publish, write_bytes
+from foothold_msgs_py.status_schema import SupervisorStatus, write_status
+
 SCRIPT = Path(__file__).resolve()
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 _LOOP_S = 0.02
@@ -80,12 +83,7 @@ class StandInGraph:
 
 def _write_atomic(path: Path, data: bytes) -> None:
     """Temporary name, fsync, rename (what the real nodes promise)."""
-    tmp = path.with_name(f'.{path.name}.partial')
-    with open(tmp, 'wb') as out:
-        out.write(data)
-        out.flush()
-        os.fsync(out.fileno())
-    os.replace(tmp, path)
+    write_bytes(path, data, replace=True)
 
 
 def _on_stop_signal(signum: int, frame: Any) -> None:
@@ -123,7 +121,7 @@ class _Recorder:
             out.write(b' summary ' + MCAP_MAGIC)
             out.flush()
             os.fsync(out.fileno())
-        os.replace(self.partial, self.output_dir / f'{self.run_id}.mcap')
+        publish(self.partial, self.output_dir / f'{self.run_id}.mcap', replace=True)
         record = {'run_id': self.run_id, 'footholds': [{'index': i} for i in range(4)]}
         _write_atomic(self.output_dir / f'{self.run_id}.json', json.dumps(record).encode())
 
@@ -133,13 +131,13 @@ class _Recorder:
             self._begin(now)
 
 
-def _status(sim_time_s: float, started: int, completed: int, footholds: int) -> bytes:
-    """A status file as the robot supervisor node writes it."""
-    return json.dumps({
-        'wall_time': time.time(), 'sim_time_s': sim_time_s, 'runs_started': started,
-        'runs_completed': completed, 'footholds_recorded': footholds,
-        'current_run_id': f'run_{started}', 'last_stop_reason': None,
-    }).encode()
+def _status(sim_time_s: float, started: int, completed: int,
+            footholds: int) -> SupervisorStatus:
+    """A status as the robot supervisor node writes it (the shared schema)."""
+    return SupervisorStatus(
+        wall_time=time.time(), sim_time_s=sim_time_s, runs_started=started,
+        runs_completed=completed, footholds_recorded=footholds,
+        current_run_id=f'run_{started}', last_stop_reason=None)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -192,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
         frozen = args.freeze_after is not None and elapsed >= args.freeze_after
         if args.status_file and not frozen and now - last_status >= args.status_every:
             runs = int(elapsed / args.run_every)
-            _write_atomic(Path(args.status_file), _status(
+            write_status(Path(args.status_file), _status(
                 elapsed * args.sim_rate, runs + 1, runs, int(elapsed * args.footholds_per_s)))
             last_status = now
         if recorder is not None:

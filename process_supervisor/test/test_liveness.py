@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from process_supervisor.liveness import GraphStatus, LivenessMonitor, count_recordings
+from foothold_msgs_py.status_schema import SupervisorStatus
+from process_supervisor.liveness import LivenessMonitor, count_recordings
 from process_supervisor.testing import FAST
 
 CONFIG = replace(FAST, hang_timeout_s=10.0, foothold_stall_timeout_s=30.0)
@@ -127,11 +128,11 @@ def test_corrupt_status_is_counted_not_fatal(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(('data', 'message'), [
     ([], 'not a JSON object'),
-    ({'wall_time': 1}, "no field 'sim_time_s'"),
+    ({'wall_time': 1}, "lacks keys.*'sim_time_s'"),
     ({'wall_time': 1, 'sim_time_s': 'x', 'runs_started': 0, 'runs_completed': 0,
       'footholds_recorded': 0}, 'wrong type'),
 ])
 def test_status_validation_names_the_problem(data, message) -> None:
     """Each malformed status says what is wrong."""
     with pytest.raises((TypeError, ValueError), match=message):
-        GraphStatus.from_json(data)
+        SupervisorStatus.from_json(data)

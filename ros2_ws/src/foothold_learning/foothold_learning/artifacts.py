@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -12,6 +11,8 @@ from typing import Any
 import numpy as np
 
 from foothold_learning.errors import OutputExistsError
+from foothold_msgs_py.atomic_file import FinalNameTakenError
+from foothold_msgs_py.atomic_file import atomic_path as shared_atomic_path
 
 
 def check_writable(path: Path, overwrite: bool) -> None:
@@ -22,19 +23,19 @@ def check_writable(path: Path, overwrite: bool) -> None:
 
 @contextmanager
 def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
-    """Yield a temporary sibling path; on success fsync it and rename it to `path`."""
+    """Yield a temporary sibling path; on success it is fsynced and published as `path`.
+
+    Without overwrite the publish is a hard link, so of two writers racing for one name
+    exactly one wins and the other gets OutputExistsError (foothold_msgs_py.atomic_file).
+    """
     path = Path(path)
     check_writable(path, overwrite)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f'.{path.name}.tmp{os.getpid()}')
     try:
-        yield tmp
-        with open(tmp, 'rb+') as stream:
-            os.fsync(stream.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+        with shared_atomic_path(path, replace=overwrite) as tmp:
+            yield tmp
+    except FinalNameTakenError as err:
+        raise OutputExistsError(f'{path} appeared while writing (another writer?); it was '
+                                'not overwritten: remove it or pass --overwrite') from err
 
 
 def _jsonable(value: Any) -> Any:

@@ -17,6 +17,7 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
+from foothold_msgs_py.atomic_file import FinalNameTakenError, publish
 from foothold_recorder.errors import BagFormatError, RecordingExistsError
 from foothold_recorder.message_definitions import message_definition
 
@@ -121,11 +122,11 @@ class BagWriter:
         self._file.flush()
         os.fsync(self._file.fileno())
         self._file.close()
-        if self.path.exists():
+        try:
+            publish(self._partial, self.path)  # never overwrites, even in a race
+        except FinalNameTakenError as err:
             raise RecordingExistsError(f'{self.path} appeared while recording; kept the bag as '
-                                    f'{self._partial}.')
-        os.replace(self._partial, self.path)
-        _fsync_directory(self.path.parent)
+                                       f'{self._partial}.') from err
         self._finished = True
         self._writer = None
         return self.path
@@ -194,11 +195,3 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
         raise BagFormatError(f'{path}: the bag has no summary; it was not finished.')
     return {channel.topic: summary.schemas[channel.schema_id].name
             for channel in summary.channels.values()}
-
-
-def _fsync_directory(directory: Path) -> None:
-    fd = os.open(directory, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)

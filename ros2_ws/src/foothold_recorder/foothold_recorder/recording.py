@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -17,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from foothold_msgs_py.file_mode import give_usual_mode
+from foothold_msgs_py.atomic_file import AtomicFile, FinalNameTakenError
 from foothold_msgs_py.quadruped_state_cdr import FootView
 from foothold_recorder.errors import (
     RecorderStateError,
@@ -375,7 +374,7 @@ class RecordingWriter:
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
-        self._tmp_path: Path | None = None
+        self._atomic: AtomicFile | None = None
         self._file: Any = None
         self._written = False
         self._finished = False
@@ -388,11 +387,13 @@ class RecordingWriter:
             raise RecordingExistsError(
                 f'{self.path} already exists; recordings are never overwritten, '
                 'choose another file name (e.g. default_filename(meta))')
-        fd, tmp = tempfile.mkstemp(prefix=f'.{self.path.name}.', suffix='.tmp',
-                                   dir=self.path.parent)
-        give_usual_mode(fd)  # mkstemp makes 0600; the file-mode policy is open()'s
-        self._tmp_path = Path(tmp)
-        self._file = os.fdopen(fd, 'w', encoding='utf-8')
+        try:
+            self._atomic = AtomicFile(self.path, binary=False)
+        except FinalNameTakenError as err:
+            raise RecordingExistsError(
+                f'{self.path} already exists; recordings are never overwritten, '
+                'choose another file name (e.g. default_filename(meta))') from err
+        self._file = self._atomic.file
         return self
 
     def write(self, recording: Recording) -> None:
@@ -420,15 +421,12 @@ class RecordingWriter:
             return self.path
         if not self._written:
             raise RecorderStateError(f'{self.path}: nothing written; call write() or abort()')
-        self._file.flush()
-        os.fsync(self._file.fileno())
-        self._file.close()
         self._file = None
         try:
-            _publish_no_replace(self._tmp_path, self.path)
-        except BaseException:
-            self.abort()
-            raise
+            self._atomic.commit()  # removes the temporary if publishing fails
+        except FinalNameTakenError as err:
+            raise RecordingExistsError(
+                f'{self.path} appeared while writing; recordings are never overwritten') from err
         self._finished = True
         return self.path
 
@@ -436,12 +434,10 @@ class RecordingWriter:
 
     def abort(self) -> None:
         """Discard the temporary file; nothing appears under the final name. Idempotent."""
-        if self._file is not None:
-            self._file.close()
-            self._file = None
-        if self._tmp_path is not None and not self._finished:
-            self._tmp_path.unlink(missing_ok=True)
-            self._tmp_path = None
+        self._file = None
+        if self._atomic is not None and not self._finished:
+            self._atomic.abort()
+            self._atomic = None
 
     def __enter__(self) -> RecordingWriter:
         return self if self._file is not None else self.open()
@@ -451,26 +447,6 @@ class RecordingWriter:
             self.finish()
         else:
             self.abort()
-
-
-def _publish_no_replace(tmp: Path, final: Path) -> None:
-    """Give `tmp` the name `final` atomically, failing if `final` exists; fsync the folder."""
-    try:
-        os.link(tmp, final)  # atomic and fails if final exists, unlike rename
-    except FileExistsError as err:
-        raise RecordingExistsError(
-            f'{final} appeared while writing; recordings are never overwritten') from err
-    except OSError:  # file systems without hard links: check, then rename
-        if final.exists():
-            raise RecordingExistsError(f'{final} already exists; not overwritten') from None
-        os.rename(tmp, final)
-    else:
-        tmp.unlink()
-    dir_fd = os.open(final.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
 
 
 def write_recording(path: str | os.PathLike[str], recording: Recording) -> Path:

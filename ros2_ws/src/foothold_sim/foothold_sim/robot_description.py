@@ -20,6 +20,8 @@ import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from foothold_msgs_py.atomic_file import write_text
+
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')  # order of feet everywhere (foothold_msgs/QuadrupedState)
 JOINT_KINDS = ('HAA', 'HFE', 'KFE')  # per leg, from the trunk outwards
 JOINT_NAMES = tuple(f'{foot}_{kind}' for foot in FOOT_IDS for kind in JOINT_KINDS)
@@ -177,12 +179,7 @@ def write_robot_urdf(params: RobotParams | None = None,
     base.mkdir(parents=True, exist_ok=True)
     path = base / f'starleth_like_{digest}.urdf'
     if not path.exists():
-        fd, tmp = tempfile.mkstemp(dir=base, suffix='.urdf.tmp')
-        with os.fdopen(fd, 'w') as out:
-            out.write(text)
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(tmp, path)  # same content under the same name: replacing is harmless
+        write_text(path, text, replace=True)  # same content, same name: replacing is harmless
     return path
 
 

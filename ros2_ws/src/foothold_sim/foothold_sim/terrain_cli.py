@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from foothold_msgs_py.atomic_file import write_json
 from foothold_sim.errors import TerrainConfigError, TerrainExistsError
 from foothold_sim.terrain import TerrainConfig, generate_terrain
 from foothold_sim.terrain_io import save_terrain, terrain_paths
@@ -69,9 +69,8 @@ def generate_set(count: int, seed: int, out_dir: Path, config: TerrainConfig,
         paths.append(save_terrain(terrain, out_dir))
     manifest = {'set_seed': seed, 'count': count, 'terrain_seeds': seeds,
                 'terrain_ids': ids, 'config': dataclasses.asdict(config)}
-    tmp = out_dir / f'.{TERRAIN_SET_FILE}.tmp'
-    tmp.write_text(json.dumps(manifest, indent=2) + '\n')
-    tmp.replace(out_dir / TERRAIN_SET_FILE)  # the terrains are new: so is their set
+    # the terrains are new: so is their set
+    write_json(out_dir / TERRAIN_SET_FILE, manifest, replace=True, indent=2)
     return paths
 
 

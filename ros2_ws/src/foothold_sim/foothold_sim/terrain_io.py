@@ -11,12 +11,12 @@ import hashlib
 import io
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from foothold_msgs_py.atomic_file import FinalNameTakenError, write_bytes
 from foothold_sim.errors import TerrainExistsError, TerrainFormatError
 from foothold_sim.terrain import (
     HEIGHT_COUNTS_MAX,
@@ -46,24 +46,13 @@ def terrain_paths(out_dir: str | os.PathLike, terrain_id: str) -> tuple[Path, Pa
 
 
 def _write_new_file(path: Path, data: bytes) -> None:
-    """Write bytes atomically under `path` (temp, fsync, link); refuse an existing file."""
-    fd, tmp_name = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
+    """Write bytes atomically under `path`; refuse an existing file, even in a race."""
     try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes 0600; give the usual file mode
-        with os.fdopen(fd, 'wb') as tmp:
-            tmp.write(data)
-            tmp.flush()
-            os.fsync(tmp.fileno())
-        try:
-            os.link(tmp_name, path)  # fails if `path` exists: no overwrite, even in a race
-        except FileExistsError as err:
-            raise TerrainExistsError(
-                f'{path} already exists; the terrain writer never overwrites. Remove it or '
-                'choose another output directory or terrain id.') from err
-    finally:
-        os.unlink(tmp_name)
+        write_bytes(path, data)
+    except FinalNameTakenError as err:
+        raise TerrainExistsError(
+            f'{path} already exists; the terrain writer never overwrites. Remove it or '
+            'choose another output directory or terrain id.') from err
 
 
 def _preview_png(terrain: Terrain) -> bytes:
@@ -139,11 +128,6 @@ def save_terrain(terrain: Terrain, out_dir: str | os.PathLike) -> Path:
     _write_new_file(preview_path, _preview_png(terrain))
     # The sidecar comes last: a terrain without its JSON is incomplete and refused by the loader.
     _write_new_file(json_path, (json.dumps(meta, indent=2) + '\n').encode())
-    dir_fd = os.open(out, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
     return json_path
 
 

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import os
-import shutil
-import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
@@ -37,7 +35,7 @@ from foothold_learning.dataset.terrains import (
     default_terrain_loader,
 )
 from foothold_learning.errors import DatasetError, OutputExistsError
-from foothold_msgs_py.file_mode import give_usual_mode
+from foothold_msgs_py.atomic_file import FinalNameTakenError, atomic_path
 
 # Errors that odd but well-formed data could still raise while labelling one file: that file
 # is skipped and reported (with the error type), the build goes on.
@@ -142,21 +140,6 @@ def _read_nothing_message(report: BuildReport) -> str:
             'check --terrains and the recordings')
 
 
-def _new_temp_beside(path: Path) -> Path:
-    fd, name = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
-    give_usual_mode(fd)  # mkstemp makes 0600; the file-mode policy is open()'s
-    os.close(fd)
-    return Path(name)
-
-
-def _fsync_path(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
 def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | os.PathLike[str],
                   out: str | os.PathLike[str], config: DatasetConfig | None = None,
                   append: bool = False, progress: bool = False,
@@ -183,40 +166,32 @@ def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | 
     if not append and out.exists():
         raise OutputExistsError(f'{out} exists; use --append to add recordings to it, or '
                                 'choose another --out')
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _new_temp_beside(out)
+    # append works on a copy that replaces the file; a new build never overwrites one
     try:
-        if append:
-            shutil.copyfile(out, tmp)
-        with h5py.File(tmp, 'r+' if append else 'w', rdcc_nbytes=CHUNK_CACHE_BYTES) as h5:
-            if append:
-                file_config = stored_config(h5)
-                if config is not None and config != file_config:
-                    raise DatasetError(
-                        f'{out} was built with config {file_config.to_json()}; append with '
-                        'the same config (omit it to use the stored one) or rebuild')
-                config = file_config
-            else:
-                config = config or DatasetConfig()
-                create_layout(h5, config, str(terrains.resolve()))
-            writer = DatasetAppender(h5, config)
-            _add_files(files, writer, terrains, config, report, progress,
-                       terrain_loader or default_terrain_loader())
-            if report.inputs_read == 0 and report.inputs_already_present == 0:
-                raise DatasetError(_read_nothing_message(report))
-            writer.flush()
-            report.rows_in_file = writer.n_rows
-            report.elapsed_s = round(time.perf_counter() - started, 3)
-            writer.add_report(report.to_dict())
-        _fsync_path(tmp)
-        if append:
-            os.replace(tmp, out)
-        else:
-            os.link(tmp, out)  # fails if out appeared meanwhile: never overwrite
-            tmp.unlink()
-        _fsync_path(out.parent)
-    finally:
-        tmp.unlink(missing_ok=True)
+        with atomic_path(out, replace=append, start_from_final=append) as tmp:
+            with h5py.File(tmp, 'r+' if append else 'w', rdcc_nbytes=CHUNK_CACHE_BYTES) as h5:
+                if append:
+                    file_config = stored_config(h5)
+                    if config is not None and config != file_config:
+                        raise DatasetError(
+                            f'{out} was built with config {file_config.to_json()}; append with '
+                            'the same config (omit it to use the stored one) or rebuild')
+                    config = file_config
+                else:
+                    config = config or DatasetConfig()
+                    create_layout(h5, config, str(terrains.resolve()))
+                writer = DatasetAppender(h5, config)
+                _add_files(files, writer, terrains, config, report, progress,
+                           terrain_loader or default_terrain_loader())
+                if report.inputs_read == 0 and report.inputs_already_present == 0:
+                    raise DatasetError(_read_nothing_message(report))
+                writer.flush()
+                report.rows_in_file = writer.n_rows
+                report.elapsed_s = round(time.perf_counter() - started, 3)
+                writer.add_report(report.to_dict())
+    except FinalNameTakenError as err:
+        raise OutputExistsError(f'{out} appeared while building (another build?); it was not '
+                                'overwritten: choose another --out') from err
     return report
 
 
