@@ -16,13 +16,22 @@ BUILD_INPUTS := $(shell find $(WS)/src -name package.xml -o -name setup.py -o -n
 	-o -name CMakeLists.txt -o -name '*.cmake' -o -name '*.msg' -o -name '*.srv' \
 	-o -type d -name foothold_msgs_py)
 
-.PHONY: demo test setup clean-build
+.PHONY: demo test test-fast lint setup clean-build
 
 demo: setup
 	$(IN_ENV) foothold demo
 
-test: setup
+test: setup lint
 	$(IN_ENV) python -m pytest
+
+# The pure-Python lane: no ROS graph, nothing slow (aim: under a minute on 2 cores).
+test-fast: setup lint
+	$(IN_ENV) python -m pytest -m 'not graph and not slow' -q
+
+# Lint and format style (ruff.toml: single quotes, 99 columns), checked, never rewritten here.
+lint: $(STAMPS)/venv
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 setup: $(STAMPS)/build
 

@@ -39,3 +39,18 @@ def ros_node(ros_graph: RosGraph):
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+# A test starts ROS graphs if it uses these fixtures or its module holds one of these names;
+# such tests get the `graph` marker, so `make test-fast` (-m "not graph") leaves them out.
+GRAPH_FIXTURES = frozenset({'ros_graph', 'ros_node'})
+GRAPH_MODULE_NAMES = frozenset({'RosGraph', 'start_collection_graph', 'rclpy'})
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark every test that starts a ROS graph with `graph`."""
+    for item in items:
+        module = getattr(item, 'module', None)
+        names = set(vars(module)) if module is not None else set()
+        if GRAPH_FIXTURES & set(getattr(item, 'fixturenames', ())) or GRAPH_MODULE_NAMES & names:
+            item.add_marker(pytest.mark.graph)

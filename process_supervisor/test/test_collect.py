@@ -1,6 +1,7 @@
 """Supervisor: several workers, failure isolation, summary, /dev/shm cleanup, orphans."""
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
@@ -10,6 +11,8 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+
+import psutil
 
 from process_supervisor.collect import stop_on_signals
 from process_supervisor.stand_in import StandInGraph
@@ -69,6 +72,17 @@ def test_dead_shm_files_are_cleaned_at_start(open_supervisor, fast_supervisor_co
     assert supervisor.events.of_kind('shm_cleanup')[0]['removed'] == 2
 
 
+def _wait_until_marked(pid: int, timeout_s: float = 10.0) -> None:
+    """Wait until the started process runs with the marker in its environment (exec done)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with contextlib.suppress(psutil.Error):
+            if MARKER_ENV in psutil.Process(pid).environ():
+                return
+        time.sleep(0.01)
+    raise AssertionError(f'process {pid} never showed {MARKER_ENV} in its environment')
+
+
 def test_orphans_of_a_dead_session_are_killed(open_supervisor, fast_supervisor_config
                                               ) -> None:
     """A graph process left by a supervisor that died is stopped before new graphs start."""
@@ -76,8 +90,8 @@ def test_orphans_of_a_dead_session_are_killed(open_supervisor, fast_supervisor_c
     env = dict(os.environ)
     env[MARKER_ENV] = f'{supervisor.campaign.campaign_id}:s000-w0:0001'
     orphan = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'], env=env)
-    time.sleep(0.2)
     try:
+        _wait_until_marked(orphan.pid)
         supervisor.start()
         assert supervisor.events.of_kind('orphans_killed')[0]['pids'] == [orphan.pid]
         orphan.wait(timeout=5)

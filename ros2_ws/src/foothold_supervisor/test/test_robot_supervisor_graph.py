@@ -28,6 +28,9 @@ def read_events(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
+LIVES_ON_WATCH_S = 0.3
+
+
 def wait_for(predicate, timeout_s: float, poll_s: float = 0.1) -> bool:
     """Poll `predicate` on the wall clock (the graph runs in other processes)."""
     deadline = time.monotonic() + timeout_s
@@ -110,8 +113,9 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     # The late answer to the timed-out stop is ignored (the node lives on).
     assert wait_for(lambda: any(e['event'] == 'late_stop_answer'
                                 for e in read_events(events_path)), 5.0), logs()
-    time.sleep(0.3)
-    assert ros_graph.processes['supervisor'].poll() is None, logs()
+    # ...and keeps living: the node must not exit within a short watch
+    assert not wait_for(lambda: ros_graph.processes['supervisor'].poll() is not None,
+                        LIVES_ON_WATCH_S), logs()
     # SIGINT ends the node cleanly within the grace period (no SIGKILL needed).
     ros_graph.stop()
     assert ros_graph.processes['supervisor'].returncode == 0, logs()
