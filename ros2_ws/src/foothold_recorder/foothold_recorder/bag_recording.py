@@ -5,15 +5,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from rclpy.serialization import deserialize_message
-
 from foothold_msgs_py.quadruped_state_cdr import StateDecodeError, decode_quadruped_state
+from foothold_msgs_py.twist_cdr import TwistDecodeError, decode_twist
 from foothold_recorder.bag import BagMessage, bag_metadata, read_bag
 from foothold_recorder.errors import BagFormatError
 from foothold_recorder.recording import Recording, RunRecorder, command_from_twist
 from foothold_recorder.run_session import RUN_END_METADATA, RUN_METADATA, add_state
 from foothold_recorder.terrain_binding import binding_from_metadata
-from foothold_recorder.topics import CMD_VEL_TOPIC, STATE_TOPIC, Twist
+from foothold_recorder.topic_names import CMD_VEL_TOPIC, STATE_TOPIC
 
 # The schema line that bags written since recording format 2 carry in FootState.
 FOOT_POSITION_FIELD = 'geometry_msgs/Point foot_position'
@@ -47,8 +46,11 @@ def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
                 raise BagFormatError(f'{path}: message {index} on {STATE_TOPIC}: {err}') from err
             add_state(recorder, state, command)
         elif message.topic == CMD_VEL_TOPIC:
-            twist = deserialize_message(message.data, Twist)
-            command = command_from_twist(twist.linear.x, twist.linear.y)
+            try:
+                twist = decode_twist(message.data)
+            except TwistDecodeError as err:
+                raise BagFormatError(f'{path}: message {index} on {CMD_VEL_TOPIC}: {err}') from err
+            command = command_from_twist(twist.linear_x, twist.linear_y)
     stop_reason = metadata.get(RUN_END_METADATA, {}).get('stop_reason', 'unknown')
     return recorder.finish(stop_reason, extra={'run_label': run.get('run_label', ''),
                                                'source': 'bag'})

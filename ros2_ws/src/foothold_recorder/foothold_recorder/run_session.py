@@ -8,14 +8,13 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
-from rclpy.serialization import deserialize_message
-
 from foothold_msgs_py.input_checks import non_finite
 from foothold_msgs_py.quadruped_state_cdr import (
     StateDecodeError,
     StateView,
     decode_quadruped_state,
 )
+from foothold_msgs_py.twist_cdr import decode_twist
 from foothold_recorder.bag import BagWriter
 from foothold_recorder.errors import RecorderBehind, RequestRefused
 from foothold_recorder.recording import (
@@ -26,15 +25,9 @@ from foothold_recorder.recording import (
 )
 from foothold_recorder.run_tail import RUN_END_TAIL_S, RunTail
 from foothold_recorder.terrain_binding import binding_to_metadata, terrain_binding
-from foothold_recorder.topics import (
-    CMD_VEL_TOPIC,
-    RECORDED_TOPICS,
-    STATE_TOPIC,
-    QuadrupedState,
-    Twist,
-)
+from foothold_recorder.topic_names import CMD_VEL_TOPIC, RECORDED_TOPICS, STATE_TOPIC
 
-STATUS_OK = QuadrupedState.STATUS_OK
+STATUS_OK = 0  # foothold_msgs/QuadrupedState.STATUS_OK (a ROS test checks they agree)
 # Names of the MCAP metadata records that make a bag self-describing (see bag_recording.py).
 RUN_METADATA = 'foothold_run'
 RUN_END_METADATA = 'foothold_run_end'
@@ -195,12 +188,12 @@ class RecorderSession:
 
     def on_cmd_vel(self, data: bytes) -> None:
         """Keep the commanded speed and direction; bag it at the latest state stamp."""
-        twist = deserialize_message(data, Twist)
-        if non_finite(x=twist.linear.x, y=twist.linear.y) is not None:
+        twist = decode_twist(data)
+        if non_finite(x=twist.linear_x, y=twist.linear_y) is not None:
             if self._run is not None:  # only finite commands are kept (issue #14)
                 self._run.recorder.count_drop('cmd_vel_not_finite')
             return
-        self._command = command_from_twist(twist.linear.x, twist.linear.y)
+        self._command = command_from_twist(twist.linear_x, twist.linear_y)
         run = self._run
         if run is not None:
             # Logged at the run's latest state (sim time), so the bag stays in stamp order.
