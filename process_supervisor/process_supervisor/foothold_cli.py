@@ -3,23 +3,47 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from process_supervisor.cli_shell import OneLineParser, run_command
 
-# Each module contributes its subcommands through `register(subparsers)`; modules are
-# imported only to declare arguments, heavy imports stay inside the command handlers.
-SUBCOMMAND_MODULES = (
-    'foothold_sim.terrain_cli',
-    'process_supervisor.cli',
-    'foothold_learning.dataset_cli',
-    'foothold_learning.learning_cli',
-    'foothold_learning.walk_eval_cli',
-    'process_supervisor.run_cli',
-    'process_supervisor.demo',
-)
+# Each package contributes its subcommands through `register(subparsers)`. The imports are
+# explicit (one function per package) and lazy, so a missing workspace package only drops
+# its own subcommands; heavy imports stay inside the command handlers.
+
+
+def _register_sim(subparsers: Any) -> None:
+    from foothold_sim import terrain_cli
+
+    terrain_cli.register(subparsers)
+
+
+def _register_collection(subparsers: Any) -> None:
+    from process_supervisor import cli
+
+    cli.register(subparsers)
+
+
+def _register_tools(subparsers: Any) -> None:
+    from process_supervisor import demo, run_cli
+
+    run_cli.register(subparsers)
+    demo.register(subparsers)
+
+
+def _register_learning(subparsers: Any) -> None:
+    from foothold_learning import dataset_cli, learning_cli, walk_eval_cli
+
+    dataset_cli.register(subparsers)
+    learning_cli.register(subparsers)
+    walk_eval_cli.register(subparsers)
+
+
+# In the order of --help: make terrains, collect, learn, then the tools.
+REGISTRARS = (('foothold_sim', _register_sim), ('process_supervisor', _register_collection),
+              ('foothold_learning', _register_learning), ('process_supervisor', _register_tools))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -29,14 +53,12 @@ def build_parser() -> argparse.ArgumentParser:
         description='Foothold: learn from simulation which footholds of a legged robot slip.',
     )
     subparsers = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
-    for module_name in SUBCOMMAND_MODULES:
+    for package, register in REGISTRARS:
         try:
-            module = importlib.import_module(module_name)
+            register(subparsers)
         except ImportError as err:
-            print(f'foothold: skipping {module_name} ({err}); is the workspace built and '
-                  'env.sh sourced?', file=sys.stderr)
-            continue
-        module.register(subparsers)
+            print(f'foothold: skipping the {package} commands ({err}); is the workspace built '
+                  'and env.sh sourced?', file=sys.stderr)
     return parser
 
 

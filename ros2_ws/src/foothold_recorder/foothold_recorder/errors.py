@@ -31,6 +31,10 @@ class MessageDefinitionError(FootholdRecorderError, LookupError):
     """The .msg definition of a type (or of one it nests) could not be found."""
 
 
+class OutputDirError(FootholdRecorderError, OSError):
+    """The recordings folder cannot be created or written; the message says which."""
+
+
 class RequestRefused(FootholdRecorderError):
     """A start/stop request that cannot be served now; the message says why."""
 

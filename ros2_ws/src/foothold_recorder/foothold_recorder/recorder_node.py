@@ -16,7 +16,7 @@ from foothold_msgs_py.input_checks import (
     reason_problem,
     start_up_parameter_errors,
 )
-from foothold_recorder.errors import RecorderBehind
+from foothold_recorder.errors import OutputDirError, RecorderBehind
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
@@ -47,10 +47,13 @@ class RecorderNode(Node):
         if not output_dir:
             raise SystemExit('recorder: parameter output_dir is required '
                              '(--ros-args -p output_dir:=/path/to/recordings)')
-        self._session = RecorderSession(RecorderConfig(
-            output_dir=output_dir,
-            terrain_dir=self.get_parameter('terrain_dir').value or None,
-            reproducible=bool(self.get_parameter('reproducible').value)))
+        try:
+            self._session = RecorderSession(RecorderConfig(
+                output_dir=output_dir,
+                terrain_dir=self.get_parameter('terrain_dir').value or None,
+                reproducible=bool(self.get_parameter('reproducible').value)))
+        except OutputDirError as err:  # the node is the shell: it turns errors into an exit
+            raise SystemExit(f'recorder: {err}') from err
 
         self.create_subscription(QuadrupedState, STATE_TOPIC, self._on_state, RECORDING_QOS,
                                  raw=True)

@@ -16,7 +16,7 @@ from foothold_msgs_py.quadruped_state_cdr import (
 )
 from foothold_msgs_py.twist_cdr import decode_twist
 from foothold_recorder.bag import BagWriter
-from foothold_recorder.errors import RecorderBehind, RequestRefused
+from foothold_recorder.errors import OutputDirError, RecorderBehind, RequestRefused
 from foothold_recorder.recording import (
     RecordingWriter,
     RunRecorder,
@@ -91,10 +91,10 @@ class RecorderSession:
         try:
             self.output_dir.mkdir(parents=True, exist_ok=True)
         except OSError as err:
-            raise SystemExit(f'recorder: cannot create output_dir {self.output_dir}: {err}. '
-                             'Choose a writable directory.') from err
+            raise OutputDirError(f'cannot create output_dir {self.output_dir}: {err}. '
+                                 'Choose a writable directory.') from err
         if not os.access(self.output_dir, os.W_OK):
-            raise SystemExit(f'recorder: output_dir {self.output_dir} is not writable.')
+            raise OutputDirError(f'output_dir {self.output_dir} is not writable.')
         self._run: _ActiveRun | None = None
         self._last_sequence: int | None = None
         self._command = (0.0, 0.0)

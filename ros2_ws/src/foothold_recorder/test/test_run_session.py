@@ -236,3 +236,11 @@ def test_reproducible_runs_are_named_by_label_and_a_cut_run_is_dropped(tmp_path:
     assert session.close_if_recording('shutdown').footholds == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         'run_r000007_terrain_000.json', 'run_r000007_terrain_000.mcap']
+
+
+def test_unusable_output_dir_raises_an_error_not_an_exit() -> None:
+    """Library code raises; only the node (the shell) turns it into an exit."""
+    from foothold_recorder.errors import OutputDirError
+
+    with pytest.raises(OutputDirError, match='cannot create output_dir'):
+        RecorderSession(RecorderConfig(output_dir='/proc/foothold_no_such_dir'))
