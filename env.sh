@@ -14,9 +14,14 @@ export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 . "$_foothold_root/ros2_ws/install/setup.bash"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+export FOOTHOLD_ROOT="$_foothold_root"
 # DDS stays on loopback and shared memory unless FOOTHOLD_DDS_PROFILE names another profile
-# (for example one for your robot network).
-export FASTRTPS_DEFAULT_PROFILES_FILE="${FOOTHOLD_DDS_PROFILE:-$_foothold_root/config/fastdds_loopback.xml}"
+# (for example one for your robot network); process_supervisor/ros_environment.py decides.
+FASTRTPS_DEFAULT_PROFILES_FILE="$(python -m process_supervisor.ros_environment)" || {
+  echo "Foothold: no usable Fast DDS profile (see the message above)." >&2
+  return 1 2>/dev/null || exit 1
+}
+export FASTRTPS_DEFAULT_PROFILES_FILE
 # Node executables, as `ros2 run <package> <executable>` would find them.
 for _foothold_lib in "$_foothold_root"/ros2_ws/install/foothold_*/lib/foothold_*; do
   [ -d "$_foothold_lib" ] && PATH="$_foothold_lib:$PATH"

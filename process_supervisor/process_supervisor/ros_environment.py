@@ -6,7 +6,11 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
+# The checkout the tools work in: env.sh sets FOOTHOLD_ROOT; without it, the checkout this
+# (editable) package lives in. An installed copy elsewhere sets the variable.
+ROOT_VARIABLE = 'FOOTHOLD_ROOT'
+REPO_ROOT = Path(os.environ.get(ROOT_VARIABLE) or Path(__file__).resolve().parents[2])
+# The one definition of the default DDS profile (env.sh asks this module for it).
 DEFAULT_DDS_PROFILE = REPO_ROOT / 'config' / 'fastdds_loopback.xml'
 # Users on a robot network point this variable at their own Fast DDS profile.
 DDS_PROFILE_OVERRIDE_VARIABLE = 'FOOTHOLD_DDS_PROFILE'
@@ -33,3 +37,12 @@ def ros_environment(domain_id: int | None = None,
     if domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(domain_id)
     return env
+
+
+if __name__ == '__main__':  # env.sh: `python -m process_supervisor.ros_environment`
+    import sys
+
+    try:
+        print(dds_profile_path())
+    except FileNotFoundError as err:
+        sys.exit(f'foothold: {err}')
