@@ -12,7 +12,6 @@ from foothold_learning.dataset.config import (
     FOOT_NAMES,
     DatasetConfig,
 )
-from foothold_learning.dataset.inputs import register_reader
 
 __all__ = ['BUILDER_VERSION', 'FILTER_NAMES', 'FOOT_CODES', 'FOOT_NAMES', 'BuildReport',
-           'DatasetConfig', 'build_dataset', 'register_reader']
+           'DatasetConfig', 'build_dataset']

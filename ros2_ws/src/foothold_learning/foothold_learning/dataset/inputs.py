@@ -1,7 +1,6 @@
 """Find recording files and read them through a reader chosen by file suffix.
 
-The reader table is the hook for other formats: a bag reader registers itself with
-`register_reader('.mcap', read_bag_as_recording)` and returns a `Recording` like JSON does.
+The reader table maps a suffix to a function returning a `Recording` (JSON and MCAP bags).
 """
 
 from __future__ import annotations
@@ -18,7 +17,7 @@ RecordingReader = Callable[[Path], Recording]
 
 
 def _read_bag(path: Path) -> Recording:
-    """Rebuild a Recording from a run's bag (imported lazily: it needs the ROS interfaces)."""
+    """Rebuild a Recording from a run's bag (imported lazily: only bag inputs need it)."""
     from foothold_recorder.bag_recording import read_bag_as_recording
 
     return read_bag_as_recording(path)
@@ -27,11 +26,6 @@ def _read_bag(path: Path) -> Recording:
 _READERS: dict[str, RecordingReader] = {'.json': read_recording, '.mcap': _read_bag}
 # Errors a reader may raise for a bad file: the file is skipped and reported, never fatal.
 INPUT_ERRORS: tuple[type[BaseException], ...] = (FootholdRecorderError, OSError, ValueError)
-
-
-def register_reader(suffix: str, reader: RecordingReader) -> None:
-    """Read files ending in `suffix` (e.g. '.mcap') with `reader(path) -> Recording`."""
-    _READERS[suffix.lower()] = reader
 
 
 def reader_for(path: Path) -> RecordingReader | None:
