@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 
 from process_supervisor.graph import DEFAULT_INSTALL_DIR, node_executable
 
@@ -14,7 +14,7 @@ def executable(package: str, name: str) -> Path:
     return node_executable(DEFAULT_INSTALL_DIR, package, name)
 
 
-def start_collection_graph(graph: RosGraph, terrain_png: Path, out: Path, seed: int = 0,
+def start_collection_graph(graph: GraphHarness, terrain_png: Path, out: Path, seed: int = 0,
                            supervisor_params: dict[str, object] | None = None,
                            simulator_params: dict[str, object] | None = None) -> None:
     """Start the three nodes of one graph; recordings go to `out`, the status to out/.."""

@@ -20,7 +20,7 @@ TEST_DOMAIN_FIRST = 100
 STOP_GRACE_S = 5.0
 
 
-class RosGraph:
+class GraphHarness:
     """Processes of one graph; each in its own process group, logs under `log_dir`."""
 
     def __init__(self, log_dir: Path, domain_id: int | None = None) -> None:

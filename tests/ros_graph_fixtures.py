@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 
 from process_supervisor.ros_environment import ros_environment
 
@@ -16,9 +16,9 @@ os.environ.update(ros_environment())
 
 
 @pytest.fixture
-def ros_graph(tmp_path: Path) -> Iterator[RosGraph]:
+def ros_graph(tmp_path: Path) -> Iterator[GraphHarness]:
     """A graph on its own leased ROS domain, torn down even when the test fails."""
-    graph = RosGraph(tmp_path)
+    graph = GraphHarness(tmp_path)
     try:
         yield graph
     finally:
@@ -26,7 +26,7 @@ def ros_graph(tmp_path: Path) -> Iterator[RosGraph]:
 
 
 @pytest.fixture
-def ros_node(ros_graph: RosGraph):
+def ros_node(ros_graph: GraphHarness):
     """An rclpy node of the test process, on the graph's domain."""
     import rclpy
     from rclpy.context import Context
@@ -44,7 +44,7 @@ def ros_node(ros_graph: RosGraph):
 # A test starts ROS graphs if it uses these fixtures or its module holds one of these names;
 # such tests get the `graph` marker, so `make test-fast` (-m "not graph") leaves them out.
 GRAPH_FIXTURES = frozenset({'ros_graph', 'ros_node'})
-GRAPH_MODULE_NAMES = frozenset({'RosGraph', 'start_collection_graph', 'rclpy'})
+GRAPH_MODULE_NAMES = frozenset({'GraphHarness', 'RosGraph', 'start_collection_graph', 'rclpy'})
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from collection_graph import executable, start_collection_graph
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 from test_graph_harness import spin_until
 from test_recorder_graph import call
 
@@ -50,7 +50,7 @@ def score_request(foot: str, heading: float, xy: np.ndarray):
 
 
 def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_requests(
-        ros_graph: RosGraph, ros_node, terrain_png: Path, campaign):
+        ros_graph: GraphHarness, ros_node, terrain_png: Path, campaign):
     from nav_msgs.msg import OccupancyGrid
     from rclpy.qos import DurabilityPolicy, QoSProfile
 
@@ -84,7 +84,7 @@ def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_reque
 
 
 def test_simulator_waits_for_a_slow_scorer_without_advancing_time(
-        ros_graph: RosGraph, ros_node, terrain_png: Path):
+        ros_graph: GraphHarness, ros_node, terrain_png: Path):
     from geometry_msgs.msg import Twist
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -120,7 +120,7 @@ def test_simulator_waits_for_a_slow_scorer_without_advancing_time(
 
 def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path):
     out = tmp_path / 'worker' / 'recordings'
-    graph = RosGraph(tmp_path)
+    graph = GraphHarness(tmp_path)
     try:
         graph.start('scorer', [executable('foothold_learning', 'scorer'), '--ros-args',
                                '-p', f'terrain_file:={terrain_png}', '-p', 'model:=heuristic'])

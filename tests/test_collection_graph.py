@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from collection_graph import start_collection_graph
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 from rosbags.highlevel import AnyReader
 
 from foothold_recorder.recording import read_recording
@@ -35,7 +35,7 @@ def collected(tmp_path_factory) -> dict:
     terrain = generate_terrain(TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=11)
     terrain_png = save_terrain(terrain, root / 'terrains')
     out = root / 'worker' / 'recordings'
-    graph = RosGraph(root)
+    graph = GraphHarness(root)
     try:
         start_collection_graph(graph, terrain_png, out, seed=5, supervisor_params=FORCED)
         deadline = time.monotonic() + GRAPH_WALL_S

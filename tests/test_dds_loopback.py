@@ -7,13 +7,13 @@ import time
 from pathlib import Path
 
 import psutil
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 
 STANDIN = Path(__file__).parent / 'standins' / 'state_and_recording_standin.py'
 SETTLE_S = 3.0
 
 
-def test_node_sockets_are_bound_to_loopback_only(ros_graph: RosGraph, ros_node):
+def test_node_sockets_are_bound_to_loopback_only(ros_graph: GraphHarness, ros_node):
     process = ros_graph.start_python('standin', STANDIN)
     deadline = time.monotonic() + 20.0
     while 'standin' not in ros_node.get_node_names() and time.monotonic() < deadline:

@@ -20,7 +20,7 @@ from fuzz_inputs import GOOD_TERRAIN_ID, HostileInputs
 from geometry_msgs.msg import Twist
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
 
 from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
@@ -94,7 +94,7 @@ def _fuzz_once(prober: Prober, inputs: HostileInputs, kind: str) -> None:
 
 
 @pytest.fixture
-def fuzz_graph(ros_graph: RosGraph, tmp_path: Path):
+def fuzz_graph(ros_graph: GraphHarness, tmp_path: Path):
     """The real graph on a small terrain named like the good terrain id."""
     terrain = generate_terrain(TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=3,
                                terrain_id=GOOD_TERRAIN_ID)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import rclpy
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 
 from foothold_msgs.msg import QuadrupedState
 from foothold_msgs.srv import StartRecording
@@ -26,7 +26,7 @@ def spin_until(node, predicate, timeout_s: float) -> bool:
     return predicate()
 
 
-def test_state_topic_and_start_recording_between_processes(ros_graph: RosGraph, ros_node):
+def test_state_topic_and_start_recording_between_processes(ros_graph: GraphHarness, ros_node):
     ros_graph.start_python('standin', STANDIN)
     received: list[QuadrupedState] = []
     ros_node.create_subscription(QuadrupedState, 'quadruped_state', received.append, 10)
@@ -49,7 +49,7 @@ def test_state_topic_and_start_recording_between_processes(ros_graph: RosGraph, 
 
 
 def test_graph_processes_are_gone_after_stop(tmp_path: Path):
-    graph = RosGraph(tmp_path)
+    graph = GraphHarness(tmp_path)
     process = graph.start_python('standin', STANDIN)
     graph.stop()
     assert process.poll() is not None

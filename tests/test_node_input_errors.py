@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 from rclpy.serialization import serialize_message
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 from synthetic_states import crawl_states
 
 from foothold_msgs_py.input_checks import (
@@ -55,7 +55,7 @@ def bags(tmp_path_factory) -> dict[str, Path]:
 ])
 def test_bag_player_refuses_bad_input_in_one_line(bags, tmp_path: Path, bag: str, rate: str,
                                                   message: str) -> None:
-    graph = RosGraph(tmp_path)
+    graph = GraphHarness(tmp_path)
     try:
         done = subprocess.run([BAG_PLAYER, '--ros-args', '-p', f'bag:={bags[bag]}',
                                '-p', f'rate:={rate}'], env=graph.env, capture_output=True,

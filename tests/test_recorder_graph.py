@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from rclpy.serialization import serialize_message
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 from synthetic_states import crawl_states
 from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
 
@@ -27,14 +27,15 @@ def call(node, srv_type, name: str, request):
     return future.result()
 
 
-def start_recorder(graph: RosGraph, out: Path, terrain_dir: Path | None = None, name='recorder'):
+def start_recorder(graph: GraphHarness, out: Path, terrain_dir: Path | None = None,
+                   name='recorder'):
     args = ['--ros-args', '-p', f'output_dir:={out}']
     if terrain_dir is not None:
         args += ['-p', f'terrain_dir:={terrain_dir}']
     graph.start(name, [RECORDER, *args])
 
 
-def test_service_misuse_answers_false_and_changes_nothing(ros_graph: RosGraph, ros_node,
+def test_service_misuse_answers_false_and_changes_nothing(ros_graph: GraphHarness, ros_node,
                                                           tmp_path: Path):
     out, terrains = tmp_path / 'out', tmp_path / 'terrains'
     terrains.mkdir()
@@ -75,7 +76,7 @@ def record_offline(out: Path) -> Path:
     return next(p for p in result.paths if p.suffix == '.mcap')
 
 
-def test_replayed_bag_gives_the_same_footholds(ros_graph: RosGraph, ros_node, tmp_path: Path):
+def test_replayed_bag_gives_the_same_footholds(ros_graph: GraphHarness, ros_node, tmp_path: Path):
     original_bag = record_offline(tmp_path / 'original')
     original = read_recording(original_bag.with_suffix('.json'))
     assert len(original.footholds) >= 10

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 from collection_graph import executable
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 from test_graph_harness import spin_until
 from test_recorder_graph import call
 
@@ -17,7 +17,7 @@ TERRAIN_SIZE_PX = 513  # 5.12 m: the rim of a full-size terrain is outside it
 
 
 @pytest.fixture
-def simulator(ros_graph: RosGraph, ros_node, tmp_path: Path):
+def simulator(ros_graph: GraphHarness, ros_node, tmp_path: Path):
     """A running simulator node and the test's subscriptions to what it publishes."""
     from geometry_msgs.msg import Twist
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 
 from foothold_sim.terrain import Terrain, save_terrain
 from foothold_supervisor.errors import StatusFileError
@@ -42,7 +42,7 @@ def wait_for(predicate, timeout_s: float, poll_s: float = 0.1) -> bool:
 
 
 def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
-        ros_graph: RosGraph, tmp_path: Path):
+        ros_graph: GraphHarness, tmp_path: Path):
     terrain_png = save_terrain(Terrain.flat(size_px=TERRAIN_SIZE_PX, terrain_id='flat_001'),
                                tmp_path / 'terrains').with_suffix('.png')
     events_path, status_path = tmp_path / 'events.jsonl', tmp_path / 'status.json'
@@ -121,7 +121,7 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     assert ros_graph.processes['supervisor'].returncode == 0, logs()
 
 
-def test_supervisor_without_terrain_file_exits_with_a_clear_message(ros_graph: RosGraph):
+def test_supervisor_without_terrain_file_exits_with_a_clear_message(ros_graph: GraphHarness):
     executable = shutil.which('robot_supervisor')
     assert executable, 'robot_supervisor is not on PATH: source env.sh (after make setup)'
     process = ros_graph.start('supervisor', [executable])
