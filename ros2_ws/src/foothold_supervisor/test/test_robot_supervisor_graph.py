@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from ros_graph import RosGraph
+from ros_graph import GraphHarness
 
 from foothold_sim.terrain import Terrain, save_terrain
 from foothold_supervisor.errors import StatusFileError
@@ -28,6 +28,9 @@ def read_events(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
+LIVES_ON_WATCH_S = 0.3
+
+
 def wait_for(predicate, timeout_s: float, poll_s: float = 0.1) -> bool:
     """Poll `predicate` on the wall clock (the graph runs in other processes)."""
     deadline = time.monotonic() + timeout_s
@@ -39,7 +42,7 @@ def wait_for(predicate, timeout_s: float, poll_s: float = 0.1) -> bool:
 
 
 def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
-        ros_graph: RosGraph, tmp_path: Path):
+        ros_graph: GraphHarness, tmp_path: Path):
     terrain_png = save_terrain(Terrain.flat(size_px=TERRAIN_SIZE_PX, terrain_id='flat_001'),
                                tmp_path / 'terrains').with_suffix('.png')
     events_path, status_path = tmp_path / 'events.jsonl', tmp_path / 'status.json'
@@ -110,14 +113,15 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     # The late answer to the timed-out stop is ignored (the node lives on).
     assert wait_for(lambda: any(e['event'] == 'late_stop_answer'
                                 for e in read_events(events_path)), 5.0), logs()
-    time.sleep(0.3)
-    assert ros_graph.processes['supervisor'].poll() is None, logs()
+    # ...and keeps living: the node must not exit within a short watch
+    assert not wait_for(lambda: ros_graph.processes['supervisor'].poll() is not None,
+                        LIVES_ON_WATCH_S), logs()
     # SIGINT ends the node cleanly within the grace period (no SIGKILL needed).
     ros_graph.stop()
     assert ros_graph.processes['supervisor'].returncode == 0, logs()
 
 
-def test_supervisor_without_terrain_file_exits_with_a_clear_message(ros_graph: RosGraph):
+def test_supervisor_without_terrain_file_exits_with_a_clear_message(ros_graph: GraphHarness):
     executable = shutil.which('robot_supervisor')
     assert executable, 'robot_supervisor is not on PATH: source env.sh (after make setup)'
     process = ros_graph.start('supervisor', [executable])
