@@ -40,15 +40,22 @@ def measure_node(terrain: Terrain, seconds: float, walk_speed_mps: float) -> dic
     with tempfile.TemporaryDirectory() as tmp:
         png = save_terrain(terrain, Path(tmp)).with_suffix('.png')
         node_process = subprocess.Popen(
-            [NODE, '--ros-args', '-p', f'terrain_file:={png}'], env=ros_environment(domain_id),
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+            [NODE, '--ros-args', '-p', f'terrain_file:={png}'],
+            env=ros_environment(domain_id),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
         rclpy.init(domain_id=domain_id)
         probe = rclpy.create_node('sim_speed_probe')
         stamps: list[float] = []
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
         probe.create_subscription(
-            QuadrupedState, 'quadruped_state',
-            lambda m: stamps.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec), qos)
+            QuadrupedState,
+            'quadruped_state',
+            lambda m: stamps.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec),
+            qos,
+        )
         cmd = probe.create_publisher(Twist, 'cmd_vel', 10)
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(probe)
@@ -62,16 +69,24 @@ def measure_node(terrain: Terrain, seconds: float, walk_speed_mps: float) -> dic
             walk.linear.x = walk_speed_mps
             _spin_for(executor, cmd, walk, WARMUP_S)
             process = psutil.Process(node_process.pid)
-            cpu0, n0, sim0, wall0 = (sum(process.cpu_times()[:2]), len(stamps), stamps[-1],
-                                     time.monotonic())
+            cpu0, n0, sim0, wall0 = (
+                sum(process.cpu_times()[:2]),
+                len(stamps),
+                stamps[-1],
+                time.monotonic(),
+            )
             _spin_for(executor, cmd, walk, seconds)
             wall = time.monotonic() - wall0
             sim = stamps[-1] - sim0
             cpu = sum(process.cpu_times()[:2]) - cpu0
             rss_mb = process.memory_info().rss / 1e6
-            return {'rtf_wall': sim / wall, 'rtf_cpu': sim / cpu if cpu else 0.0,
-                    'node_cpu_share': cpu / wall, 'states_per_s': (len(stamps) - n0) / wall,
-                    'rss_mb': rss_mb}
+            return {
+                'rtf_wall': sim / wall,
+                'rtf_cpu': sim / cpu if cpu else 0.0,
+                'node_cpu_share': cpu / wall,
+                'states_per_s': (len(stamps) - n0) / wall,
+                'rss_mb': rss_mb,
+            }
         finally:
             probe.destroy_node()
             rclpy.try_shutdown()

@@ -14,20 +14,51 @@ def executable(package: str, name: str) -> Path:
     return node_executable(DEFAULT_INSTALL_DIR, package, name)
 
 
-def start_collection_graph(graph: GraphHarness, terrain_png: Path, out: Path, seed: int = 0,
-                           supervisor_params: dict[str, object] | None = None,
-                           simulator_params: dict[str, object] | None = None) -> None:
+def start_collection_graph(
+    graph: GraphHarness,
+    terrain_png: Path,
+    out: Path,
+    seed: int = 0,
+    supervisor_params: dict[str, object] | None = None,
+    simulator_params: dict[str, object] | None = None,
+) -> None:
     """Start the three nodes of one graph; recordings go to `out`, the status to out/.."""
-    extra = [arg for name, value in (simulator_params or {}).items()
-             for arg in ('-p', f'{name}:={value}')]
-    graph.start('simulator', [executable('foothold_sim', 'simulator'), '--ros-args',
-                              '-p', f'terrain_file:={terrain_png}', '-p', f'seed:={seed}',
-                              *extra])
-    graph.start('recorder', [executable('foothold_recorder', 'recorder'), '--ros-args',
-                             '-p', f'output_dir:={out}',
-                             '-p', f'terrain_dir:={terrain_png.parent}'])
-    params = {'terrain_file': terrain_png, 'seed': seed,
-              'status_file': out.parent / 'status.json', **(supervisor_params or {})}
+    extra = [
+        arg
+        for name, value in (simulator_params or {}).items()
+        for arg in ('-p', f'{name}:={value}')
+    ]
+    graph.start(
+        'simulator',
+        [
+            executable('foothold_sim', 'simulator'),
+            '--ros-args',
+            '-p',
+            f'terrain_file:={terrain_png}',
+            '-p',
+            f'seed:={seed}',
+            *extra,
+        ],
+    )
+    graph.start(
+        'recorder',
+        [
+            executable('foothold_recorder', 'recorder'),
+            '--ros-args',
+            '-p',
+            f'output_dir:={out}',
+            '-p',
+            f'terrain_dir:={terrain_png.parent}',
+        ],
+    )
+    params = {
+        'terrain_file': terrain_png,
+        'seed': seed,
+        'status_file': out.parent / 'status.json',
+        **(supervisor_params or {}),
+    }
     args = [arg for name, value in params.items() for arg in ('-p', f'{name}:={value}')]
-    graph.start('robot_supervisor', [executable('foothold_supervisor', 'robot_supervisor'),
-                                     '--ros-args', *args])
+    graph.start(
+        'robot_supervisor',
+        [executable('foothold_supervisor', 'robot_supervisor'), '--ros-args', *args],
+    )

@@ -1,5 +1,6 @@
 """Helpers of the fault-injection tests with real graphs: a broken graph builder, a watcher
 that times every worker transition, Fast DDS file tracking and a check of recordings on disk."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -46,13 +47,17 @@ class MissingTerrainFor:
         commands = list(self.base(launch))
         if launch.worker_index not in self.workers:
             return commands
-        return [self._broken(command) if command.name in TERRAIN_NODES else command
-                for command in commands]
+        return [
+            self._broken(command) if command.name in TERRAIN_NODES else command
+            for command in commands
+        ]
 
     def _broken(self, command: Command) -> Command:
         """The command with its terrain_file parameter pointing at the missing file."""
-        argv = tuple(f'{TERRAIN_PARAMETER}{self.missing}' if arg.startswith(TERRAIN_PARAMETER)
-                     else arg for arg in command.argv)
+        argv = tuple(
+            f'{TERRAIN_PARAMETER}{self.missing}' if arg.startswith(TERRAIN_PARAMETER) else arg
+            for arg in command.argv
+        )
         assert argv != command.argv, f'{command.name} has no {TERRAIN_PARAMETER} parameter'
         return dataclasses.replace(command, argv=argv)
 
@@ -128,8 +133,9 @@ class ShmLeftovers:
     uninspectable_processes: int
 
 
-def dead_leftovers(tracked: set[ShmId], before: set[ShmId], shm_dir: Path = SHM_DIR
-                   ) -> ShmLeftovers:
+def dead_leftovers(
+    tracked: set[ShmId], before: set[ShmId], shm_dir: Path = SHM_DIR
+) -> ShmLeftovers:
     """Tracked files still on disk, not there before, of groups no live process uses.
 
     A group (a port or segment, its lock and its mutex) is one owner's: a live process that
@@ -145,8 +151,13 @@ def dead_leftovers(tracked: set[ShmId], before: set[ShmId], shm_dir: Path = SHM_
     live = {group_name(name) for name, dev, ino in group_files if (dev, ino) in in_use}
     locked = {group_name(name) for name, _, _ in group_files if name.endswith(LOCK_SUFFIXES)}
     dead = sorted(name for name, _, _ in candidates if group_name(name) not in live)
-    allowed = [name for name in dead if uninspectable and group_name(name) not in locked
-               and (group_name(name) or '').startswith(PORT_GROUP_PREFIX)]
+    allowed = [
+        name
+        for name in dead
+        if uninspectable
+        and group_name(name) not in locked
+        and (group_name(name) or '').startswith(PORT_GROUP_PREFIX)
+    ]
     unexplained = [name for name in dead if name not in allowed]
     return ShmLeftovers(unexplained, allowed, uninspectable)
 
@@ -187,7 +198,8 @@ class Watcher:
             before = self._states.get(worker.worker_id, WorkerState.STOPPED)
             if worker.state is not before:
                 self.transitions.append(
-                    Transition(now, worker.worker_id, worker.instance, before, worker.state))
+                    Transition(now, worker.worker_id, worker.instance, before, worker.state)
+                )
                 self._states[worker.worker_id] = worker.state
             for pid in worker.graph_pids().values():
                 if alive(pid):

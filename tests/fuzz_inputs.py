@@ -10,11 +10,38 @@ from __future__ import annotations
 import random
 import string
 
-HOSTILE_FLOATS = (float('nan'), float('inf'), float('-inf'), 1e308, -1e308, 5e-324, -0.0,
-                  0.0, 1e9, -1e9)
-HOSTILE_STRINGS = ('', '*', '../etc', '/abs', '.hidden', 'a' * 300, 'x' * 64, 'x' * 65,
-                   'ünïcødé_地形', 'tab\there', 'new\nline', 'nul\x00byte', 'emoji_🦶',
-                   'terrain_000', 'terrain_999', 'run label', '%s%n', 'A-z_0-9')
+HOSTILE_FLOATS = (
+    float('nan'),
+    float('inf'),
+    float('-inf'),
+    1e308,
+    -1e308,
+    5e-324,
+    -0.0,
+    0.0,
+    1e9,
+    -1e9,
+)
+HOSTILE_STRINGS = (
+    '',
+    '*',
+    '../etc',
+    '/abs',
+    '.hidden',
+    'a' * 300,
+    'x' * 64,
+    'x' * 65,
+    'ünïcødé_地形',
+    'tab\there',
+    'new\nline',
+    'nul\x00byte',
+    'emoji_🦶',
+    'terrain_000',
+    'terrain_999',
+    'run label',
+    '%s%n',
+    'A-z_0-9',
+)
 GOOD_TERRAIN_ID = 'terrain_000'
 
 
@@ -37,8 +64,7 @@ class HostileInputs:
             return self.rng.choice(HOSTILE_STRINGS)
         if roll < 0.8:
             alphabet = string.printable + 'äö地形🦶'
-            return ''.join(self.rng.choice(alphabet)
-                           for _ in range(self.rng.randint(0, 80)))
+            return ''.join(self.rng.choice(alphabet) for _ in range(self.rng.randint(0, 80)))
         return GOOD_TERRAIN_ID
 
     def parameter_value(self) -> object:

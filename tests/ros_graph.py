@@ -33,8 +33,13 @@ class GraphHarness:
     def start(self, name: str, argv: Sequence[str | os.PathLike]) -> subprocess.Popen:
         """Start one process of the graph, stdout and stderr to `<log_dir>/<name>.log`."""
         log = open(self.log_dir / f'{name}.log', 'wb')  # noqa: SIM115 (closed with the process)
-        process = subprocess.Popen([str(a) for a in argv], env=self.env, stdout=log,
-                                   stderr=subprocess.STDOUT, start_new_session=True)
+        process = subprocess.Popen(
+            [str(a) for a in argv],
+            env=self.env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
         log.close()
         self.processes[name] = process
         return process

@@ -9,8 +9,9 @@ CRAWL_ORDER = ('RF', 'LH', 'LF', 'RH')  # thesis 3.1.1
 FOOT_RADIUS_M = 0.025
 
 
-def crawl_states(n_cycles: int = 3, steps_per_phase: int = 20,
-                 rate_hz: float = 100.0) -> list[QuadrupedState]:
+def crawl_states(
+    n_cycles: int = 3, steps_per_phase: int = 20, rate_hz: float = 100.0
+) -> list[QuadrupedState]:
     """A crawl where one foot at a time swings for a phase; stance feet slip 1 mm per sample."""
     states = []
     sequence = 0

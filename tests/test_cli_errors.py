@@ -45,69 +45,174 @@ class Case:
 
 CASES = [
     Case('unknown command', 'bogus', 2, "invalid choice: 'bogus'"),
-    Case('missing flag', 'train {root}/ds.h5 --model svr', 2,
-         'the following arguments are required: --out; see foothold train --help'),
-    Case('terrain negative seed', 'terrain generate --count 1 --seed -1 --out {root}/new', 2,
-         '--seed -1 is out of range'),
-    Case('terrain count unbounded', 'terrain generate --count 1000000000 --seed 1 --out '
-         '{root}/new', 2, '--count 1000000000 is outside [1, 1000]'),
-    Case('terrain out under a file', 'terrain generate --count 1 --seed 1 --out '
-         '{root}/afile/new', 2, 'is a file, not a folder'),
-    Case('terrain out is a file', 'terrain generate --count 1 --seed 1 --out {root}/afile', 2,
-         'is a file, not a folder'),
-    Case('terrain out unwritable', 'terrain generate --count 1 --seed 1 --out /proc/new', 2,
-         'cannot write in /proc'),
-    Case('terrain would overwrite', 'terrain generate --count 1 --seed 1 --out '
-         '{root}/terrains --size-px 65', 2, 'refusing to overwrite'),
-    Case('build out under a file', 'dataset build {root}/recordings --terrains '
-         '{root}/terrains --out {root}/afile/ds.h5', 2, 'is a file, not a folder'),
-    Case('build out unwritable', 'dataset build {root}/recordings --terrains {root}/terrains '
-         '--out /proc/ds.h5', 2, 'cannot write in /proc'),
-    Case('build reads nothing: no terrains', 'dataset build {root}/recordings --terrains '
-         '{root}/missing --out {root}/out.h5 --no-progress', 2,
-         'read none of the 1 recordings, so no dataset was written'),
-    Case('build reads nothing: corrupt', 'dataset build {root}/corrupt --terrains '
-         '{root}/terrains --out {root}/out.h5 --no-progress', 2,
-         'read none of the 2 recordings'),
-    Case('recording format_version string', 'dataset build {root}/corrupt/run_v1.json '
-         '--terrains {root}/terrains --out {root}/out.h5 --no-progress', 2,
-         "format_version is '1', not an integer"),
-    Case('build no recordings', 'dataset build {root}/missing --terrains {root}/terrains '
-         '--out {root}/out.h5', 2, 'no recordings found'),
-    Case('train empty rebalanced set', 'train {root}/ds.h5 --model svr --out {root}/new/m '
-         '--boundary-m 5 --quiet', 2, 'no footholds above the boundary 5 m in the train and '
-         'val set; lower --boundary-m or pass --no-rebalance'),
-    Case('train out under a file', 'train {root}/ds.h5 --model svr --out {root}/afile/m', 2,
-         'is a file, not a folder'),
-    Case('train out unwritable', 'train {root}/ds.h5 --model svr --out /proc/m', 2,
-         'cannot write in /proc'),
-    Case('train nan flag', 'train {root}/ds.h5 --model svr --out {root}/m --boundary-m nan', 2,
-         '--boundary-m nan is not a finite number'),
-    Case('scoremap heading nan', 'scoremap {root}/terrains/terrain_000.png --models '
-         '{root}/models --heading nan --out {root}/maps', 2,
-         '--heading nan is not a finite number'),
-    Case('scoremap out under a file', 'scoremap {root}/terrains/terrain_000.png --models '
-         '{root}/models --heading 0 --out {root}/afile/maps', 2, 'is a file, not a folder'),
-    Case('scoremap out unwritable', 'scoremap {root}/terrains/terrain_000.png --models '
-         '{root}/models --heading 0 --out /proc/maps', 2, 'cannot write in /proc'),
-    Case('scoremap truncated png', 'scoremap {root}/broken/cut.png --models {root}/models '
-         '--heading 0 --out {root}/maps', 2, 'cannot be decoded as a PNG image (truncated'),
-    Case('terrain format_version string', 'scoremap {root}/broken/v1.png --models '
-         '{root}/models --heading 0 --out {root}/maps', 2,
-         "format_version is '1', not an integer"),
-    Case('evaluate out under a file', 'evaluate --dataset {root}/ds.h5 --models {root}/models '
-         '--out {root}/afile/eval', 2, 'is a file, not a folder'),
-    Case('evaluate out unwritable', 'evaluate --dataset {root}/ds.h5 --models {root}/models '
-         '--out /proc/eval', 2, 'cannot write in /proc'),
-    Case('collect terrain too small for the rim', 'collect --terrains {root}/terrains --out '
-         '{root}/campaign --duration 10s', 2, 'does not fit terrain terrain_000'),
+    Case(
+        'missing flag',
+        'train {root}/ds.h5 --model svr',
+        2,
+        'the following arguments are required: --out; see foothold train --help',
+    ),
+    Case(
+        'terrain negative seed',
+        'terrain generate --count 1 --seed -1 --out {root}/new',
+        2,
+        '--seed -1 is out of range',
+    ),
+    Case(
+        'terrain count unbounded',
+        'terrain generate --count 1000000000 --seed 1 --out {root}/new',
+        2,
+        '--count 1000000000 is outside [1, 1000]',
+    ),
+    Case(
+        'terrain out under a file',
+        'terrain generate --count 1 --seed 1 --out {root}/afile/new',
+        2,
+        'is a file, not a folder',
+    ),
+    Case(
+        'terrain out is a file',
+        'terrain generate --count 1 --seed 1 --out {root}/afile',
+        2,
+        'is a file, not a folder',
+    ),
+    Case(
+        'terrain out unwritable',
+        'terrain generate --count 1 --seed 1 --out /proc/new',
+        2,
+        'cannot write in /proc',
+    ),
+    Case(
+        'terrain would overwrite',
+        'terrain generate --count 1 --seed 1 --out {root}/terrains --size-px 65',
+        2,
+        'refusing to overwrite',
+    ),
+    Case(
+        'build out under a file',
+        'dataset build {root}/recordings --terrains {root}/terrains --out {root}/afile/ds.h5',
+        2,
+        'is a file, not a folder',
+    ),
+    Case(
+        'build out unwritable',
+        'dataset build {root}/recordings --terrains {root}/terrains --out /proc/ds.h5',
+        2,
+        'cannot write in /proc',
+    ),
+    Case(
+        'build reads nothing: no terrains',
+        'dataset build {root}/recordings --terrains '
+        '{root}/missing --out {root}/out.h5 --no-progress',
+        2,
+        'read none of the 1 recordings, so no dataset was written',
+    ),
+    Case(
+        'build reads nothing: corrupt',
+        'dataset build {root}/corrupt --terrains '
+        '{root}/terrains --out {root}/out.h5 --no-progress',
+        2,
+        'read none of the 2 recordings',
+    ),
+    Case(
+        'recording format_version string',
+        'dataset build {root}/corrupt/run_v1.json '
+        '--terrains {root}/terrains --out {root}/out.h5 --no-progress',
+        2,
+        "format_version is '1', not an integer",
+    ),
+    Case(
+        'build no recordings',
+        'dataset build {root}/missing --terrains {root}/terrains --out {root}/out.h5',
+        2,
+        'no recordings found',
+    ),
+    Case(
+        'train empty rebalanced set',
+        'train {root}/ds.h5 --model svr --out {root}/new/m --boundary-m 5 --quiet',
+        2,
+        'no footholds above the boundary 5 m in the train and '
+        'val set; lower --boundary-m or pass --no-rebalance',
+    ),
+    Case(
+        'train out under a file',
+        'train {root}/ds.h5 --model svr --out {root}/afile/m',
+        2,
+        'is a file, not a folder',
+    ),
+    Case(
+        'train out unwritable',
+        'train {root}/ds.h5 --model svr --out /proc/m',
+        2,
+        'cannot write in /proc',
+    ),
+    Case(
+        'train nan flag',
+        'train {root}/ds.h5 --model svr --out {root}/m --boundary-m nan',
+        2,
+        '--boundary-m nan is not a finite number',
+    ),
+    Case(
+        'scoremap heading nan',
+        'scoremap {root}/terrains/terrain_000.png --models '
+        '{root}/models --heading nan --out {root}/maps',
+        2,
+        '--heading nan is not a finite number',
+    ),
+    Case(
+        'scoremap out under a file',
+        'scoremap {root}/terrains/terrain_000.png --models '
+        '{root}/models --heading 0 --out {root}/afile/maps',
+        2,
+        'is a file, not a folder',
+    ),
+    Case(
+        'scoremap out unwritable',
+        'scoremap {root}/terrains/terrain_000.png --models '
+        '{root}/models --heading 0 --out /proc/maps',
+        2,
+        'cannot write in /proc',
+    ),
+    Case(
+        'scoremap truncated png',
+        'scoremap {root}/broken/cut.png --models {root}/models --heading 0 --out {root}/maps',
+        2,
+        'cannot be decoded as a PNG image (truncated',
+    ),
+    Case(
+        'terrain format_version string',
+        'scoremap {root}/broken/v1.png --models {root}/models --heading 0 --out {root}/maps',
+        2,
+        "format_version is '1', not an integer",
+    ),
+    Case(
+        'evaluate out under a file',
+        'evaluate --dataset {root}/ds.h5 --models {root}/models --out {root}/afile/eval',
+        2,
+        'is a file, not a folder',
+    ),
+    Case(
+        'evaluate out unwritable',
+        'evaluate --dataset {root}/ds.h5 --models {root}/models --out /proc/eval',
+        2,
+        'cannot write in /proc',
+    ),
+    Case(
+        'collect terrain too small for the rim',
+        'collect --terrains {root}/terrains --out {root}/campaign --duration 10s',
+        2,
+        'does not fit terrain terrain_000',
+    ),
 ]
 
 
 def _tree(root: Path) -> dict[str, str]:
     """sha256 of every file under root, and every folder (as 'dir')."""
-    return {str(p.relative_to(root)): 'dir' if p.is_dir() else
-            hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(root.rglob('*'))}
+    return {
+        str(p.relative_to(root)): 'dir'
+        if p.is_dir()
+        else hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob('*'))
+    }
 
 
 def _save_broken_terrains(terrain, folder: Path) -> None:
@@ -128,13 +233,18 @@ def _save_broken_terrains(terrain, folder: Path) -> None:
 def root(tmp_path_factory) -> Path:
     """Terrains, recordings (good and broken), a small dataset, a regular file."""
     root = tmp_path_factory.mktemp('cli_errors')
-    terrain = generate_terrain(TerrainConfig(size_px=TERRAIN_PX), seed=5,
-                               terrain_id='terrain_000')
+    terrain = generate_terrain(TerrainConfig(size_px=TERRAIN_PX), seed=5, terrain_id='terrain_000')
     save_terrain(terrain, root / 'terrains')
     _save_broken_terrains(terrain, root / 'broken')
-    recording = synthetic_recording('terrain_000', 'run-0', '2024-05-01T12:00:00.000Z', 20,
-                                    np.random.default_rng(0), start_xy=(-1.0, 0.0),
-                                    terrain=terrain)
+    recording = synthetic_recording(
+        'terrain_000',
+        'run-0',
+        '2024-05-01T12:00:00.000Z',
+        20,
+        np.random.default_rng(0),
+        start_xy=(-1.0, 0.0),
+        terrain=terrain,
+    )
     (root / 'recordings').mkdir()
     good = write_recording(root / 'recordings' / default_filename(recording.meta), recording)
     (root / 'corrupt').mkdir()
@@ -150,7 +260,8 @@ def root(tmp_path_factory) -> Path:
 
 @pytest.mark.parametrize('case', CASES, ids=[c.name for c in CASES])
 def test_bad_input_gives_one_line_and_its_exit_code_and_changes_nothing(
-        case: Case, root: Path, capsys) -> None:
+    case: Case, root: Path, capsys
+) -> None:
     before = _tree(root)
     argv = case.argv.format(root=root).split()
     try:
@@ -168,8 +279,20 @@ def test_bad_input_gives_one_line_and_its_exit_code_and_changes_nothing(
 
 
 def test_ctrl_c_exits_130_in_one_line_without_a_traceback(tmp_path: Path) -> None:
-    command = [sys.executable, '-m', 'process_supervisor.foothold_cli', 'terrain', 'generate',
-               '--count', '50', '--seed', '1', '--out', str(tmp_path / 'set'), '--quiet']
+    command = [
+        sys.executable,
+        '-m',
+        'process_supervisor.foothold_cli',
+        'terrain',
+        'generate',
+        '--count',
+        '50',
+        '--seed',
+        '1',
+        '--out',
+        str(tmp_path / 'set'),
+        '--quiet',
+    ]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + INTERRUPT_TIMEOUT_S
     while time.monotonic() < deadline and not (tmp_path / 'set').exists():

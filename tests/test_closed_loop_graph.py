@@ -45,34 +45,53 @@ def score_request(foot: str, heading: float, xy: np.ndarray):
 
     from foothold_msgs.srv import ScoreFootholds
 
-    return ScoreFootholds.Request(foot_id=foot, heading=heading, candidates=[
-        Point(x=float(x), y=float(y), z=0.0) for x, y in xy])
+    return ScoreFootholds.Request(
+        foot_id=foot,
+        heading=heading,
+        candidates=[Point(x=float(x), y=float(y), z=0.0) for x, y in xy],
+    )
 
 
 def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_requests(
-        ros_graph: GraphHarness, ros_node, terrain_png: Path, campaign):
+    ros_graph: GraphHarness, ros_node, terrain_png: Path, campaign
+):
     from nav_msgs.msg import OccupancyGrid
     from rclpy.qos import DurabilityPolicy, QoSProfile
 
     from foothold_msgs.srv import ScoreFootholds
 
-    ros_graph.start('scorer', [executable('foothold_learning', 'scorer'), '--ros-args',
-                               '-p', f'terrain_file:={terrain_png}', '-p', 'model:=cnn',
-                               '-p', f'models:={campaign.models}'])
+    ros_graph.start(
+        'scorer',
+        [
+            executable('foothold_learning', 'scorer'),
+            '--ros-args',
+            '-p',
+            f'terrain_file:={terrain_png}',
+            '-p',
+            'model:=cnn',
+            '-p',
+            f'models:={campaign.models}',
+        ],
+    )
     grids = []
-    ros_node.create_subscription(OccupancyGrid, 'foothold_scores', grids.append, QoSProfile(
-        depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    ros_node.create_subscription(
+        OccupancyGrid,
+        'foothold_scores',
+        grids.append,
+        QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+    )
     xy = np.array([[0.1, 0.2], [0.12, 0.2], [-1.0, 0.5], [30.0, 0.0]])
     answer = call(ros_node, ScoreFootholds, 'score_footholds', score_request('LH', 0.7, xy))
     assert answer.success, answer.message + ros_graph.log('scorer')
-    offline = make_scorer('cnn', TerrainHeightSource(load_terrain(terrain_png)),
-                          campaign.models)
+    offline = make_scorer('cnn', TerrainHeightSource(load_terrain(terrain_png)), campaign.models)
     expected, valid = offline('LH', 0.7, xy)
     assert answer.model == 'cnn' and list(answer.valid) == valid.tolist() == [1, 1, 1, 0]
     assert np.allclose(np.array(answer.predicted_slip_m)[:3], expected[:3], atol=1e-6)
-    for bad, reason in ((score_request('LH', 0.0, np.zeros((0, 2))), 'no candidates'),
-                        (score_request('LH', math.nan, xy), 'not finite'),
-                        (score_request('XX', 0.0, xy), 'unknown foot_id')):
+    for bad, reason in (
+        (score_request('LH', 0.0, np.zeros((0, 2))), 'no candidates'),
+        (score_request('LH', math.nan, xy), 'not finite'),
+        (score_request('XX', 0.0, xy), 'unknown foot_id'),
+    ):
         refused = call(ros_node, ScoreFootholds, 'score_footholds', bad)
         assert not refused.success and reason in refused.message
     again = call(ros_node, ScoreFootholds, 'score_footholds', score_request('RF', 0.7, xy))
@@ -84,25 +103,39 @@ def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_reque
 
 
 def test_simulator_waits_for_a_slow_scorer_without_advancing_time(
-        ros_graph: GraphHarness, ros_node, terrain_png: Path):
+    ros_graph: GraphHarness, ros_node, terrain_png: Path
+):
     from geometry_msgs.msg import Twist
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     from foothold_msgs.msg import QuadrupedState
 
     ros_graph.start_python('slow_scorer', STANDINS / 'slow_scorer_standin.py', str(SLOW_SCORER_S))
-    ros_graph.start('simulator', [executable('foothold_sim', 'simulator'), '--ros-args',
-                                  '-p', f'terrain_file:={terrain_png}',
-                                  '-p', 'foothold_selection:=/score_footholds'])
+    ros_graph.start(
+        'simulator',
+        [
+            executable('foothold_sim', 'simulator'),
+            '--ros-args',
+            '-p',
+            f'terrain_file:={terrain_png}',
+            '-p',
+            'foothold_selection:=/score_footholds',
+        ],
+    )
     arrivals = []
     keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
     ros_node.create_subscription(
-        QuadrupedState, 'quadruped_state',
-        lambda m: arrivals.append((time.monotonic(), m.header.stamp.sec
-                                   + m.header.stamp.nanosec * 1e-9)), keep_all)
+        QuadrupedState,
+        'quadruped_state',
+        lambda m: arrivals.append(
+            (time.monotonic(), m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
+        ),
+        keep_all,
+    )
     cmd_vel = ros_node.create_publisher(Twist, 'cmd_vel', 10)
-    assert spin_until(ros_node, lambda: len(arrivals) > 50, DISCOVERY_TIMEOUT_S), (
-        ros_graph.log('simulator'))
+    assert spin_until(ros_node, lambda: len(arrivals) > 50, DISCOVERY_TIMEOUT_S), ros_graph.log(
+        'simulator'
+    )
     walk = Twist()
     walk.linear.x = 0.05
     for _ in range(5):
@@ -122,13 +155,29 @@ def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path)
     out = tmp_path / 'worker' / 'recordings'
     graph = GraphHarness(tmp_path)
     try:
-        graph.start('scorer', [executable('foothold_learning', 'scorer'), '--ros-args',
-                               '-p', f'terrain_file:={terrain_png}', '-p', 'model:=heuristic'])
+        graph.start(
+            'scorer',
+            [
+                executable('foothold_learning', 'scorer'),
+                '--ros-args',
+                '-p',
+                f'terrain_file:={terrain_png}',
+                '-p',
+                'model:=heuristic',
+            ],
+        )
         start_collection_graph(
-            graph, terrain_png, out, seed=2,
-            supervisor_params={'rim_diameter_m': 3.0, 'no_movement_timeout_s': 4.0,
-                               'no_movement_distance_m': 1.0},
-            simulator_params={'foothold_selection': '/score_footholds'})
+            graph,
+            terrain_png,
+            out,
+            seed=2,
+            supervisor_params={
+                'rim_diameter_m': 3.0,
+                'no_movement_timeout_s': 4.0,
+                'no_movement_distance_m': 1.0,
+            },
+            simulator_params={'foothold_selection': '/score_footholds'},
+        )
         deadline = time.monotonic() + GUIDED_WALL_S
         while time.monotonic() < deadline and not list(out.glob('*.json')):
             if any(p.poll() is not None for p in graph.processes.values()):

@@ -7,6 +7,7 @@ simulator, of the recorder and of the robot supervisor, then SIGSTOP of the simu
 time freezes: a hang). The tests check the restart times against the promises, the causes in
 the events, every file on disk, and that no Fast DDS file of a dead process is left behind.
 """
+
 from __future__ import annotations
 
 import os
@@ -124,13 +125,19 @@ class Outcome:
 
     def worker_events(self, worker: str, *kinds: str) -> list[dict[str, Any]]:
         """Events of one worker, of the given kinds (all if none given)."""
-        return [e for e in self.events
-                if e.get('worker') == worker and (not kinds or e['event'] in kinds)]
+        return [
+            e
+            for e in self.events
+            if e.get('worker') == worker and (not kinds or e['event'] in kinds)
+        ]
 
     def fault_events(self, fault: Fault, kind: str) -> dict[str, Any]:
         """The one event of that kind of the healthy worker's faulted graph instance."""
-        found = [e for e in self.worker_events(self.healthy, kind)
-                 if e.get('instance') == fault.instance]
+        found = [
+            e
+            for e in self.worker_events(self.healthy, kind)
+            if e.get('instance') == fault.instance
+        ]
         assert len(found) == 1, (kind, fault, found)
         return found[0]
 
@@ -140,8 +147,9 @@ def _first(transitions: list[Transition], state: WorkerState, since: float) -> f
     return next(t.at for t in transitions if t.after is state and t.at >= since)
 
 
-def _inject(watcher: Watcher, worker: Worker, node: str, sig: signal.Signals,
-            shm_before: set) -> Fault:
+def _inject(
+    watcher: Watcher, worker: Worker, node: str, sig: signal.Signals, shm_before: set
+) -> Fault:
     """Send sig to one node mid-run; follow the worker until its next graph is RUNNING."""
     watcher.drive(lambda: run_in_progress(worker), WAIT_S, f'a run before {sig.name} {node}')
     watcher.sample_shm()
@@ -151,31 +159,61 @@ def _inject(watcher: Watcher, worker: Worker, node: str, sig: signal.Signals,
     run_id = worker.monitor.status.current_run_id or ''
     at = time.monotonic()
     os.kill(pid, sig)
-    watcher.drive(lambda: worker.instance > instance and worker.state is S.RUNNING, WAIT_S,
-                  f'{worker.worker_id} RUNNING again after {sig.name} {node}')
+    watcher.drive(
+        lambda: worker.instance > instance and worker.state is S.RUNNING,
+        WAIT_S,
+        f'{worker.worker_id} RUNNING again after {sig.name} {node}',
+    )
     seen = watcher.of(worker, since=at)
     stopping_at = _first(seen, S.STOPPING, at)
     gone_at = _first(seen, S.BACKOFF, stopping_at)
     spawned_at = _first(seen, S.STARTING, gone_at)
     running_at = _first(seen, S.RUNNING, spawned_at)
-    watcher.drive(lambda: time.monotonic() >= gone_at + SHM_CLEAN_WITHIN_S, WAIT_S,
-                  'the shm cleanup after the teardown')
+    watcher.drive(
+        lambda: time.monotonic() >= gone_at + SHM_CLEAN_WITHIN_S,
+        WAIT_S,
+        'the shm cleanup after the teardown',
+    )
     tracked = watcher.shm_files.get((worker.worker_id, instance), set())
     sim_advanced_at = watcher.sim_advanced_at.get((worker.worker_id, instance), float('nan'))
-    return Fault(sig, node, pid, instance, run_id, at, stopping_at, gone_at, spawned_at,
-                 running_at, sim_advanced_at, len(tracked), dead_leftovers(tracked, shm_before))
+    return Fault(
+        sig,
+        node,
+        pid,
+        instance,
+        run_id,
+        at,
+        stopping_at,
+        gone_at,
+        spawned_at,
+        running_at,
+        sim_advanced_at,
+        len(tracked),
+        dead_leftovers(tracked, shm_before),
+    )
 
 
 def _config() -> SupervisorConfig:
     """Two workers with the knobs above."""
     worker = WorkerConfig(
-        start_grace_period_s=START_GRACE_PERIOD_S, hang_timeout_s=HANG_TIMEOUT_S,
-        foothold_stall_timeout_s=None, stuck_process_timeout_s=STUCK_PROCESS_TIMEOUT_S,
-        max_graph_lifetime_s=None, healthy_uptime_s=HEALTHY_UPTIME_S,
-        max_fast_failures=MAX_FAST_FAILURES, backoff=BACKOFF, stop=ESCALATION,
+        start_grace_period_s=START_GRACE_PERIOD_S,
+        hang_timeout_s=HANG_TIMEOUT_S,
+        foothold_stall_timeout_s=None,
+        stuck_process_timeout_s=STUCK_PROCESS_TIMEOUT_S,
+        max_graph_lifetime_s=None,
+        healthy_uptime_s=HEALTHY_UPTIME_S,
+        max_fast_failures=MAX_FAST_FAILURES,
+        backoff=BACKOFF,
+        stop=ESCALATION,
     )
-    return SupervisorConfig(workers=2, domain_id_base=DOMAIN_ID_BASE, tick_interval_s=TICK_S,
-                            seed=5, shm_min_age_s=SHM_MIN_AGE_S, worker=worker)
+    return SupervisorConfig(
+        workers=2,
+        domain_id_base=DOMAIN_ID_BASE,
+        tick_interval_s=TICK_S,
+        seed=5,
+        shm_min_age_s=SHM_MIN_AGE_S,
+        worker=worker,
+    )
 
 
 def _kill_groups(supervisor: Supervisor) -> None:
@@ -201,21 +239,31 @@ def outcome(tmp_path_factory: pytest.TempPathFactory, terrain_dir: Path) -> Outc
     """Run the whole fault campaign once; the tests below assert on what it left."""
     started = time.monotonic()
     folder = tmp_path_factory.mktemp('fault_campaign') / 'campaign'
-    builder = MissingTerrainFor(RosGraph(DEFAULT_INSTALL_DIR), [FAILING],
-                                terrain_dir / MISSING_TERRAIN)
+    builder = MissingTerrainFor(
+        RosGraph(DEFAULT_INSTALL_DIR), [FAILING], terrain_dir / MISSING_TERRAIN
+    )
     shm_before = shm_snapshot()
     campaign = Campaign.open(folder, argv=['test_collect_faults'])
-    supervisor = Supervisor(campaign, _config(), find_terrains(terrain_dir),
-                            terrain_dir=terrain_dir, graph_builder=builder, dds_profile=None,
-                            base_env=sourced_environment(DEFAULT_INSTALL_DIR))
+    supervisor = Supervisor(
+        campaign,
+        _config(),
+        find_terrains(terrain_dir),
+        terrain_dir=terrain_dir,
+        graph_builder=builder,
+        dds_profile=None,
+        base_env=sourced_environment(DEFAULT_INSTALL_DIR),
+    )
     watcher = Watcher(supervisor, TICK_S)
     failing, healthy = supervisor.workers[FAILING], supervisor.workers[HEALTHY]
     faults = []
     try:
         supervisor.start()
         watcher.observe(supervisor, time.monotonic())
-        watcher.drive(lambda: failing.done and run_in_progress(healthy), WAIT_S,
-                      'worker 0 FAILED and a run on worker 1')
+        watcher.drive(
+            lambda: failing.done and run_in_progress(healthy),
+            WAIT_S,
+            'worker 0 FAILED and a run on worker 1',
+        )
         for node in KILL_ORDER:
             faults.append(_inject(watcher, healthy, node, signal.SIGKILL, shm_before))
         faults.append(_inject(watcher, healthy, HUNG_NODE, signal.SIGSTOP, shm_before))
@@ -234,21 +282,28 @@ def outcome(tmp_path_factory: pytest.TempPathFactory, terrain_dir: Path) -> Outc
     campaign.close()
     tracked = watcher.all_shm_files()
     return Outcome(
-        folder=folder, failing=failing.worker_id, healthy=healthy.worker_id, summary=summary,
-        events=list(supervisor.events.records), transitions=watcher.transitions,
+        folder=folder,
+        failing=failing.worker_id,
+        healthy=healthy.worker_id,
+        summary=summary,
+        events=list(supervisor.events.records),
+        transitions=watcher.transitions,
         last_alive=watcher.last_alive,
-        final_states={w.worker_id: w.state for w in supervisor.workers}, faults=faults,
-        final_run_id=final_run_id, shm_tracked=len(tracked),
+        final_states={w.worker_id: w.state for w in supervisor.workers},
+        faults=faults,
+        final_run_id=final_run_id,
+        shm_tracked=len(tracked),
         shm_left=dead_leftovers(tracked, shm_before),
-        processes_left=[p.pid for p in find_marked_processes(
-            MARKER_ENV, f'{campaign.campaign_id}:')],
+        processes_left=[
+            p.pid for p in find_marked_processes(MARKER_ENV, f'{campaign.campaign_id}:')
+        ],
         wall_s=time.monotonic() - started,
     )
 
 
 def test_sigkill_of_each_node_mid_run_restarts_the_graph_in_time(outcome: Outcome) -> None:
     """Simulator, recorder, robot supervisor in turn: crash noticed, torn down, RUNNING again."""
-    kills = outcome.faults[:len(KILL_ORDER)]
+    kills = outcome.faults[: len(KILL_ORDER)]
     assert [(f.sig, f.node) for f in kills] == [(signal.SIGKILL, n) for n in KILL_ORDER]
     for fault in kills:
         assert fault.run_id, f'{fault.node} was killed with no run in progress'
@@ -259,16 +314,17 @@ def test_sigkill_of_each_node_mid_run_restarts_the_graph_in_time(outcome: Outcom
         assert fault.spawned_at - fault.at <= RESTART_WITHIN_S, fault
         assert fault.running_at - fault.at <= RUNNING_AGAIN_WITHIN_S, fault
         crash = outcome.fault_events(fault, 'crash')
-        assert crash['exits'] == [{'name': fault.node, 'pid': fault.pid, 'returncode': -9,
-                                   'signal': 'SIGKILL'}]
+        assert crash['exits'] == [
+            {'name': fault.node, 'pid': fault.pid, 'returncode': -9, 'signal': 'SIGKILL'}
+        ]
         assert crash['fast'] is False
         stop = outcome.fault_events(fault, 'stop')
         assert stop['cause'] == 'crash' and stop['survivors'] == []
-        assert {e['name'] for e in stop['exits']} == {'simulator', 'robot_supervisor',
-                                                      'recorder'}
+        assert {e['name'] for e in stop['exits']} == {'simulator', 'robot_supervisor', 'recorder'}
     restarts = outcome.worker_events(outcome.healthy, 'restart')
-    assert [(r['cause'], r['delay_s']) for r in restarts[:len(KILL_ORDER)]] == [
-        ('crash', BACKOFF.initial_s)] * len(KILL_ORDER)
+    assert [(r['cause'], r['delay_s']) for r in restarts[: len(KILL_ORDER)]] == [
+        ('crash', BACKOFF.initial_s)
+    ] * len(KILL_ORDER)
 
 
 def test_sigstop_of_the_simulator_is_a_hang_and_the_graph_restarts(outcome: Outcome) -> None:
@@ -287,25 +343,31 @@ def test_sigstop_of_the_simulator_is_a_hang_and_the_graph_restarts(outcome: Outc
     assert fault.pid in {e['pid'] for e in stop['exits'] if e['name'] == HUNG_NODE}
     assert fault.spawned_at - fault.gone_at <= BACKOFF.initial_s + BACKOFF_LATE_S, fault
     assert fault.running_at - fault.stopping_at <= (
-        TEARDOWN_WITHIN_S + BACKOFF.initial_s + BACKOFF_LATE_S + START_GRACE_PERIOD_S), fault
+        TEARDOWN_WITHIN_S + BACKOFF.initial_s + BACKOFF_LATE_S + START_GRACE_PERIOD_S
+    ), fault
     restart = outcome.worker_events(outcome.healthy, 'restart')[len(KILL_ORDER)]
     assert (restart['cause'], restart['delay_s']) == ('hang', BACKOFF.initial_s)
 
 
 def test_node_exiting_on_start_hits_the_failure_limit_and_the_other_worker_continues(
-        outcome: Outcome) -> None:
+    outcome: Outcome,
+) -> None:
     """Worker 0: MAX_FAST_FAILURES fast crashes, doubling back-off, FAILED; worker 1 goes on."""
     crashes = outcome.worker_events(outcome.failing, 'crash')
     assert [c['consecutive_fast_failures'] for c in crashes] == list(
-        range(1, MAX_FAST_FAILURES + 1))
+        range(1, MAX_FAST_FAILURES + 1)
+    )
     assert all(c['fast'] and c['reason'].endswith('during start') for c in crashes), crashes
     for crash in crashes:
         assert crash['exits'], crash
-        assert all(e['name'] in {'simulator', 'robot_supervisor'} and e['returncode'] == 1
-                   for e in crash['exits']), crash
+        assert all(
+            e['name'] in {'simulator', 'robot_supervisor'} and e['returncode'] == 1
+            for e in crash['exits']
+        ), crash
     restarts = outcome.worker_events(outcome.failing, 'restart')
     assert [r['delay_s'] for r in restarts] == [
-        BACKOFF.delay_s(k) for k in range(1, MAX_FAST_FAILURES)]
+        BACKOFF.delay_s(k) for k in range(1, MAX_FAST_FAILURES)
+    ]
     assert len(outcome.worker_events(outcome.failing, 'start')) == MAX_FAST_FAILURES
     assert not outcome.worker_events(outcome.failing, 'running')
     assert len(outcome.worker_events(outcome.failing, 'failed')) == 1
@@ -316,10 +378,12 @@ def test_node_exiting_on_start_hits_the_failure_limit_and_the_other_worker_conti
     mine = [t for t in outcome.transitions if t.worker == outcome.failing]
     starts = outcome.worker_events(outcome.failing, 'start')
     for start, crash in zip(starts, crashes, strict=True):
-        spawned_at = next(t.at for t in mine if t.after is S.STARTING
-                          and t.instance == start['instance'])
-        noticed_at = next(t.at for t in mine if t.after is S.STOPPING
-                          and t.instance == start['instance'])
+        spawned_at = next(
+            t.at for t in mine if t.after is S.STARTING and t.instance == start['instance']
+        )
+        noticed_at = next(
+            t.at for t in mine if t.after is S.STOPPING and t.instance == start['instance']
+        )
         exited = [outcome.last_alive.get(e['pid'], spawned_at) for e in crash['exits']]
         assert noticed_at - max(exited) <= DETECT_WITHIN_S, (crash, noticed_at, exited)
     last_stopping = [t.at for t in mine if t.after is S.STOPPING][-1]
@@ -334,22 +398,25 @@ def test_node_exiting_on_start_hits_the_failure_limit_and_the_other_worker_conti
     assert len(outcome.worker_events(outcome.healthy, 'running')) == len(outcome.faults) + 1
     assert outcome.summary['workers_failed'] == [outcome.failing]
     assert outcome.summary['restarts_by_cause'] == {
-        'crash': len(KILL_ORDER) + MAX_FAST_FAILURES - 1, 'hang': 1}
+        'crash': len(KILL_ORDER) + MAX_FAST_FAILURES - 1,
+        'hang': 1,
+    }
 
 
 def test_every_completed_run_is_whole_and_no_partial_file_has_a_final_name(
-        outcome: Outcome) -> None:
+    outcome: Outcome,
+) -> None:
     """Final names read whole (JSON and MCAP); only the killed recorder's run is partial."""
     found = check_recordings(outcome.folder / RECORDINGS_DIR)
     assert not found.bad_final and not found.stray and not found.unpaired, found
     # The recorder got SIGINT when a sibling was killed, hung or stopped: it closed the run.
     sim_kill, recorder_kill, supervisor_kill, hang = outcome.faults
-    closed_on_sigint = {sim_kill.run_id, supervisor_kill.run_id, hang.run_id,
-                        outcome.final_run_id}
+    closed_on_sigint = {sim_kill.run_id, supervisor_kill.run_id, hang.run_id, outcome.final_run_id}
     assert closed_on_sigint <= found.whole_runs, (closed_on_sigint, found.whole_runs)
     # The SIGKILLed recorder left its run under temporary names only (unless it had ended).
     assert all(Path(h).name.startswith(f'.{recorder_kill.run_id}.') for h in found.hidden), (
-        found.hidden)
+        found.hidden
+    )
     if recorder_kill.run_id not in found.whole_runs:
         assert found.hidden and not any(recorder_kill.run_id in f for f in found.final_files)
     recordings = outcome.summary['recordings']
@@ -367,4 +434,3 @@ def test_no_fast_dds_file_or_process_of_a_dead_graph_is_left(outcome: Outcome) -
     assert outcome.shm_left.unexplained == [], outcome.shm_left
     assert outcome.processes_left == []
     assert outcome.worker_events(outcome.healthy, 'stop')[-1]['survivors'] == []
-

@@ -19,8 +19,11 @@ TERRAIN_SIZE_PX = 513  # 5.12 m: small, so the rim is scaled down with it
 RIM_DIAMETER_M = 3.0
 # Forced deviation: the crawl does not cover 1 m in 4 s, so every run ends with `no_movement`
 # after the settle time plus 4 s of sim time, and a bounded test sees several completed runs.
-FORCED = {'rim_diameter_m': RIM_DIAMETER_M, 'no_movement_timeout_s': 4.0,
-          'no_movement_distance_m': 1.0}
+FORCED = {
+    'rim_diameter_m': RIM_DIAMETER_M,
+    'no_movement_timeout_s': 4.0,
+    'no_movement_distance_m': 1.0,
+}
 GRAPH_WALL_S = 45.0
 MIN_RUNS = 2
 # A contact point is the mean of the ball's contact points on 1 cm triangles: it lies on the
@@ -46,8 +49,12 @@ def collected(tmp_path_factory) -> dict:
         logs = {name: graph.log(name) for name in graph.processes}
     finally:
         graph.stop()
-    return {'terrain_png': terrain_png, 'out': out, 'logs': logs,
-            'status': json.loads((out.parent / 'status.json').read_text())}
+    return {
+        'terrain_png': terrain_png,
+        'out': out,
+        'logs': logs,
+        'status': json.loads((out.parent / 'status.json').read_text()),
+    }
 
 
 def test_graph_completes_runs_with_footholds_on_the_terrain(collected):
@@ -78,16 +85,20 @@ def test_bags_are_read_by_the_independent_rosbags_reader(collected):
     recording = read_recording(bag.with_suffix('.json'))
     with AnyReader([bag]) as reader:
         (state_connection,) = [c for c in reader.connections if c.topic == '/quadruped_state']
-        states = [reader.deserialize(raw, c.msgtype)
-                  for c, _, raw in reader.messages(connections=[state_connection])]
+        states = [
+            reader.deserialize(raw, c.msgtype)
+            for c, _, raw in reader.messages(connections=[state_connection])
+        ]
     assert len(states) == len(recording.global_track.timestamps)
     assert [foot.foot_id for foot in states[0].feet] == ['LF', 'RF', 'LH', 'RH']
     assert states[-1].body_pose.position.x == pytest.approx(
-        recording.global_track.body_position[-1][0])
+        recording.global_track.body_position[-1][0]
+    )
 
 
-def test_replaying_a_simulated_run_gives_the_same_footholds(collected, ros_graph, ros_node,
-                                                            tmp_path: Path):
+def test_replaying_a_simulated_run_gives_the_same_footholds(
+    collected, ros_graph, ros_node, tmp_path: Path
+):
     from test_recorder_graph import BAG_PLAYER, call, start_recorder
 
     from foothold_msgs.srv import StartRecording, StopRecording
@@ -95,14 +106,19 @@ def test_replaying_a_simulated_run_gives_the_same_footholds(collected, ros_graph
     bag = sorted(collected['out'].glob('*.mcap'))[0]
     original = read_recording(bag.with_suffix('.json'))
     start_recorder(ros_graph, tmp_path / 'replay')
-    assert call(ros_node, StartRecording, 'start_recording',
-                StartRecording.Request(terrain_id=original.meta.terrain_id)).success
-    player = ros_graph.start('bag_player', [BAG_PLAYER, '--ros-args', '-p', f'bag:={bag}',
-                                            '-p', 'rate:=0.0'])
+    assert call(
+        ros_node,
+        StartRecording,
+        'start_recording',
+        StartRecording.Request(terrain_id=original.meta.terrain_id),
+    ).success
+    player = ros_graph.start(
+        'bag_player', [BAG_PLAYER, '--ros-args', '-p', f'bag:={bag}', '-p', 'rate:=0.0']
+    )
     assert player.wait(timeout=60) == 0, ros_graph.log('bag_player')
-    stopped = call(ros_node, StopRecording, 'stop_recording',
-                   StopRecording.Request(reason='replayed'))
-    replayed = read_recording(next(Path(p) for p in stopped.paths_written
-                                   if p.endswith('.json')))
+    stopped = call(
+        ros_node, StopRecording, 'stop_recording', StopRecording.Request(reason='replayed')
+    )
+    replayed = read_recording(next(Path(p) for p in stopped.paths_written if p.endswith('.json')))
     assert len(replayed.footholds) == len(original.footholds) > 0
     assert replayed.footholds == original.footholds

@@ -14,8 +14,16 @@ from foothold_learning.dataset import build_dataset
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
-COMPARED = ('slip_m', 'foot_slip_m', 'has_foot_centre', 'heightmap', 'foot_id', 'foothold_index',
-            'touchdown_position_m', 'foot_touchdown_position_m')
+COMPARED = (
+    'slip_m',
+    'foot_slip_m',
+    'has_foot_centre',
+    'heightmap',
+    'foot_id',
+    'foothold_index',
+    'touchdown_position_m',
+    'foot_touchdown_position_m',
+)
 
 
 def record_runs(out: Path, terrain_png: Path, count: int = 2) -> None:
@@ -35,8 +43,9 @@ def rows(path: Path) -> dict[str, np.ndarray]:
 
 
 def test_bags_alone_build_the_rows_of_the_json_recordings(tmp_path: Path):
-    terrain_png = save_terrain(generate_terrain(TerrainConfig(size_px=257), seed=3),
-                               tmp_path / 'terrains')
+    terrain_png = save_terrain(
+        generate_terrain(TerrainConfig(size_px=257), seed=3), tmp_path / 'terrains'
+    )
     both = tmp_path / 'both'
     record_runs(both, terrain_png)
     bags_only = tmp_path / 'bags_only'
@@ -57,8 +66,9 @@ def test_bags_alone_build_the_rows_of_the_json_recordings(tmp_path: Path):
 
 def test_a_truncated_json_is_recovered_from_its_bag(tmp_path: Path):
     """Recovery instead of loss: the run's bag rebuilds the run its cut JSON lost."""
-    terrain_png = save_terrain(generate_terrain(TerrainConfig(size_px=257), seed=3),
-                               tmp_path / 'terrains')
+    terrain_png = save_terrain(
+        generate_terrain(TerrainConfig(size_px=257), seed=3), tmp_path / 'terrains'
+    )
     runs = tmp_path / 'runs'
     record_runs(runs, terrain_png)
     intact = build_dataset([runs], terrain_png.parent, tmp_path / 'intact.h5')
@@ -74,5 +84,6 @@ def test_a_truncated_json_is_recovered_from_its_bag(tmp_path: Path):
     assert report.footholds_in == intact.footholds_in
     expected, actual = rows(tmp_path / 'intact.h5'), rows(tmp_path / 'recovered.h5')
     for name in COMPARED:
-        np.testing.assert_array_equal(np.sort(actual[name], axis=0),
-                                      np.sort(expected[name], axis=0), err_msg=name)
+        np.testing.assert_array_equal(
+            np.sort(actual[name], axis=0), np.sort(expected[name], axis=0), err_msg=name
+        )

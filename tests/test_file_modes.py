@@ -20,8 +20,9 @@ def _mode(path: Path) -> int:
 
 
 def test_terrains_recordings_bags_and_datasets_share_one_mode(tmp_path: Path):
-    terrain_json = save_terrain(generate_terrain(TerrainConfig(size_px=257), seed=3),
-                                tmp_path / 'terrains')
+    terrain_json = save_terrain(
+        generate_terrain(TerrainConfig(size_px=257), seed=3), tmp_path / 'terrains'
+    )
     session = RecorderSession(RecorderConfig(tmp_path / 'runs'))
     session.start(terrain_json.stem)
     for state in crawl_states(n_cycles=2):

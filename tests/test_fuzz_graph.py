@@ -74,20 +74,34 @@ def _fuzz_once(prober: Prober, inputs: HostileInputs, kind: str) -> None:
             twist.angular.z = inputs.number(1.0)
             prober.cmd_vel.publish(twist)
     elif kind == 'reset_robot':
-        answer = prober.call('reset_robot', ResetRobot.Request(
-            x=inputs.number(2.0), y=inputs.number(2.0), yaw=inputs.number(math.pi)))
+        answer = prober.call(
+            'reset_robot',
+            ResetRobot.Request(
+                x=inputs.number(2.0), y=inputs.number(2.0), yaw=inputs.number(math.pi)
+            ),
+        )
         assert answer.success or answer.message
     elif kind == 'start_recording':
-        answer = prober.call('start_recording', StartRecording.Request(
-            terrain_id=inputs.text(), run_label=inputs.text()))
+        answer = prober.call(
+            'start_recording',
+            StartRecording.Request(terrain_id=inputs.text(), run_label=inputs.text()),
+        )
         assert answer.success or answer.message
     elif kind == 'stop_recording':
         answer = prober.call('stop_recording', StopRecording.Request(reason=inputs.text()))
         assert answer.success or answer.message
     else:
         target = inputs.choice(('sim_set', 'rec_set'))
-        name = inputs.choice(('real_time_factor', 'real_time_factor', 'seed', 'terrain_file',
-                              'output_dir', 'no_such_parameter'))
+        name = inputs.choice(
+            (
+                'real_time_factor',
+                'real_time_factor',
+                'seed',
+                'terrain_file',
+                'output_dir',
+                'no_such_parameter',
+            )
+        )
         parameter = Parameter(name, value=inputs.parameter_value()).to_parameter_msg()
         answer = prober.call(target, SetParameters.Request(parameters=[parameter]))
         assert len(answer.results) == 1
@@ -96,8 +110,9 @@ def _fuzz_once(prober: Prober, inputs: HostileInputs, kind: str) -> None:
 @pytest.fixture
 def fuzz_graph(ros_graph: GraphHarness, tmp_path: Path):
     """The real graph on a small terrain named like the good terrain id."""
-    terrain = generate_terrain(TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=3,
-                               terrain_id=GOOD_TERRAIN_ID)
+    terrain = generate_terrain(
+        TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=3, terrain_id=GOOD_TERRAIN_ID
+    )
     terrain_png = save_terrain(terrain, tmp_path / 'terrains').with_suffix('.png')
     out = tmp_path / 'worker' / 'recordings'
     start_collection_graph(ros_graph, terrain_png, out, seed=2, supervisor_params=SUPERVISOR)
@@ -107,8 +122,9 @@ def fuzz_graph(ros_graph: GraphHarness, tmp_path: Path):
     return ros_graph, out
 
 
-def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(fuzz_graph, ros_node,
-                                                                       capsys):
+def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(
+    fuzz_graph, ros_node, capsys
+):
     graph, out = fuzz_graph
     prober = Prober(ros_node)
     inputs = HostileInputs(SEED)
@@ -122,16 +138,19 @@ def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(fuzz_grap
         _fuzz_once(prober, inputs, kind)
         sent[kind] += CMD_VEL_BURST if kind == 'cmd_vel' else 1
         dead = {n: p.returncode for n, p in graph.processes.items() if p.poll() is not None}
-        assert not dead, f'died after {sum(sent.values())} inputs {dict(sent)}: {dead}\n' + \
-            '\n'.join(graph.log(n)[-2000:] for n in dead)
+        assert not dead, (
+            f'died after {sum(sent.values())} inputs {dict(sent)}: {dead}\n'
+            + '\n'.join(graph.log(n)[-2000:] for n in dead)
+        )
     fuzz_s = time.monotonic() - started
     with capsys.disabled():
         print(f'\nfuzz: sent {dict(sent)} ({sum(sent.values())} inputs) in {fuzz_s:.1f} s')
 
     # Every node still answers a good request.
     good_rtf = Parameter('real_time_factor', value=0.0).to_parameter_msg()
-    assert prober.call('sim_set', SetParameters.Request(parameters=[good_rtf])).results[0] \
-        .successful
+    assert (
+        prober.call('sim_set', SetParameters.Request(parameters=[good_rtf])).results[0].successful
+    )
     rtf = prober.call('sim_get', GetParameters.Request(names=['real_time_factor']))
     assert rtf.values[0].double_value == 0.0
     moved = Parameter('output_dir', value='/tmp/elsewhere').to_parameter_msg()
@@ -139,15 +158,17 @@ def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(fuzz_grap
     assert not refused.successful and 'read at start only' in refused.reason
     reset = prober.call('reset_robot', ResetRobot.Request(x=0.0, y=0.0, yaw=0.5))
     assert reset.success, reset.message
-    assert prober.call('sup_get', GetParameters.Request(names=['seed'])).values[0] \
-        .integer_value == 2
+    assert (
+        prober.call('sup_get', GetParameters.Request(names=['seed'])).values[0].integer_value == 2
+    )
     # Close whatever run is open (ours or the supervisor's): it must stop and verify.
     start = prober.call('start_recording', StartRecording.Request(terrain_id=GOOD_TERRAIN_ID))
     assert start.success or 'already recording' in start.message, start.message
     states = []
     ros_node.create_subscription(Twist, 'cmd_vel', states.append, 10)
-    assert spin_until(ros_node, lambda: states, STATE_AFTER_FUZZ_TIMEOUT_S), \
+    assert spin_until(ros_node, lambda: states, STATE_AFTER_FUZZ_TIMEOUT_S), (
         'the robot supervisor publishes no cmd_vel any more'
+    )
     stop = prober.call('stop_recording', StopRecording.Request(reason='fuzz_done'))
     assert stop.success or 'not recording' in stop.message, stop.message
     dead = {n: p.returncode for n, p in graph.processes.items() if p.poll() is not None}
@@ -161,8 +182,9 @@ def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(fuzz_grap
     for recording in recordings:
         drops.update(recording.meta.message_drops)
         track = recording.global_track  # only finite commands reach the recording
-        assert np.isfinite(track.desired_speed).all() and np.isfinite(
-            track.desired_direction).all()
+        assert (
+            np.isfinite(track.desired_speed).all() and np.isfinite(track.desired_direction).all()
+        )
     assert drops['cmd_vel_not_finite'] > 0, drops  # NaN commands are counted, not kept
     assert 'rejected cmd_vel_not_finite' in graph.log('simulator')
     assert graph.log('simulator').count('rejected cmd_vel_not_finite') == 1  # logged once

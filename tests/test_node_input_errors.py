@@ -42,24 +42,38 @@ def bags(tmp_path_factory) -> dict[str, Path]:
     (root / 'cut.mcap').write_bytes(data[: len(data) // 2])
     (root / 'empty.mcap').write_bytes(b'')
     (root / 'text.mcap').write_text('not a bag\n')
-    return {'whole': whole, 'cut': root / 'cut.mcap', 'empty': root / 'empty.mcap',
-            'text': root / 'text.mcap', 'missing': root / 'missing.mcap', 'folder': root}
+    return {
+        'whole': whole,
+        'cut': root / 'cut.mcap',
+        'empty': root / 'empty.mcap',
+        'text': root / 'text.mcap',
+        'missing': root / 'missing.mcap',
+        'folder': root,
+    }
 
 
-@pytest.mark.parametrize(('bag', 'rate', 'message'), [
-    ('missing', '1.0', 'does not exist'),
-    ('empty', '1.0', 'is empty'),
-    ('text', '1.0', 'is not an MCAP file'),
-    ('cut', '1.0', 'is truncated or corrupt'),
-    ('whole', 'nan', 'rate out of range'),
-])
-def test_bag_player_refuses_bad_input_in_one_line(bags, tmp_path: Path, bag: str, rate: str,
-                                                  message: str) -> None:
+@pytest.mark.parametrize(
+    ('bag', 'rate', 'message'),
+    [
+        ('missing', '1.0', 'does not exist'),
+        ('empty', '1.0', 'is empty'),
+        ('text', '1.0', 'is not an MCAP file'),
+        ('cut', '1.0', 'is truncated or corrupt'),
+        ('whole', 'nan', 'rate out of range'),
+    ],
+)
+def test_bag_player_refuses_bad_input_in_one_line(
+    bags, tmp_path: Path, bag: str, rate: str, message: str
+) -> None:
     graph = GraphHarness(tmp_path)
     try:
-        done = subprocess.run([BAG_PLAYER, '--ros-args', '-p', f'bag:={bags[bag]}',
-                               '-p', f'rate:={rate}'], env=graph.env, capture_output=True,
-                              text=True, timeout=NODE_EXIT_TIMEOUT_S)
+        done = subprocess.run(
+            [BAG_PLAYER, '--ros-args', '-p', f'bag:={bags[bag]}', '-p', f'rate:={rate}'],
+            env=graph.env,
+            capture_output=True,
+            text=True,
+            timeout=NODE_EXIT_TIMEOUT_S,
+        )
     finally:
         graph.stop()
     lines = [line for line in done.stderr.splitlines() if line.strip()]
@@ -75,13 +89,19 @@ def test_non_finite_names_the_first_bad_value() -> None:
     assert non_finite(x=0.0, y=-1e308) is None
 
 
-@pytest.mark.parametrize(('value', 'fragment'), [
-    ('', 'is empty'), ('a' * 300, 'has 300 characters'), ('*', 'characters other than'),
-    ('../x', 'characters other than'), ('terrain 0', 'characters other than'),
-    ('ünï', 'characters other than'), ('x' * (MAX_IDENTIFIER_CHARS + 1), 'at most'),
-])
-def test_identifiers_that_cannot_be_file_name_parts_are_refused(value: str,
-                                                                 fragment: str) -> None:
+@pytest.mark.parametrize(
+    ('value', 'fragment'),
+    [
+        ('', 'is empty'),
+        ('a' * 300, 'has 300 characters'),
+        ('*', 'characters other than'),
+        ('../x', 'characters other than'),
+        ('terrain 0', 'characters other than'),
+        ('ünï', 'characters other than'),
+        ('x' * (MAX_IDENTIFIER_CHARS + 1), 'at most'),
+    ],
+)
+def test_identifiers_that_cannot_be_file_name_parts_are_refused(value: str, fragment: str) -> None:
     assert fragment in identifier_problem('terrain_id', value)
 
 
@@ -131,4 +151,4 @@ def test_recorder_keeps_only_finite_commands(tmp_path: Path) -> None:
 
     recording = read_recording(json_path)
     assert recording.meta.message_drops['cmd_vel_not_finite'] == 1
-    assert (recording.global_track.desired_speed == pytest.approx(0.1))
+    assert recording.global_track.desired_speed == pytest.approx(0.1)

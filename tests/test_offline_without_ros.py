@@ -7,10 +7,16 @@ import sys
 
 # Top-level names an offline module must not import (ROS client library and generated types).
 BLOCKED = ('rclpy', 'rosidl_runtime_py', 'geometry_msgs', 'std_msgs', 'builtin_interfaces')
-OFFLINE_MODULES = ('foothold_learning.dataset', 'foothold_learning.dataset.builder',
-                   'foothold_recorder.recording', 'foothold_recorder.bag',
-                   'foothold_recorder.bag_recording', 'foothold_recorder.run_session',
-                   'process_supervisor.verify', 'foothold_msgs_py.twist_cdr')
+OFFLINE_MODULES = (
+    'foothold_learning.dataset',
+    'foothold_learning.dataset.builder',
+    'foothold_recorder.recording',
+    'foothold_recorder.bag',
+    'foothold_recorder.bag_recording',
+    'foothold_recorder.run_session',
+    'process_supervisor.verify',
+    'foothold_msgs_py.twist_cdr',
+)
 IMPORT_TIMEOUT_S = 120
 
 _PROGRAM = f"""
@@ -30,14 +36,16 @@ print('imported', len({OFFLINE_MODULES!r}))
 
 
 def test_offline_modules_import_with_rclpy_blocked() -> None:
-    result = subprocess.run([sys.executable, '-c', _PROGRAM], capture_output=True, text=True,
-                            timeout=IMPORT_TIMEOUT_S)
+    result = subprocess.run(
+        [sys.executable, '-c', _PROGRAM], capture_output=True, text=True, timeout=IMPORT_TIMEOUT_S
+    )
     assert result.returncode == 0, result.stderr
     assert f'imported {len(OFFLINE_MODULES)}' in result.stdout
 
 
 def test_the_blocker_does_block() -> None:
     program = _PROGRAM.replace(repr(OFFLINE_MODULES), repr(('foothold_recorder.topics',)))
-    result = subprocess.run([sys.executable, '-c', program], capture_output=True, text=True,
-                            timeout=IMPORT_TIMEOUT_S)
+    result = subprocess.run(
+        [sys.executable, '-c', program], capture_output=True, text=True, timeout=IMPORT_TIMEOUT_S
+    )
     assert result.returncode != 0 and 'is blocked' in result.stderr

@@ -27,16 +27,18 @@ def call(node, srv_type, name: str, request):
     return future.result()
 
 
-def start_recorder(graph: GraphHarness, out: Path, terrain_dir: Path | None = None,
-                   name='recorder'):
+def start_recorder(
+    graph: GraphHarness, out: Path, terrain_dir: Path | None = None, name='recorder'
+):
     args = ['--ros-args', '-p', f'output_dir:={out}']
     if terrain_dir is not None:
         args += ['-p', f'terrain_dir:={terrain_dir}']
     graph.start(name, [RECORDER, *args])
 
 
-def test_service_misuse_answers_false_and_changes_nothing(ros_graph: GraphHarness, ros_node,
-                                                          tmp_path: Path):
+def test_service_misuse_answers_false_and_changes_nothing(
+    ros_graph: GraphHarness, ros_node, tmp_path: Path
+):
     out, terrains = tmp_path / 'out', tmp_path / 'terrains'
     terrains.mkdir()
     (terrains / 'terrain_000.png').write_bytes(b'')
@@ -45,25 +47,41 @@ def test_service_misuse_answers_false_and_changes_nothing(ros_graph: GraphHarnes
     stop = call(ros_node, StopRecording, 'stop_recording', StopRecording.Request(reason='x'))
     assert not stop.success and 'not recording' in stop.message
 
-    unknown = call(ros_node, StartRecording, 'start_recording',
-                   StartRecording.Request(terrain_id='terrain_999'))
+    unknown = call(
+        ros_node,
+        StartRecording,
+        'start_recording',
+        StartRecording.Request(terrain_id='terrain_999'),
+    )
     assert not unknown.success and 'unknown terrain_id' in unknown.message
 
-    first = call(ros_node, StartRecording, 'start_recording',
-                 StartRecording.Request(terrain_id='terrain_000'))
+    first = call(
+        ros_node,
+        StartRecording,
+        'start_recording',
+        StartRecording.Request(terrain_id='terrain_000'),
+    )
     assert first.success and first.recording_id
-    second = call(ros_node, StartRecording, 'start_recording',
-                  StartRecording.Request(terrain_id='terrain_000'))
+    second = call(
+        ros_node,
+        StartRecording,
+        'start_recording',
+        StartRecording.Request(terrain_id='terrain_000'),
+    )
     assert not second.success and first.recording_id in second.message
 
-    done = call(ros_node, StopRecording, 'stop_recording',
-                StopRecording.Request(reason='test_done'))
+    done = call(
+        ros_node, StopRecording, 'stop_recording', StopRecording.Request(reason='test_done')
+    )
     assert done.success, ros_graph.log('recorder')
     assert sorted(Path(p).suffix for p in done.paths_written) == ['.json', '.mcap']
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        Path(p).name for p in done.paths_written)  # one run, nothing else, no temp files
-    assert read_recording(Path(done.paths_written[0]).with_suffix('.json')).meta.stop_reason \
+        Path(p).name for p in done.paths_written
+    )  # one run, nothing else, no temp files
+    assert (
+        read_recording(Path(done.paths_written[0]).with_suffix('.json')).meta.stop_reason
         == 'test_done'
+    )
 
 
 def record_offline(out: Path) -> Path:
@@ -83,18 +101,25 @@ def test_replayed_bag_gives_the_same_footholds(ros_graph: GraphHarness, ros_node
 
     replay_out = tmp_path / 'replay'
     start_recorder(ros_graph, replay_out)
-    started = call(ros_node, StartRecording, 'start_recording',
-                   StartRecording.Request(terrain_id='terrain_000'))
+    started = call(
+        ros_node,
+        StartRecording,
+        'start_recording',
+        StartRecording.Request(terrain_id='terrain_000'),
+    )
     assert started.success
-    player = ros_graph.start('bag_player', [BAG_PLAYER, '--ros-args', '-p',
-                                            f'bag:={original_bag}', '-p', 'rate:=0.0'])
+    player = ros_graph.start(
+        'bag_player', [BAG_PLAYER, '--ros-args', '-p', f'bag:={original_bag}', '-p', 'rate:=0.0']
+    )
     assert player.wait(timeout=60) == 0, ros_graph.log('bag_player')
-    stopped = call(ros_node, StopRecording, 'stop_recording',
-                   StopRecording.Request(reason='replayed'))
+    stopped = call(
+        ros_node, StopRecording, 'stop_recording', StopRecording.Request(reason='replayed')
+    )
     assert stopped.success, ros_graph.log('recorder')
 
-    replayed = read_recording(next(p for p in map(Path, stopped.paths_written)
-                                   if p.suffix == '.json'))
+    replayed = read_recording(
+        next(p for p in map(Path, stopped.paths_written) if p.suffix == '.json')
+    )
     assert replayed.footholds == original.footholds
     assert replayed.meta.message_drops == {}
     with open(replayed_path := Path(stopped.paths_written[0]).with_suffix('.json')) as f:

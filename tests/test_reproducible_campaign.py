@@ -6,6 +6,7 @@ run per graph, in two sessions (the second resumes it and extends --runs), so ru
 other workers, after other runs and after graph restarts. Both datasets (`foothold dataset
 build`) must have equal labels; campaign C, another seed, must not.
 """
+
 from __future__ import annotations
 
 import subprocess
@@ -25,8 +26,14 @@ DOMAIN_ID_BASE = 216
 TERRAIN_SIZE_PX = 513  # 5.12 m, so the rim shrinks with it
 # Short forced runs: the crawl does not cover 1 m in 3 s, so each run ends with no_movement
 # 2 s (settle) + 3 s of sim time after its start, with 5-8 footholds.
-SHORT_RUNS = ('-p', 'rim_diameter_m:=3.0', '-p', 'no_movement_timeout_s:=3.0',
-              '-p', 'no_movement_distance_m:=1.0')
+SHORT_RUNS = (
+    '-p',
+    'rim_diameter_m:=3.0',
+    '-p',
+    'no_movement_timeout_s:=3.0',
+    '-p',
+    'no_movement_distance_m:=1.0',
+)
 RUNS = 4
 SEED, OTHER_SEED = 7, 8
 
@@ -35,8 +42,10 @@ class ShortRuns(RosGraph):
     """The real graph with short runs on the small terrain."""
 
     def __call__(self, launch):
-        return [Command(c.name, c.argv + SHORT_RUNS) if c.name == 'robot_supervisor' else c
-                for c in super().__call__(launch)]
+        return [
+            Command(c.name, c.argv + SHORT_RUNS) if c.name == 'robot_supervisor' else c
+            for c in super().__call__(launch)
+        ]
 
     def check_terrain(self, terrain) -> None:
         check_supervisor_rules(terrain, rim_diameter_m=3.0)
@@ -44,17 +53,39 @@ class ShortRuns(RosGraph):
 
 def collect(terrains: Path, out: Path, *extra: str) -> None:
     """One `foothold collect` session; it must end with every worker done (exit 0)."""
-    argv = ['collect', '--terrains', str(terrains), '--out', str(out),
-            '--domain-id-base', str(DOMAIN_ID_BASE), '--max-graph-lifetime', 'off', *extra]
+    argv = [
+        'collect',
+        '--terrains',
+        str(terrains),
+        '--out',
+        str(out),
+        '--domain-id-base',
+        str(DOMAIN_ID_BASE),
+        '--max-graph-lifetime',
+        'off',
+        *extra,
+    ]
     assert collect_main(argv, graph_builder=ShortRuns()) == 0
 
 
 def labels(campaign: Path, terrains: Path) -> dict[tuple[str, int], float]:
     """(run, foothold index) -> slip_m of the dataset `foothold dataset build` makes."""
     out = campaign.parent / f'{campaign.name}.h5'
-    subprocess.run(['foothold', 'dataset', 'build', str(campaign / 'recordings'), '--terrains',
-                    str(terrains), '--out', str(out), '--no-progress'], check=True,
-                   capture_output=True)
+    subprocess.run(
+        [
+            'foothold',
+            'dataset',
+            'build',
+            str(campaign / 'recordings'),
+            '--terrains',
+            str(terrains),
+            '--out',
+            str(out),
+            '--no-progress',
+        ],
+        check=True,
+        capture_output=True,
+    )
     with h5py.File(out, 'r') as h5:
         rows = h5['footholds']
         runs = [r.decode() if isinstance(r, bytes) else str(r) for r in rows['run_id'][()]]
@@ -68,13 +99,25 @@ def datasets(tmp_path_factory) -> dict[str, dict[tuple[str, int], float]]:
     terrains = root / 'terrains'
     save_terrain(generate_terrain(TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=11), terrains)
     collect(terrains, root / 'a', '--runs', str(RUNS), '--seed', str(SEED))
-    collect(terrains, root / 'b', '--runs', str(RUNS // 2), '--seed', str(SEED),
-            '--workers', '2', '--runs-per-graph', '1')
-    collect(terrains, root / 'b', '--runs', str(RUNS), '--workers', '2',
-            '--runs-per-graph', '1')  # resumed: keeps the seed, does runs 2 and 3
+    collect(
+        terrains,
+        root / 'b',
+        '--runs',
+        str(RUNS // 2),
+        '--seed',
+        str(SEED),
+        '--workers',
+        '2',
+        '--runs-per-graph',
+        '1',
+    )
+    collect(
+        terrains, root / 'b', '--runs', str(RUNS), '--workers', '2', '--runs-per-graph', '1'
+    )  # resumed: keeps the seed, does runs 2 and 3
     collect(terrains, root / 'c', '--runs', '2', '--seed', str(OTHER_SEED))
     return {name: labels(root / name, terrains) for name in 'abc'} | {
-        's002': {p.name for p in (root / 'b').glob('recordings/s002-*/*.json')}}
+        's002': {p.name for p in (root / 'b').glob('recordings/s002-*/*.json')}
+    }
 
 
 def test_same_seed_gives_equal_labels_whatever_the_workers_and_restarts(datasets):

@@ -27,11 +27,15 @@ RECORD_EVERY_STEPS = 4  # 100 Hz of sim time, the simulator node's state rate
 SETTLE_STEPS = 200
 
 
-def walk_and_record(world: SimWorld, x: float, y: float, yaw: float, run_id: str,
-                    terrain_dir: Path):
+def walk_and_record(
+    world: SimWorld, x: float, y: float, yaw: float, run_id: str, terrain_dir: Path
+):
     """Walk WALK_S from (x, y, yaw) and record every state as the recorder node would."""
-    recorder = RunRecorder(world.terrain.terrain_id, run_id,
-                           terrain=terrain_binding(terrain_dir, world.terrain.terrain_id))
+    recorder = RunRecorder(
+        world.terrain.terrain_id,
+        run_id,
+        terrain=terrain_binding(terrain_dir, world.terrain.terrain_id),
+    )
     world.reset_robot(x, y, yaw)
     world.set_command(0.0)
     world.step(SETTLE_STEPS)
@@ -39,22 +43,31 @@ def walk_and_record(world: SimWorld, x: float, y: float, yaw: float, run_id: str
     for sequence in range(int(WALK_S / world.config.timestep_s / RECORD_EVERY_STEPS)):
         world.step(RECORD_EVERY_STEPS)
         view = to_view(world.state(), sequence)
-        recorder.add_sample(view.stamp_s, view.position, view.orientation,
-                            view.linear_velocity, view.angular_velocity, SPEED_MPS, 0.0,
-                            view.feet)
+        recorder.add_sample(
+            view.stamp_s,
+            view.position,
+            view.orientation,
+            view.linear_velocity,
+            view.angular_velocity,
+            SPEED_MPS,
+            0.0,
+            view.feet,
+        )
     return recorder.finish('walked')
 
 
 def test_rough_terrain_footholds_slip_under_both_labels(tmp_path: Path, record_property):
     # Steps in smaller patches than the default: more edges, so more slips per minute.
-    terrain = generate_terrain(TerrainConfig(size_px=513, step_sigma_px=15.0), seed=8,
-                               terrain_id='rough')
+    terrain = generate_terrain(
+        TerrainConfig(size_px=513, step_sigma_px=15.0), seed=8, terrain_id='rough'
+    )
     save_terrain(terrain, tmp_path / 'terrains')
     (tmp_path / 'rec').mkdir()
     with SimWorld(terrain) as world:
         for start_y, yaw in ((-0.6, 0.0), (0.6, math.pi)):
-            recording = walk_and_record(world, -1.3 * math.cos(yaw), start_y, yaw,
-                                        f'walk_{yaw:.1f}', tmp_path / 'terrains')
+            recording = walk_and_record(
+                world, -1.3 * math.cos(yaw), start_y, yaw, f'walk_{yaw:.1f}', tmp_path / 'terrains'
+            )
             assert all(f.foot_centre is not None for f in recording.footholds)
             write_recording(tmp_path / 'rec' / default_filename(recording.meta), recording)
     report = build_dataset([tmp_path / 'rec'], tmp_path / 'terrains', tmp_path / 'd.h5')
@@ -66,10 +79,12 @@ def test_rough_terrain_footholds_slip_under_both_labels(tmp_path: Path, record_p
     record_property('heavy_rate_contact', contact_rate)
     record_property('heavy_rate_foot', foot_rate)
     print(report.summary())
-    print(f'{len(foot)} footholds, heavy slip > 2 cm: ball centre {100 * foot_rate:.1f} %, '
-          f'contact point {100 * contact_rate:.1f} %; median ball '
-          f'{1000 * np.nanmedian(foot.slip_m):.1f} mm, contact '
-          f'{1000 * np.nanmedian(contact.slip_m):.1f} mm')
+    print(
+        f'{len(foot)} footholds, heavy slip > 2 cm: ball centre {100 * foot_rate:.1f} %, '
+        f'contact point {100 * contact_rate:.1f} %; median ball '
+        f'{1000 * np.nanmedian(foot.slip_m):.1f} mm, contact '
+        f'{1000 * np.nanmedian(contact.slip_m):.1f} mm'
+    )
     assert len(foot) >= 60 and foot.rows_dropped == 0
     assert report.inputs_read == 2 and not report.warnings  # bound to the terrain on disk
     assert 0.0 < contact_rate < 0.25

@@ -25,18 +25,23 @@ def simulator(ros_graph: GraphHarness, ros_node, tmp_path: Path):
 
     from foothold_msgs.msg import QuadrupedState
 
-    terrain = save_terrain(generate_terrain(TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=3),
-                           tmp_path / 'terrains')
-    ros_graph.start('simulator', [executable('foothold_sim', 'simulator'), '--ros-args',
-                                  '-p', f'terrain_file:={terrain}'])
+    terrain = save_terrain(
+        generate_terrain(TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=3), tmp_path / 'terrains'
+    )
+    ros_graph.start(
+        'simulator',
+        [executable('foothold_sim', 'simulator'), '--ros-args', '-p', f'terrain_file:={terrain}'],
+    )
     received = {'states': [], 'clock': []}
     keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    ros_node.create_subscription(QuadrupedState, 'quadruped_state', received['states'].append,
-                                 keep_all)
+    ros_node.create_subscription(
+        QuadrupedState, 'quadruped_state', received['states'].append, keep_all
+    )
     ros_node.create_subscription(Clock, '/clock', received['clock'].append, keep_all)
     cmd_vel = ros_node.create_publisher(Twist, 'cmd_vel', 10)
     assert spin_until(ros_node, lambda: len(received['states']) > 200, DISCOVERY_TIMEOUT_S), (
-        ros_graph.log('simulator'))
+        ros_graph.log('simulator')
+    )
     return received, cmd_vel
 
 
@@ -75,8 +80,7 @@ def test_cmd_vel_walks_and_reset_robot_places_or_refuses(simulator, ros_node):
     received, cmd_vel = simulator
     refused = call(ros_node, ResetRobot, 'reset_robot', ResetRobot.Request(x=40.0, y=0.0))
     assert not refused.success and 'cannot place the robot' in refused.message
-    placed = call(ros_node, ResetRobot, 'reset_robot',
-                  ResetRobot.Request(x=-1.0, y=0.5, yaw=0.0))
+    placed = call(ros_node, ResetRobot, 'reset_robot', ResetRobot.Request(x=-1.0, y=0.5, yaw=0.0))
     assert placed.success, placed.message
     mark = len(received['states'])
     assert spin_until(ros_node, lambda: len(received['states']) > mark + 50, 10.0)

@@ -1,2 +1,3 @@
 """Foothold process supervisor: spawns whole ROS graphs, watches them from outside, restarts."""
+
 from __future__ import annotations

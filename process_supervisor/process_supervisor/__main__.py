@@ -1,4 +1,5 @@
 """`python -m process_supervisor collect ...` (the project CLI registers the same command)."""
+
 from __future__ import annotations
 
 import sys

@@ -9,6 +9,7 @@ Layout (docs/process_supervisor.md):
     recordings/s001-w0/      the recorder's output of worker 0 in session 1
     workers/s001-w0/graph-0001/   status.json and node logs of each graph start
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -107,8 +108,12 @@ class EventLog:
     def emit(self, event: str, *, worker: str | None = None, **fields: Any) -> dict[str, Any]:
         """Record one event with its time, session and worker."""
         now = self.clock()
-        record = {'time': round(now, 3), 'time_iso': iso_time(now), 'session': self.session,
-                  'event': event}
+        record = {
+            'time': round(now, 3),
+            'time_iso': iso_time(now),
+            'session': self.session,
+            'event': event,
+        }
         if worker is not None:
             record['worker'] = worker
         record.update(fields)
@@ -122,8 +127,11 @@ class EventLog:
                 # A full disk must not take the supervisor (and so every graph) down with it.
                 self.write_errors += 1
                 if self.write_errors == 1:
-                    print(f'warning: cannot write {self.path} ({err.strerror}); events are kept'
-                          ' in memory only until it works again', file=sys.stderr)
+                    print(
+                        f'warning: cannot write {self.path} ({err.strerror}); events are kept'
+                        ' in memory only until it works again',
+                        file=sys.stderr,
+                    )
         if self.echo is not None:
             self.echo(record)
         return record
@@ -150,8 +158,9 @@ def _ends_with_newline(path: Path) -> bool:
 class Campaign:
     """An opened (locked) campaign folder for one session of the supervisor."""
 
-    def __init__(self, folder: Path, lock_fd: int, campaign_id: str, session: int,
-                 events: EventLog) -> None:
+    def __init__(
+        self, folder: Path, lock_fd: int, campaign_id: str, session: int, events: EventLog
+    ) -> None:
         """Use Campaign.open()."""
         self.folder = folder
         self._lock_fd: int | None = lock_fd
@@ -165,8 +174,13 @@ class Campaign:
         return f's{self.session:03d}'
 
     @classmethod
-    def open(cls, folder: Path, *, argv: list[str] | None = None,
-             echo: Callable[[dict[str, Any]], None] | None = None) -> Campaign:
+    def open(
+        cls,
+        folder: Path,
+        *,
+        argv: list[str] | None = None,
+        echo: Callable[[dict[str, Any]], None] | None = None,
+    ) -> Campaign:
         """Create or resume a campaign folder, refusing if another supervisor holds it."""
         folder = Path(folder).absolute()
         _make_writable_folder(folder)
@@ -206,8 +220,11 @@ class Campaign:
 
     def previous_events(self) -> list[dict[str, Any]]:
         """Events of the earlier sessions (to continue the terrain rotation)."""
-        return [e for e in read_events(self.folder / EVENTS_FILE)
-                if e.get('session') != self.session_id]
+        return [
+            e
+            for e in read_events(self.folder / EVENTS_FILE)
+            if e.get('session') != self.session_id
+        ]
 
     def update_session(self, **fields: Any) -> None:
         """Add fields to this session's own file."""
@@ -245,13 +262,17 @@ def _make_writable_folder(folder: Path) -> None:
             pass
     except OSError as err:
         reason = err.strerror or str(err)
-        raise InputError(f'output folder {folder} is not writable ({reason}): pass --out with a'
-                         ' folder you can write to') from err
+        raise InputError(
+            f'output folder {folder} is not writable ({reason}): pass --out with a'
+            ' folder you can write to'
+        ) from err
     if not (folder / CAMPAIGN_FILE).exists() and any(
         p.name != LOCK_FILE for p in folder.iterdir()
     ):
-        raise InputError(f'{folder} is not empty and is not a campaign folder: pass --out with a'
-                         ' new or empty folder, or an earlier campaign to resume it')
+        raise InputError(
+            f'{folder} is not empty and is not a campaign folder: pass --out with a'
+            ' new or empty folder, or an earlier campaign to resume it'
+        )
 
 
 def _lock(path: Path) -> int:
@@ -268,8 +289,9 @@ def _lock(path: Path) -> int:
             f'another supervisor is already working in {path.parent} ({holder}); stop it first'
             ' or pass another --out folder'
         ) from None
-    info = json.dumps({'pid': os.getpid(), 'host': socket.gethostname(),
-                       'since': iso_time(time.time())})
+    info = json.dumps(
+        {'pid': os.getpid(), 'host': socket.gethostname(), 'since': iso_time(time.time())}
+    )
     os.ftruncate(fd, 0)
     os.pwrite(fd, info.encode() + b'\n', 0)
     return fd
@@ -282,8 +304,10 @@ def _campaign_id(folder: Path) -> str:
     try:
         return str(json.loads(path.read_text(encoding='utf-8'))['campaign_id'])
     except (OSError, ValueError, KeyError, TypeError) as err:
-        raise InputError(f'{path} is corrupt ({err}); it identifies the campaign: restore it or'
-                         ' pass another --out folder') from err
+        raise InputError(
+            f'{path} is corrupt ({err}); it identifies the campaign: restore it or'
+            ' pass another --out folder'
+        ) from err
 
 
 def _new_session(folder: Path, argv: list[str]) -> int:
@@ -292,8 +316,13 @@ def _new_session(folder: Path, argv: list[str]) -> int:
     sessions.mkdir(exist_ok=True)
     taken = [int(p.stem[1:]) for p in sessions.glob('s*.json') if p.stem[1:].isdigit()]
     for number in range(max(taken, default=0) + 1, _MAX_SESSIONS + 1):
-        info = {'session': f's{number:03d}', 'started': iso_time(time.time()),
-                'pid': os.getpid(), 'host': socket.gethostname(), 'argv': list(argv)}
+        info = {
+            'session': f's{number:03d}',
+            'started': iso_time(time.time()),
+            'pid': os.getpid(),
+            'host': socket.gethostname(),
+            'argv': list(argv),
+        }
         if _create_json(sessions / f's{number:03d}.json', info):
             return number
     raise InputError(f'{folder} already has {_MAX_SESSIONS} sessions: start a new campaign')

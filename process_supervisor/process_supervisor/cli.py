@@ -1,4 +1,5 @@
 """`collect` command: refuse bad input, then run a supervised campaign until done or stopped."""
+
 from __future__ import annotations
 
 import argparse
@@ -75,46 +76,101 @@ def _optional_duration(text: str) -> float | None:
 def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of `collect` (defaults as in docs/process_supervisor.md)."""
     add = parser.add_argument
-    add('--terrains', type=Path, help='folder of <id>.png + <id>.json terrains (default: a'
-        f' set of {DEFAULT_TERRAIN_COUNT} generated into <out>/terrains)')
+    add(
+        '--terrains',
+        type=Path,
+        help='folder of <id>.png + <id>.json terrains (default: a'
+        f' set of {DEFAULT_TERRAIN_COUNT} generated into <out>/terrains)',
+    )
     add('--out', type=Path, required=True, help='campaign folder (new, or earlier to resume)')
     add('--workers', type=int, default=1, help='graphs run in parallel (default 1)')
-    add('--duration', type=_duration, help='campaign length, e.g. 8h (default: until Ctrl-C,'
-        ' or until the --runs are done)')
-    add('--runs', type=int, help="numbered runs 0..N-1 instead of a duration: run i's terrain"
-        ' and placement come from (--seed, i), so a repetition gives the same footholds')
-    add('--free-running', action='store_true',
+    add(
+        '--duration',
+        type=_duration,
+        help='campaign length, e.g. 8h (default: until Ctrl-C, or until the --runs are done)',
+    )
+    add(
+        '--runs',
+        type=int,
+        help="numbered runs 0..N-1 instead of a duration: run i's terrain"
+        ' and placement come from (--seed, i), so a repetition gives the same footholds',
+    )
+    add(
+        '--free-running',
+        action='store_true',
         help='let the simulator run ahead of the robot supervisor (no lockstep; runs then'
-        ' depend on CPU timing)')
-    add('--runs-per-graph', type=int, default=DEFAULT_RUNS_PER_GRAPH,
-        help=f'numbered runs one graph is given (default {DEFAULT_RUNS_PER_GRAPH})')
-    add('--max-graph-lifetime', type=_optional_duration, default=DEFAULT_MAX_GRAPH_LIFETIME_S,
+        ' depend on CPU timing)',
+    )
+    add(
+        '--runs-per-graph',
+        type=int,
+        default=DEFAULT_RUNS_PER_GRAPH,
+        help=f'numbered runs one graph is given (default {DEFAULT_RUNS_PER_GRAPH})',
+    )
+    add(
+        '--max-graph-lifetime',
+        type=_optional_duration,
+        default=DEFAULT_MAX_GRAPH_LIFETIME_S,
         help=f'planned graph restart (default {format_duration(DEFAULT_MAX_GRAPH_LIFETIME_S)};'
-        ' off to disable)')
-    add('--hang-timeout', type=_duration, default=DEFAULT_HANG_TIMEOUT_S,
-        help=f'sim time must advance within this (default {DEFAULT_HANG_TIMEOUT_S:g}s)')
-    add('--foothold-stall-timeout', type=_optional_duration,
+        ' off to disable)',
+    )
+    add(
+        '--hang-timeout',
+        type=_duration,
+        default=DEFAULT_HANG_TIMEOUT_S,
+        help=f'sim time must advance within this (default {DEFAULT_HANG_TIMEOUT_S:g}s)',
+    )
+    add(
+        '--foothold-stall-timeout',
+        type=_optional_duration,
         default=DEFAULT_FOOTHOLD_STALL_TIMEOUT_S,
-        help=f'a new foothold within this (default {DEFAULT_FOOTHOLD_STALL_TIMEOUT_S:g}s; off)')
-    add('--start-grace-period', type=_duration, default=DEFAULT_START_GRACE_PERIOD_S,
+        help=f'a new foothold within this (default {DEFAULT_FOOTHOLD_STALL_TIMEOUT_S:g}s; off)',
+    )
+    add(
+        '--start-grace-period',
+        type=_duration,
+        default=DEFAULT_START_GRACE_PERIOD_S,
         help=f'simulation running (status file) within this'
-             f' (default {DEFAULT_START_GRACE_PERIOD_S:g}s)')
+        f' (default {DEFAULT_START_GRACE_PERIOD_S:g}s)',
+    )
     add('--seed', type=int, help='campaign seed (default: random, logged)')
-    add('--terrain-order', choices=[o.value for o in TerrainOrder],
-        default=TerrainOrder.ROUND_ROBIN.value)
+    add(
+        '--terrain-order',
+        choices=[o.value for o in TerrainOrder],
+        default=TerrainOrder.ROUND_ROBIN.value,
+    )
     add('--install', type=Path, default=DEFAULT_INSTALL_DIR, help='colcon install prefix')
-    add('--dds-profile', type=Path, help='Fast DDS XML profile (default: $FOOTHOLD_DDS_PROFILE'
-        ' or config/fastdds_loopback.xml)')
-    add('--domain-id-base', type=int, default=DEFAULT_DOMAIN_ID_BASE,
-        help=f'worker i uses ROS_DOMAIN_ID base + i (default {DEFAULT_DOMAIN_ID_BASE})')
-    add('--restart-policy', choices=[p.value for p in RestartPolicy],
-        default=RestartPolicy.ALWAYS.value)
-    add('--max-fast-failures', type=int, default=DEFAULT_MAX_FAST_FAILURES,
-        help=f'fast consecutive failures before FAILED (default {DEFAULT_MAX_FAST_FAILURES})')
+    add(
+        '--dds-profile',
+        type=Path,
+        help='Fast DDS XML profile (default: $FOOTHOLD_DDS_PROFILE'
+        ' or config/fastdds_loopback.xml)',
+    )
+    add(
+        '--domain-id-base',
+        type=int,
+        default=DEFAULT_DOMAIN_ID_BASE,
+        help=f'worker i uses ROS_DOMAIN_ID base + i (default {DEFAULT_DOMAIN_ID_BASE})',
+    )
+    add(
+        '--restart-policy',
+        choices=[p.value for p in RestartPolicy],
+        default=RestartPolicy.ALWAYS.value,
+    )
+    add(
+        '--max-fast-failures',
+        type=int,
+        default=DEFAULT_MAX_FAST_FAILURES,
+        help=f'fast consecutive failures before FAILED (default {DEFAULT_MAX_FAST_FAILURES})',
+    )
     add('--backoff-initial', type=_duration, default=DEFAULT_BACKOFF_INITIAL_S)
     add('--backoff-max', type=_duration, default=DEFAULT_BACKOFF_MAX_S)
-    add('--sigint-timeout', type=_duration, default=DEFAULT_SIGINT_TIMEOUT_S,
-        help='time a graph gets after SIGINT before SIGTERM')
+    add(
+        '--sigint-timeout',
+        type=_duration,
+        default=DEFAULT_SIGINT_TIMEOUT_S,
+        help='time a graph gets after SIGINT before SIGTERM',
+    )
     add('--shm-dir', type=Path, default=DEFAULT_SHM_DIR)
     add_ray_arguments(parser)
 
@@ -133,9 +189,15 @@ def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
     )
     seed = args.seed if args.seed is not None else secrets.randbelow(SEED_RANGE)
     return SupervisorConfig(
-        workers=args.workers, domain_id_base=args.domain_id_base, duration_s=args.duration,
-        runs=args.runs, runs_per_graph=args.runs_per_graph, lockstep=not args.free_running,
-        terrain_order=TerrainOrder(args.terrain_order), seed=seed, shm_dir=args.shm_dir,
+        workers=args.workers,
+        domain_id_base=args.domain_id_base,
+        duration_s=args.duration,
+        runs=args.runs,
+        runs_per_graph=args.runs_per_graph,
+        lockstep=not args.free_running,
+        terrain_order=TerrainOrder(args.terrain_order),
+        seed=seed,
+        shm_dir=args.shm_dir,
         worker=worker,
     )
 
@@ -174,23 +236,38 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
     with campaign, contextlib.ExitStack() as backend:
         try:
             if terrains is None:
-                console.print(f'no --terrains: generating {DEFAULT_TERRAIN_COUNT} terrains into'
-                              f' {campaign.terrains_dir} (a few seconds each)')
-                terrain_dir = generate_default_terrains(campaign.terrains_dir, seed=config.seed,
-                                                        campaign_id=campaign.campaign_id)
+                console.print(
+                    f'no --terrains: generating {DEFAULT_TERRAIN_COUNT} terrains into'
+                    f' {campaign.terrains_dir} (a few seconds each)'
+                )
+                terrain_dir = generate_default_terrains(
+                    campaign.terrains_dir, seed=config.seed, campaign_id=campaign.campaign_id
+                )
                 terrains = load_terrain_set(terrain_dir)
             else:
                 terrain_dir = args.terrains
-            supervisor = backend_supervisor(args, backend, campaign, config, terrains,
-                                            terrain_dir=terrain_dir, graph_builder=builder,
-                                            dds_profile=dds_profile, base_env=base_env)
+            supervisor = backend_supervisor(
+                args,
+                backend,
+                campaign,
+                config,
+                terrains,
+                terrain_dir=terrain_dir,
+                graph_builder=builder,
+                dds_profile=dds_profile,
+                base_env=base_env,
+            )
         except ProcessSupervisorError as err:
             print(f'{PROG}: error: {err}', file=sys.stderr)
             return EXIT_BAD_INPUT
-        console.print(f'campaign {campaign.folder} session {campaign.session_id}, seed'
-                      f' {config.seed}, {config.workers} worker(s); Ctrl-C stops cleanly')
-        with stop_on_signals(supervisor, console.print), \
-                ProgressView(console, config.duration_s) as view:
+        console.print(
+            f'campaign {campaign.folder} session {campaign.session_id}, seed'
+            f' {config.seed}, {config.workers} worker(s); Ctrl-C stops cleanly'
+        )
+        with (
+            stop_on_signals(supervisor, console.print),
+            ProgressView(console, config.duration_s) as view,
+        ):
             supervisor.start()
             try:
                 reason = supervisor.run_for(config.duration_s, on_tick=view)
@@ -206,17 +283,20 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
 
 def _echo(console: Console) -> Any:
     """Event callback printing the events worth a line."""
+
     def echo(record: dict[str, Any]) -> None:
         line = format_event(record)
         if line is not None:
             console.log(line, highlight=False)
+
     return echo
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add `collect` to a CLI's subparsers; the command runs via args.func(args)."""
     parser = subparsers.add_parser(
-        'collect', help='run a supervised data-collection campaign',
+        'collect',
+        help='run a supervised data-collection campaign',
         description='Spawn N simulation graphs, watch them from outside ROS, restart them on'
         ' crash, hang or after a maximum lifetime, pick the terrain of every start.',
     )

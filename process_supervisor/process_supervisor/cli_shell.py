@@ -49,8 +49,11 @@ class OneLineParser(argparse.ArgumentParser):
 def command_name(args: argparse.Namespace) -> str:
     """'foothold terrain generate' from the parsed subcommand names."""
     words = ['foothold', getattr(args, 'command', '') or '']
-    words += [str(v) for k, v in sorted(vars(args).items())
-              if k.endswith('_command') and isinstance(v, str)]
+    words += [
+        str(v)
+        for k, v in sorted(vars(args).items())
+        if k.endswith('_command') and isinstance(v, str)
+    ]
     return ' '.join(w for w in words if w)
 
 
@@ -63,8 +66,7 @@ def check_arguments(args: argparse.Namespace, prog: str) -> None:
             if isinstance(item, float) and not math.isfinite(item):
                 raise UsageError(f'{flag} {item} is not a finite number; pass a real value')
         if name == 'seed' and isinstance(value, int) and not 0 <= value <= SEED_MAX:
-            raise UsageError(f'--seed {value} is out of range; pass an integer in '
-                             f'[0, {SEED_MAX}]')
+            raise UsageError(f'--seed {value} is out of range; pass an integer in [0, {SEED_MAX}]')
     out = getattr(args, 'out', None)
     if isinstance(out, str | os.PathLike):
         check_output_path(Path(out), is_file=prog in FILE_OUTPUT_COMMANDS)
@@ -83,13 +85,15 @@ def check_output_path(out: Path, *, is_file: bool) -> None:
     folder = out.parent if is_file else out
     existing = _first_existing(folder)
     if not existing.is_dir():
-        raise UsageError(f'--out {out}: {existing} is a file, not a folder; choose an --out '
-                         'in a folder')
+        raise UsageError(
+            f'--out {out}: {existing} is a file, not a folder; choose an --out in a folder'
+        )
     try:  # a real probe: os.access says yes to root even on a read-only place
         fd, probe = tempfile.mkstemp(prefix='.foothold-write-probe-', dir=existing)
     except OSError as err:
-        raise UsageError(f'--out {out}: cannot write in {existing} ({err.strerror}); choose '
-                         'a writable place') from None
+        raise UsageError(
+            f'--out {out}: cannot write in {existing} ({err.strerror}); choose a writable place'
+        ) from None
     os.close(fd)
     os.unlink(probe)
 
@@ -126,8 +130,7 @@ def _say(prog: str, message: str) -> None:
     print(f'{prog}: error: {message}', file=sys.stderr)
 
 
-def run_command(handler: Callable[[argparse.Namespace], Any],
-                args: argparse.Namespace) -> int:
+def run_command(handler: Callable[[argparse.Namespace], Any], args: argparse.Namespace) -> int:
     """Run one subcommand under the convention; returns its exit code."""
     prog = command_name(args)
     try:
@@ -137,8 +140,11 @@ def run_command(handler: Callable[[argparse.Namespace], Any],
             succeeded[0] = code == EXIT_OK
         return code
     except KeyboardInterrupt:
-        print(f'{prog}: interrupted (Ctrl-C); files under their final names are whole, '
-              'temporaries were removed', file=sys.stderr)
+        print(
+            f'{prog}: interrupted (Ctrl-C); files under their final names are whole, '
+            'temporaries were removed',
+            file=sys.stderr,
+        )
         return EXIT_INTERRUPTED
     except OSError as err:
         where = f'{err.filename}: ' if err.filename else ''

@@ -1,4 +1,5 @@
 """The campaign main loop: N workers, each with its own ROS_DOMAIN_ID, /dev/shm hygiene."""
+
 from __future__ import annotations
 
 import contextlib
@@ -60,12 +61,24 @@ class Supervisor:
             1 for e in campaign.previous_events() if e['event'] == 'terrain_chosen'
         )
         self.chooser = TerrainChooser(
-            self.terrains, config.terrain_order, seed=config.seed, session=campaign.session,
+            self.terrains,
+            config.terrain_order,
+            seed=config.seed,
+            session=campaign.session,
             start_index=earlier_picks,
         )
-        self.runs = None if config.runs is None else RunPlan(
-            config.runs, config.seed, self.terrains, config.terrain_order,
-            campaign.folder / RECORDINGS_DIR, config.runs_per_graph)
+        self.runs = (
+            None
+            if config.runs is None
+            else RunPlan(
+                config.runs,
+                config.seed,
+                self.terrains,
+                config.terrain_order,
+                campaign.folder / RECORDINGS_DIR,
+                config.runs_per_graph,
+            )
+        )
         # A builder may say how to read what its recorder writes (stand-ins write plain JSON).
         self.recording_reader = getattr(graph_builder, 'read_recording', None)
         # Held for the whole session: another campaign or a test run on this machine then
@@ -84,24 +97,41 @@ class Supervisor:
         self._next_shm_cleanup: float | None = None
         self._last_periodic_cleanup = 0.0
 
-    def _make_worker(self, index: int, builder: GraphBuilder, dds_profile: Path | None,
-                     base_env: Mapping[str, str] | None, death_signal: Any) -> Worker:
+    def _make_worker(
+        self,
+        index: int,
+        builder: GraphBuilder,
+        dds_profile: Path | None,
+        base_env: Mapping[str, str] | None,
+        death_signal: Any,
+    ) -> Worker:
         """Worker index with domain base + index and its own folders."""
         worker_id = self.campaign.worker_id(index)
         domain_id = self._domain_leases[index].domain_id
         setup = WorkerSetup(
-            index=index, worker_id=worker_id, domain_id=domain_id,
+            index=index,
+            worker_id=worker_id,
+            domain_id=domain_id,
             worker_dir=self.campaign.worker_dir(worker_id),
             recordings_dir=self.campaign.recordings_dir(worker_id),
-            terrain_dir=self.terrain_dir, campaign_seed=self.config.seed,
-            session=self.campaign.session, marker_prefix=self.campaign.campaign_id,
+            terrain_dir=self.terrain_dir,
+            campaign_seed=self.config.seed,
+            session=self.campaign.session,
+            marker_prefix=self.campaign.campaign_id,
         )
         env = graph_environment(domain_id, dds_profile=dds_profile, base_env=base_env)
-        return Worker(setup, self.config.worker, build_graph=builder, environment=env,
-                      terrains=self.chooser, events=self.events,
-                      on_graph_gone=self._schedule_shm_cleanup,
-                      parent_death_signal=death_signal, runs=self.runs,
-                      lockstep=self.config.lockstep)
+        return Worker(
+            setup,
+            self.config.worker,
+            build_graph=builder,
+            environment=env,
+            terrains=self.chooser,
+            events=self.events,
+            on_graph_gone=self._schedule_shm_cleanup,
+            parent_death_signal=death_signal,
+            runs=self.runs,
+            lockstep=self.config.lockstep,
+        )
 
     # ----- API --------------------------------------------------------------------------
     @property
@@ -120,12 +150,16 @@ class Supervisor:
         self._start_mono = self._last_periodic_cleanup = now
         self._kill_orphans()
         self.events.emit(
-            'session_start', campaign=str(self.campaign.folder), config=self.config.to_json(),
-            terrain_dir=str(self.terrain_dir), terrains=[t.terrain_id for t in self.terrains],
+            'session_start',
+            campaign=str(self.campaign.folder),
+            config=self.config.to_json(),
+            terrain_dir=str(self.terrain_dir),
+            terrains=[t.terrain_id for t in self.terrains],
             workers={w.worker_id: w.setup.domain_id for w in self.workers},
         )
-        self.campaign.update_session(config=self.config.to_json(),
-                                     terrains=[str(t.png) for t in self.terrains])
+        self.campaign.update_session(
+            config=self.config.to_json(), terrains=[str(t.png) for t in self.terrains]
+        )
         self._clean_shm('session start')
         self.started = True
         for worker in self.workers:
@@ -171,8 +205,9 @@ class Supervisor:
                 interval_s = self.config.tick_interval_s
             time.sleep(max(0.0, interval_s - (time.monotonic() - now)))
 
-    def stop(self, reason: str = 'stop requested', *, on_tick: OnTick | None = None
-             ) -> dict[str, Any]:
+    def stop(
+        self, reason: str = 'stop requested', *, on_tick: OnTick | None = None
+    ) -> dict[str, Any]:
         """Stop every graph (escalating), clean /dev/shm, write and return the summary."""
         if self.finished:
             assert self.summary is not None
@@ -191,11 +226,22 @@ class Supervisor:
             time.sleep(self.config.shm_min_age_s)
             self._clean_shm('session end')
         totals = self.totals()
-        numbered = {} if self.runs is None else {
-            'numbered_runs_done': len(self.runs.completed()), 'numbered_runs': self.runs.runs}
-        self.events.emit('session_end', reason=reason, footholds=totals.footholds,
-                         runs_completed=totals.runs_completed,
-                         restarts=dict(totals.restarts), **numbered)
+        numbered = (
+            {}
+            if self.runs is None
+            else {
+                'numbered_runs_done': len(self.runs.completed()),
+                'numbered_runs': self.runs.runs,
+            }
+        )
+        self.events.emit(
+            'session_end',
+            reason=reason,
+            footholds=totals.footholds,
+            runs_completed=totals.runs_completed,
+            restarts=dict(totals.restarts),
+            **numbered,
+        )
         self.summary = campaign_summary(self.campaign.folder, self.recording_reader)
         self.campaign.write_summary(self.summary)
         self.campaign.update_session(ended=iso_time(time.time()), end_reason=reason)
@@ -209,8 +255,15 @@ class Supervisor:
         total = WorkerStats(restarts=Counter())
         for worker in self.workers:
             stats = worker.live_stats()
-            for name in ('graphs_started', 'runs_started', 'runs_completed', 'footholds',
-                         'recordings', 'sim_time_s', 'graph_uptime_s'):
+            for name in (
+                'graphs_started',
+                'runs_started',
+                'runs_completed',
+                'footholds',
+                'recordings',
+                'sim_time_s',
+                'graph_uptime_s',
+            ):
                 setattr(total, name, getattr(total, name) + getattr(stats, name))
             total.restarts.update(stats.restarts)
         return total
@@ -229,9 +282,14 @@ class Supervisor:
         """Remove Fast DDS files of dead processes; log what went."""
         report = clean_dead_shm_files(self.config.shm_dir, min_age_s=self.config.shm_min_age_s)
         if report.removed_files or report.errors:
-            self.events.emit('shm_cleanup', why=why, removed=len(report.removed_files),
-                             files=report.removed_files[:SHM_EVENT_MAX_FILES],
-                             in_use=len(report.in_use), errors=report.errors)
+            self.events.emit(
+                'shm_cleanup',
+                why=why,
+                removed=len(report.removed_files),
+                files=report.removed_files[:SHM_EVENT_MAX_FILES],
+                in_use=len(report.in_use),
+                errors=report.errors,
+            )
         return report
 
     def _kill_orphans(self) -> None:
@@ -241,18 +299,24 @@ class Supervisor:
             return
         pids = [proc.pid for proc in orphans]
         alive = end_processes(orphans, ORPHAN_TERM_TIMEOUT_S)
-        self.events.emit('orphans_killed', pids=pids, killed=[p.pid for p in alive],
-                         reason='graph processes of an earlier session of this campaign')
+        self.events.emit(
+            'orphans_killed',
+            pids=pids,
+            killed=[p.pid for p in alive],
+            reason='graph processes of an earlier session of this campaign',
+        )
 
 
 @contextlib.contextmanager
-def stop_on_signals(supervisor: Supervisor, announce: Callable[[str], None] | None = None
-                    ) -> Iterator[None]:
+def stop_on_signals(
+    supervisor: Supervisor, announce: Callable[[str], None] | None = None
+) -> Iterator[None]:
     """SIGINT/SIGTERM/SIGHUP: first one stops cleanly, a second one kills the graphs.
 
     SIGINT is handled even if inherited as ignored (a supervisor started with `&` by a
     script), so `kill -INT` stops it cleanly; an ignored SIGHUP (nohup) stays ignored.
     """
+
     def handler(signum: int, frame: Any) -> None:
         name = signal.Signals(signum).name
         if supervisor.stop_requested:
@@ -261,13 +325,18 @@ def stop_on_signals(supervisor: Supervisor, announce: Callable[[str], None] | No
             supervisor.request_stop(force=True)
             return
         if announce:
-            announce(f'{name}: stopping; graphs get SIGINT so runs in progress close properly'
-                     ' (send it again to kill at once)')
+            announce(
+                f'{name}: stopping; graphs get SIGINT so runs in progress close properly'
+                ' (send it again to kill at once)'
+            )
         supervisor.request_stop(f'{name} received')
 
     # nohup ignores SIGHUP so that a campaign outlives its terminal: keep it ignored then.
-    wanted = [sig for sig in STOP_SIGNALS
-              if not (sig is signal.SIGHUP and signal.getsignal(sig) is signal.SIG_IGN)]
+    wanted = [
+        sig
+        for sig in STOP_SIGNALS
+        if not (sig is signal.SIGHUP and signal.getsignal(sig) is signal.SIG_IGN)
+    ]
     previous = {sig: signal.signal(sig, handler) for sig in wanted}
     try:
         yield

@@ -1,4 +1,5 @@
 """Knobs of the process supervisor: frozen dataclasses with units in their names."""
+
 from __future__ import annotations
 
 import math
@@ -207,11 +208,14 @@ class SupervisorConfig:
         )
         _require(self.duration_s is None or self.duration_s > 0, '--duration must be > 0')
         _require(self.runs is None or self.runs >= 1, f'--runs must be >= 1, got {self.runs}')
-        _require(self.lockstep or self.runs is None,
-                 '--runs needs lockstep graphs (they make a run independent of CPU speed):'
-                 ' drop --free-running')
-        _require(self.runs_per_graph >= 1,
-                 f'--runs-per-graph must be >= 1, got {self.runs_per_graph}')
+        _require(
+            self.lockstep or self.runs is None,
+            '--runs needs lockstep graphs (they make a run independent of CPU speed):'
+            ' drop --free-running',
+        )
+        _require(
+            self.runs_per_graph >= 1, f'--runs-per-graph must be >= 1, got {self.runs_per_graph}'
+        )
         _require(self.tick_interval_s > 0, 'tick_interval_s must be > 0')
         _require(self.shm_min_age_s >= 0, 'shm_min_age_s must be >= 0')
         _require(self.shm_cleanup_interval_s > 0, 'shm_cleanup_interval_s must be > 0')

@@ -44,29 +44,107 @@ def stage_commands(config: DemoConfig, out: Path) -> list[tuple[str, list[str]]]
     dataset, models = out / 'dataset.h5', out / 'models'
     size = ['--size-px', str(config.terrain_size_px)]
     return [
-        ('generate the collection terrains',
-         ['terrain', 'generate', '--count', str(config.terrain_count), '--seed',
-          str(config.seed), '--out', str(terrains), *size]),
-        ('generate a terrain that is never used for training',
-         ['terrain', 'generate', '--count', '1', '--seed', str(config.seed + 1000),
-          '--out', str(holdout), '--prefix', UNSEEN_PREFIX, *size]),
-        (f'collect for {config.collect_duration} with {config.workers} supervised graphs',
-         ['collect', '--terrains', str(terrains), '--out', str(out / 'campaign'),
-          '--workers', str(config.workers), '--duration', config.collect_duration,
-          '--max-graph-lifetime', config.max_graph_lifetime, '--seed', str(config.seed)]),
-        ('build the HDF5 dataset',
-         ['dataset', 'build', str(out / 'campaign' / 'recordings'), '--terrains',
-          str(terrains), '--out', str(dataset)]),
+        (
+            'generate the collection terrains',
+            [
+                'terrain',
+                'generate',
+                '--count',
+                str(config.terrain_count),
+                '--seed',
+                str(config.seed),
+                '--out',
+                str(terrains),
+                *size,
+            ],
+        ),
+        (
+            'generate a terrain that is never used for training',
+            [
+                'terrain',
+                'generate',
+                '--count',
+                '1',
+                '--seed',
+                str(config.seed + 1000),
+                '--out',
+                str(holdout),
+                '--prefix',
+                UNSEEN_PREFIX,
+                *size,
+            ],
+        ),
+        (
+            f'collect for {config.collect_duration} with {config.workers} supervised graphs',
+            [
+                'collect',
+                '--terrains',
+                str(terrains),
+                '--out',
+                str(out / 'campaign'),
+                '--workers',
+                str(config.workers),
+                '--duration',
+                config.collect_duration,
+                '--max-graph-lifetime',
+                config.max_graph_lifetime,
+                '--seed',
+                str(config.seed),
+            ],
+        ),
+        (
+            'build the HDF5 dataset',
+            [
+                'dataset',
+                'build',
+                str(out / 'campaign' / 'recordings'),
+                '--terrains',
+                str(terrains),
+                '--out',
+                str(dataset),
+            ],
+        ),
         ('plot the dataset', ['dataset', 'plot', str(dataset), '--out', str(out / 'figures')]),
-        ('train the SVR baseline and the CNN',
-         ['train', str(dataset), '--model', 'both', '--out', str(models), '--seed',
-          str(config.seed), '--epochs', str(config.cnn_epochs)]),
-        ('evaluate (RMSE table, scatter plots, learning curve)',
-         ['evaluate', '--dataset', str(dataset), '--models', str(models), '--out',
-          str(out / 'evaluation')]),
-        ('score the unseen terrain',
-         ['scoremap', str(holdout / f'{UNSEEN_PREFIX}_000.png'), '--models', str(models),
-          '--heading', str(config.heading_deg), '--out', str(out / 'scoremaps')]),
+        (
+            'train the SVR baseline and the CNN',
+            [
+                'train',
+                str(dataset),
+                '--model',
+                'both',
+                '--out',
+                str(models),
+                '--seed',
+                str(config.seed),
+                '--epochs',
+                str(config.cnn_epochs),
+            ],
+        ),
+        (
+            'evaluate (RMSE table, scatter plots, learning curve)',
+            [
+                'evaluate',
+                '--dataset',
+                str(dataset),
+                '--models',
+                str(models),
+                '--out',
+                str(out / 'evaluation'),
+            ],
+        ),
+        (
+            'score the unseen terrain',
+            [
+                'scoremap',
+                str(holdout / f'{UNSEEN_PREFIX}_000.png'),
+                '--models',
+                str(models),
+                '--heading',
+                str(config.heading_deg),
+                '--out',
+                str(out / 'scoremaps'),
+            ],
+        ),
         ('write the report', ['report', '--campaign', str(out)]),
     ]
 
@@ -90,8 +168,11 @@ def run_demo(args: argparse.Namespace) -> int:
             print(f'\n== [{number}/{len(stages)}] {title}\n$ {command}', flush=True)
             code = foothold(argv)
             if code:
-                print(f'foothold demo: stage {number} ({title}) failed with exit code {code};'
-                      f' its output is above, results so far are in {out}', file=sys.stderr)
+                print(
+                    f'foothold demo: stage {number} ({title}) failed with exit code {code};'
+                    f' its output is above, results so far are in {out}',
+                    file=sys.stderr,
+                )
                 return code
     _link_latest(out)
     minutes = (time.monotonic() - started) / 60
@@ -110,19 +191,30 @@ def _print_results(out: Path) -> None:
     """The evaluation tables: RMSE against same-kind baselines, heavy-slip ranking metrics."""
     table = out / 'evaluation' / 'metrics.md'
     if table.is_file():
-        print(f'\nRMSE against same-kind baselines and heavy-slip ranking (ROC-AUC, average '
-              f'precision, tail rates) ({table}):\n{table.read_text()}')
+        print(
+            f'\nRMSE against same-kind baselines and heavy-slip ranking (ROC-AUC, average '
+            f'precision, tail rates) ({table}):\n{table.read_text()}'
+        )
     print(f'report: {out / "report.html"}  (open it in a browser)')
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `foothold demo`."""
     parser = subparsers.add_parser(
-        'demo', help='run the whole pipeline on an embedded default (~10 min after setup)',
+        'demo',
+        help='run the whole pipeline on an embedded default (~10 min after setup)',
         description='Generate terrains, collect with 2 supervised graphs, build the dataset, '
-                    'train SVR and CNN, evaluate, score an unseen terrain, write the report.')
-    parser.add_argument('--out', type=Path, default=None,
-                        help=f'parent folder of the demo run (default {DEFAULT_OUT})')
-    parser.add_argument('--collect-duration', default=DemoConfig.collect_duration,
-                        help='length of the collection stage, e.g. 90s or 5m')
+        'train SVR and CNN, evaluate, score an unseen terrain, write the report.',
+    )
+    parser.add_argument(
+        '--out',
+        type=Path,
+        default=None,
+        help=f'parent folder of the demo run (default {DEFAULT_OUT})',
+    )
+    parser.add_argument(
+        '--collect-duration',
+        default=DemoConfig.collect_duration,
+        help='length of the collection stage, e.g. 90s or 5m',
+    )
     parser.set_defaults(func=run_demo)

@@ -46,8 +46,9 @@ def try_lease(domain_id: int, lease_dir: Path = DEFAULT_LEASE_DIR) -> DomainLeas
     return DomainLease(domain_id, fd)
 
 
-def lease_domains(count: int, first: int, lease_dir: Path = DEFAULT_LEASE_DIR,
-                  last: int = MAX_DOMAIN_ID) -> list[DomainLease]:
+def lease_domains(
+    count: int, first: int, lease_dir: Path = DEFAULT_LEASE_DIR, last: int = MAX_DOMAIN_ID
+) -> list[DomainLease]:
     """Lease `count` free domain ids, trying `first`, `first + 1`, ... up to `last`."""
     leases: list[DomainLease] = []
     for domain_id in range(first, last + 1):
@@ -61,4 +62,5 @@ def lease_domains(count: int, first: int, lease_dir: Path = DEFAULT_LEASE_DIR,
     raise InputError(
         f'only {len(leases)} of {count} ROS domain ids free in {first}..{last}: other graphs '
         f'on this machine hold the rest (leases in {lease_dir}); stop some or pass another '
-        '--domain-id-base')
+        '--domain-id-base'
+    )

@@ -1,4 +1,5 @@
 """Exceptions of the process supervisor, rooted in one base class."""
+
 from __future__ import annotations
 
 

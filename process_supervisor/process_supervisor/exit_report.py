@@ -1,4 +1,5 @@
 """Why a node exited, for the console: the last line it logged and where its log is."""
+
 from __future__ import annotations
 
 from pathlib import Path

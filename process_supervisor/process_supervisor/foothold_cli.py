@@ -42,8 +42,12 @@ def _register_learning(subparsers: Any) -> None:
 
 
 # In the order of --help: make terrains, collect, learn, then the tools.
-REGISTRARS = (('foothold_sim', _register_sim), ('process_supervisor', _register_collection),
-              ('foothold_learning', _register_learning), ('process_supervisor', _register_tools))
+REGISTRARS = (
+    ('foothold_sim', _register_sim),
+    ('process_supervisor', _register_collection),
+    ('foothold_learning', _register_learning),
+    ('process_supervisor', _register_tools),
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -57,8 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
         try:
             register(subparsers)
         except ImportError as err:
-            print(f'foothold: skipping the {package} commands ({err}); is the workspace built '
-                  'and env.sh sourced?', file=sys.stderr)
+            print(
+                f'foothold: skipping the {package} commands ({err}); is the workspace built '
+                'and env.sh sourced?',
+                file=sys.stderr,
+            )
     return parser
 
 

@@ -1,4 +1,5 @@
 """The three node commands of one ROS graph and the environment every node runs in."""
+
 from __future__ import annotations
 
 import os
@@ -20,8 +21,15 @@ from process_supervisor.terrain_choice import TerrainFile
 from process_supervisor.terrains import check_supervisor_rules
 
 DEFAULT_INSTALL_DIR = REPO_ROOT / 'ros2_ws' / 'install'
-__all__ = ['DEFAULT_DDS_PROFILE', 'DEFAULT_INSTALL_DIR', 'GraphLaunch', 'RosGraph',
-           'graph_environment', 'resolve_dds_profile', 'ros_graph_commands']
+__all__ = [
+    'DEFAULT_DDS_PROFILE',
+    'DEFAULT_INSTALL_DIR',
+    'GraphLaunch',
+    'RosGraph',
+    'graph_environment',
+    'resolve_dds_profile',
+    'ros_graph_commands',
+]
 # Nodes run as fast as the CPU allows; the robot supervisor owns the simulation speed.
 SIM_REAL_TIME_FACTOR = 0.0
 # (node name, package, executable) of a graph, in spawn order.
@@ -70,27 +78,51 @@ def ros_graph_commands(
     terrain = str(launch.terrain.png)
     lockstep = 'true' if launch.lockstep else 'false'
     return [
-        Command('simulator', (
-            exe['simulator'], '--ros-args',
-            '-p', f'terrain_file:={terrain}',
-            '-p', f'real_time_factor:={SIM_REAL_TIME_FACTOR}',
-            '-p', f'seed:={launch.seed}',
-            '-p', f'lockstep:={lockstep}',
-        )),
-        Command('robot_supervisor', (
-            exe['robot_supervisor'], '--ros-args',
-            '-p', f'terrain_file:={terrain}',
-            '-p', f'seed:={launch.seed}',
-            '-p', f'status_file:={launch.status_file}',
-            '-p', f'lockstep:={lockstep}',
-            '-p', f'runs:="{launch.runs}"',  # quoted: '5' alone would parse as an integer
-        )),
-        Command('recorder', (
-            exe['recorder'], '--ros-args',
-            '-p', f'output_dir:={launch.recordings_dir}',
-            '-p', f'terrain_dir:={launch.terrain_dir}',
-            '-p', f'reproducible:={"true" if launch.runs else "false"}',
-        )),
+        Command(
+            'simulator',
+            (
+                exe['simulator'],
+                '--ros-args',
+                '-p',
+                f'terrain_file:={terrain}',
+                '-p',
+                f'real_time_factor:={SIM_REAL_TIME_FACTOR}',
+                '-p',
+                f'seed:={launch.seed}',
+                '-p',
+                f'lockstep:={lockstep}',
+            ),
+        ),
+        Command(
+            'robot_supervisor',
+            (
+                exe['robot_supervisor'],
+                '--ros-args',
+                '-p',
+                f'terrain_file:={terrain}',
+                '-p',
+                f'seed:={launch.seed}',
+                '-p',
+                f'status_file:={launch.status_file}',
+                '-p',
+                f'lockstep:={lockstep}',
+                '-p',
+                f'runs:="{launch.runs}"',  # quoted: '5' alone would parse as an integer
+            ),
+        ),
+        Command(
+            'recorder',
+            (
+                exe['recorder'],
+                '--ros-args',
+                '-p',
+                f'output_dir:={launch.recordings_dir}',
+                '-p',
+                f'terrain_dir:={launch.terrain_dir}',
+                '-p',
+                f'reproducible:={"true" if launch.runs else "false"}',
+            ),
+        ),
     ]
 
 
@@ -108,7 +140,8 @@ class RosGraph:
     def check(self) -> None:
         """Refuse a missing or unbuilt install before anything starts."""
         missing = [
-            str(path) for _, pkg, exe in GRAPH_NODES
+            str(path)
+            for _, pkg, exe in GRAPH_NODES
             if not os.access(path := node_executable(self.install_dir, pkg, exe), os.X_OK)
         ]
         if missing:
@@ -122,8 +155,7 @@ class RosGraph:
         check_supervisor_rules(terrain)
 
 
-def _with_profile(base_env: Mapping[str, str] | None, dds_profile: Path | None
-                  ) -> dict[str, str]:
+def _with_profile(base_env: Mapping[str, str] | None, dds_profile: Path | None) -> dict[str, str]:
     """base_env (default os.environ) with an explicit profile as the documented override."""
     env = dict(os.environ if base_env is None else base_env)
     if dds_profile is not None:
@@ -131,8 +163,9 @@ def _with_profile(base_env: Mapping[str, str] | None, dds_profile: Path | None
     return env
 
 
-def resolve_dds_profile(dds_profile: Path | None = None,
-                        base_env: Mapping[str, str] | None = None) -> Path:
+def resolve_dds_profile(
+    dds_profile: Path | None = None, base_env: Mapping[str, str] | None = None
+) -> Path:
     """The Fast DDS profile to use: the argument, else $FOOTHOLD_DDS_PROFILE, else the repo's."""
     try:
         return dds_profile_path(_with_profile(base_env, dds_profile))
@@ -158,8 +191,9 @@ def graph_environment(
     return env
 
 
-def sourced_environment(install_dir: Path, base_env: Mapping[str, str] | None = None
-                        ) -> dict[str, str]:
+def sourced_environment(
+    install_dir: Path, base_env: Mapping[str, str] | None = None
+) -> dict[str, str]:
     """base_env with <install>/setup.bash sourced once, unless that install is already sourced."""
     env = dict(os.environ if base_env is None else base_env)
     install = Path(install_dir).resolve()
@@ -170,8 +204,13 @@ def sourced_environment(install_dir: Path, base_env: Mapping[str, str] | None = 
         raise InputError(f'{setup} not found: build the workspace (make setup) or pass --install')
     script = f'source "{setup}" >/dev/null 2>&1 && env -0'
     try:
-        out = subprocess.run(['bash', '-c', script], env=env, capture_output=True, check=True,
-                             timeout=_SOURCE_TIMEOUT_S).stdout
+        out = subprocess.run(
+            ['bash', '-c', script],
+            env=env,
+            capture_output=True,
+            check=True,
+            timeout=_SOURCE_TIMEOUT_S,
+        ).stdout
     except (OSError, subprocess.SubprocessError) as err:
         raise InputError(f'sourcing {setup} failed ({err}); source env.sh and retry') from err
     pairs = (item.split('=', 1) for item in out.decode().split('\0') if '=' in item)

@@ -4,6 +4,7 @@ The robot supervisor node replaces its status file atomically at least once per 
 (schema: foothold_msgs_py.status_schema, shared with the writer). The recorder writes
 `<run_id>.json` / `.mcap` under their final names only when complete.
 """
+
 from __future__ import annotations
 
 import os
@@ -27,7 +28,8 @@ def count_recordings(recordings_dir: Path) -> int:
     try:
         with os.scandir(recordings_dir) as entries:
             return sum(
-                1 for e in entries
+                1
+                for e in entries
                 if e.name.endswith(RECORDING_SUFFIX) and not e.name.startswith('.')
             )
     except FileNotFoundError:

@@ -1,4 +1,5 @@
 """Spawn several commands as ONE process group; signal, reap and tear down the whole group."""
+
 from __future__ import annotations
 
 import contextlib
@@ -57,8 +58,10 @@ class ExitInfo:
 
     def describe(self) -> str:
         """'recorder (pid 12) exited with code 3' or '... was killed by SIGKILL'."""
-        how = f'was killed by {self.signal_name}' if self.signal_name else (
-            f'exited with code {self.returncode}'
+        how = (
+            f'was killed by {self.signal_name}'
+            if self.signal_name
+            else (f'exited with code {self.returncode}')
         )
         return f'{self.name} (pid {self.pid}) {how}'
 
@@ -86,9 +89,7 @@ def _child_preexec(death_signal: signal.Signals | None) -> Callable[[], None]:
     return preexec
 
 
-def find_group_processes(
-    pgid: int, marker: tuple[str, str] | None = None
-) -> list[psutil.Process]:
+def find_group_processes(pgid: int, marker: tuple[str, str] | None = None) -> list[psutil.Process]:
     """Live (non-zombie) processes in process group pgid, or carrying the env marker."""
     found = []
     own_pid = os.getpid()
@@ -177,10 +178,15 @@ class ProcessGroup:
             group = 0 if self.pgid is None else self.pgid
             try:
                 proc = subprocess.Popen(
-                    command.argv, env=self.env, cwd=self.cwd, stdin=subprocess.DEVNULL,
-                    stdout=log, stderr=subprocess.STDOUT if log else None,
+                    command.argv,
+                    env=self.env,
+                    cwd=self.cwd,
+                    stdin=subprocess.DEVNULL,
+                    stdout=log,
+                    stderr=subprocess.STDOUT if log else None,
                     # The supervisor is single-threaded by design (no refresh thread either).
-                    preexec_fn=preexec, process_group=group,  # noqa: PLW1509
+                    preexec_fn=preexec,
+                    process_group=group,  # noqa: PLW1509
                 )
             except (OSError, subprocess.SubprocessError) as err:
                 message = (

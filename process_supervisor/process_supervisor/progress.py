@@ -1,4 +1,5 @@
 """Live progress of a campaign (rich) and one-line renderings of events."""
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Self
@@ -18,8 +19,12 @@ REFRESH_S = 1.0
 PLAIN_PROGRESS_INTERVAL_S = 60.0
 SECONDS_PER_HOUR = 3600.0
 STATE_STYLES = {
-    WorkerState.RUNNING: 'green', WorkerState.STARTING: 'cyan', WorkerState.STOPPING: 'yellow',
-    WorkerState.BACKOFF: 'magenta', WorkerState.FAILED: 'bold red', WorkerState.STOPPED: 'dim',
+    WorkerState.RUNNING: 'green',
+    WorkerState.STARTING: 'cyan',
+    WorkerState.STOPPING: 'yellow',
+    WorkerState.BACKOFF: 'magenta',
+    WorkerState.FAILED: 'bold red',
+    WorkerState.STOPPED: 'dim',
 }
 _QUIET_EVENTS = frozenset({'running', 'terrain_chosen', 'run_received'})
 
@@ -39,13 +44,16 @@ def format_event(record: dict[str, Any]) -> str | None:
     if event == 'start':
         detail = f'graph {record["instance"]} on {record["terrain"]} (seed {record["seed"]})'
     elif event == 'stop':
-        detail = (f'graph {record["instance"]} gone after {record["teardown_s"]:.1f} s'
-                  f' ({" -> ".join(record["signals"]) or "no signal"}),'
-                  f' {record["footholds"]} footholds')
+        detail = (
+            f'graph {record["instance"]} gone after {record["teardown_s"]:.1f} s'
+            f' ({" -> ".join(record["signals"]) or "no signal"}),'
+            f' {record["footholds"]} footholds'
+        )
         holdouts = record.get('holdouts') or {}
         if holdouts:  # a node sat out the polite signal: name it, it is worth a look
-            detail += '; needed ' + ', '.join(f'{sig} for {_names(procs)}'
-                                              for sig, procs in holdouts.items())
+            detail += '; needed ' + ', '.join(
+                f'{sig} for {_names(procs)}' for sig, procs in holdouts.items()
+            )
     elif event == 'restart':
         detail = f'after {record["cause"]} in {record["delay_s"]:g} s'
     elif event == 'shm_cleanup':
@@ -98,11 +106,14 @@ class ProgressView:
         per_node = getattr(supervisor, 'footholds_per_node', None)
         nodes = ''
         if per_node is not None:  # --backend ray: footholds landed at the driver, by node
-            nodes = '; landed by node: ' + (', '.join(
-                f'{node} {count}' for node, count in per_node().items()) or 'none yet')
-        return (f'{totals.footholds} footholds, {totals.runs_completed} runs,'
-                f' {sum(totals.restarts.values())} restarts, {rate:.0f} footholds/h,'
-                f' {format_duration(elapsed_s)}{budget}{nodes}')
+            nodes = '; landed by node: ' + (
+                ', '.join(f'{node} {count}' for node, count in per_node().items()) or 'none yet'
+            )
+        return (
+            f'{totals.footholds} footholds, {totals.runs_completed} runs,'
+            f' {sum(totals.restarts.values())} restarts, {rate:.0f} footholds/h,'
+            f' {format_duration(elapsed_s)}{budget}{nodes}'
+        )
 
     def render(self, supervisor: Supervisor, now: float) -> Table:
         """One row per worker, totals in the caption."""
@@ -110,8 +121,18 @@ class ProgressView:
         with_node = any(hasattr(worker, 'node') for worker in supervisor.workers)
         if with_node:
             table.add_column('node')
-        for column in ('worker', 'domain', 'state', 'graph', 'terrain', 'uptime', 'runs',
-                       'footholds', 'restarts', 'last event'):
+        for column in (
+            'worker',
+            'domain',
+            'state',
+            'graph',
+            'terrain',
+            'uptime',
+            'runs',
+            'footholds',
+            'restarts',
+            'last event',
+        ):
             table.add_column(column)
         for worker in supervisor.workers:
             stats = worker.live_stats()
@@ -120,10 +141,15 @@ class ProgressView:
             node = [getattr(worker, 'node', None) or '-'] if with_node else []
             table.add_row(
                 *node,
-                worker.worker_id, str(worker.setup.domain_id),
-                f'[{style}]{worker.state.value}[/]', str(worker.instance), terrain,
-                format_duration(worker.uptime_s(now)), str(stats.runs_completed),
-                str(stats.footholds), str(sum(stats.restarts.values())),
+                worker.worker_id,
+                str(worker.setup.domain_id),
+                f'[{style}]{worker.state.value}[/]',
+                str(worker.instance),
+                terrain,
+                format_duration(worker.uptime_s(now)),
+                str(stats.runs_completed),
+                str(stats.footholds),
+                str(sum(stats.restarts.values())),
                 (worker.last_reason or '')[:60],
             )
         return table

@@ -7,6 +7,7 @@ inherit the driver's shell) and ticks a `Worker` whenever the driver polls it. T
 writes into a staging folder on the node; the driver fetches each finished run through the
 object store and acknowledges it, and only then is the staged copy removed.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -207,21 +208,38 @@ class SlotActor:
         env = graph_environment(self._lease.domain_id, dds_profile=profile, base_env=base_env)
         self.picks = QueuedPicks(terrains, order)
         setup = WorkerSetup(
-            index=spec.index, worker_id=spec.worker_id, domain_id=self._lease.domain_id,
-            worker_dir=self.slot_dir / 'workers', recordings_dir=self.recordings_dir,
-            terrain_dir=terrain_dir, campaign_seed=spec.campaign_seed, session=spec.session,
+            index=spec.index,
+            worker_id=spec.worker_id,
+            domain_id=self._lease.domain_id,
+            worker_dir=self.slot_dir / 'workers',
+            recordings_dir=self.recordings_dir,
+            terrain_dir=terrain_dir,
+            campaign_seed=spec.campaign_seed,
+            session=spec.session,
             marker_prefix=spec.campaign_id,
         )
-        self.worker = Worker(setup, spec.worker_config, build_graph=spec.graph_builder,
-                             environment=env, terrains=self.picks, events=self.events,
-                             on_graph_gone=self._graph_gone)
+        self.worker = Worker(
+            setup,
+            spec.worker_config,
+            build_graph=spec.graph_builder,
+            environment=env,
+            terrains=self.picks,
+            events=self.events,
+            on_graph_gone=self._graph_gone,
+        )
         self._started = False
         self._offered: dict[str, RunOffer] = {}
         self._shm_due: float | None = None
-        self.events.emit('actor_ready', worker=spec.worker_id, node=self.node,
-                         node_ip=self.node_ip, pid=os.getpid(),
-                         domain_id=self._lease.domain_id, terrain_dir=str(terrain_dir),
-                         reconstructed=ray.get_runtime_context().was_current_actor_reconstructed)
+        self.events.emit(
+            'actor_ready',
+            worker=spec.worker_id,
+            node=self.node,
+            node_ip=self.node_ip,
+            pid=os.getpid(),
+            domain_id=self._lease.domain_id,
+            terrain_dir=str(terrain_dir),
+            reconstructed=ray.get_runtime_context().was_current_actor_reconstructed,
+        )
 
     # ----- driver API -------------------------------------------------------------------
     def poll(self, request: PollRequest) -> SlotReport:
@@ -265,15 +283,21 @@ class SlotActor:
         """Everything the driver shows and logs."""
         worker = self.worker
         return SlotReport(
-            incarnation=self.incarnation, node=self.node, node_ip=self.node_ip,
-            pid=os.getpid(), domain_id=self._lease.domain_id, state=worker.state.value,
+            incarnation=self.incarnation,
+            node=self.node,
+            node_ip=self.node_ip,
+            pid=os.getpid(),
+            domain_id=self._lease.domain_id,
+            state=worker.state.value,
             instance=worker.instance,
             terrain_id=worker.launch.terrain.terrain_id if worker.launch else None,
-            uptime_s=worker.uptime_s(now), last_reason=worker.last_reason,
+            uptime_s=worker.uptime_s(now),
+            last_reason=worker.last_reason,
             live_stats=_stats_json(worker.live_stats()),
             finished_stats=_stats_json(worker.stats),
             picks_queued=len(self.picks.queue),
-            events=self.events.drain(), offers=list(self._offered.values()),
+            events=self.events.drain(),
+            offers=list(self._offered.values()),
             graph_pids=worker.graph_pids(),
         )
 
@@ -283,8 +307,9 @@ class SlotActor:
             if len(self._offered) >= MAX_OFFERED_RUNS:
                 return
             if stem not in self._offered:
-                self._offered[stem] = offer_run(self.recordings_dir, stem, self._ray.put,
-                                                self.spec.chunk_bytes)
+                self._offered[stem] = offer_run(
+                    self.recordings_dir, stem, self._ray.put, self.spec.chunk_bytes
+                )
 
     def _set_aside(self, stem: str) -> None:
         """A run the driver refused stays on the node for inspection, out of the offers."""
@@ -301,8 +326,13 @@ class SlotActor:
         """Fast DDS files of dead processes on this node."""
         report = clean_dead_shm_files(self.spec.shm_dir, min_age_s=self.spec.shm_min_age_s)
         if report.removed_files or report.errors:
-            self.events.emit('shm_cleanup', worker=self.spec.worker_id, why=why,
-                             removed=len(report.removed_files), errors=report.errors)
+            self.events.emit(
+                'shm_cleanup',
+                worker=self.spec.worker_id,
+                why=why,
+                removed=len(report.removed_files),
+                errors=report.errors,
+            )
 
     def _kill_orphans(self) -> None:
         """Graph processes an earlier incarnation of this slot left on this node."""
@@ -311,9 +341,13 @@ class SlotActor:
         if not orphans:
             return
         alive = end_processes(orphans, ORPHAN_TERM_TIMEOUT_S)
-        self.events.emit('orphans_killed', worker=self.spec.worker_id,
-                         pids=[p.pid for p in orphans], killed=[p.pid for p in alive],
-                         reason='graph processes of an earlier incarnation of this slot')
+        self.events.emit(
+            'orphans_killed',
+            worker=self.spec.worker_id,
+            pids=[p.pid for p in orphans],
+            killed=[p.pid for p in alive],
+            reason='graph processes of an earlier incarnation of this slot',
+        )
 
     def _terrains(self) -> tuple[Path, dict[str, TerrainFile]]:
         """The terrain folder on this node: landed from the driver (sha256) or shared."""

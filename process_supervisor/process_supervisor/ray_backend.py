@@ -6,6 +6,7 @@ gives it its final name. A slot's actor runs the usual Worker on its node (ray_a
 A dead actor is restarted by Ray (max_restarts), on another node if its node is gone; runs it
 had not delivered are not counted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -104,9 +105,11 @@ def ray_session(config: RayBackendConfig) -> Iterator[None]:
     try:
         ray.init(address=config.address, **kwargs)
     except (ConnectionError, RuntimeError, ValueError) as err:
-        raise InputError(f'cannot connect to Ray at {config.address}: {err}; start it with'
-                         ' `ray start --head` (README "More than one machine") or leave out'
-                         ' --ray-address to start one here') from err
+        raise InputError(
+            f'cannot connect to Ray at {config.address}: {err}; start it with'
+            ' `ray start --head` (README "More than one machine") or leave out'
+            ' --ray-address to start one here'
+        ) from err
     restore_child_signals()
     try:
         yield
@@ -188,8 +191,10 @@ class RemoteSlot:
         config = self.owner.ray_config
         actor_class = ray.remote(SlotActor)
         self.actor = actor_class.options(
-            num_cpus=config.cpus_per_worker, max_restarts=config.max_actor_restarts,
-            max_task_retries=0, scheduling_strategy='SPREAD',
+            num_cpus=config.cpus_per_worker,
+            max_restarts=config.max_actor_restarts,
+            max_task_retries=0,
+            scheduling_strategy='SPREAD',
             runtime_env={'env_vars': {NICENESS_ENV: str(GRAPH_NICENESS)}},
         ).remote(self.spec, self.owner.config.terrain_order)
         self.state = S.STARTING
@@ -233,8 +238,14 @@ class RemoteSlot:
             except ray.exceptions.RayActorError as err:
                 self._on_actor_error(now, err)
                 return
-        if self._stop and self.state in TERMINAL_STATES and self.report is not None \
-                and not self.report.offers and not self._acked and not self._rejected:
+        if (
+            self._stop
+            and self.state in TERMINAL_STATES
+            and self.report is not None
+            and not self.report.offers
+            and not self._acked
+            and not self._rejected
+        ):
             self._shutdown_ref = self.actor.shutdown.remote()
             return
         if self._stop and self._lost:
@@ -253,9 +264,14 @@ class RemoteSlot:
             picks.append((pick.terrain.terrain_id, pick.pick_index))
         acked, rejected = tuple(self._acked), tuple(self._rejected)
         self._acked, self._rejected = [], []
-        return PollRequest(picks=tuple(picks), acked=acked, rejected=rejected,
-                           stop=self._stop, force=self._force,
-                           instances_before=self.instance)
+        return PollRequest(
+            picks=tuple(picks),
+            acked=acked,
+            rejected=rejected,
+            stop=self._stop,
+            force=self._force,
+            instances_before=self.instance,
+        )
 
     def _handle(self, report: SlotReport) -> None:
         """A reply: new incarnation?, events, runs, state for display."""
@@ -264,9 +280,14 @@ class RemoteSlot:
             if self.report is not None:
                 self._banked.add(self.report.finished_stats)
             if self._lost:
-                events.emit('actor_restarted', worker=self.worker_id, node=report.node,
-                            previous_node=self.node, pid=report.pid,
-                            domain_id=report.domain_id)
+                events.emit(
+                    'actor_restarted',
+                    worker=self.worker_id,
+                    node=report.node,
+                    previous_node=self.node,
+                    pid=report.pid,
+                    domain_id=report.domain_id,
+                )
             self._lost = False
         self.report = report
         self.node = report.node
@@ -285,8 +306,9 @@ class RemoteSlot:
     def _forward(self, records: list[dict[str, Any]], node: str | None) -> None:
         """The actor's events into the campaign log, with this slot's worker id and node."""
         for record in records:
-            fields = {key: value for key, value in record.items()
-                      if key not in ('event', 'worker')}
+            fields = {
+                key: value for key, value in record.items() if key not in ('event', 'worker')
+            }
             fields.setdefault('node', node)
             self.owner.events.emit(record['event'], worker=self.worker_id, **fields)
 
@@ -302,23 +324,34 @@ class RemoteSlot:
         try:
             footholds = receive_run(offer, target, incoming, fetch, self.owner.recording_reader)
         except TransferError as err:
-            self.owner.events.emit('run_rejected', worker=self.worker_id, node=node,
-                                   run=offer.stem, reason=str(err))
+            self.owner.events.emit(
+                'run_rejected', worker=self.worker_id, node=node, run=offer.stem, reason=str(err)
+            )
             self._rejected.append(offer.stem)
             return
         except ray.exceptions.RayError as err:
             # The chunks died with their actor or node: the run is not counted.
-            self.owner.events.emit('run_lost', worker=self.worker_id, node=node,
-                                   run=offer.stem, reason=_first_line(err))
+            self.owner.events.emit(
+                'run_lost',
+                worker=self.worker_id,
+                node=node,
+                run=offer.stem,
+                reason=_first_line(err),
+            )
             return
         self._acked.append(offer.stem)
         if resend:
             return
         self.runs_received += 1
         self.footholds_received += footholds
-        self.owner.events.emit('run_received', worker=self.worker_id, node=node,
-                               run=offer.stem, footholds=footholds,
-                               bytes=sum(f.size_bytes for f in offer.files))
+        self.owner.events.emit(
+            'run_received',
+            worker=self.worker_id,
+            node=node,
+            run=offer.stem,
+            footholds=footholds,
+            bytes=sum(f.size_bytes for f in offer.files),
+        )
 
     def _on_actor_error(self, now: float, err: Exception) -> None:
         """The actor died or is unreachable: Ray restarts it (maybe elsewhere); log it once."""
@@ -331,14 +364,23 @@ class RemoteSlot:
         self.last_reason = f'actor lost on {self.node}: {_first_line(err)}'
         limit = self.owner.ray_config.max_actor_restarts
         gave_up = limit != -1 and self.actor_losses > limit
-        self.owner.events.emit('actor_lost', worker=self.worker_id, node=self.node,
-                               cause=type(err).__name__, reason=_first_line(err),
-                               instance=self.instance, restarting=not gave_up)
+        self.owner.events.emit(
+            'actor_lost',
+            worker=self.worker_id,
+            node=self.node,
+            cause=type(err).__name__,
+            reason=_first_line(err),
+            instance=self.instance,
+            restarting=not gave_up,
+        )
         if gave_up:
             self.state = S.FAILED
-            self.owner.events.emit('failed', worker=self.worker_id, node=self.node,
-                                   reason=f'actor lost {self.actor_losses} times (limit'
-                                          f' --ray-max-restarts {limit})')
+            self.owner.events.emit(
+                'failed',
+                worker=self.worker_id,
+                node=self.node,
+                reason=f'actor lost {self.actor_losses} times (limit --ray-max-restarts {limit})',
+            )
             self._close('gave up')
 
     def _tick_shutdown(self) -> None:
@@ -359,8 +401,7 @@ class RemoteSlot:
         if self.actor is not None:
             with contextlib.suppress(Exception):
                 ray.kill(self.actor, no_restart=True)
-        self.owner.events.emit('actor_stopped', worker=self.worker_id, node=self.node,
-                               reason=why)
+        self.owner.events.emit('actor_stopped', worker=self.worker_id, node=self.node, reason=why)
         if self.state not in TERMINAL_STATES:
             self.state = S.STOPPED
         self._closed = True
@@ -385,30 +426,57 @@ class RaySupervisor(Supervisor):
 
         self.ray_config = ray_config
         self.terrains_by_id = {t.terrain_id: t for t in terrains}
-        shipments = None if ray_config.shared_terrains else tuple(
-            TerrainShipment(t.terrain_id, ship_file(t.png, ray.put), ship_file(t.sidecar, ray.put))
-            for t in terrains)
+        shipments = (
+            None
+            if ray_config.shared_terrains
+            else tuple(
+                TerrainShipment(
+                    t.terrain_id, ship_file(t.png, ray.put), ship_file(t.sidecar, ray.put)
+                )
+                for t in terrains
+            )
+        )
         install = graph_builder.install_dir if isinstance(graph_builder, RosGraph) else None
         self._slot_spec = functools.partial(
-            SlotSpec, campaign_id=campaign.campaign_id, session=campaign.session,
-            campaign_seed=config.seed, domain_id_base=config.domain_id_base,
-            worker_config=config.worker, graph_builder=graph_builder,
-            dds_profile=ship_file(dds_profile, ray.put), terrains=shipments,
+            SlotSpec,
+            campaign_id=campaign.campaign_id,
+            session=campaign.session,
+            campaign_seed=config.seed,
+            domain_id_base=config.domain_id_base,
+            worker_config=config.worker,
+            graph_builder=graph_builder,
+            dds_profile=ship_file(dds_profile, ray.put),
+            terrains=shipments,
             terrain_set_sha256=_terrain_set_sha256(terrains),
             shared_terrain_dir=Path(terrain_dir) if ray_config.shared_terrains else None,
-            install_dir=install, shm_dir=config.shm_dir, shm_min_age_s=config.shm_min_age_s,
-            stage_root=ray_config.stage_root, chunk_bytes=ray_config.chunk_bytes,
+            install_dir=install,
+            shm_dir=config.shm_dir,
+            shm_min_age_s=config.shm_min_age_s,
+            stage_root=ray_config.stage_root,
+            chunk_bytes=ray_config.chunk_bytes,
         )
         # The local Supervisor's set-up (chooser, events, counters); its workers are slots.
-        super().__init__(campaign, config, terrains, terrain_dir=terrain_dir,
-                         graph_builder=graph_builder, dds_profile=dds_profile)
+        super().__init__(
+            campaign,
+            config,
+            terrains,
+            terrain_dir=terrain_dir,
+            graph_builder=graph_builder,
+            dds_profile=dds_profile,
+        )
         # Domains are leased by each actor on its node, not here on the driver.
         for lease in self._domain_leases:
             lease.release()
         self._domain_leases = []
 
-    def _make_worker(self, index: int, builder: GraphBuilder, dds_profile: Path | None,
-                     base_env: Mapping[str, str] | None, death_signal: Any) -> RemoteSlot:
+    def _make_worker(
+        self,
+        index: int,
+        builder: GraphBuilder,
+        dds_profile: Path | None,
+        base_env: Mapping[str, str] | None,
+        death_signal: Any,
+    ) -> RemoteSlot:
         """Slot index: an actor to be, with its spec."""
         spec = self._slot_spec(index=index, worker_id=self.campaign.worker_id(index))
         return RemoteSlot(self, index, spec)
@@ -424,44 +492,87 @@ class RaySupervisor(Supervisor):
 def add_ray_arguments(parser: argparse.ArgumentParser) -> None:
     """--backend and the Ray options of `collect`."""
     add = parser.add_argument
-    add('--backend', choices=BACKENDS, default=BACKENDS[0],
-        help='local: graphs on this machine; ray: one Ray actor per worker on a Ray cluster')
-    add('--ray-address', help='with --backend ray: auto (the cluster `ray start` made on this'
-        ' machine) or HOST:PORT of its head; default: start a Ray instance here')
-    add('--ray-cpus-per-worker', type=float, default=DEFAULT_CPUS_PER_WORKER,
-        help=f'CPUs each worker actor holds (default {DEFAULT_CPUS_PER_WORKER:g})')
-    add('--ray-max-restarts', type=int, default=DEFAULT_MAX_ACTOR_RESTARTS,
+    add(
+        '--backend',
+        choices=BACKENDS,
+        default=BACKENDS[0],
+        help='local: graphs on this machine; ray: one Ray actor per worker on a Ray cluster',
+    )
+    add(
+        '--ray-address',
+        help='with --backend ray: auto (the cluster `ray start` made on this'
+        ' machine) or HOST:PORT of its head; default: start a Ray instance here',
+    )
+    add(
+        '--ray-cpus-per-worker',
+        type=float,
+        default=DEFAULT_CPUS_PER_WORKER,
+        help=f'CPUs each worker actor holds (default {DEFAULT_CPUS_PER_WORKER:g})',
+    )
+    add(
+        '--ray-max-restarts',
+        type=int,
+        default=DEFAULT_MAX_ACTOR_RESTARTS,
         help=f'restarts of a dead worker actor (default {DEFAULT_MAX_ACTOR_RESTARTS}; -1: no'
-        ' limit)')
-    add('--ray-stage-dir', type=Path, default=DEFAULT_STAGE_ROOT,
+        ' limit)',
+    )
+    add(
+        '--ray-stage-dir',
+        type=Path,
+        default=DEFAULT_STAGE_ROOT,
         help='where each node keeps finished runs until the driver has them, and the graph'
-        f' logs (default {DEFAULT_STAGE_ROOT})')
-    add('--ray-shared-terrains', action='store_true',
+        f' logs (default {DEFAULT_STAGE_ROOT})',
+    )
+    add(
+        '--ray-shared-terrains',
+        action='store_true',
         help='the --terrains folder exists at the same path on every node (else terrains are'
-        ' shipped to the nodes and checked by sha256)')
+        ' shipped to the nodes and checked by sha256)',
+    )
 
 
-def backend_supervisor(args: argparse.Namespace, stack: contextlib.ExitStack,
-                       campaign: Campaign, config: SupervisorConfig,
-                       terrains: Sequence[TerrainFile], *, terrain_dir: Path,
-                       graph_builder: GraphBuilder, dds_profile: Path,
-                       base_env: Mapping[str, str] | None) -> Supervisor:
+def backend_supervisor(
+    args: argparse.Namespace,
+    stack: contextlib.ExitStack,
+    campaign: Campaign,
+    config: SupervisorConfig,
+    terrains: Sequence[TerrainFile],
+    *,
+    terrain_dir: Path,
+    graph_builder: GraphBuilder,
+    dds_profile: Path,
+    base_env: Mapping[str, str] | None,
+) -> Supervisor:
     """The Supervisor of --backend; a Ray session stays open in stack until the end."""
     if getattr(args, 'backend', 'local') != 'ray':
-        return Supervisor(campaign, config, terrains, terrain_dir=terrain_dir,
-                          graph_builder=graph_builder, dds_profile=dds_profile,
-                          base_env=base_env)
+        return Supervisor(
+            campaign,
+            config,
+            terrains,
+            terrain_dir=terrain_dir,
+            graph_builder=graph_builder,
+            dds_profile=dds_profile,
+            base_env=base_env,
+        )
     if args.ray_shared_terrains and args.terrains is None:
         raise InputError('--ray-shared-terrains needs --terrains DIR on a path every node has')
     ray_config = RayBackendConfig(
-        address=args.ray_address, cpus_per_worker=args.ray_cpus_per_worker,
-        max_actor_restarts=args.ray_max_restarts, shared_terrains=args.ray_shared_terrains,
+        address=args.ray_address,
+        cpus_per_worker=args.ray_cpus_per_worker,
+        max_actor_restarts=args.ray_max_restarts,
+        shared_terrains=args.ray_shared_terrains,
         stage_root=args.ray_stage_dir.absolute(),
     )
     stack.enter_context(ray_session(ray_config))
-    return RaySupervisor(campaign, config, terrains, terrain_dir=terrain_dir,
-                         graph_builder=graph_builder, dds_profile=dds_profile,
-                         ray_config=ray_config)
+    return RaySupervisor(
+        campaign,
+        config,
+        terrains,
+        terrain_dir=terrain_dir,
+        graph_builder=graph_builder,
+        dds_profile=dds_profile,
+        ray_config=ray_config,
+    )
 
 
 def _terrain_set_sha256(terrains: Sequence[TerrainFile]) -> str:

@@ -24,12 +24,14 @@ def dds_profile_path(environ: Mapping[str, str] | None = None) -> Path:
     if not path.is_file():
         raise FileNotFoundError(
             f'Fast DDS profile {path} does not exist; unset {DDS_PROFILE_OVERRIDE_VARIABLE} '
-            f'to use the loopback profile {DEFAULT_DDS_PROFILE}.')
+            f'to use the loopback profile {DEFAULT_DDS_PROFILE}.'
+        )
     return path
 
 
-def ros_environment(domain_id: int | None = None,
-                    base: Mapping[str, str] | None = None) -> dict[str, str]:
+def ros_environment(
+    domain_id: int | None = None, base: Mapping[str, str] | None = None
+) -> dict[str, str]:
     """Return a copy of `base` (default os.environ) set up for a project ROS process."""
     env = dict(os.environ if base is None else base)
     env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(dds_profile_path(env))

@@ -18,7 +18,8 @@ def find_executable(package: str, executable: str) -> Path:
             return candidate
     raise SystemExit(
         f"foothold run: no executable '{executable}' in package '{package}'. "
-        'Build the workspace (make setup) and source env.sh.')
+        'Build the workspace (make setup) and source env.sh.'
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -30,9 +31,11 @@ def run(args: argparse.Namespace) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add `foothold run`."""
     parser = subparsers.add_parser(
-        'run', help='run a node executable (like ros2 run), on the project DDS profile',
+        'run',
+        help='run a node executable (like ros2 run), on the project DDS profile',
         description='Run lib/<package>/<executable> from the colcon install. Arguments after '
-                    'the executable go to the node, e.g. --ros-args -p seed:=3.')
+        'the executable go to the node, e.g. --ros-args -p seed:=3.',
+    )
     parser.add_argument('package')
     parser.add_argument('executable')
     parser.add_argument('node_args', nargs=argparse.REMAINDER)

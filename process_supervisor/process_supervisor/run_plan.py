@@ -6,6 +6,7 @@ runs is the same whatever the number of workers, graph restarts or machine speed
 done once its recording exists in any worker's folder of any session: resuming a campaign
 finds them and hands out only the missing ones (docs/process_supervisor.md).
 """
+
 from __future__ import annotations
 
 import re
@@ -48,8 +49,15 @@ class RunBatch:
 class RunPlan:
     """Which numbered runs are done, claimed by a graph, or still to hand out."""
 
-    def __init__(self, runs: int, seed: int, terrains: Sequence[TerrainFile],
-                 order: TerrainOrder, recordings_root: Path, runs_per_graph: int) -> None:
+    def __init__(
+        self,
+        runs: int,
+        seed: int,
+        terrains: Sequence[TerrainFile],
+        order: TerrainOrder,
+        recordings_root: Path,
+        runs_per_graph: int,
+    ) -> None:
         """Runs 0..runs-1; completed ones are found under recordings_root/<worker>/."""
         self.runs = runs
         self.seed = seed
@@ -83,7 +91,7 @@ class RunPlan:
             return None
         terrain = self.terrain_of(pending[0])
         same = [i for i in pending if self.terrain_of(i).terrain_id == terrain.terrain_id]
-        batch = RunBatch(terrain, tuple(same[:self.runs_per_graph]))
+        batch = RunBatch(terrain, tuple(same[: self.runs_per_graph]))
         self._claimed.update(batch.indices)
         return batch
 
@@ -106,8 +114,9 @@ def earlier_numbered_seed(campaign: Campaign) -> int | None:
     return None
 
 
-def numbered_runs_seed(config: SupervisorConfig, campaign: Campaign, *, given: bool
-                       ) -> SupervisorConfig:
+def numbered_runs_seed(
+    config: SupervisorConfig, campaign: Campaign, *, given: bool
+) -> SupervisorConfig:
     """Resume numbered runs with the campaign's seed; refuse another one (it would mix sets)."""
     if config.runs is None:
         return config
@@ -117,5 +126,6 @@ def numbered_runs_seed(config: SupervisorConfig, campaign: Campaign, *, given: b
     if given:
         raise InputError(
             f'{campaign.folder} holds numbered runs of seed {earlier}; resume with --seed'
-            f' {earlier} (or no --seed), or pass a new --out folder for seed {config.seed}')
+            f' {earlier} (or no --seed), or pass a new --out folder for seed {config.seed}'
+        )
     return replace(config, seed=earlier)

@@ -4,6 +4,7 @@ Plain Python: `put` turns bytes into a handle (ray.put on a Ray node) and `get` 
 back into bytes (ray.get on the driver), so this module is tested without a cluster. Finished
 runs go node -> driver this way; terrains and the DDS profile go driver -> node.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -91,8 +92,10 @@ def land_file(shipped: ShippedFile, target_dir: Path, get: Get) -> Path:
     if target.exists():
         if sha256_of(target) == shipped.sha256:
             return target
-        raise TransferError(f'{target} exists with other content than the incoming'
-                            f' {shipped.name} (sha256 {shipped.sha256[:12]}); kept the old file')
+        raise TransferError(
+            f'{target} exists with other content than the incoming'
+            f' {shipped.name} (sha256 {shipped.sha256[:12]}); kept the old file'
+        )
     target_dir.mkdir(parents=True, exist_ok=True)
     landing = AtomicFile(target)
     digest = hashlib.sha256()
@@ -106,7 +109,8 @@ def land_file(shipped: ShippedFile, target_dir: Path, get: Get) -> Path:
         if size != shipped.size_bytes or digest.hexdigest() != shipped.sha256:
             raise TransferError(
                 f'{shipped.name} arrived with {size} bytes, sha256 {digest.hexdigest()[:12]};'
-                f' sent {shipped.size_bytes} bytes, sha256 {shipped.sha256[:12]}')
+                f' sent {shipped.size_bytes} bytes, sha256 {shipped.sha256[:12]}'
+            )
         landing.commit()
     except FinalNameTakenError as err:
         raise TransferError(f'{target} appeared while landing {shipped.name}; kept it') from err
@@ -119,17 +123,23 @@ def finished_runs(recordings_dir: Path) -> list[str]:
     """Stems of runs whose .json and .mcap both have their final names, oldest name first."""
     if not recordings_dir.is_dir():
         return []
-    names = {p.name for p in recordings_dir.iterdir()
-             if p.is_file() and not p.name.startswith('.') and PARTIAL_MARK not in p.name}
+    names = {
+        p.name
+        for p in recordings_dir.iterdir()
+        if p.is_file() and not p.name.startswith('.') and PARTIAL_MARK not in p.name
+    }
     stems = {name.removesuffix(JSON_SUFFIX) for name in names if name.endswith(JSON_SUFFIX)}
     return sorted(s for s in stems if f'{s}{MCAP_SUFFIX}' in names)
 
 
-def offer_run(recordings_dir: Path, stem: str, put: Put,
-              chunk_bytes: int = DEFAULT_CHUNK_BYTES) -> RunOffer:
+def offer_run(
+    recordings_dir: Path, stem: str, put: Put, chunk_bytes: int = DEFAULT_CHUNK_BYTES
+) -> RunOffer:
     """Ship both files of a finished run (MCAP first: the JSON names the run as whole)."""
-    files = tuple(ship_file(recordings_dir / f'{stem}{suffix}', put, chunk_bytes)
-                  for suffix in (MCAP_SUFFIX, JSON_SUFFIX))
+    files = tuple(
+        ship_file(recordings_dir / f'{stem}{suffix}', put, chunk_bytes)
+        for suffix in (MCAP_SUFFIX, JSON_SUFFIX)
+    )
     return RunOffer(stem, files)
 
 
@@ -140,8 +150,13 @@ def discard_run(recordings_dir: Path, stem: str) -> None:
             (recordings_dir / f'{stem}{suffix}').unlink()
 
 
-def receive_run(offer: RunOffer, target_dir: Path, staging_dir: Path, get: Get,
-                reader: RecordingReader | None = None) -> int:
+def receive_run(
+    offer: RunOffer,
+    target_dir: Path,
+    staging_dir: Path,
+    get: Get,
+    reader: RecordingReader | None = None,
+) -> int:
     """Land a run under target_dir after checking it as verify.py does; its footholds.
 
     The files are checked in staging_dir first (outside the recordings tree, so a driver
@@ -161,7 +176,8 @@ def receive_run(offer: RunOffer, target_dir: Path, staging_dir: Path, get: Get,
             except FinalNameTakenError:
                 if sha256_of(final) != sha256_of(path):
                     raise TransferError(
-                        f'{final} exists with other content; kept the old file') from None
+                        f'{final} exists with other content; kept the old file'
+                    ) from None
     finally:
         for path in landed:
             with contextlib.suppress(FileNotFoundError):

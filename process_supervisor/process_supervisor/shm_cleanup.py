@@ -12,6 +12,7 @@ A group of files (same base name) is removed only if all of these hold:
 - every file is older than min_age_s (a file being created is not yet mapped);
 - if it has no lock file, every process on the machine could be inspected.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -124,9 +125,7 @@ def _fd_inodes(pid_dir: Path, names: set[str]) -> set[tuple[int, int]]:
     return found
 
 
-def files_in_use(
-    names: set[str], proc_root: Path = PROC_ROOT
-) -> tuple[set[tuple[int, int]], int]:
+def files_in_use(names: set[str], proc_root: Path = PROC_ROOT) -> tuple[set[tuple[int, int]], int]:
     """(device, inode) of candidate files open or mapped by any process; uninspectable count."""
     in_use: set[tuple[int, int]] = set()
     uninspectable = 0

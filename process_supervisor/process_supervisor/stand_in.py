@@ -6,6 +6,7 @@ recordings under final names (temporary names first), every role can crash, hang
 itself, ignore signals or leave grandchildren behind. Only the standard library is used, so
 the children need nothing installed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -68,15 +69,21 @@ class StandInGraph:
         base = [sys.executable, str(SCRIPT)]
         roles = {
             'simulator': ['--role', 'simulator'],
-            'robot_supervisor': ['--role', 'robot_supervisor', '--status-file',
-                                 str(launch.status_file)],
+            'robot_supervisor': [
+                '--role',
+                'robot_supervisor',
+                '--status-file',
+                str(launch.status_file),
+            ],
             'recorder': ['--role', 'recorder', '--output-dir', str(launch.recordings_dir)],
         }
         commands = []
         for name, args in roles.items():
-            extra = [*self.flags.get(name, ()),
-                     *self.per_worker.get(launch.worker_index, {}).get(name, ()),
-                     *self.per_instance.get(launch.instance, {}).get(name, ())]
+            extra = [
+                *self.flags.get(name, ()),
+                *self.per_worker.get(launch.worker_index, {}).get(name, ()),
+                *self.per_instance.get(launch.instance, {}).get(name, ()),
+            ]
             commands.append(Command(name, tuple(base + args + extra)))
         return commands
 
@@ -131,13 +138,17 @@ class _Recorder:
             self._begin(now)
 
 
-def _status(sim_time_s: float, started: int, completed: int,
-            footholds: int) -> SupervisorStatus:
+def _status(sim_time_s: float, started: int, completed: int, footholds: int) -> SupervisorStatus:
     """A status as the robot supervisor node writes it (the shared schema)."""
     return SupervisorStatus(
-        wall_time=time.time(), sim_time_s=sim_time_s, runs_started=started,
-        runs_completed=completed, footholds_recorded=footholds,
-        current_run_id=f'run_{started}', last_stop_reason=None)
+        wall_time=time.time(),
+        sim_time_s=sim_time_s,
+        runs_started=started,
+        runs_completed=completed,
+        footholds_recorded=footholds,
+        current_run_id=f'run_{started}',
+        last_stop_reason=None,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -181,8 +192,11 @@ def main(argv: list[str] | None = None) -> int:
         elapsed = now - start
         if args.exit_after is not None and elapsed >= args.exit_after:
             # Like a real node, say why on the way out: the supervisor shows this line.
-            print(f'{args.role}: exiting with code {args.exit_code} (--exit-after)',
-                  file=sys.stderr, flush=True)
+            print(
+                f'{args.role}: exiting with code {args.exit_code} (--exit-after)',
+                file=sys.stderr,
+                flush=True,
+            )
             return args.exit_code
         if args.stop_self_after is not None and elapsed >= args.stop_self_after:
             args.stop_self_after = None
@@ -190,8 +204,12 @@ def main(argv: list[str] | None = None) -> int:
         frozen = args.freeze_after is not None and elapsed >= args.freeze_after
         if args.status_file and not frozen and now - last_status >= args.status_every:
             runs = int(elapsed / args.run_every)
-            write_status(Path(args.status_file), _status(
-                elapsed * args.sim_rate, runs + 1, runs, int(elapsed * args.footholds_per_s)))
+            write_status(
+                Path(args.status_file),
+                _status(
+                    elapsed * args.sim_rate, runs + 1, runs, int(elapsed * args.footholds_per_s)
+                ),
+            )
             last_status = now
         if recorder is not None:
             recorder.step(now)

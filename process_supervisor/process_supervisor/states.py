@@ -1,4 +1,5 @@
 """Worker states and the table of allowed transitions (supervisord-style)."""
+
 from __future__ import annotations
 
 from enum import StrEnum

@@ -1,4 +1,5 @@
 """Campaign summary, recomputed from events.jsonl of every session plus the recordings."""
+
 from __future__ import annotations
 
 from collections import Counter, defaultdict
@@ -56,16 +57,22 @@ def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dic
         # also count the runs that were lost, so that figure is kept separately.
         'footholds': recordings.footholds,
         'footholds_reported_by_graphs': footholds,
-        'footholds_per_hour': (round(recordings.footholds / wall_s * SECONDS_PER_HOUR, 1)
-                               if wall_s else 0.0),
+        'footholds_per_hour': (
+            round(recordings.footholds / wall_s * SECONDS_PER_HOUR, 1) if wall_s else 0.0
+        ),
         'sim_time_s': round(sim_time_s, 3),
         'graph_uptime_s': round(uptime_s, 3),
         'real_time_factor': round(sim_time_s / uptime_s, 3) if uptime_s else 0.0,
         'restarts': sum(restarts.values()),
         'restarts_by_cause': dict(sorted(restarts.items())),
         'workers_failed': sorted({e['worker'] for e in events if e['event'] == 'failed'}),
-        'terrains_used': dict(sorted(Counter(
-            e.get('terrain', '?') for e in events if e['event'] == 'terrain_chosen').items())),
+        'terrains_used': dict(
+            sorted(
+                Counter(
+                    e.get('terrain', '?') for e in events if e['event'] == 'terrain_chosen'
+                ).items()
+            )
+        ),
         'per_worker': {w: dict(c) for w, c in sorted(per_worker.items())},
         'recordings': recordings.to_json(),
     }
@@ -108,14 +115,26 @@ def print_summary(summary: dict[str, Any], console: Console) -> None:
         ('sim real-time factor', f'{summary["real_time_factor"]:.2f}'),
         ('restarts', f'{summary["restarts"]} ({by_cause})'),
         ('failed workers', ', '.join(summary['workers_failed']) or 'none'),
-        ('recordings on disk', (f'{recordings["runs_complete"]} complete runs,'
-                                f' {recordings["partial_files"]} partial files')),
-        ('files verified', 'yes' if recordings['verified'] else
-         f'NO: {len(recordings["corrupt"])} corrupt'),
+        (
+            'recordings on disk',
+            (
+                f'{recordings["runs_complete"]} complete runs,'
+                f' {recordings["partial_files"]} partial files'
+            ),
+        ),
+        (
+            'files verified',
+            'yes' if recordings['verified'] else f'NO: {len(recordings["corrupt"])} corrupt',
+        ),
     ]
     for node, entry in summary.get('per_node', {}).items():
-        rows.append((f'node {node}', f'{entry["footholds"]} footholds in {entry["runs"]} runs'
-                     f' ({", ".join(entry["workers"])})'))
+        rows.append(
+            (
+                f'node {node}',
+                f'{entry["footholds"]} footholds in {entry["runs"]} runs'
+                f' ({", ".join(entry["workers"])})',
+            )
+        )
     for row in rows:
         table.add_row(*row)
     console.print(table)

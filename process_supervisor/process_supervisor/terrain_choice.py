@@ -1,4 +1,5 @@
 """Pick the terrain (and the seed) of every graph start: round-robin or seeded random."""
+
 from __future__ import annotations
 
 import random
@@ -69,8 +70,9 @@ def graph_seed(campaign_seed: int, session: int, worker_index: int, instance: in
     return random.Random(key).randrange(SEED_RANGE)
 
 
-def run_terrain(terrains: Sequence[TerrainFile], order: TerrainOrder, seed: int,
-                run_index: int) -> TerrainFile:
+def run_terrain(
+    terrains: Sequence[TerrainFile], order: TerrainOrder, seed: int, run_index: int
+) -> TerrainFile:
     """Terrain of numbered run `run_index`: from (seed, index) alone, whoever runs it."""
     ordered = sorted(terrains, key=lambda t: t.terrain_id)
     if not ordered:

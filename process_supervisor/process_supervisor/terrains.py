@@ -1,4 +1,5 @@
 """Find and check the terrain files before a campaign starts; make a default set if none."""
+
 from __future__ import annotations
 
 import json
@@ -20,17 +21,22 @@ PREVIEW_SUFFIX = '_preview'
 def find_terrains(terrain_dir: Path) -> list[TerrainFile]:
     """Every `<id>.png` with its `<id>.json` sidecar in terrain_dir; InputError if none."""
     if not terrain_dir.exists():
-        raise InputError(f'terrains folder {terrain_dir} does not exist: pass --terrains DIR with'
-                         ' <id>.png + <id>.json files, or leave it out to generate a default set')
+        raise InputError(
+            f'terrains folder {terrain_dir} does not exist: pass --terrains DIR with'
+            ' <id>.png + <id>.json files, or leave it out to generate a default set'
+        )
     if not terrain_dir.is_dir():
         raise InputError(f'--terrains {terrain_dir} is not a folder')
     terrains = [
         TerrainFile(terrain_id=png.stem, png=png, sidecar=png.with_suffix('.json'))
-        for png in sorted(terrain_dir.glob('*.png')) if not _is_preview(png)
+        for png in sorted(terrain_dir.glob('*.png'))
+        if not _is_preview(png)
     ]
     if not terrains:
-        raise InputError(f'no terrains in {terrain_dir}: a terrain is <id>.png plus its <id>.json'
-                         ' sidecar (generate some with foothold_sim.terrain)')
+        raise InputError(
+            f'no terrains in {terrain_dir}: a terrain is <id>.png plus its <id>.json'
+            ' sidecar (generate some with foothold_sim.terrain)'
+        )
     return terrains
 
 
@@ -45,20 +51,28 @@ def _is_preview(png: Path) -> bool:
 def validate_terrain(terrain: TerrainFile) -> None:
     """Refuse a terrain whose files are missing or corrupt, naming the file."""
     if not terrain.sidecar.is_file():
-        raise InputError(f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is missing;'
-                         ' every <id>.png needs its <id>.json')
+        raise InputError(
+            f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is missing;'
+            ' every <id>.png needs its <id>.json'
+        )
     try:
         sidecar = json.loads(terrain.sidecar.read_text(encoding='utf-8'))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise InputError(f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is not valid'
-                         f' JSON ({err}); regenerate the terrain') from err
+        raise InputError(
+            f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is not valid'
+            f' JSON ({err}); regenerate the terrain'
+        ) from err
     if not isinstance(sidecar, dict):
-        raise InputError(f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is not a JSON'
-                         ' object; regenerate the terrain')
+        raise InputError(
+            f'terrain {terrain.terrain_id}: sidecar {terrain.sidecar} is not a JSON'
+            ' object; regenerate the terrain'
+        )
     with open(terrain.png, 'rb') as png:
         if png.read(len(PNG_SIGNATURE)) != PNG_SIGNATURE:
-            raise InputError(f'terrain {terrain.terrain_id}: {terrain.png} is not a PNG file;'
-                             ' regenerate the terrain')
+            raise InputError(
+                f'terrain {terrain.terrain_id}: {terrain.png} is not a PNG file;'
+                ' regenerate the terrain'
+            )
     _load_with_foothold_sim(terrain)
 
 
@@ -81,8 +95,10 @@ def _load_with_foothold_sim(terrain: TerrainFile) -> None:
     try:
         library.load_terrain(terrain.png)
     except Exception as err:  # any failure of the loader means a bad terrain
-        raise InputError(f'terrain {terrain.terrain_id}: foothold_sim.terrain.load_terrain'
-                         f' refused {terrain.png}: {err}; regenerate the terrain') from err
+        raise InputError(
+            f'terrain {terrain.terrain_id}: foothold_sim.terrain.load_terrain'
+            f' refused {terrain.png}: {err}; regenerate the terrain'
+        ) from err
 
 
 def check_supervisor_rules(terrain: TerrainFile, rim_diameter_m: float | None = None) -> None:
@@ -124,22 +140,30 @@ def load_terrain_set(terrain_dir: Path) -> list[TerrainFile]:
     return terrains
 
 
-def generate_default_terrains(out_dir: Path, *, seed: int, count: int = DEFAULT_TERRAIN_COUNT,
-                              size_px: int | None = None, campaign_id: str | None = None
-                              ) -> Path:
+def generate_default_terrains(
+    out_dir: Path,
+    *,
+    seed: int,
+    count: int = DEFAULT_TERRAIN_COUNT,
+    size_px: int | None = None,
+    campaign_id: str | None = None,
+) -> Path:
     """Write a small default set of thesis-size terrains with foothold_sim; keep existing ones."""
     library = _terrain_library()
     if library is None:
-        raise InputError('no --terrains given and foothold_sim.terrain is not importable to'
-                         ' generate a default set: pass --terrains DIR or build the workspace')
+        raise InputError(
+            'no --terrains given and foothold_sim.terrain is not importable to'
+            ' generate a default set: pass --terrains DIR or build the workspace'
+        )
     out_dir.mkdir(parents=True, exist_ok=True)
     for index in range(count):
         name = default_terrain_id(index, campaign_id)
         legacy = default_terrain_id(index, None)  # campaigns started before ids had one
         if (out_dir / f'{name}.json').exists() or (out_dir / f'{legacy}.json').exists():
             continue  # resumed campaign: keep the set it started with
-        config = library.TerrainConfig() if size_px is None else library.TerrainConfig(
-            size_px=size_px)
+        config = (
+            library.TerrainConfig() if size_px is None else library.TerrainConfig(size_px=size_px)
+        )
         terrain = library.generate_terrain(config, seed=seed + index, terrain_id=name)
         library.save_terrain(terrain, out_dir)
     return out_dir

@@ -1,4 +1,5 @@
 """Helpers for tests of supervised graphs (ours and the lead's fault-injection tests)."""
+
 from __future__ import annotations
 
 import json
@@ -38,13 +39,21 @@ def write_png(path: Path, width: int = 4, height: int = 4) -> None:
 
     def chunk(kind: bytes, data: bytes) -> bytes:
         """One PNG chunk with its CRC."""
-        return struct.pack('>I', len(data)) + kind + data + struct.pack(
-            '>I', zlib.crc32(kind + data) & 0xFFFFFFFF)
+        return (
+            struct.pack('>I', len(data))
+            + kind
+            + data
+            + struct.pack('>I', zlib.crc32(kind + data) & 0xFFFFFFFF)
+        )
 
     header = struct.pack('>IIBBBBB', width, height, 16, 0, 0, 0, 0)
     rows = b''.join(b'\x00' + b'\x00\x00' * width for _ in range(height))
-    path.write_bytes(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', header)
-                     + chunk(b'IDAT', zlib.compress(rows)) + chunk(b'IEND', b''))
+    path.write_bytes(
+        b'\x89PNG\r\n\x1a\n'
+        + chunk(b'IHDR', header)
+        + chunk(b'IDAT', zlib.compress(rows))
+        + chunk(b'IEND', b'')
+    )
 
 
 def make_terrains(folder: Path, count: int = 2) -> list[TerrainFile]:
@@ -60,19 +69,23 @@ def make_terrains(folder: Path, count: int = 2) -> list[TerrainFile]:
         if library is not None:
             config = library.TerrainConfig(size_px=SMALL_TERRAIN_PX)
             library.save_terrain(library.generate_terrain(config, index, terrain_id), folder)
-            terrains.append(TerrainFile(terrain_id, folder / f'{terrain_id}.png',
-                                        folder / f'{terrain_id}.json'))
+            terrains.append(
+                TerrainFile(
+                    terrain_id, folder / f'{terrain_id}.png', folder / f'{terrain_id}.json'
+                )
+            )
             continue
         write_png(folder / f'{terrain_id}.png')
         (folder / f'{terrain_id}.json').write_text(
-            json.dumps({'terrain_id': terrain_id, 'resolution_m': 0.01, 'max_height_m': 0.06}))
-        terrains.append(TerrainFile(terrain_id, folder / f'{terrain_id}.png',
-                                    folder / f'{terrain_id}.json'))
+            json.dumps({'terrain_id': terrain_id, 'resolution_m': 0.01, 'max_height_m': 0.06})
+        )
+        terrains.append(
+            TerrainFile(terrain_id, folder / f'{terrain_id}.png', folder / f'{terrain_id}.json')
+        )
     return terrains
 
 
-def drive(target: Any, until: Callable[[], bool], timeout_s: float = WAIT_S
-          ) -> float:
+def drive(target: Any, until: Callable[[], bool], timeout_s: float = WAIT_S) -> float:
     """Tick target until until() holds; fail after timeout_s. Returns the time it took."""
     start = time.monotonic()
     while not until():

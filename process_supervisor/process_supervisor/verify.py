@@ -1,4 +1,5 @@
 """Check the recordings of a campaign: every final file whole, temporary names only partial."""
+
 from __future__ import annotations
 
 import json
@@ -34,10 +35,14 @@ class RecordingsReport:
     def to_json(self) -> dict[str, Any]:
         """Plain values for summary.json."""
         return {
-            'runs_complete': self.runs_complete, 'footholds': self.footholds,
+            'runs_complete': self.runs_complete,
+            'footholds': self.footholds,
             'json_files': self.json_files,
-            'mcap_files': self.mcap_files, 'partial_files': len(self.partial_files),
-            'corrupt': self.corrupt, 'unpaired': self.unpaired, 'verified': self.verified,
+            'mcap_files': self.mcap_files,
+            'partial_files': len(self.partial_files),
+            'corrupt': self.corrupt,
+            'unpaired': self.unpaired,
+            'verified': self.verified,
         }
 
 

@@ -3,6 +3,7 @@
 `now` is a monotonic time in seconds passed in by the caller, so tests drive the machine with
 real child processes and short timeouts, and nothing in here sleeps.
 """
+
 from __future__ import annotations
 
 import time
@@ -199,12 +200,16 @@ class Worker:
             return
         grace_s = self.config.start_grace_period_s
         if now - self._started_at >= grace_s:
-            reason = (f'no valid status file {self.launch.status_file} within the start grace'
-                      f' period of {grace_s:g} s')
+            reason = (
+                f'no valid status file {self.launch.status_file} within the start grace'
+                f' period of {grace_s:g} s'
+            )
             if self.monitor.status is not None:
-                reason = (f'the simulation did not start within the start grace period of'
-                          f' {grace_s:g} s (sim_time_s still {self.monitor.status.sim_time_s:g}'
-                          f' in {self.launch.status_file})')
+                reason = (
+                    f'the simulation did not start within the start grace period of'
+                    f' {grace_s:g} s (sim_time_s still {self.monitor.status.sim_time_s:g}'
+                    f' in {self.launch.status_file})'
+                )
             if self.monitor.last_error:
                 reason += f' (last read error: {self.monitor.last_error})'
             self._fail(now, Cause.START_TIMEOUT, reason)
@@ -224,13 +229,17 @@ class Worker:
         lifetime_s = self.config.max_graph_lifetime_s
         if lifetime_s is not None and uptime_s >= lifetime_s:
             reason = f'maximum graph lifetime of {format_duration(lifetime_s)} reached'
-            self._emit('lifetime', instance=self.instance, reason=reason,
-                       uptime_s=round(uptime_s, 3))
+            self._emit(
+                'lifetime', instance=self.instance, reason=reason, uptime_s=round(uptime_s, 3)
+            )
             self.consecutive_fast_failures = 0
             self._begin_stop(now, Cause.LIFETIME, reason, after=S.STARTING)
             return
-        if self.batch is not None and self.runs is not None and self.runs.batch_done(
-                self.batch, self.setup.recordings_dir):
+        if (
+            self.batch is not None
+            and self.runs is not None
+            and self.runs.batch_done(self.batch, self.setup.recordings_dir)
+        ):
             reason = f'all {len(self.batch.indices)} numbered runs of the graph are recorded'
             self.consecutive_fast_failures = 0
             self._begin_stop(now, Cause.RUNS_DONE, reason, after=S.STARTING)
@@ -248,9 +257,13 @@ class Worker:
         after, cause = self._after_stop, self._stop_cause
         if after in (S.BACKOFF, S.STARTING):
             self.stats.restarts[cause.value] += 1
-            self._emit('restart', cause=cause.value, reason=self._stop_reason,
-                       delay_s=round(self._backoff_s, 3),
-                       consecutive_fast_failures=self.consecutive_fast_failures)
+            self._emit(
+                'restart',
+                cause=cause.value,
+                reason=self._stop_reason,
+                delay_s=round(self._backoff_s, 3),
+                consecutive_fast_failures=self.consecutive_fast_failures,
+            )
         if after is S.BACKOFF:
             self.backoff_until = now + self._backoff_s
             self._transition(S.BACKOFF)
@@ -261,10 +274,14 @@ class Worker:
                 self._transition(S.STOPPED)
         elif after is S.FAILED:
             self._transition(S.FAILED)
-            self._emit('failed', reason=(
-                f'{self.consecutive_fast_failures} fast consecutive failures (limit'
-                f' {self.config.max_fast_failures}); last: {self._stop_reason}'
-            ), consecutive_fast_failures=self.consecutive_fast_failures)
+            self._emit(
+                'failed',
+                reason=(
+                    f'{self.consecutive_fast_failures} fast consecutive failures (limit'
+                    f' {self.config.max_fast_failures}); last: {self._stop_reason}'
+                ),
+                consecutive_fast_failures=self.consecutive_fast_failures,
+            )
         else:
             self._transition(S.STOPPED)
 
@@ -320,33 +337,62 @@ class Worker:
         graph_dir.mkdir(parents=True, exist_ok=True)
         setup.recordings_dir.mkdir(parents=True, exist_ok=True)
         self.launch = GraphLaunch(
-            worker_id=setup.worker_id, worker_index=setup.index, instance=self.instance,
-            domain_id=setup.domain_id, terrain=pick.terrain, terrain_dir=setup.terrain_dir,
-            seed=seed, graph_dir=graph_dir, status_file=graph_dir / STATUS_FILE_NAME,
-            recordings_dir=setup.recordings_dir, runs=runs, lockstep=self.lockstep,
+            worker_id=setup.worker_id,
+            worker_index=setup.index,
+            instance=self.instance,
+            domain_id=setup.domain_id,
+            terrain=pick.terrain,
+            terrain_dir=setup.terrain_dir,
+            seed=seed,
+            graph_dir=graph_dir,
+            status_file=graph_dir / STATUS_FILE_NAME,
+            recordings_dir=setup.recordings_dir,
+            runs=runs,
+            lockstep=self.lockstep,
         )
-        self._emit('terrain_chosen', instance=self.instance, terrain=pick.terrain.terrain_id,
-                   terrain_file=str(pick.terrain.png), order=pick.order.value,
-                   pick=pick.pick_index, seed=seed, runs=runs)
+        self._emit(
+            'terrain_chosen',
+            instance=self.instance,
+            terrain=pick.terrain.terrain_id,
+            terrain_file=str(pick.terrain.png),
+            order=pick.order.value,
+            pick=pick.pick_index,
+            seed=seed,
+            runs=runs,
+        )
         self.monitor = LivenessMonitor(
-            self.launch.status_file, setup.recordings_dir, self.config,
-            spawned_wall=time.time(), now=now,
+            self.launch.status_file,
+            setup.recordings_dir,
+            self.config,
+            spawned_wall=time.time(),
+            now=now,
         )
         marker = (MARKER_ENV, f'{setup.marker_prefix}:{setup.worker_id}:{self.instance:04d}')
         try:
             commands = list(self.build_graph(self.launch))
             self.graph = ProcessGroup(
-                commands, env=self.environment, log_dir=graph_dir, cwd=graph_dir,
-                marker=marker, parent_death_signal=self.parent_death_signal,
+                commands,
+                env=self.environment,
+                log_dir=graph_dir,
+                cwd=graph_dir,
+                marker=marker,
+                parent_death_signal=self.parent_death_signal,
             )
             self.graph.spawn()
         except Exception as err:  # noqa: BLE001 - a broken builder or command must not kill us
             self._fail(now, Cause.SPAWN_ERROR, f'{type(err).__name__}: {err}')
             return
         self.stats.graphs_started += 1
-        self._emit('start', instance=self.instance, pids=self.graph.pids, pgid=self.graph.pgid,
-                   domain_id=setup.domain_id, terrain=pick.terrain.terrain_id, seed=seed,
-                   graph_dir=str(graph_dir))
+        self._emit(
+            'start',
+            instance=self.instance,
+            pids=self.graph.pids,
+            pgid=self.graph.pgid,
+            domain_id=setup.domain_id,
+            terrain=pick.terrain.terrain_id,
+            seed=seed,
+            graph_dir=str(graph_dir),
+        )
 
     def _running_s(self, now: float) -> float:
         """Seconds the current graph has been RUNNING (0 before)."""
@@ -378,8 +424,10 @@ class Worker:
         for name, status in stuck.items():
             since = self._stuck_since.setdefault(name, now)
             if now - since >= self.config.stuck_process_timeout_s:
-                return (f'{name} (pid {pids[name]}) has been in state {status!r} for'
-                        f' {now - since:.1f} s')
+                return (
+                    f'{name} (pid {pids[name]}) has been in state {status!r} for'
+                    f' {now - since:.1f} s'
+                )
         return None
 
     def _on_exits(self, now: float, exits: list[ExitInfo]) -> None:
@@ -393,19 +441,21 @@ class Worker:
         restart = policy is RestartPolicy.ALWAYS or (
             policy is RestartPolicy.ON_FAILURE and not expected
         )
-        details = [{'name': e.name, 'pid': e.pid, 'returncode': e.returncode,
-                    'signal': e.signal_name} for e in exits]
+        details = [
+            {'name': e.name, 'pid': e.pid, 'returncode': e.returncode, 'signal': e.signal_name}
+            for e in exits
+        ]
         self._fail(now, cause, reason, restart=restart, exits=details)
 
     def _describe_exit(self, exit_info: ExitInfo) -> str:
         """An exit with the node's last log line and log path (crashes only)."""
         if exit_info.returncode in self.config.expected_exit_codes or self.launch is None:
             return exit_info.describe()
-        return describe_exit(exit_info.describe(),
-                             self.launch.graph_dir / f'{exit_info.name}.log')
+        return describe_exit(exit_info.describe(), self.launch.graph_dir / f'{exit_info.name}.log')
 
-    def _fail(self, now: float, cause: Cause, reason: str, *, restart: bool | None = None,
-              **fields: Any) -> None:
+    def _fail(
+        self, now: float, cause: Cause, reason: str, *, restart: bool | None = None, **fields: Any
+    ) -> None:
         """Count the failure, log it, and tear down towards BACKOFF, STOPPED or FAILED."""
         if restart is None:
             restart = self.config.restart_policy is not RestartPolicy.NEVER
@@ -413,9 +463,15 @@ class Worker:
         # Fast: the graph never became RUNNING, or failed soon after (a start problem).
         fast = self._running_since is None or self._running_s(now) < self.config.healthy_uptime_s
         self.consecutive_fast_failures = self.consecutive_fast_failures + 1 if fast else 0
-        self._emit(cause.value, instance=self.instance, reason=reason,
-                   uptime_s=round(uptime_s, 3), fast=fast,
-                   consecutive_fast_failures=self.consecutive_fast_failures, **fields)
+        self._emit(
+            cause.value,
+            instance=self.instance,
+            reason=reason,
+            uptime_s=round(uptime_s, 3),
+            fast=fast,
+            consecutive_fast_failures=self.consecutive_fast_failures,
+            **fields,
+        )
         delay_s = 0.0
         if self.consecutive_fast_failures >= self.config.max_fast_failures:
             after = S.FAILED
@@ -426,8 +482,9 @@ class Worker:
             after = S.STOPPED
         self._begin_stop(now, cause, reason, after=after, backoff_s=delay_s)
 
-    def _begin_stop(self, now: float, cause: Cause, reason: str, *, after: WorkerState,
-                    backoff_s: float = 0.0) -> None:
+    def _begin_stop(
+        self, now: float, cause: Cause, reason: str, *, after: WorkerState, backoff_s: float = 0.0
+    ) -> None:
         """-> STOPPING: first signal of the escalation goes out now."""
         self._transition(S.STOPPING)
         self._after_stop, self._stop_cause = after, cause
@@ -454,13 +511,18 @@ class Worker:
         stats.recordings += new_recordings
         result = teardown.result if teardown is not None else None
         self._emit(
-            'stop', instance=self.instance, cause=self._stop_cause.value,
-            reason=self._stop_reason, uptime_s=round(uptime_s, 3),
+            'stop',
+            instance=self.instance,
+            cause=self._stop_cause.value,
+            reason=self._stop_reason,
+            uptime_s=round(uptime_s, 3),
             signals=result.signals if result else [],
             holdouts=result.holdouts if result else {},
             teardown_s=round(result.duration_s, 3) if result else 0.0,
-            exits=[{'name': e.name, 'pid': e.pid, 'returncode': e.returncode}
-                   for e in (result.exits if result else [])],
+            exits=[
+                {'name': e.name, 'pid': e.pid, 'returncode': e.returncode}
+                for e in (result.exits if result else [])
+            ],
             survivors=result.survivors if result else [],
             runs_started=status.runs_started if status else 0,
             runs_completed=status.runs_completed if status else 0,

@@ -1,4 +1,5 @@
 """Fixtures: workers and supervisors wired to stand-in graphs with short timeouts."""
+
 from __future__ import annotations
 
 import contextlib
@@ -43,19 +44,28 @@ class WorkerFactory:
         self.workers: list[Worker] = []
         self.terrains = terrains
 
-    def __call__(self, builder: StandInGraph | None = None, config: WorkerConfig = FAST,
-                 index: int = 0) -> Worker:
+    def __call__(
+        self, builder: StandInGraph | None = None, config: WorkerConfig = FAST, index: int = 0
+    ) -> Worker:
         worker_id = f's001-w{index}'
         setup = WorkerSetup(
-            index=index, worker_id=worker_id, domain_id=40 + index,
+            index=index,
+            worker_id=worker_id,
+            domain_id=40 + index,
             worker_dir=self.tmp_path / 'workers' / worker_id,
             recordings_dir=self.tmp_path / 'recordings' / worker_id,
-            terrain_dir=self.tmp_path / 'terrains', campaign_seed=7,
+            terrain_dir=self.tmp_path / 'terrains',
+            campaign_seed=7,
         )
         chooser = TerrainChooser(self.terrains, TerrainOrder.ROUND_ROBIN, seed=7)
-        worker = Worker(setup, config, build_graph=builder or StandInGraph(),
-                        environment=graph_environment(40 + index),
-                        terrains=chooser, events=EventLog(None, session='s001'))
+        worker = Worker(
+            setup,
+            config,
+            build_graph=builder or StandInGraph(),
+            environment=graph_environment(40 + index),
+            terrains=chooser,
+            events=EventLog(None, session='s001'),
+        )
         self.workers.append(worker)
         return worker
 
@@ -81,11 +91,19 @@ def make_worker(tmp_path: Path, terrain_dir: Path) -> Iterator[WorkerFactory]:
 @pytest.fixture
 def fast_supervisor_config(tmp_path: Path) -> Callable[..., SupervisorConfig]:
     """SupervisorConfig with short ticks, a private shm dir and the FAST worker config."""
+
     def make(**overrides: object) -> SupervisorConfig:
-        values = {'workers': 1, 'tick_interval_s': TICK_S, 'shm_dir': tmp_path / 'shm',
-                  'shm_min_age_s': 0.0, 'seed': 3, 'worker': FAST}
+        values = {
+            'workers': 1,
+            'tick_interval_s': TICK_S,
+            'shm_dir': tmp_path / 'shm',
+            'shm_min_age_s': 0.0,
+            'seed': 3,
+            'worker': FAST,
+        }
         values.update(overrides)
         return SupervisorConfig(**values)  # type: ignore[arg-type]
+
     return make
 
 
@@ -95,11 +113,17 @@ def open_supervisor(tmp_path: Path, terrain_dir: Path) -> Iterator[Callable[...,
     opened: list[tuple[Campaign, Supervisor]] = []
     terrains = find_terrains(terrain_dir)
 
-    def make(config: SupervisorConfig, builder: StandInGraph | None = None,
-             folder: Path | None = None) -> Supervisor:
+    def make(
+        config: SupervisorConfig, builder: StandInGraph | None = None, folder: Path | None = None
+    ) -> Supervisor:
         campaign = Campaign.open(folder or tmp_path / 'campaign', argv=['test'])
-        supervisor = Supervisor(campaign, config, terrains, terrain_dir=terrain_dir,
-                                graph_builder=builder or StandInGraph())
+        supervisor = Supervisor(
+            campaign,
+            config,
+            terrains,
+            terrain_dir=terrain_dir,
+            graph_builder=builder or StandInGraph(),
+        )
         opened.append((campaign, supervisor))
         return supervisor
 

@@ -1,4 +1,5 @@
 """Campaign folder: lock refusal, resume without overwriting, events as JSON lines."""
+
 from __future__ import annotations
 
 import json
@@ -14,8 +15,17 @@ from process_supervisor.errors import CampaignLockedError, InputError
 from process_supervisor.stand_in import StandInGraph
 from process_supervisor.testing import drive
 
-REASONED_EVENTS = ('crash', 'exit', 'hang', 'start_timeout', 'spawn_error', 'lifetime', 'restart',
-                   'stop', 'failed')
+REASONED_EVENTS = (
+    'crash',
+    'exit',
+    'hang',
+    'start_timeout',
+    'spawn_error',
+    'lifetime',
+    'restart',
+    'stop',
+    'failed',
+)
 HOLD_LOCK = (
     'import sys, time\n'
     'from process_supervisor.campaign import Campaign\n'
@@ -27,8 +37,12 @@ HOLD_LOCK = (
 
 def hold_campaign(folder: Path) -> subprocess.Popen[str]:
     """Another supervisor process holding the campaign folder."""
-    proc = subprocess.Popen([sys.executable, '-c', HOLD_LOCK, str(folder)],
-                            stdout=subprocess.PIPE, text=True, env=os.environ)
+    proc = subprocess.Popen(
+        [sys.executable, '-c', HOLD_LOCK, str(folder)],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=os.environ,
+    )
     assert proc.stdout is not None and proc.stdout.readline().strip() == 'locked'
     return proc
 
@@ -52,8 +66,9 @@ def test_non_campaign_folder_is_refused(tmp_path: Path) -> None:
         Campaign.open(tmp_path)
 
 
-def test_resume_continues_without_overwriting(open_supervisor, fast_supervisor_config,
-                                              tmp_path: Path) -> None:
+def test_resume_continues_without_overwriting(
+    open_supervisor, fast_supervisor_config, tmp_path: Path
+) -> None:
     """A second session appends events, gets new worker folders and keeps all earlier files."""
     folder = tmp_path / 'campaign'
     first = open_supervisor(fast_supervisor_config())
@@ -62,8 +77,11 @@ def test_resume_continues_without_overwriting(open_supervisor, fast_supervisor_c
     first.stop()
     first.campaign.close()
     events_before = (folder / 'events.jsonl').read_bytes()
-    files_before = {p: p.read_bytes() for p in folder.rglob('*') if p.is_file()
-                    and p.name not in ('summary.json', 'campaign.lock', 'events.jsonl')}
+    files_before = {
+        p: p.read_bytes()
+        for p in folder.rglob('*')
+        if p.is_file() and p.name not in ('summary.json', 'campaign.lock', 'events.jsonl')
+    }
     assert any(p.suffix == '.mcap' for p in files_before)
 
     second = open_supervisor(fast_supervisor_config(), folder=folder)
@@ -78,13 +96,15 @@ def test_resume_continues_without_overwriting(open_supervisor, fast_supervisor_c
         assert path.read_bytes() == data, f'{path} was changed'
     assert (folder / 'recordings' / 's002-w0').is_dir()
     assert summary['sessions'] == ['s001', 's002']
-    picks = [e['pick'] for e in read_events(folder / 'events.jsonl')
-             if e['event'] == 'terrain_chosen']
+    picks = [
+        e['pick'] for e in read_events(folder / 'events.jsonl') if e['event'] == 'terrain_chosen'
+    ]
     assert picks == list(range(len(picks)))  # the terrain rotation continued
 
 
-def test_events_are_json_lines_with_reasons(open_supervisor, fast_supervisor_config,
-                                            tmp_path: Path) -> None:
+def test_events_are_json_lines_with_reasons(
+    open_supervisor, fast_supervisor_config, tmp_path: Path
+) -> None:
     """Every line parses, has time/session/event, and failures, stops, restarts give reasons."""
     crash = StandInGraph({'recorder': ['--exit-after', '0.3', '--exit-code', '5']})
     supervisor = open_supervisor(fast_supervisor_config(), crash)
@@ -94,8 +114,15 @@ def test_events_are_json_lines_with_reasons(open_supervisor, fast_supervisor_con
     lines = (tmp_path / 'campaign' / 'events.jsonl').read_text().splitlines()
     events = [json.loads(line) for line in lines]
     kinds = {e['event'] for e in events}
-    assert {'session_start', 'terrain_chosen', 'start', 'crash', 'stop', 'restart',
-            'session_end'} <= kinds
+    assert {
+        'session_start',
+        'terrain_chosen',
+        'start',
+        'crash',
+        'stop',
+        'restart',
+        'session_end',
+    } <= kinds
     for event in events:
         assert {'time', 'time_iso', 'session', 'event'} <= set(event)
         if event['event'] in REASONED_EVENTS:
@@ -118,9 +145,15 @@ def test_events_round_trip(tmp_path: Path) -> None:
     """What emit() writes, read_events() returns unchanged."""
     path = tmp_path / 'events.jsonl'
     log = EventLog(path, session='s001', clock=lambda: 1000.0)
-    written = [log.emit('crash', worker='s001-w0', reason='recorder (pid 1) exited with code 3',
-                        exits=[{'name': 'recorder', 'returncode': 3}]),
-               log.emit('session_end', reason='duration reached')]
+    written = [
+        log.emit(
+            'crash',
+            worker='s001-w0',
+            reason='recorder (pid 1) exited with code 3',
+            exits=[{'name': 'recorder', 'returncode': 3}],
+        ),
+        log.emit('session_end', reason='duration reached'),
+    ]
     log.close()
     assert list(read_events(path)) == written
     assert written[0]['time_iso'] == '1970-01-01T00:16:40.000+00:00'

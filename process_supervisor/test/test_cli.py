@@ -1,4 +1,5 @@
 """`collect` command line: bad input refused before anything starts, a full short run."""
+
 from __future__ import annotations
 
 import argparse
@@ -30,10 +31,18 @@ def collect(capsys, *args: str) -> tuple[int, str]:
     return code, capsys.readouterr().err
 
 
-@pytest.mark.parametrize(('text', 'seconds'), [
-    ('90s', 90.0), ('30m', 1800.0), ('8h', 28800.0), ('1h30m', 5400.0), ('45', 45.0),
-    ('0.5s', 0.5), ('2d', 172800.0),
-])
+@pytest.mark.parametrize(
+    ('text', 'seconds'),
+    [
+        ('90s', 90.0),
+        ('30m', 1800.0),
+        ('8h', 28800.0),
+        ('1h30m', 5400.0),
+        ('45', 45.0),
+        ('0.5s', 0.5),
+        ('2d', 172800.0),
+    ],
+)
 def test_durations(text: str, seconds: float) -> None:
     """Durations with units, combined units and plain seconds."""
     assert parse_duration(text) == seconds
@@ -48,8 +57,9 @@ def test_bad_durations_say_how(text: str) -> None:
 
 def test_missing_terrains_folder(capsys, tmp_path: Path) -> None:
     """No such folder: refused, nothing created."""
-    code, err = collect(capsys, '--terrains', str(tmp_path / 'nope'), '--out',
-                        str(tmp_path / 'out'))
+    code, err = collect(
+        capsys, '--terrains', str(tmp_path / 'nope'), '--out', str(tmp_path / 'out')
+    )
     assert code == 2 and 'does not exist' in err and '--terrains' in err
     assert not (tmp_path / 'out').exists()
 
@@ -57,24 +67,27 @@ def test_missing_terrains_folder(capsys, tmp_path: Path) -> None:
 def test_no_terrains_in_folder(capsys, tmp_path: Path) -> None:
     """An empty folder: refused, saying what a terrain is."""
     (tmp_path / 'empty').mkdir()
-    code, err = collect(capsys, '--terrains', str(tmp_path / 'empty'), '--out',
-                        str(tmp_path / 'out'))
+    code, err = collect(
+        capsys, '--terrains', str(tmp_path / 'empty'), '--out', str(tmp_path / 'out')
+    )
     assert code == 2 and 'no terrains in' in err and '<id>.png' in err
 
 
 def test_corrupt_sidecar(capsys, tmp_path: Path, terrain_dir: Path) -> None:
     """A sidecar that is not JSON: refused, naming the file."""
     (tmp_path / 'terrains' / 't1.json').write_text('{"cut')
-    code, err = collect(capsys, '--terrains', str(tmp_path / 'terrains'), '--out',
-                        str(tmp_path / 'out'))
+    code, err = collect(
+        capsys, '--terrains', str(tmp_path / 'terrains'), '--out', str(tmp_path / 'out')
+    )
     assert code == 2 and 't1' in err and 't1.json' in err
 
 
 def test_corrupt_png(capsys, tmp_path: Path, terrain_dir: Path) -> None:
     """A height image that is not a PNG: refused, naming the file."""
     (tmp_path / 'terrains' / 't0.png').write_bytes(b'not a png')
-    code, err = collect(capsys, '--terrains', str(tmp_path / 'terrains'), '--out',
-                        str(tmp_path / 'out'))
+    code, err = collect(
+        capsys, '--terrains', str(tmp_path / 'terrains'), '--out', str(tmp_path / 'out')
+    )
     assert code == 2 and 't0.png' in err
 
 
@@ -82,8 +95,9 @@ def test_unwritable_output_folder(capsys, tmp_path: Path, terrain_dir: Path) -> 
     """An output path that cannot be a folder: refused before anything starts."""
     blocker = tmp_path / 'a_file'
     blocker.write_text('')
-    code, err = collect(capsys, '--terrains', str(tmp_path / 'terrains'), '--out',
-                        str(blocker / 'campaign'))
+    code, err = collect(
+        capsys, '--terrains', str(tmp_path / 'terrains'), '--out', str(blocker / 'campaign')
+    )
     assert code == 2 and 'is not writable' in err and '--out' in err
 
 
@@ -91,19 +105,28 @@ def test_unwritable_output_folder(capsys, tmp_path: Path, terrain_dir: Path) -> 
 def test_read_only_output_folder(capsys, tmp_path: Path, terrain_dir: Path) -> None:
     """A read-only folder: refused."""
     (tmp_path / 'ro').mkdir(mode=0o555)
-    code, err = collect(capsys, '--terrains', str(tmp_path / 'terrains'), '--out',
-                        str(tmp_path / 'ro' / 'campaign'))
+    code, err = collect(
+        capsys,
+        '--terrains',
+        str(tmp_path / 'terrains'),
+        '--out',
+        str(tmp_path / 'ro' / 'campaign'),
+    )
     assert code == 2 and 'is not writable' in err
 
 
 def test_second_supervisor_on_the_same_folder(capsys, tmp_path: Path, terrain_dir: Path) -> None:
     """The campaign folder of a running supervisor: refused with a clear message."""
-    holder = subprocess.Popen([sys.executable, '-c', HOLD_LOCK, str(tmp_path / 'campaign')],
-                              stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [sys.executable, '-c', HOLD_LOCK, str(tmp_path / 'campaign')],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout is not None and holder.stdout.readline().strip() == 'locked'
-        code, err = collect(capsys, '--terrains', str(tmp_path / 'terrains'), '--out',
-                            str(tmp_path / 'campaign'))
+        code, err = collect(
+            capsys, '--terrains', str(tmp_path / 'terrains'), '--out', str(tmp_path / 'campaign')
+        )
     finally:
         holder.kill()
         holder.wait()
@@ -122,18 +145,47 @@ def test_register_adds_collect() -> None:
     """The project CLI gets `collect` with its options and a func to call."""
     parser = argparse.ArgumentParser(prog='foothold')
     cli.register(parser.add_subparsers(dest='command'))
-    args = parser.parse_args(['collect', '--out', 'x', '--workers', '2', '--duration', '8h',
-                              '--max-graph-lifetime', 'off', '--terrain-order', 'random'])
+    args = parser.parse_args(
+        [
+            'collect',
+            '--out',
+            'x',
+            '--workers',
+            '2',
+            '--duration',
+            '8h',
+            '--max-graph-lifetime',
+            'off',
+            '--terrain-order',
+            'random',
+        ]
+    )
     assert args.func is cli.run_collect and args.workers == 2 and args.duration == 28800
     assert args.max_graph_lifetime is None and args.terrain_order == 'random'
 
 
 def test_short_campaign_end_to_end(capsys, tmp_path: Path, terrain_dir: Path) -> None:
     """A 1.5 s campaign with two stand-in workers: exit 0, summary written and printed."""
-    code = cli.main(['collect', '--terrains', str(tmp_path / 'terrains'), '--out',
-                     str(tmp_path / 'campaign'), '--workers', '2', '--duration', '1.5s',
-                     '--seed', '11', '--shm-dir', str(tmp_path / 'shm'),
-                     '--domain-id-base', '60'], graph_builder=StandInGraph())
+    code = cli.main(
+        [
+            'collect',
+            '--terrains',
+            str(tmp_path / 'terrains'),
+            '--out',
+            str(tmp_path / 'campaign'),
+            '--workers',
+            '2',
+            '--duration',
+            '1.5s',
+            '--seed',
+            '11',
+            '--shm-dir',
+            str(tmp_path / 'shm'),
+            '--domain-id-base',
+            '60',
+        ],
+        graph_builder=StandInGraph(),
+    )
     out = capsys.readouterr().out
     assert code == 0
     summary = json.loads((tmp_path / 'campaign' / 'summary.json').read_text())
@@ -161,14 +213,23 @@ def test_default_terrain_ids_differ_between_campaigns(tmp_path: Path) -> None:
     pytest.importorskip('foothold_sim.terrain')
     from process_supervisor.terrains import generate_default_terrains, load_terrain_set
 
-    ids = [[t.terrain_id for t in load_terrain_set(generate_default_terrains(
-        tmp_path / name, seed=1, count=1, size_px=33, campaign_id=campaign))]
-        for name, campaign in (('a', 'f00dcafe0123'), ('b', '0badbeef4567'))]
+    ids = [
+        [
+            t.terrain_id
+            for t in load_terrain_set(
+                generate_default_terrains(
+                    tmp_path / name, seed=1, count=1, size_px=33, campaign_id=campaign
+                )
+            )
+        ]
+        for name, campaign in (('a', 'f00dcafe0123'), ('b', '0badbeef4567'))
+    ]
     assert ids == [['default_f00dcafe0123_00'], ['default_0badbeef4567_00']]
 
 
 def test_relative_paths_reach_the_graph_as_absolute_paths(
-        capsys, tmp_path: Path, terrain_dir: Path, monkeypatch) -> None:
+    capsys, tmp_path: Path, terrain_dir: Path, monkeypatch
+) -> None:
     """Nodes run in their graph folder, so a relative --terrains must not reach them as is."""
     launches = []
 
@@ -177,9 +238,24 @@ def test_relative_paths_reach_the_graph_as_absolute_paths(
         return StandInGraph()(launch)
 
     monkeypatch.chdir(tmp_path)
-    code = cli.main(['collect', '--terrains', 'terrains', '--out', 'campaign', '--duration',
-                     '0.5s', '--seed', '1', '--shm-dir', str(tmp_path / 'shm'),
-                     '--domain-id-base', '61'], graph_builder=recording_builder)
+    code = cli.main(
+        [
+            'collect',
+            '--terrains',
+            'terrains',
+            '--out',
+            'campaign',
+            '--duration',
+            '0.5s',
+            '--seed',
+            '1',
+            '--shm-dir',
+            str(tmp_path / 'shm'),
+            '--domain-id-base',
+            '61',
+        ],
+        graph_builder=recording_builder,
+    )
     assert code == 0 and launches
     for launch in launches:
         assert launch.terrain.png.is_absolute() and launch.terrain_dir.is_absolute()

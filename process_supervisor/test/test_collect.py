@@ -1,4 +1,5 @@
 """Supervisor: several workers, failure isolation, summary, /dev/shm cleanup, orphans."""
+
 from __future__ import annotations
 
 import contextlib
@@ -23,8 +24,7 @@ from process_supervisor.worker import MARKER_ENV
 S = WorkerState
 
 
-def test_failing_worker_does_not_stop_the_other(open_supervisor, fast_supervisor_config
-                                                ) -> None:
+def test_failing_worker_does_not_stop_the_other(open_supervisor, fast_supervisor_config) -> None:
     """Worker 0 fails fast until FAILED; worker 1 keeps collecting on its own domain."""
     crash_w0 = StandInGraph(per_worker={0: {'simulator': ['--exit-after', '0.1']}})
     config = fast_supervisor_config(workers=2, worker=replace(FAST, max_fast_failures=3))
@@ -41,8 +41,9 @@ def test_failing_worker_does_not_stop_the_other(open_supervisor, fast_supervisor
     assert summary['restarts_by_cause'] == {'crash': 2}
 
 
-def test_stop_writes_a_summary_with_the_numbers(open_supervisor, fast_supervisor_config,
-                                                tmp_path: Path) -> None:
+def test_stop_writes_a_summary_with_the_numbers(
+    open_supervisor, fast_supervisor_config, tmp_path: Path
+) -> None:
     """summary.json: runs, footholds, restarts by cause, real-time factor, rate, files."""
     config = fast_supervisor_config(worker=replace(FAST, max_graph_lifetime_s=1.0))
     supervisor = open_supervisor(config)
@@ -59,8 +60,9 @@ def test_stop_writes_a_summary_with_the_numbers(open_supervisor, fast_supervisor
     assert summary['recordings']['partial_files'] == 0  # SIGINT let the recorder finish
 
 
-def test_dead_shm_files_are_cleaned_at_start(open_supervisor, fast_supervisor_config,
-                                             tmp_path: Path) -> None:
+def test_dead_shm_files_are_cleaned_at_start(
+    open_supervisor, fast_supervisor_config, tmp_path: Path
+) -> None:
     """Files of dead Fast DDS processes in the shm dir go, with an event."""
     shm = tmp_path / 'shm'
     shm.mkdir()
@@ -83,8 +85,7 @@ def _wait_until_marked(pid: int, timeout_s: float = 10.0) -> None:
     raise AssertionError(f'process {pid} never showed {MARKER_ENV} in its environment')
 
 
-def test_orphans_of_a_dead_session_are_killed(open_supervisor, fast_supervisor_config
-                                              ) -> None:
+def test_orphans_of_a_dead_session_are_killed(open_supervisor, fast_supervisor_config) -> None:
     """A graph process left by a supervisor that died is stopped before new graphs start."""
     supervisor = open_supervisor(fast_supervisor_config())
     env = dict(os.environ)
@@ -100,8 +101,7 @@ def test_orphans_of_a_dead_session_are_killed(open_supervisor, fast_supervisor_c
         orphan.kill()
 
 
-def test_progress_view_renders_workers_and_totals(open_supervisor, fast_supervisor_config
-                                                  ) -> None:
+def test_progress_view_renders_workers_and_totals(open_supervisor, fast_supervisor_config) -> None:
     """The live table has a row per worker; the caption carries the totals and the rate."""
     from rich.console import Console
 
@@ -118,8 +118,9 @@ def test_progress_view_renders_workers_and_totals(open_supervisor, fast_supervis
     assert format_event(start).startswith('s001-w0 start: graph 1 on t0')
 
 
-def test_signals_stop_cleanly_and_nohup_keeps_sighup_ignored(open_supervisor,
-                                                             fast_supervisor_config) -> None:
+def test_signals_stop_cleanly_and_nohup_keeps_sighup_ignored(
+    open_supervisor, fast_supervisor_config
+) -> None:
     """Under nohup (SIGHUP ignored) a hangup does nothing; SIGTERM requests a clean stop."""
     supervisor = open_supervisor(fast_supervisor_config())
     previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)

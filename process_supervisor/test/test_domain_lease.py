@@ -23,8 +23,11 @@ time.sleep(60)
 
 
 def hold_in_child(domain_id: int, lease_dir: Path) -> subprocess.Popen:
-    child = subprocess.Popen([sys.executable, '-c', HOLD, str(domain_id), str(lease_dir)],
-                             stdout=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [sys.executable, '-c', HOLD, str(domain_id), str(lease_dir)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     assert child.stdout is not None and child.stdout.readline().strip() == 'held'
     return child
 

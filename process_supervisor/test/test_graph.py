@@ -1,4 +1,5 @@
 """Graph commands from an install prefix and the environment of every node."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -22,9 +23,16 @@ def launch(tmp_path: Path) -> GraphLaunch:
     folder = tmp_path / 'terrains'
     terrain = TerrainFile('t0', folder / 't0.png', folder / 't0.json')
     return GraphLaunch(
-        worker_id='s001-w0', worker_index=0, instance=3, domain_id=40, terrain=terrain,
-        terrain_dir=tmp_path / 'terrains', seed=1234, graph_dir=tmp_path / 'g',
-        status_file=tmp_path / 'g' / 'status.json', recordings_dir=tmp_path / 'rec' / 's001-w0',
+        worker_id='s001-w0',
+        worker_index=0,
+        instance=3,
+        domain_id=40,
+        terrain=terrain,
+        terrain_dir=tmp_path / 'terrains',
+        seed=1234,
+        graph_dir=tmp_path / 'g',
+        status_file=tmp_path / 'g' / 'status.json',
+        recordings_dir=tmp_path / 'rec' / 's001-w0',
     )
 
 
@@ -33,9 +41,18 @@ def test_commands_follow_the_node_contract(tmp_path: Path) -> None:
     install = tmp_path / 'install'
     sim, robot, recorder = ros_graph_commands(launch(tmp_path), install)
     png = str(tmp_path / 'terrains' / 't0.png')
-    assert sim.argv == (str(install / 'foothold_sim/lib/foothold_sim/simulator'), '--ros-args',
-                        '-p', f'terrain_file:={png}', '-p', 'real_time_factor:=0.0',
-                        '-p', 'seed:=1234', '-p', 'lockstep:=true')
+    assert sim.argv == (
+        str(install / 'foothold_sim/lib/foothold_sim/simulator'),
+        '--ros-args',
+        '-p',
+        f'terrain_file:={png}',
+        '-p',
+        'real_time_factor:=0.0',
+        '-p',
+        'seed:=1234',
+        '-p',
+        'lockstep:=true',
+    )
     assert robot.argv[0].endswith('foothold_supervisor/lib/foothold_supervisor/robot_supervisor')
     assert f'status_file:={tmp_path / "g" / "status.json"}' in robot.argv
     assert 'seed:=1234' in robot.argv and f'terrain_file:={png}' in robot.argv
@@ -49,7 +66,8 @@ def test_commands_follow_the_node_contract(tmp_path: Path) -> None:
 def test_numbered_runs_and_free_running_reach_the_nodes(tmp_path: Path) -> None:
     """A batch goes to the robot supervisor (quoted: a lone index stays a string)."""
     sim, robot, recorder = ros_graph_commands(
-        dataclasses.replace(launch(tmp_path), runs='5', lockstep=False), tmp_path)
+        dataclasses.replace(launch(tmp_path), runs='5', lockstep=False), tmp_path
+    )
     assert 'runs:="5"' in robot.argv and 'reproducible:=true' in recorder.argv
     assert 'lockstep:=false' in sim.argv and 'lockstep:=false' in robot.argv
 

@@ -1,4 +1,5 @@
 """Liveness from outside: status file progress, recordings, stale files, bad files."""
+
 from __future__ import annotations
 
 import json
@@ -15,12 +16,19 @@ from process_supervisor.testing import FAST
 CONFIG = replace(FAST, hang_timeout_s=10.0, foothold_stall_timeout_s=30.0)
 
 
-def write_status(path: Path, sim_time_s: float, footholds: int = 0,
-                 wall_time: float | None = None) -> None:
+def write_status(
+    path: Path, sim_time_s: float, footholds: int = 0, wall_time: float | None = None
+) -> None:
     """Replace the status file as the robot supervisor does."""
-    data = {'wall_time': time.time() if wall_time is None else wall_time,
-            'sim_time_s': sim_time_s, 'runs_started': 1, 'runs_completed': 0,
-            'footholds_recorded': footholds, 'current_run_id': 'r1', 'last_stop_reason': None}
+    data = {
+        'wall_time': time.time() if wall_time is None else wall_time,
+        'sim_time_s': sim_time_s,
+        'runs_started': 1,
+        'runs_completed': 0,
+        'footholds_recorded': footholds,
+        'current_run_id': 'r1',
+        'last_stop_reason': None,
+    }
     tmp = path.with_name('.status.tmp')
     tmp.write_text(json.dumps(data))
     tmp.replace(path)
@@ -29,8 +37,9 @@ def write_status(path: Path, sim_time_s: float, footholds: int = 0,
 def monitor(tmp_path: Path, config=CONFIG) -> LivenessMonitor:
     """A monitor started at now = 0."""
     (tmp_path / 'rec').mkdir(exist_ok=True)
-    return LivenessMonitor(tmp_path / 'status.json', tmp_path / 'rec', config,
-                           spawned_wall=time.time(), now=0.0)
+    return LivenessMonitor(
+        tmp_path / 'status.json', tmp_path / 'rec', config, spawned_wall=time.time(), now=0.0
+    )
 
 
 def test_ready_after_first_valid_status(tmp_path: Path) -> None:
@@ -52,6 +61,7 @@ def test_not_ready_before_the_simulation_runs(tmp_path: Path) -> None:
     write_status(tmp_path / 'status.json', 0.25)
     live.poll(2.0)
     assert live.ready
+
 
 def test_status_of_an_earlier_graph_does_not_count(tmp_path: Path) -> None:
     """A status written long before the spawn is left over, not a sign of life."""
@@ -126,12 +136,23 @@ def test_corrupt_status_is_counted_not_fatal(tmp_path: Path) -> None:
     assert not live.ready and live.read_errors == 1 and 'status.json' in live.last_error
 
 
-@pytest.mark.parametrize(('data', 'message'), [
-    ([], 'not a JSON object'),
-    ({'wall_time': 1}, "lacks keys.*'sim_time_s'"),
-    ({'wall_time': 1, 'sim_time_s': 'x', 'runs_started': 0, 'runs_completed': 0,
-      'footholds_recorded': 0}, 'wrong type'),
-])
+@pytest.mark.parametrize(
+    ('data', 'message'),
+    [
+        ([], 'not a JSON object'),
+        ({'wall_time': 1}, "lacks keys.*'sim_time_s'"),
+        (
+            {
+                'wall_time': 1,
+                'sim_time_s': 'x',
+                'runs_started': 0,
+                'runs_completed': 0,
+                'footholds_recorded': 0,
+            },
+            'wrong type',
+        ),
+    ],
+)
 def test_status_validation_names_the_problem(data, message) -> None:
     """Each malformed status says what is wrong."""
     with pytest.raises((TypeError, ValueError), match=message):

@@ -1,4 +1,5 @@
 """Process groups: one group per graph, reaping, and stop escalation on the whole group."""
+
 from __future__ import annotations
 
 import os
@@ -34,8 +35,11 @@ def wait_for(path: Path, timeout_s: float = 10.0) -> None:
 
 def test_commands_share_one_new_process_group(tmp_path: Path) -> None:
     """All commands run in one group led by the first, not the supervisor's group."""
-    group = ProcessGroup([Command('a', SLEEPER), Command('b', SLEEPER), Command('c', SLEEPER)],
-                         env=os.environ, log_dir=tmp_path)
+    group = ProcessGroup(
+        [Command('a', SLEEPER), Command('b', SLEEPER), Command('c', SLEEPER)],
+        env=os.environ,
+        log_dir=tmp_path,
+    )
     group.spawn()
     try:
         pgids = {os.getpgid(pid) for pid in group.pids.values()}
@@ -51,8 +55,9 @@ def test_commands_share_one_new_process_group(tmp_path: Path) -> None:
 
 def ignored_signals(pid: int) -> int:
     """SigIgn mask of a process (bit n-1 for signal n)."""
-    line = next(x for x in Path(f'/proc/{pid}/status').read_text().splitlines()
-                if x.startswith('SigIgn:'))
+    line = next(
+        x for x in Path(f'/proc/{pid}/status').read_text().splitlines() if x.startswith('SigIgn:')
+    )
     return int(line.split()[1], 16)
 
 
@@ -76,8 +81,13 @@ def test_nodes_get_default_sigint_when_the_supervisor_ignores_it(tmp_path: Path)
 
 def test_poll_reports_each_exit_once() -> None:
     """poll() returns a finished command once, with its exit code."""
-    group = ProcessGroup([Command('quick', (sys.executable, '-c', 'raise SystemExit(4)')),
-                          Command('slow', SLEEPER)], env=os.environ)
+    group = ProcessGroup(
+        [
+            Command('quick', (sys.executable, '-c', 'raise SystemExit(4)')),
+            Command('slow', SLEEPER),
+        ],
+        env=os.environ,
+    )
     group.spawn()
     deadline = time.monotonic() + 10
     exits: list[ExitInfo] = []
@@ -94,9 +104,17 @@ def test_poll_reports_each_exit_once() -> None:
 def test_escalation_reaches_sigkill_and_grandchildren(tmp_path: Path) -> None:
     """A child ignoring SIGINT and SIGTERM, and its grandchild, end with SIGKILL."""
     pid_file = tmp_path / 'grandchild.pid'
-    group = ProcessGroup([Command('stubborn', stand_in(
-        '--ignore-signals', '--grandchild', '--grandchild-pid-file', str(pid_file)))],
-        env=os.environ)
+    group = ProcessGroup(
+        [
+            Command(
+                'stubborn',
+                stand_in(
+                    '--ignore-signals', '--grandchild', '--grandchild-pid-file', str(pid_file)
+                ),
+            )
+        ],
+        env=os.environ,
+    )
     group.spawn()
     wait_for(pid_file)
     grandchild = int(pid_file.read_text())
@@ -113,8 +131,10 @@ def test_escalation_reaches_sigkill_and_grandchildren(tmp_path: Path) -> None:
 def test_sigkill_reaches_a_stopped_process(tmp_path: Path) -> None:
     """A SIGSTOPped child that ignores SIGINT/SIGTERM is still killed."""
     ready = tmp_path / 'ready'
-    group = ProcessGroup([Command('stopped', stand_in('--ignore-signals', '--ready-file',
-                                                      str(ready)))], env=os.environ)
+    group = ProcessGroup(
+        [Command('stopped', stand_in('--ignore-signals', '--ready-file', str(ready)))],
+        env=os.environ,
+    )
     group.spawn()
     wait_for(ready)
     os.kill(group.pids['stopped'], signal.SIGSTOP)
@@ -126,9 +146,15 @@ def test_sigkill_reaches_a_stopped_process(tmp_path: Path) -> None:
 def test_grandchild_that_left_the_group_is_found_by_marker(tmp_path: Path) -> None:
     """A grandchild in its own session is still stopped, found through the env marker."""
     pid_file = tmp_path / 'escaped.pid'
-    group = ProcessGroup([Command('parent', stand_in(
-        '--escape-grandchild', '--grandchild-pid-file', str(pid_file)))],
-        env=os.environ, marker=('FOOTHOLD_TEST_MARKER', str(tmp_path)))
+    group = ProcessGroup(
+        [
+            Command(
+                'parent', stand_in('--escape-grandchild', '--grandchild-pid-file', str(pid_file))
+            )
+        ],
+        env=os.environ,
+        marker=('FOOTHOLD_TEST_MARKER', str(tmp_path)),
+    )
     group.spawn()
     wait_for(pid_file)
     escaped = int(pid_file.read_text())
@@ -151,6 +177,7 @@ def test_parent_death_signal_stops_orphaned_graph(tmp_path: Path) -> None:
         'time.sleep(30)\n'
     )
     import subprocess
+
     supervisor = subprocess.Popen([sys.executable, '-c', code], env=os.environ)
     try:
         wait_for(pid_file)

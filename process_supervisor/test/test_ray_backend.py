@@ -3,6 +3,7 @@
 One cluster serves the whole module (starting one costs seconds). Graphs are the stand-ins:
 the point is the actors, the transfer of runs and the faults, not ROS.
 """
+
 from __future__ import annotations
 
 import json
@@ -53,8 +54,9 @@ def cluster() -> Iterator[tuple[Cluster, object]]:
     for attempt in range(1, CLUSTER_START_ATTEMPTS + 1):
         cluster = Cluster()
         try:
-            cluster.add_node(**node_args, include_dashboard=False,
-                             _system_config=FAST_HEALTH_CHECKS)
+            cluster.add_node(
+                **node_args, include_dashboard=False, _system_config=FAST_HEALTH_CHECKS
+            )
             second = cluster.add_node(**node_args)
             break
         except Exception:  # noqa: BLE001 - Ray's startup timeout is a bare Exception
@@ -71,18 +73,34 @@ def cluster() -> Iterator[tuple[Cluster, object]]:
 
 
 @pytest.fixture
-def open_ray_supervisor(tmp_path: Path, terrain_dir: Path, cluster: tuple[Cluster, object],
-                        request: pytest.FixtureRequest) -> Callable[..., RaySupervisor]:
+def open_ray_supervisor(
+    tmp_path: Path,
+    terrain_dir: Path,
+    cluster: tuple[Cluster, object],
+    request: pytest.FixtureRequest,
+) -> Callable[..., RaySupervisor]:
     """A RaySupervisor on stand-in graphs, stopped at teardown."""
+
     def make(builder: StandInGraph | None = None) -> RaySupervisor:
-        config = SupervisorConfig(workers=2, tick_interval_s=TICK_S, shm_dir=tmp_path / 'shm',
-                                  shm_min_age_s=0.0, seed=3, domain_id_base=DOMAIN_BASE,
-                                  worker=replace(FAST, start_grace_period_s=20.0))
+        config = SupervisorConfig(
+            workers=2,
+            tick_interval_s=TICK_S,
+            shm_dir=tmp_path / 'shm',
+            shm_min_age_s=0.0,
+            seed=3,
+            domain_id_base=DOMAIN_BASE,
+            worker=replace(FAST, start_grace_period_s=20.0),
+        )
         campaign = Campaign.open(tmp_path / 'campaign', argv=['test'])
         supervisor = RaySupervisor(
-            campaign, config, find_terrains(terrain_dir), terrain_dir=terrain_dir,
-            graph_builder=builder or StandInGraph(), dds_profile=DEFAULT_DDS_PROFILE,
-            ray_config=RayBackendConfig(stage_root=tmp_path / 'nodes'))
+            campaign,
+            config,
+            find_terrains(terrain_dir),
+            terrain_dir=terrain_dir,
+            graph_builder=builder or StandInGraph(),
+            dds_profile=DEFAULT_DDS_PROFILE,
+            ray_config=RayBackendConfig(stage_root=tmp_path / 'nodes'),
+        )
 
         def close() -> None:
             """A failed test still stops its actors and graphs."""
@@ -116,21 +134,32 @@ def _no_graph_left(campaign_id: str) -> bool:
 
 
 def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
-        open_ray_supervisor: Callable[..., RaySupervisor], tmp_path: Path) -> None:
+    open_ray_supervisor: Callable[..., RaySupervisor], tmp_path: Path
+) -> None:
     """One actor per node; a killed node process restarts the graph, a killed actor the slot."""
     supervisor = open_ray_supervisor()
     supervisor.start()
     w0, w1 = supervisor.workers
-    _drive(supervisor, lambda: _received(supervisor, w0.worker_id) >= 1
-           and _received(supervisor, w1.worker_id) >= 1, 'runs from both slots')
+    _drive(
+        supervisor,
+        lambda: (
+            _received(supervisor, w0.worker_id) >= 1 and _received(supervisor, w1.worker_id) >= 1
+        ),
+        'runs from both slots',
+    )
     assert w0.node != w1.node  # one CPU per node: Ray had to spread them
     # Graphs run at the niceness of a local graph, not at Ray's worker niceness of 15.
     assert {os.getpriority(os.PRIO_PROCESS, pid) for pid in w0.graph_pids.values()} == {0}
 
     os.kill(w0.graph_pids['simulator'], signal.SIGKILL)
-    _drive(supervisor, lambda: any(e['worker'] == w0.worker_id and e['cause'] == 'crash'
-                                   for e in supervisor.events.of_kind('restart')),
-           'graph restart after its simulator was killed')
+    _drive(
+        supervisor,
+        lambda: any(
+            e['worker'] == w0.worker_id and e['cause'] == 'crash'
+            for e in supervisor.events.of_kind('restart')
+        ),
+        'graph restart after its simulator was killed',
+    )
     crash = next(e for e in supervisor.events.of_kind('crash') if e['worker'] == w0.worker_id)
     assert crash['node'] == w0.node and crash['exits'][0]['signal'] == 'SIGKILL'
 
@@ -140,8 +169,11 @@ def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
     lost = supervisor.events.of_kind('actor_lost')[0]
     assert lost['worker'] == w1.worker_id and lost['node'] and lost['cause']
     before = _received(supervisor, w1.worker_id)
-    _drive(supervisor, lambda: _received(supervisor, w1.worker_id) > before,
-           'runs from the restarted actor')
+    _drive(
+        supervisor,
+        lambda: _received(supervisor, w1.worker_id) > before,
+        'runs from the restarted actor',
+    )
     assert w1.report.pid != first_pid and w1.instance >= 2  # graph numbers go on
 
     summary = supervisor.stop('test done')
@@ -151,20 +183,24 @@ def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
     assert recordings['runs_complete'] == received  # every landed run, nothing else
     assert set(summary['per_node']) == {w0.node, w1.node}
     assert _no_graph_left(supervisor.campaign.campaign_id)
-    staged = [p for p in (tmp_path / 'nodes').rglob('recordings/*')
-              if not p.name.startswith('.')]  # the killed actor's cut run stays partial
+    staged = [
+        p for p in (tmp_path / 'nodes').rglob('recordings/*') if not p.name.startswith('.')
+    ]  # the killed actor's cut run stays partial
     assert staged == []  # every finished run reached the driver before the actors went
 
 
 def test_losing_a_node_keeps_the_runs_that_arrived_and_the_other_node_goes_on(
-        open_ray_supervisor: Callable[..., RaySupervisor],
-        cluster: tuple[Cluster, object]) -> None:
+    open_ray_supervisor: Callable[..., RaySupervisor], cluster: tuple[Cluster, object]
+) -> None:
     """The raylet of one node dies mid-campaign: its slot is lost, the other keeps landing."""
     ray_cluster, second = cluster
     supervisor = open_ray_supervisor()
     supervisor.start()
-    _drive(supervisor, lambda: all(_received(supervisor, w.worker_id) >= 1
-                                   for w in supervisor.workers), 'runs from both slots')
+    _drive(
+        supervisor,
+        lambda: all(_received(supervisor, w.worker_id) >= 1 for w in supervisor.workers),
+        'runs from both slots',
+    )
     doomed_id = second.node_id[:8]
     doomed = next(w for w in supervisor.workers if w.node.endswith(doomed_id))
     survivor = next(w for w in supervisor.workers if w is not doomed)
@@ -176,16 +212,21 @@ def test_losing_a_node_keeps_the_runs_that_arrived_and_the_other_node_goes_on(
     assert lost['worker'] == doomed.worker_id and lost['node'] == doomed.node
     arrived = _received(supervisor, doomed.worker_id)
     before = _received(supervisor, survivor.worker_id)
-    _drive(supervisor, lambda: _received(supervisor, survivor.worker_id) >= before + 2,
-           'runs from the surviving node')
-    _drive(supervisor, lambda: all(gone(pid) for pid in graph_pids),
-           "the lost node's graph processes gone")
+    _drive(
+        supervisor,
+        lambda: _received(supervisor, survivor.worker_id) >= before + 2,
+        'runs from the surviving node',
+    )
+    _drive(
+        supervisor,
+        lambda: all(gone(pid) for pid in graph_pids),
+        "the lost node's graph processes gone",
+    )
 
     summary = supervisor.stop('test done')
     assert summary['recordings']['verified']
     assert summary['per_node'][doomed.node]['runs'] == arrived  # kept, none half-written
-    assert summary['recordings']['runs_complete'] == len(
-        supervisor.events.of_kind('run_received'))
+    assert summary['recordings']['runs_complete'] == len(supervisor.events.of_kind('run_received'))
 
 
 CLI_SCRIPT = """
@@ -197,15 +238,35 @@ sys.exit(main(sys.argv[1:], graph_builder=StandInGraph()))
 
 
 def test_ctrl_c_of_the_driver_stops_every_actor_and_leaves_no_graph(
-        cluster: tuple[Cluster, object], tmp_path: Path, terrain_dir: Path) -> None:
+    cluster: tuple[Cluster, object], tmp_path: Path, terrain_dir: Path
+) -> None:
     """`foothold collect --backend ray` as a separate driver process, stopped by SIGINT."""
     ray_cluster, _ = cluster
     out = tmp_path / 'campaign'
-    argv = [sys.executable, '-c', CLI_SCRIPT, 'collect', '--backend', 'ray', '--ray-address',
-            ray_cluster.address, '--ray-stage-dir', str(tmp_path / 'nodes'),
-            '--terrains', str(terrain_dir), '--out', str(out), '--workers', '1',
-            '--domain-id-base', str(DOMAIN_BASE), '--shm-dir', str(tmp_path / 'shm'),
-            '--seed', '5']
+    argv = [
+        sys.executable,
+        '-c',
+        CLI_SCRIPT,
+        'collect',
+        '--backend',
+        'ray',
+        '--ray-address',
+        ray_cluster.address,
+        '--ray-stage-dir',
+        str(tmp_path / 'nodes'),
+        '--terrains',
+        str(terrain_dir),
+        '--out',
+        str(out),
+        '--workers',
+        '1',
+        '--domain-id-base',
+        str(DOMAIN_BASE),
+        '--shm-dir',
+        str(tmp_path / 'shm'),
+        '--seed',
+        '5',
+    ]
     driver = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
         deadline = time.monotonic() + WAIT_S

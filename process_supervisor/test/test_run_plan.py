@@ -1,4 +1,5 @@
 """Numbered runs: terrain from (seed, index), batches per graph, done runs found on disk."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -14,8 +15,9 @@ from process_supervisor.terrain_choice import TerrainFile, run_terrain
 TERRAINS = [TerrainFile(name, Path(f'{name}.png'), Path(f'{name}.json')) for name in 'cab']
 
 
-def plan(root: Path, runs: int = 7, order: TerrainOrder = TerrainOrder.ROUND_ROBIN,
-         per_graph: int = 2) -> RunPlan:
+def plan(
+    root: Path, runs: int = 7, order: TerrainOrder = TerrainOrder.ROUND_ROBIN, per_graph: int = 2
+) -> RunPlan:
     return RunPlan(runs, 5, TERRAINS, order, root, per_graph)
 
 
@@ -27,13 +29,17 @@ def record(root: Path, worker: str, index: int, plan_: RunPlan) -> None:
 
 
 def test_run_terrain_depends_on_seed_and_index_only() -> None:
-    assert [run_terrain(TERRAINS, TerrainOrder.ROUND_ROBIN, 1, i).terrain_id
-            for i in range(4)] == list('abca')
+    assert [
+        run_terrain(TERRAINS, TerrainOrder.ROUND_ROBIN, 1, i).terrain_id for i in range(4)
+    ] == list('abca')
     random = [run_terrain(TERRAINS, TerrainOrder.RANDOM, 1, i).terrain_id for i in range(30)]
-    assert random == [run_terrain(list(reversed(TERRAINS)), TerrainOrder.RANDOM, 1, i)
-                      .terrain_id for i in range(30)]
-    assert random != [run_terrain(TERRAINS, TerrainOrder.RANDOM, 2, i).terrain_id
-                      for i in range(30)]
+    assert random == [
+        run_terrain(list(reversed(TERRAINS)), TerrainOrder.RANDOM, 1, i).terrain_id
+        for i in range(30)
+    ]
+    assert random != [
+        run_terrain(TERRAINS, TerrainOrder.RANDOM, 2, i).terrain_id for i in range(30)
+    ]
 
 
 def test_batches_hold_one_terrain_and_never_overlap(tmp_path: Path) -> None:
@@ -45,7 +51,8 @@ def test_batches_hold_one_terrain_and_never_overlap(tmp_path: Path) -> None:
 
 
 def test_done_runs_are_found_in_any_worker_folder_and_unfinished_ones_come_back(
-        tmp_path: Path) -> None:
+    tmp_path: Path,
+) -> None:
     runs = plan(tmp_path)
     batch = runs.claim()
     record(tmp_path, 's001-w1', 0, runs)

@@ -1,4 +1,5 @@
 """Chunked, sha256-checked file transfer and run landing, without a Ray cluster."""
+
 from __future__ import annotations
 
 import json
@@ -76,8 +77,10 @@ def test_a_run_travels_only_when_whole_and_is_verified_on_arrival(tmp_path: Path
     (node / 'run_3.mcap').write_bytes(MCAP_MAGIC)  # its JSON is not written yet
     assert finished_runs(node) == ['run_1']
     store = Store()
-    assert receive_run(offer_run(node, 'run_1', store.put), driver, incoming, store.get,
-                       read_json) == 5
+    assert (
+        receive_run(offer_run(node, 'run_1', store.put), driver, incoming, store.get, read_json)
+        == 5
+    )
     report = verify_recordings(driver.parent, read_json)
     assert report.runs_complete == 1 and report.verified and not report.partial_files
     discard_run(node, 'run_1')
@@ -86,7 +89,6 @@ def test_a_run_travels_only_when_whole_and_is_verified_on_arrival(tmp_path: Path
     _write_run(node, 'run_4')
     (node / 'run_4.mcap').write_bytes(MCAP_MAGIC + b'cut')
     with pytest.raises(TransferError, match='MCAP'):
-        receive_run(offer_run(node, 'run_4', store.put), driver, incoming, store.get,
-                    read_json)
+        receive_run(offer_run(node, 'run_4', store.put), driver, incoming, store.get, read_json)
     assert sorted(p.name for p in driver.iterdir()) == ['run_1.json', 'run_1.mcap']
     assert list(incoming.iterdir()) == []

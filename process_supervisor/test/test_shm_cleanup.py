@@ -1,4 +1,5 @@
 """Fast DDS /dev/shm cleanup: files of dead processes go, files of live processes stay."""
+
 from __future__ import annotations
 
 import subprocess
@@ -45,8 +46,9 @@ def holders() -> Iterator[list[subprocess.Popen[str]]]:
 
 def hold(holders: list, code: str, path: Path) -> subprocess.Popen[str]:
     """Start a child running code on path and wait until it holds the file."""
-    proc = subprocess.Popen([sys.executable, '-c', code, str(path)], stdout=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen(
+        [sys.executable, '-c', code, str(path)], stdout=subprocess.PIPE, text=True
+    )
     assert proc.stdout is not None and proc.stdout.readline().strip() == 'ready'
     holders.append(proc)
     return proc
@@ -73,12 +75,15 @@ def test_removes_files_of_dead_processes_only(tmp_path: Path, holders: list) -> 
     shm = tmp_path / 'shm'
     shm.mkdir()
     dead = make(shm, 'fastrtps_deaddeaddeaddead', 'fastrtps_deaddeaddeaddead_el', *PORT_FILES)
-    opened, = make(shm, 'fastrtps_0000000000000001')
+    (opened,) = make(shm, 'fastrtps_0000000000000001')
     mapped, mapped_lock = make(shm, 'fastrtps_0000000000000002', 'fastrtps_0000000000000002_el')
-    unrelated, = make(shm, 'not_fast_dds')
+    (unrelated,) = make(shm, 'not_fast_dds')
     # The creator of `dead` exited; the others are held by live children.
-    subprocess.run([sys.executable, '-c', HOLD_OPEN.replace('time.sleep(60)', 'pass'),
-                    str(dead[0])], check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, '-c', HOLD_OPEN.replace('time.sleep(60)', 'pass'), str(dead[0])],
+        check=True,
+        capture_output=True,
+    )
     hold(holders, HOLD_OPEN, opened)
     hold(holders, HOLD_MAPPED, mapped)
 
@@ -90,8 +95,7 @@ def test_removes_files_of_dead_processes_only(tmp_path: Path, holders: list) -> 
     assert sorted(report.in_use) == [opened.name, mapped.name]
 
 
-def test_held_lock_protects_a_group_of_an_invisible_process(tmp_path: Path,
-                                                            holders: list) -> None:
+def test_held_lock_protects_a_group_of_an_invisible_process(tmp_path: Path, holders: list) -> None:
     """Even when /proc shows no user (another PID namespace), a held flock keeps the group."""
     shm = tmp_path / 'shm'
     shm.mkdir()
@@ -121,7 +125,7 @@ def test_symlinks_and_missing_folder_are_ignored(tmp_path: Path) -> None:
     """Only regular files are candidates; a missing folder is an empty report."""
     shm = tmp_path / 'shm'
     shm.mkdir()
-    target, = make(tmp_path, 'precious')
+    (target,) = make(tmp_path, 'precious')
     (shm / 'fastrtps_link').symlink_to(target)
     assert clean_dead_shm_files(shm, min_age_s=0.0).removed_files == []
     assert target.exists()

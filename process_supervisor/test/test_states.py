@@ -1,4 +1,5 @@
 """One test per transition of the worker state machine, with real child processes."""
+
 from __future__ import annotations
 
 import sys

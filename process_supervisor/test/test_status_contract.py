@@ -16,17 +16,31 @@ POLL_S = 0.02
 
 def test_liveness_reads_what_the_robot_supervisor_writes(tmp_path: Path) -> None:
     path = tmp_path / 'status.json'
-    written = SupervisorStatus(wall_time=time.time(), sim_time_s=12.5, runs_started=3,
-                               runs_completed=2, footholds_recorded=41,
-                               current_run_id='run_3', last_stop_reason='fell')
+    written = SupervisorStatus(
+        wall_time=time.time(),
+        sim_time_s=12.5,
+        runs_started=3,
+        runs_completed=2,
+        footholds_recorded=41,
+        current_run_id='run_3',
+        last_stop_reason='fell',
+    )
     write_status_file(path, written)
     assert liveness.read_status(path) == written
 
 
 def test_the_supervisor_reads_what_the_stand_in_writes(tmp_path: Path) -> None:
     path = tmp_path / 'status.json'
-    proc = subprocess.Popen([sys.executable, str(stand_in.SCRIPT), '--role', 'robot_supervisor',
-                             '--status-file', str(path)])
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            str(stand_in.SCRIPT),
+            '--role',
+            'robot_supervisor',
+            '--status-file',
+            str(path),
+        ]
+    )
     try:
         deadline = time.monotonic() + STAND_IN_RUN_S
         while not path.exists() and time.monotonic() < deadline:

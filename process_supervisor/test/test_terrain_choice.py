@@ -1,4 +1,5 @@
 """Terrain choice: round-robin across workers, seeded random, seeds per graph start."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -23,6 +24,7 @@ def test_round_robin_cycles_in_sorted_order_and_resumes() -> None:
 
 def test_random_is_reproducible_per_seed_and_session() -> None:
     """Same seed and session: same sequence; another session: another one."""
+
     def sequence(seed: int, session: int) -> list[str]:
         return picks(TerrainChooser(TERRAINS, TerrainOrder.RANDOM, seed=seed, session=session), 30)
 

@@ -2,6 +2,7 @@
 
 The files here are stand-in JSON, so they are read as plain JSON (not the recorder schema).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -10,8 +11,12 @@ from process_supervisor.stand_in import read_json
 from process_supervisor.verify import MCAP_MAGIC, verify_recordings
 
 
-def run(folder: Path, name: str, mcap: bytes = MCAP_MAGIC + b'data' + MCAP_MAGIC,
-        json_text: str = '{"run_id": "x"}') -> None:
+def run(
+    folder: Path,
+    name: str,
+    mcap: bytes = MCAP_MAGIC + b'data' + MCAP_MAGIC,
+    json_text: str = '{"run_id": "x"}',
+) -> None:
     """A run's two files."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / f'{name}.mcap').write_bytes(mcap)

@@ -1,4 +1,5 @@
 """Worker behaviour: back-off, hangs, stuck processes, escalation, restart policy."""
+
 from __future__ import annotations
 
 import os
@@ -74,8 +75,9 @@ def test_frozen_sim_time_is_a_hang(make_worker) -> None:
 def test_stuck_graph_is_killed_with_escalation(make_worker, tmp_path: Path) -> None:
     """Nodes ignoring SIGINT and SIGTERM are SIGKILLed, their grandchildren too."""
     pid_file = tmp_path / 'grandchild.pid'
-    stubborn = StandInGraph({'simulator': ['--ignore-signals', '--grandchild',
-                                           '--grandchild-pid-file', str(pid_file)]})
+    stubborn = StandInGraph(
+        {'simulator': ['--ignore-signals', '--grandchild', '--grandchild-pid-file', str(pid_file)]}
+    )
     config = replace(FAST, stop=StopEscalation(0.3, 0.3, 2.0))
     worker = make_worker(stubborn, config)
     worker.start(time.monotonic())
@@ -119,8 +121,9 @@ def test_on_failure_policy_does_not_restart_expected_exit(make_worker) -> None:
 
 def test_always_policy_restarts_expected_exit(make_worker) -> None:
     """restart_policy always (default): even a clean exit restarts the incomplete graph."""
-    clean_exit = StandInGraph(per_instance={1: {'simulator': ['--exit-after', '0.3',
-                                                              '--exit-code', '0']}})
+    clean_exit = StandInGraph(
+        per_instance={1: {'simulator': ['--exit-after', '0.3', '--exit-code', '0']}}
+    )
     worker = make_worker(clean_exit)
     worker.start(time.monotonic())
     drive(worker, lambda: worker.instance == 2)
@@ -155,10 +158,12 @@ def test_graph_processes_get_the_graph_environment(make_worker, tmp_path: Path) 
     """Every node runs with its worker's ROS_DOMAIN_ID, the DDS profile and the RMW."""
     out = tmp_path / 'env.txt'
     # Written aside and renamed, so the file never exists half-written when the test reads it.
-    code = ('import os, time; keys = ("ROS_DOMAIN_ID", "FASTRTPS_DEFAULT_PROFILES_FILE",'
-            f' "RMW_IMPLEMENTATION"); tmp = {str(out) + ".part"!r};'
-            ' open(tmp, "w").write(" ".join(os.environ[k] for k in keys));'
-            f' os.replace(tmp, {str(out)!r}); time.sleep(30)')
+    code = (
+        'import os, time; keys = ("ROS_DOMAIN_ID", "FASTRTPS_DEFAULT_PROFILES_FILE",'
+        f' "RMW_IMPLEMENTATION"); tmp = {str(out) + ".part"!r};'
+        ' open(tmp, "w").write(" ".join(os.environ[k] for k in keys));'
+        f' os.replace(tmp, {str(out)!r}); time.sleep(30)'
+    )
 
     def builder(launch):
         return [*StandInGraph()(launch)[:2], Command('recorder', (sys.executable, '-c', code))]

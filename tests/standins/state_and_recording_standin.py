@@ -26,8 +26,9 @@ class StandinNode(Node):
         msg = QuadrupedState()
         msg.header.frame_id = 'world'
         msg.body_pose.position.x = 1.5
-        msg.joint_names = [f'{foot}_{joint}' for foot in FOOT_IDS for joint in
-                           ('HAA', 'HFE', 'KFE')]
+        msg.joint_names = [
+            f'{foot}_{joint}' for foot in FOOT_IDS for joint in ('HAA', 'HFE', 'KFE')
+        ]
         msg.joint_positions = [0.1 * i for i in range(12)]
         for foot, foot_id in zip(msg.feet, FOOT_IDS):
             foot.foot_id = foot_id

@@ -34,8 +34,10 @@ def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
         with shared_atomic_path(path, replace=overwrite) as tmp:
             yield tmp
     except FinalNameTakenError as err:
-        raise OutputExistsError(f'{path} appeared while writing (another writer?); it was '
-                                'not overwritten: remove it or pass --overwrite') from err
+        raise OutputExistsError(
+            f'{path} appeared while writing (another writer?); it was '
+            'not overwritten: remove it or pass --overwrite'
+        ) from err
 
 
 def _jsonable(value: Any) -> Any:

@@ -63,8 +63,9 @@ class CnnConfig:
     def from_dict(cls, values: dict) -> CnnConfig:
         """Rebuild from cnn.json (tuples come back as lists)."""
         known = {f.name for f in fields(cls)}
-        kwargs = {k: (tuple(v) if isinstance(v, list) else v)
-                  for k, v in values.items() if k in known}
+        kwargs = {
+            k: (tuple(v) if isinstance(v, list) else v) for k, v in values.items() if k in known
+        }
         return cls(**kwargs)
 
 
@@ -97,8 +98,9 @@ def _same_pad(kernel: int, mode: str) -> nn.Module:
 class FootholdCnn(nn.Module):
     """Patch (B, 20, 20) normalised heightmap -> predicted slip (B,) in metres."""
 
-    def __init__(self, config: CnnConfig = CnnConfig(), slip_mean_m: float = 0.0,
-                 slip_std_m: float = 1.0) -> None:
+    def __init__(
+        self, config: CnnConfig = CnnConfig(), slip_mean_m: float = 0.0, slip_std_m: float = 1.0
+    ) -> None:
         super().__init__()
         if config.padding not in PADDINGS:
             raise ValueError(f'padding must be one of {PADDINGS}, not {config.padding!r}')
@@ -110,11 +112,11 @@ class FootholdCnn(nn.Module):
         self.pool1 = nn.MaxPool2d(config.pool_kernel_px, config.pool_stride_px)
         self.drop1 = nn.Dropout(config.dropout1)
         self.pad2 = _same_pad(config.conv2_kernel_px, config.padding) if same else nn.Identity()
-        self.conv2 = nn.Conv2d(config.conv1_filters, config.conv2_filters,
-                               config.conv2_kernel_px)
+        self.conv2 = nn.Conv2d(config.conv1_filters, config.conv2_filters, config.conv2_kernel_px)
         self.bn2 = nn.BatchNorm2d(config.conv2_filters) if config.batch_norm else nn.Identity()
-        self.pool2 = nn.MaxPool2d(config.pool_kernel_px, config.pool_stride_px,
-                                  padding=0 if same else 1)
+        self.pool2 = nn.MaxPool2d(
+            config.pool_kernel_px, config.pool_stride_px, padding=0 if same else 1
+        )
         self.drop2 = nn.Dropout(config.dropout2)
         self.eval()  # probe the flattened size without touching BatchNorm statistics
         with torch.no_grad():
@@ -146,28 +148,34 @@ class FootholdCnn(nn.Module):
         return self.forward_standardised(x) * self.slip_std_m + self.slip_mean_m
 
 
-def predict_patches(model: FootholdCnn, heightmaps: np.ndarray,
-                    batch: int = PATCH_BATCH) -> np.ndarray:
+def predict_patches(
+    model: FootholdCnn, heightmaps: np.ndarray, batch: int = PATCH_BATCH
+) -> np.ndarray:
     """Predict (N, 20, 20) normalised heightmaps in eval mode, in batches; returns metres."""
     model.eval()
     data = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
     out = []
     with torch.no_grad():
         for start in range(0, data.shape[0], batch):
-            out.append(model(data[start:start + batch]).numpy())
+            out.append(model(data[start : start + batch]).numpy())
     return np.concatenate(out) if out else np.zeros(0, dtype=np.float32)
 
 
-def save_cnn(directory: str | Path, model: FootholdCnn, metadata: dict,
-             overwrite: bool = False) -> Path:
+def save_cnn(
+    directory: str | Path, model: FootholdCnn, metadata: dict, overwrite: bool = False
+) -> Path:
     """Write cnn.pt (state_dict only: weights + slip scaling buffers) and cnn.json."""
     directory = Path(directory)
     with atomic_path(directory / CNN_FILE, overwrite) as tmp:
         torch.save(model.state_dict(), tmp)
-    sidecar = {**metadata, 'model': 'cnn', 'file': CNN_FILE,
-               'architecture': asdict(model.config),
-               'n_parameters': int(sum(p.numel() for p in model.parameters())),
-               'input': 'heightmap (N, 20, 20) normalised 0.5*(h - h[10,10])/scale + 0.5'}
+    sidecar = {
+        **metadata,
+        'model': 'cnn',
+        'file': CNN_FILE,
+        'architecture': asdict(model.config),
+        'n_parameters': int(sum(p.numel() for p in model.parameters())),
+        'input': 'heightmap (N, 20, 20) normalised 0.5*(h - h[10,10])/scale + 0.5',
+    }
     write_json(directory / CNN_META, sidecar, overwrite)
     return directory / CNN_FILE
 
@@ -177,15 +185,18 @@ def load_cnn(directory: str | Path) -> tuple[FootholdCnn, dict]:
     directory = Path(directory)
     path, meta_path = directory / CNN_FILE, directory / CNN_META
     if not path.is_file() or not meta_path.is_file():
-        raise ModelFileError(f'{directory} has no {CNN_FILE} + {CNN_META}; run '
-                             '`foothold train DATASET --model cnn --out DIR` first')
+        raise ModelFileError(
+            f'{directory} has no {CNN_FILE} + {CNN_META}; run '
+            '`foothold train DATASET --model cnn --out DIR` first'
+        )
     meta = read_json(meta_path)
     model = FootholdCnn(CnnConfig.from_dict(meta['architecture']))
     try:
         model.load_state_dict(torch.load(path, map_location='cpu', weights_only=True))
     except (RuntimeError, KeyError) as err:
-        raise ModelFileError(f'{path} does not match the architecture in {meta_path}: '
-                             f'{err}') from err
+        raise ModelFileError(
+            f'{path} does not match the architecture in {meta_path}: {err}'
+        ) from err
     return model.eval(), meta
 
 
@@ -197,8 +208,14 @@ def export_onnx(model: FootholdCnn, path: str | Path) -> str:
         return 'skipped: the onnx package is not installed'
     dummy = torch.zeros(1, 1, model.config.input_px, model.config.input_px)
     try:
-        torch.onnx.export(model.eval(), (dummy,), str(path), input_names=['heightmap'],
-                          output_names=['slip_m'], dynamic_axes={'heightmap': {0: 'batch'}})
+        torch.onnx.export(
+            model.eval(),
+            (dummy,),
+            str(path),
+            input_names=['heightmap'],
+            output_names=['slip_m'],
+            dynamic_axes={'heightmap': {0: 'batch'}},
+        )
     except Exception as err:  # noqa: BLE001 (optional extra: report, never fail training)
         return f'failed: {err}'
     return f'written: {Path(path).name}'

@@ -24,8 +24,9 @@ HALO_BEFORE, HALO_AFTER = CENTER_PX, PATCH_SIZE_PX - CENTER_PX - 1  # patch rows
 
 def valid_centres(heights: np.ndarray) -> np.ndarray:
     """Cells whose whole 20x20 patch lies inside the map and is NaN-free."""
-    return ndimage.minimum_filter(np.isfinite(heights).astype(np.uint8), size=PATCH_SIZE_PX,
-                                  mode='constant', cval=0).astype(bool)
+    return ndimage.minimum_filter(
+        np.isfinite(heights).astype(np.uint8), size=PATCH_SIZE_PX, mode='constant', cval=0
+    ).astype(bool)
 
 
 def folded_conv(conv: nn.Conv2d, norm: nn.Module) -> tuple[torch.Tensor, torch.Tensor]:
@@ -38,9 +39,14 @@ def folded_conv(conv: nn.Conv2d, norm: nn.Module) -> tuple[torch.Tensor, torch.T
     return weight, bias
 
 
-def score_map(model: FootholdCnn, heights_m: np.ndarray,
-              scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M, rows_per_chunk: int = ROWS_PER_CHUNK,
-              progress=None, force_batched: bool = False) -> np.ndarray:
+def score_map(
+    model: FootholdCnn,
+    heights_m: np.ndarray,
+    scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M,
+    rows_per_chunk: int = ROWS_PER_CHUNK,
+    progress=None,
+    force_batched: bool = False,
+) -> np.ndarray:
     """Predicted slip (metres, float32) of the patch heights[i-10:i+10, j-10:j+10] of every cell.
 
     Each patch is normalised around its own centre heights[i, j] as the dataset is. Cells
@@ -60,7 +66,7 @@ def score_map(model: FootholdCnn, heights_m: np.ndarray,
             columns = np.flatnonzero(valid[r0:r1].any(axis=0))
             if columns.size:
                 c0, c1 = int(columns[0]), int(columns[-1]) + 1
-                strip = padded[r0:r1 + PATCH_SIZE_PX - 1, c0:c1 + PATCH_SIZE_PX - 1]
+                strip = padded[r0 : r1 + PATCH_SIZE_PX - 1, c0 : c1 + PATCH_SIZE_PX - 1]
                 if fully_conv:
                     score = _strip_fully_conv(model, strip, scale_m)
                 else:
@@ -97,7 +103,7 @@ def _strip_fully_conv(model: FootholdCnn, strip: torch.Tensor, scale_m: float) -
     raw = (strip * gain).float()[None, None]
     pooled = F.max_pool2d(F.conv2d(raw, w1), cfg.pool_kernel_px, stride=1)
     hidden = F.unfold(pooled, cfg.conv2_kernel_px, dilation=cfg.pool_stride_px)[0]
-    centre = raw[0, 0, CENTER_PX:CENTER_PX + rows, CENTER_PX:CENTER_PX + cols].reshape(-1)
+    centre = raw[0, 0, CENTER_PX : CENTER_PX + rows, CENTER_PX : CENTER_PX + cols].reshape(-1)
     offset = (0.5 - centre)[None, :] * w1.sum(dim=(1, 2, 3))[:, None] + b1[:, None]
     hidden.view(cfg.conv1_filters, -1, rows * cols).add_(offset[:, None, :]).clamp_(min=0.0)
     hidden = torch.addmm(b2[:, None], w2.reshape(cfg.conv2_filters, -1), hidden).clamp_(min=0)

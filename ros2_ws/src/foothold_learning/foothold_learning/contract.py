@@ -57,17 +57,21 @@ def patch_offsets_px(size_px: int = PATCH_SIZE_PX) -> tuple[np.ndarray, np.ndarr
     return forward, left
 
 
-def world_to_pixel(shape: tuple[int, int], resolution_m: float, x_m: np.ndarray,
-                   y_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def world_to_pixel(
+    shape: tuple[int, int], resolution_m: float, x_m: np.ndarray, y_m: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Fractional terrain (row, col) of world points (the terrain centre is the origin)."""
     row = np.asarray(y_m, dtype=np.float64) / resolution_m + (shape[0] - 1) / 2.0
     col = np.asarray(x_m, dtype=np.float64) / resolution_m + (shape[1] - 1) / 2.0
     return row, col
 
 
-def patch_pixel_coords(centres_rc: np.ndarray, heading_rad: np.ndarray | float,
-                       size_px: int = PATCH_SIZE_PX,
-                       pitch_px: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def patch_pixel_coords(
+    centres_rc: np.ndarray,
+    heading_rad: np.ndarray | float,
+    size_px: int = PATCH_SIZE_PX,
+    pitch_px: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
     """Fractional terrain (row, col), each (N, S, S), of every pixel of N patches.
 
     `centres_rc` (N, 2) are terrain (row, col) of the patch centres; `heading_rad` is one
@@ -83,25 +87,49 @@ def patch_pixel_coords(centres_rc: np.ndarray, heading_rad: np.ndarray | float,
     return rows, cols
 
 
-def sample_heights(heights_m: np.ndarray, rows: np.ndarray, cols: np.ndarray,
-                   edge: str = EDGE_NEAREST, dtype: type = np.float32) -> np.ndarray:
+def sample_heights(
+    heights_m: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    edge: str = EDGE_NEAREST,
+    dtype: type = np.float32,
+) -> np.ndarray:
     """Bilinear heights at fractional (row, col), with the contract's edge handling."""
     if edge not in EDGE_MODES:
         raise ValueError(f'edge must be one of {EDGE_MODES}, got {edge!r}')
     heights = np.asarray(heights_m, dtype=dtype)
-    coords = np.stack(np.broadcast_arrays(np.asarray(rows, dtype=np.float64),
-                                          np.asarray(cols, dtype=np.float64)))
+    coords = np.stack(
+        np.broadcast_arrays(np.asarray(rows, dtype=np.float64), np.asarray(cols, dtype=np.float64))
+    )
     if edge == EDGE_NEAREST:
-        return map_coordinates(heights, coords, order=INTERPOLATION_ORDER, mode='nearest',
-                               prefilter=False, output=dtype)
-    return map_coordinates(heights, coords, order=INTERPOLATION_ORDER, mode='constant',
-                           cval=np.nan, prefilter=False, output=dtype)
+        return map_coordinates(
+            heights,
+            coords,
+            order=INTERPOLATION_ORDER,
+            mode='nearest',
+            prefilter=False,
+            output=dtype,
+        )
+    return map_coordinates(
+        heights,
+        coords,
+        order=INTERPOLATION_ORDER,
+        mode='constant',
+        cval=np.nan,
+        prefilter=False,
+        output=dtype,
+    )
 
 
-def extract_patches_rc(heights_m: np.ndarray, centres_rc: np.ndarray,
-                       heading_rad: np.ndarray | float, size_px: int = PATCH_SIZE_PX,
-                       pitch_px: float = 1.0, edge: str = EDGE_NEAREST,
-                       dtype: type = np.float32) -> np.ndarray:
+def extract_patches_rc(
+    heights_m: np.ndarray,
+    centres_rc: np.ndarray,
+    heading_rad: np.ndarray | float,
+    size_px: int = PATCH_SIZE_PX,
+    pitch_px: float = 1.0,
+    edge: str = EDGE_NEAREST,
+    dtype: type = np.float32,
+) -> np.ndarray:
     """Raw height patches (N, S, S) in metres at terrain (row, col) centres."""
     n = np.asarray(centres_rc).reshape(-1, 2).shape[0]
     if n == 0:
@@ -110,37 +138,56 @@ def extract_patches_rc(heights_m: np.ndarray, centres_rc: np.ndarray,
     return sample_heights(heights_m, rows, cols, edge, dtype)
 
 
-def extract_patches(heights_m: np.ndarray, resolution_m: float, centres_xy_m: np.ndarray,
-                    heading_rad: np.ndarray | float, size_px: int = PATCH_SIZE_PX,
-                    pitch_m: float = PIXEL_PITCH_M, edge: str = EDGE_NEAREST,
-                    dtype: type = np.float32) -> np.ndarray:
+def extract_patches(
+    heights_m: np.ndarray,
+    resolution_m: float,
+    centres_xy_m: np.ndarray,
+    heading_rad: np.ndarray | float,
+    size_px: int = PATCH_SIZE_PX,
+    pitch_m: float = PIXEL_PITCH_M,
+    edge: str = EDGE_NEAREST,
+    dtype: type = np.float32,
+) -> np.ndarray:
     """Raw height patches (N, S, S) in metres at world (x, y) centres (the dataset's recipe)."""
     heights = np.asarray(heights_m)
     centres = np.asarray(centres_xy_m, dtype=np.float64).reshape(-1, 2)
     row, col = world_to_pixel(heights.shape, resolution_m, centres[:, 0], centres[:, 1])
-    return extract_patches_rc(heights, np.stack([row, col], axis=1), heading_rad, size_px,
-                              pitch_m / resolution_m, edge, dtype)
+    return extract_patches_rc(
+        heights,
+        np.stack([row, col], axis=1),
+        heading_rad,
+        size_px,
+        pitch_m / resolution_m,
+        edge,
+        dtype,
+    )
 
 
 def normalise_patches(raw_m: np.ndarray, scale_m: float = HEIGHTMAP_SCALE_M) -> np.ndarray:
     """X = 0.5 * (h - h[c, c]) / scale_m + 0.5, float32, for patches (..., S, S)."""
     raw = np.asarray(raw_m, dtype=np.float64)
     c = raw.shape[-1] // 2
-    centre = raw[..., c:c + 1, c:c + 1]
+    centre = raw[..., c : c + 1, c : c + 1]
     return (0.5 * (raw - centre) / scale_m + 0.5).astype(np.float32)
 
 
-def patch_inside(shape: tuple[int, int], resolution_m: float, centres_xy_m: np.ndarray,
-                 heading_rad: np.ndarray | float, size_px: int = PATCH_SIZE_PX,
-                 pitch_m: float = PIXEL_PITCH_M) -> np.ndarray:
+def patch_inside(
+    shape: tuple[int, int],
+    resolution_m: float,
+    centres_xy_m: np.ndarray,
+    heading_rad: np.ndarray | float,
+    size_px: int = PATCH_SIZE_PX,
+    pitch_m: float = PIXEL_PITCH_M,
+) -> np.ndarray:
     """(N,) True where every pixel of the patch lies on the terrain (no edge fill needed)."""
     centres = np.asarray(centres_xy_m, dtype=np.float64).reshape(-1, 2)
     if centres.shape[0] == 0:
         return np.zeros(0, dtype=bool)
     row, col = world_to_pixel(shape, resolution_m, centres[:, 0], centres[:, 1])
-    rows, cols = patch_pixel_coords(np.stack([row, col], axis=1), heading_rad, size_px,
-                                    pitch_m / resolution_m)
-    inside = ((rows >= 0) & (rows <= shape[0] - 1) & (cols >= 0) & (cols <= shape[1] - 1))
+    rows, cols = patch_pixel_coords(
+        np.stack([row, col], axis=1), heading_rad, size_px, pitch_m / resolution_m
+    )
+    inside = (rows >= 0) & (rows <= shape[0] - 1) & (cols >= 0) & (cols <= shape[1] - 1)
     return inside.reshape(inside.shape[0], -1).all(axis=1)
 
 
@@ -153,25 +200,43 @@ class FootholdPatches:
     inside: np.ndarray  # (N,) bool, False where the patch needed the edge fill
 
 
-def patches_for_points(heights_m: np.ndarray, centres_xy_m: np.ndarray,
-                       heading_rad: np.ndarray | float, resolution_m: float = PIXEL_PITCH_M,
-                       scale_m: float = HEIGHTMAP_SCALE_M, size_px: int = PATCH_SIZE_PX,
-                       pitch_m: float = PIXEL_PITCH_M) -> FootholdPatches:
+def patches_for_points(
+    heights_m: np.ndarray,
+    centres_xy_m: np.ndarray,
+    heading_rad: np.ndarray | float,
+    resolution_m: float = PIXEL_PITCH_M,
+    scale_m: float = HEIGHTMAP_SCALE_M,
+    size_px: int = PATCH_SIZE_PX,
+    pitch_m: float = PIXEL_PITCH_M,
+) -> FootholdPatches:
     """Patches for foot-centre points (world x, y; (N, 2)) and a heading (one or (N,)).
 
     Exactly what `foothold dataset build` stores for a foothold at those points and that
     body yaw: the builder calls this function. A planner scores candidates with it.
     """
-    raw = extract_patches(heights_m, resolution_m, centres_xy_m, heading_rad, size_px,
-                          pitch_m, EDGE_NEAREST, np.float32)
-    inside = patch_inside(np.shape(heights_m), resolution_m, centres_xy_m, heading_rad,
-                          size_px, pitch_m)
+    raw = extract_patches(
+        heights_m,
+        resolution_m,
+        centres_xy_m,
+        heading_rad,
+        size_px,
+        pitch_m,
+        EDGE_NEAREST,
+        np.float32,
+    )
+    inside = patch_inside(
+        np.shape(heights_m), resolution_m, centres_xy_m, heading_rad, size_px, pitch_m
+    )
     return FootholdPatches(normalise_patches(raw, scale_m), raw, inside)
 
 
-def path_in_patch_px(path_xy: np.ndarray, centre_xy: np.ndarray, heading_rad: float,
-                     size_px: int = PATCH_SIZE_PX,
-                     pitch_m: float = PIXEL_PITCH_M) -> tuple[np.ndarray, np.ndarray]:
+def path_in_patch_px(
+    path_xy: np.ndarray,
+    centre_xy: np.ndarray,
+    heading_rad: float,
+    size_px: int = PATCH_SIZE_PX,
+    pitch_m: float = PIXEL_PITCH_M,
+) -> tuple[np.ndarray, np.ndarray]:
     """(row, col) patch coordinates of world points, for drawing a foot path on a patch."""
     d = np.asarray(path_xy, dtype=np.float64) - np.asarray(centre_xy, dtype=np.float64)
     cos, sin = np.cos(heading_rad), np.sin(heading_rad)
@@ -185,8 +250,12 @@ def path_in_patch_px(path_xy: np.ndarray, centre_xy: np.ndarray, heading_rad: fl
 # Label
 
 
-def loaded_bounds(forces_n: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
-                  threshold_n: float = LOADED_CONTACT_FORCE_N) -> tuple[np.ndarray, np.ndarray]:
+def loaded_bounds(
+    forces_n: np.ndarray,
+    starts: np.ndarray,
+    lengths: np.ndarray,
+    threshold_n: float = LOADED_CONTACT_FORCE_N,
+) -> tuple[np.ndarray, np.ndarray]:
     """First and last sample index of each stance whose contact force >= threshold_n.
 
     Stances are the rows starts[i]:starts[i] + lengths[i] of forces_n (K, 3). A stance with no

@@ -34,8 +34,12 @@ from foothold_learning.training import CnnRegressor, CnnTrainConfig
 CV_JSON, CV_MD, CV_PNG = 'crossval.json', 'crossval.md', 'crossval.png'
 CNN_VARIANTS_DEFAULT = ('thesis', 'modern')
 # (set, metric, lower is better): what the paired comparisons and the summary look at
-COMPARED = (('test_natural', 'rmse_m', True), ('test_natural', 'roc_auc', False),
-            ('test_natural', 'average_precision', False), ('test_balanced', 'rmse_m', True))
+COMPARED = (
+    ('test_natural', 'rmse_m', True),
+    ('test_natural', 'roc_auc', False),
+    ('test_natural', 'average_precision', False),
+    ('test_balanced', 'rmse_m', True),
+)
 PRIMARY = ('test_natural', 'rmse_m')  # the comparison each CNN vs SVR claim rests on
 
 
@@ -60,8 +64,10 @@ def terrain_folds(dataset: FootholdDataset, split: SplitConfig) -> list[tuple[st
     """One (terrain, Splits) per terrain with filtered footholds, that terrain as test."""
     terrains = sorted(set(dataset.terrain_id[filter_mask(dataset, split.filters)]))
     if len(terrains) < 2:
-        raise SplitError(f'cross-validation by terrain needs at least 2 terrains with '
-                         f'footholds; {dataset.path} has {terrains}')
+        raise SplitError(
+            f'cross-validation by terrain needs at least 2 terrains with '
+            f'footholds; {dataset.path} has {terrains}'
+        )
     return [(t, make_splits(dataset, replace(split, holdout_terrain=t))) for t in terrains]
 
 
@@ -71,25 +77,34 @@ def _fit_fold(dataset: FootholdDataset, splits: Splits, config: CrossValConfig) 
     training_baseline(dataset.slip_m, train_rows, 'balanced')  # a clear error if empty
     slip = dataset.slip_m
     started = time.perf_counter()
-    svr, _ = fit_svr(dataset.heightmap_raw_m[train_rows], slip[train_rows],
-                     dataset.run_id[train_rows], config.svr)
+    svr, _ = fit_svr(
+        dataset.heightmap_raw_m[train_rows],
+        slip[train_rows],
+        dataset.run_id[train_rows],
+        config.svr,
+    )
     predictors = {'svr': lambda rows: svr.predict(dataset.heightmap_raw_m[rows])}
     notes = {'svr': {'fit_seconds': time.perf_counter() - started}}
     for variant in config.cnn_variants:
         started = time.perf_counter()
         regressor = CnnRegressor(cnn_variant(variant), config.cnn_train, progress=False).fit(
-            dataset.heightmap[train_rows], slip[train_rows], dataset.heightmap[val_rows],
-            slip[val_rows])
-        predictors[f'cnn_{variant}'] = (
-            lambda rows, r=regressor: r.predict(dataset.heightmap[rows]))
-        notes[f'cnn_{variant}'] = {'fit_seconds': time.perf_counter() - started,
-                                   'best_epoch': regressor.best_epoch_,
-                                   'epochs_run': regressor.n_epochs_run_}
+            dataset.heightmap[train_rows],
+            slip[train_rows],
+            dataset.heightmap[val_rows],
+            slip[val_rows],
+        )
+        predictors[f'cnn_{variant}'] = lambda rows, r=regressor: r.predict(dataset.heightmap[rows])
+        notes[f'cnn_{variant}'] = {
+            'fit_seconds': time.perf_counter() - started,
+            'best_epoch': regressor.best_epoch_,
+            'epochs_run': regressor.n_epochs_run_,
+        }
     return predictors, notes
 
 
-def _score_fold(dataset: FootholdDataset, splits: Splits, predictors: dict,
-                boundary_m: float) -> dict:
+def _score_fold(
+    dataset: FootholdDataset, splits: Splits, predictors: dict, boundary_m: float
+) -> dict:
     """Scorecards of the held-out terrain, natural and rebalanced."""
     cards = {}
     for kind in KINDS:
@@ -99,8 +114,9 @@ def _score_fold(dataset: FootholdDataset, splits: Splits, predictors: dict,
             continue
         baseline = training_baseline(dataset.slip_m, sets['train'], kind)
         predictions = {name: predict(rows) for name, predict in predictors.items()}
-        cards[f'test_{kind}'] = score_set(predictions, dataset.slip_m[rows], baseline,
-                                          boundary_m, ranking=kind == 'natural')
+        cards[f'test_{kind}'] = score_set(
+            predictions, dataset.slip_m[rows], baseline, boundary_m, ranking=kind == 'natural'
+        )
     return cards
 
 
@@ -109,8 +125,7 @@ def fold_value(fold: dict, set_key: str, metric: str, model: str) -> float | Non
     card = fold['sets'].get(set_key)
     if card is None or card['warning'] is not None:
         return None
-    group = card['ranking'] if metric in ('roc_auc', 'average_precision') else \
-        card['regression']
+    group = card['ranking'] if metric in ('roc_auc', 'average_precision') else card['regression']
     value = group.get(model, {}).get(metric)
     return None if value is None else float(value)
 
@@ -124,29 +139,47 @@ def summarise(folds: list[dict], models: list[str], config: CrossValConfig) -> d
             values = [fold_value(f, set_key, metric, model) for f in folds]
             used = [v for v in values if v is not None]
             summary[f'{set_key}.{metric}.{model}'] = {
-                'n_folds': len(used), 'mean': float(np.mean(used)) if used else None,
-                'std': float(np.std(used)) if used else None}
+                'n_folds': len(used),
+                'mean': float(np.mean(used)) if used else None,
+                'std': float(np.std(used)) if used else None,
+            }
         cnns = [m for m in models if m != 'svr']
         pairs = [(c, 'svr') for c in cnns] + [(b, a) for a, b in combinations(cnns, 2)]
         for a, b in pairs:
-            both = [(fold_value(f, set_key, metric, a), fold_value(f, set_key, metric, b),
-                     f['terrain']) for f in folds]
+            both = [
+                (
+                    fold_value(f, set_key, metric, a),
+                    fold_value(f, set_key, metric, b),
+                    f['terrain'],
+                )
+                for f in folds
+            ]
             both = [x for x in both if x[0] is not None and x[1] is not None]
             if not both:
                 continue
-            result = paired_comparison([x[0] for x in both], [x[1] for x in both], (a, b),
-                                       f'{set_key} {metric}', lower, config.n_bootstrap,
-                                       seed=config.seed)
+            result = paired_comparison(
+                [x[0] for x in both],
+                [x[1] for x in both],
+                (a, b),
+                f'{set_key} {metric}',
+                lower,
+                config.n_bootstrap,
+                seed=config.seed,
+            )
             result['terrains'] = [x[2] for x in both]
             result['primary'] = (set_key, metric) == PRIMARY and b == 'svr'
             comparisons.append(result)
     return {'summary': summary, 'comparisons': comparisons}
 
 
-def cross_validate_terrain(dataset_path: str | Path, out_dir: str | Path,
-                           config: CrossValConfig | None = None, progress: bool = True,
-                           overwrite: bool = False,
-                           dataset: FootholdDataset | None = None) -> dict:
+def cross_validate_terrain(
+    dataset_path: str | Path,
+    out_dir: str | Path,
+    config: CrossValConfig | None = None,
+    progress: bool = True,
+    overwrite: bool = False,
+    dataset: FootholdDataset | None = None,
+) -> dict:
     """Run every leave-one-terrain-out fold; write crossval.json and crossval.md.
 
     `dataset`: the already loaded file at dataset_path (e.g. with a chosen label target).
@@ -162,15 +195,26 @@ def cross_validate_terrain(dataset_path: str | Path, out_dir: str | Path,
     for terrain, splits in bar:
         bar.set_postfix_str(terrain)
         predictors, notes = _fit_fold(dataset, splits, config)
-        folds.append({'terrain': terrain, 'split': splits.summary(), 'training': notes,
-                      'sets': _score_fold(dataset, splits, predictors,
-                                          config.split.boundary_m)})
-    result = {'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
-              'cross_validation': 'leave one terrain out',
-              'config': {**asdict(config), 'cnn_architectures': {
-                  v: asdict(cnn_variant(v)) for v in config.cnn_variants}},
-              'models': models, 'folds': folds, **summarise(folds, models, config),
-              'files': [CV_JSON, CV_MD, CV_PNG]}
+        folds.append(
+            {
+                'terrain': terrain,
+                'split': splits.summary(),
+                'training': notes,
+                'sets': _score_fold(dataset, splits, predictors, config.split.boundary_m),
+            }
+        )
+    result = {
+        'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
+        'cross_validation': 'leave one terrain out',
+        'config': {
+            **asdict(config),
+            'cnn_architectures': {v: asdict(cnn_variant(v)) for v in config.cnn_variants},
+        },
+        'models': models,
+        'folds': folds,
+        **summarise(folds, models, config),
+        'files': [CV_JSON, CV_MD, CV_PNG],
+    }
     plot_crossval(result, out_dir / CV_PNG)
     write_json(out_dir / CV_JSON, result, overwrite)
     with atomic_path(out_dir / CV_MD, overwrite) as tmp:

@@ -105,14 +105,16 @@ def _read_field(group: h5py.Group, name: str, n_rows: int, where: str, version: 
         raise DatasetError(
             f'{where}: field /{GROUP}/{name} is missing (dataset builder version: {version}); '
             f'learning needs {sorted(REQUIRED_FIELDS)}. Rebuild the dataset with a builder '
-            'that follows docs/architecture.md.')
+            'that follows docs/architecture.md.'
+        )
     column = group[name]
     values = _strings(column) if name in ('run_id', 'terrain_id') else column[()]
     expected = REQUIRED_FIELDS.get(name)
     if values.shape[0] != n_rows or (expected is not None and values.shape[1:] != expected):
         raise DatasetError(
             f'{where}: /{GROUP}/{name} has shape {values.shape}, expected '
-            f'({n_rows}, {", ".join(map(str, expected or ()))}) (builder version: {version})')
+            f'({n_rows}, {", ".join(map(str, expected or ()))}) (builder version: {version})'
+        )
     return values
 
 
@@ -135,18 +137,20 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
     with handle:
         version = _builder_version(handle)
         if GROUP not in handle:
-            raise DatasetError(
-                f'{path}: group /{GROUP} is missing (builder version: {version})')
+            raise DatasetError(f'{path}: group /{GROUP} is missing (builder version: {version})')
         group = handle[GROUP]
         if 'slip_m' not in group:
             _read_field(group, 'slip_m', 0, str(path), version)
         n_rows = int(group['slip_m'].shape[0])
-        fields = {name: _read_field(group, name, n_rows, str(path), version)
-                  for name in REQUIRED_FIELDS}
-        optional = {name: (group[name][()] if name in group else None)
-                    for name in OPTIONAL_FIELDS}
-        foot = {name: _read_field(group, name, n_rows, str(path), version)
-                for name in FOOT_LABEL_FIELDS if name in group}
+        fields = {
+            name: _read_field(group, name, n_rows, str(path), version) for name in REQUIRED_FIELDS
+        }
+        optional = {name: (group[name][()] if name in group else None) for name in OPTIONAL_FIELDS}
+        foot = {
+            name: _read_field(group, name, n_rows, str(path), version)
+            for name in FOOT_LABEL_FIELDS
+            if name in group
+        }
         centre = attrs_text(group['heightmap'].attrs.get('patch_centre', TARGET_CONTACT))
         names = group['filter_flags'].attrs.get('filter_names', FILTER_NAMES)
         filter_names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in names)
@@ -154,19 +158,29 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
         scale = float(attrs.get('heightmap_scale_m', DEFAULT_HEIGHTMAP_SCALE_M))
         pitch = float(attrs.get('pixel_pitch_m', DEFAULT_PIXEL_PITCH_M))
     dataset = FootholdDataset(
-        path=str(path), sha256=file_sha256(path),
+        path=str(path),
+        sha256=file_sha256(path),
         heightmap=np.asarray(fields['heightmap'], dtype=np.float32),
         heightmap_raw_m=np.asarray(fields['heightmap_raw_m'], dtype=np.float32),
         slip_m=np.asarray(fields['slip_m'], dtype=np.float32),
         filter_flags=np.asarray(fields['filter_flags'], dtype=np.uint8),
-        filter_names=filter_names, run_id=fields['run_id'], terrain_id=fields['terrain_id'],
-        foot_id=optional['foot_id'], body_yaw_rad=optional['body_yaw_rad'],
+        filter_names=filter_names,
+        run_id=fields['run_id'],
+        terrain_id=fields['terrain_id'],
+        foot_id=optional['foot_id'],
+        body_yaw_rad=optional['body_yaw_rad'],
         touchdown_position_m=optional['touchdown_position_m'],
-        heightmap_scale_m=scale, builder_version=version, pixel_pitch_m=pitch,
+        heightmap_scale_m=scale,
+        builder_version=version,
+        pixel_pitch_m=pitch,
         contact_slip_m=np.asarray(fields['slip_m'], dtype=np.float32),
-        foot_slip_m=(np.asarray(foot['foot_slip_m'], dtype=np.float32)
-                     if len(foot) == len(FOOT_LABEL_FIELDS) else None),
-        patch_centre=centre)
+        foot_slip_m=(
+            np.asarray(foot['foot_slip_m'], dtype=np.float32)
+            if len(foot) == len(FOOT_LABEL_FIELDS)
+            else None
+        ),
+        patch_centre=centre,
+    )
     return select_target(dataset, target, foot.get('has_foot_centre'))
 
 
@@ -175,8 +189,9 @@ def attrs_text(value: object) -> str:
     return value.decode() if isinstance(value, bytes) else str(value)
 
 
-def select_target(dataset: FootholdDataset, target: str | None,
-                  has_foot_centre: np.ndarray | None) -> FootholdDataset:
+def select_target(
+    dataset: FootholdDataset, target: str | None, has_foot_centre: np.ndarray | None
+) -> FootholdDataset:
     """The dataset with slip_m = the chosen label and only the rows usable for it."""
     if target is not None and target not in TARGETS:
         raise DatasetError(f'unknown target {target!r}; choose one of {TARGETS}')
@@ -185,7 +200,8 @@ def select_target(dataset: FootholdDataset, target: str | None,
             raise DatasetError(
                 f'{dataset.path} has no ball-centre label foot_slip_m (builder version '
                 f'{dataset.builder_version}); rebuild it from recordings of format 2 or use '
-                '--target contact')
+                '--target contact'
+            )
         return dataclasses.replace(dataset, target=TARGET_CONTACT)
     target = target or TARGET_FOOT
     has = np.asarray(has_foot_centre, dtype=bool)
@@ -194,7 +210,9 @@ def select_target(dataset: FootholdDataset, target: str | None,
         warnings.warn(
             f'{dataset.path}: dropped {int((~keep).sum())} of {keep.size} footholds whose '
             f'recording has no ball centre (format 1) for target {target!r} with patches on '
-            f'the {dataset.patch_centre} centre', stacklevel=3)
+            f'the {dataset.patch_centre} centre',
+            stacklevel=3,
+        )
     label = dataset.foot_slip_m if target == TARGET_FOOT else dataset.contact_slip_m
     dataset = dataclasses.replace(dataset, target=target, slip_m=label)
     return dataset if keep is None or keep.all() else subset_rows(dataset, keep)
@@ -202,9 +220,11 @@ def select_target(dataset: FootholdDataset, target: str | None,
 
 def subset_rows(dataset: FootholdDataset, keep: np.ndarray) -> FootholdDataset:
     """The dataset restricted to the rows where `keep` is true."""
-    rows = {field.name: getattr(dataset, field.name)[keep]
-            for field in dataclasses.fields(dataset)
-            if isinstance(getattr(dataset, field.name), np.ndarray)}
+    rows = {
+        field.name: getattr(dataset, field.name)[keep]
+        for field in dataclasses.fields(dataset)
+        if isinstance(getattr(dataset, field.name), np.ndarray)
+    }
     return dataclasses.replace(dataset, **rows, rows_dropped=int((~keep).sum()))
 
 
@@ -214,7 +234,8 @@ def filter_mask(dataset: FootholdDataset, names: Sequence[str] | None = None) ->
     unknown = sorted(set(chosen) - set(dataset.filter_names))
     if unknown:
         raise DatasetError(
-            f'unknown filter(s) {unknown}; the dataset defines {list(dataset.filter_names)}')
+            f'unknown filter(s) {unknown}; the dataset defines {list(dataset.filter_names)}'
+        )
     bits = 0
     for name in chosen:
         bits |= 1 << dataset.filter_names.index(name)
@@ -223,5 +244,7 @@ def filter_mask(dataset: FootholdDataset, names: Sequence[str] | None = None) ->
 
 def filter_counts(dataset: FootholdDataset) -> dict[str, int]:
     """How many rows each filter flags (a row may be flagged by several)."""
-    return {name: int(np.count_nonzero(dataset.filter_flags & np.uint8(1 << i)))
-            for i, name in enumerate(dataset.filter_names)}
+    return {
+        name: int(np.count_nonzero(dataset.filter_flags & np.uint8(1 << i)))
+        for i, name in enumerate(dataset.filter_names)
+    }

@@ -56,14 +56,14 @@ class LoadedModels:
 def load_models(models_dir: str | Path, dataset: FootholdDataset | None = None) -> LoadedModels:
     """Load svr/cnn from a directory; check they share one split and match the dataset."""
     models_dir = Path(models_dir)
-    found = {name: (models_dir / SPLIT_FILE.format(model=name)).is_file()
-             for name in ('svr', 'cnn')}
+    found = {
+        name: (models_dir / SPLIT_FILE.format(model=name)).is_file() for name in ('svr', 'cnn')
+    }
     if not any(found.values()):
         raise ModelFileError(f'{models_dir} holds no trained model; run `foothold train`')
     svr, svr_meta = load_svr(models_dir) if found['svr'] else (None, None)
     cnn, cnn_meta = load_cnn(models_dir) if found['cnn'] else (None, None)
-    splits = {n: load_splits(models_dir / SPLIT_FILE.format(model=n)) for n in found
-              if found[n]}
+    splits = {n: load_splits(models_dir / SPLIT_FILE.format(model=n)) for n in found if found[n]}
     names = list(splits)
     if len(names) == 2:
         for kind in ('balanced', 'natural'):
@@ -72,7 +72,8 @@ def load_models(models_dir: str | Path, dataset: FootholdDataset | None = None) 
                     raise ModelFileError(
                         f'svr and cnn in {models_dir} were trained on different splits '
                         f'({kind} {set_name} differs); retrain both with the same --seed, '
-                        '--filters and --holdout-terrain')
+                        '--filters and --holdout-terrain'
+                    )
     loaded = LoadedModels(svr, svr_meta, cnn, cnn_meta, splits[names[0]])
     if dataset is not None:
         for name, meta in loaded.metas().items():
@@ -80,7 +81,8 @@ def load_models(models_dir: str | Path, dataset: FootholdDataset | None = None) 
                 raise ModelFileError(
                     f'the {name} model was trained on dataset sha256 '
                     f'{meta["dataset"]["sha256"][:12]}..., {dataset.path} is '
-                    f'{dataset.sha256[:12]}...; evaluate on the dataset it was trained on')
+                    f'{dataset.sha256[:12]}...; evaluate on the dataset it was trained on'
+                )
     return loaded
 
 
@@ -104,32 +106,42 @@ def _predictions(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarra
 
 def metrics_table(models: LoadedModels, dataset: FootholdDataset, boundary_m: float) -> dict:
     """{'<set>_<kind>': scorecard} for every non-empty validation/test set (scorecard.py)."""
-    return score_splits(lambda rows: _predictions(models, dataset, rows), dataset.slip_m,
-                        models.splits, boundary_m)
+    return score_splits(
+        lambda rows: _predictions(models, dataset, rows), dataset.slip_m, models.splits, boundary_m
+    )
 
 
-def _curve_point(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarray,
-                 val_rows: np.ndarray, seed_offset: int) -> dict:
+def _curve_point(
+    models: LoadedModels,
+    dataset: FootholdDataset,
+    rows: np.ndarray,
+    val_rows: np.ndarray,
+    seed_offset: int,
+) -> dict:
     """Validation RMSE of the mean, SVR and CNN retrained on `rows` with the full budget."""
     slip, target = dataset.slip_m[rows], dataset.slip_m[val_rows]
     point = {'mean': rmse(np.full(target.size, slip.mean()), target)}
     if models.svr_meta is not None:
-        pipeline, _ = fit_svr(dataset.heightmap_raw_m[rows], slip,
-                              config=svr_config_from_meta(models.svr_meta))
+        pipeline, _ = fit_svr(
+            dataset.heightmap_raw_m[rows], slip, config=svr_config_from_meta(models.svr_meta)
+        )
         point['svr'] = rmse(pipeline.predict(dataset.heightmap_raw_m[val_rows]), target)
     if models.cnn_meta is not None:
         train = CnnTrainConfig(**models.cnn_meta['train_config'])
-        regressor = CnnRegressor(CnnConfig.from_dict(models.cnn_meta['architecture']),
-                                 replace(train, seed=train.seed + seed_offset),
-                                 progress=False)
+        regressor = CnnRegressor(
+            CnnConfig.from_dict(models.cnn_meta['architecture']),
+            replace(train, seed=train.seed + seed_offset),
+            progress=False,
+        )
         regressor.fit(dataset.heightmap[rows], slip, dataset.heightmap[val_rows], target)
         point['cnn'] = rmse(regressor.predict(dataset.heightmap[val_rows]), target)
         point['cnn_epochs_run'] = regressor.n_epochs_run_
     return point
 
 
-def learning_curve(models: LoadedModels, dataset: FootholdDataset,
-                   config: EvaluationConfig, progress: bool = True) -> dict:
+def learning_curve(
+    models: LoadedModels, dataset: FootholdDataset, config: EvaluationConfig, progress: bool = True
+) -> dict:
     """Validation RMSE after retraining on nested random fractions, for several seeds.
 
     Every point trains the CNN with the full model's own budget (its epochs and early-stopping
@@ -141,8 +153,9 @@ def learning_curve(models: LoadedModels, dataset: FootholdDataset,
     seeds = [config.seed + k for k in range(config.curve_seeds)]
     per_seed: dict[str, list[list[float]]] = {}
     n_train = [max(2, round(f * train_all.size)) for f in config.curve_fractions]
-    bar = tqdm(total=len(seeds) * len(n_train), desc='learning curve', unit='fit',
-               disable=not progress)
+    bar = tqdm(
+        total=len(seeds) * len(n_train), desc='learning curve', unit='fit', disable=not progress
+    )
     for k, seed in enumerate(seeds):
         order = np.random.default_rng(seed).permutation(train_all)
         points = []
@@ -154,25 +167,36 @@ def learning_curve(models: LoadedModels, dataset: FootholdDataset,
             per_seed.setdefault(name, []).append([p[name] for p in points])
     bar.close()
     epochs_run = per_seed.pop('cnn_epochs_run', None)
-    curve = {'fractions': list(config.curve_fractions), 'n_train': n_train, 'seeds': seeds,
-             'set': 'validation (rebalanced)', 'rmse_m': {}}
+    curve = {
+        'fractions': list(config.curve_fractions),
+        'n_train': n_train,
+        'seeds': seeds,
+        'set': 'validation (rebalanced)',
+        'rmse_m': {},
+    }
     for name, values in per_seed.items():
         values = np.asarray(values)
-        curve['rmse_m'][name] = {'mean': values.mean(axis=0).tolist(),
-                                 'std': values.std(axis=0).tolist(),
-                                 'per_seed': values.tolist()}
+        curve['rmse_m'][name] = {
+            'mean': values.mean(axis=0).tolist(),
+            'std': values.std(axis=0).tolist(),
+            'per_seed': values.tolist(),
+        }
     if epochs_run is not None:
         train = models.cnn_meta['train_config']
-        curve['cnn_budget'] = {'epochs': train['epochs'],
-                               'patience_epochs': train['patience_epochs'],
-                               'epochs_run_per_seed': epochs_run}
+        curve['cnn_budget'] = {
+            'epochs': train['epochs'],
+            'patience_epochs': train['patience_epochs'],
+            'epochs_run_per_seed': epochs_run,
+        }
     return curve
 
 
 def set_title(set_name: str, kind: str, holdout: str | None) -> str:
     """'validation (by run), natural' or 'held-out terrain X, rebalanced'."""
-    names = {'val': 'validation (by run)',
-             'test': f'held-out terrain {holdout}' if holdout else 'test (by run)'}
+    names = {
+        'val': 'validation (by run)',
+        'test': f'held-out terrain {holdout}' if holdout else 'test (by run)',
+    }
     return f'{names[set_name]}, {"natural" if kind == "natural" else "rebalanced"}'
 
 
@@ -183,14 +207,23 @@ def markdown_table(table: dict, split: dict) -> str:
     for key, card in table.items():
         set_name, kind = key.split('_')
         lines += scorecard_markdown(set_title(set_name, kind, holdout), card)
-    lines += ['Thesis chapter 5 (its own validation set, rebalanced mean): '
-              + ', '.join(f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items()), '']
+    lines += [
+        'Thesis chapter 5 (its own validation set, rebalanced mean): '
+        + ', '.join(f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items()),
+        '',
+    ]
     return '\n'.join(lines)
 
 
-def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Path,
-             config: EvaluationConfig | None = None, progress: bool = True,
-             overwrite: bool = False, target: str | None = None) -> dict:
+def evaluate(
+    dataset_path: str | Path,
+    models_dir: str | Path,
+    out_dir: str | Path,
+    config: EvaluationConfig | None = None,
+    progress: bool = True,
+    overwrite: bool = False,
+    target: str | None = None,
+) -> dict:
     """Write metrics.json/.md, scatter_<set>.png and the learning curve into out_dir."""
     config = config or EvaluationConfig()
     out_dir = Path(out_dir)
@@ -206,12 +239,20 @@ def evaluate(dataset_path: str | Path, models_dir: str | Path, out_dir: str | Pa
             continue
         target = dataset.slip_m[rows]
         panels = {k: (v, target) for k, v in _predictions(models, dataset, rows).items()}
-        path = plot_scatter(panels, out_dir / f'scatter_{set_name}.png',
-                            set_title(set_name, 'balanced', holdout), boundary)
+        path = plot_scatter(
+            panels,
+            out_dir / f'scatter_{set_name}.png',
+            set_title(set_name, 'balanced', holdout),
+            boundary,
+        )
         files.append(path.name)
-    result = {'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
-              'models_dir': str(models_dir), 'table': table, 'thesis_rmse_m': THESIS_RMSE_M,
-              'split': split}
+    result = {
+        'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
+        'models_dir': str(models_dir),
+        'table': table,
+        'thesis_rmse_m': THESIS_RMSE_M,
+        'split': split,
+    }
     if config.learning_curve:
         curve = learning_curve(models, dataset, config, progress)
         write_json(out_dir / CURVE_JSON, curve, overwrite)

@@ -20,15 +20,14 @@ from scipy import ndimage
 from foothold_learning.data import CENTER_PX, PATCH_SIZE_PX
 
 STD_RADII_PX = (2, 4)  # thesis 4.2.1 (after Hoepflinger 2013)
-FEATURE_NAMES = ('std_r2_m', 'std_r4_m', 'std_patch_m', 'range_patch_m',
-                 'max_minus_center_m')
+FEATURE_NAMES = ('std_r2_m', 'std_r4_m', 'std_patch_m', 'range_patch_m', 'max_minus_center_m')
 FEATURE_DEFINITION = __doc__
 
 
 def disk_offsets(radius_px: int) -> np.ndarray:
     """Boolean (2r+1, 2r+1) disk: pixels whose centre lies within radius_px of the middle."""
     offsets = np.arange(-radius_px, radius_px + 1)
-    return offsets[:, None] ** 2 + offsets[None, :] ** 2 <= radius_px ** 2
+    return offsets[:, None] ** 2 + offsets[None, :] ** 2 <= radius_px**2
 
 
 def disk_mask(radius_px: int) -> np.ndarray:
@@ -36,7 +35,7 @@ def disk_mask(radius_px: int) -> np.ndarray:
     mask = np.zeros((PATCH_SIZE_PX, PATCH_SIZE_PX), dtype=bool)
     disk = disk_offsets(radius_px)
     lo = CENTER_PX - radius_px
-    mask[lo:lo + disk.shape[0], lo:lo + disk.shape[1]] = disk
+    mask[lo : lo + disk.shape[0], lo : lo + disk.shape[1]] = disk
     return mask
 
 
@@ -48,8 +47,11 @@ def patch_features(patches_m: np.ndarray) -> np.ndarray:
     flat = patches.reshape(patches.shape[0], -1)
     columns = [patches[:, disk_mask(r)].std(axis=1) for r in STD_RADII_PX]
     highest = flat.max(axis=1)
-    columns += [flat.std(axis=1), highest - flat.min(axis=1),
-                highest - patches[:, CENTER_PX, CENTER_PX]]
+    columns += [
+        flat.std(axis=1),
+        highest - flat.min(axis=1),
+        highest - patches[:, CENTER_PX, CENTER_PX],
+    ]
     return np.stack(columns, axis=1)
 
 
@@ -84,7 +86,8 @@ def map_features(heights_m: np.ndarray) -> np.ndarray:
     highest = ndimage.maximum_filter(work, size=size, mode='nearest')
     out[..., 3] = highest - ndimage.minimum_filter(work, size=size, mode='nearest')
     out[..., 4] = highest - work
-    valid = ndimage.minimum_filter(finite.astype(np.uint8), size=size, mode='constant',
-                                   cval=0).astype(bool)
+    valid = ndimage.minimum_filter(
+        finite.astype(np.uint8), size=size, mode='constant', cval=0
+    ).astype(bool)
     out[~valid] = np.nan
     return out

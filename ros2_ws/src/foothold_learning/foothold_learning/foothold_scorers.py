@@ -55,10 +55,15 @@ class TerrainHeightSource:
         """contract.patches_for_points on the terrain (one interpolation for all points)."""
         c = self.config
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        return contract.patches_for_points(self.terrain.heights_m, xy, heading_rad,
-                                           float(self.terrain.resolution_m),
-                                           c.heightmap_scale_m, c.patch_size_px,
-                                           c.patch_pitch_m)
+        return contract.patches_for_points(
+            self.terrain.heights_m,
+            xy,
+            heading_rad,
+            float(self.terrain.resolution_m),
+            c.heightmap_scale_m,
+            c.patch_size_px,
+            c.patch_pitch_m,
+        )
 
 
 def _plane_design(size_px: int) -> np.ndarray:
@@ -75,8 +80,9 @@ class PatchScorer:
     source: HeightSource
     predict: object  # Callable[[contract.FootholdPatches], np.ndarray]
 
-    def __call__(self, foot_id: str, heading_rad: float,
-                 xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(
+        self, foot_id: str, heading_rad: float, xy: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Predicted slip (m, NaN where invalid) and validity for each point."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         valid = np.isfinite(xy).all(axis=1) & np.isfinite(heading_rad)
@@ -87,9 +93,11 @@ class PatchScorer:
             valid[:] = False
             valid[scored] = True
             if scored.size:
-                inside = contract.FootholdPatches(patches.heightmap[patches.inside],
-                                                  patches.heightmap_raw_m[patches.inside],
-                                                  patches.inside[patches.inside])
+                inside = contract.FootholdPatches(
+                    patches.heightmap[patches.inside],
+                    patches.heightmap_raw_m[patches.inside],
+                    patches.inside[patches.inside],
+                )
                 slip[scored] = np.asarray(self.predict(inside), dtype=np.float64)
         valid &= np.isfinite(slip)
         return slip, valid
@@ -101,7 +109,7 @@ def heuristic_predictor(config: DatasetConfig) -> object:
     design = _plane_design(size)
     fit = np.linalg.pinv(design)  # (3, S*S): plane coefficients of a flattened patch
     rows, cols = np.mgrid[0:size, 0:size]
-    disc = ((rows - c) ** 2 + (cols - c) ** 2 <= HEURISTIC_RADIUS_PX ** 2).ravel()
+    disc = ((rows - c) ** 2 + (cols - c) ** 2 <= HEURISTIC_RADIUS_PX**2).ravel()
     design_disc = design[disc]
 
     def predict(patches: contract.FootholdPatches) -> np.ndarray:
@@ -122,24 +130,34 @@ def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig)
     models = load_models(models_dir)
     if model == 'svr':
         if models.svr is None:
-            raise ModelFileError(f'{models_dir} holds no svr model; train one with '
-                                 '`foothold train --model svr` or choose model cnn')
+            raise ModelFileError(
+                f'{models_dir} holds no svr model; train one with '
+                '`foothold train --model svr` or choose model cnn'
+            )
         return lambda patches: models.svr.predict(patches.heightmap_raw_m)
     from foothold_learning.cnn import predict_patches
 
     if models.cnn is None:
-        raise ModelFileError(f'{models_dir} holds no cnn model; train one with '
-                             '`foothold train --model cnn` or choose model svr')
+        raise ModelFileError(
+            f'{models_dir} holds no cnn model; train one with '
+            '`foothold train --model cnn` or choose model svr'
+        )
     scale = float(models.cnn_meta['dataset'].get('heightmap_scale_m', config.heightmap_scale_m))
     if abs(scale - config.heightmap_scale_m) > 1e-12:
-        raise ModelFileError(f'the cnn in {models_dir} learnt a {scale} m normaliser, the '
-                             f'scorer uses {config.heightmap_scale_m} m; pass a matching '
-                             'DatasetConfig')
+        raise ModelFileError(
+            f'the cnn in {models_dir} learnt a {scale} m normaliser, the '
+            f'scorer uses {config.heightmap_scale_m} m; pass a matching '
+            'DatasetConfig'
+        )
     return lambda patches: predict_patches(models.cnn, patches.heightmap)
 
 
-def make_scorer(model: str, source: HeightSource, models_dir: str | Path | None = None,
-                config: DatasetConfig | None = None) -> PatchScorer:
+def make_scorer(
+    model: str,
+    source: HeightSource,
+    models_dir: str | Path | None = None,
+    config: DatasetConfig | None = None,
+) -> PatchScorer:
     """A scorer by name: 'heuristic' (no models needed), 'svr' or 'cnn' (from models_dir)."""
     config = config or DatasetConfig()
     if model == 'heuristic':

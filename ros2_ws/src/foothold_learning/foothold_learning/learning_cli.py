@@ -24,9 +24,20 @@ EXIT_OK, EXIT_ERROR = 0, 2
 CNN_VARIANT_NAMES = ('modern', 'thesis')
 PADDING_NAMES = ('valid', 'same', 'replicate')
 # Options of `evaluate` that belong to one mode only (defaults None/False: "not given").
-CROSS_VALIDATION_OPTIONS = ('cnn_variant', 'bootstrap', 'epochs', 'patience', 'batch_size',
-                            'learning_rate', 'filters', 'boundary_m', 'no_rebalance',
-                            'val_fraction', 'svr_c', 'svr_epsilon')
+CROSS_VALIDATION_OPTIONS = (
+    'cnn_variant',
+    'bootstrap',
+    'epochs',
+    'patience',
+    'batch_size',
+    'learning_rate',
+    'filters',
+    'boundary_m',
+    'no_rebalance',
+    'val_fraction',
+    'svr_c',
+    'svr_epsilon',
+)
 CURVE_OPTIONS = ('no_learning_curve', 'curve_fractions', 'curve_seeds')
 prepare_environment()  # torch is imported lazily by the handlers, after this
 
@@ -51,28 +62,43 @@ def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
     """The SplitConfig the training options ask for."""
     from foothold_learning.splits import SplitConfig
 
-    return _given(SplitConfig(filters=None if args.filters is None else tuple(args.filters),
-                              holdout_terrain=holdout_terrain,
-                              rebalance=not args.no_rebalance, seed=args.seed),
-                  val_fraction=args.val_fraction, boundary_m=args.boundary_m,
-                  test_fraction=getattr(args, 'test_fraction', None))
+    return _given(
+        SplitConfig(
+            filters=None if args.filters is None else tuple(args.filters),
+            holdout_terrain=holdout_terrain,
+            rebalance=not args.no_rebalance,
+            seed=args.seed,
+        ),
+        val_fraction=args.val_fraction,
+        boundary_m=args.boundary_m,
+        test_fraction=getattr(args, 'test_fraction', None),
+    )
 
 
 def _cnn_train_config(args: argparse.Namespace):
     """The CnnTrainConfig the training options ask for."""
     from foothold_learning.training import CnnTrainConfig
 
-    return _given(CnnTrainConfig(), epochs=args.epochs, batch_size=args.batch_size,
-                  learning_rate=args.learning_rate, patience_epochs=args.patience,
-                  seed=args.seed)
+    return _given(
+        CnnTrainConfig(),
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        learning_rate=args.learning_rate,
+        patience_epochs=args.patience,
+        seed=args.seed,
+    )
 
 
 def _svr_config(args: argparse.Namespace):
     """The SvrConfig the training options ask for."""
     from foothold_learning.svr import SvrConfig
 
-    return _given(SvrConfig(), C=args.svr_c, epsilon=args.svr_epsilon,
-                  grid_search=getattr(args, 'grid_search', False))
+    return _given(
+        SvrConfig(),
+        C=args.svr_c,
+        epsilon=args.svr_epsilon,
+        grid_search=getattr(args, 'grid_search', False),
+    )
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -92,12 +118,23 @@ def _train(args: argparse.Namespace) -> int:
     dataset = load_dataset(args.dataset, args.target)
     models = ('svr', 'cnn') if args.model == 'both' else (args.model,)
     for model in models:
-        meta = train(args.dataset, model, args.out, split, _svr_config(args), cnn,
-                     _cnn_train_config(args), overwrite=args.overwrite,
-                     progress=not args.quiet, dataset=dataset)
+        meta = train(
+            args.dataset,
+            model,
+            args.out,
+            split,
+            _svr_config(args),
+            cnn,
+            _cnn_train_config(args),
+            overwrite=args.overwrite,
+            progress=not args.quiet,
+            dataset=dataset,
+        )
         val = meta['metrics']['val_balanced']
-        print(f'{model}: validation RMSE {val["rmse_m"]:.5f} m (mean predictor '
-              f'{val["mean_rmse_m"]:.5f} m, n={val["n"]}) -> {Path(args.out) / meta["file"]}')
+        print(
+            f'{model}: validation RMSE {val["rmse_m"]:.5f} m (mean predictor '
+            f'{val["mean_rmse_m"]:.5f} m, n={val["n"]}) -> {Path(args.out) / meta["file"]}'
+        )
     return EXIT_OK
 
 
@@ -106,15 +143,26 @@ def _cross_validate(args: argparse.Namespace) -> int:
     from foothold_learning.crossval import CrossValConfig, cross_validate_terrain
     from foothold_learning.crossval_tables import crossval_markdown
 
-    config = _given(CrossValConfig(split=_split_config(args), svr=_svr_config(args),
-                                   cnn_train=_cnn_train_config(args), seed=args.seed),
-                    n_bootstrap=args.bootstrap,
-                    cnn_variants=args.cnn_variant and tuple(args.cnn_variant))
+    config = _given(
+        CrossValConfig(
+            split=_split_config(args),
+            svr=_svr_config(args),
+            cnn_train=_cnn_train_config(args),
+            seed=args.seed,
+        ),
+        n_bootstrap=args.bootstrap,
+        cnn_variants=args.cnn_variant and tuple(args.cnn_variant),
+    )
     from foothold_learning.data import load_dataset
 
-    result = cross_validate_terrain(args.dataset, args.out, config, progress=not args.quiet,
-                                    overwrite=args.overwrite,
-                                    dataset=load_dataset(args.dataset, args.target))
+    result = cross_validate_terrain(
+        args.dataset,
+        args.out,
+        config,
+        progress=not args.quiet,
+        overwrite=args.overwrite,
+        dataset=load_dataset(args.dataset, args.target),
+    )
     print(crossval_markdown(result))
     print('wrote ' + ', '.join(str(Path(args.out) / f) for f in result['files']))
     return EXIT_OK
@@ -122,8 +170,11 @@ def _cross_validate(args: argparse.Namespace) -> int:
 
 def _options_given(args: argparse.Namespace, names: tuple[str, ...]) -> list[str]:
     """The options among `names` the user set (their defaults are None or False)."""
-    return ['--' + n.replace('_', '-') for n in names
-            if getattr(args, n) is not None and getattr(args, n) is not False]
+    return [
+        '--' + n.replace('_', '-')
+        for n in names
+        if getattr(args, n) is not None and getattr(args, n) is not False
+    ]
 
 
 def _evaluate(args: argparse.Namespace) -> int:
@@ -132,27 +183,41 @@ def _evaluate(args: argparse.Namespace) -> int:
         if args.models is not None:
             raise FootholdLearningError(
                 '--cross-validate trains its own models per fold; drop --models (the '
-                'training options such as --epochs and --cnn-variant set what it trains)')
+                'training options such as --epochs and --cnn-variant set what it trains)'
+            )
         ignored = _options_given(args, CURVE_OPTIONS)
         if ignored:
-            raise FootholdLearningError(f'{", ".join(ignored)} set the learning curve of '
-                                        '--models; --cross-validate does not draw one')
+            raise FootholdLearningError(
+                f'{", ".join(ignored)} set the learning curve of '
+                '--models; --cross-validate does not draw one'
+            )
         return _cross_validate(args)
     if args.models is None:
-        raise FootholdLearningError('give --models DIR (from `foothold train`) or '
-                                    '--cross-validate terrain')
+        raise FootholdLearningError(
+            'give --models DIR (from `foothold train`) or --cross-validate terrain'
+        )
     ignored = _options_given(args, CROSS_VALIDATION_OPTIONS)
     if ignored:
-        raise FootholdLearningError(f'{", ".join(ignored)} only apply with --cross-validate '
-                                    'terrain; the models in --models are already trained')
+        raise FootholdLearningError(
+            f'{", ".join(ignored)} only apply with --cross-validate '
+            'terrain; the models in --models are already trained'
+        )
     from foothold_learning.evaluation import EvaluationConfig, evaluate, markdown_table
 
-    config = _given(EvaluationConfig(learning_curve=not args.no_learning_curve,
-                                     seed=args.seed),
-                    curve_fractions=args.curve_fractions and tuple(args.curve_fractions),
-                    curve_seeds=args.curve_seeds)
-    result = evaluate(args.dataset, args.models, args.out, config,
-                      progress=not args.quiet, overwrite=args.overwrite, target=args.target)
+    config = _given(
+        EvaluationConfig(learning_curve=not args.no_learning_curve, seed=args.seed),
+        curve_fractions=args.curve_fractions and tuple(args.curve_fractions),
+        curve_seeds=args.curve_seeds,
+    )
+    result = evaluate(
+        args.dataset,
+        args.models,
+        args.out,
+        config,
+        progress=not args.quiet,
+        overwrite=args.overwrite,
+        target=args.target,
+    )
     print(markdown_table(result['table'], result['split']))
     print('wrote ' + ', '.join(str(Path(args.out) / f) for f in result['files']))
     return EXIT_OK
@@ -166,12 +231,21 @@ def _scoremap(args: argparse.Namespace) -> int:
 
     terrain = as_terrain(args.terrain)
     for heading in args.heading:
-        summary = write_scoremap(terrain, args.models, heading, args.out, args.slow_region,
-                                 progress=not args.quiet, overwrite=args.overwrite,
-                                 zoom=ZoomWindow(tuple(args.zoom_centre), args.zoom_size_m))
+        summary = write_scoremap(
+            terrain,
+            args.models,
+            heading,
+            args.out,
+            args.slow_region,
+            progress=not args.quiet,
+            overwrite=args.overwrite,
+            zoom=ZoomWindow(tuple(args.zoom_centre), args.zoom_size_m),
+        )
         timing = ', '.join(f'{k} {v:.2f} s' for k, v in summary['timings_s'].items())
-        print(f'heading {heading:g} deg: {timing} -> '
-              + ', '.join(str(Path(args.out) / f) for f in summary['files']))
+        print(
+            f'heading {heading:g} deg: {timing} -> '
+            + ', '.join(str(Path(args.out) / f) for f in summary['files'])
+        )
     return EXIT_OK
 
 
@@ -185,16 +259,20 @@ def _report(args: argparse.Namespace) -> int:
             inputs = dataclasses.replace(inputs, walk_eval=args.walk_eval)
         default_out = Path(args.campaign) / REPORT_FILE
     else:
-        inputs = ReportInputs(args.dataset, args.models, args.evaluation, args.scoremaps,
-                              args.walk_eval)
+        inputs = ReportInputs(
+            args.dataset, args.models, args.evaluation, args.scoremaps, args.walk_eval
+        )
         default_out = Path(REPORT_FILE)
     if all(v is None for v in vars(inputs).values()):
-        raise FootholdLearningError('nothing to report: give --campaign or some of '
-                                    '--dataset/--models/--evaluation/--scoremaps/--walk-eval')
+        raise FootholdLearningError(
+            'nothing to report: give --campaign or some of '
+            '--dataset/--models/--evaluation/--scoremaps/--walk-eval'
+        )
     missing = [str(v) for v in vars(inputs).values() if v is not None and not Path(v).exists()]
     if missing:
-        raise FootholdLearningError(f'{", ".join(missing)} does not exist; check the path '
-                                    '(nothing was written)')
+        raise FootholdLearningError(
+            f'{", ".join(missing)} does not exist; check the path (nothing was written)'
+        )
     path = write_report(inputs, args.out or default_out)
     print(f'wrote {path}')
     return EXIT_OK
@@ -202,30 +280,55 @@ def _report(args: argparse.Namespace) -> int:
 
 def _add_training_options(p: argparse.ArgumentParser) -> None:
     """Options shared by `train` and `evaluate --cross-validate` (what gets trained)."""
-    p.add_argument('--seed', type=int, default=0,
-                   help='split, CNN and (evaluate) learning-curve / bootstrap seed')
+    p.add_argument(
+        '--seed',
+        type=int,
+        default=0,
+        help='split, CNN and (evaluate) learning-curve / bootstrap seed',
+    )
     p.add_argument('--epochs', type=int, default=None, help='CNN epochs (max; default 60)')
-    p.add_argument('--patience', type=int, default=None,
-                   help='CNN early stopping: epochs without validation improvement (15)')
+    p.add_argument(
+        '--patience',
+        type=int,
+        default=None,
+        help='CNN early stopping: epochs without validation improvement (15)',
+    )
     p.add_argument('--batch-size', type=int, default=None, help='CNN batch (64)')
     p.add_argument('--learning-rate', type=float, default=None, help='Adam (1e-3)')
-    p.add_argument('--filters', nargs='*', default=None, metavar='NAME',
-                   help=f'filters to apply (default all: {" ".join(FILTER_NAMES)}); '
-                        'give none to keep flagged rows')
-    p.add_argument('--boundary-m', type=float, default=None,
-                   help=f'little/heavy slip boundary [m] (default {SLIP_BOUNDARY_M:g})')
+    p.add_argument(
+        '--filters',
+        nargs='*',
+        default=None,
+        metavar='NAME',
+        help=f'filters to apply (default all: {" ".join(FILTER_NAMES)}); '
+        'give none to keep flagged rows',
+    )
+    p.add_argument(
+        '--boundary-m',
+        type=float,
+        default=None,
+        help=f'little/heavy slip boundary [m] (default {SLIP_BOUNDARY_M:g})',
+    )
     p.add_argument('--no-rebalance', action='store_true')
-    p.add_argument('--val-fraction', type=float, default=None,
-                   help=f'validation share of the footholds, whole runs ({VAL_FRACTION:g})')
+    p.add_argument(
+        '--val-fraction',
+        type=float,
+        default=None,
+        help=f'validation share of the footholds, whole runs ({VAL_FRACTION:g})',
+    )
     p.add_argument('--svr-c', type=float, default=None, help='SVR C (thesis 1.0)')
     p.add_argument('--svr-epsilon', type=float, default=None, help='SVR epsilon (1e-5)')
 
 
 def add_target_argument(parser: argparse.ArgumentParser) -> None:
     """--target: which slip label the models learn and are scored on."""
-    parser.add_argument('--target', choices=TARGETS, default=None,
-                        help='label: foot = ball-centre slip (default when the dataset has '
-                             'it), contact = contact-point slip (docs/dataset_schema.md)')
+    parser.add_argument(
+        '--target',
+        choices=TARGETS,
+        default=None,
+        help='label: foot = ball-centre slip (default when the dataset has '
+        'it), contact = contact-point slip (docs/dataset_schema.md)',
+    )
 
 
 def _add_train(subparsers) -> None:
@@ -234,20 +337,33 @@ def _add_train(subparsers) -> None:
     p.add_argument('dataset', type=Path, help='dataset .h5 (docs/architecture.md)')
     p.add_argument('--model', choices=('svr', 'cnn', 'both'), required=True)
     p.add_argument('--out', type=Path, required=True, help='model directory')
-    p.add_argument('--holdout-terrain', default=None,
-                   help='terrain id whose footholds are all the test set')
+    p.add_argument(
+        '--holdout-terrain', default=None, help='terrain id whose footholds are all the test set'
+    )
     add_target_argument(p)
     _add_training_options(p)
-    p.add_argument('--cnn-variant', choices=CNN_VARIANT_NAMES, default='thesis',
-                   help="CNN architecture: 'thesis' (4.3.1, valid padding) or 'modern' "
-                        '(replicate padding + batch norm)')
-    p.add_argument('--padding', choices=PADDING_NAMES, default=None,
-                   help="override the variant's padding")
+    p.add_argument(
+        '--cnn-variant',
+        choices=CNN_VARIANT_NAMES,
+        default='thesis',
+        help="CNN architecture: 'thesis' (4.3.1, valid padding) or 'modern' "
+        '(replicate padding + batch norm)',
+    )
+    p.add_argument(
+        '--padding', choices=PADDING_NAMES, default=None, help="override the variant's padding"
+    )
     p.add_argument('--batch-norm', action='store_true', help='add batch norm (not thesis)')
-    p.add_argument('--test-fraction', type=float, default=None,
-                   help=f'by-run test share without --holdout-terrain ({TEST_FRACTION:g})')
-    p.add_argument('--grid-search', action='store_true',
-                   help='SVR: GridSearchCV over C/epsilon/gamma, GroupKFold by run')
+    p.add_argument(
+        '--test-fraction',
+        type=float,
+        default=None,
+        help=f'by-run test share without --holdout-terrain ({TEST_FRACTION:g})',
+    )
+    p.add_argument(
+        '--grid-search',
+        action='store_true',
+        help='SVR: GridSearchCV over C/epsilon/gamma, GroupKFold by run',
+    )
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true', help='no progress bars')
     p.set_defaults(func=functools.partial(_guarded, 'train', _train))
@@ -256,29 +372,56 @@ def _add_train(subparsers) -> None:
 def _add_evaluate(subparsers) -> None:
     """`foothold evaluate`."""
     p = subparsers.add_parser(
-        'evaluate', help='RMSE and ranking tables, scatter plots, learning curve; or '
-                         'leave-one-terrain-out cross-validation')
+        'evaluate',
+        help='RMSE and ranking tables, scatter plots, learning curve; or '
+        'leave-one-terrain-out cross-validation',
+    )
     p.add_argument('--dataset', type=Path, required=True)
-    p.add_argument('--models', type=Path, default=None,
-                   help='model directory of `foothold train` (not with --cross-validate)')
+    p.add_argument(
+        '--models',
+        type=Path,
+        default=None,
+        help='model directory of `foothold train` (not with --cross-validate)',
+    )
     p.add_argument('--out', type=Path, required=True)
     p.add_argument('--no-learning-curve', action='store_true')
     add_target_argument(p)
-    p.add_argument('--curve-fractions', type=float, nargs='+', default=None,
-                   help='learning curve: fractions of the training set (0.1 0.2 0.4 0.7 1)')
-    p.add_argument('--curve-seeds', type=int, default=None,
-                   help='learning curve: subsets and CNN seeds per point, the error bars (3)')
+    p.add_argument(
+        '--curve-fractions',
+        type=float,
+        nargs='+',
+        default=None,
+        help='learning curve: fractions of the training set (0.1 0.2 0.4 0.7 1)',
+    )
+    p.add_argument(
+        '--curve-seeds',
+        type=int,
+        default=None,
+        help='learning curve: subsets and CNN seeds per point, the error bars (3)',
+    )
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true')
     cv = p.add_argument_group(
-        'cross-validation', 'with --cross-validate terrain: every terrain held out once, '
-                            'SVR and CNN variant(s) trained per fold with these options')
-    cv.add_argument('--cross-validate', choices=('terrain',), default=None,
-                    help='leave-one-terrain-out folds; writes crossval.{json,md}')
-    cv.add_argument('--cnn-variant', nargs='+', choices=CNN_VARIANT_NAMES, default=None,
-                    help='CNN variants compared on the folds (default: thesis modern)')
-    cv.add_argument('--bootstrap', type=int, default=None,
-                    help='paired bootstrap resamples (10000)')
+        'cross-validation',
+        'with --cross-validate terrain: every terrain held out once, '
+        'SVR and CNN variant(s) trained per fold with these options',
+    )
+    cv.add_argument(
+        '--cross-validate',
+        choices=('terrain',),
+        default=None,
+        help='leave-one-terrain-out folds; writes crossval.{json,md}',
+    )
+    cv.add_argument(
+        '--cnn-variant',
+        nargs='+',
+        choices=CNN_VARIANT_NAMES,
+        default=None,
+        help='CNN variants compared on the folds (default: thesis modern)',
+    )
+    cv.add_argument(
+        '--bootstrap', type=int, default=None, help='paired bootstrap resamples (10000)'
+    )
     _add_training_options(cv)
     p.set_defaults(func=functools.partial(_guarded, 'evaluate', _evaluate))
 
@@ -288,17 +431,35 @@ def _add_scoremap(subparsers) -> None:
     p = subparsers.add_parser('scoremap', help='score every cell of a terrain')
     p.add_argument('terrain', help='terrain file (foothold_sim.terrain) or a .npy height array')
     p.add_argument('--models', type=Path, required=True)
-    p.add_argument('--heading', type=float, nargs='+', required=True,
-                   help='walking direction(s) in degrees from +x towards +y')
+    p.add_argument(
+        '--heading',
+        type=float,
+        nargs='+',
+        required=True,
+        help='walking direction(s) in degrees from +x towards +y',
+    )
     p.add_argument('--out', type=Path, required=True)
-    p.add_argument('--slow-region', type=int, default=24,
-                   help='side in cells of the patch-by-patch reference region (0: skip)')
-    p.add_argument('--zoom-centre', type=float, nargs=2, default=(0.0, 0.0),
-                   metavar=('X', 'Y'),
-                   help='centre of the zoomed window in metres, terrain frame (default 0 0: '
-                        'the terrain centre)')
-    p.add_argument('--zoom-size-m', type=float, default=3.0,
-                   help='side of the square zoomed window in metres (3)')
+    p.add_argument(
+        '--slow-region',
+        type=int,
+        default=24,
+        help='side in cells of the patch-by-patch reference region (0: skip)',
+    )
+    p.add_argument(
+        '--zoom-centre',
+        type=float,
+        nargs=2,
+        default=(0.0, 0.0),
+        metavar=('X', 'Y'),
+        help='centre of the zoomed window in metres, terrain frame (default 0 0: '
+        'the terrain centre)',
+    )
+    p.add_argument(
+        '--zoom-size-m',
+        type=float,
+        default=3.0,
+        help='side of the square zoomed window in metres (3)',
+    )
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true')
     p.set_defaults(func=functools.partial(_guarded, 'scoremap', _scoremap))
@@ -307,16 +468,23 @@ def _add_scoremap(subparsers) -> None:
 def _add_report(subparsers) -> None:
     """`foothold report`."""
     p = subparsers.add_parser('report', help='one self-contained HTML page')
-    p.add_argument('--campaign', type=Path, default=None,
-                   help='directory with dataset.h5, models/, evaluation/, scoremaps/, '
-                        'walk_eval/')
+    p.add_argument(
+        '--campaign',
+        type=Path,
+        default=None,
+        help='directory with dataset.h5, models/, evaluation/, scoremaps/, walk_eval/',
+    )
     p.add_argument('--dataset', type=Path, default=None)
     p.add_argument('--models', type=Path, default=None)
     p.add_argument('--evaluation', type=Path, default=None)
     p.add_argument('--scoremaps', type=Path, default=None)
-    p.add_argument('--walk-eval', type=Path, default=None,
-                   help='a `foothold walk-eval --out` folder (default with --campaign: '
-                        '<campaign>/walk_eval if it exists)')
+    p.add_argument(
+        '--walk-eval',
+        type=Path,
+        default=None,
+        help='a `foothold walk-eval --out` folder (default with --campaign: '
+        '<campaign>/walk_eval if it exists)',
+    )
     p.add_argument('--out', type=Path, default=None, help='default: <campaign>/report.html')
     p.set_defaults(func=functools.partial(_guarded, 'report', _report))
 

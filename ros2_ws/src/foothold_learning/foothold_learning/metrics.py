@@ -28,8 +28,7 @@ def mae(prediction: np.ndarray, target: np.ndarray) -> float:
     return float(np.mean(np.abs(diff)))
 
 
-def regression_metrics(prediction: np.ndarray, target: np.ndarray,
-                       train_mean_m: float) -> dict:
+def regression_metrics(prediction: np.ndarray, target: np.ndarray, train_mean_m: float) -> dict:
     """RMSE and MAE of a prediction, of the training-mean predictor, and the RMSE ratio.
 
     `train_mean_m` must be the mean of the training set of the same kind as the target set
@@ -38,21 +37,29 @@ def regression_metrics(prediction: np.ndarray, target: np.ndarray,
     target = np.asarray(target, dtype=np.float64)
     mean_prediction = np.full(target.shape, train_mean_m)
     model_rmse, mean_rmse = rmse(prediction, target), rmse(mean_prediction, target)
-    return {'n': int(target.size), 'rmse_m': model_rmse, 'mae_m': mae(prediction, target),
-            'mean_rmse_m': mean_rmse, 'mean_mae_m': mae(mean_prediction, target),
-            'rmse_ratio_to_mean': model_rmse / mean_rmse if mean_rmse > 0 else float('nan')}
+    return {
+        'n': int(target.size),
+        'rmse_m': model_rmse,
+        'mae_m': mae(prediction, target),
+        'mean_rmse_m': mean_rmse,
+        'mean_mae_m': mae(mean_prediction, target),
+        'rmse_ratio_to_mean': model_rmse / mean_rmse if mean_rmse > 0 else float('nan'),
+    }
 
 
 def size_warning(n: int, n_heavy: int) -> str | None:
     """Why a set is too small to say anything, or None when it is big enough."""
     if n >= MIN_SET_FOOTHOLDS and n_heavy >= MIN_SET_HEAVY:
         return None
-    return (f'too small to say anything: {n} footholds, {n_heavy} heavy slips (needs >= '
-            f'{MIN_SET_FOOTHOLDS} footholds and >= {MIN_SET_HEAVY} heavy slips)')
+    return (
+        f'too small to say anything: {n} footholds, {n_heavy} heavy slips (needs >= '
+        f'{MIN_SET_FOOTHOLDS} footholds and >= {MIN_SET_HEAVY} heavy slips)'
+    )
 
 
-def tail_heavy_rate(score: np.ndarray, heavy: np.ndarray, fraction: float,
-                    riskiest: bool) -> float:
+def tail_heavy_rate(
+    score: np.ndarray, heavy: np.ndarray, fraction: float, riskiest: bool
+) -> float:
     """Heavy-slip rate among the `fraction` of footholds with the lowest (or highest) score.
 
     Ties at the cut are shared out as their average (the expected rate under a random
@@ -69,8 +76,9 @@ def tail_heavy_rate(score: np.ndarray, heavy: np.ndarray, fraction: float,
     return float((heavy[below].sum() + from_ties) / k)
 
 
-def ranking_metrics(score: np.ndarray, target: np.ndarray, boundary_m: float,
-                    tail_fraction: float = TAIL_FRACTION) -> dict:
+def ranking_metrics(
+    score: np.ndarray, target: np.ndarray, boundary_m: float, tail_fraction: float = TAIL_FRACTION
+) -> dict:
     """ROC-AUC, average precision and tail heavy-slip rates for 'heavy slip' = label > boundary.
 
     A higher score means riskier. AUC and AP are None when the set has only one class.
@@ -79,8 +87,9 @@ def ranking_metrics(score: np.ndarray, target: np.ndarray, boundary_m: float,
     both_classes = 0 < int(heavy.sum()) < heavy.size
     return {
         'roc_auc': float(roc_auc_score(heavy, score)) if both_classes else None,
-        'average_precision': (float(average_precision_score(heavy, score)) if both_classes
-                              else None),
+        'average_precision': (
+            float(average_precision_score(heavy, score)) if both_classes else None
+        ),
         'heavy_rate_safest': tail_heavy_rate(score, heavy, tail_fraction, riskiest=False),
         'heavy_rate_riskiest': tail_heavy_rate(score, heavy, tail_fraction, riskiest=True),
     }

@@ -24,10 +24,12 @@ from foothold_learning.tables import NOT_SHOWN, fmt, set_heading
 from foothold_learning.workflow import TRAINING_FIGURE
 
 REPORT_FILE = 'report.html'
-STYLE = ('body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}'
-         'table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;'
-         'padding:3px 8px;text-align:right}th{background:#eee}img{max-width:100%}'
-         'code{background:#f4f4f4}')
+STYLE = (
+    'body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}'
+    'table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;'
+    'padding:3px 8px;text-align:right}th{background:#eee}img{max-width:100%}'
+    'code{background:#f4f4f4}'
+)
 
 
 @dataclass(frozen=True)
@@ -47,10 +49,15 @@ class ReportInputs:
         root = Path(campaign)
         if not root.is_dir():
             raise FootholdLearningError(f'campaign directory {root} does not exist')
-        datasets = ([root / 'dataset.h5'] if (root / 'dataset.h5').is_file()
-                    else sorted(root.glob('*.h5')) + sorted(root.glob('dataset/*.h5')))
-        sub = {name: (root / name if (root / name).is_dir() else None)
-               for name in ('models', 'evaluation', 'scoremaps', WALK_EVAL_DIR)}
+        datasets = (
+            [root / 'dataset.h5']
+            if (root / 'dataset.h5').is_file()
+            else sorted(root.glob('*.h5')) + sorted(root.glob('dataset/*.h5'))
+        )
+        sub = {
+            name: (root / name if (root / name).is_dir() else None)
+            for name in ('models', 'evaluation', 'scoremaps', WALK_EVAL_DIR)
+        }
         return cls(datasets[0] if datasets else None, **sub)
 
 
@@ -66,11 +73,12 @@ def _image(path: Path | None = None, png: bytes | None = None, alt: str = '') ->
 
 def _table(header: list[str], rows: list[list]) -> str:
     """A small HTML table (numbers formatted to 5 decimals)."""
+
     def cell(value) -> str:
         return f'{value:.5f}' if isinstance(value, float) else html.escape(str(value))
+
     head = ''.join(f'<th>{html.escape(h)}</th>' for h in header)
-    body = ''.join('<tr>' + ''.join(f'<td>{cell(v)}</td>' for v in row) + '</tr>'
-                   for row in rows)
+    body = ''.join('<tr>' + ''.join(f'<td>{cell(v)}</td>' for v in row) + '</tr>' for row in rows)
     return f'<table><tr>{head}</tr>{body}</table>'
 
 
@@ -79,49 +87,75 @@ def _dataset_section(path: Path, boundary_m: float) -> str:
     dataset = load_dataset(path)
     keep = filter_mask(dataset)
     terrains, counts = np.unique(dataset.terrain_id, return_counts=True)
-    rows = [[t, int(n), len(np.unique(dataset.run_id[dataset.terrain_id == t])),
-             int(keep[dataset.terrain_id == t].sum()),
-             int((dataset.slip_m[(dataset.terrain_id == t) & keep] > boundary_m).sum())]
-            for t, n in zip(terrains, counts)]
+    rows = [
+        [
+            t,
+            int(n),
+            len(np.unique(dataset.run_id[dataset.terrain_id == t])),
+            int(keep[dataset.terrain_id == t].sum()),
+            int((dataset.slip_m[(dataset.terrain_id == t) & keep] > boundary_m).sum()),
+        ]
+        for t, n in zip(terrains, counts)
+    ]
     histogram = plot_slip_histogram(dataset.slip_m[keep], boundary_m)
     flags = filter_counts(dataset)
-    return ''.join([
-        '<h2>Dataset</h2>',
-        (f'<p><code>{html.escape(str(path))}</code>, sha256 <code>{dataset.sha256[:16]}'
-         f'</code>, builder {html.escape(dataset.builder_version)}: {len(dataset)} '
-         f'footholds, {int(keep.sum())} left after all filters.</p>'),
-        _table(['terrain', 'footholds', 'runs', 'unfiltered', f'slip > {boundary_m} m'],
-               rows),
-        _table(['filter', 'footholds flagged'], [[k, v] for k, v in flags.items()]),
-        _image(png=histogram, alt='slip histogram')])
+    return ''.join(
+        [
+            '<h2>Dataset</h2>',
+            (
+                f'<p><code>{html.escape(str(path))}</code>, sha256 <code>{dataset.sha256[:16]}'
+                f'</code>, builder {html.escape(dataset.builder_version)}: {len(dataset)} '
+                f'footholds, {int(keep.sum())} left after all filters.</p>'
+            ),
+            _table(['terrain', 'footholds', 'runs', 'unfiltered', f'slip > {boundary_m} m'], rows),
+            _table(['filter', 'footholds flagged'], [[k, v] for k, v in flags.items()]),
+            _image(png=histogram, alt='slip histogram'),
+        ]
+    )
 
 
 def _models_section(models: Path) -> str:
     """Split counts, model settings and the CNN training curve."""
     parts = ['<h2>Models</h2>']
-    metas = {name: read_json(models / f'{name}.json') for name in ('svr', 'cnn')
-             if (models / f'{name}.json').is_file()}
+    metas = {
+        name: read_json(models / f'{name}.json')
+        for name in ('svr', 'cnn')
+        if (models / f'{name}.json').is_file()
+    }
     if not metas:
         return ''
     split = next(iter(metas.values()))['split']
-    parts.append(f'<p>Split config: <code>{html.escape(json.dumps(split["config"]))}</code>'
-                 '. Runs are assigned to one set each before rebalancing, so no foothold '
-                 'and no run is in two sets.</p>')
-    parts.append(_table(['set', 'runs', 'footholds (filtered)', 'after rebalancing'],
-                        [[k, split['n_runs'][k], split['natural'][k], split['balanced'][k]]
-                         for k in split['natural']]))
+    parts.append(
+        f'<p>Split config: <code>{html.escape(json.dumps(split["config"]))}</code>'
+        '. Runs are assigned to one set each before rebalancing, so no foothold '
+        'and no run is in two sets.</p>'
+    )
+    parts.append(
+        _table(
+            ['set', 'runs', 'footholds (filtered)', 'after rebalancing'],
+            [
+                [k, split['n_runs'][k], split['natural'][k], split['balanced'][k]]
+                for k in split['natural']
+            ],
+        )
+    )
     if 'svr' in metas:
         m = metas['svr']
         grid = m.get('grid_search') or {}
-        parts.append(f'<p><b>SVR</b>: C={m["config"]["C"]}, epsilon={m["config"]["epsilon"]}'
-                     f', gamma={m["config"]["gamma"]}, {m["n_support_vectors"]} support '
-                     f'vectors, fit {m["fit_seconds"]:.1f} s'
-                     + (f'; grid search best {grid["best_params"]}' if grid else '') + '.</p>')
+        parts.append(
+            f'<p><b>SVR</b>: C={m["config"]["C"]}, epsilon={m["config"]["epsilon"]}'
+            f', gamma={m["config"]["gamma"]}, {m["n_support_vectors"]} support '
+            f'vectors, fit {m["fit_seconds"]:.1f} s'
+            + (f'; grid search best {grid["best_params"]}' if grid else '')
+            + '.</p>'
+        )
     if 'cnn' in metas:
         m = metas['cnn']
-        parts.append(f'<p><b>CNN</b>: {html.escape(json.dumps(m["architecture"]))}, '
-                     f'{m["n_parameters"]} parameters, {m["epochs_run"]} epochs run, best '
-                     f'epoch {m["best_epoch"]}, fit {m["fit_seconds"]:.1f} s.</p>')
+        parts.append(
+            f'<p><b>CNN</b>: {html.escape(json.dumps(m["architecture"]))}, '
+            f'{m["n_parameters"]} parameters, {m["epochs_run"]} epochs run, best '
+            f'epoch {m["best_epoch"]}, fit {m["fit_seconds"]:.1f} s.</p>'
+        )
         parts.append(_image(models / TRAINING_FIGURE, alt='CNN training curve'))
     return ''.join(parts)
 
@@ -136,8 +170,11 @@ def _evaluation_section(evaluation: Path) -> str:
     holdout = result['split']['config'].get('holdout_terrain')
     for key, card in result['table'].items():
         parts.append(_scorecard_html(set_title(*key.split('_'), holdout), card))
-    parts.append('<p>Thesis chapter 5 (its validation set): ' + ', '.join(
-        f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items()) + '.</p>')
+    parts.append(
+        '<p>Thesis chapter 5 (its validation set): '
+        + ', '.join(f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items())
+        + '.</p>'
+    )
     for name in ('scatter_val.png', 'scatter_test.png', 'learning_curve.png'):
         parts.append(_image(evaluation / name, alt=name))
     return ''.join(parts)
@@ -149,42 +186,82 @@ def _crossval_section(evaluation: Path) -> str:
     if not path.is_file():
         return ''
     result = read_json(path)
-    rows = [[key, value['n_folds'], value['mean'], value['std']]
-            for key, value in result['summary'].items() if value['mean'] is not None]
-    tests = [[c['a'], c['b'], c['metric'], f'{c["wins_a"]} / {c["wins_b"]} / {c["ties"]}',
-              f'{c["sign_test_p"]:.3g}', c['mean_difference'],
-              format_ci(c)]
-             for c in result['comparisons']]
-    verdicts = ''.join(f'<li>{html.escape(c["verdict"])}</li>'
-                       for c in result['comparisons'] if c['primary'])
-    return ''.join([
-        f'<h2>Leave-one-terrain-out cross-validation ({len(result["folds"])} folds)</h2>',
-        _table(['set.metric.model', 'folds used', 'mean', 'std'], rows),
-        _table(['a', 'b', 'metric', 'folds a / b / ties', 'sign test p', 'mean a - b', 'CI'],
-               tests),
-        f'<ul>{verdicts}</ul>', _image(evaluation / CV_PNG, alt='cross-validation')])
+    rows = [
+        [key, value['n_folds'], value['mean'], value['std']]
+        for key, value in result['summary'].items()
+        if value['mean'] is not None
+    ]
+    tests = [
+        [
+            c['a'],
+            c['b'],
+            c['metric'],
+            f'{c["wins_a"]} / {c["wins_b"]} / {c["ties"]}',
+            f'{c["sign_test_p"]:.3g}',
+            c['mean_difference'],
+            format_ci(c),
+        ]
+        for c in result['comparisons']
+    ]
+    verdicts = ''.join(
+        f'<li>{html.escape(c["verdict"])}</li>' for c in result['comparisons'] if c['primary']
+    )
+    return ''.join(
+        [
+            f'<h2>Leave-one-terrain-out cross-validation ({len(result["folds"])} folds)</h2>',
+            _table(['set.metric.model', 'folds used', 'mean', 'std'], rows),
+            _table(
+                ['a', 'b', 'metric', 'folds a / b / ties', 'sign test p', 'mean a - b', 'CI'],
+                tests,
+            ),
+            f'<ul>{verdicts}</ul>',
+            _image(evaluation / CV_PNG, alt='cross-validation'),
+        ]
+    )
 
 
 def _scorecard_html(title: str, card: dict) -> str:
     """One evaluated set: size, baseline source, warning, regression and ranking tables."""
     base, small = card['baseline'], card['warning'] is not None
-    parts = [f'<h3>{html.escape(title)} ({html.escape(set_heading(card))})</h3>',
-             f'<p>Constant baselines from the {base["train_set"]} (n = {base["n_train"]}): '
-             f'mean {base["mean_m"]:.5f} m, median {base["median_m"]:.5f} m.</p>']
+    parts = [
+        f'<h3>{html.escape(title)} ({html.escape(set_heading(card))})</h3>',
+        f'<p>Constant baselines from the {base["train_set"]} (n = {base["n_train"]}): '
+        f'mean {base["mean_m"]:.5f} m, median {base["median_m"]:.5f} m.</p>',
+    ]
     if small:
         parts.append(f'<p><b>Warning</b>: {html.escape(card["warning"])}.</p>')
-    parts.append(_table(['predictor', 'RMSE [m]', 'MAE [m]', 'RMSE / mean RMSE'],
-                        [[p, m['rmse_m'], m['mae_m'],
-                          NOT_SHOWN if small else m['rmse_ratio_to_mean']]
-                         for p, m in card['regression'].items()]))
+    parts.append(
+        _table(
+            ['predictor', 'RMSE [m]', 'MAE [m]', 'RMSE / mean RMSE'],
+            [
+                [p, m['rmse_m'], m['mae_m'], NOT_SHOWN if small else m['rmse_ratio_to_mean']]
+                for p, m in card['regression'].items()
+            ],
+        )
+    )
     if 'ranking' in card and not small:
         tail = round(100 * card['tail_fraction'])
-        parts.append(_table(
-            ['predictor', 'ROC-AUC', f'average precision (base rate {fmt(card["heavy_rate"], 3)})',
-             f'heavy rate, safest {tail} %', f'heavy rate, riskiest {tail} %'],
-            [[p, fmt(r['roc_auc'], 3), fmt(r['average_precision'], 3),
-              fmt(r['heavy_rate_safest'], 3), fmt(r['heavy_rate_riskiest'], 3)]
-             for p, r in card['ranking'].items()]))
+        parts.append(
+            _table(
+                [
+                    'predictor',
+                    'ROC-AUC',
+                    f'average precision (base rate {fmt(card["heavy_rate"], 3)})',
+                    f'heavy rate, safest {tail} %',
+                    f'heavy rate, riskiest {tail} %',
+                ],
+                [
+                    [
+                        p,
+                        fmt(r['roc_auc'], 3),
+                        fmt(r['average_precision'], 3),
+                        fmt(r['heavy_rate_safest'], 3),
+                        fmt(r['heavy_rate_riskiest'], 3),
+                    ]
+                    for p, r in card['ranking'].items()
+                ],
+            )
+        )
     return ''.join(parts)
 
 
@@ -194,21 +271,35 @@ def _scoremap_section(scoremaps: Path) -> str:
     for meta_path in sorted(scoremaps.glob('scoremap_*.json')):
         meta = read_json(meta_path)
         timing = ', '.join(f'{k} {v:.2f} s' for k, v in meta['timings_s'].items())
-        check = {k: v['max_abs_diff_m'] for k, v in meta.get('slow_check', {}).items()
-                 if isinstance(v, dict)}
-        parts.append(f'<h3>{html.escape(meta["terrain_id"])}, heading {meta["heading_deg"]}'
-                     f' deg</h3><p>{timing}; fast vs slow max |diff| {check}</p>')
+        check = {
+            k: v['max_abs_diff_m']
+            for k, v in meta.get('slow_check', {}).items()
+            if isinstance(v, dict)
+        }
+        parts.append(
+            f'<h3>{html.escape(meta["terrain_id"])}, heading {meta["heading_deg"]}'
+            f' deg</h3><p>{timing}; fast vs slow max |diff| {check}</p>'
+        )
         parts.append(_image(meta_path.with_suffix('.png'), alt=meta_path.stem))
-        parts.append(_image(meta_path.with_name(f'{meta_path.stem}_zoom.png'),
-                            alt=f'{meta_path.stem} zoom'))
+        parts.append(
+            _image(meta_path.with_name(f'{meta_path.stem}_zoom.png'), alt=f'{meta_path.stem} zoom')
+        )
     return ''.join(parts) if len(parts) > 1 else ''
 
 
-def write_report(inputs: ReportInputs, out_path: str | Path, overwrite: bool = True,
-                 boundary_m: float = SLIP_BOUNDARY_M) -> Path:
+def write_report(
+    inputs: ReportInputs,
+    out_path: str | Path,
+    overwrite: bool = True,
+    boundary_m: float = SLIP_BOUNDARY_M,
+) -> Path:
     """Assemble the page from whatever inputs exist and write it atomically."""
-    sections = [(f'<h1>Foothold learning report</h1><p>Generated '
-                 f'{time.strftime("%Y-%m-%d %H:%M:%S")}.</p>')]
+    sections = [
+        (
+            f'<h1>Foothold learning report</h1><p>Generated '
+            f'{time.strftime("%Y-%m-%d %H:%M:%S")}.</p>'
+        )
+    ]
     if inputs.dataset is not None:
         sections.append(_dataset_section(Path(inputs.dataset), boundary_m))
     if inputs.models is not None:
@@ -220,8 +311,10 @@ def write_report(inputs: ReportInputs, out_path: str | Path, overwrite: bool = T
         sections.append(_scoremap_section(Path(inputs.scoremaps)))
     if inputs.walk_eval is not None:
         sections.append(walk_eval_section(Path(inputs.walk_eval), _image))
-    page = (f'<!DOCTYPE html><html><head><meta charset="utf-8"><title>Foothold report'
-            f'</title><style>{STYLE}</style></head><body>{"".join(sections)}</body></html>')
+    page = (
+        f'<!DOCTYPE html><html><head><meta charset="utf-8"><title>Foothold report'
+        f'</title><style>{STYLE}</style></head><body>{"".join(sections)}</body></html>'
+    )
     with atomic_path(out_path, overwrite) as tmp:
         tmp.write_text(page)
     return Path(out_path)

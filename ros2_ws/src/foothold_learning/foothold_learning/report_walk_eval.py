@@ -14,14 +14,18 @@ TOP_VIEW_PNG = 'walk_eval_top_view.png'
 
 def markdown_to_html(markdown: str) -> str:
     """A pipe table (walk_eval.md) as an HTML table; the |---| separator row is dropped."""
-    rows = [[cell.strip() for cell in line.strip().strip('|').split('|')]
-            for line in markdown.splitlines() if line.strip().startswith('|')]
+    rows = [
+        [cell.strip() for cell in line.strip().strip('|').split('|')]
+        for line in markdown.splitlines()
+        if line.strip().startswith('|')
+    ]
     rows = [r for r in rows if not all(set(c) <= set('-: ') for c in r)]
     if not rows:
         return ''
     head = ''.join(f'<th>{html.escape(c)}</th>' for c in rows[0])
-    body = ''.join('<tr>' + ''.join(f'<td>{html.escape(c)}</td>' for c in row) + '</tr>'
-                   for row in rows[1:])
+    body = ''.join(
+        '<tr>' + ''.join(f'<td>{html.escape(c)}</td>' for c in row) + '</tr>' for row in rows[1:]
+    )
     return f'<table><tr>{head}</tr>{body}</table>'
 
 
@@ -37,14 +41,17 @@ def walk_eval_section(folder: Path, image) -> str:
     payload = read_json(folder / WALK_EVAL_JSON) if (folder / WALK_EVAL_JSON).is_file() else {}
     meta = payload.get('meta', {})
     if meta.get('command'):
-        parts.append(f'<p><code>{html.escape(meta["command"])}</code>; arms '
-                     f'{html.escape(", ".join(meta.get("arms", [])))}, '
-                     f'{meta.get("runs_per_terrain", "?")} run(s) per terrain, '
-                     f'{len(payload.get("trials", []))} trials.</p>')
+        parts.append(
+            f'<p><code>{html.escape(meta["command"])}</code>; arms '
+            f'{html.escape(", ".join(meta.get("arms", [])))}, '
+            f'{meta.get("runs_per_terrain", "?")} run(s) per terrain, '
+            f'{len(payload.get("trials", []))} trials.</p>'
+        )
     parts.append(markdown_to_html(table.read_text()))
     figures = [f for f in payload.get('files', []) if f.endswith('.png')]
-    figures = figures or sorted(p.name for p in folder.glob('walk_eval_*.png')
-                                if p.name != TOP_VIEW_PNG)
+    figures = figures or sorted(
+        p.name for p in folder.glob('walk_eval_*.png') if p.name != TOP_VIEW_PNG
+    )
     parts += [image(folder / name, alt=name) for name in figures]
     parts.append(image(folder / TOP_VIEW_PNG, alt='paired top view'))
     return ''.join(parts)

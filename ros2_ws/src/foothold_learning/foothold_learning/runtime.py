@@ -20,7 +20,10 @@ def prepare_environment() -> None:
 def warn_if_spinning(threads: int) -> None:
     """Warn once if torch runs several threads with OpenMP's default spinning wait."""
     if threads > 1 and os.environ.get('OMP_WAIT_POLICY', '').upper() != 'PASSIVE':
-        warnings.warn('OMP_WAIT_POLICY is not PASSIVE: on a shared machine several torch '
-                      'threads can be much slower than one; set it before importing torch '
-                      '(foothold_learning.runtime.prepare_environment)', RuntimeWarning,
-                      stacklevel=3)
+        warnings.warn(
+            'OMP_WAIT_POLICY is not PASSIVE: on a shared machine several torch '
+            'threads can be much slower than one; set it before importing torch '
+            '(foothold_learning.runtime.prepare_environment)',
+            RuntimeWarning,
+            stacklevel=3,
+        )

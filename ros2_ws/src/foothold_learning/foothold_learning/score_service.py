@@ -78,20 +78,26 @@ class ScoreHandler:
         slip, valid = self.scorer(foot_id, float(heading_rad), xy)
         self.last_xy, self.last_slip, self.last_valid = xy, slip, valid
         message = f'{int(valid.sum())} of {len(xy)} candidates scored'
-        return ScoreAnswer(slip, valid, self.scorer.name, True, message,
-                           time.perf_counter() - started)
+        return ScoreAnswer(
+            slip, valid, self.scorer.name, True, message, time.perf_counter() - started
+        )
 
 
-def occupancy_values(slip_m: np.ndarray, valid: np.ndarray,
-                     full_scale_m: float = OCCUPANCY_FULL_SCALE_M) -> np.ndarray:
+def occupancy_values(
+    slip_m: np.ndarray, valid: np.ndarray, full_scale_m: float = OCCUPANCY_FULL_SCALE_M
+) -> np.ndarray:
     """Slip mapped linearly to 0..100 (clipped), OCCUPANCY_UNKNOWN where not valid."""
     values = np.clip(np.rint(100.0 * np.nan_to_num(slip_m) / full_scale_m), 0, 100)
     return np.where(valid, values, OCCUPANCY_UNKNOWN).astype(np.int8)
 
 
-def occupancy_window(xy: np.ndarray, slip_m: np.ndarray, valid: np.ndarray,
-                     resolution_m: float,
-                     full_scale_m: float = OCCUPANCY_FULL_SCALE_M) -> GridWindow:
+def occupancy_window(
+    xy: np.ndarray,
+    slip_m: np.ndarray,
+    valid: np.ndarray,
+    resolution_m: float,
+    full_scale_m: float = OCCUPANCY_FULL_SCALE_M,
+) -> GridWindow:
     """The bounding window of scored points at `resolution_m`, one cell per point."""
     finite = np.isfinite(xy).all(axis=1)
     xy, slip_m, valid = xy[finite], slip_m[finite], valid[finite]
@@ -102,5 +108,6 @@ def occupancy_window(xy: np.ndarray, slip_m: np.ndarray, valid: np.ndarray,
     width, height = (int(v) + 1 for v in cells.max(axis=0))
     grid = np.full((height, width), OCCUPANCY_UNKNOWN, dtype=np.int8)
     grid[cells[:, 1], cells[:, 0]] = occupancy_values(slip_m, valid, full_scale_m)
-    return GridWindow((float(low[0]), float(low[1])), resolution_m, width, height,
-                      grid.ravel().tolist())
+    return GridWindow(
+        (float(low[0]), float(low[1])), resolution_m, width, height, grid.ravel().tolist()
+    )

@@ -41,15 +41,23 @@ def training_baseline(slip_m: np.ndarray, train_rows: np.ndarray, kind: str) -> 
     """Mean and median of the training label over `train_rows` (a set of the given kind)."""
     slip = np.asarray(slip_m, dtype=np.float64)[train_rows]
     if slip.size == 0:
-        raise SplitError(f'the {TRAIN_SET_NAMES[kind]} is empty (rebalancing keeps as many '
-                         'little slips as heavy ones, and there are none above the boundary)'
-                         '; lower --boundary-m or pass --no-rebalance')
-    return Baseline(kind, TRAIN_SET_NAMES[kind], int(slip.size), float(slip.mean()),
-                    float(np.median(slip)))
+        raise SplitError(
+            f'the {TRAIN_SET_NAMES[kind]} is empty (rebalancing keeps as many '
+            'little slips as heavy ones, and there are none above the boundary)'
+            '; lower --boundary-m or pass --no-rebalance'
+        )
+    return Baseline(
+        kind, TRAIN_SET_NAMES[kind], int(slip.size), float(slip.mean()), float(np.median(slip))
+    )
 
 
-def score_set(predictions: dict[str, np.ndarray], target: np.ndarray, baseline: Baseline,
-              boundary_m: float, ranking: bool) -> dict:
+def score_set(
+    predictions: dict[str, np.ndarray],
+    target: np.ndarray,
+    baseline: Baseline,
+    boundary_m: float,
+    ranking: bool,
+) -> dict:
     """Scorecard of one set: size, baselines, regression metrics, ranking (natural sets)."""
     target = np.asarray(target, dtype=np.float64)
     n_heavy = int((target > boundary_m).sum())
@@ -57,21 +65,32 @@ def score_set(predictions: dict[str, np.ndarray], target: np.ndarray, baseline: 
     all_predictions = {name: np.full(target.size, value) for name, value in constants.items()}
     all_predictions.update(predictions)
     card = {
-        'n': int(target.size), 'n_heavy': n_heavy, 'boundary_m': boundary_m,
+        'n': int(target.size),
+        'n_heavy': n_heavy,
+        'boundary_m': boundary_m,
         'heavy_rate': n_heavy / target.size if target.size else float('nan'),
-        'baseline': asdict(baseline), 'warning': size_warning(int(target.size), n_heavy),
-        'regression': {name: regression_metrics(p, target, baseline.mean_m)
-                       for name, p in all_predictions.items()},
+        'baseline': asdict(baseline),
+        'warning': size_warning(int(target.size), n_heavy),
+        'regression': {
+            name: regression_metrics(p, target, baseline.mean_m)
+            for name, p in all_predictions.items()
+        },
     }
     if ranking:
         card['tail_fraction'] = TAIL_FRACTION
-        card['ranking'] = {name: ranking_metrics(p, target, boundary_m)
-                           for name, p in predictions.items()}
+        card['ranking'] = {
+            name: ranking_metrics(p, target, boundary_m) for name, p in predictions.items()
+        }
     return card
 
 
-def score_splits(predict, slip_m: np.ndarray, splits: dict[str, dict[str, np.ndarray]],
-                 boundary_m: float, set_names: tuple[str, ...] = ('val', 'test')) -> dict:
+def score_splits(
+    predict,
+    slip_m: np.ndarray,
+    splits: dict[str, dict[str, np.ndarray]],
+    boundary_m: float,
+    set_names: tuple[str, ...] = ('val', 'test'),
+) -> dict:
     """{'<set>_<kind>': scorecard} for every non-empty set; ranking on natural sets.
 
     `predict(rows)` returns {model name: predicted slip} for dataset rows; `splits` maps
@@ -84,6 +103,6 @@ def score_splits(predict, slip_m: np.ndarray, splits: dict[str, dict[str, np.nda
             rows = splits[kind][set_name]
             if rows.size:
                 table[f'{set_name}_{kind}'] = score_set(
-                    predict(rows), slip_m[rows], baseline, boundary_m,
-                    ranking=kind == 'natural')
+                    predict(rows), slip_m[rows], baseline, boundary_m, ranking=kind == 'natural'
+                )
     return table

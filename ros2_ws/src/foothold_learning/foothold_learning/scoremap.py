@@ -57,15 +57,18 @@ def as_terrain(terrain) -> TerrainInput:
             from foothold_sim.terrain import load_terrain
         except ImportError as err:
             raise TerrainInputError(
-                f'cannot load {terrain}: foothold_sim.terrain is not importable') from err
+                f'cannot load {terrain}: foothold_sim.terrain is not importable'
+            ) from err
         try:
             terrain = load_terrain(terrain)
         except Exception as err:  # any loader failure -> one clear message
             raise TerrainInputError(f'cannot load terrain {terrain}: {err}') from err
     if hasattr(terrain, 'heights_m'):
-        return TerrainInput(np.asarray(terrain.heights_m, dtype=np.float64),
-                            str(getattr(terrain, 'terrain_id', 'terrain')),
-                            float(getattr(terrain, 'resolution_m', RESOLUTION_M)))
+        return TerrainInput(
+            np.asarray(terrain.heights_m, dtype=np.float64),
+            str(getattr(terrain, 'terrain_id', 'terrain')),
+            float(getattr(terrain, 'resolution_m', RESOLUTION_M)),
+        )
     heights = np.asarray(terrain, dtype=np.float64)
     if heights.ndim != 2:
         raise TerrainInputError(f'a terrain is a 2D height array, got shape {heights.shape}')
@@ -85,16 +88,20 @@ class HeadingGrid:
         di = np.asarray(i, dtype=np.float64) - (self.shape[0] - 1) / 2
         dj = np.asarray(j, dtype=np.float64) - (self.shape[1] - 1) / 2
         cos, sin = np.cos(self.heading_rad), np.sin(self.heading_rad)
-        return ((self.terrain_shape[0] - 1) / 2 + dj * sin + di * cos,
-                (self.terrain_shape[1] - 1) / 2 + dj * cos - di * sin)
+        return (
+            (self.terrain_shape[0] - 1) / 2 + dj * sin + di * cos,
+            (self.terrain_shape[1] - 1) / 2 + dj * cos - di * sin,
+        )
 
     def from_terrain(self, row: np.ndarray, col: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Terrain (row, col) -> fractional grid (row i, col j)."""
         dr = np.asarray(row, dtype=np.float64) - (self.terrain_shape[0] - 1) / 2
         dc = np.asarray(col, dtype=np.float64) - (self.terrain_shape[1] - 1) / 2
         cos, sin = np.cos(self.heading_rad), np.sin(self.heading_rad)
-        return ((self.shape[0] - 1) / 2 - dc * sin + dr * cos,
-                (self.shape[1] - 1) / 2 + dc * cos + dr * sin)
+        return (
+            (self.shape[0] - 1) / 2 - dc * sin + dr * cos,
+            (self.shape[1] - 1) / 2 + dc * cos + dr * sin,
+        )
 
 
 def heading_grid(terrain_shape: tuple[int, int], heading_rad: float) -> HeadingGrid:
@@ -116,16 +123,18 @@ def _sample(heights: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarr
 
 def rotate_terrain(heights_m: np.ndarray, grid: HeadingGrid) -> np.ndarray:
     """The terrain resampled on the heading grid (NaN where the grid leaves the terrain)."""
-    i, j = np.ogrid[0:grid.shape[0], 0:grid.shape[1]]  # broadcast: no (H, W) index arrays
+    i, j = np.ogrid[0 : grid.shape[0], 0 : grid.shape[1]]  # broadcast: no (H, W) index arrays
     rows, cols = grid.to_terrain(i, j)
     return _sample(np.asarray(heights_m, dtype=np.float64), rows, cols)
 
 
-def extract_patches(heights_m: np.ndarray, centres_rc: np.ndarray,
-                    heading_rad: float) -> np.ndarray:
+def extract_patches(
+    heights_m: np.ndarray, centres_rc: np.ndarray, heading_rad: float
+) -> np.ndarray:
     """(n, 20, 20) patches in metres at fractional terrain (row, col) centres, one heading."""
-    return contract.extract_patches_rc(heights_m, centres_rc, heading_rad,
-                                       edge=contract.EDGE_NAN, dtype=np.float64)
+    return contract.extract_patches_rc(
+        heights_m, centres_rc, heading_rad, edge=contract.EDGE_NAN, dtype=np.float64
+    )
 
 
 def normalise(patches_m: np.ndarray, scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M) -> np.ndarray:
@@ -133,16 +142,23 @@ def normalise(patches_m: np.ndarray, scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M)
     return contract.normalise_patches(patches_m, scale_m)
 
 
-def score_patches_slow(heights_m: np.ndarray, centres_rc: np.ndarray, heading_rad: float,
-                       svr=None, cnn: FootholdCnn | None = None,
-                       scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M,
-                       progress: bool = False) -> dict[str, np.ndarray]:
+def score_patches_slow(
+    heights_m: np.ndarray,
+    centres_rc: np.ndarray,
+    heading_rad: float,
+    svr=None,
+    cnn: FootholdCnn | None = None,
+    scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M,
+    progress: bool = False,
+) -> dict[str, np.ndarray]:
     """Thesis-style reference: extract and score each patch on its own (NaN if incomplete)."""
-    out = {name: np.full(len(centres_rc), np.nan) for name, m in
-           (('svr', svr), ('cnn', cnn)) if m is not None}
-    for k in tqdm(range(len(centres_rc)), desc='slow patches', disable=not progress,
-                  leave=False):
-        patch = extract_patches(heights_m, centres_rc[k:k + 1], heading_rad)
+    out = {
+        name: np.full(len(centres_rc), np.nan)
+        for name, m in (('svr', svr), ('cnn', cnn))
+        if m is not None
+    }
+    for k in tqdm(range(len(centres_rc)), desc='slow patches', disable=not progress, leave=False):
+        patch = extract_patches(heights_m, centres_rc[k : k + 1], heading_rad)
         if not np.isfinite(patch).all():
             continue
         if svr is not None:
@@ -152,9 +168,14 @@ def score_patches_slow(heights_m: np.ndarray, centres_rc: np.ndarray, heading_ra
     return out
 
 
-def score_grid_fast(rotated_m: np.ndarray, svr=None, cnn: FootholdCnn | None = None,
-                    scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M, progress: bool = False,
-                    timings: dict | None = None) -> dict[str, np.ndarray]:
+def score_grid_fast(
+    rotated_m: np.ndarray,
+    svr=None,
+    cnn: FootholdCnn | None = None,
+    scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M,
+    progress: bool = False,
+    timings: dict | None = None,
+) -> dict[str, np.ndarray]:
     """Score every cell of an already heading-aligned map (see module docstring)."""
     out, timings = {}, timings if timings is not None else {}
     if svr is not None:
@@ -163,13 +184,13 @@ def score_grid_fast(rotated_m: np.ndarray, svr=None, cnn: FootholdCnn | None = N
         flat = features.reshape(-1, features.shape[-1])
         timings['svr_features_s'] = time.perf_counter() - started
         with tqdm(total=flat.shape[0], desc='svr', disable=not progress, leave=False) as bar:
-            out['svr'] = predict_from_features(svr, flat, progress=bar).reshape(
-                rotated_m.shape)
+            out['svr'] = predict_from_features(svr, flat, progress=bar).reshape(rotated_m.shape)
         timings['svr_s'] = time.perf_counter() - started
     if cnn is not None:
         started = time.perf_counter()
-        with tqdm(total=rotated_m.shape[0], desc='cnn', unit='row', disable=not progress,
-                  leave=False) as bar:
+        with tqdm(
+            total=rotated_m.shape[0], desc='cnn', unit='row', disable=not progress, leave=False
+        ) as bar:
             out['cnn'] = score_map(cnn, rotated_m, scale_m, progress=bar).astype(np.float64)
         timings['cnn_s'] = time.perf_counter() - started
     return out
@@ -181,7 +202,7 @@ def to_terrain_frame(grid_map: np.ndarray, grid: HeadingGrid) -> np.ndarray:
     A terrain cell is NaN only if a grid cell with non-zero interpolation weight is NaN, so
     valid cells next to the NaN border are kept (plain map_coordinates would spread NaN).
     """
-    rows, cols = np.ogrid[0:grid.terrain_shape[0], 0:grid.terrain_shape[1]]
+    rows, cols = np.ogrid[0 : grid.terrain_shape[0], 0 : grid.terrain_shape[1]]
     i, j = grid.from_terrain(rows, cols)
     finite = np.isfinite(grid_map)
     values = _sample(np.where(finite, grid_map, 0.0), i, j)
@@ -202,9 +223,15 @@ class ScoreMaps:
     timings: dict = field(default_factory=dict)
 
 
-def score_terrain(terrain, heading_rad: float, svr=None, cnn: FootholdCnn | None = None,
-                  scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M, progress: bool = False,
-                  threads: int = 2) -> ScoreMaps:
+def score_terrain(
+    terrain,
+    heading_rad: float,
+    svr=None,
+    cnn: FootholdCnn | None = None,
+    scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M,
+    progress: bool = False,
+    threads: int = 2,
+) -> ScoreMaps:
     """Fast path end to end: rotate once, score all grid cells, resample to terrain cells."""
     warn_if_spinning(threads)
     torch.set_num_threads(threads)

@@ -33,18 +33,21 @@ class ZoomWindow:
         if not self.size_m >= MIN_ZOOM_PX * resolution_m:
             raise TerrainInputError(
                 f'--zoom-size-m {self.size_m:g} is smaller than {MIN_ZOOM_PX} pixels '
-                f'({MIN_ZOOM_PX * resolution_m:g} m); give a few metres, e.g. 3')
+                f'({MIN_ZOOM_PX * resolution_m:g} m); give a few metres, e.g. 3'
+            )
         half_x = (shape[1] - 1) / 2 * resolution_m
         half_y = (shape[0] - 1) / 2 * resolution_m
         x, y = self.centre_xy_m
         if not (abs(x) <= half_x and abs(y) <= half_y):
             raise TerrainInputError(
                 f'--zoom-centre {x:g} {y:g} m is off the terrain (x and y within '
-                f'+-{half_x:g} m, +-{half_y:g} m of its centre)')
+                f'+-{half_x:g} m, +-{half_y:g} m of its centre)'
+            )
 
 
-def window_slices(shape: tuple[int, int], resolution_m: float, centre_xy_m: tuple[float, float],
-                  half_m: float) -> tuple[slice, slice]:
+def window_slices(
+    shape: tuple[int, int], resolution_m: float, centre_xy_m: tuple[float, float], half_m: float
+) -> tuple[slice, slice]:
     """Row and column slices of the square window around a world point (clipped to the map)."""
     rows, cols = shape
     half_px = int(round(half_m / resolution_m))
@@ -54,10 +57,16 @@ def window_slices(shape: tuple[int, int], resolution_m: float, centre_xy_m: tupl
     return slice(r0, min(c_row + half_px + 1, rows)), slice(c0, min(c_col + half_px + 1, cols))
 
 
-def plot_scoremap_zoom(heights_m: np.ndarray, scores: dict[str, np.ndarray], path: str | Path,
-                       title: str, resolution_m: float = 0.01,
-                       centre_xy_m: tuple[float, float] = (0.0, 0.0),
-                       half_m: float = ZOOM_HALF_M, centre_m: float | None = None) -> Path:
+def plot_scoremap_zoom(
+    heights_m: np.ndarray,
+    scores: dict[str, np.ndarray],
+    path: str | Path,
+    title: str,
+    resolution_m: float = 0.01,
+    centre_xy_m: tuple[float, float] = (0.0, 0.0),
+    half_m: float = ZOOM_HALF_M,
+    centre_m: float | None = None,
+) -> Path:
     """Heights and each model's scores in the window, every panel with the height isolines."""
     rs, cs = window_slices(heights_m.shape, resolution_m, centre_xy_m, half_m)
     heights = heights_m[rs, cs]
@@ -73,17 +82,25 @@ def plot_scoremap_zoom(heights_m: np.ndarray, scores: dict[str, np.ndarray], pat
     norm = TwoSlopeNorm(vcenter=centre, vmin=min(lo, centre - 1e-6), vmax=max(hi, centre + 1e-6))
     fig, axes = plt.subplots(1, 1 + len(windows), figsize=(5.5 * (1 + len(windows)), 5.0))
     axes = np.atleast_1d(axes)
-    shown = axes[0].imshow(heights * 100.0, origin='lower', extent=extent, cmap='gist_earth',
-                           interpolation='nearest')
+    shown = axes[0].imshow(
+        heights * 100.0, origin='lower', extent=extent, cmap='gist_earth', interpolation='nearest'
+    )
     fig.colorbar(shown, ax=axes[0], label='height [cm]', fraction=0.046)
     axes[0].set(title='heights', xlabel='x [m]', ylabel='y [m]')
     for ax, (name, window) in zip(axes[1:], windows.items()):
-        image = ax.imshow(window, origin='lower', extent=extent, cmap=SCORE_CMAP, norm=norm,
-                          interpolation='nearest')
+        image = ax.imshow(
+            window,
+            origin='lower',
+            extent=extent,
+            cmap=SCORE_CMAP,
+            norm=norm,
+            interpolation='nearest',
+        )
         fig.colorbar(image, ax=ax, label='predicted slip [m]', fraction=0.046)
         ax.set(title=f'{name.upper()} predicted slip', xlabel='x [m]')
     for ax in axes:
         ax.contour(x, y, heights, levels=levels, colors='k', linewidths=0.5, alpha=0.7)
-    fig.suptitle(f'{title} (window {2 * half_m:g} m around ({centre_xy_m[0]:g}, '
-                 f'{centre_xy_m[1]:g}) m)')
+    fig.suptitle(
+        f'{title} (window {2 * half_m:g} m around ({centre_xy_m[0]:g}, {centre_xy_m[1]:g}) m)'
+    )
     return save_figure(fig, path)

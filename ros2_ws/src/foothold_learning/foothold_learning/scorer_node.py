@@ -31,8 +31,9 @@ GRID_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)  # l
 WORLD_FRAME = 'world'
 
 
-def _descriptor(description: str, low: float | None = None,
-                high: float | None = None) -> ParameterDescriptor:
+def _descriptor(
+    description: str, low: float | None = None, high: float | None = None
+) -> ParameterDescriptor:
     ranges = [] if low is None else [FloatingPointRange(from_value=low, to_value=high)]
     return ParameterDescriptor(description=description, floating_point_range=ranges)
 
@@ -42,23 +43,47 @@ class ScorerNode(Node):
 
     def __init__(self) -> None:
         super().__init__('scorer')
-        self.declare_parameter('terrain_file', '', _descriptor(
-            'Terrain <id>.png/.json the robot walks on (the height source).'))
-        self.declare_parameter('model', 'heuristic', _descriptor(
-            f'Scorer: one of {", ".join(MODEL_NAMES)}.'))
-        self.declare_parameter('models', '', _descriptor(
-            'Folder written by `foothold train` (needed for svr and cnn).'))
-        self.declare_parameter('grid_rate_hz', 2.0, _descriptor(
-            'Most OccupancyGrid messages per second of the node clock, Hz.', 0.1, 50.0))
-        self.declare_parameter('grid_resolution_m', 0.02, _descriptor(
-            'Cell size of the published window (the candidate spacing), m.', 0.001, 1.0))
-        self.declare_parameter('grid_full_scale_m', OCCUPANCY_FULL_SCALE_M, _descriptor(
-            'Predicted slip shown as 100 in the grid (0 = no slip, linear), m.', 0.001, 1.0))
+        self.declare_parameter(
+            'terrain_file',
+            '',
+            _descriptor('Terrain <id>.png/.json the robot walks on (the height source).'),
+        )
+        self.declare_parameter(
+            'model', 'heuristic', _descriptor(f'Scorer: one of {", ".join(MODEL_NAMES)}.')
+        )
+        self.declare_parameter(
+            'models',
+            '',
+            _descriptor('Folder written by `foothold train` (needed for svr and cnn).'),
+        )
+        self.declare_parameter(
+            'grid_rate_hz',
+            2.0,
+            _descriptor(
+                'Most OccupancyGrid messages per second of the node clock, Hz.', 0.1, 50.0
+            ),
+        )
+        self.declare_parameter(
+            'grid_resolution_m',
+            0.02,
+            _descriptor(
+                'Cell size of the published window (the candidate spacing), m.', 0.001, 1.0
+            ),
+        )
+        self.declare_parameter(
+            'grid_full_scale_m',
+            OCCUPANCY_FULL_SCALE_M,
+            _descriptor(
+                'Predicted slip shown as 100 in the grid (0 = no slip, linear), m.', 0.001, 1.0
+            ),
+        )
         param = lambda name: self.get_parameter(name).value  # noqa: E731
         terrain_file, model = param('terrain_file'), param('model')
         if not terrain_file:
-            raise SystemExit('scorer: parameter terrain_file is required '
-                             '(--ros-args -p terrain_file:=terrains/terrain_000.png)')
+            raise SystemExit(
+                'scorer: parameter terrain_file is required '
+                '(--ros-args -p terrain_file:=terrains/terrain_000.png)'
+            )
         try:
             terrain = load_terrain(terrain_file)
             scorer = make_scorer(model, TerrainHeightSource(terrain), param('models') or None)
@@ -75,14 +100,16 @@ class ScorerNode(Node):
         self.create_timer(1.0 / float(param('grid_rate_hz')), self._publish_grid)
         self.get_logger().info(f'scoring with {model} on terrain {terrain.terrain_id}')
 
-    def _score(self, request: ScoreFootholds.Request,
-               response: ScoreFootholds.Response) -> ScoreFootholds.Response:
+    def _score(
+        self, request: ScoreFootholds.Request, response: ScoreFootholds.Response
+    ) -> ScoreFootholds.Response:
         points = np.array([(p.x, p.y, p.z) for p in request.candidates], dtype=np.float64)
         answer = self._handler.handle(request.foot_id, request.heading, points)
         self.requests += 1
         if self.requests == 1:
-            self.get_logger().info(f'first request answered in {answer.elapsed_s * 1e3:.1f} '
-                                   f'ms: {answer.message}')
+            self.get_logger().info(
+                f'first request answered in {answer.elapsed_s * 1e3:.1f} ms: {answer.message}'
+            )
         response.predicted_slip_m = answer.slip_m.tolist()
         response.valid = answer.valid.tolist()
         response.model = answer.model
@@ -97,8 +124,9 @@ class ScorerNode(Node):
             return
         self._grid_dirty = False
         h = self._handler
-        window = occupancy_window(h.last_xy, h.last_slip, h.last_valid, self._resolution_m,
-                                  self._full_scale_m)
+        window = occupancy_window(
+            h.last_xy, h.last_slip, h.last_valid, self._resolution_m, self._full_scale_m
+        )
         msg = OccupancyGrid()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.header.frame_id = WORLD_FRAME

@@ -83,7 +83,8 @@ class Splits:
     def summary(self) -> dict:
         """JSON-friendly counts and config, saved next to every model."""
         return {
-            'config': asdict(self.config), 'n_rows': self.n_rows,
+            'config': asdict(self.config),
+            'n_rows': self.n_rows,
             'n_filtered_out': self.n_filtered_out,
             'natural': {k: int(v.size) for k, v in self.natural.items()},
             'balanced': {k: int(v.size) for k, v in self.balanced.items()},
@@ -93,8 +94,9 @@ class Splits:
         }
 
 
-def rebalance(slip_m: np.ndarray, boundary_m: float = SLIP_BOUNDARY_M,
-              seed: int | np.random.Generator = 0) -> tuple[np.ndarray, RebalanceCounts]:
+def rebalance(
+    slip_m: np.ndarray, boundary_m: float = SLIP_BOUNDARY_M, seed: int | np.random.Generator = 0
+) -> tuple[np.ndarray, RebalanceCounts]:
     """Positions to keep so little-slip rows are no more than heavy-slip rows (thesis 2.2.3).
 
     All heavy-slip rows (slip > boundary) stay; little-slip rows are sampled without
@@ -110,8 +112,9 @@ def rebalance(slip_m: np.ndarray, boundary_m: float = SLIP_BOUNDARY_M,
     return keep, RebalanceCounts(int(little.size), int(heavy.size), int(n_keep), boundary_m)
 
 
-def _cut_runs(runs: np.ndarray, sizes: np.ndarray, fractions: Sequence[float],
-              rng: np.random.Generator) -> list[np.ndarray]:
+def _cut_runs(
+    runs: np.ndarray, sizes: np.ndarray, fractions: Sequence[float], rng: np.random.Generator
+) -> list[np.ndarray]:
     """Shuffle runs, cut them into groups of ~fraction of the rows each, plus the rest."""
     order = rng.permutation(runs.size)
     cumulative = np.cumsum(sizes[order])
@@ -142,14 +145,15 @@ def make_splits(dataset: FootholdDataset, config: SplitConfig = SplitConfig()) -
         if config.holdout_terrain not in set(terrain_of_run):
             raise SplitError(
                 f'holdout terrain {config.holdout_terrain!r} has no filtered footholds; '
-                f'terrains are {sorted(set(terrain_of_run))}')
+                f'terrains are {sorted(set(terrain_of_run))}'
+            )
         held = terrain_of_run == config.holdout_terrain
         test_runs = runs[held]
-        val_runs, train_runs = _cut_runs(runs[~held], sizes[~held], [config.val_fraction],
-                                         rng)
+        val_runs, train_runs = _cut_runs(runs[~held], sizes[~held], [config.val_fraction], rng)
     else:
         test_runs, val_runs, train_runs = _cut_runs(
-            runs, sizes, [config.test_fraction, config.val_fraction], rng)
+            runs, sizes, [config.test_fraction, config.val_fraction], rng
+        )
     if train_runs.size == 0 or val_runs.size == 0:
         raise SplitError(f'{runs.size} runs are too few for a train and a validation set')
     assigned = {'train': train_runs, 'val': val_runs, 'test': test_runs}
@@ -159,15 +163,22 @@ def make_splits(dataset: FootholdDataset, config: SplitConfig = SplitConfig()) -
         members = rows[np.isin(run_of_row, assigned[name])]
         natural[name] = members
         if config.rebalance:
-            positions, counts[name] = rebalance(dataset.slip_m[members], config.boundary_m,
-                                                stream)
+            positions, counts[name] = rebalance(dataset.slip_m[members], config.boundary_m, stream)
             balanced[name] = members[positions]
         else:
             balanced[name] = members
     empty = [name for name in ('train', 'val') if balanced[name].size == 0]
     if config.rebalance and empty:
-        raise SplitError(f'no footholds above the boundary {config.boundary_m:g} m in the '
-                         f'{" and ".join(empty)} set; lower --boundary-m or pass --no-rebalance')
-    return Splits(config=config, n_rows=len(dataset), n_filtered_out=int((~keep).sum()),
-                  natural=natural, balanced=balanced, counts=counts,
-                  runs={k: tuple(sorted(v)) for k, v in assigned.items()})
+        raise SplitError(
+            f'no footholds above the boundary {config.boundary_m:g} m in the '
+            f'{" and ".join(empty)} set; lower --boundary-m or pass --no-rebalance'
+        )
+    return Splits(
+        config=config,
+        n_rows=len(dataset),
+        n_filtered_out=int((~keep).sum()),
+        natural=natural,
+        balanced=balanced,
+        counts=counts,
+        runs={k: tuple(sorted(v)) for k, v in assigned.items()},
+    )

@@ -25,8 +25,11 @@ SVR_KERNEL = 'rbf'  # thesis 4.2.2: RBF beat linear
 # 'scale' = 1/(n_features * var) gives the same value.
 SVR_GAMMA = 'scale'
 GRID_FOLDS = 3
-DEFAULT_GRID = {'svr__C': (0.1, 1.0, 10.0), 'svr__epsilon': (1e-5, 1e-3, 1e-2),
-                'svr__gamma': ('scale', 0.05, 1.0)}
+DEFAULT_GRID = {
+    'svr__C': (0.1, 1.0, 10.0),
+    'svr__epsilon': (1e-5, 1e-3, 1e-2),
+    'svr__gamma': ('scale', 0.05, 1.0),
+}
 # Kernel entries per block (rows x support vectors), 1 MB in float64: the block stays in the
 # CPU cache between the matmul, exp and mat-vec passes. Measured on 100k x 5876 entries, 2
 # threads: 1 << 22 (32 MB, the old size) 2.0 s, 1 << 19 1.4 s, 1 << 17 1.2 s, 1 << 15 2.5 s.
@@ -68,16 +71,30 @@ class PatchFeatures(TransformerMixin, BaseEstimator):
 
 def make_svr_pipeline(config: SvrConfig = SvrConfig()) -> Pipeline:
     """The unfitted features -> scaler -> SVR pipeline."""
-    return Pipeline([
-        ('features', PatchFeatures()),
-        ('scaler', StandardScaler()),
-        ('svr', SVR(kernel=config.kernel, C=config.C, epsilon=config.epsilon,
-                    gamma=config.gamma, cache_size=config.cache_size_mb)),
-    ])
+    return Pipeline(
+        [
+            ('features', PatchFeatures()),
+            ('scaler', StandardScaler()),
+            (
+                'svr',
+                SVR(
+                    kernel=config.kernel,
+                    C=config.C,
+                    epsilon=config.epsilon,
+                    gamma=config.gamma,
+                    cache_size=config.cache_size_mb,
+                ),
+            ),
+        ]
+    )
 
 
-def fit_svr(patches_m: np.ndarray, slip_m: np.ndarray, groups: np.ndarray | None = None,
-            config: SvrConfig = SvrConfig()) -> tuple[Pipeline, dict | None]:
+def fit_svr(
+    patches_m: np.ndarray,
+    slip_m: np.ndarray,
+    groups: np.ndarray | None = None,
+    config: SvrConfig = SvrConfig(),
+) -> tuple[Pipeline, dict | None]:
     """Fit the pipeline; with config.grid_search, pick C/epsilon/gamma by GroupKFold on runs.
 
     Returns the fitted pipeline and the grid report (None without grid search).
@@ -85,20 +102,34 @@ def fit_svr(patches_m: np.ndarray, slip_m: np.ndarray, groups: np.ndarray | None
     pipeline = make_svr_pipeline(config)
     if not config.grid_search:
         return pipeline.fit(patches_m, slip_m), None
-    search = GridSearchCV(pipeline, {k: list(v) for k, v in config.grid.items()},
-                          cv=GroupKFold(n_splits=config.grid_folds),
-                          scoring='neg_root_mean_squared_error', refit=True, n_jobs=1)
+    search = GridSearchCV(
+        pipeline,
+        {k: list(v) for k, v in config.grid.items()},
+        cv=GroupKFold(n_splits=config.grid_folds),
+        scoring='neg_root_mean_squared_error',
+        refit=True,
+        n_jobs=1,
+    )
     search.fit(patches_m, slip_m, groups=groups)
     results = search.cv_results_
-    rows = [{'params': {k: _plain(v) for k, v in params.items()},
-             'rmse_mean_m': float(-mean), 'rmse_std_m': float(std)}
-            for params, mean, std in zip(results['params'], results['mean_test_score'],
-                                         results['std_test_score'])]
-    report = {'grid': {k: [_plain(x) for x in v] for k, v in config.grid.items()},
-              'folds': config.grid_folds, 'cv': 'GroupKFold by run_id',
-              'best_params': {k: _plain(v) for k, v in search.best_params_.items()},
-              'best_rmse_m': float(-search.best_score_),
-              'results': sorted(rows, key=lambda r: r['rmse_mean_m'])}
+    rows = [
+        {
+            'params': {k: _plain(v) for k, v in params.items()},
+            'rmse_mean_m': float(-mean),
+            'rmse_std_m': float(std),
+        }
+        for params, mean, std in zip(
+            results['params'], results['mean_test_score'], results['std_test_score']
+        )
+    ]
+    report = {
+        'grid': {k: [_plain(x) for x in v] for k, v in config.grid.items()},
+        'folds': config.grid_folds,
+        'cv': 'GroupKFold by run_id',
+        'best_params': {k: _plain(v) for k, v in search.best_params_.items()},
+        'best_rmse_m': float(-search.best_score_),
+        'results': sorted(rows, key=lambda r: r['rmse_mean_m']),
+    }
     return search.best_estimator_, report
 
 
@@ -112,8 +143,9 @@ def n_support_vectors(pipeline: Pipeline) -> int:
     return int(pipeline.named_steps['svr'].support_vectors_.shape[0])
 
 
-def predict_from_features(pipeline: Pipeline, features: np.ndarray, progress=None,
-                          dtype: torch.dtype = torch.float64) -> np.ndarray:
+def predict_from_features(
+    pipeline: Pipeline, features: np.ndarray, progress=None, dtype: torch.dtype = torch.float64
+) -> np.ndarray:
     """Predict from precomputed (M, 5) features in cache-sized blocks with one matmul each.
 
     Evaluates exactly sklearn's decision function, sum_i a_i exp(-g |x - sv_i|^2) + b, on
@@ -132,21 +164,28 @@ def predict_from_features(pipeline: Pipeline, features: np.ndarray, progress=Non
         return out
     gamma, intercept = float(svr._gamma), float(svr.intercept_[0])
     support = torch.from_numpy(np.ascontiguousarray(svr.support_vectors_, dtype=np.float64))
-    support_aug = torch.cat((2.0 * gamma * support,
-                             torch.full((support.shape[0], 1), -gamma, dtype=torch.float64),
-                             -gamma * (support * support).sum(dim=1, keepdim=True)), dim=1)
+    support_aug = torch.cat(
+        (
+            2.0 * gamma * support,
+            torch.full((support.shape[0], 1), -gamma, dtype=torch.float64),
+            -gamma * (support * support).sum(dim=1, keepdim=True),
+        ),
+        dim=1,
+    )
     support_aug = support_aug.T.contiguous().to(dtype)
     dual = torch.from_numpy(np.ascontiguousarray(svr.dual_coef_[0])).to(dtype)
     x = torch.from_numpy(scaled[finite])
-    x_aug = torch.cat((x, (x * x).sum(dim=1, keepdim=True),
-                       torch.ones((x.shape[0], 1), dtype=torch.float64)), dim=1).to(dtype)
+    x_aug = torch.cat(
+        (x, (x * x).sum(dim=1, keepdim=True), torch.ones((x.shape[0], 1), dtype=torch.float64)),
+        dim=1,
+    ).to(dtype)
     rows_per_block = max(1, PREDICT_BLOCK_ELEMENTS // support.shape[0])
     kernel_buffer = torch.empty(rows_per_block, support.shape[0], dtype=dtype)
     result = torch.empty(x.shape[0], dtype=dtype)
     reported = 0
     for start in range(0, x.shape[0], rows_per_block):
         stop = min(start + rows_per_block, x.shape[0])
-        kernel = kernel_buffer[:stop - start]
+        kernel = kernel_buffer[: stop - start]
         torch.mm(x_aug[start:stop], support_aug, out=kernel)
         # The exponent is <= 0 up to rounding (~1e-13): exp of it is <= 1 + 1e-13, so no
         # clamp pass (it cost ~20 % of the time).
@@ -159,16 +198,22 @@ def predict_from_features(pipeline: Pipeline, features: np.ndarray, progress=Non
     return out
 
 
-def save_svr(directory: str | Path, pipeline: Pipeline, metadata: dict,
-             overwrite: bool = False) -> Path:
+def save_svr(
+    directory: str | Path, pipeline: Pipeline, metadata: dict, overwrite: bool = False
+) -> Path:
     """Write svr.joblib (whole pipeline incl. scaler) and the svr.json sidecar."""
     directory = Path(directory)
     with atomic_path(directory / SVR_FILE, overwrite) as tmp:
         joblib.dump(pipeline, tmp)
-    sidecar = {**metadata, 'model': 'svr', 'file': SVR_FILE,
-               'n_support_vectors': n_support_vectors(pipeline),
-               'features': list(FEATURE_NAMES), 'feature_definition': FEATURE_DEFINITION,
-               'input': 'heightmap_raw_m (N, 20, 20) metres'}
+    sidecar = {
+        **metadata,
+        'model': 'svr',
+        'file': SVR_FILE,
+        'n_support_vectors': n_support_vectors(pipeline),
+        'features': list(FEATURE_NAMES),
+        'feature_definition': FEATURE_DEFINITION,
+        'input': 'heightmap_raw_m (N, 20, 20) metres',
+    }
     write_json(directory / SVR_META, sidecar, overwrite)
     return directory / SVR_FILE
 
@@ -178,8 +223,10 @@ def load_svr(directory: str | Path) -> tuple[Pipeline, dict]:
     directory = Path(directory)
     path, meta = directory / SVR_FILE, directory / SVR_META
     if not path.is_file() or not meta.is_file():
-        raise ModelFileError(f'{directory} has no {SVR_FILE} + {SVR_META}; run '
-                             '`foothold train DATASET --model svr --out DIR` first')
+        raise ModelFileError(
+            f'{directory} has no {SVR_FILE} + {SVR_META}; run '
+            '`foothold train DATASET --model svr --out DIR` first'
+        )
     return joblib.load(path), read_json(meta)
 
 

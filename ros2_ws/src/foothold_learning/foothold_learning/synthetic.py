@@ -53,17 +53,23 @@ def _patches(n: int, cfg: SyntheticConfig, rng: np.random.Generator):
     distance = rng.uniform(1.0, 9.0, n)  # px from the centre to the edge
     step_up = rng.random(n) < 0.75  # high side beyond the edge (else: step down)
     height = rng.uniform(0.005, SCALE_M, n)
-    across = (normal_x[:, None, None] * cols + normal_y[:, None, None] * rows)
+    across = normal_x[:, None, None] * cols + normal_y[:, None, None] * rows
     beyond = across > distance[:, None, None]
     step = np.where(step_up[:, None, None], beyond, ~beyond) * height[:, None, None]
-    noise = ndimage.gaussian_filter(rng.normal(0.0, 1.0, (n, PATCH_SIZE_PX, PATCH_SIZE_PX)),
-                                    sigma=(0, 2, 2))
+    noise = ndimage.gaussian_filter(
+        rng.normal(0.0, 1.0, (n, PATCH_SIZE_PX, PATCH_SIZE_PX)), sigma=(0, 2, 2)
+    )
     noise *= cfg.noise_m / max(noise.std(), 1e-12)
     heights = step + noise
     danger = (~behind) & step_up
-    slip = (cfg.base_slip_m + danger * cfg.edge_slip_m * (height / SCALE_M)
-            * np.exp(-(distance - 1.0) / cfg.edge_decay_px)
-            + np.abs(rng.normal(0.0, cfg.slip_noise_m, n)))
+    slip = (
+        cfg.base_slip_m
+        + danger
+        * cfg.edge_slip_m
+        * (height / SCALE_M)
+        * np.exp(-(distance - 1.0) / cfg.edge_decay_px)
+        + np.abs(rng.normal(0.0, cfg.slip_noise_m, n))
+    )
     return heights, slip
 
 
@@ -92,9 +98,12 @@ def make_synthetic(cfg: SyntheticConfig = SyntheticConfig()) -> dict[str, np.nda
     raw = relative + rng.uniform(0.0, 0.03, n)[:, None, None]
     return {
         'heightmap': normalise_patches(raw, SCALE_M),
-        'heightmap_raw_m': raw.astype(np.float32), 'slip_m': slip.astype(np.float32),
-        'filter_flags': flags, 'run_id': np.asarray(run_ids),
-        'terrain_id': np.asarray(terrain_ids), 'foot_id': (np.arange(n) % 4).astype(np.uint8),
+        'heightmap_raw_m': raw.astype(np.float32),
+        'slip_m': slip.astype(np.float32),
+        'filter_flags': flags,
+        'run_id': np.asarray(run_ids),
+        'terrain_id': np.asarray(terrain_ids),
+        'foot_id': (np.arange(n) % 4).astype(np.uint8),
         'body_yaw_rad': rng.uniform(-np.pi, np.pi, n).astype(np.float32),
         'touchdown_position_m': rng.uniform(-9.0, 9.0, (n, 3)).astype(np.float32),
     }
@@ -123,6 +132,6 @@ def synthetic_terrain(size_px: int = 257, seed: int = 0, max_height_m: float = S
     low = ndimage.gaussian_filter(rng.normal(size=(size_px, size_px)), 40, mode='wrap')
     high = ndimage.gaussian_filter(rng.normal(size=(size_px, size_px)), 3, mode='wrap')
     steps = ndimage.gaussian_filter(rng.normal(size=(size_px, size_px)), 25, mode='wrap') > 0
-    heights = (low / low.std() * 0.2 + high / high.std() * 0.05 + steps * 1.0)
+    heights = low / low.std() * 0.2 + high / high.std() * 0.05 + steps * 1.0
     heights -= heights.min()
     return (heights / heights.max() * max_height_m).astype(np.float32)

@@ -22,23 +22,32 @@ def _ordered(names) -> list[str]:
 
 def set_heading(card: dict) -> str:
     """'n = .. footholds, .. heavy slips > .. m, base rate ..'."""
-    return (f'n = {card["n"]} footholds, {card["n_heavy"]} heavy slips > '
-            f'{card["boundary_m"]:g} m, base rate {fmt(card["heavy_rate"], 3)}')
+    return (
+        f'n = {card["n"]} footholds, {card["n_heavy"]} heavy slips > '
+        f'{card["boundary_m"]:g} m, base rate {fmt(card["heavy_rate"], 3)}'
+    )
 
 
 def scorecard_markdown(title: str, card: dict) -> list[str]:
     """Lines of one set: heading, baseline source, regression table, ranking table."""
     base = card['baseline']
-    lines = [f'### {title} ({set_heading(card)})', '',
-             f'Baselines: constant mean {base["mean_m"]:.5f} m and median '
-             f'{base["median_m"]:.5f} m of the {base["train_set"]} (n = {base["n_train"]}).',
-             '']
+    lines = [
+        f'### {title} ({set_heading(card)})',
+        '',
+        f'Baselines: constant mean {base["mean_m"]:.5f} m and median '
+        f'{base["median_m"]:.5f} m of the {base["train_set"]} (n = {base["n_train"]}).',
+        '',
+    ]
     small = card['warning'] is not None
     if small:
-        lines += [f'> **Warning**: {card["warning"]}; ratios and ranking metrics are not '
-                  'shown.', '']
-    lines += ['| predictor | RMSE [m] | MAE [m] | RMSE / mean-predictor RMSE |',
-              '|---|---|---|---|']
+        lines += [
+            f'> **Warning**: {card["warning"]}; ratios and ranking metrics are not shown.',
+            '',
+        ]
+    lines += [
+        '| predictor | RMSE [m] | MAE [m] | RMSE / mean-predictor RMSE |',
+        '|---|---|---|---|',
+    ]
     for name in _ordered(card['regression']):
         m = card['regression'][name]
         label = f'{name} of {base["train_set"]}' if name in ('mean', 'median') else name
@@ -48,16 +57,21 @@ def scorecard_markdown(title: str, card: dict) -> list[str]:
     if 'ranking' in card and not small:
         tail = round(100 * card['tail_fraction'])
         rate = fmt(card['heavy_rate'], 3)
-        lines += [f'Heavy-slip ranking (label > {card["boundary_m"]:g} m). No skill: ROC-AUC '
-                  f'0.5, average precision = base rate {rate}, both tails = base rate.', '',
-                  f'| predictor | ROC-AUC | average precision (base rate {rate}) | '
-                  f'heavy-slip rate, safest {tail} % | heavy-slip rate, riskiest {tail} % |',
-                  '|---|---|---|---|---|']
+        lines += [
+            f'Heavy-slip ranking (label > {card["boundary_m"]:g} m). No skill: ROC-AUC '
+            f'0.5, average precision = base rate {rate}, both tails = base rate.',
+            '',
+            f'| predictor | ROC-AUC | average precision (base rate {rate}) | '
+            f'heavy-slip rate, safest {tail} % | heavy-slip rate, riskiest {tail} % |',
+            '|---|---|---|---|---|',
+        ]
         for name in _ordered(card['ranking']):
             r = card['ranking'][name]
-            lines.append(f'| {name} | {fmt(r["roc_auc"], 3)} | '
-                         f'{fmt(r["average_precision"], 3)} | '
-                         f'{fmt(r["heavy_rate_safest"], 3)} | '
-                         f'{fmt(r["heavy_rate_riskiest"], 3)} |')
+            lines.append(
+                f'| {name} | {fmt(r["roc_auc"], 3)} | '
+                f'{fmt(r["average_precision"], 3)} | '
+                f'{fmt(r["heavy_rate_safest"], 3)} | '
+                f'{fmt(r["heavy_rate_riskiest"], 3)} |'
+            )
         lines.append('')
     return lines

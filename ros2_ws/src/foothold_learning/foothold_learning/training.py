@@ -38,15 +38,23 @@ class CnnTrainConfig:
 class CnnRegressor:
     """sklearn-style wrapper: fit(heightmaps, slip_m) returns self; learned attrs end in _."""
 
-    def __init__(self, config: CnnConfig | None = None,
-                 train_config: CnnTrainConfig | None = None, progress: bool = True):
+    def __init__(
+        self,
+        config: CnnConfig | None = None,
+        train_config: CnnTrainConfig | None = None,
+        progress: bool = True,
+    ):
         self.config = config or CnnConfig()
         self.train_config = train_config or CnnTrainConfig()
         self.progress = progress
 
-    def fit(self, heightmaps: np.ndarray, slip_m: np.ndarray,
-            val_heightmaps: np.ndarray | None = None,
-            val_slip_m: np.ndarray | None = None) -> CnnRegressor:
+    def fit(
+        self,
+        heightmaps: np.ndarray,
+        slip_m: np.ndarray,
+        val_heightmaps: np.ndarray | None = None,
+        val_slip_m: np.ndarray | None = None,
+    ) -> CnnRegressor:
         """Train; keep the weights of the epoch with the lowest validation RMSE (or the last)."""
         cfg = self.train_config
         warn_if_spinning(cfg.threads)
@@ -58,16 +66,26 @@ class CnnRegressor:
         model = FootholdCnn(self.config, mean, std)
         inputs = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
         targets = torch.from_numpy(((slip - mean) / std).astype(np.float32))
-        loader = DataLoader(TensorDataset(inputs, targets), batch_size=cfg.batch_size,
-                            shuffle=True, generator=generator)
-        optimiser = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate,
-                                     weight_decay=cfg.weight_decay)
+        loader = DataLoader(
+            TensorDataset(inputs, targets),
+            batch_size=cfg.batch_size,
+            shuffle=True,
+            generator=generator,
+        )
+        optimiser = torch.optim.Adam(
+            model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay
+        )
         loss_fn = nn.MSELoss()
         has_val = val_heightmaps is not None and len(val_heightmaps) > 0
         history: list[dict] = []
         best_score, best_state, best_epoch, stale = np.inf, None, 0, 0
-        epochs = tqdm(range(1, cfg.epochs + 1), desc='cnn', unit='epoch',
-                      disable=not self.progress, leave=False)
+        epochs = tqdm(
+            range(1, cfg.epochs + 1),
+            desc='cnn',
+            unit='epoch',
+            disable=not self.progress,
+            leave=False,
+        )
         for epoch in epochs:
             model.train()
             for batch_x, batch_y in loader:
@@ -75,8 +93,10 @@ class CnnRegressor:
                 loss = loss_fn(model.forward_standardised(batch_x), batch_y)
                 loss.backward()
                 optimiser.step()
-            record = {'epoch': epoch,
-                      'train_rmse_m': rmse(predict_patches(model, heightmaps), slip)}
+            record = {
+                'epoch': epoch,
+                'train_rmse_m': rmse(predict_patches(model, heightmaps), slip),
+            }
             score = record['train_rmse_m']
             if has_val:
                 record['val_rmse_m'] = rmse(predict_patches(model, val_heightmaps), val_slip_m)

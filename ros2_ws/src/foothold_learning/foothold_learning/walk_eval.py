@@ -98,8 +98,12 @@ def trial_seed(set_seed: int, terrain_index: int, run_index: int) -> int:
     return int(child.generate_state(1, dtype=np.uint32)[0])
 
 
-def make_specs(terrain_files: list[Path], runs_per_terrain: int, set_seed: int,
-               rim_diameter_m: float = RIM_DIAMETER_M) -> list[TrialSpec]:
+def make_specs(
+    terrain_files: list[Path],
+    runs_per_terrain: int,
+    set_seed: int,
+    rim_diameter_m: float = RIM_DIAMETER_M,
+) -> list[TrialSpec]:
     """Paired trial specs: start on the rim's low (-x) side facing the centre, uphill."""
     from foothold_sim.terrain import load_terrain
 
@@ -111,19 +115,33 @@ def make_specs(terrain_files: list[Path], runs_per_terrain: int, set_seed: int,
             rng = np.random.default_rng(seed)
             angle = math.pi + float(rng.uniform(-START_JITTER_RAD, START_JITTER_RAD))
             radius = 0.5 * rim_diameter_m
-            specs.append(TrialSpec(
-                terrain_file=str(path), terrain_id=terrain.terrain_id,
-                level=level_label(terrain.slope_deg, terrain.step_height_m), run_index=run,
-                seed=seed, x_m=radius * math.cos(angle), y_m=radius * math.sin(angle),
-                yaw_rad=math.atan2(-math.sin(angle), -math.cos(angle))))
+            specs.append(
+                TrialSpec(
+                    terrain_file=str(path),
+                    terrain_id=terrain.terrain_id,
+                    level=level_label(terrain.slope_deg, terrain.step_height_m),
+                    run_index=run,
+                    seed=seed,
+                    x_m=radius * math.cos(angle),
+                    y_m=radius * math.sin(angle),
+                    yaw_rad=math.atan2(-math.sin(angle), -math.cos(angle)),
+                )
+            )
     return specs
 
 
 class _Foot:
     """The recorder's view of a simulator FootState (attribute names of the decoded msg)."""
 
-    __slots__ = ('foot_id', 'in_contact', 'contact_position', 'foot_position',
-                 'foot_orientation', 'contact_force', 'contact_torque')
+    __slots__ = (
+        'foot_id',
+        'in_contact',
+        'contact_position',
+        'foot_position',
+        'foot_orientation',
+        'contact_force',
+        'contact_torque',
+    )
 
     def __init__(self, foot) -> None:
         self.foot_id = foot.foot_id
@@ -145,15 +163,24 @@ def _monitor(terrain):
 def _sample(state):
     from foothold_supervisor.deviation import StateSample
 
-    return StateSample(stamp_s=state.time_s, status_ok=True, x_m=state.base_position_m[0],
-                       y_m=state.base_position_m[1],
-                       orientation_xyzw=state.base_orientation_xyzw,
-                       feet_in_contact=tuple(f.in_contact for f in state.feet),
-                       feet_xy_m=tuple(f.contact_position_m[:2] for f in state.feet))
+    return StateSample(
+        stamp_s=state.time_s,
+        status_ok=True,
+        x_m=state.base_position_m[0],
+        y_m=state.base_position_m[1],
+        orientation_xyzw=state.base_orientation_xyzw,
+        feet_in_contact=tuple(f.in_contact for f in state.feet),
+        feet_xy_m=tuple(f.contact_position_m[:2] for f in state.feet),
+    )
 
 
-def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RIM_DIAMETER_M,
-              record_dir: Path | None = None) -> TrialResult:
+def run_trial(
+    spec: TrialSpec,
+    arm: str,
+    scorer=None,
+    rim_diameter_m: float = RIM_DIAMETER_M,
+    record_dir: Path | None = None,
+) -> TrialResult:
     """Walk one trial with one arm; `scorer` None = nominal footholds."""
     from foothold_learning.dataset.config import DatasetConfig
     from foothold_learning.dataset.features import run_rows
@@ -193,9 +220,16 @@ def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RI
             if status is not HealthStatus.OK:
                 reason = 'sim_unhealthy'
                 break
-            recorder.add_sample(state.time_s, state.base_position_m, state.base_orientation_xyzw,
-                                state.base_linear_velocity_mps, state.base_angular_velocity_radps,
-                                WALK_SPEED_MPS, 0.0, [_Foot(f) for f in state.feet])
+            recorder.add_sample(
+                state.time_s,
+                state.base_position_m,
+                state.base_orientation_xyzw,
+                state.base_linear_velocity_mps,
+                state.base_angular_velocity_radps,
+                WALK_SPEED_MPS,
+                0.0,
+                [_Foot(f) for f in state.feet],
+            )
             stop = monitor.update(_sample(state))
             if stop is not None:
                 reason = str(stop)
@@ -214,11 +248,17 @@ def run_trial(spec: TrialSpec, arm: str, scorer=None, rim_diameter_m: float = RI
     slips = columns[LABEL_COLUMN][np.isfinite(columns[LABEL_COLUMN])]
     history = selector.history if selector is not None else []
     return TrialResult(
-        spec=spec, arm=arm, stop_reason=reason, sim_time_s=sim_time_s,
+        spec=spec,
+        arm=arm,
+        stop_reason=reason,
+        sim_time_s=sim_time_s,
         wall_time_s=time.perf_counter() - started,
-        distance_m=float(np.hypot(*(end_xy - start_xy))), footholds=int(slips.size),
-        heavy_slips=int(np.sum(slips > config.slip_threshold_m)), slips_m=slips.tolist(),
+        distance_m=float(np.hypot(*(end_xy - start_xy))),
+        footholds=int(slips.size),
+        heavy_slips=int(np.sum(slips > config.slip_threshold_m)),
+        slips_m=slips.tolist(),
         latencies_s=[h.latency_s for h in history],
         chosen_xy=[h.chosen_xy.tolist() for h in history],
         nominal_xy=[h.nominal_xy.tolist() for h in history],
-        touchdowns_xy=columns['foot_touchdown_position_m'][:, :2].tolist())
+        touchdowns_xy=columns['foot_touchdown_position_m'][:, :2].tolist(),
+    )

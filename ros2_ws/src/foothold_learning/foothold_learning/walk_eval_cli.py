@@ -18,7 +18,8 @@ def _parse_arms(text: str) -> list[str]:
     unknown = [a for a in arms if a not in ARMS]
     if not arms or unknown:
         raise argparse.ArgumentTypeError(
-            f'arms {unknown or text!r} not understood; choose from {",".join(ARMS)}')
+            f'arms {unknown or text!r} not understood; choose from {",".join(ARMS)}'
+        )
     return list(dict.fromkeys(arms))
 
 
@@ -71,23 +72,33 @@ def run_walk_eval(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(args.threads)
     folders = [args.terrains] if isinstance(args.terrains, str) else args.terrains
-    terrains = [p for folder in folders for p in sorted(Path(folder).glob('*.json'))
-                if p.name != 'terrain_set.json']
+    terrains = [
+        p
+        for folder in folders
+        for p in sorted(Path(folder).glob('*.json'))
+        if p.name != 'terrain_set.json'
+    ]
     if not terrains:
-        print(f'walk-eval: no terrains (<id>.json + .png) in {args.terrains}; make some with '
-              '`foothold terrain generate`', file=sys.stderr)
+        print(
+            f'walk-eval: no terrains (<id>.json + .png) in {args.terrains}; make some with '
+            '`foothold terrain generate`',
+            file=sys.stderr,
+        )
         return 2
     learned = [a for a in args.arms if a in ('svr', 'cnn')]
     if learned and not args.models:
-        print(f'walk-eval: arms {learned} need --models (a `foothold train` folder)',
-              file=sys.stderr)
+        print(
+            f'walk-eval: arms {learned} need --models (a `foothold train` folder)', file=sys.stderr
+        )
         return 2
     if args.models:
         same, note = trained_terrains(args.models, terrains)
         if same:
-            print(f'walk-eval: the models were trained on {", ".join(same)}; the benchmark '
-                  'needs held-out terrains (generate them with another --seed)',
-                  file=sys.stderr)
+            print(
+                f'walk-eval: the models were trained on {", ".join(same)}; the benchmark '
+                'needs held-out terrains (generate them with another --seed)',
+                file=sys.stderr,
+            )
             return 2
         if note:
             print(f'walk-eval: warning: {note}', file=sys.stderr)
@@ -106,28 +117,40 @@ def run_walk_eval(args: argparse.Namespace) -> int:
                 record = out / 'recordings' / arm if args.record else None
                 result = run_trial(spec, arm, scorer, args.rim_diameter_m, record)
                 results.append(result)
-                print(f'[{k + 1}/{len(specs)}] {spec.terrain_id} run {spec.run_index} {arm}: '
-                      f'{result.stop_reason}, {result.distance_m:.2f} m, '
-                      f'{result.heavy_slips}/{result.footholds} heavy, '
-                      f'{result.wall_time_s:.0f} s', flush=True)
+                print(
+                    f'[{k + 1}/{len(specs)}] {spec.terrain_id} run {spec.run_index} {arm}: '
+                    f'{result.stop_reason}, {result.distance_m:.2f} m, '
+                    f'{result.heavy_slips}/{result.footholds} heavy, '
+                    f'{result.wall_time_s:.0f} s',
+                    flush=True,
+                )
     except FootholdLearningError as err:
         print(f'walk-eval: {err}', file=sys.stderr)
         return 1
     check_pairing(results)
     table = metrics_table(results, args.seed)
-    meta = {'command': ' '.join(sys.argv), 'arms': args.arms, 'terrains': [str(p) for p in
-                                                                          terrains],
-            'runs_per_terrain': args.runs_per_terrain, 'seed': args.seed,
-            'rim_diameter_m': args.rim_diameter_m, 'torch_threads': args.threads,
-            'wall_s': time.perf_counter() - started, 'machine': platform.platform()}
+    meta = {
+        'command': ' '.join(sys.argv),
+        'arms': args.arms,
+        'terrains': [str(p) for p in terrains],
+        'runs_per_terrain': args.runs_per_terrain,
+        'seed': args.seed,
+        'rim_diameter_m': args.rim_diameter_m,
+        'torch_threads': args.threads,
+        'wall_s': time.perf_counter() - started,
+        'machine': platform.platform(),
+    }
     payload = write_outputs(results, table, out, meta)
     guided = [a for a in ('cnn', 'svr', 'heuristic') if a in args.arms]
     if 'nominal' in args.arms and guided:
         spec = specs[0]
         pick = lambda arm: next(r for r in results if r.spec == spec and r.arm == arm)  # noqa
-        top_view(pick('nominal'), pick(guided[0]),
-                 _scorer_for(guided[0], spec.terrain_file, args.models, cache),
-                 out / 'walk_eval_top_view.png')
+        top_view(
+            pick('nominal'),
+            pick(guided[0]),
+            _scorer_for(guided[0], spec.terrain_file, args.models, cache),
+            out / 'walk_eval_top_view.png',
+        )
     print((out / 'walk_eval.md').read_text())
     print(f'wrote {", ".join(payload["files"])} and walk_eval.json to {out}')
     return 0
@@ -138,23 +161,49 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     from foothold_learning.walk_eval import RIM_DIAMETER_M
 
     parser = subparsers.add_parser(
-        'walk-eval', help='closed-loop benchmark: nominal vs scorer-chosen footholds',
-        description='Paired crawl trials per arm on held-out terrains (docs/closed_loop.md).')
-    parser.add_argument('--terrains', required=True, nargs='+',
-                        help='folder(s) of held-out terrains, e.g. one per difficulty level')
+        'walk-eval',
+        help='closed-loop benchmark: nominal vs scorer-chosen footholds',
+        description='Paired crawl trials per arm on held-out terrains (docs/closed_loop.md).',
+    )
+    parser.add_argument(
+        '--terrains',
+        required=True,
+        nargs='+',
+        help='folder(s) of held-out terrains, e.g. one per difficulty level',
+    )
     parser.add_argument('--models', help='`foothold train` folder (for the svr and cnn arms)')
-    parser.add_argument('--arms', type=_parse_arms, default=list(ARMS),
-                        help=f'comma-separated arms (default {",".join(ARMS)})')
-    parser.add_argument('--runs-per-terrain', type=int, default=2,
-                        help='paired trials per terrain (default 2)')
+    parser.add_argument(
+        '--arms',
+        type=_parse_arms,
+        default=list(ARMS),
+        help=f'comma-separated arms (default {",".join(ARMS)})',
+    )
+    parser.add_argument(
+        '--runs-per-terrain', type=int, default=2, help='paired trials per terrain (default 2)'
+    )
     parser.add_argument('--out', required=True, help='output folder')
-    parser.add_argument('--seed', type=int, default=DEFAULT_SEED,
-                        help='seed of the trial start poses (the same for every arm)')
-    parser.add_argument('--rim-diameter-m', type=float, default=RIM_DIAMETER_M,
-                        help=f'start circle and crossing rim (default {RIM_DIAMETER_M} m)')
-    parser.add_argument('--threads', type=int, default=DEFAULT_THREADS,
-                        help='torch threads of the scorers (default 1: one core)')
-    parser.add_argument('--record', action='store_true',
-                        help='keep every trial as an ordinary recording in OUT/recordings/ARM')
+    parser.add_argument(
+        '--seed',
+        type=int,
+        default=DEFAULT_SEED,
+        help='seed of the trial start poses (the same for every arm)',
+    )
+    parser.add_argument(
+        '--rim-diameter-m',
+        type=float,
+        default=RIM_DIAMETER_M,
+        help=f'start circle and crossing rim (default {RIM_DIAMETER_M} m)',
+    )
+    parser.add_argument(
+        '--threads',
+        type=int,
+        default=DEFAULT_THREADS,
+        help='torch threads of the scorers (default 1: one core)',
+    )
+    parser.add_argument(
+        '--record',
+        action='store_true',
+        help='keep every trial as an ordinary recording in OUT/recordings/ARM',
+    )
     parser.set_defaults(func=run_walk_eval)
     return parser

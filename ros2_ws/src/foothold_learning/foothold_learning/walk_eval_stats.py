@@ -28,8 +28,9 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def bootstrap_interval(values: np.ndarray, statistic, seed: int,
-                       resamples: int = BOOTSTRAP_RESAMPLES) -> tuple[float, float]:
+def bootstrap_interval(
+    values: np.ndarray, statistic, seed: int, resamples: int = BOOTSTRAP_RESAMPLES
+) -> tuple[float, float]:
     """Percentile bootstrap 95 % interval of statistic(rows) over resampled rows."""
     values = np.asarray(values)
     if len(values) == 0:
@@ -60,8 +61,9 @@ def cell_metrics(results: list, seed: int = 0) -> dict:
     slips = np.array([s for r in results for s in r.slips_m])
     per_run_mean = np.array([np.mean(r.slips_m) if r.slips_m else np.nan for r in results])
     distance = np.array([r.distance_m for r in results])
-    speed = np.array([r.distance_m / r.sim_time_s if r.sim_time_s > 0 else np.nan
-                      for r in results])
+    speed = np.array(
+        [r.distance_m / r.sim_time_s if r.sim_time_s > 0 else np.nan for r in results]
+    )
     latency_ms = np.array([x for r in results for x in r.latencies_s]) * 1e3
     wall = sum(r.wall_time_s for r in results)
     sim = sum(r.sim_time_s for r in results)
@@ -69,7 +71,8 @@ def cell_metrics(results: list, seed: int = 0) -> dict:
     cross_low, cross_high = wilson_interval(crossed, runs)
     finite_runs = per_run_mean[np.isfinite(per_run_mean)]
     return {
-        'runs': runs, 'footholds': footholds,
+        'runs': runs,
+        'footholds': footholds,
         'heavy_slips_per_100': PER_100 * heavy / footholds if footholds else math.nan,
         'heavy_slips_per_100_ci': [PER_100 * heavy_low, PER_100 * heavy_high],
         'mean_slip_m': float(slips.mean()) if slips.size else math.nan,
@@ -95,9 +98,10 @@ def metrics_table(results: list, seed: int = 0) -> dict[str, dict[str, dict]]:
     table: dict[str, dict[str, dict]] = {}
     for level in sorted({r.spec.level for r in results}):
         arms = list(dict.fromkeys(r.arm for r in results))
-        table[level] = {arm: cell_metrics([r for r in results
-                                           if r.spec.level == level and r.arm == arm], seed)
-                        for arm in arms}
+        table[level] = {
+            arm: cell_metrics([r for r in results if r.spec.level == level and r.arm == arm], seed)
+            for arm in arms
+        }
     return table
 
 

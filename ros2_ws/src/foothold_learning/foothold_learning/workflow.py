@@ -29,8 +29,11 @@ ONNX_FILE = 'cnn.onnx'
 
 def save_splits(path: Path, splits: Splits, overwrite: bool = False) -> Path:
     """Write the row indices of every set (natural and balanced) to an .npz file."""
-    arrays = {f'{kind}_{name}': getattr(splits, kind)[name]
-              for kind in ('natural', 'balanced') for name in SET_NAMES}
+    arrays = {
+        f'{kind}_{name}': getattr(splits, kind)[name]
+        for kind in ('natural', 'balanced')
+        for name in SET_NAMES
+    }
     with atomic_path(path, overwrite) as tmp, open(tmp, 'wb') as stream:
         np.savez(stream, **arrays)
     return path
@@ -41,8 +44,10 @@ def load_splits(path: Path) -> dict[str, dict[str, np.ndarray]]:
     if not path.is_file():
         raise ModelFileError(f'{path} is missing; retrain the model to write it')
     with np.load(path) as data:
-        return {kind: {name: data[f'{kind}_{name}'] for name in SET_NAMES}
-                for kind in ('natural', 'balanced')}
+        return {
+            kind: {name: data[f'{kind}_{name}'] for name in SET_NAMES}
+            for kind in ('natural', 'balanced')
+        }
 
 
 def _inputs(dataset: FootholdDataset, model: str) -> np.ndarray:
@@ -65,30 +70,48 @@ def set_metrics(predict, dataset: FootholdDataset, splits: Splits, model: str) -
                 target = dataset.slip_m[rows]
                 out[f'{name}_{kind}'] = {
                     **regression_metrics(predict(inputs[rows]), target, baseline.mean_m),
-                    'mean_from': baseline.train_set}
+                    'mean_from': baseline.train_set,
+                }
     return out
 
 
 def _common_metadata(dataset: FootholdDataset, splits: Splits, seed: int) -> dict:
     """Provenance shared by both model sidecars."""
     return {
-        'dataset': {'path': str(Path(dataset.path).resolve()), 'sha256': dataset.sha256,
-                    'builder_version': dataset.builder_version, 'n_rows': len(dataset),
-                    'heightmap_scale_m': dataset.heightmap_scale_m,
-                    'pixel_pitch_m': dataset.pixel_pitch_m, 'target': dataset.target,
-                    'patch_centre': dataset.patch_centre},
-        'split': splits.summary(), 'seed': seed,
-        'versions': {'python': platform.python_version(), 'numpy': np.__version__,
-                     'sklearn': sklearn.__version__, 'torch': torch.__version__},
+        'dataset': {
+            'path': str(Path(dataset.path).resolve()),
+            'sha256': dataset.sha256,
+            'builder_version': dataset.builder_version,
+            'n_rows': len(dataset),
+            'heightmap_scale_m': dataset.heightmap_scale_m,
+            'pixel_pitch_m': dataset.pixel_pitch_m,
+            'target': dataset.target,
+            'patch_centre': dataset.patch_centre,
+        },
+        'split': splits.summary(),
+        'seed': seed,
+        'versions': {
+            'python': platform.python_version(),
+            'numpy': np.__version__,
+            'sklearn': sklearn.__version__,
+            'torch': torch.__version__,
+        },
         'created_unix_s': time.time(),
     }
 
 
-def train(dataset_path: str | Path, model: str, out_dir: str | Path,
-          split_config: SplitConfig | None = None, svr_config: SvrConfig | None = None,
-          cnn_config: CnnConfig | None = None, cnn_train: CnnTrainConfig | None = None,
-          overwrite: bool = False, progress: bool = True,
-          dataset: FootholdDataset | None = None) -> dict:
+def train(
+    dataset_path: str | Path,
+    model: str,
+    out_dir: str | Path,
+    split_config: SplitConfig | None = None,
+    svr_config: SvrConfig | None = None,
+    cnn_config: CnnConfig | None = None,
+    cnn_train: CnnTrainConfig | None = None,
+    overwrite: bool = False,
+    progress: bool = True,
+    dataset: FootholdDataset | None = None,
+) -> dict:
     """Train one model on the training set and write its files into out_dir; returns sidecar."""
     split_config, svr_config = split_config or SplitConfig(), svr_config or SvrConfig()
     cnn_config, cnn_train = cnn_config or CnnConfig(), cnn_train or CnnTrainConfig()
@@ -105,24 +128,33 @@ def train(dataset_path: str | Path, model: str, out_dir: str | Path,
     metadata = _common_metadata(dataset, splits, split_config.seed)
     started = time.perf_counter()
     if model == 'svr':
-        pipeline, grid = fit_svr(inputs[train_rows], dataset.slip_m[train_rows],
-                                 dataset.run_id[train_rows], svr_config)
-        metadata.update(config=asdict(svr_config), grid_search=grid,
-                        fit_seconds=time.perf_counter() - started)
+        pipeline, grid = fit_svr(
+            inputs[train_rows], dataset.slip_m[train_rows], dataset.run_id[train_rows], svr_config
+        )
+        metadata.update(
+            config=asdict(svr_config), grid_search=grid, fit_seconds=time.perf_counter() - started
+        )
         metadata['metrics'] = set_metrics(pipeline.predict, dataset, splits, model)
         save_svr(out_dir, pipeline, metadata, overwrite)
     else:
         regressor = CnnRegressor(cnn_config, cnn_train, progress=progress).fit(
-            inputs[train_rows], dataset.slip_m[train_rows], inputs[val_rows],
-            dataset.slip_m[val_rows])
-        metadata.update(train_config=asdict(cnn_train), history=regressor.history_,
-                        best_epoch=regressor.best_epoch_, epochs_run=regressor.n_epochs_run_,
-                        fit_seconds=time.perf_counter() - started,
-                        onnx_export=export_onnx(regressor.model_, out_dir / ONNX_FILE))
+            inputs[train_rows],
+            dataset.slip_m[train_rows],
+            inputs[val_rows],
+            dataset.slip_m[val_rows],
+        )
+        metadata.update(
+            train_config=asdict(cnn_train),
+            history=regressor.history_,
+            best_epoch=regressor.best_epoch_,
+            epochs_run=regressor.n_epochs_run_,
+            fit_seconds=time.perf_counter() - started,
+            onnx_export=export_onnx(regressor.model_, out_dir / ONNX_FILE),
+        )
         metadata['metrics'] = set_metrics(regressor.predict, dataset, splits, model)
         save_cnn(out_dir, regressor.model_, metadata, overwrite)
         from foothold_learning.figures import plot_training_curve
-        plot_training_curve(regressor.history_, regressor.best_epoch_,
-                            out_dir / TRAINING_FIGURE)
+
+        plot_training_curve(regressor.history_, regressor.best_epoch_, out_dir / TRAINING_FIGURE)
     save_splits(out_dir / SPLIT_FILE.format(model=model), splits, overwrite)
     return read_json(out_dir / meta_name)

@@ -49,8 +49,9 @@ def build_campaign(root: Path) -> Campaign:
     dataset = write_synthetic(root / 'dataset.h5', PLANTED)
     models = root / 'models'
     svr_meta = train(dataset, 'svr', models, SPLIT, progress=False)
-    cnn_meta = train(dataset, 'cnn', models, SPLIT, cnn_config=CnnConfig(),
-                     cnn_train=CNN_TRAIN, progress=False)
+    cnn_meta = train(
+        dataset, 'cnn', models, SPLIT, cnn_config=CnnConfig(), cnn_train=CNN_TRAIN, progress=False
+    )
     return Campaign(root, dataset, models, svr_meta, cnn_meta)
 
 
@@ -58,5 +59,3 @@ def build_campaign(root: Path) -> Campaign:
 def campaign_fixture(tmp_path_factory: pytest.TempPathFactory) -> Campaign:
     """The shared planted-signal dataset with an SVR and a CNN trained on it."""
     return build_campaign(tmp_path_factory.getbasetemp() / 'learning_campaign')
-
-

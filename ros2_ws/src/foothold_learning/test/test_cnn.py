@@ -41,8 +41,7 @@ def test_thesis_layers_give_one_slip_per_patch_without_warnings(padding):
     assert out.shape == (7,)
     assert model.conv1.kernel_size == (10, 10) and model.conv1.out_channels == 12
     assert model.conv2.kernel_size == (5, 5) and model.conv2.out_channels == 24
-    assert [m.out_features for m in model.head if isinstance(m, torch.nn.Linear)] == [
-        500, 250, 1]
+    assert [m.out_features for m in model.head if isinstance(m, torch.nn.Linear)] == [500, 250, 1]
     flat = model.head[0].in_features
     assert flat == (24 if padding == 'valid' else 24 * 4 * 4)
 
@@ -50,12 +49,19 @@ def test_thesis_layers_give_one_slip_per_patch_without_warnings(padding):
 def _patches_of(heights: np.ndarray) -> np.ndarray:
     """Every complete 20x20 window (centre [10, 10]) of a map, row-major."""
     rows, cols = heights.shape
-    return np.stack([heights[i - 10:i + 10, j - 10:j + 10]
-                     for i in range(10, rows - 9) for j in range(10, cols - 9)])
+    return np.stack(
+        [
+            heights[i - 10 : i + 10, j - 10 : j + 10]
+            for i in range(10, rows - 9)
+            for j in range(10, cols - 9)
+        ]
+    )
 
 
-@pytest.mark.parametrize('config', [CnnConfig(), CnnConfig(batch_norm=True),
-                                    CnnConfig(padding='same'), CNN_VARIANTS['modern']])
+@pytest.mark.parametrize(
+    'config',
+    [CnnConfig(), CnnConfig(batch_norm=True), CnnConfig(padding='same'), CNN_VARIANTS['modern']],
+)
 def test_whole_map_scores_equal_patch_by_patch_scores(config):
     torch.manual_seed(0)
     model = FootholdCnn(config, 0.02, 0.01)
@@ -86,8 +92,7 @@ def test_saved_cnn_loads_without_training_state_and_predicts_the_same(campaign, 
     save_cnn(tmp_path, model, {'note': 'copy'})
     again, _ = load_cnn(tmp_path)
     patches = np.random.default_rng(0).uniform(0.3, 0.7, (64, 20, 20)).astype(np.float32)
-    np.testing.assert_array_equal(predict_patches(again, patches),
-                                  predict_patches(model, patches))
+    np.testing.assert_array_equal(predict_patches(again, patches), predict_patches(model, patches))
     state = torch.load(tmp_path / 'cnn.pt', weights_only=True)
     assert 'slip_mean_m' in state and not any('optim' in k for k in state)
 

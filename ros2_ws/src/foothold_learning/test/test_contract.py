@@ -26,9 +26,16 @@ def built(tmp_path_factory) -> tuple[Path, object]:
     terrain = load_terrain(save_terrain(terrain, root / 'terrains'))
     rng = np.random.default_rng(5)
     for r, yaw in enumerate((0.4, -2.2)):
-        rec = synthetic_recording('t_c', f'run-{r}', f'2024-05-01T12:00:0{r}.000+00:00', 16,
-                                  rng, start_xy=(-0.3, 0.2 * r - 0.1), yaw_rad=yaw,
-                                  terrain=terrain)
+        rec = synthetic_recording(
+            't_c',
+            f'run-{r}',
+            f'2024-05-01T12:00:0{r}.000+00:00',
+            16,
+            rng,
+            start_xy=(-0.3, 0.2 * r - 0.1),
+            yaw_rad=yaw,
+            terrain=terrain,
+        )
         write_recording(root / default_filename(rec.meta), rec)
     build_dataset([root], root / 'terrains', root / 'd.h5')
     return root / 'd.h5', terrain

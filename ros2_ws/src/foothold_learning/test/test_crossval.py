@@ -30,8 +30,7 @@ def dataset_fixture(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_synthetic(tmp_path_factory.mktemp('loto') / 'dataset.h5', FOUR_TERRAINS)
 
 
-def test_every_terrain_is_held_out_exactly_once_and_folds_never_share_a_terrain(
-        dataset_path):
+def test_every_terrain_is_held_out_exactly_once_and_folds_never_share_a_terrain(dataset_path):
     dataset = load_dataset(dataset_path)
     folds = terrain_folds(dataset, SplitConfig(seed=1))
     held = [terrain for terrain, _ in folds]
@@ -43,22 +42,39 @@ def test_every_terrain_is_held_out_exactly_once_and_folds_never_share_a_terrain(
             assert terrain not in set(dataset.terrain_id[kind['val']])
             assert not set(dataset.run_id[kind['train']]) & set(dataset.run_id[kind['val']])
         assert splits.natural['test'].size == int(
-            ((dataset.terrain_id == terrain) & (dataset.filter_flags == 0)).sum())
+            ((dataset.terrain_id == terrain) & (dataset.filter_flags == 0)).sum()
+        )
 
 
 def test_one_terrain_cannot_be_cross_validated(tmp_path):
-    path = write_synthetic(tmp_path / 'one.h5', SyntheticConfig(n_terrains=1,
-                                                                 runs_per_terrain=4))
+    path = write_synthetic(tmp_path / 'one.h5', SyntheticConfig(n_terrains=1, runs_per_terrain=4))
     with pytest.raises(SplitError, match='at least 2 terrains'):
         terrain_folds(load_dataset(path), SplitConfig())
 
 
-def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp_path,
-                                                                capsys):
+def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp_path, capsys):
     out = tmp_path / 'cv'
-    assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
-                 '--out', str(out), '--epochs', '3', '--patience', '2', '--bootstrap', '500',
-                 '--quiet']) == 0
+    assert (
+        main(
+            [
+                'evaluate',
+                '--dataset',
+                str(dataset_path),
+                '--cross-validate',
+                'terrain',
+                '--out',
+                str(out),
+                '--epochs',
+                '3',
+                '--patience',
+                '2',
+                '--bootstrap',
+                '500',
+                '--quiet',
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert 'Paired comparisons across folds' in printed and 'cnn_modern' in printed
     result = json.loads((out / 'crossval.json').read_text())
@@ -67,13 +83,11 @@ def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp
     assert [f['terrain'] for f in result['folds']] == [f'terrain{i:02d}' for i in range(4)]
     assert result['models'] == ['svr', 'cnn_thesis', 'cnn_modern']
     primary = [c for c in result['comparisons'] if c['primary']]
-    assert {(c['a'], c['b']) for c in primary} == {('cnn_thesis', 'svr'),
-                                                   ('cnn_modern', 'svr')}
+    assert {(c['a'], c['b']) for c in primary} == {('cnn_thesis', 'svr'), ('cnn_modern', 'svr')}
     # 4 folds cannot reach sign-test p < 0.05, so no sentence may call a model better
     assert all(c['n_folds'] == 4 and c['verdict'].startswith('no claim') for c in primary)
     dataset = load_dataset(dataset_path)
-    for fold, (terrain, splits) in zip(result['folds'], terrain_folds(dataset,
-                                                                       SplitConfig())):
+    for fold, (terrain, splits) in zip(result['folds'], terrain_folds(dataset, SplitConfig())):
         assert fold['terrain'] == terrain
         card = fold['sets']['test_natural']
         natural_train = dataset.slip_m[splits.natural['train']].astype(np.float64)
@@ -82,16 +96,71 @@ def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp
         assert set(card['ranking']) == {'svr', 'cnn_thesis', 'cnn_modern'}
     page = write_report(ReportInputs(evaluation=out), tmp_path / 'report.html').read_text()
     assert 'Leave-one-terrain-out cross-validation (4 folds)' in page
-    assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
-                 '--out', str(out), '--quiet']) == 2  # refuses to overwrite
-    assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
-                 '--models', str(tmp_path), '--out', str(tmp_path / 'x')]) == 2
+    assert (
+        main(
+            [
+                'evaluate',
+                '--dataset',
+                str(dataset_path),
+                '--cross-validate',
+                'terrain',
+                '--out',
+                str(out),
+                '--quiet',
+            ]
+        )
+        == 2
+    )  # refuses to overwrite
+    assert (
+        main(
+            [
+                'evaluate',
+                '--dataset',
+                str(dataset_path),
+                '--cross-validate',
+                'terrain',
+                '--models',
+                str(tmp_path),
+                '--out',
+                str(tmp_path / 'x'),
+            ]
+        )
+        == 2
+    )
     assert 'drop --models' in capsys.readouterr().err
-    assert main(['evaluate', '--dataset', str(dataset_path), '--models', str(tmp_path),
-                 '--out', str(tmp_path / 'x'), '--epochs', '3']) == 2
+    assert (
+        main(
+            [
+                'evaluate',
+                '--dataset',
+                str(dataset_path),
+                '--models',
+                str(tmp_path),
+                '--out',
+                str(tmp_path / 'x'),
+                '--epochs',
+                '3',
+            ]
+        )
+        == 2
+    )
     assert '--epochs only apply with --cross-validate' in capsys.readouterr().err
-    assert main(['evaluate', '--dataset', str(dataset_path), '--cross-validate', 'terrain',
-                 '--out', str(tmp_path / 'x'), '--curve-seeds', '2']) == 2
+    assert (
+        main(
+            [
+                'evaluate',
+                '--dataset',
+                str(dataset_path),
+                '--cross-validate',
+                'terrain',
+                '--out',
+                str(tmp_path / 'x'),
+                '--curve-seeds',
+                '2',
+            ]
+        )
+        == 2
+    )
     assert '--curve-seeds set the learning curve' in capsys.readouterr().err
 
 

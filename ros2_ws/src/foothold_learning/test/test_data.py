@@ -73,17 +73,28 @@ def test_the_real_builder_output_loads(tmp_path):
     synthetic = pytest.importorskip('foothold_learning.dataset.synthetic')
     recording_io = pytest.importorskip('foothold_recorder.recording')
     terrain_io = pytest.importorskip('foothold_sim.terrain')
-    terrain = terrain_io.generate_terrain(terrain_io.TerrainConfig(size_px=201), seed=0,
-                                          terrain_id='t_a')
+    terrain = terrain_io.generate_terrain(
+        terrain_io.TerrainConfig(size_px=201), seed=0, terrain_id='t_a'
+    )
     terrain_io.save_terrain(terrain, tmp_path / 'terrains')
     rng = np.random.default_rng(0)
     files = []
     for r in range(2):
         recording = synthetic.synthetic_recording(
-            't_a', f'run-{r}', f'2024-05-01T12:00:0{r}.000+00:00', 24, rng,
-            start_xy=(-0.4, -0.2 + 0.3 * r), yaw_rad=0.4 * r, terrain=terrain)
-        files.append(recording_io.write_recording(
-            tmp_path / recording_io.default_filename(recording.meta), recording))
+            't_a',
+            f'run-{r}',
+            f'2024-05-01T12:00:0{r}.000+00:00',
+            24,
+            rng,
+            start_xy=(-0.4, -0.2 + 0.3 * r),
+            yaw_rad=0.4 * r,
+            terrain=terrain,
+        )
+        files.append(
+            recording_io.write_recording(
+                tmp_path / recording_io.default_filename(recording.meta), recording
+            )
+        )
     builder.build_dataset(files, tmp_path / 'terrains', tmp_path / 'built.h5')
     dataset = load_dataset(tmp_path / 'built.h5')
     assert len(dataset) > 0 and len(set(dataset.run_id)) == 2

@@ -26,8 +26,10 @@ FOOTHOLDS_PER_RUN = 40
 def campaign(tmp_path_factory) -> tuple[Path, Path, list[Path]]:
     """Two terrains and five recordings (runs 0-2 on t_a, 3-4 on t_b), names in time order."""
     root = tmp_path_factory.mktemp('campaign')
-    terrains = {tid: generate_terrain(TerrainConfig(size_px=301), seed=s, terrain_id=tid)
-                for s, tid in enumerate(('t_a', 't_b'))}
+    terrains = {
+        tid: generate_terrain(TerrainConfig(size_px=301), seed=s, terrain_id=tid)
+        for s, tid in enumerate(('t_a', 't_b'))
+    }
     for terrain in terrains.values():
         save_terrain(terrain, root / 'terrains')
     rng = np.random.default_rng(42)
@@ -35,8 +37,15 @@ def campaign(tmp_path_factory) -> tuple[Path, Path, list[Path]]:
     for r in range(N_RUNS):
         tid = 't_a' if r < 3 else 't_b'
         recording = synthetic_recording(
-            tid, f'run-{r}', f'2024-05-01T12:00:0{r}.000+00:00', FOOTHOLDS_PER_RUN, rng,
-            start_xy=(-0.6, -0.5 + 0.25 * r), yaw_rad=0.3 * r, terrain=terrains[tid])
+            tid,
+            f'run-{r}',
+            f'2024-05-01T12:00:0{r}.000+00:00',
+            FOOTHOLDS_PER_RUN,
+            rng,
+            start_xy=(-0.6, -0.5 + 0.25 * r),
+            yaw_rad=0.3 * r,
+            terrain=terrains[tid],
+        )
         sub = root / 'rec' / ('a' if r < 3 else 'b')
         sub.mkdir(parents=True, exist_ok=True)
         files.append(write_recording(sub / default_filename(recording.meta), recording))
@@ -47,9 +56,11 @@ def _all_data(path: Path) -> dict[str, np.ndarray]:
     """Every dataset of the file except the build reports (they hold timings)."""
     out = {}
     with h5py.File(path, 'r') as h5:
+
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset) and name != 'build_reports':
                 out[name] = obj.asstr()[()] if obj.dtype.kind == 'O' else obj[()]
+
         h5.visititems(visit)
     return out
 
@@ -95,10 +106,15 @@ def test_schema_round_trip(campaign, tmp_path: Path) -> None:
         assert group['foothold_index'][row] == 7 and group['input_index'][row] == 1
         foothold = recording.footholds[7]
         start, length = group['path_start'][row], group['path_length'][row]
-        np.testing.assert_array_equal(h5['foot_paths/position_m'][start:start + length],
-                                      foothold.foot_position.astype(np.float32))
-        np.testing.assert_allclose(group['slip_m'][row], np.linalg.norm(
-            foothold.foot_position[-1] - foothold.foot_position[0]), rtol=1e-6)
+        np.testing.assert_array_equal(
+            h5['foot_paths/position_m'][start : start + length],
+            foothold.foot_position.astype(np.float32),
+        )
+        np.testing.assert_allclose(
+            group['slip_m'][row],
+            np.linalg.norm(foothold.foot_position[-1] - foothold.foot_position[0]),
+            rtol=1e-6,
+        )
         np.testing.assert_allclose(group['body_yaw_rad'][row], 0.3, rtol=1e-6)
 
 
@@ -137,8 +153,13 @@ def test_append_refuses_another_config(campaign, tmp_path: Path) -> None:
     build_dataset([rec / 'a'], terrains, tmp_path / 'ds.h5')
     before = (tmp_path / 'ds.h5').read_bytes()
     with pytest.raises(DatasetError, match='same config'):
-        build_dataset([rec], terrains, tmp_path / 'ds.h5', append=True,
-                      config=DatasetConfig(slip_threshold_m=0.05))
+        build_dataset(
+            [rec],
+            terrains,
+            tmp_path / 'ds.h5',
+            append=True,
+            config=DatasetConfig(slip_threshold_m=0.05),
+        )
     assert (tmp_path / 'ds.h5').read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ['ds.h5']
 
@@ -158,10 +179,10 @@ def test_bad_inputs_are_skipped_and_reported(campaign, tmp_path: Path) -> None:
     inputs = tmp_path / 'inputs'
     shutil.copytree(rec, inputs)
     data = files[0].read_bytes()
-    (inputs / 'truncated.json').write_bytes(data[:len(data) // 2])
+    (inputs / 'truncated.json').write_bytes(data[: len(data) // 2])
     (inputs / 'other.json').write_text('{"a": 1, "b": 2}')
     document = json.loads(data)
-    (key, body), = document.items()
+    ((key, body),) = document.items()
     body['meta']['terrain_id'] = 'missing_terrain'
     body['meta']['run_id'] = 'lost'
     (inputs / 'no_terrain.json').write_text(json.dumps(document))
@@ -171,12 +192,20 @@ def test_bad_inputs_are_skipped_and_reported(campaign, tmp_path: Path) -> None:
     out = tmp_path / 'ds.h5'
     report = build_dataset([inputs, tmp_path / 'nowhere', inputs / 'notes.txt'], terrains, out)
     reasons = {Path(s['path']).name: s['reason'] for s in report.skipped}
-    assert sorted(reasons) == ['copy_of_run1.json', 'no_terrain.json', 'notes.txt', 'nowhere',
-                               'other.json', 'truncated.json']
+    assert sorted(reasons) == [
+        'copy_of_run1.json',
+        'no_terrain.json',
+        'notes.txt',
+        'nowhere',
+        'other.json',
+        'truncated.json',
+    ]
     assert 'truncated or corrupt' in reasons['truncated.json']
     assert 'one top-level key' in reasons['other.json']
-    assert 'missing_terrain' in reasons['no_terrain.json'] and '--terrains' in reasons[
-        'no_terrain.json']
+    assert (
+        'missing_terrain' in reasons['no_terrain.json']
+        and '--terrains' in reasons['no_terrain.json']
+    )
     assert 'same content' in reasons['copy_of_run1.json']
     assert 'unsupported' in reasons['notes.txt'] and 'no such file' in reasons['nowhere']
     assert report.inputs_read == N_RUNS and report.rows_in_file == N_RUNS * FOOTHOLDS_PER_RUN

@@ -17,9 +17,17 @@ DEFAULT = DatasetConfig()
 
 def _flags(n, slips=None, stance_samples=None, config=DEFAULT) -> np.ndarray:
     slip = np.zeros(n) if slips is None else np.asarray(slips, dtype=float)
-    recording = synthetic_recording('flat', 'r', DATE, n, np.random.default_rng(1),
-                                    slip_m=slip, slip_direction_body_rad=np.zeros(n),
-                                    stance_samples=stance_samples, roll_noise_m=0.0)
+    recording = synthetic_recording(
+        'flat',
+        'r',
+        DATE,
+        n,
+        np.random.default_rng(1),
+        slip_m=slip,
+        slip_direction_body_rad=np.zeros(n),
+        stance_samples=stance_samples,
+        roll_noise_m=0.0,
+    )
     columns, _ = run_rows(recording, Terrain.flat(401), config, 'r')
     assert columns['filter_flags'].shape == (n,)
     return columns['filter_flags']
@@ -43,7 +51,7 @@ def test_short_run_flags_every_foothold_of_runs_under_ten() -> None:
 
 def test_four_footholds_after_a_slip_above_the_threshold() -> None:
     slips = np.zeros(20)
-    slips[8] = 0.03   # above 2 cm: flags 9..12
+    slips[8] = 0.03  # above 2 cm: flags 9..12
     slips[15] = 0.019  # below the threshold: not a slip
     flags = _flags(20, slips)
     after = np.flatnonzero(flags & AFTER_SLIP)
@@ -56,8 +64,9 @@ def test_slip_threshold_is_a_parameter() -> None:
     slips[8] = 0.015
     assert not np.any(_flags(20, slips) & AFTER_SLIP)
     config = DatasetConfig(slip_threshold_m=0.01, after_slip_footholds=2)
-    np.testing.assert_array_equal(np.flatnonzero(_flags(20, slips, config=config) & AFTER_SLIP),
-                                  [9, 10])
+    np.testing.assert_array_equal(
+        np.flatnonzero(_flags(20, slips, config=config) & AFTER_SLIP), [9, 10]
+    )
 
 
 def test_short_touchdowns() -> None:
@@ -72,5 +81,9 @@ def test_after_slip_mask_windows_and_counts() -> None:
     slipped[[0, 7]] = True
     np.testing.assert_array_equal(np.flatnonzero(after_slip_mask(slipped, 4)), [1, 2, 3, 4, 8, 9])
     flags = np.array([0, 1, 3, 8, 12], dtype=np.uint8)
-    assert flag_counts(flags) == {'first_last': 2, 'short_run': 1, 'after_slip': 1,
-                                  'short_touchdown': 2}
+    assert flag_counts(flags) == {
+        'first_last': 2,
+        'short_run': 1,
+        'after_slip': 1,
+        'short_touchdown': 2,
+    }

@@ -33,24 +33,35 @@ def terrains(tmp_path_factory) -> Path:
     """Terrain t_a, and the same id with another seed in a second folder."""
     root = tmp_path_factory.mktemp('terrains')
     for folder, seed in (('right', 1), ('wrong', 2)):
-        save_terrain(generate_terrain(TerrainConfig(size_px=201), seed=seed, terrain_id='t_a'),
-                     root / folder)
+        save_terrain(
+            generate_terrain(TerrainConfig(size_px=201), seed=seed, terrain_id='t_a'),
+            root / folder,
+        )
     return root
 
 
 def _recording(run: str, with_foot_centre: bool = True, terrain: dict | None = None):
     rng = np.random.default_rng(len(run))
-    rec = synthetic_recording('t_a', run, f'2024-05-01T12:00:0{len(run) % 10}.000+00:00',
-                              N_FOOTHOLDS, rng, start_xy=(-0.4, 0.0), yaw_rad=0.3,
-                              slip_m=np.zeros(N_FOOTHOLDS), roll_noise_m=0.0,
-                              with_foot_centre=with_foot_centre)
+    rec = synthetic_recording(
+        't_a',
+        run,
+        f'2024-05-01T12:00:0{len(run) % 10}.000+00:00',
+        N_FOOTHOLDS,
+        rng,
+        start_xy=(-0.4, 0.0),
+        yaw_rad=0.3,
+        slip_m=np.zeros(N_FOOTHOLDS),
+        roll_noise_m=0.0,
+        with_foot_centre=with_foot_centre,
+    )
     return dataclasses.replace(rec, meta=dataclasses.replace(rec.meta, terrain=terrain))
 
 
 def _plant(rec, contact: np.ndarray, centre: np.ndarray):
     footholds = list(rec.footholds)
-    footholds[PLANTED] = dataclasses.replace(footholds[PLANTED], foot_position=contact,
-                                             foot_centre=centre)
+    footholds[PLANTED] = dataclasses.replace(
+        footholds[PLANTED], foot_position=contact, foot_centre=centre
+    )
     return dataclasses.replace(rec, footholds=tuple(footholds))
 
 
@@ -82,8 +93,9 @@ def test_planted_slide_is_large_under_both_labels(tmp_path: Path, terrains: Path
     assert np.all(others < 1e-6)
 
 
-def test_planted_edge_hop_is_large_only_under_the_contact_label(tmp_path: Path,
-                                                                  terrains: Path) -> None:
+def test_planted_edge_hop_is_large_only_under_the_contact_label(
+    tmp_path: Path, terrains: Path
+) -> None:
     rec = _recording('edge_hop')
     ball = rec.footholds[PLANTED].foot_centre.copy()
     ball[1:, 0] += BALL_MOTION_M  # the ball settles by a millimetre
@@ -98,8 +110,9 @@ def test_planted_edge_hop_is_large_only_under_the_contact_label(tmp_path: Path,
     np.testing.assert_allclose(centre, ball[0], atol=1e-12)  # patch on the ball, not the edge
     contact_out = tmp_path / 'contact'
     contact_out.mkdir()
-    again = _build(contact_out, [_plant(rec, contact, ball)], terrains / 'right',
-                   patch_centre='contact')
+    again = _build(
+        contact_out, [_plant(rec, contact, ball)], terrains / 'right', patch_centre='contact'
+    )
     np.testing.assert_allclose(_row(again, 'patch_centre_m')[PLANTED], contact[0], atol=1e-12)
     both = load_dataset(out)
     assert both.target == 'foot' and both.slip_m[PLANTED] == pytest.approx(foot_slip)
@@ -119,15 +132,17 @@ def test_version_1_recordings_are_kept_marked_absent(tmp_path: Path, terrains: P
     assert np.isfinite(foot.slip_m).all()
     contact_only = tmp_path / 'contact'
     contact_only.mkdir()
-    centred_on_contact = _build(contact_only, recordings, terrains / 'right',
-                                patch_centre='contact')
+    centred_on_contact = _build(
+        contact_only, recordings, terrains / 'right', patch_centre='contact'
+    )
     with warnings.catch_warnings():
         warnings.simplefilter('error')
         assert len(load_dataset(centred_on_contact, 'contact')) == 2 * N_FOOTHOLDS
 
 
 def test_a_recording_of_another_terrain_is_refused_naming_both_hashes(
-        tmp_path: Path, terrains: Path) -> None:
+    tmp_path: Path, terrains: Path
+) -> None:
     bound = terrain_binding(terrains / 'right', 't_a')
     wrong = terrain_binding(terrains / 'wrong', 't_a')['png_sha256']
     recordings = [_recording('bound', terrain=bound), _recording('unbound')]
@@ -138,8 +153,9 @@ def test_a_recording_of_another_terrain_is_refused_naming_both_hashes(
     ok = build_dataset([folder], terrains / 'right', tmp_path / 'ok.h5')
     assert ok.inputs_read == 2 and not ok.skipped
     assert [w['reason'] for w in ok.warnings] == [
-        "recording has no terrain hash (recorded before format 2 or without a terrain "
-        "folder): terrain 't_a' accepted unchecked"]
+        'recording has no terrain hash (recorded before format 2 or without a terrain '
+        "folder): terrain 't_a' accepted unchecked"
+    ]
     refused = build_dataset([folder], terrains / 'wrong', tmp_path / 'refused.h5')
     assert refused.inputs_read == 1 and len(refused.skipped) == 1
     reason = refused.skipped[0]['reason']
@@ -159,12 +175,14 @@ def campaign_dataset(tmp_path: Path) -> Path:
     """A dataset in the older layout (no foot_slip_m), as foothold_learning.synthetic writes."""
     from foothold_learning.synthetic import SyntheticConfig, write_synthetic
 
-    return write_synthetic(tmp_path / 'old.h5', SyntheticConfig(n_terrains=1,
-                                                                runs_per_terrain=2, seed=1))
+    return write_synthetic(
+        tmp_path / 'old.h5', SyntheticConfig(n_terrains=1, runs_per_terrain=2, seed=1)
+    )
 
 
-def test_cli_builds_either_centre_and_reports_both_rates(tmp_path: Path, terrains: Path,
-                                                        capsys) -> None:
+def test_cli_builds_either_centre_and_reports_both_rates(
+    tmp_path: Path, terrains: Path, capsys
+) -> None:
     from foothold_learning.dataset.plots import heavy_slip_rates
     from foothold_learning.dataset_cli import main
 
@@ -173,8 +191,23 @@ def test_cli_builds_either_centre_and_reports_both_rates(tmp_path: Path, terrain
     rec = _recording('cli')
     write_recording(folder / default_filename(rec.meta), rec)
     out = tmp_path / 'c.h5'
-    assert main(['dataset', 'build', str(folder), '--terrains', str(terrains / 'right'),
-                 '--out', str(out), '--centre', 'contact', '--no-progress']) == 0
+    assert (
+        main(
+            [
+                'dataset',
+                'build',
+                str(folder),
+                '--terrains',
+                str(terrains / 'right'),
+                '--out',
+                str(out),
+                '--centre',
+                'contact',
+                '--no-progress',
+            ]
+        )
+        == 0
+    )
     assert 'ball-centre label (foot_slip_m) 0 of 8' in capsys.readouterr().out
     with h5py.File(out, 'r') as h5:
         assert h5['footholds/heightmap'].attrs['patch_centre'] == 'contact'

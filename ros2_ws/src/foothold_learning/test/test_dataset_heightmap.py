@@ -61,9 +61,13 @@ def test_rotation_of_a_linear_ramp_is_exact_for_any_yaw() -> None:
     forward_gradient = 0.02 * np.cos(yaw) + 0.01 * np.sin(yaw)  # dh per m forward
     left_gradient = -0.02 * np.sin(yaw) + 0.01 * np.cos(yaw)  # dh per m to the left
     rows, cols = np.mgrid[0:20, 0:20]
-    expected = (0.03 + 0.02 * 0.05 + 0.01 * -0.02
-                + forward_gradient[:, None, None] * (cols - 10) * RES_M
-                + left_gradient[:, None, None] * (rows - 10) * RES_M)
+    expected = (
+        0.03
+        + 0.02 * 0.05
+        + 0.01 * -0.02
+        + forward_gradient[:, None, None] * (cols - 10) * RES_M
+        + left_gradient[:, None, None] * (rows - 10) * RES_M
+    )
     np.testing.assert_allclose(patches, expected, atol=2e-6)
 
 
@@ -73,8 +77,9 @@ def test_many_footholds_in_one_call_match_single_calls() -> None:
     xy = rng.uniform(-0.3, 0.3, (50, 2))
     yaw = rng.uniform(-np.pi, np.pi, 50)
     together = extract_patches(terrain, xy, yaw, CONFIG)
-    one_by_one = np.stack([extract_patches(terrain, xy[i:i + 1], yaw[i:i + 1], CONFIG)[0]
-                           for i in range(50)])
+    one_by_one = np.stack(
+        [extract_patches(terrain, xy[i : i + 1], yaw[i : i + 1], CONFIG)[0] for i in range(50)]
+    )
     np.testing.assert_array_equal(together, one_by_one)
     assert extract_patches(terrain, np.zeros((0, 2)), np.zeros(0), CONFIG).shape == (0, 20, 20)
 
@@ -101,8 +106,11 @@ def test_normalisation_centres_at_half_in_units_of_the_height_range() -> None:
 def test_path_in_patch_inverts_the_rotation() -> None:
     yaw = 2.0
     touchdown = np.array([0.3, 0.1])
-    ahead_and_left = touchdown + 0.04 * np.array([np.cos(yaw), np.sin(yaw)]) + \
-        0.02 * np.array([-np.sin(yaw), np.cos(yaw)])
+    ahead_and_left = (
+        touchdown
+        + 0.04 * np.array([np.cos(yaw), np.sin(yaw)])
+        + 0.02 * np.array([-np.sin(yaw), np.cos(yaw)])
+    )
     row, col = path_in_patch_px(ahead_and_left[None], touchdown, yaw, CONFIG)
     assert (row[0], col[0]) == (pytest.approx(12.0), pytest.approx(14.0))
 

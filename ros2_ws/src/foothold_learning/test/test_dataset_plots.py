@@ -21,9 +21,16 @@ def _campaign(root: Path) -> tuple[Path, Path]:
     rng = np.random.default_rng(0)
     (root / 'rec').mkdir()
     for r in range(3):
-        recording = synthetic_recording('t_plot', f'run-{r}', f'2024-05-01T12:00:0{r}.000Z',
-                                        60, rng, start_xy=(-1.0, -0.6 + 0.5 * r),
-                                        yaw_rad=0.2 * r, terrain=terrain)
+        recording = synthetic_recording(
+            't_plot',
+            f'run-{r}',
+            f'2024-05-01T12:00:0{r}.000Z',
+            60,
+            rng,
+            start_xy=(-1.0, -0.6 + 0.5 * r),
+            yaw_rad=0.2 * r,
+            terrain=terrain,
+        )
         write_recording(root / 'rec' / default_filename(recording.meta), recording)
     return root / 'terrains', root / 'rec'
 
@@ -31,20 +38,65 @@ def _campaign(root: Path) -> tuple[Path, Path]:
 def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
     terrains, rec = _campaign(tmp_path)
     out = tmp_path / 'ds.h5'
-    assert main(['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out),
-                 '--no-progress']) == 0
+    assert (
+        main(
+            [
+                'dataset',
+                'build',
+                str(rec),
+                '--terrains',
+                str(terrains),
+                '--out',
+                str(out),
+                '--no-progress',
+            ]
+        )
+        == 0
+    )
     assert '180 in' in capsys.readouterr().out
-    assert main(['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out),
-                 '--no-progress']) == 2  # refuses to overwrite
+    assert (
+        main(
+            [
+                'dataset',
+                'build',
+                str(rec),
+                '--terrains',
+                str(terrains),
+                '--out',
+                str(out),
+                '--no-progress',
+            ]
+        )
+        == 2
+    )  # refuses to overwrite
     assert '--append' in capsys.readouterr().err
-    assert main(['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out),
-                 '--append', '--no-progress']) == 0
+    assert (
+        main(
+            [
+                'dataset',
+                'build',
+                str(rec),
+                '--terrains',
+                str(terrains),
+                '--out',
+                str(out),
+                '--append',
+                '--no-progress',
+            ]
+        )
+        == 0
+    )
     assert '3 already present' in capsys.readouterr().out
     figures = tmp_path / 'figures'
     assert main(['dataset', 'plot', str(out), '--out', str(figures)]) == 0
     names = sorted(p.name for p in figures.glob('*.png'))
-    assert names == ['footholds_on_t_plot.png', 'patches_filtered.png', 'patches_heavy_slip.png',
-                     'patches_little_slip.png', 'slip_histogram.png']
+    assert names == [
+        'footholds_on_t_plot.png',
+        'patches_filtered.png',
+        'patches_heavy_slip.png',
+        'patches_little_slip.png',
+        'slip_histogram.png',
+    ]
     for name in names:
         data = (figures / name).read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 5000, name
@@ -54,8 +106,18 @@ def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
 
 
 def test_cli_reports_missing_inputs(tmp_path: Path, capsys) -> None:
-    code = main(['dataset', 'build', str(tmp_path / 'nothing'), '--terrains', str(tmp_path),
-                 '--out', str(tmp_path / 'ds.h5'), '--no-progress'])
+    code = main(
+        [
+            'dataset',
+            'build',
+            str(tmp_path / 'nothing'),
+            '--terrains',
+            str(tmp_path),
+            '--out',
+            str(tmp_path / 'ds.h5'),
+            '--no-progress',
+        ]
+    )
     assert code == 2 and 'no recordings found' in capsys.readouterr().err
     assert not (tmp_path / 'ds.h5').exists()
 

@@ -29,8 +29,7 @@ from foothold_learning.workflow import load_splits, train
 CURVE = EvaluationConfig(curve_fractions=(0.3, 1.0), curve_seeds=2)
 
 
-def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(campaign,
-                                                                             tmp_path):
+def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(campaign, tmp_path):
     """Also: the learning curve retrains every point with the full budget, several seeds."""
     result = evaluate(campaign.dataset, campaign.models, tmp_path, CURVE, progress=False)
     table = result['table']
@@ -40,9 +39,16 @@ def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(ca
     assert val['cnn']['rmse_m'] < val['svr']['rmse_m'] < val['mean']['rmse_m']
     assert val['svr']['n'] == val['cnn']['n'] == campaign.cnn_meta['split']['balanced']['val']
     assert val['cnn']['rmse_m'] == pytest.approx(
-        campaign.cnn_meta['metrics']['val_balanced']['rmse_m'], abs=1e-7)
-    for name in ('scatter_val.png', 'scatter_test.png', 'learning_curve.png',
-                 'learning_curve.json', 'metrics.json', 'metrics.md'):
+        campaign.cnn_meta['metrics']['val_balanced']['rmse_m'], abs=1e-7
+    )
+    for name in (
+        'scatter_val.png',
+        'scatter_test.png',
+        'learning_curve.png',
+        'learning_curve.json',
+        'metrics.json',
+        'metrics.md',
+    ):
         assert (tmp_path / name).stat().st_size > 0
     text = (tmp_path / 'metrics.md').read_text()
     assert '| cnn |' in text and 'median of natural training set' in text
@@ -51,8 +57,13 @@ def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(ca
 
 
 def test_natural_set_baselines_are_the_natural_training_mean_and_median(campaign, tmp_path):
-    result = evaluate(campaign.dataset, campaign.models, tmp_path,
-                      EvaluationConfig(learning_curve=False), progress=False)
+    result = evaluate(
+        campaign.dataset,
+        campaign.models,
+        tmp_path,
+        EvaluationConfig(learning_curve=False),
+        progress=False,
+    )
     dataset = load_dataset(campaign.dataset)
     splits = load_splits(campaign.models / 'cnn_split.npz')
     natural = dataset.slip_m[splits['natural']['train']].astype(np.float64)
@@ -65,31 +76,35 @@ def test_natural_set_baselines_are_the_natural_training_mean_and_median(campaign
         assert card['baseline']['median_m'] == pytest.approx(np.median(natural), abs=1e-9)
         target = dataset.slip_m[splits['natural'][key.split('_')[0]]]
         assert card['regression']['mean']['rmse_m'] == pytest.approx(
-            rmse(np.full(target.size, natural.mean()), target), abs=1e-9)
+            rmse(np.full(target.size, natural.mean()), target), abs=1e-9
+        )
         assert set(card['ranking']) == {'svr', 'cnn'}
     assert result['table']['val_balanced']['baseline']['mean_m'] == pytest.approx(
-        balanced.mean(), abs=1e-9)
+        balanced.mean(), abs=1e-9
+    )
     assert 'ranking' not in result['table']['val_balanced']
     # the model sidecars use the same-kind baseline too
     sidecar = campaign.cnn_meta['metrics']['val_natural']
     assert sidecar['mean_rmse_m'] == pytest.approx(
-        result['table']['val_natural']['regression']['mean']['rmse_m'], abs=1e-9)
+        result['table']['val_natural']['regression']['mean']['rmse_m'], abs=1e-9
+    )
 
 
 def _check_learning_curve(curve: dict, campaign) -> None:
     """Every point trained with the models' budget, per seed, with error bars."""
     assert curve['seeds'] == [0, 1]
     assert curve['cnn_budget']['epochs'] == campaign.cnn_meta['train_config']['epochs']
-    assert curve['cnn_budget']['patience_epochs'] == campaign.cnn_meta['train_config'][
-        'patience_epochs']
+    assert (
+        curve['cnn_budget']['patience_epochs']
+        == campaign.cnn_meta['train_config']['patience_epochs']
+    )
     for name in ('mean', 'svr', 'cnn'):
         values = curve['rmse_m'][name]
         assert np.asarray(values['per_seed']).shape == (2, 2)
         assert values['std'][0] > 0  # different subsets per seed
     # seed 0 at the full training set repeats the models' own training
     metrics = campaign.cnn_meta['metrics']['val_balanced']
-    assert curve['rmse_m']['cnn']['per_seed'][0][-1] == pytest.approx(metrics['rmse_m'],
-                                                                       abs=1e-6)
+    assert curve['rmse_m']['cnn']['per_seed'][0][-1] == pytest.approx(metrics['rmse_m'], abs=1e-6)
     assert curve['rmse_m']['svr']['std'][-1] == pytest.approx(0.0, abs=1e-12)
 
 
@@ -114,7 +129,12 @@ def test_holdout_terrain_models_are_evaluated_on_that_terrain(campaign, tmp_path
     models = tmp_path / 'holdout'
     meta = train(campaign.dataset, 'svr', models, split, progress=False)
     assert meta['split']['config']['holdout_terrain'] == 'terrain02'
-    result = evaluate(campaign.dataset, models, tmp_path / 'eval',
-                      EvaluationConfig(learning_curve=False), progress=False)
+    result = evaluate(
+        campaign.dataset,
+        models,
+        tmp_path / 'eval',
+        EvaluationConfig(learning_curve=False),
+        progress=False,
+    )
     assert 'test_balanced' in result['table']
     assert 'held-out terrain terrain02' in (tmp_path / 'eval' / 'metrics.md').read_text()

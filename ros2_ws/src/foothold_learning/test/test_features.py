@@ -47,16 +47,16 @@ def test_features_ignore_a_height_offset_so_metres_and_normalised_agree():
     rng = np.random.default_rng(0)
     raw = rng.uniform(0.0, 0.06, (5, 20, 20))
     normalised = 0.5 * (raw - raw[:, 10:11, 10:11]) / 0.06 + 0.5
-    np.testing.assert_allclose(patch_features(normalised) * 0.12, patch_features(raw),
-                               atol=1e-12)
+    np.testing.assert_allclose(patch_features(normalised) * 0.12, patch_features(raw), atol=1e-12)
 
 
 def test_map_features_equal_patch_features_of_every_window():
     rng = np.random.default_rng(1)
     heights = rng.uniform(0.0, 0.06, (45, 52))
     maps = map_features(heights)
-    windows = np.stack([heights[i - 10:i + 10, j - 10:j + 10]
-                        for i in range(10, 36) for j in range(10, 43)])
+    windows = np.stack(
+        [heights[i - 10 : i + 10, j - 10 : j + 10] for i in range(10, 36) for j in range(10, 43)]
+    )
     expected = patch_features(windows).reshape(26, 33, 5)
     np.testing.assert_allclose(maps[10:36, 10:43], expected, atol=1e-12)
     assert np.isnan(maps[9]).all() and np.isnan(maps[36]).all()

@@ -34,28 +34,93 @@ def test_train_evaluate_scoremap_report_write_their_files(tmp_path, capsys):
     models, evaluation = tmp_path / 'models', tmp_path / 'evaluation'
     scoremaps = tmp_path / 'scoremaps'
     np.save(tmp_path / 'hills.npy', synthetic_terrain(60, seed=2))
-    assert main(['train', str(dataset), '--model', 'both', '--out', str(models),
-                 '--epochs', '2', '--seed', '3', '--quiet',
-                 '--filters', 'first_last', 'short_run', 'after_slip',
-                 'short_touchdown']) == 0
+    assert (
+        main(
+            [
+                'train',
+                str(dataset),
+                '--model',
+                'both',
+                '--out',
+                str(models),
+                '--epochs',
+                '2',
+                '--seed',
+                '3',
+                '--quiet',
+                '--filters',
+                'first_last',
+                'short_run',
+                'after_slip',
+                'short_touchdown',
+            ]
+        )
+        == 0
+    )
     assert 'validation RMSE' in capsys.readouterr().out
-    for name in ('svr.joblib', 'svr.json', 'svr_split.npz', 'cnn.pt', 'cnn.json',
-                 'cnn_split.npz', 'cnn_training.png'):
+    for name in (
+        'svr.joblib',
+        'svr.json',
+        'svr_split.npz',
+        'cnn.pt',
+        'cnn.json',
+        'cnn_split.npz',
+        'cnn_training.png',
+    ):
         assert (models / name).stat().st_size > 0, name
     assert json.loads((models / 'cnn.json').read_text())['seed'] == 3
-    assert main(['evaluate', '--dataset', str(dataset), '--models', str(models), '--out',
-                 str(evaluation), '--curve-fractions', '0.5', '1.0', '--curve-seeds', '2',
-                 '--quiet']) == 0
+    assert (
+        main(
+            [
+                'evaluate',
+                '--dataset',
+                str(dataset),
+                '--models',
+                str(models),
+                '--out',
+                str(evaluation),
+                '--curve-fractions',
+                '0.5',
+                '1.0',
+                '--curve-seeds',
+                '2',
+                '--quiet',
+            ]
+        )
+        == 0
+    )
     assert '| svr |' in capsys.readouterr().out
     for name in ('metrics.json', 'metrics.md', 'scatter_val.png', 'learning_curve.png'):
         assert (evaluation / name).stat().st_size > 0, name
-    assert main(['scoremap', str(tmp_path / 'hills.npy'), '--models', str(models),
-                 '--heading', '0', '45', '--out', str(scoremaps), '--slow-region', '6',
-                 '--zoom-centre', '0.1', '-0.05', '--zoom-size-m', '0.2', '--quiet']) == 0
+    assert (
+        main(
+            [
+                'scoremap',
+                str(tmp_path / 'hills.npy'),
+                '--models',
+                str(models),
+                '--heading',
+                '0',
+                '45',
+                '--out',
+                str(scoremaps),
+                '--slow-region',
+                '6',
+                '--zoom-centre',
+                '0.1',
+                '-0.05',
+                '--zoom-size-m',
+                '0.2',
+                '--quiet',
+            ]
+        )
+        == 0
+    )
     for stem in ('scoremap_hills_0deg', 'scoremap_hills_45deg'):
         summary = json.loads((scoremaps / f'{stem}.json').read_text())
-        assert summary['slow_check']['cnn']['allclose'] and summary['slow_check']['svr'][
-            'allclose']
+        assert (
+            summary['slow_check']['cnn']['allclose'] and summary['slow_check']['svr']['allclose']
+        )
         with np.load(scoremaps / f'{stem}.npz') as maps:
             assert maps['svr'].shape == maps['cnn'].shape == (60, 60)
         assert (scoremaps / f'{stem}.png').stat().st_size > 0
@@ -69,20 +134,67 @@ def test_train_evaluate_scoremap_report_write_their_files(tmp_path, capsys):
 
 
 def test_errors_become_one_line_and_exit_code_2(tmp_path, capsys):
-    assert main(['train', str(tmp_path / 'missing.h5'), '--model', 'svr', '--out',
-                 str(tmp_path / 'm')]) == 2
+    assert (
+        main(
+            ['train', str(tmp_path / 'missing.h5'), '--model', 'svr', '--out', str(tmp_path / 'm')]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert err.startswith('foothold train: error:') and 'does not exist' in err
-    assert main(['evaluate', '--dataset', str(tmp_path / 'missing.h5'), '--models',
-                 str(tmp_path), '--out', str(tmp_path / 'e')]) == 2
+    assert (
+        main(
+            [
+                'evaluate',
+                '--dataset',
+                str(tmp_path / 'missing.h5'),
+                '--models',
+                str(tmp_path),
+                '--out',
+                str(tmp_path / 'e'),
+            ]
+        )
+        == 2
+    )
     assert main(['report', '--models', str(tmp_path / 'nothing')]) == 2
     assert 'does not exist' in capsys.readouterr().err
     np.save(tmp_path / 'flat.npy', np.zeros((60, 60)))
-    assert main(['scoremap', str(tmp_path / 'flat.npy'), '--models', str(tmp_path),
-                 '--heading', '0', '--out', str(tmp_path), '--zoom-size-m', '0']) == 2
+    assert (
+        main(
+            [
+                'scoremap',
+                str(tmp_path / 'flat.npy'),
+                '--models',
+                str(tmp_path),
+                '--heading',
+                '0',
+                '--out',
+                str(tmp_path),
+                '--zoom-size-m',
+                '0',
+            ]
+        )
+        == 2
+    )
     assert '--zoom-size-m 0 is smaller than' in capsys.readouterr().err
-    assert main(['scoremap', str(tmp_path / 'flat.npy'), '--models', str(tmp_path),
-                 '--heading', '0', '--out', str(tmp_path), '--zoom-centre', '5', '0']) == 2
+    assert (
+        main(
+            [
+                'scoremap',
+                str(tmp_path / 'flat.npy'),
+                '--models',
+                str(tmp_path),
+                '--heading',
+                '0',
+                '--out',
+                str(tmp_path),
+                '--zoom-centre',
+                '5',
+                '0',
+            ]
+        )
+        == 2
+    )
     assert 'off the terrain' in capsys.readouterr().err
 
 
@@ -97,7 +209,23 @@ def test_training_twice_into_one_directory_needs_overwrite(tmp_path, capsys):
 
 def test_train_cnn_variant_modern_records_its_architecture(tmp_path):
     dataset = write_synthetic(tmp_path / 'd.h5', TINY)
-    assert main(['train', str(dataset), '--model', 'cnn', '--out', str(tmp_path / 'm'),
-                 '--cnn-variant', 'modern', '--epochs', '1', '--quiet']) == 0
+    assert (
+        main(
+            [
+                'train',
+                str(dataset),
+                '--model',
+                'cnn',
+                '--out',
+                str(tmp_path / 'm'),
+                '--cnn-variant',
+                'modern',
+                '--epochs',
+                '1',
+                '--quiet',
+            ]
+        )
+        == 0
+    )
     architecture = json.loads((tmp_path / 'm' / 'cnn.json').read_text())['architecture']
     assert architecture['padding'] == 'replicate' and architecture['batch_norm'] is True

@@ -13,7 +13,7 @@ def test_six_of_six_wins_give_p_one_in_32_and_a_claim():
     cnn = svr - np.array([0.001, 0.002, 0.001, 0.003, 0.002, 0.003])
     c = paired_comparison(cnn, svr, ('cnn', 'svr'), 'rmse_m', n_bootstrap=2000)
     assert (c['wins_a'], c['wins_b'], c['ties']) == (6, 0, 0)
-    assert c['sign_test_p'] == pytest.approx(2 / 2 ** 6)  # two-sided binomial
+    assert c['sign_test_p'] == pytest.approx(2 / 2**6)  # two-sided binomial
     assert c['mean_difference'] == pytest.approx(-0.002)
     low, high = c['bootstrap_ci']
     assert -0.003 <= low < -0.002 < high <= -0.001  # inside the range of the differences

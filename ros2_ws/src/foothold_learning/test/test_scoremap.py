@@ -38,8 +38,7 @@ def models(campaign):
 def test_patch_columns_point_along_the_heading_and_rows_to_the_left():
     heights = np.arange(60 * 60, dtype=np.float64).reshape(60, 60)
     centre = np.array([[30.0, 31.0]])
-    np.testing.assert_array_equal(extract_patches(heights, centre, 0.0)[0],
-                                  heights[20:40, 21:41])
+    np.testing.assert_array_equal(extract_patches(heights, centre, 0.0)[0], heights[20:40, 21:41])
     # Heading +90 deg (along +y = +row): column c is row 30 + (c - 10), row r is col 31 - (r - 10)
     patch = extract_patches(heights, centre, np.pi / 2)[0]
     assert patch[10, 15] == pytest.approx(heights[35, 31])
@@ -65,8 +64,10 @@ def test_fast_scores_equal_slow_patch_by_patch_scores(models, heading_deg):
     heading = np.radians(heading_deg)
     grid = heading_grid(heights.shape, heading)
     fast = score_grid_fast(rotate_terrain(heights, grid), svr, cnn)
-    i, j = np.mgrid[grid.shape[0] // 2 - 8:grid.shape[0] // 2 + 8,
-                    grid.shape[1] // 2 - 8:grid.shape[1] // 2 + 8]
+    i, j = np.mgrid[
+        grid.shape[0] // 2 - 8 : grid.shape[0] // 2 + 8,
+        grid.shape[1] // 2 - 8 : grid.shape[1] // 2 + 8,
+    ]
     centres = np.stack(grid.to_terrain(i.ravel(), j.ravel()), axis=1)
     slow = score_patches_slow(heights, centres, heading, svr, cnn)
     for name in ('svr', 'cnn'):
@@ -84,8 +85,9 @@ def test_at_heading_zero_terrain_cells_are_scored_exactly_as_the_thesis_did(mode
     centres = np.stack([rows.ravel(), cols.ravel()], axis=1).astype(np.float64)
     slow = score_patches_slow(heights, centres, 0.0, svr, cnn)
     for name in ('svr', 'cnn'):
-        np.testing.assert_allclose(maps.scores[name][10:39, 10:39].ravel(), slow[name],
-                                   atol=TOLERANCE_M, rtol=0)
+        np.testing.assert_allclose(
+            maps.scores[name][10:39, 10:39].ravel(), slow[name], atol=TOLERANCE_M, rtol=0
+        )
         assert np.isnan(maps.scores[name][:10]).all()
 
 
@@ -94,6 +96,7 @@ def test_terrain_objects_arrays_and_npy_files_are_accepted(tmp_path):
         terrain_id = 'fake'
         heights_m = np.zeros((30, 30), dtype=np.float32)
         resolution_m = 0.01
+
     assert as_terrain(FakeTerrain()).terrain_id == 'fake'
     assert as_terrain(np.zeros((25, 25))).heights_m.shape == (25, 25)
     np.save(tmp_path / 'field.npy', np.ones((22, 22)))

@@ -18,8 +18,10 @@ def test_window_is_centred_on_the_world_point_and_clipped_to_the_map():
 def test_zoom_figure_is_written(tmp_path):
     heights = np.zeros((401, 401))
     heights[:, 200:] = 0.06  # a step edge through the centre
-    scores = {'cnn': np.where(np.abs(np.arange(401) - 200) < 3, 0.03, 0.005)[None, :]
-              .repeat(401, axis=0)}
-    path = plot_scoremap_zoom(heights, scores, tmp_path / 'zoom.png', 'edge', 0.01,
-                              half_m=0.5, centre_m=0.02)
+    scores = {
+        'cnn': np.where(np.abs(np.arange(401) - 200) < 3, 0.03, 0.005)[None, :].repeat(401, axis=0)
+    }
+    path = plot_scoremap_zoom(
+        heights, scores, tmp_path / 'zoom.png', 'edge', 0.01, half_m=0.5, centre_m=0.02
+    )
     assert path.stat().st_size > 10_000

@@ -39,9 +39,11 @@ def test_same_seed_same_model_other_seed_other_model():
     data = make_synthetic(SyntheticConfig(n_terrains=1, runs_per_terrain=4, seed=2))
     x, y = data['heightmap'][:256], data['slip_m'][:256]
     config = CnnConfig(fc_sizes=(32, 16))
+
     def fit(seed):
         train = CnnTrainConfig(epochs=2, batch_size=32, seed=seed)
         return CnnRegressor(config, train, progress=False).fit(x, y, x[:64], y[:64])
+
     a, b, c = fit(1), fit(1), fit(2)
     np.testing.assert_array_equal(a.predict(x), b.predict(x))
     assert not np.array_equal(a.predict(x), c.predict(x))
@@ -52,8 +54,7 @@ def test_early_stopping_stops_after_patience_epochs_without_improvement():
     data = make_synthetic(SyntheticConfig(n_terrains=1, runs_per_terrain=3, seed=5))
     x, y = data['heightmap'][:128], data['slip_m'][:128]
     noise = np.random.default_rng(0).permutation(y)  # validation labels unrelated to x
-    train = CnnTrainConfig(epochs=30, batch_size=32, patience_epochs=2, seed=0,
-                           learning_rate=1e-2)
+    train = CnnTrainConfig(epochs=30, batch_size=32, patience_epochs=2, seed=0, learning_rate=1e-2)
     model = CnnRegressor(CnnConfig(fc_sizes=(16, 8)), train, progress=False)
     model.fit(x, y, x[:64], noise[:64])
     assert model.n_epochs_run_ < 30

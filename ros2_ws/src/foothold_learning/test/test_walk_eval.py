@@ -22,13 +22,25 @@ from foothold_learning.walk_eval_stats import (
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
 
-def synthetic_result(arm: str, run: int, fell: bool, footholds: int, heavy: int,
-                     distance_m: float) -> TrialResult:
-    spec = TrialSpec('t.json', 'terrain_000', 'slope 0 deg', run, trial_seed(0, 0, run),
-                     -1.5, 0.0, 0.0)
+def synthetic_result(
+    arm: str, run: int, fell: bool, footholds: int, heavy: int, distance_m: float
+) -> TrialResult:
+    spec = TrialSpec(
+        't.json', 'terrain_000', 'slope 0 deg', run, trial_seed(0, 0, run), -1.5, 0.0, 0.0
+    )
     slips = [0.03] * heavy + [0.005] * (footholds - heavy)
-    return TrialResult(spec, arm, 'roll_pitch' if fell else 'crossed', 100.0, 10.0,
-                       distance_m, footholds, heavy, slips, latencies_s=[0.001, 0.003])
+    return TrialResult(
+        spec,
+        arm,
+        'roll_pitch' if fell else 'crossed',
+        100.0,
+        10.0,
+        distance_m,
+        footholds,
+        heavy,
+        slips,
+        latencies_s=[0.001, 0.003],
+    )
 
 
 def test_wilson_interval_matches_known_values():
@@ -46,8 +58,10 @@ def test_bootstrap_interval_brackets_the_mean_and_is_exact_for_constants():
 
 
 def test_cell_metrics_on_a_synthetic_table():
-    results = [synthetic_result('cnn', 0, False, 50, 5, 3.0),
-               synthetic_result('cnn', 1, True, 50, 15, 1.0)]
+    results = [
+        synthetic_result('cnn', 0, False, 50, 5, 3.0),
+        synthetic_result('cnn', 1, True, 50, 15, 1.0),
+    ]
     m = cell_metrics(results)
     assert m['heavy_slips_per_100'] == pytest.approx(20.0)
     low, high = m['heavy_slips_per_100_ci']
@@ -60,8 +74,11 @@ def test_cell_metrics_on_a_synthetic_table():
 
 
 def test_pairing_is_checked():
-    paired = [synthetic_result(arm, run, False, 10, 1, 2.0)
-              for arm in ('nominal', 'cnn') for run in (0, 1)]
+    paired = [
+        synthetic_result(arm, run, False, 10, 1, 2.0)
+        for arm in ('nominal', 'cnn')
+        for run in (0, 1)
+    ]
     check_pairing(paired)
     with pytest.raises(ValueError, match='pairing broken'):
         check_pairing(paired[:3])
@@ -72,10 +89,21 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     save_terrain(terrain, tmp_path / 'terrains')
     specs = make_specs([tmp_path / 'terrains' / 'terrain_000.json'], 2, set_seed=4)
     assert len({s.seed for s in specs}) == 2 and specs[0].x_m < 0  # starts low, uphill
-    args = type('Args', (), dict(
-        terrains=str(tmp_path / 'terrains'), models=None, arms=['nominal', 'heuristic'],
-        runs_per_terrain=1, out=str(tmp_path / 'out'), seed=4, rim_diameter_m=0.3,
-        threads=1, record=True))()
+    args = type(
+        'Args',
+        (),
+        dict(
+            terrains=str(tmp_path / 'terrains'),
+            models=None,
+            arms=['nominal', 'heuristic'],
+            runs_per_terrain=1,
+            out=str(tmp_path / 'out'),
+            seed=4,
+            rim_diameter_m=0.3,
+            threads=1,
+            record=True,
+        ),
+    )()
     assert run_walk_eval(args) == 0
     payload = json.loads((tmp_path / 'out' / 'walk_eval.json').read_text())
     nominal, heuristic = payload['trials']
@@ -90,8 +118,10 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
 
 def assert_report_embeds_walk_eval(tmp_path, payload):
     """`foothold report` shows the table, every metric figure and the top view."""
-    assert main(['report', '--walk-eval', str(tmp_path / 'out'), '--out',
-                 str(tmp_path / 'r.html')]) == 0
+    assert (
+        main(['report', '--walk-eval', str(tmp_path / 'out'), '--out', str(tmp_path / 'r.html')])
+        == 0
+    )
     page = (tmp_path / 'r.html').read_text()
     figures = [f for f in payload['files'] if f.endswith('.png')]
     assert len(figures) == len(FIGURE_METRICS)
@@ -99,8 +129,9 @@ def assert_report_embeds_walk_eval(tmp_path, payload):
         assert f'alt="{name}" src="data:image/png;base64,' in page, name
     assert '<th>heavy slips / 100</th>' in page and '<td>heuristic</td>' in page
     campaign = tmp_path / 'campaign'
-    shutil.copytree(tmp_path / 'out', campaign / 'walk_eval', ignore=shutil.ignore_patterns(
-        'recordings'))
+    shutil.copytree(
+        tmp_path / 'out', campaign / 'walk_eval', ignore=shutil.ignore_patterns('recordings')
+    )
     assert main(['report', '--campaign', str(campaign)]) == 0
     assert 'alt="paired top view"' in (campaign / 'report.html').read_text()
 
@@ -116,8 +147,9 @@ def test_terrains_the_models_were_trained_on_are_found(tmp_path):
     with h5py.File(tmp_path / 'd.h5', 'w') as f:
         f.attrs['terrains_dir'] = str(tmp_path / 'train')
     (tmp_path / 'models').mkdir()
-    (tmp_path / 'models' / 'cnn.json').write_text(json.dumps(
-        {'dataset': {'path': str(tmp_path / 'd.h5')}}))
+    (tmp_path / 'models' / 'cnn.json').write_text(
+        json.dumps({'dataset': {'path': str(tmp_path / 'd.h5')}})
+    )
     assert trained_terrains(str(tmp_path / 'models'), [train, held_out]) == ([str(train)], '')
     (tmp_path / 'd.h5').unlink()
     same, note = trained_terrains(str(tmp_path / 'models'), [train])

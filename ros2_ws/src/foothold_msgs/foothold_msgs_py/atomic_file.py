@@ -22,8 +22,9 @@ from foothold_msgs_py.file_mode import give_usual_mode
 
 TEMP_SUFFIX = '.tmp'
 # link() errors that mean "this file system has no hard links", not "the name is taken"
-_NO_LINK_ERRNOS = frozenset({errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV,
-                             errno.EMLINK})
+_NO_LINK_ERRNOS = frozenset(
+    {errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK}
+)
 
 
 class FinalNameTakenError(FileExistsError):
@@ -53,12 +54,14 @@ def new_temp_beside(final: str | os.PathLike[str]) -> Path:
 def refuse_existing(final: str | os.PathLike[str]) -> None:
     """Fail early (before a long write) if `final` exists; publish() checks again, atomically."""
     if os.path.lexists(final):
-        raise FinalNameTakenError(f'{final} exists; it is never overwritten. Choose another '
-                                  'name or remove it.')
+        raise FinalNameTakenError(
+            f'{final} exists; it is never overwritten. Choose another name or remove it.'
+        )
 
 
-def publish(tmp: str | os.PathLike[str], final: str | os.PathLike[str], *,
-            replace: bool = False) -> Path:
+def publish(
+    tmp: str | os.PathLike[str], final: str | os.PathLike[str], *, replace: bool = False
+) -> Path:
     """Give the (fsynced) temporary `tmp` the name `final`, then fsync the folder.
 
     replace=False links (fails with FinalNameTakenError if `final` exists, even in a race, and
@@ -71,8 +74,9 @@ def publish(tmp: str | os.PathLike[str], final: str | os.PathLike[str], *,
         try:
             os.link(tmp, final)
         except FileExistsError as err:
-            raise FinalNameTakenError(f'{final} exists (another writer published it first); '
-                                      'it is never overwritten.') from err
+            raise FinalNameTakenError(
+                f'{final} exists (another writer published it first); it is never overwritten.'
+            ) from err
         except OSError as err:
             if err.errno not in _NO_LINK_ERRNOS:
                 raise
@@ -86,8 +90,9 @@ def publish(tmp: str | os.PathLike[str], final: str | os.PathLike[str], *,
 
 
 @contextlib.contextmanager
-def atomic_path(final: str | os.PathLike[str], *, replace: bool = False,
-                start_from_final: bool = False) -> Iterator[Path]:
+def atomic_path(
+    final: str | os.PathLike[str], *, replace: bool = False, start_from_final: bool = False
+) -> Iterator[Path]:
     """Yield a temporary path for a writer that opens files by name (h5py, torch.save).
 
     On a normal exit the temporary is fsynced and published; on an exception it is removed.
@@ -111,8 +116,9 @@ def atomic_path(final: str | os.PathLike[str], *, replace: bool = False,
 class AtomicFile:
     """An open temporary file with open/commit/abort, for writers that stream over time."""
 
-    def __init__(self, final: str | os.PathLike[str], *, binary: bool = True,
-                 replace: bool = False) -> None:
+    def __init__(
+        self, final: str | os.PathLike[str], *, binary: bool = True, replace: bool = False
+    ) -> None:
         self.final = Path(final)
         self.replace = replace
         if not replace:
@@ -167,7 +173,8 @@ def write_text(final: str | os.PathLike[str], text: str, *, replace: bool = Fals
     return write_bytes(final, text.encode('utf-8'), replace=replace)
 
 
-def write_json(final: str | os.PathLike[str], payload: Any, *, replace: bool = False,
-               **dumps_kwargs: Any) -> Path:
+def write_json(
+    final: str | os.PathLike[str], payload: Any, *, replace: bool = False, **dumps_kwargs: Any
+) -> Path:
     """Write `payload` as one JSON document (plus newline) atomically."""
     return write_text(final, json.dumps(payload, **dumps_kwargs) + '\n', replace=replace)

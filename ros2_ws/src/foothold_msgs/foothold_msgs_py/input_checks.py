@@ -30,11 +30,15 @@ def identifier_problem(name: str, value: str, *, allow_empty: bool = False) -> s
     if not value:
         return None if allow_empty else f'{name} is empty; pass e.g. terrain_000'
     if len(value) > MAX_IDENTIFIER_CHARS:
-        return (f'{name} has {len(value)} characters; at most {MAX_IDENTIFIER_CHARS} '
-                '(it becomes part of a file name)')
+        return (
+            f'{name} has {len(value)} characters; at most {MAX_IDENTIFIER_CHARS} '
+            '(it becomes part of a file name)'
+        )
     if not IDENTIFIER_RE.fullmatch(value):
-        return (f'{name} {value[:MAX_IDENTIFIER_CHARS]!r} has characters other than '
-                'A-Z a-z 0-9 _ - (it becomes part of a file name)')
+        return (
+            f'{name} {value[:MAX_IDENTIFIER_CHARS]!r} has characters other than '
+            'A-Z a-z 0-9 _ - (it becomes part of a file name)'
+        )
     return None
 
 
@@ -70,5 +74,6 @@ def start_up_parameter_errors() -> tuple[type[Exception], ...]:
 
 def bad_start_parameter(node_name: str, err: Exception) -> SystemExit:
     """SystemExit with one line naming the bad start-up parameter and what to do."""
-    return SystemExit(f'{node_name}: {err}; fix the -p value (see the parameter table in '
-                      'README.md)')
+    return SystemExit(
+        f'{node_name}: {err}; fix the -p value (see the parameter table in README.md)'
+    )

@@ -77,6 +77,7 @@ class StateDecodeError(ValueError):
 
 # --- decoding ------------------------------------------------------------------------------
 
+
 def decode_quadruped_state(data: bytes, with_foot_position: bool = True) -> StateView:
     """Unpack the serialized QuadrupedState `data` (as a raw subscription or a bag gives it).
 
@@ -86,12 +87,14 @@ def decode_quadruped_state(data: bytes, with_foot_position: bool = True) -> Stat
     if data[:2] != CDR_LE_HEADER[:2]:
         raise StateDecodeError(
             f'not a little-endian CDR message (encapsulation {bytes(data[:4]).hex()}, expected '
-            f'{CDR_LE_HEADER.hex()}); was it written by another middleware or byte order?')
+            f'{CDR_LE_HEADER.hex()}); was it written by another middleware or byte order?'
+        )
     try:
         return _decode(data, with_foot_position)
     except (struct.error, IndexError, UnicodeDecodeError) as err:
-        raise StateDecodeError(f'QuadrupedState of {len(data)} bytes is truncated or corrupt: '
-                               f'{err}') from err
+        raise StateDecodeError(
+            f'QuadrupedState of {len(data)} bytes is truncated or corrupt: {err}'
+        ) from err
 
 
 def _decode(b: bytes, with_foot_position: bool) -> StateView:
@@ -121,15 +124,28 @@ def _decode(b: bytes, with_foot_position: bool) -> StateView:
         if with_foot_position:
             v = _FOOT_VECTORS.unpack_from(b, o)
             o += _FOOT_VECTORS.size
-            feet.append(FootView(foot_id, in_contact, v[0:3], v[3:6], v[6:10], v[10:13],
-                                 v[13:16]))
+            feet.append(FootView(foot_id, in_contact, v[0:3], v[3:6], v[6:10], v[10:13], v[13:16]))
         else:
             v = _FOOT_VECTORS_V1.unpack_from(b, o)
             o += _FOOT_VECTORS_V1.size
-            feet.append(FootView(foot_id, in_contact, v[0:3], ABSENT_POSITION, v[3:7],
-                                 v[7:10], v[10:13]))
-    return StateView(sec, nanosec, frame_id, sequence, status, status_message, body[0:3],
-                     body[3:7], body[7:10], body[10:13], tuple(names), *arrays, tuple(feet))
+            feet.append(
+                FootView(foot_id, in_contact, v[0:3], ABSENT_POSITION, v[3:7], v[7:10], v[10:13])
+            )
+    return StateView(
+        sec,
+        nanosec,
+        frame_id,
+        sequence,
+        status,
+        status_message,
+        body[0:3],
+        body[3:7],
+        body[7:10],
+        body[10:13],
+        tuple(names),
+        *arrays,
+        tuple(feet),
+    )
 
 
 def _align(offset: int, size: int) -> int:
@@ -141,9 +157,11 @@ def _string(b: bytes, o: int) -> tuple[str, int]:
     """A CDR string at aligned offset `o`: uint32 length with the NUL, bytes, NUL."""
     (n,) = _U32.unpack_from(b, o)
     if n == 0 or o + 4 + n > len(b):
-        raise StateDecodeError(f'QuadrupedState of {len(b)} bytes is truncated or corrupt: '
-                               f'a string at byte {o} claims {n} bytes')
-    return b[o + 4:o + 3 + n].decode(), o + 4 + n
+        raise StateDecodeError(
+            f'QuadrupedState of {len(b)} bytes is truncated or corrupt: '
+            f'a string at byte {o} claims {n} bytes'
+        )
+    return b[o + 4 : o + 3 + n].decode(), o + 4 + n
 
 
 def _doubles(b: bytes, o: int) -> tuple[tuple[float, ...], int]:
@@ -158,6 +176,7 @@ def _doubles(b: bytes, o: int) -> tuple[tuple[float, ...], int]:
 
 # --- encoding ------------------------------------------------------------------------------
 
+
 class _Layout:
     """The struct format of one message shape (string and array lengths, fixed names), built once.
 
@@ -165,9 +184,15 @@ class _Layout:
     `Struct.pack`. Offsets are counted from the end of the encapsulation header.
     """
 
-    def __init__(self, frame_id_length: int, status_message_length: int,
-                 joint_names: tuple[str, ...], array_lengths: tuple[int, int, int],
-                 foot_ids: tuple[str, ...], foot_doubles: int = _FOOT_VECTORS.size // 8) -> None:
+    def __init__(
+        self,
+        frame_id_length: int,
+        status_message_length: int,
+        joint_names: tuple[str, ...],
+        array_lengths: tuple[int, int, int],
+        foot_ids: tuple[str, ...],
+        foot_doubles: int = _FOOT_VECTORS.size // 8,
+    ) -> None:
         self._codes: list[str] = ['<']
         self._size = 0
         self._aligned('iI')  # stamp
@@ -222,19 +247,50 @@ def encode_quadruped_state(state: StateView, with_foot_position: bool = True) ->
     if len(feet) != _FEET:
         raise ValueError(f'QuadrupedState has exactly {_FEET} feet, got {len(feet)}')
     frame_id, message = state.frame_id.encode(), state.status_message.encode()
-    positions, velocities, efforts = (state.joint_positions, state.joint_velocities,
-                                      state.joint_efforts)
-    layout = _layout(len(frame_id), len(message), tuple(state.joint_names),
-                     (len(positions), len(velocities), len(efforts)),
-                     tuple(foot.foot_id for foot in feet),
-                     (_FOOT_VECTORS if with_foot_position else _FOOT_VECTORS_V1).size // 8)
-    values = [state.stamp_sec, state.stamp_nanosec, len(frame_id) + 1, frame_id,
-              state.sequence, state.status, len(message) + 1, message,
-              *state.position, *state.orientation, *state.linear_velocity,
-              *state.angular_velocity, *layout.names,
-              len(positions), *positions, len(velocities), *velocities, len(efforts), *efforts]
+    positions, velocities, efforts = (
+        state.joint_positions,
+        state.joint_velocities,
+        state.joint_efforts,
+    )
+    layout = _layout(
+        len(frame_id),
+        len(message),
+        tuple(state.joint_names),
+        (len(positions), len(velocities), len(efforts)),
+        tuple(foot.foot_id for foot in feet),
+        (_FOOT_VECTORS if with_foot_position else _FOOT_VECTORS_V1).size // 8,
+    )
+    values = [
+        state.stamp_sec,
+        state.stamp_nanosec,
+        len(frame_id) + 1,
+        frame_id,
+        state.sequence,
+        state.status,
+        len(message) + 1,
+        message,
+        *state.position,
+        *state.orientation,
+        *state.linear_velocity,
+        *state.angular_velocity,
+        *layout.names,
+        len(positions),
+        *positions,
+        len(velocities),
+        *velocities,
+        len(efforts),
+        *efforts,
+    ]
     for (id_size, foot_id), foot in zip(layout.foot_ids, feet):
         centre = foot.foot_position if with_foot_position else ()
-        values += (id_size, foot_id, foot.in_contact, *foot.contact_position, *centre,
-                   *foot.foot_orientation, *foot.contact_force, *foot.contact_torque)
+        values += (
+            id_size,
+            foot_id,
+            foot.in_contact,
+            *foot.contact_position,
+            *centre,
+            *foot.foot_orientation,
+            *foot.contact_force,
+            *foot.contact_torque,
+        )
     return CDR_LE_HEADER + layout.struct.pack(*values)

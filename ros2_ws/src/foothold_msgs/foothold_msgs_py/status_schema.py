@@ -49,14 +49,17 @@ class SupervisorStatus:
             raise StatusSchemaError('the status file is not a JSON object')
         missing = [name for name in (*_FLOAT_FIELDS, *_INT_FIELDS) if name not in data]
         if missing:
-            raise StatusSchemaError(f'the status file lacks keys {missing}; it is not a status '
-                                    'file of this robot supervisor version.')
+            raise StatusSchemaError(
+                f'the status file lacks keys {missing}; it is not a status '
+                'file of this robot supervisor version.'
+            )
         try:
             values = {name: float(data[name]) for name in _FLOAT_FIELDS}
             values.update({name: int(data[name]) for name in _INT_FIELDS})
         except (TypeError, ValueError) as err:
-            raise StatusSchemaError(f'the status file has a field of the wrong type: {err}'
-                                    ) from err
+            raise StatusSchemaError(
+                f'the status file has a field of the wrong type: {err}'
+            ) from err
         optional = {name: data.get(name) for name in _OPTIONAL_STR_FIELDS}  # null or absent
         values.update({name: None if v is None else str(v) for name, v in optional.items()})
         return cls(**values)

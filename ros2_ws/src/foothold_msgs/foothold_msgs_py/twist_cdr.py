@@ -35,8 +35,11 @@ def decode_twist(data: bytes) -> TwistView:
     if data[:2] != CDR_LE_HEADER[:2]:
         raise TwistDecodeError(
             f'not a little-endian CDR message (encapsulation {bytes(data[:4]).hex()}, expected '
-            f'{CDR_LE_HEADER.hex()}); was it written by another middleware or byte order?')
+            f'{CDR_LE_HEADER.hex()}); was it written by another middleware or byte order?'
+        )
     if len(data) < _HEADER_SIZE + _TWIST.size:
-        raise TwistDecodeError(f'a Twist has {_HEADER_SIZE + _TWIST.size} bytes, got '
-                               f'{len(data)}: truncated or not a Twist')
+        raise TwistDecodeError(
+            f'a Twist has {_HEADER_SIZE + _TWIST.size} bytes, got '
+            f'{len(data)}: truncated or not a Twist'
+        )
     return TwistView(*_TWIST.unpack_from(data, _HEADER_SIZE))

@@ -42,8 +42,10 @@ def test_two_processes_publishing_one_name_exactly_one_wins(tmp_path: Path) -> N
     for round_ in range(RACE_ROUNDS):
         final = tmp_path / f'race{round_}.bin'
         barrier, results = ctx.Barrier(WRITERS), ctx.Queue()
-        procs = [ctx.Process(target=_race_writer, args=(str(final), m + 1, barrier, results))
-                 for m in range(WRITERS)]
+        procs = [
+            ctx.Process(target=_race_writer, args=(str(final), m + 1, barrier, results))
+            for m in range(WRITERS)
+        ]
         for proc in procs:
             proc.start()
         outcomes = dict(results.get(timeout=30) for _ in procs)
@@ -54,8 +56,9 @@ def test_two_processes_publishing_one_name_exactly_one_wins(tmp_path: Path) -> N
         loser = next(o for o in outcomes.values() if o != 'won')
         assert 'never overwritten' in loser
         assert final.read_bytes() == bytes([winners[0]]) * PAYLOAD_BYTES
-    assert sorted(p.name for p in tmp_path.iterdir()) == [f'race{r}.bin'
-                                                          for r in range(RACE_ROUNDS)]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        f'race{r}.bin' for r in range(RACE_ROUNDS)
+    ]
 
 
 def test_never_overwrite_and_replace_when_asked(tmp_path: Path) -> None:

@@ -16,19 +16,33 @@ from foothold_msgs_py.quadruped_state_cdr import (
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 
 
-def random_view(rng: np.random.Generator, joints: int = 12, status_message: str = '',
-                frame_id: str = 'world') -> StateView:
+def random_view(
+    rng: np.random.Generator, joints: int = 12, status_message: str = '', frame_id: str = 'world'
+) -> StateView:
     def vec(n: int) -> tuple[float, ...]:
         return tuple(float(v) for v in rng.normal(size=n))
 
-    feet = tuple(FootView(foot_id, bool(rng.integers(2)), vec(3), vec(3), vec(4), vec(3),
-                           vec(3))
-                 for foot_id in FOOT_IDS)
-    return StateView(int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9)), frame_id,
-                     int(rng.integers(0, 2**63)), int(rng.integers(0, 4)), status_message,
-                     vec(3), vec(4), vec(3), vec(3),
-                     tuple(f'{FOOT_IDS[i % 4]}_J{"x" * (i % 3)}{i}' for i in range(joints)),
-                     vec(joints), vec(joints), vec(joints), feet)
+    feet = tuple(
+        FootView(foot_id, bool(rng.integers(2)), vec(3), vec(3), vec(4), vec(3), vec(3))
+        for foot_id in FOOT_IDS
+    )
+    return StateView(
+        int(rng.integers(0, 2**31)),
+        int(rng.integers(0, 10**9)),
+        frame_id,
+        int(rng.integers(0, 2**63)),
+        int(rng.integers(0, 4)),
+        status_message,
+        vec(3),
+        vec(4),
+        vec(3),
+        vec(3),
+        tuple(f'{FOOT_IDS[i % 4]}_J{"x" * (i % 3)}{i}' for i in range(joints)),
+        vec(joints),
+        vec(joints),
+        vec(joints),
+        feet,
+    )
 
 
 def to_msg(view: StateView) -> QuadrupedState:
@@ -129,13 +143,15 @@ def test_messages_of_one_shape_keep_their_own_strings_and_values():
 def test_foot_position_round_trips_beside_the_contact_point():
     """foot_position is its own field: a codec that dropped or swapped it would fail here."""
     view = random_view(np.random.default_rng(6))
-    feet = tuple(foot._replace(contact_position=(1.0 + i, 2.0, 3.0),
-                               foot_position=(-1.0 - i, -2.0, 0.025))
-                 for i, foot in enumerate(view.feet))
+    feet = tuple(
+        foot._replace(contact_position=(1.0 + i, 2.0, 3.0), foot_position=(-1.0 - i, -2.0, 0.025))
+        for i, foot in enumerate(view.feet)
+    )
     view = view._replace(feet=feet)
     msg = deserialize_message(encode_quadruped_state(view), QuadrupedState)
     assert [(f.foot_position.x, f.foot_position.z) for f in msg.feet] == [
-        (-1.0 - i, 0.025) for i in range(4)]
+        (-1.0 - i, 0.025) for i in range(4)
+    ]
     assert msg.feet[2].contact_position.x == 3.0
     assert decode_quadruped_state(serialize_message(msg)).feet == feet
 
@@ -147,5 +163,6 @@ def test_states_without_foot_position_decode_with_it_absent():
     assert len(encode_quadruped_state(view)) - len(old) == 4 * 3 * 8
     decoded = decode_quadruped_state(old, with_foot_position=False)
     assert all(np.isnan(foot.foot_position).all() for foot in decoded.feet)
-    assert decoded.feet == tuple(f._replace(foot_position=decoded.feet[0].foot_position)
-                                 for f in view.feet)
+    assert decoded.feet == tuple(
+        f._replace(foot_position=decoded.feet[0].foot_position) for f in view.feet
+    )

@@ -14,8 +14,9 @@ def test_decode_matches_rclpy() -> None:
     msg = Twist()
     msg.linear.x, msg.linear.y, msg.linear.z = 0.25, -0.5, 1e-9
     msg.angular.x, msg.angular.y, msg.angular.z = -3.0, 7.5, float('inf')
-    assert decode_twist(serialize_message(msg)) == TwistView(0.25, -0.5, 1e-9, -3.0, 7.5,
-                                                             float('inf'))
+    assert decode_twist(serialize_message(msg)) == TwistView(
+        0.25, -0.5, 1e-9, -3.0, 7.5, float('inf')
+    )
 
 
 def test_truncated_and_foreign_bytes_are_refused() -> None:

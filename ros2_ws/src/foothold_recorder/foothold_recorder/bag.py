@@ -78,19 +78,25 @@ class BagWriter:
         if self.path.exists():
             raise RecordingExistsError(
                 f'{self.path} exists; a bag is never overwritten. Choose another run id or '
-                'output directory.')
+                'output directory.'
+            )
         self._file = open(self._partial, 'xb')  # noqa: SIM115 (closed in finish)
-        self._writer = Writer(self._file, chunk_size=CHUNK_SIZE_BYTES,
-                              compression=CompressionType.ZSTD)
+        self._writer = Writer(
+            self._file, chunk_size=CHUNK_SIZE_BYTES, compression=CompressionType.ZSTD
+        )
         self._writer.start(profile=PROFILE, library='foothold_recorder')
         for topic in self._topics.values():
             schema_id = self._writer.register_schema(
                 name=topic.type_name,
                 encoding=SCHEMA_ENCODING,
-                data=message_definition(topic.type_name).encode())
+                data=message_definition(topic.type_name).encode(),
+            )
             self._channels[topic.name] = self._writer.register_channel(
-                topic=topic.name, message_encoding=MESSAGE_ENCODING, schema_id=schema_id,
-                metadata={'offered_qos_profiles': topic.offered_qos_profiles()})
+                topic=topic.name,
+                message_encoding=MESSAGE_ENCODING,
+                schema_id=schema_id,
+                metadata={'offered_qos_profiles': topic.offered_qos_profiles()},
+            )
             self._sequence[topic.name] = 0
         return self
 
@@ -100,16 +106,20 @@ class BagWriter:
             raise BagFormatError(f'{self.path}: add_metadata() before open() or after finish()')
         self._writer.add_metadata(name, {key: str(value) for key, value in data.items()})
 
-    def write(self, topic: str, data: bytes, log_time_ns: int,
-              publish_time_ns: int | None = None) -> None:
+    def write(
+        self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int | None = None
+    ) -> None:
         """Append one serialized (CDR) message of a registered topic."""
         if self._writer is None:
             raise BagFormatError(f'{self.path}: write() before open() or after finish()')
         self._sequence[topic] += 1
         self._writer.add_message(
-            channel_id=self._channels[topic], log_time=log_time_ns, data=data,
+            channel_id=self._channels[topic],
+            log_time=log_time_ns,
+            data=data,
             publish_time=log_time_ns if publish_time_ns is None else publish_time_ns,
-            sequence=self._sequence[topic])
+            sequence=self._sequence[topic],
+        )
         self.message_count += 1
 
     def finish(self) -> Path:
@@ -125,8 +135,9 @@ class BagWriter:
         try:
             publish(self._partial, self.path)  # never overwrites, even in a race
         except FinalNameTakenError as err:
-            raise RecordingExistsError(f'{self.path} appeared while recording; kept the bag as '
-                                       f'{self._partial}.') from err
+            raise RecordingExistsError(
+                f'{self.path} appeared while recording; kept the bag as {self._partial}.'
+            ) from err
         self._finished = True
         self._writer = None
         return self.path
@@ -167,22 +178,33 @@ def read_bag(path: str | os.PathLike[str]) -> Iterator[BagMessage]:
             reader = make_reader(stream)
             header = reader.get_header()
             if header.profile != PROFILE:
-                raise BagFormatError(f'{path}: MCAP profile {header.profile!r}, expected '
-                                     f"'{PROFILE}'; is this a ROS 2 bag?")
+                raise BagFormatError(
+                    f'{path}: MCAP profile {header.profile!r}, expected '
+                    f"'{PROFILE}'; is this a ROS 2 bag?"
+                )
             for schema, channel, message in reader.iter_messages(log_time_order=True):
-                yield BagMessage(channel.topic, schema.name, message.data, message.log_time,
-                                 schema.data.decode(errors='replace'))
+                yield BagMessage(
+                    channel.topic,
+                    schema.name,
+                    message.data,
+                    message.log_time,
+                    schema.data.decode(errors='replace'),
+                )
     except (McapError, EOFError, ValueError, OSError) as err:
-        raise BagFormatError(f'{path}: not a complete MCAP bag ({err}); a bag whose '
-                             'recording crashed is never renamed to its final name.') from err
+        raise BagFormatError(
+            f'{path}: not a complete MCAP bag ({err}); a bag whose '
+            'recording crashed is never renamed to its final name.'
+        ) from err
 
 
 def bag_metadata(path: str | os.PathLike[str]) -> dict[str, dict[str, str]]:
     """Return the bag's metadata records by name."""
     try:
         with open(path, 'rb') as stream:
-            return {record.name: dict(record.metadata)
-                    for record in make_reader(stream).iter_metadata()}
+            return {
+                record.name: dict(record.metadata)
+                for record in make_reader(stream).iter_metadata()
+            }
     except (McapError, EOFError, ValueError, OSError) as err:
         raise BagFormatError(f'{path}: cannot read the bag metadata ({err})') from err
 
@@ -193,5 +215,7 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
         summary = make_reader(stream).get_summary()
     if summary is None:
         raise BagFormatError(f'{path}: the bag has no summary; it was not finished.')
-    return {channel.topic: summary.schemas[channel.schema_id].name
-            for channel in summary.channels.values()}
+    return {
+        channel.topic: summary.schemas[channel.schema_id].name
+        for channel in summary.channels.values()
+    }

@@ -15,10 +15,15 @@ MAX_RATE = 1000.0  # bag_player's parameter range
 
 def check_rate(rate: object) -> float:
     """A playback rate in [0, MAX_RATE]; ValueError naming the value."""
-    if isinstance(rate, bool) or not isinstance(rate, int | float) or not (
-            math.isfinite(rate) and 0.0 <= rate <= MAX_RATE):
-        raise ValueError(f'rate:={rate} is not a number in [0, {MAX_RATE:g}]; pass 1.0 for the '
-                         'original timing or 0 for as fast as the subscribers allow')
+    if (
+        isinstance(rate, bool)
+        or not isinstance(rate, int | float)
+        or not (math.isfinite(rate) and 0.0 <= rate <= MAX_RATE)
+    ):
+        raise ValueError(
+            f'rate:={rate} is not a number in [0, {MAX_RATE:g}]; pass 1.0 for the '
+            'original timing or 0 for as fast as the subscribers allow'
+        )
     return float(rate)
 
 
@@ -43,8 +48,10 @@ def playable_topics(path: str | os.PathLike[str]) -> dict[str, str]:
     except BagFormatError:
         raise
     except Exception as err:  # noqa: BLE001 - the mcap reader raises many types on bad bytes
-        raise BagFormatError(f'bag {path} is truncated or corrupt ({type(err).__name__}); '
-                             'its run cannot be replayed') from err
+        raise BagFormatError(
+            f'bag {path} is truncated or corrupt ({type(err).__name__}); '
+            'its run cannot be replayed'
+        ) from err
     if not topics:
         raise BagFormatError(f'bag {path} has no topics; nothing to replay')
     return topics

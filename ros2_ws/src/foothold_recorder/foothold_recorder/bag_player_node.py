@@ -33,14 +33,25 @@ class BagPlayerNode(Node):
 
     def __init__(self) -> None:
         super().__init__('bag_player')
-        self.declare_parameter('bag', '', ParameterDescriptor(
-            description='Path of the .mcap bag to replay.'))
-        self.declare_parameter('rate', 1.0, ParameterDescriptor(
-            description='Playback rate factor: 1.0 original timing, 0 as fast as the '
-                        'subscribers take messages (reliable KEEP_ALL, no drops).',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0)]))
-        self.declare_parameter('wait_for_subscribers_s', 10.0, ParameterDescriptor(
-            description='Wall seconds to wait for a subscriber on every topic before playing.'))
+        self.declare_parameter(
+            'bag', '', ParameterDescriptor(description='Path of the .mcap bag to replay.')
+        )
+        self.declare_parameter(
+            'rate',
+            1.0,
+            ParameterDescriptor(
+                description='Playback rate factor: 1.0 original timing, 0 as fast as the '
+                'subscribers take messages (reliable KEEP_ALL, no drops).',
+                floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0)],
+            ),
+        )
+        self.declare_parameter(
+            'wait_for_subscribers_s',
+            10.0,
+            ParameterDescriptor(
+                description='Wall seconds to wait for a subscriber on every topic before playing.'
+            ),
+        )
         self.bag = self.get_parameter('bag').value
         if not self.bag:
             raise SystemExit('bag_player: parameter bag is required (-p bag:=run.mcap)')
@@ -51,15 +62,17 @@ class BagPlayerNode(Node):
             raise SystemExit(f'bag_player: {err}') from None
         self.wait_s = float(self.get_parameter('wait_for_subscribers_s').value)
         self._clock_publisher = self.create_publisher(Clock, '/clock', 10)
-        self._topic_publishers = {topic: self.create_publisher(message_class(type_name), topic,
-                                                         RECORDING_QOS)
-                            for topic, type_name in topics.items()}
+        self._topic_publishers = {
+            topic: self.create_publisher(message_class(type_name), topic, RECORDING_QOS)
+            for topic, type_name in topics.items()
+        }
 
     def wait_for_subscribers(self) -> None:
         """Wait (bounded) until every replayed topic has a subscriber, so none is lost."""
         deadline = time.monotonic() + self.wait_s
         while time.monotonic() < deadline and any(
-                p.get_subscription_count() == 0 for p in self._topic_publishers.values()):
+            p.get_subscription_count() == 0 for p in self._topic_publishers.values()
+        ):
             time.sleep(SUBSCRIBER_WAIT_POLL_S)
 
     def play(self) -> int:

@@ -29,10 +29,13 @@ def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
     metadata = bag_metadata(path)
     run = metadata.get(RUN_METADATA)
     if run is None:
-        raise BagFormatError(f'{path}: no {RUN_METADATA!r} metadata; only bags written by the '
-                             'Foothold recorder carry the terrain and run identity.')
-    recorder = RunRecorder(run['terrain_id'], run['run_id'], date=run['date'],
-                           terrain=binding_from_metadata(run))
+        raise BagFormatError(
+            f'{path}: no {RUN_METADATA!r} metadata; only bags written by the '
+            'Foothold recorder carry the terrain and run identity.'
+        )
+    recorder = RunRecorder(
+        run['terrain_id'], run['run_id'], date=run['date'], terrain=binding_from_metadata(run)
+    )
     command = (0.0, 0.0)
     with_foot_position = None  # from the bag's schema, once
     for index, message in enumerate(read_bag(path)):
@@ -52,5 +55,6 @@ def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
                 raise BagFormatError(f'{path}: message {index} on {CMD_VEL_TOPIC}: {err}') from err
             command = command_from_twist(twist.linear_x, twist.linear_y)
     stop_reason = metadata.get(RUN_END_METADATA, {}).get('stop_reason', 'unknown')
-    return recorder.finish(stop_reason, extra={'run_label': run.get('run_label', ''),
-                                               'source': 'bag'})
+    return recorder.finish(
+        stop_reason, extra={'run_label': run.get('run_label', ''), 'source': 'bag'}
+    )

@@ -9,10 +9,25 @@ from pathlib import Path
 
 from foothold_recorder.errors import MessageDefinitionError
 
-PRIMITIVE_TYPES = frozenset({
-    'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
-    'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring',
-})
+PRIMITIVE_TYPES = frozenset(
+    {
+        'bool',
+        'byte',
+        'char',
+        'float32',
+        'float64',
+        'int8',
+        'uint8',
+        'int16',
+        'uint16',
+        'int32',
+        'uint32',
+        'int64',
+        'uint64',
+        'string',
+        'wstring',
+    }
+)
 # rosbag2 separates the nested definitions with a line of 80 '=' (see PLATFORM_NOTES).
 SEPARATOR = '=' * 80
 
@@ -31,7 +46,8 @@ def msg_text(package: str, name: str) -> str:
             return candidate.read_text()
     raise MessageDefinitionError(
         f'no definition of {package}/msg/{name} under AMENT_PREFIX_PATH; source env.sh (or '
-        'your ROS 2 setup) so the interface packages are found.')
+        'your ROS 2 setup) so the interface packages are found.'
+    )
 
 
 def nested_types(package: str, text: str) -> list[tuple[str, str]]:

@@ -57,10 +57,10 @@ def _decode_npy(raw: bytes, where: str) -> np.ndarray:
     length_bytes = 2 if major == 1 else 4
     start = _NPY_PREAMBLE_BYTES + length_bytes
     header_length = int.from_bytes(raw[_NPY_PREAMBLE_BYTES:start], 'little')
-    header = raw[start:start + header_length]
+    header = raw[start : start + header_length]
     parsed = _HEADER_CACHE.get(header)
     if parsed is None:
-        parsed = _parse_header(raw[:start + header_length], major, where)
+        parsed = _parse_header(raw[: start + header_length], major, where)
         if len(_HEADER_CACHE) < _HEADER_CACHE_MAX:
             _HEADER_CACHE[header] = parsed
     shape, fortran_order, dtype = parsed
@@ -71,7 +71,8 @@ def _decode_npy(raw: bytes, where: str) -> np.ndarray:
     if len(raw) - offset != count * dtype.itemsize:
         raise RecordingFormatError(
             f'{where}: array data is {len(raw) - offset} bytes, header says '
-            f'{count * dtype.itemsize} (truncated or corrupt)')
+            f'{count * dtype.itemsize} (truncated or corrupt)'
+        )
     flat = np.frombuffer(raw, dtype=dtype, count=count, offset=offset)
     return flat.reshape(shape, order='F' if fortran_order else 'C')
 

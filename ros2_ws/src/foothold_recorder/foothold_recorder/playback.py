@@ -15,8 +15,10 @@ class PlaybackClock:
 
     def __post_init__(self) -> None:
         if self.rate < 0:
-            raise ValueError(f'rate {self.rate} is negative; use 1.0 for original timing, '
-                             '0 for as fast as the subscribers allow')
+            raise ValueError(
+                f'rate {self.rate} is negative; use 1.0 for original timing, '
+                '0 for as fast as the subscribers allow'
+            )
 
     def delay_s(self, log_time_ns: int, now_wall_s: float) -> float:
         """Seconds to wait before publishing a message logged at `log_time_ns`."""

@@ -35,30 +35,50 @@ class RecorderNode(Node):
 
     def __init__(self) -> None:
         super().__init__('recorder')
-        self.declare_parameter('output_dir', '', ParameterDescriptor(
-            description='Directory the runs are written to (created if missing).'))
-        self.declare_parameter('terrain_dir', '', ParameterDescriptor(
-            description='Directory of <terrain_id>.png/.json; when set, start_recording '
-                        'refuses terrain ids that are not in it.'))
-        self.declare_parameter('reproducible', False, ParameterDescriptor(
-            description='Numbered campaign runs: name runs run_<run_label>_<terrain_id>, and '
-                        'drop (not write) a run cut short by a shutdown.'))
+        self.declare_parameter(
+            'output_dir',
+            '',
+            ParameterDescriptor(
+                description='Directory the runs are written to (created if missing).'
+            ),
+        )
+        self.declare_parameter(
+            'terrain_dir',
+            '',
+            ParameterDescriptor(
+                description='Directory of <terrain_id>.png/.json; when set, start_recording '
+                'refuses terrain ids that are not in it.'
+            ),
+        )
+        self.declare_parameter(
+            'reproducible',
+            False,
+            ParameterDescriptor(
+                description='Numbered campaign runs: name runs run_<run_label>_<terrain_id>, and '
+                'drop (not write) a run cut short by a shutdown.'
+            ),
+        )
         output_dir = self.get_parameter('output_dir').value
         if not output_dir:
-            raise SystemExit('recorder: parameter output_dir is required '
-                             '(--ros-args -p output_dir:=/path/to/recordings)')
+            raise SystemExit(
+                'recorder: parameter output_dir is required '
+                '(--ros-args -p output_dir:=/path/to/recordings)'
+            )
         try:
-            self._session = RecorderSession(RecorderConfig(
-                output_dir=output_dir,
-                terrain_dir=self.get_parameter('terrain_dir').value or None,
-                reproducible=bool(self.get_parameter('reproducible').value)))
+            self._session = RecorderSession(
+                RecorderConfig(
+                    output_dir=output_dir,
+                    terrain_dir=self.get_parameter('terrain_dir').value or None,
+                    reproducible=bool(self.get_parameter('reproducible').value),
+                )
+            )
         except OutputDirError as err:  # the node is the shell: it turns errors into an exit
             raise SystemExit(f'recorder: {err}') from err
 
-        self.create_subscription(QuadrupedState, STATE_TOPIC, self._on_state, RECORDING_QOS,
-                                 raw=True)
-        self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel, RECORDING_QOS,
-                                 raw=True)
+        self.create_subscription(
+            QuadrupedState, STATE_TOPIC, self._on_state, RECORDING_QOS, raw=True
+        )
+        self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel, RECORDING_QOS, raw=True)
         self._rejections = RejectionLog(self.get_logger().warning)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_service(StartRecording, 'start_recording', self._start)
@@ -71,17 +91,20 @@ class RecorderNode(Node):
     def _on_cmd_vel(self, data: bytes) -> None:
         self._session.on_cmd_vel(data)
 
-    def _start(self, request: StartRecording.Request,
-               response: StartRecording.Response) -> StartRecording.Response:
-        problem = (identifier_problem('terrain_id', request.terrain_id)
-                   or identifier_problem('run_label', request.run_label, allow_empty=True))
+    def _start(
+        self, request: StartRecording.Request, response: StartRecording.Response
+    ) -> StartRecording.Response:
+        problem = identifier_problem('terrain_id', request.terrain_id) or identifier_problem(
+            'run_label', request.run_label, allow_empty=True
+        )
         if problem is not None:
             self._rejections.reject('start_recording_bad_id', problem)
             response.success, response.message = False, f'{problem} (nothing was changed)'
             return response
         try:
-            response.recording_id = self._session.start(request.terrain_id, request.run_label,
-                                                        request.start_stamp_s)
+            response.recording_id = self._session.start(
+                request.terrain_id, request.run_label, request.start_stamp_s
+            )
             response.success, response.message = True, f'recording {response.recording_id}'
             self.get_logger().info(response.message)
         except RequestRefused as err:
@@ -89,8 +112,9 @@ class RecorderNode(Node):
             self.get_logger().warning(f'start_recording refused: {err}')
         return response
 
-    def _stop(self, request: StopRecording.Request,
-              response: StopRecording.Response) -> StopRecording.Response:
+    def _stop(
+        self, request: StopRecording.Request, response: StopRecording.Response
+    ) -> StopRecording.Response:
         problem = reason_problem(request.reason)
         if problem is not None:
             self._rejections.reject('stop_recording_bad_reason', problem)
@@ -108,8 +132,10 @@ class RecorderNode(Node):
         response.success = True
         response.footholds_recorded = result.footholds
         response.paths_written = [str(p) for p in result.paths]
-        response.message = (f'{result.run_id}: {result.footholds} footholds, '
-                            f'{result.dropped} messages dropped, reason {result.reason}')
+        response.message = (
+            f'{result.run_id}: {result.footholds} footholds, '
+            f'{result.dropped} messages dropped, reason {result.reason}'
+        )
         self.get_logger().info(response.message)
         return response
 
@@ -118,8 +144,10 @@ class RecorderNode(Node):
         for parameter in parameters:
             if parameter.name in START_ONLY_PARAMETERS:
                 return SetParametersResult(
-                    successful=False, reason=f'{parameter.name} is read at start only; '
-                                             'restart the recorder to change it')
+                    successful=False,
+                    reason=f'{parameter.name} is read at start only; '
+                    'restart the recorder to change it',
+                )
         return SetParametersResult(successful=True)
 
     def close(self, reason: str) -> None:

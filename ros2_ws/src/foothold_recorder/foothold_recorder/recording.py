@@ -37,22 +37,22 @@ INITIAL_FOOTHOLD_ROWS = 256
 
 # Array fields and their number of columns (0 = a 1-D array). All float64, SI units.
 FOOTHOLD_ARRAYS = {
-    'timestamps': 0,        # s, sim time
-    'foot_position': 3,     # m, world frame, contact point
+    'timestamps': 0,  # s, sim time
+    'foot_position': 3,  # m, world frame, contact point
     'foot_orientation': 4,  # quaternion x, y, z, w, world frame
-    'force_profile': 3,     # N, world frame, acting on the foot
-    'torque_profile': 3,    # N m, world frame, about the contact point
+    'force_profile': 3,  # N, world frame, acting on the foot
+    'torque_profile': 3,  # N m, world frame, about the contact point
 }
 # Optional array (format 2; absent in version 1 and in runs rebuilt from version-1 bags).
 FOOT_CENTRE = 'foot_centre'  # m, world frame, centre of the ball foot (FootState.foot_position)
 GLOBAL_ARRAYS = {
-    'timestamps': 0,          # s, sim time
-    'body_position': 3,       # m, world frame
-    'body_quaternion': 4,     # x, y, z, w, world frame
-    'twist_linear': 3,        # m/s, world frame
-    'twist_angular': 3,       # rad/s, world frame
-    'desired_speed': 0,       # m/s, commanded speed over ground
-    'desired_direction': 0,   # rad, commanded heading in the body frame (0 = forward, + = left)
+    'timestamps': 0,  # s, sim time
+    'body_position': 3,  # m, world frame
+    'body_quaternion': 4,  # x, y, z, w, world frame
+    'twist_linear': 3,  # m/s, world frame
+    'twist_angular': 3,  # rad/s, world frame
+    'desired_speed': 0,  # m/s, commanded speed over ground
+    'desired_direction': 0,  # rad, commanded heading in the body frame (0 = forward, + = left)
 }
 
 
@@ -85,7 +85,7 @@ class Foothold:
     force_profile: np.ndarray
     torque_profile: np.ndarray
     touchdown_observed: bool = True  # False: the foot was already down when recording began
-    liftoff_observed: bool = True    # False: the recording stopped during this stance
+    liftoff_observed: bool = True  # False: the recording stopped during this stance
     foot_centre: np.ndarray | None = None  # (K, 3) ball centre; None: not recorded (format 1)
 
     def __post_init__(self) -> None:
@@ -109,12 +109,13 @@ class Foothold:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Foothold):
             return NotImplemented
-        return ((self.index, self.foot_id, self.touchdown_observed, self.liftoff_observed)
-                == (other.index, other.foot_id, other.touchdown_observed, other.liftoff_observed)
-                and _arrays_equal(self, other, FOOTHOLD_ARRAYS)
-                and (self.foot_centre is None) == (other.foot_centre is None)
-                and (self.foot_centre is None
-                     or np.array_equal(self.foot_centre, other.foot_centre)))
+        return (
+            (self.index, self.foot_id, self.touchdown_observed, self.liftoff_observed)
+            == (other.index, other.foot_id, other.touchdown_observed, other.liftoff_observed)
+            and _arrays_equal(self, other, FOOTHOLD_ARRAYS)
+            and (self.foot_centre is None) == (other.foot_centre is None)
+            and (self.foot_centre is None or np.array_equal(self.foot_centre, other.foot_centre))
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,12 +148,12 @@ class RunMeta:
     """What the run was: terrain, start date, label, why it stopped, message statistics."""
 
     terrain_id: str
-    date: str                 # ISO 8601 wall-clock start, UTC; also the file's top-level key
+    date: str  # ISO 8601 wall-clock start, UTC; also the file's top-level key
     run_id: str
     stop_reason: str
     message_counts: Mapping[str, int] = field(default_factory=dict)  # per topic, received
-    message_drops: Mapping[str, int] = field(default_factory=dict)   # per topic/cause, dropped
-    extra: Mapping[str, Any] = field(default_factory=dict)           # free JSON-able fields
+    message_drops: Mapping[str, int] = field(default_factory=dict)  # per topic/cause, dropped
+    extra: Mapping[str, Any] = field(default_factory=dict)  # free JSON-able fields
     # The terrain the run walked on (format 2): png_sha256, width_px, height_px, resolution_m.
     # None: not known (format 1, or a recorder started without a terrain folder).
     terrain: Mapping[str, Any] | None = None
@@ -174,8 +175,11 @@ class Recording:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Recording):
             return NotImplemented
-        return (self.meta == other.meta and self.footholds == other.footholds
-                and self.global_track == other.global_track)
+        return (
+            self.meta == other.meta
+            and self.footholds == other.footholds
+            and self.global_track == other.global_track
+        )
 
 
 def utc_now_iso() -> str:
@@ -216,7 +220,7 @@ class _Rows:
     def append(self, row: tuple[float, ...]) -> None:
         if self._n == self._data.shape[0]:
             grown = np.empty((2 * self._n, self._data.shape[1]), dtype=np.float64)
-            grown[:self._n] = self._data
+            grown[: self._n] = self._data
             self._data = grown
         self._data[self._n] = row
         self._n += 1
@@ -226,7 +230,7 @@ class _Rows:
 
     def columns(self) -> np.ndarray:
         """A trimmed copy of the rows."""
-        return self._data[:self._n].copy()
+        return self._data[: self._n].copy()
 
 
 class _OpenStance:
@@ -245,9 +249,18 @@ class _OpenStance:
         centre = data[:, 14:17]
         # States without a ball centre (version-1 bags) give NaN rows: the field is absent.
         centre = None if np.isnan(centre).all() and centre.shape[0] else centre
-        return Foothold(self.index, self.foot_id, data[:, 0], data[:, 1:4], data[:, 4:8],
-                        data[:, 8:11], data[:, 11:14], self.touchdown_observed,
-                        liftoff_observed, centre)
+        return Foothold(
+            self.index,
+            self.foot_id,
+            data[:, 0],
+            data[:, 1:4],
+            data[:, 4:8],
+            data[:, 8:11],
+            data[:, 11:14],
+            self.touchdown_observed,
+            liftoff_observed,
+            centre,
+        )
 
 
 class RunRecorder:
@@ -257,8 +270,13 @@ class RunRecorder:
     recorder node can call it once per message.
     """
 
-    def __init__(self, terrain_id: str, run_id: str, date: str | None = None,
-                 terrain: Mapping[str, Any] | None = None) -> None:
+    def __init__(
+        self,
+        terrain_id: str,
+        run_id: str,
+        date: str | None = None,
+        terrain: Mapping[str, Any] | None = None,
+    ) -> None:
         self.terrain_id = terrain_id
         self.terrain = dict(terrain) if terrain is not None else None
         self.run_id = run_id
@@ -295,21 +313,38 @@ class RunRecorder:
         """Count messages that were lost or refused (stored in meta.message_drops)."""
         self._drops[reason] = self._drops.get(reason, 0) + n
 
-    def add_sample(self, time_s: float, body_position: Sequence[float],
-                   body_quaternion: Sequence[float], twist_linear: Sequence[float],
-                   twist_angular: Sequence[float], desired_speed_mps: float,
-                   desired_direction_rad: float, feet: Iterable[FootSample]) -> None:
+    def add_sample(
+        self,
+        time_s: float,
+        body_position: Sequence[float],
+        body_quaternion: Sequence[float],
+        twist_linear: Sequence[float],
+        twist_angular: Sequence[float],
+        desired_speed_mps: float,
+        desired_direction_rad: float,
+        feet: Iterable[FootSample],
+    ) -> None:
         """Record one state sample; samples not later than the previous one are dropped."""
         if self._result is not None:
             raise RecorderStateError(
-                f'run {self.run_id!r} is finished; start a new RunRecorder for a new run')
+                f'run {self.run_id!r} is finished; start a new RunRecorder for a new run'
+            )
         if not time_s > self._last_time_s:
             self.count_drop('non_monotonic_time')
             return
         first = len(self._global) == 0
         self._last_time_s = time_s
-        self._global.append((time_s, *body_position, *body_quaternion, *twist_linear,
-                             *twist_angular, desired_speed_mps, desired_direction_rad))
+        self._global.append(
+            (
+                time_s,
+                *body_position,
+                *body_quaternion,
+                *twist_linear,
+                *twist_angular,
+                desired_speed_mps,
+                desired_direction_rad,
+            )
+        )
         for foot in feet:
             stance = self._open.get(foot.foot_id)
             if foot.in_contact:
@@ -319,9 +354,16 @@ class RunRecorder:
                     stance = _OpenStance(self._next_index, foot.foot_id, not first)
                     self._next_index += 1
                     self._open[foot.foot_id] = stance
-                stance.rows.append((time_s, *foot.contact_position, *foot.foot_orientation,
-                                    *foot.contact_force, *foot.contact_torque,
-                                    *foot.foot_position))
+                stance.rows.append(
+                    (
+                        time_s,
+                        *foot.contact_position,
+                        *foot.foot_orientation,
+                        *foot.contact_force,
+                        *foot.contact_torque,
+                        *foot.foot_position,
+                    )
+                )
             elif stance is not None:
                 self._closed.append(stance.close(liftoff_observed=True))
                 del self._open[foot.foot_id]
@@ -333,10 +375,25 @@ class RunRecorder:
         footholds = self._closed + [s.close(liftoff_observed=False) for s in self._open.values()]
         footholds.sort(key=lambda f: f.index)
         data = self._global.columns()
-        track = GlobalTrack(data[:, 0], data[:, 1:4], data[:, 4:8], data[:, 8:11],
-                            data[:, 11:14], data[:, 14], data[:, 15])
-        meta = RunMeta(self.terrain_id, self.date, self.run_id, stop_reason, dict(self._counts),
-                       dict(self._drops), dict(extra or {}), self.terrain)
+        track = GlobalTrack(
+            data[:, 0],
+            data[:, 1:4],
+            data[:, 4:8],
+            data[:, 8:11],
+            data[:, 11:14],
+            data[:, 14],
+            data[:, 15],
+        )
+        meta = RunMeta(
+            self.terrain_id,
+            self.date,
+            self.run_id,
+            stop_reason,
+            dict(self._counts),
+            dict(self._drops),
+            dict(extra or {}),
+            self.terrain,
+        )
         self._result = Recording(meta, tuple(footholds), track)
         self._open.clear()
         self._closed = []
@@ -348,11 +405,18 @@ class RunRecorder:
 
 
 def _meta_to_json(meta: RunMeta) -> dict[str, Any]:
-    return {'format': FORMAT_NAME, 'format_version': FORMAT_VERSION,
-            'terrain_id': meta.terrain_id, 'date': meta.date, 'run_id': meta.run_id,
-            'stop_reason': meta.stop_reason, 'message_counts': dict(meta.message_counts),
-            'message_drops': dict(meta.message_drops), 'extra': dict(meta.extra),
-            **({'terrain': dict(meta.terrain)} if meta.terrain is not None else {})}
+    return {
+        'format': FORMAT_NAME,
+        'format_version': FORMAT_VERSION,
+        'terrain_id': meta.terrain_id,
+        'date': meta.date,
+        'run_id': meta.run_id,
+        'stop_reason': meta.stop_reason,
+        'message_counts': dict(meta.message_counts),
+        'message_drops': dict(meta.message_drops),
+        'extra': dict(meta.extra),
+        **({'terrain': dict(meta.terrain)} if meta.terrain is not None else {}),
+    }
 
 
 def _foothold_to_json(foothold: Foothold) -> dict[str, Any]:
@@ -386,13 +450,15 @@ class RecordingWriter:
         if self.path.exists():
             raise RecordingExistsError(
                 f'{self.path} already exists; recordings are never overwritten, '
-                'choose another file name (e.g. default_filename(meta))')
+                'choose another file name (e.g. default_filename(meta))'
+            )
         try:
             self._atomic = AtomicFile(self.path, binary=False)
         except FinalNameTakenError as err:
             raise RecordingExistsError(
                 f'{self.path} already exists; recordings are never overwritten, '
-                'choose another file name (e.g. default_filename(meta))') from err
+                'choose another file name (e.g. default_filename(meta))'
+            ) from err
         self._file = self._atomic.file
         return self
 
@@ -426,7 +492,8 @@ class RecordingWriter:
             self._atomic.commit()  # removes the temporary if publishing fails
         except FinalNameTakenError as err:
             raise RecordingExistsError(
-                f'{self.path} appeared while writing; recordings are never overwritten') from err
+                f'{self.path} appeared while writing; recordings are never overwritten'
+            ) from err
         self._finished = True
         return self.path
 
@@ -467,13 +534,15 @@ def _field(mapping: Mapping[str, Any], name: str, kind: type, where: str) -> Any
     value = mapping[name]
     if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
         raise RecordingFormatError(
-            f'{where}.{name}: expected {kind.__name__}, got {type(value).__name__}')
+            f'{where}.{name}: expected {kind.__name__}, got {type(value).__name__}'
+        )
     return value
 
 
 def _int_map(value: Any, where: str) -> dict[str, int]:
     if not isinstance(value, dict) or not all(
-            isinstance(v, int) and not isinstance(v, bool) for v in value.values()):
+        isinstance(v, int) and not isinstance(v, bool) for v in value.values()
+    ):
         raise RecordingFormatError(f'{where}: expected an object of integer counts')
     return dict(value)
 
@@ -484,42 +553,53 @@ def _parse_meta(meta: Any, where: str) -> RunMeta:
     if meta.get('format') != FORMAT_NAME:
         raise RecordingFormatError(
             f'{where}.format is {meta.get("format")!r}, expected {FORMAT_NAME!r}: '
-            'not a foothold recording')
+            'not a foothold recording'
+        )
     version = meta.get('format_version')
     if not isinstance(version, int) or isinstance(version, bool):
         raise RecordingFormatError(
             f'{where}.format_version is {version!r}, not an integer: the file was not written '
-            'by foothold_recorder (or was edited); re-record the run or restore the file')
+            'by foothold_recorder (or was edited); re-record the run or restore the file'
+        )
     if version not in READABLE_VERSIONS:
         raise RecordingFormatError(
             f'{where}.format_version is {version!r}; this reader reads versions '
             f'{", ".join(map(str, READABLE_VERSIONS))}: update foothold_recorder to read '
-            'newer files')
+            'newer files'
+        )
     extra = _field(meta, 'extra', dict, where)
     terrain = _field(meta, 'terrain', dict, where) if 'terrain' in meta else None
     return RunMeta(
-        terrain_id=_field(meta, 'terrain_id', str, where), date=_field(meta, 'date', str, where),
+        terrain_id=_field(meta, 'terrain_id', str, where),
+        date=_field(meta, 'date', str, where),
         run_id=_field(meta, 'run_id', str, where),
         stop_reason=_field(meta, 'stop_reason', str, where),
         message_counts=_int_map(meta.get('message_counts'), f'{where}.message_counts'),
         message_drops=_int_map(meta.get('message_drops'), f'{where}.message_drops'),
-        extra=extra, terrain=terrain)
+        extra=extra,
+        terrain=terrain,
+    )
 
 
 def _parse_foothold(key: str, value: Any, where: str) -> Foothold:
     where = f'{where}["{key}"]'
     if not key.isdigit() or not isinstance(value, dict):
         raise RecordingFormatError(f'{where}: keys must be decimal indices, values objects')
-    arrays = {name: decode_ndarray(value.get(name), f'{where}.{name}')
-              for name in FOOTHOLD_ARRAYS}
-    centre = (decode_ndarray(value[FOOT_CENTRE], f'{where}.{FOOT_CENTRE}')
-              if FOOT_CENTRE in value else None)
+    arrays = {name: decode_ndarray(value.get(name), f'{where}.{name}') for name in FOOTHOLD_ARRAYS}
+    centre = (
+        decode_ndarray(value[FOOT_CENTRE], f'{where}.{FOOT_CENTRE}')
+        if FOOT_CENTRE in value
+        else None
+    )
     try:
         return Foothold(
-            index=int(key), foot_id=_field(value, 'foot_id', str, where), **arrays,
+            index=int(key),
+            foot_id=_field(value, 'foot_id', str, where),
+            **arrays,
             touchdown_observed=_field(value, 'touchdown_observed', bool, where),
             liftoff_observed=_field(value, 'liftoff_observed', bool, where),
-            foot_centre=centre)
+            foot_centre=centre,
+        )
     except RecordingFormatError as err:
         raise RecordingFormatError(f'{where}: {err}') from err
 
@@ -529,8 +609,9 @@ def parse_recording(document: Any, source: str = '<recording>') -> Recording:
     if not isinstance(document, dict) or len(document) != 1:
         raise RecordingFormatError(
             f'{source}: expected one top-level key (the recording date), '
-            f'got {len(document) if isinstance(document, dict) else type(document).__name__}')
-    (key, body), = document.items()
+            f'got {len(document) if isinstance(document, dict) else type(document).__name__}'
+        )
+    ((key, body),) = document.items()
     if not isinstance(body, dict):
         raise RecordingFormatError(f'{source}: the value of "{key}" must be an object')
     meta = _parse_meta(body.get('meta'), f'{source}: meta')
@@ -557,7 +638,8 @@ def read_recording(path: str | os.PathLike[str]) -> Recording:
     except json.JSONDecodeError as err:
         raise RecordingFormatError(
             f'{path}: not valid JSON ({err.msg} at byte {err.pos} of {len(text)}); the file is '
-            'truncated or corrupt, record the run again or drop the file') from err
+            'truncated or corrupt, record the run again or drop the file'
+        ) from err
     except UnicodeDecodeError as err:
         raise RecordingFormatError(f'{path}: not UTF-8 text ({err}); corrupt file') from err
     try:

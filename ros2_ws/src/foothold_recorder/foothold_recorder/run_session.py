@@ -63,8 +63,16 @@ class RunResult:
 class _ActiveRun:
     """Everything of the run in progress."""
 
-    def __init__(self, run_id: str, terrain_id: str, label: str, bag: BagWriter,
-                 terrain: dict | None, start_ns: int, tail_s: float) -> None:
+    def __init__(
+        self,
+        run_id: str,
+        terrain_id: str,
+        label: str,
+        bag: BagWriter,
+        terrain: dict | None,
+        start_ns: int,
+        tail_s: float,
+    ) -> None:
         self.run_id = run_id
         self.label = label
         self.recorder = RunRecorder(terrain_id, run_id, date=utc_now_iso(), terrain=terrain)
@@ -91,8 +99,9 @@ class RecorderSession:
         try:
             self.output_dir.mkdir(parents=True, exist_ok=True)
         except OSError as err:
-            raise OutputDirError(f'cannot create output_dir {self.output_dir}: {err}. '
-                                 'Choose a writable directory.') from err
+            raise OutputDirError(
+                f'cannot create output_dir {self.output_dir}: {err}. Choose a writable directory.'
+            ) from err
         if not os.access(self.output_dir, os.W_OK):
             raise OutputDirError(f'output_dir {self.output_dir} is not writable.')
         self._run: _ActiveRun | None = None
@@ -111,19 +120,35 @@ class RecorderSession:
         before, and a recorder behind the simulator may still be receiving them.
         """
         if self._run is not None:
-            raise RequestRefused(f'already recording {self._run.run_id}; call stop_recording '
-                                 'first (nothing was changed)')
+            raise RequestRefused(
+                f'already recording {self._run.run_id}; call stop_recording '
+                'first (nothing was changed)'
+            )
         self._check_terrain(terrain_id)
         terrain_dir = self.config.terrain_dir
         binding = terrain_binding(terrain_dir, terrain_id) if terrain_dir is not None else None
         run_id = self._new_run_id(terrain_id, run_label)
         bag = BagWriter(self.output_dir / f'{run_id}.mcap', RECORDED_TOPICS).open()
         self._last_sequence = None  # gaps count from the run's first state
-        self._run = _ActiveRun(run_id, terrain_id, run_label, bag, binding,
-                               int(round(start_stamp_s * 1e9)), self.config.end_tail_s)
-        bag.add_metadata(RUN_METADATA, {'run_id': run_id, 'terrain_id': terrain_id,
-                                        'date': self._run.recorder.date, 'run_label': run_label,
-                                        **binding_to_metadata(binding)})
+        self._run = _ActiveRun(
+            run_id,
+            terrain_id,
+            run_label,
+            bag,
+            binding,
+            int(round(start_stamp_s * 1e9)),
+            self.config.end_tail_s,
+        )
+        bag.add_metadata(
+            RUN_METADATA,
+            {
+                'run_id': run_id,
+                'terrain_id': terrain_id,
+                'date': self._run.recorder.date,
+                'run_label': run_label,
+                **binding_to_metadata(binding),
+            },
+        )
         return run_id
 
     def stop(self, reason: str, end_stamp_s: float = 0.0) -> RunResult:
@@ -134,28 +159,37 @@ class RecorderSession:
         """
         run = self._run
         if run is None:
-            raise RequestRefused('not recording; call start_recording first (nothing was '
-                                 'changed)')
+            raise RequestRefused('not recording; call start_recording first (nothing was changed)')
         end_ns = int(round(end_stamp_s * 1e9)) + END_TOLERANCE_NS if end_stamp_s > 0 else None
         newest_ns = run.tail.newest_ns
         if end_ns is not None and (newest_ns is None or newest_ns + 2 * END_TOLERANCE_NS < end_ns):
-            raise RecorderBehind(f'the state at t={end_stamp_s:.3f} s has not arrived yet; call '
-                                 'stop_recording again (nothing was changed)')
-        if end_ns is not None and run.tail.committed_ns is not None \
-                and run.tail.committed_ns > end_ns:
+            raise RecorderBehind(
+                f'the state at t={end_stamp_s:.3f} s has not arrived yet; call '
+                'stop_recording again (nothing was changed)'
+            )
+        if (
+            end_ns is not None
+            and run.tail.committed_ns is not None
+            and run.tail.committed_ns > end_ns
+        ):
             run.recorder.count_drop('written_before_end_was_known')
         self._run = None
         after_end = run.tail.flush(end_ns)
-        extra = {'run_label': run.label, 'bag': f'{run.run_id}.mcap',
-                 'messages_dropped': run.dropped, 'messages_after_end': after_end}
+        extra = {
+            'run_label': run.label,
+            'bag': f'{run.run_id}.mcap',
+            'messages_dropped': run.dropped,
+            'messages_after_end': after_end,
+        }
         recording = run.recorder.finish(reason, extra=extra)
         json_path = self.output_dir / f'{run.run_id}.json'
         with RecordingWriter(json_path) as writer:
             writer.write(recording)
         run.bag.add_metadata(RUN_END_METADATA, {'stop_reason': reason})
         bag_path = run.bag.finish()
-        return RunResult(run.run_id, len(recording.footholds), run.dropped, reason,
-                         (json_path, bag_path))
+        return RunResult(
+            run.run_id, len(recording.footholds), run.dropped, reason, (json_path, bag_path)
+        )
 
     def close_if_recording(self, reason: str) -> RunResult | None:
         """Finish the run in progress, if any (used on shutdown); reproducible: drop it."""
@@ -208,12 +242,15 @@ class RecorderSession:
 
     def _check_terrain(self, terrain_id: str) -> None:
         if not terrain_id or '/' in terrain_id or terrain_id.startswith('.'):
-            raise RequestRefused(f'terrain_id {terrain_id!r} is not a terrain identifier; '
-                                 'pass the terrain file stem, e.g. terrain_000')
+            raise RequestRefused(
+                f'terrain_id {terrain_id!r} is not a terrain identifier; '
+                'pass the terrain file stem, e.g. terrain_000'
+            )
         terrain_dir = self.config.terrain_dir
         if terrain_dir is not None and not (Path(terrain_dir) / f'{terrain_id}.png').is_file():
-            raise RequestRefused(f'unknown terrain_id {terrain_id!r}: no {terrain_id}.png in '
-                                 f'{terrain_dir}')
+            raise RequestRefused(
+                f'unknown terrain_id {terrain_id!r}: no {terrain_id}.png in {terrain_dir}'
+            )
 
     def _new_run_id(self, terrain_id: str, run_label: str) -> str:
         if self.config.reproducible and FILE_SAFE_LABEL.fullmatch(run_label):
@@ -222,8 +259,9 @@ class RecorderSession:
             stamp = datetime.now(UTC).strftime('%Y%m%dT%H%M%S%f')[:-3]
             base = f'run_{stamp}_{terrain_id}'
         run_id, n = base, 1
-        while any((self.output_dir / f'{run_id}{suffix}').exists()
-                  for suffix in ('.json', '.mcap')):
+        while any(
+            (self.output_dir / f'{run_id}{suffix}').exists() for suffix in ('.json', '.mcap')
+        ):
             run_id, n = f'{base}_{n}', n + 1
         return run_id
 
@@ -233,6 +271,12 @@ def add_state(recorder: RunRecorder, msg: StateView, command: tuple[float, float
     if msg.status != STATUS_OK:
         recorder.count_drop('unhealthy_state')
         return
-    recorder.add_sample(msg.stamp_s, msg.position, msg.orientation, msg.linear_velocity,
-                        msg.angular_velocity, *command,
-                        msg.feet)
+    recorder.add_sample(
+        msg.stamp_s,
+        msg.position,
+        msg.orientation,
+        msg.linear_velocity,
+        msg.angular_velocity,
+        *command,
+        msg.feet,
+    )

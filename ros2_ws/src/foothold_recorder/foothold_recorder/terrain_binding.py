@@ -39,8 +39,11 @@ def terrain_binding(terrain_dir: str | Path, terrain_id: str) -> dict[str, Any]:
         raise RequestRefused(f'terrain {terrain_id!r}: cannot read {png} ({err})') from err
     try:
         meta = json.loads(png.with_suffix('.json').read_text())
-        binding.update(width_px=int(meta['width_px']), height_px=int(meta['height_px']),
-                       resolution_m=float(meta['resolution_m']))
+        binding.update(
+            width_px=int(meta['width_px']),
+            height_px=int(meta['height_px']),
+            resolution_m=float(meta['resolution_m']),
+        )
     except (OSError, ValueError, KeyError, TypeError):
         pass  # no usable sidecar: the hash is the binding
     return binding

@@ -52,12 +52,17 @@ def test_round_trip_gives_the_same_messages(tmp_path: Path):
     path = tmp_path / 'run.mcap'
     states = write_bag(path)
     messages = list(read_bag(path))
-    read_states = [deserialize_message(m.data, QuadrupedState) for m in messages
-                   if m.topic == '/quadruped_state']
+    read_states = [
+        deserialize_message(m.data, QuadrupedState)
+        for m in messages
+        if m.topic == '/quadruped_state'
+    ]
     assert read_states == states
     assert [m.log_time_ns for m in messages] == sorted(m.log_time_ns for m in messages)
-    assert bag_topics(path) == {'/quadruped_state': 'foothold_msgs/msg/QuadrupedState',
-                                '/cmd_vel': 'geometry_msgs/msg/Twist'}
+    assert bag_topics(path) == {
+        '/quadruped_state': 'foothold_msgs/msg/QuadrupedState',
+        '/cmd_vel': 'geometry_msgs/msg/Twist',
+    }
 
 
 def test_independent_reader_decodes_custom_types(tmp_path: Path):
@@ -66,8 +71,10 @@ def test_independent_reader_decodes_custom_types(tmp_path: Path):
     with AnyReader([path]) as reader:
         connections = {c.topic: c for c in reader.connections}
         assert connections['/quadruped_state'].msgtype == 'foothold_msgs/msg/QuadrupedState'
-        decoded = [reader.deserialize(raw, conn.msgtype) for conn, _, raw in
-                   reader.messages(connections=[connections['/quadruped_state']])]
+        decoded = [
+            reader.deserialize(raw, conn.msgtype)
+            for conn, _, raw in reader.messages(connections=[connections['/quadruped_state']])
+        ]
     assert len(decoded) == 20
     assert decoded[7].sequence == 7
     assert decoded[7].feet[3].foot_id == 'RH'
@@ -88,8 +95,9 @@ def test_channels_carry_rosbag2_metadata(tmp_path: Path):
         assert channel.message_encoding == 'cdr'
         assert schema.encoding == 'ros2msg'
         assert '- history: 2\n' in channel.metadata['offered_qos_profiles']
-    state_schema = next(s for s in summary.schemas.values()
-                        if s.name == 'foothold_msgs/msg/QuadrupedState').data.decode()
+    state_schema = next(
+        s for s in summary.schemas.values() if s.name == 'foothold_msgs/msg/QuadrupedState'
+    ).data.decode()
     assert '\nMSG: foothold_msgs/FootState\n' in state_schema
     assert '\nMSG: builtin_interfaces/Time\n' in state_schema
 

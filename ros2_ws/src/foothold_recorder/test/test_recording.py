@@ -31,9 +31,18 @@ DT_S = 0.01
 
 def _feet(contacts: dict[str, bool], k: int) -> list[FootSample]:
     """Four foot samples whose values encode the sample number k (to check what was kept)."""
-    return [FootSample(f, contacts[f], (k, i, 0.01 * k), (k, i, 0.01 * k + 0.025),
-                       (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 90.0 + k), (0.0, 0.1 * i, 0.0))
-            for i, f in enumerate(FOOT_IDS)]
+    return [
+        FootSample(
+            f,
+            contacts[f],
+            (k, i, 0.01 * k),
+            (k, i, 0.01 * k + 0.025),
+            (0.0, 0.0, 0.0, 1.0),
+            (0.0, 0.0, 90.0 + k),
+            (0.0, 0.1 * i, 0.0),
+        )
+        for i, f in enumerate(FOOT_IDS)
+    ]
 
 
 def _run(contact_pattern: list[dict[str, bool]], run_id: str = 'run-1') -> RunRecorder:
@@ -41,8 +50,16 @@ def _run(contact_pattern: list[dict[str, bool]], run_id: str = 'run-1') -> RunRe
     recorder = RunRecorder('terrain_a', run_id, date='2024-05-01T12:00:00.000+00:00')
     for k, contacts in enumerate(contact_pattern):
         recorder.count_message('quadruped_state')
-        recorder.add_sample(k * DT_S, (0.1 * k, 0.0, 0.45), (0.0, 0.0, 0.0, 1.0), (0.1, 0, 0),
-                            (0, 0, 0.01), 0.1, 0.0, _feet(contacts, k))
+        recorder.add_sample(
+            k * DT_S,
+            (0.1 * k, 0.0, 0.45),
+            (0.0, 0.0, 0.0, 1.0),
+            (0.1, 0, 0),
+            (0, 0, 0.01),
+            0.1,
+            0.0,
+            _feet(contacts, k),
+        )
     return recorder
 
 
@@ -57,11 +74,11 @@ def _sample_recording():
 
 
 def test_segmentation_opens_at_touchdown_and_closes_at_liftoff() -> None:
-    pattern = [{'LF': k in (2, 3, 4, 7, 8, 9), 'RF': True, 'LH': False, 'RH': False}
-               for k in range(10)]
+    pattern = [
+        {'LF': k in (2, 3, 4, 7, 8, 9), 'RF': True, 'LH': False, 'RH': False} for k in range(10)
+    ]
     recording = _run(pattern).finish('stopped')
-    assert [(f.index, f.foot_id) for f in recording.footholds] == [(0, 'RF'), (1, 'LF'),
-                                                                     (2, 'LF')]
+    assert [(f.index, f.foot_id) for f in recording.footholds] == [(0, 'RF'), (1, 'LF'), (2, 'LF')]
     rf, lf1, lf2 = recording.footholds
     np.testing.assert_array_equal(lf1.timestamps, np.array([2, 3, 4]) * DT_S)
     np.testing.assert_array_equal(lf1.foot_position[:, 0], [2, 3, 4])
@@ -173,7 +190,7 @@ def test_finish_without_write_is_refused(tmp_path: Path) -> None:
 def test_truncated_file_is_refused(tmp_path: Path, cut: float) -> None:
     path = write_recording(tmp_path / 'run.json', _sample_recording())
     data = path.read_bytes()
-    path.write_bytes(data[:int(cut * len(data))])
+    path.write_bytes(data[: int(cut * len(data))])
     with pytest.raises(RecordingFormatError, match='truncated or corrupt'):
         read_recording(path)
 
@@ -193,25 +210,37 @@ def _flip_base64(body: dict) -> None:
     field[NDARRAY_KEY] = field[NDARRAY_KEY][:-12] + 'AAAA'
 
 
-@pytest.mark.parametrize('mutate, message', [
-    (lambda b: b.pop('global'), 'missing field "global"'),
-    (lambda b: b['meta'].update(format='other'), 'not a foothold recording'),
-    (lambda b: b['meta'].update(format_version=99), 'update foothold_recorder'),
-    (lambda b: b['meta'].update(terrain_id=3), 'terrain_id: expected str'),
-    (lambda b: b['footholds']['2'].update(foot_id='XY'), "foot_id 'XY'"),
-    (lambda b: b['footholds']['2'].update(timestamps=[1, 2]), '__ndarray__'),
-    (_flip_base64, 'truncated or corrupt'),
-    (lambda b: b['footholds']['4'].update(timestamps=b['global']['timestamps']),
-     'rows, expected'),
-    (lambda b: b['global'].update(body_quaternion=b['global']['body_position']),
-     'expected \\(K, 4\\)'),
-    (lambda b: b['meta'].update(date='other'), 'meta.date'),
-    (lambda b: b['footholds']['4'].update(foot_centre=b['footholds']['4']['foot_orientation']),
-     'foot_centre: shape'),
-    (lambda b: b['meta'].update(format_version='2'), 'format_version is .2.'),
-])
-def test_wrong_schema_is_refused_with_a_clear_message(tmp_path: Path, mutate,
-                                                      message: str) -> None:
+@pytest.mark.parametrize(
+    'mutate, message',
+    [
+        (lambda b: b.pop('global'), 'missing field "global"'),
+        (lambda b: b['meta'].update(format='other'), 'not a foothold recording'),
+        (lambda b: b['meta'].update(format_version=99), 'update foothold_recorder'),
+        (lambda b: b['meta'].update(terrain_id=3), 'terrain_id: expected str'),
+        (lambda b: b['footholds']['2'].update(foot_id='XY'), "foot_id 'XY'"),
+        (lambda b: b['footholds']['2'].update(timestamps=[1, 2]), '__ndarray__'),
+        (_flip_base64, 'truncated or corrupt'),
+        (
+            lambda b: b['footholds']['4'].update(timestamps=b['global']['timestamps']),
+            'rows, expected',
+        ),
+        (
+            lambda b: b['global'].update(body_quaternion=b['global']['body_position']),
+            'expected \\(K, 4\\)',
+        ),
+        (lambda b: b['meta'].update(date='other'), 'meta.date'),
+        (
+            lambda b: b['footholds']['4'].update(
+                foot_centre=b['footholds']['4']['foot_orientation']
+            ),
+            'foot_centre: shape',
+        ),
+        (lambda b: b['meta'].update(format_version='2'), 'format_version is .2.'),
+    ],
+)
+def test_wrong_schema_is_refused_with_a_clear_message(
+    tmp_path: Path, mutate, message: str
+) -> None:
     with pytest.raises(RecordingFormatError, match=message):
         read_recording(_mutated(tmp_path, mutate))
 
@@ -233,8 +262,12 @@ def test_command_from_twist() -> None:
 
 def test_format_2_stores_the_ball_centre_and_the_terrain(tmp_path: Path) -> None:
     recorder = _run(_crawl_pattern(40))
-    recorder.terrain = {'png_sha256': 'ab' * 32, 'width_px': 9, 'height_px': 9,
-                        'resolution_m': 0.01}
+    recorder.terrain = {
+        'png_sha256': 'ab' * 32,
+        'width_px': 9,
+        'height_px': 9,
+        'resolution_m': 0.01,
+    }
     recording = recorder.finish('stopped')
     path = write_recording(tmp_path / 'run.json', recording)
     body = json.loads(path.read_text())[recording.key]
@@ -256,5 +289,6 @@ def test_version_1_recording_loads_with_the_new_fields_absent(tmp_path: Path) ->
     assert len(recording.footholds) == len(_sample_recording().footholds)
     assert all(f.foot_centre is None for f in recording.footholds)
     assert recording.meta.terrain is None
-    np.testing.assert_array_equal(recording.footholds[2].foot_position,
-                                  _sample_recording().footholds[2].foot_position)
+    np.testing.assert_array_equal(
+        recording.footholds[2].foot_position, _sample_recording().footholds[2].foot_position
+    )

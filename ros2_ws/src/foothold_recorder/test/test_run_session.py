@@ -117,7 +117,10 @@ def test_bag_alone_gives_the_same_recording_as_the_json(tmp_path: Path):
     assert from_bag.footholds == from_json.footholds
     assert from_bag.global_track == from_json.global_track
     assert (from_bag.meta.terrain_id, from_bag.meta.stop_reason, from_bag.meta.run_id) == (
-        'terrain_004', 'feet_in_air', from_json.meta.run_id)
+        'terrain_004',
+        'feet_in_air',
+        from_json.meta.run_id,
+    )
 
 
 def test_run_meta_binds_the_terrain_by_its_png_sha256(tmp_path: Path):
@@ -128,11 +131,19 @@ def test_run_meta_binds_the_terrain_by_its_png_sha256(tmp_path: Path):
     for msg in states(50):
         session.on_state(serialize_message(msg))
     json_path, bag_path = session.stop('done').paths
-    expected = {'png_sha256': sidecar['png_sha256'], 'width_px': 65, 'height_px': 65,
-                'resolution_m': 0.01}
+    expected = {
+        'png_sha256': sidecar['png_sha256'],
+        'width_px': 65,
+        'height_px': 65,
+        'resolution_m': 0.01,
+    }
     assert read_recording(json_path).meta.terrain == expected
-    assert json.loads(json_path.read_text())[read_recording(json_path).key]['meta'][
-        'terrain']['png_sha256'] == sidecar['png_sha256']
+    assert (
+        json.loads(json_path.read_text())[read_recording(json_path).key]['meta']['terrain'][
+            'png_sha256'
+        ]
+        == sidecar['png_sha256']
+    )
     assert read_bag_as_recording(bag_path).meta.terrain == expected
 
 
@@ -148,14 +159,18 @@ def _as_format_1_bag(bag: Path, out: Path) -> Path:
             if message.topic not in channels:
                 schema = message.schema_text.replace(f'{FOOT_POSITION_FIELD} ', '# was: ')
                 channels[message.topic] = writer.register_channel(
-                    message.topic, 'cdr', writer.register_schema(
-                        message.type_name, 'ros2msg', schema.encode()))
+                    message.topic,
+                    'cdr',
+                    writer.register_schema(message.type_name, 'ros2msg', schema.encode()),
+                )
             data = message.data
             if message.topic == '/quadruped_state':
-                data = encode_quadruped_state(decode_quadruped_state(data),
-                                              with_foot_position=False)
-            writer.add_message(channels[message.topic], message.log_time_ns, data,
-                               message.log_time_ns)
+                data = encode_quadruped_state(
+                    decode_quadruped_state(data), with_foot_position=False
+                )
+            writer.add_message(
+                channels[message.topic], message.log_time_ns, data, message.log_time_ns
+            )
         for name, record in bag_metadata(bag).items():
             writer.add_metadata(name, {k: v for k, v in record.items() if k != 'terrain'})
         writer.finish()
@@ -184,12 +199,14 @@ def test_format_1_bag_loads_with_the_ball_centre_absent(tmp_path: Path):
 
 def test_stop_at_a_stamp_leaves_later_states_out_of_json_and_bag(tmp_path: Path):
     """The supervisor ends a run at the state it judged, whatever arrived after it."""
+
     def record(n: int, root: Path):
         session = RecorderSession(RecorderConfig(root))
         session.start('terrain_000')
         for msg in states(n):
             session.on_state(serialize_message(msg))
         return session.stop('no_movement', end_stamp_s=1.5)  # the state of sample 150
+
     short, long = record(160, tmp_path / 'a'), record(200, tmp_path / 'b')
     recordings = [read_recording(r.paths[0]) for r in (short, long)]
     assert recordings[0].footholds == recordings[1].footholds
@@ -235,7 +252,9 @@ def test_reproducible_runs_are_named_by_label_and_a_cut_run_is_dropped(tmp_path:
         session.on_state(serialize_message(msg))
     assert session.close_if_recording('shutdown').footholds == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        'run_r000007_terrain_000.json', 'run_r000007_terrain_000.mcap']
+        'run_r000007_terrain_000.json',
+        'run_r000007_terrain_000.mcap',
+    ]
 
 
 def test_unusable_output_dir_raises_an_error_not_an_exit() -> None:

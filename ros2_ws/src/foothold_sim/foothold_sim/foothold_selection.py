@@ -44,10 +44,17 @@ class SelectionConfig:
 
     def validate(self) -> None:
         """Raise GaitError when the grid cannot be built."""
-        if not (self.spacing_m > 0.0 and self.radius_m >= 0.0 and self.reach_m > 0.0
-                and self.distance_cost_per_m >= 0.0 and self.support_margin_m >= 0.0):
-            raise GaitError(f'invalid SelectionConfig {self}: spacing and reach must be > 0, '
-                            'the other values >= 0')
+        if not (
+            self.spacing_m > 0.0
+            and self.radius_m >= 0.0
+            and self.reach_m > 0.0
+            and self.distance_cost_per_m >= 0.0
+            and self.support_margin_m >= 0.0
+        ):
+            raise GaitError(
+                f'invalid SelectionConfig {self}: spacing and reach must be > 0, '
+                'the other values >= 0'
+            )
 
 
 @dataclass(frozen=True)
@@ -90,10 +97,15 @@ def candidate_offsets(config: SelectionConfig) -> np.ndarray:
 def inradius(tri: np.ndarray) -> np.ndarray:
     """Inradius (m) of triangles (..., 3, 2): twice the area over the perimeter."""
     a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
-    area2 = np.abs((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
-                   - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
-    perimeter = (np.linalg.norm(b - c, axis=-1) + np.linalg.norm(c - a, axis=-1)
-                 + np.linalg.norm(a - b, axis=-1))
+    area2 = np.abs(
+        (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
+        - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+    )
+    perimeter = (
+        np.linalg.norm(b - c, axis=-1)
+        + np.linalg.norm(c - a, axis=-1)
+        + np.linalg.norm(a - b, axis=-1)
+    )
     return area2 / np.maximum(perimeter, 1e-12)
 
 
@@ -137,20 +149,33 @@ class FootholdSelector:
             valid = np.asarray(valid, dtype=bool).reshape(-1) & np.isfinite(slip)
             reason = '' if valid.size == len(points) else 'scorer answered a wrong count'
         except Exception as err:  # noqa: BLE001 - a failed scorer must not stop the robot
-            slip, valid, reason = np.full(len(points), np.nan), np.zeros(len(points), bool), \
-                f'scorer failed: {err}'
+            slip, valid, reason = (
+                np.full(len(points), np.nan),
+                np.zeros(len(points), bool),
+                f'scorer failed: {err}',
+            )
         latency = time.perf_counter() - started
         if reason or not valid.any():
             choice = 0
             reason = reason or 'no valid candidate'
         else:
             cost = slip + self.config.distance_cost_per_m * np.hypot(
-                *(points - context.nominal_xy).T)
+                *(points - context.nominal_xy).T
+            )
             cost[~valid] = np.inf
             choice = int(np.argmin(cost))
         nominal_slip = float(slip[0]) if valid.size and valid[0] else math.nan
         chosen_slip = float(slip[choice]) if valid.size > choice and valid[choice] else math.nan
-        self.history.append(Selection(points[choice].copy(), context.nominal_xy.copy(),
-                                      len(self._offsets), int(valid.sum()), chosen_slip,
-                                      nominal_slip, latency, reason))
+        self.history.append(
+            Selection(
+                points[choice].copy(),
+                context.nominal_xy.copy(),
+                len(self._offsets),
+                int(valid.sum()),
+                chosen_slip,
+                nominal_slip,
+                latency,
+                reason,
+            )
+        )
         return points[choice].copy()

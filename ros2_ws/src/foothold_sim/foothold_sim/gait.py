@@ -110,8 +110,12 @@ class JointCommand:
 class CrawlGait:
     """Static crawl controller: call `reset`, `set_command`, then `update` every tick."""
 
-    def __init__(self, config: GaitConfig | None = None, robot: RobotParams | None = None,
-                 height_fn: Callable[[float, float], float] | None = None) -> None:
+    def __init__(
+        self,
+        config: GaitConfig | None = None,
+        robot: RobotParams | None = None,
+        height_fn: Callable[[float, float], float] | None = None,
+    ) -> None:
         """Store the configuration; `height_fn(x, y)` is the terrain map, if the robot has one."""
         self.config = config or GaitConfig()
         self.robot = robot or RobotParams()
@@ -141,8 +145,9 @@ class CrawlGait:
         c = self.config
         max_speed = min(c.max_speed_mps, c.max_stride_m / c.cycle_duration_s)
         self.speed_mps = float(np.clip(speed_mps, -max_speed, max_speed))
-        self.yaw_rate_radps = float(np.clip(yaw_rate_radps, -c.max_yaw_rate_radps,
-                                            c.max_yaw_rate_radps))
+        self.yaw_rate_radps = float(
+            np.clip(yaw_rate_radps, -c.max_yaw_rate_radps, c.max_yaw_rate_radps)
+        )
 
     @property
     def nominal_feet_m(self) -> np.ndarray:
@@ -192,10 +197,14 @@ class CrawlGait:
         feet_body = _in_yawed_frame(feet, self._body_des, yaw_des)
         if self._swing is not None:
             feet_body[self._swing['leg']] = _in_trunk_frame(
-                self._swing_target(obs.time_s), base, obs.base_rotation.tolist())
+                self._swing_target(obs.time_s), base, obs.base_rotation.tolist()
+            )
         q_des = self.kin.inverse(feet_body)
-        return JointCommand(q_des_rad=q_des, tau_ff_nm=self._gravity_torques(obs, base, feet),
-                            stance=self._stance.copy())
+        return JointCommand(
+            q_des_rad=q_des,
+            tau_ff_nm=self._gravity_torques(obs, base, feet),
+            stance=self._stance.copy(),
+        )
 
     # -- reference and phases ---------------------------------------------------------------
     def _advance_reference(self, dt: float, base: list[float]) -> None:
@@ -234,8 +243,10 @@ class CrawlGait:
         elif self.phase is Phase.SWING:
             leg = self._swing['leg']
             progress = elapsed / c.swing_duration_s
-            touched = (progress >= c.touchdown_min_phase
-                       and obs.foot_normal_forces_n[leg] >= c.touchdown_force_n)
+            touched = (
+                progress >= c.touchdown_min_phase
+                and obs.foot_normal_forces_n[leg] >= c.touchdown_force_n
+            )
             timeout = elapsed >= c.swing_duration_s + self._search_duration_s()
             if touched or timeout:
                 self.touchdown_timeouts += int(timeout and not touched)
@@ -267,15 +278,17 @@ class CrawlGait:
         others = [i for i in range(4) if i != leg]
         tri = shrink_triangle(obs.foot_positions_m[others, :2], c.support_margin_m)
         heading = np.array([math.cos(self._ref_yaw), math.sin(self._ref_yaw)])
-        wanted = np.array(self._ref_xy) + heading * self.speed_mps * (c.shift_duration_s
-                                                                      + c.swing_duration_s)
+        wanted = np.array(self._ref_xy) + heading * self.speed_mps * (
+            c.shift_duration_s + c.swing_duration_s
+        )
         wanted = self._within_reach(wanted, obs.foot_positions_m[:, :2], heading)
         self._body_xy_start = self._body_xy
         self._body_xy_goal = tuple(closest_point_in_triangle(wanted, tri).tolist())
         self.phase, self._phase_start = Phase.SHIFT, obs.time_s
 
-    def _within_reach(self, wanted: np.ndarray, feet_xy: np.ndarray,
-                      heading: np.ndarray) -> np.ndarray:
+    def _within_reach(
+        self, wanted: np.ndarray, feet_xy: np.ndarray, heading: np.ndarray
+    ) -> np.ndarray:
         """Pull `wanted` back along (or forward against) the heading until no stance foot is
         more than max_foot_behind_m behind (or ahead of) its nominal place: legs stay in reach."""
         nominal_xy = (rot_z(self._ref_yaw) @ self._nominal.T).T[:, :2]
@@ -294,8 +307,9 @@ class CrawlGait:
         leg = self._order[self._slot]
         half_cycle = c.cycle_duration_s / 2.0
         yaw_f = self._ref_yaw + self.yaw_rate_radps * half_cycle
-        lead = float(np.clip(self.speed_mps * half_cycle, -c.max_stride_m / 2.0,
-                             c.max_stride_m / 2.0))
+        lead = float(
+            np.clip(self.speed_mps * half_cycle, -c.max_stride_m / 2.0, c.max_stride_m / 2.0)
+        )
         heading = np.array([math.cos(yaw_f), math.sin(yaw_f), 0.0])
         centre = np.array([*self._body_xy, 0.0])
         target = centre + rot_z(yaw_f) @ self._nominal[leg] + heading * lead
@@ -303,23 +317,32 @@ class CrawlGait:
             target[:2] = self.foothold_selector(self._swing_context(leg, target, yaw_f, obs))
         start = obs.foot_positions_m[leg].copy()
         radius = self.robot.foot_radius_m
-        target[2] = (self.height_fn(target[0], target[1]) + radius if self.height_fn
-                     else start[2])
+        target[2] = self.height_fn(target[0], target[1]) + radius if self.height_fn else start[2]
         apex = float(max(start[2], target[2]) + c.swing_apex_m)
-        self._swing = {'leg': leg, 'start': start.tolist(), 'target': target.tolist(),
-                       'apex': apex}
+        self._swing = {
+            'leg': leg,
+            'start': start.tolist(),
+            'target': target.tolist(),
+            'apex': apex,
+        }
         self._stance[leg] = False
         self.phase, self._phase_start = Phase.SWING, obs.time_s
 
-    def _swing_context(self, leg: int, target: np.ndarray, yaw_f: float,
-                       obs: GaitObservation) -> SwingContext:
+    def _swing_context(
+        self, leg: int, target: np.ndarray, yaw_f: float, obs: GaitObservation
+    ) -> SwingContext:
         """What a foothold selector needs to know about the swing that starts now."""
         stance_point = np.array(self._body_xy) + (rot_z(self._ref_yaw) @ self._nominal[leg])[:2]
         n = len(self._order)
         next_legs = tuple(self._order[(self._slot + k) % n] for k in range(1, n))
-        return SwingContext(leg=leg, nominal_xy=target[:2].copy(), heading_rad=yaw_f,
-                            feet_xy=obs.foot_positions_m[:, :2].copy(),
-                            stance_point_xy=stance_point, next_legs=next_legs)
+        return SwingContext(
+            leg=leg,
+            nominal_xy=target[:2].copy(),
+            heading_rad=yaw_f,
+            feet_xy=obs.foot_positions_m[:, :2].copy(),
+            stance_point_xy=stance_point,
+            next_legs=next_legs,
+        )
 
     def _swing_target(self, time_s: float) -> list[float]:
         """Swing foot position: vertical lift, horizontal move near the apex, vertical descent
@@ -342,8 +365,9 @@ class CrawlGait:
             z = sw['target'][2] - min(depth, c.touchdown_search_depth_m)
         return [x, y, z]
 
-    def _gravity_torques(self, obs: GaitObservation, base: list[float],
-                         feet: list[list[float]]) -> np.ndarray:
+    def _gravity_torques(
+        self, obs: GaitObservation, base: list[float], feet: list[list[float]]
+    ) -> np.ndarray:
         """Joint torques of the stance legs carrying the weight (statics, tau = J^T f)."""
         legs = [leg for leg, down in enumerate(self._stance.tolist()) if down]
         shares = support_forces([feet[leg][:2] for leg in legs], base[:2], self.weight_n)
@@ -374,18 +398,21 @@ def _lerp(a: Sequence[float], b: Sequence[float], s: float) -> tuple[float, ...]
     return tuple([ai + s * (bi - ai) for ai, bi in zip(a, b)])
 
 
-def _in_yawed_frame(points: list[list[float]], origin: Sequence[float],
-                    yaw: float) -> list[list[float]]:
+def _in_yawed_frame(
+    points: list[list[float]], origin: Sequence[float], yaw: float
+) -> list[list[float]]:
     """World points (x, y, z) in the frame at `origin` turned by `yaw` about z:
     rot_z(yaw)^T (p - origin)."""
     c, s = math.cos(yaw), math.sin(yaw)
     ox, oy, oz = origin
-    return [[(x - ox) * c + (y - oy) * s, (y - oy) * c - (x - ox) * s, z - oz]
-            for x, y, z in points]
+    return [
+        [(x - ox) * c + (y - oy) * s, (y - oy) * c - (x - ox) * s, z - oz] for x, y, z in points
+    ]
 
 
-def _in_trunk_frame(point: Sequence[float], origin: Sequence[float],
-                    rotation: list[list[float]]) -> list[float]:
+def _in_trunk_frame(
+    point: Sequence[float], origin: Sequence[float], rotation: list[list[float]]
+) -> list[float]:
     """World `point` in the frame at `origin` with trunk-to-world `rotation`: R^T (p - origin)."""
     rx, ry, rz = (p - o for p, o in zip(point, origin))
     return [rotation[0][j] * rx + rotation[1][j] * ry + rotation[2][j] * rz for j in range(3)]

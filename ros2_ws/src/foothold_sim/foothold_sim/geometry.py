@@ -81,8 +81,7 @@ def _inside(point: np.ndarray, tri: np.ndarray) -> bool:
     return all(s >= -1e-12 for s in signs) or all(s <= 1e-12 for s in signs)
 
 
-def support_forces(feet_xy: npt.ArrayLike, com_xy: npt.ArrayLike,
-                   weight_n: float) -> np.ndarray:
+def support_forces(feet_xy: npt.ArrayLike, com_xy: npt.ArrayLike, weight_n: float) -> np.ndarray:
     """Vertical foot forces (n,) carrying `weight_n` with zero moment about the CoM.
 
     Three feet: the barycentric coordinates of the CoM; four: the least-norm solution. Negative

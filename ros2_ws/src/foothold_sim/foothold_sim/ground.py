@@ -30,8 +30,9 @@ GROUND_RAY_GROUP = 0x2  # collision group bit carried only by the ground
 class HeightfieldWindow:
     """A square heightfield showing terrain pixels around a centre, movable in whole pixels."""
 
-    def __init__(self, client: int, terrain: Terrain, size_px: int,
-                 recentre_margin_m: float) -> None:
+    def __init__(
+        self, client: int, terrain: Terrain, size_px: int, recentre_margin_m: float
+    ) -> None:
         """Create the heightfield body around the terrain centre."""
         self.client = client
         self.terrain = terrain
@@ -46,17 +47,22 @@ class HeightfieldWindow:
         data = self._window_data(self.r0, self.c0)
         res = terrain.resolution_m
         self.shape_id = pybullet.createCollisionShape(
-            pybullet.GEOM_HEIGHTFIELD, meshScale=[res, res, 1.0], heightfieldData=data,
-            numHeightfieldRows=self.cols, numHeightfieldColumns=self.rows,
-            physicsClientId=client)
+            pybullet.GEOM_HEIGHTFIELD,
+            meshScale=[res, res, 1.0],
+            heightfieldData=data,
+            numHeightfieldRows=self.cols,
+            numHeightfieldColumns=self.rows,
+            physicsClientId=client,
+        )
         if self.shape_id < 0:
             raise SimulationError('PyBullet refused to create the terrain heightfield shape')
-        self.body_id = pybullet.createMultiBody(0, self.shape_id,
-                                                basePosition=self._body_position(),
-                                                physicsClientId=client)
+        self.body_id = pybullet.createMultiBody(
+            0, self.shape_id, basePosition=self._body_position(), physicsClientId=client
+        )
         # An extra collision group bit lets rays see only the ground (ray_heights).
-        pybullet.setCollisionFilterGroupMask(self.body_id, -1, 1 | GROUND_RAY_GROUP, -1,
-                                             physicsClientId=client)
+        pybullet.setCollisionFilterGroupMask(
+            self.body_id, -1, 1 | GROUND_RAY_GROUP, -1, physicsClientId=client
+        )
 
     def _window_origin(self, x_m: float, y_m: float) -> tuple[int, int]:
         """First (row, col) of the window centred as near as possible on (x, y)."""
@@ -68,16 +74,18 @@ class HeightfieldWindow:
 
     def _window_data(self, r0: int, c0: int) -> np.ndarray:
         """Flattened heights of the window, with the two pinned corner pixels."""
-        window = np.array(self.terrain.heights_m[r0:r0 + self.rows, c0:c0 + self.cols],
-                          dtype=np.float32)
+        window = np.array(
+            self.terrain.heights_m[r0 : r0 + self.rows, c0 : c0 + self.cols], dtype=np.float32
+        )
         window[0, 0] = self.pin_low_m
         window[-1, -1] = self.pin_high_m
         return window.ravel()
 
     def _body_position(self) -> list[float]:
         """World position of the heightfield body for the current window."""
-        x, y = self.terrain.pixel_to_world(self.r0 + (self.rows - 1) / 2.0,
-                                           self.c0 + (self.cols - 1) / 2.0)
+        x, y = self.terrain.pixel_to_world(
+            self.r0 + (self.rows - 1) / 2.0, self.c0 + (self.cols - 1) / 2.0
+        )
         return [float(x), float(y), 0.5 * (self.pin_low_m + self.pin_high_m)]
 
     @property
@@ -91,10 +99,12 @@ class HeightfieldWindow:
         rows, cols = self.terrain.shape_px
         row, col = self.terrain.world_to_pixel(x_m, y_m)
         m = margin_m / self.terrain.resolution_m
-        ok_r = ((self.r0 == 0 or row >= self.r0 + m)
-                and (self.r0 + self.rows == rows or row <= self.r0 + self.rows - 1 - m))
-        ok_c = ((self.c0 == 0 or col >= self.c0 + m)
-                and (self.c0 + self.cols == cols or col <= self.c0 + self.cols - 1 - m))
+        ok_r = (self.r0 == 0 or row >= self.r0 + m) and (
+            self.r0 + self.rows == rows or row <= self.r0 + self.rows - 1 - m
+        )
+        ok_c = (self.c0 == 0 or col >= self.c0 + m) and (
+            self.c0 + self.cols == cols or col <= self.c0 + self.cols - 1 - m
+        )
         return bool(ok_r and ok_c)
 
     def follow(self, x_m: float, y_m: float) -> bool:
@@ -111,13 +121,17 @@ class HeightfieldWindow:
         self.r0, self.c0 = r0, c0
         res = self.terrain.resolution_m
         pybullet.createCollisionShape(
-            pybullet.GEOM_HEIGHTFIELD, meshScale=[res, res, 1.0],
-            heightfieldData=self._window_data(r0, c0), numHeightfieldRows=self.cols,
-            numHeightfieldColumns=self.rows, replaceHeightfieldIndex=self.shape_id,
-            physicsClientId=self.client)
-        pybullet.resetBasePositionAndOrientation(self.body_id, self._body_position(),
-                                                 [0.0, 0.0, 0.0, 1.0],
-                                                 physicsClientId=self.client)
+            pybullet.GEOM_HEIGHTFIELD,
+            meshScale=[res, res, 1.0],
+            heightfieldData=self._window_data(r0, c0),
+            numHeightfieldRows=self.cols,
+            numHeightfieldColumns=self.rows,
+            replaceHeightfieldIndex=self.shape_id,
+            physicsClientId=self.client,
+        )
+        pybullet.resetBasePositionAndOrientation(
+            self.body_id, self._body_position(), [0.0, 0.0, 0.0, 1.0], physicsClientId=self.client
+        )
         self.moves += 1
         return True
 
@@ -130,9 +144,12 @@ class HeightfieldWindow:
         out = np.full(len(starts), np.nan)
         batch = pybullet.MAX_RAY_INTERSECTION_BATCH_SIZE - 1
         for i in range(0, len(starts), batch):
-            hits = pybullet.rayTestBatch(starts[i:i + batch], ends[i:i + batch],
-                                         collisionFilterMask=GROUND_RAY_GROUP,
-                                         physicsClientId=self.client)
+            hits = pybullet.rayTestBatch(
+                starts[i : i + batch],
+                ends[i : i + batch],
+                collisionFilterMask=GROUND_RAY_GROUP,
+                physicsClientId=self.client,
+            )
             for j, hit in enumerate(hits):
                 if hit[0] == self.body_id:
                     out[i + j] = hit[3][2]
@@ -148,16 +165,19 @@ class PlaneGround:
         if high - low > 1e-9:
             raise SimulationError(
                 f'a plane ground needs a flat terrain, but {terrain.terrain_id} spans '
-                f'{low:.4f}..{high:.4f} m; use the heightfield ground')
+                f'{low:.4f}..{high:.4f} m; use the heightfield ground'
+            )
         self.client = client
         self.terrain = terrain
         self.height_m = low
         self.moves = 0
         shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=client)
-        self.body_id = pybullet.createMultiBody(0, shape, basePosition=[0.0, 0.0, low],
-                                                physicsClientId=client)
-        pybullet.setCollisionFilterGroupMask(self.body_id, -1, 1 | GROUND_RAY_GROUP, -1,
-                                             physicsClientId=client)
+        self.body_id = pybullet.createMultiBody(
+            0, shape, basePosition=[0.0, 0.0, low], physicsClientId=client
+        )
+        pybullet.setCollisionFilterGroupMask(
+            self.body_id, -1, 1 | GROUND_RAY_GROUP, -1, physicsClientId=client
+        )
 
     @property
     def centre_m(self) -> tuple[float, float]:

@@ -41,9 +41,10 @@ class LegKinematics:
         # Plain-float copies for the per-leg loops.
         self._hips = self.hips.tolist()
         self._knee_signs = self.knee_signs.tolist()
-        self._limits = [list(zip(lo, hi)) for lo, hi in zip(self.q_lower.tolist(),
-                                                            self.q_upper.tolist())]
-        self._l1_sq, self._l2_sq = self.l1 ** 2, self.l2 ** 2
+        self._limits = [
+            list(zip(lo, hi)) for lo, hi in zip(self.q_lower.tolist(), self.q_upper.tolist())
+        ]
+        self._l1_sq, self._l2_sq = self.l1**2, self.l2**2
         self._two_l1_l2 = 2.0 * self.l1 * self.l2
 
     def forward(self, q: np.ndarray) -> np.ndarray:
@@ -68,20 +69,27 @@ class LegKinematics:
 
     def jacobian(self, q: npt.ArrayLike) -> np.ndarray:
         """Foot-position Jacobians (n, 3, 3): d(foot, trunk frame) / d(HAA, HFE, KFE)."""
-        return np.array([self._leg_jacobian(*angles)
-                         for angles in np.asarray(q, dtype=float).tolist()])
+        return np.array(
+            [self._leg_jacobian(*angles) for angles in np.asarray(q, dtype=float).tolist()]
+        )
 
     def joint_torques(self, q: npt.ArrayLike, foot_forces: npt.ArrayLike) -> np.ndarray:
         """Joint torques (n, 3) tau = J(q)^T f of legs whose feet push with `foot_forces`
         (n, 3, trunk frame): the statics of a leg carrying a load."""
         out = []
-        for angles, force in zip(np.asarray(q, dtype=float).tolist(),
-                                 np.asarray(foot_forces, dtype=float).tolist()):
+        for angles, force in zip(
+            np.asarray(q, dtype=float).tolist(), np.asarray(foot_forces, dtype=float).tolist()
+        ):
             (_, j01, j02), (j10, j11, j12), (j20, j21, j22) = self._leg_jacobian(*angles)
             fx, fy, fz = force
             # Column j of the Jacobian dotted with f; j00 is always 0.
-            out.append([j10 * fy + j20 * fz, j01 * fx + j11 * fy + j21 * fz,
-                        j02 * fx + j12 * fy + j22 * fz])
+            out.append(
+                [
+                    j10 * fy + j20 * fz,
+                    j01 * fx + j11 * fy + j21 * fz,
+                    j02 * fx + j12 * fy + j22 * fz,
+                ]
+            )
         return np.array(out)
 
     # -- one leg ----------------------------------------------------------------------------
@@ -94,8 +102,9 @@ class LegKinematics:
         reach_sq = x * x + d * d
         cos_knee = (reach_sq - self._l1_sq - self._l2_sq) / self._two_l1_l2
         q3 = self._knee_signs[leg] * math.acos(clamp(cos_knee, -1.0, MAX_COS_KNEE))
-        q2 = math.atan2(-x, d) - math.atan2(self.l2 * math.sin(q3),
-                                            self.l1 + self.l2 * math.cos(q3))
+        q2 = math.atan2(-x, d) - math.atan2(
+            self.l2 * math.sin(q3), self.l1 + self.l2 * math.cos(q3)
+        )
         (lo1, hi1), (lo2, hi2), (lo3, hi3) = self._limits[leg]
         return [clamp(q1, lo1, hi1), clamp(q2, lo2, hi2), clamp(q3, lo3, hi3)]
 
@@ -110,9 +119,11 @@ class LegKinematics:
         dvz2 = l1 * s2 + l2 * s23
         dvx3 = -l2 * c23
         dvz3 = l2 * s23
-        return ((0.0, dvx2, dvx3),
-                (-c1 * vz, -s1 * dvz2, -s1 * dvz3),
-                (-s1 * vz, c1 * dvz2, c1 * dvz3))
+        return (
+            (0.0, dvx2, dvx3),
+            (-c1 * vz, -s1 * dvz2, -s1 * dvz3),
+            (-s1 * vz, c1 * dvz2, c1 * dvz3),
+        )
 
 
 def _sin_cos(angle: float) -> tuple[float, float]:

@@ -56,8 +56,9 @@ class LockstepGate:
 
     def may_advance(self, next_time_s: float, subscribers: int = 0) -> bool:
         """True if the state at `next_time_s` is cleared and enough readers are matched."""
-        return not self.enabled or (next_time_s <= self.until_s + TIME_TOLERANCE_S
-                                    and subscribers >= self.min_subscribers)
+        return not self.enabled or (
+            next_time_s <= self.until_s + TIME_TOLERANCE_S and subscribers >= self.min_subscribers
+        )
 
     def on_reset(self, time_s: float) -> None:
         """The robot was reset at `time_s`: hold until a grant for the new run arrives."""

@@ -18,25 +18,32 @@ def checked_real_time_factor(value: object) -> float:
         raise ValueError(f'real_time_factor must be a number, got {value!r}')
     factor = float(value)
     if not 0.0 <= factor <= MAX_REAL_TIME_FACTOR:  # also refuses NaN
-        raise ValueError(f'real_time_factor {factor} is outside [0, {MAX_REAL_TIME_FACTOR:g}];'
-                         ' use 0 for as fast as possible or a positive multiple of real time')
+        raise ValueError(
+            f'real_time_factor {factor} is outside [0, {MAX_REAL_TIME_FACTOR:g}];'
+            ' use 0 for as fast as possible or a positive multiple of real time'
+        )
     return factor
 
 
 class RealTimePacer:
     """Sleeps so that sim time advances `real_time_factor` times as fast as wall time."""
 
-    def __init__(self, real_time_factor: float,
-                 clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+    def __init__(
+        self,
+        real_time_factor: float,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
         self._clock, self._sleep = clock, sleep
         self.set_factor(real_time_factor)
 
     def set_factor(self, real_time_factor: float) -> None:
         """Change the factor; the pace restarts from now."""
         if real_time_factor < 0:
-            raise ValueError(f'real_time_factor {real_time_factor} < 0; use 0 for as fast as '
-                             'possible or a positive multiple of real time')
+            raise ValueError(
+                f'real_time_factor {real_time_factor} < 0; use 0 for as fast as '
+                'possible or a positive multiple of real time'
+            )
         self.factor = real_time_factor
         self._anchor: tuple[float, float] | None = None
 

@@ -80,22 +80,27 @@ class RobotParams:
 
 def _box_inertia(mass: float, lx: float, ly: float, lz: float) -> tuple[float, float, float]:
     """Principal inertias of a solid box."""
-    return (mass * (ly ** 2 + lz ** 2) / 12.0, mass * (lx ** 2 + lz ** 2) / 12.0,
-            mass * (lx ** 2 + ly ** 2) / 12.0)
+    return (
+        mass * (ly**2 + lz**2) / 12.0,
+        mass * (lx**2 + lz**2) / 12.0,
+        mass * (lx**2 + ly**2) / 12.0,
+    )
 
 
 def _cylinder_inertia(mass: float, radius: float, length: float) -> tuple[float, float, float]:
     """Principal inertias of a solid cylinder along z."""
-    side = mass * (3.0 * radius ** 2 + length ** 2) / 12.0
-    return (side, side, mass * radius ** 2 / 2.0)
+    side = mass * (3.0 * radius**2 + length**2) / 12.0
+    return (side, side, mass * radius**2 / 2.0)
 
 
 def _inertial(mass: float, inertia: tuple[float, float, float], z: float = 0.0) -> str:
     """URDF <inertial> element with a centre of mass at (0, 0, z)."""
     ixx, iyy, izz = inertia
-    return (f'<inertial><origin xyz="0 0 {z:.6f}"/><mass value="{mass:.6f}"/>'
-            f'<inertia ixx="{ixx:.8f}" ixy="0" ixz="0" iyy="{iyy:.8f}" iyz="0" '
-            f'izz="{izz:.8f}"/></inertial>')
+    return (
+        f'<inertial><origin xyz="0 0 {z:.6f}"/><mass value="{mass:.6f}"/>'
+        f'<inertia ixx="{ixx:.8f}" ixy="0" ixz="0" iyy="{iyy:.8f}" iyz="0" '
+        f'izz="{izz:.8f}"/></inertial>'
+    )
 
 
 def _leg_urdf(params: RobotParams, foot: str) -> str:
@@ -107,56 +112,90 @@ def _leg_urdf(params: RobotParams, foot: str) -> str:
     hip_inertia = _cylinder_inertia(p.hip_mass_kg, 0.04, 0.06)
     thigh_inertia = _cylinder_inertia(p.thigh_mass_kg, p.link_radius_m, p.thigh_length_m)
     shank_inertia = _cylinder_inertia(p.shank_mass_kg, 0.6 * p.link_radius_m, p.shank_length_m)
-    ball = (2.0 / 5.0) * p.foot_mass_kg * p.foot_radius_m ** 2
+    ball = (2.0 / 5.0) * p.foot_mass_kg * p.foot_radius_m**2
     half_thigh, half_shank = p.thigh_length_m / 2.0, p.shank_length_m / 2.0
 
-    def joint(name: str, parent: str, child: str, xyz: str, axis: str, lo: float,
-              hi: float) -> str:
-        return (f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
-                f'<child link="{child}"/><origin xyz="{xyz}"/><axis xyz="{axis}"/>'
-                f'<limit lower="{lo:.4f}" upper="{hi:.4f}" effort="{tau}" velocity="{vel}"/>'
-                '<dynamics damping="0.0" friction="0.0"/></joint>')
+    def joint(
+        name: str, parent: str, child: str, xyz: str, axis: str, lo: float, hi: float
+    ) -> str:
+        return (
+            f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{child}"/><origin xyz="{xyz}"/><axis xyz="{axis}"/>'
+            f'<limit lower="{lo:.4f}" upper="{hi:.4f}" effort="{tau}" velocity="{vel}"/>'
+            '<dynamics damping="0.0" friction="0.0"/></joint>'
+        )
 
     def cylinder_visual(length: float, radius: float) -> str:
-        return (f'<visual><origin xyz="0 0 {-length / 2.0:.4f}"/><geometry><cylinder '
-                f'radius="{radius:.4f}" length="{length:.4f}"/></geometry>'
-                '<material name="leg"/></visual>')
+        return (
+            f'<visual><origin xyz="0 0 {-length / 2.0:.4f}"/><geometry><cylinder '
+            f'radius="{radius:.4f}" length="{length:.4f}"/></geometry>'
+            '<material name="leg"/></visual>'
+        )
 
-    return ''.join((
-        f'<link name="{foot}_HIP">{_inertial(p.hip_mass_kg, hip_inertia)}</link>',
-        joint(f'{foot}_HAA', 'base', f'{foot}_HIP', f'{hx} {hy} {hz}', '1 0 0',
-              -p.haa_limit_rad, p.haa_limit_rad),
-        f'<link name="{foot}_THIGH">',
-        _inertial(p.thigh_mass_kg, thigh_inertia, -half_thigh),
-        cylinder_visual(p.thigh_length_m, p.link_radius_m), '</link>',
-        joint(f'{foot}_HFE', f'{foot}_HIP', f'{foot}_THIGH', '0 0 0', '0 1 0',
-              -p.hfe_limit_rad, p.hfe_limit_rad),
-        f'<link name="{foot}_SHANK">',
-        _inertial(p.shank_mass_kg, shank_inertia, -half_shank),
-        cylinder_visual(p.shank_length_m, 0.6 * p.link_radius_m), '</link>',
-        joint(f'{foot}_KFE', f'{foot}_THIGH', f'{foot}_SHANK', f'0 0 {-p.thigh_length_m}',
-              '0 1 0', k_lo, k_hi),
-        f'<link name="{foot}_FOOT">',
-        _inertial(p.foot_mass_kg, (ball, ball, ball)),
-        (f'<visual><geometry><sphere radius="{p.foot_radius_m}"/></geometry>'
-         '<material name="foot"/></visual>'),
-        f'<collision><geometry><sphere radius="{p.foot_radius_m}"/></geometry></collision>',
-        '</link>',
-        (f'<joint name="{foot}_FOOT_FIXED" type="fixed"><parent link="{foot}_SHANK"/>'
-         f'<child link="{foot}_FOOT"/><origin xyz="0 0 {-p.shank_length_m}"/></joint>'),
-    ))
+    return ''.join(
+        (
+            f'<link name="{foot}_HIP">{_inertial(p.hip_mass_kg, hip_inertia)}</link>',
+            joint(
+                f'{foot}_HAA',
+                'base',
+                f'{foot}_HIP',
+                f'{hx} {hy} {hz}',
+                '1 0 0',
+                -p.haa_limit_rad,
+                p.haa_limit_rad,
+            ),
+            f'<link name="{foot}_THIGH">',
+            _inertial(p.thigh_mass_kg, thigh_inertia, -half_thigh),
+            cylinder_visual(p.thigh_length_m, p.link_radius_m),
+            '</link>',
+            joint(
+                f'{foot}_HFE',
+                f'{foot}_HIP',
+                f'{foot}_THIGH',
+                '0 0 0',
+                '0 1 0',
+                -p.hfe_limit_rad,
+                p.hfe_limit_rad,
+            ),
+            f'<link name="{foot}_SHANK">',
+            _inertial(p.shank_mass_kg, shank_inertia, -half_shank),
+            cylinder_visual(p.shank_length_m, 0.6 * p.link_radius_m),
+            '</link>',
+            joint(
+                f'{foot}_KFE',
+                f'{foot}_THIGH',
+                f'{foot}_SHANK',
+                f'0 0 {-p.thigh_length_m}',
+                '0 1 0',
+                k_lo,
+                k_hi,
+            ),
+            f'<link name="{foot}_FOOT">',
+            _inertial(p.foot_mass_kg, (ball, ball, ball)),
+            (
+                f'<visual><geometry><sphere radius="{p.foot_radius_m}"/></geometry>'
+                '<material name="foot"/></visual>'
+            ),
+            f'<collision><geometry><sphere radius="{p.foot_radius_m}"/></geometry></collision>',
+            '</link>',
+            (
+                f'<joint name="{foot}_FOOT_FIXED" type="fixed"><parent link="{foot}_SHANK"/>'
+                f'<child link="{foot}_FOOT"/><origin xyz="0 0 {-p.shank_length_m}"/></joint>'
+            ),
+        )
+    )
 
 
 def robot_urdf(params: RobotParams | None = None) -> str:
     """URDF text of the robot described by `params` (defaults: StarlETH-like)."""
     p = params or RobotParams()
     size = f'{p.base_length_m} {p.base_width_m} {p.base_height_m}'
-    base_inertia = _box_inertia(p.base_mass_kg, p.base_length_m, p.base_width_m,
-                                p.base_height_m)
+    base_inertia = _box_inertia(p.base_mass_kg, p.base_length_m, p.base_width_m, p.base_height_m)
     parts = [
         '<?xml version="1.0"?>',
         '<!-- Generated by foothold_sim.robot_description from RobotParams: '
-        + ', '.join(f'{k}={v}' for k, v in asdict(p).items()) + ' -->',
+        + ', '.join(f'{k}={v}' for k, v in asdict(p).items())
+        + ' -->',
         '<robot name="starleth_like">',
         '<material name="body"><color rgba="0.85 0.45 0.1 1"/></material>',
         '<material name="leg"><color rgba="0.25 0.25 0.25 1"/></material>',
@@ -170,8 +209,9 @@ def robot_urdf(params: RobotParams | None = None) -> str:
     return '\n'.join(parts) + '\n'
 
 
-def write_robot_urdf(params: RobotParams | None = None,
-                     cache_dir: str | os.PathLike | None = None) -> Path:
+def write_robot_urdf(
+    params: RobotParams | None = None, cache_dir: str | os.PathLike | None = None
+) -> Path:
     """Write the URDF to a content-addressed cache file (for pybullet.loadURDF); return it."""
     text = robot_urdf(params)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -186,4 +226,4 @@ def write_robot_urdf(params: RobotParams | None = None,
 def nominal_standing_height_m(params: RobotParams, knee_angle_rad: float = 1.0) -> float:
     """Hip-to-foot-centre height for a leg with the knee bent by `knee_angle_rad`."""
     l1, l2 = params.thigh_length_m, params.shank_length_m
-    return math.sqrt(l1 ** 2 + l2 ** 2 + 2.0 * l1 * l2 * math.cos(knee_angle_rad))
+    return math.sqrt(l1**2 + l2**2 + 2.0 * l1 * l2 * math.cos(knee_angle_rad))

@@ -30,8 +30,12 @@ class ScorerUnavailable(RuntimeError):
 class ScorerWait:
     """Call ScoreFootholds and block until the answer; counts and times every wait."""
 
-    def __init__(self, service: str, context: Context | None = None,
-                 answer_timeout_s: float = ANSWER_TIMEOUT_S) -> None:
+    def __init__(
+        self,
+        service: str,
+        context: Context | None = None,
+        answer_timeout_s: float = ANSWER_TIMEOUT_S,
+    ) -> None:
         """Create the private client node (named after the simulator) and its executor."""
         self.node = Node('simulator_foothold_client', context=context)
         self.client = self.node.create_client(ScoreFootholds, service)
@@ -46,8 +50,9 @@ class ScorerWait:
         """True when the scorer service is there."""
         return self.client.wait_for_service(timeout_sec=timeout_s)
 
-    def __call__(self, foot_id: str, heading_rad: float,
-                 xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(
+        self, foot_id: str, heading_rad: float, xy: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Predicted slip and validity of each candidate, from the scorer node."""
         request = ScoreFootholds.Request(foot_id=foot_id, heading=float(heading_rad))
         request.candidates = [Point(x=float(x), y=float(y), z=0.0) for x, y in xy]
@@ -58,22 +63,27 @@ class ScorerWait:
         if not future.done():
             self.client.remove_pending_request(future)
             self.failures += 1
-            raise ScorerUnavailable(f'{self.service} did not answer within '
-                                    f'{self.answer_timeout_s} s')
+            raise ScorerUnavailable(
+                f'{self.service} did not answer within {self.answer_timeout_s} s'
+            )
         response = future.result()
         if not response.success:
             self.failures += 1
             raise ScorerUnavailable(f'{self.service} refused: {response.message}')
-        return (np.asarray(response.predicted_slip_m, dtype=np.float64),
-                np.asarray(response.valid, dtype=bool))
+        return (
+            np.asarray(response.predicted_slip_m, dtype=np.float64),
+            np.asarray(response.valid, dtype=bool),
+        )
 
     def summary(self) -> str:
         """Median and worst wait so far, for the log."""
         if not self.waits_s:
             return 'no scorer calls yet'
         waits = np.asarray(self.waits_s) * 1e3
-        return (f'{len(waits)} scorer calls, wait median {np.median(waits):.1f} ms, '
-                f'max {waits.max():.1f} ms, {self.failures} failed')
+        return (
+            f'{len(waits)} scorer calls, wait median {np.median(waits):.1f} ms, '
+            f'max {waits.max():.1f} ms, {self.failures} failed'
+        )
 
     def close(self) -> None:
         """Destroy the private node."""

@@ -17,8 +17,10 @@ def attach_selection(node: Node, world: SimWorld, selection: str) -> ScorerWait 
         return None
     wait = ScorerWait(selection, context=node.context)
     if not wait.wait_for_service():
-        node.get_logger().warning(f'scorer service {selection} is not there yet; swings keep '
-                                  'their nominal footholds until it answers')
+        node.get_logger().warning(
+            f'scorer service {selection} is not there yet; swings keep '
+            'their nominal footholds until it answers'
+        )
     world.gait.foothold_selector = FootholdSelector(wait)
     node.get_logger().info(f'footholds chosen by {selection}')
     return wait

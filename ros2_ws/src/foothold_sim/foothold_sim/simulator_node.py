@@ -41,8 +41,9 @@ STATES_PER_SPIN = 10
 HELD_SPIN_TIMEOUT_S = 0.05
 
 
-def _descriptor(description: str, low: float | None = None,
-                high: float | None = None) -> ParameterDescriptor:
+def _descriptor(
+    description: str, low: float | None = None, high: float | None = None
+) -> ParameterDescriptor:
     ranges = [] if low is None else [FloatingPointRange(from_value=low, to_value=high)]
     return ParameterDescriptor(description=description, floating_point_range=ranges)
 
@@ -53,39 +54,83 @@ class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__('simulator')
         defaults = PhysicsConfig()
-        self.declare_parameter('terrain_file', '', ParameterDescriptor(
-            description='Terrain <id>.png (with its <id>.json sidecar) to load at start.'))
-        self.declare_parameter('physics_timestep_s', defaults.timestep_s, _descriptor(
-            'Physics step, s.', 0.0005, 0.005))
-        self.declare_parameter('publish_rate_hz', 100.0, _descriptor(
-            'quadruped_state rate, Hz of sim time.', 1.0, 1000.0))
-        self.declare_parameter('clock_rate_hz', 20.0, _descriptor(
-            '/clock rate, Hz of sim time (at most publish_rate_hz); sim-time timers of other '
-            'nodes tick at this resolution.', 1.0, 1000.0))
-        self.declare_parameter('real_time_factor', 0.0, _descriptor(
-            'Sim seconds per wall second; 0 = as fast as possible. Settable at run time.',
-            0.0, 1000.0))
+        self.declare_parameter(
+            'terrain_file',
+            '',
+            ParameterDescriptor(
+                description='Terrain <id>.png (with its <id>.json sidecar) to load at start.'
+            ),
+        )
+        self.declare_parameter(
+            'physics_timestep_s',
+            defaults.timestep_s,
+            _descriptor('Physics step, s.', 0.0005, 0.005),
+        )
+        self.declare_parameter(
+            'publish_rate_hz',
+            100.0,
+            _descriptor('quadruped_state rate, Hz of sim time.', 1.0, 1000.0),
+        )
+        self.declare_parameter(
+            'clock_rate_hz',
+            20.0,
+            _descriptor(
+                '/clock rate, Hz of sim time (at most publish_rate_hz); sim-time timers of other '
+                'nodes tick at this resolution.',
+                1.0,
+                1000.0,
+            ),
+        )
+        self.declare_parameter(
+            'real_time_factor',
+            0.0,
+            _descriptor(
+                'Sim seconds per wall second; 0 = as fast as possible. Settable at run time.',
+                0.0,
+                1000.0,
+            ),
+        )
         self.declare_parameter('seed', 0, ParameterDescriptor(description='Random seed.'))
-        self.declare_parameter('foothold_selection', 'nominal', ParameterDescriptor(
-            description="'nominal' (the gait's own footholds) or the ScoreFootholds service "
-                        'to choose them with, e.g. /score_footholds (docs/closed_loop.md).'))
-        self.declare_parameter('lockstep', False, ParameterDescriptor(
-            description='Step only as far as the robot supervisor granted on sim_grant, and '
-                        'take the command from the grants (docs/simulator.md). Read at start.'))
-        self.declare_parameter('lockstep_subscribers', 2, ParameterDescriptor(
-            description='lockstep: publish no state before this many quadruped_state readers '
-                        'are matched (robot supervisor and recorder). Read at start.'))
+        self.declare_parameter(
+            'foothold_selection',
+            'nominal',
+            ParameterDescriptor(
+                description="'nominal' (the gait's own footholds) or the ScoreFootholds service "
+                'to choose them with, e.g. /score_footholds (docs/closed_loop.md).'
+            ),
+        )
+        self.declare_parameter(
+            'lockstep',
+            False,
+            ParameterDescriptor(
+                description='Step only as far as the robot supervisor granted on sim_grant, and '
+                'take the command from the grants (docs/simulator.md). Read at start.'
+            ),
+        )
+        self.declare_parameter(
+            'lockstep_subscribers',
+            2,
+            ParameterDescriptor(
+                description='lockstep: publish no state before this many quadruped_state readers '
+                'are matched (robot supervisor and recorder). Read at start.'
+            ),
+        )
         terrain_file = self.get_parameter('terrain_file').value
         if not terrain_file:
-            raise SystemExit('simulator: parameter terrain_file is required '
-                             '(--ros-args -p terrain_file:=terrains/terrain_000.png)')
+            raise SystemExit(
+                'simulator: parameter terrain_file is required '
+                '(--ros-args -p terrain_file:=terrains/terrain_000.png)'
+            )
         try:
             terrain = load_terrain(terrain_file)
         except FootholdSimError as err:
             raise SystemExit(f'simulator: {err}') from err
         timestep_s = float(self.get_parameter('physics_timestep_s').value)
-        self.world = SimWorld(terrain, PhysicsConfig(timestep_s=timestep_s),
-                              seed=int(self.get_parameter('seed').value))
+        self.world = SimWorld(
+            terrain,
+            PhysicsConfig(timestep_s=timestep_s),
+            seed=int(self.get_parameter('seed').value),
+        )
         rate_hz = float(self.get_parameter('publish_rate_hz').value)
         self.steps_per_publish = max(1, round(1.0 / (rate_hz * timestep_s)))
         clock_rate_hz = min(float(self.get_parameter('clock_rate_hz').value), rate_hz)
@@ -93,19 +138,22 @@ class SimulatorNode(Node):
         # Once unhealthy, a state stays flagged until reset_robot: physics that exploded once
         # is not trusted again even if its velocities come back.
         self._unhealthy: tuple[HealthStatus, str] | None = None
-        self.scorer_wait = attach_selection(self, self.world,
-                                            self.get_parameter('foothold_selection').value)
+        self.scorer_wait = attach_selection(
+            self, self.world, self.get_parameter('foothold_selection').value
+        )
         self.pacer = RealTimePacer(float(self.get_parameter('real_time_factor').value))
         self.paused = False
         self.sequence = 0
-        self.gate = LockstepGate(bool(self.get_parameter('lockstep').value), self.world.time_s,
-                                 int(self.get_parameter('lockstep_subscribers').value))
+        self.gate = LockstepGate(
+            bool(self.get_parameter('lockstep').value),
+            self.world.time_s,
+            int(self.get_parameter('lockstep_subscribers').value),
+        )
         self._last_health_log_s = -HEALTH_LOG_PERIOD_S
         self.rejections = RejectionLog(self.get_logger().warning)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        self._state_publisher = self.create_publisher(QuadrupedState, 'quadruped_state',
-                                                      STATE_QOS)
+        self._state_publisher = self.create_publisher(QuadrupedState, 'quadruped_state', STATE_QOS)
         self._clock_publisher = self.create_publisher(Clock, '/clock', CLOCK_QOS)
         self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
         self.create_subscription(SimGrant, 'sim_grant', self._on_grant, GRANT_QOS)
@@ -114,7 +162,8 @@ class SimulatorNode(Node):
         self.create_service(Empty, 'unpause_physics', self._unpause)
         self.get_logger().info(
             f'terrain {terrain.terrain_id}, step {timestep_s * 1e3:.2f} ms, '
-            f'{self.steps_per_publish} steps per state, real-time factor {self.pacer.factor}')
+            f'{self.steps_per_publish} steps per state, real-time factor {self.pacer.factor}'
+        )
 
     @property
     def held(self) -> bool:
@@ -150,8 +199,10 @@ class SimulatorNode(Node):
         now = self.world.time_s
         if now - self._last_health_log_s >= HEALTH_LOG_PERIOD_S:
             self._last_health_log_s = now
-            self.get_logger().error(f'simulation unhealthy at t={now:.2f} s: {reason}; states '
-                                    'are flagged until the next reset_robot')
+            self.get_logger().error(
+                f'simulation unhealthy at t={now:.2f} s: {reason}; states '
+                'are flagged until the next reset_robot'
+            )
 
     def _on_cmd_vel(self, msg: Twist) -> None:
         bad = non_finite(**{'linear.x': msg.linear.x, 'angular.z': msg.angular.z})
@@ -162,16 +213,21 @@ class SimulatorNode(Node):
             self.world.set_command(msg.linear.x, msg.angular.z)
 
     def _on_grant(self, msg: SimGrant) -> None:
-        bad = non_finite(run_start_s=msg.run_start_s, until_s=msg.until_s,
-                         linear_x=msg.linear_x, angular_z=msg.angular_z)
+        bad = non_finite(
+            run_start_s=msg.run_start_s,
+            until_s=msg.until_s,
+            linear_x=msg.linear_x,
+            angular_z=msg.angular_z,
+        )
         if bad is not None:
             self.rejections.reject('sim_grant_not_finite', f'{bad}; the grant is dropped')
             return
         if self.gate.on_grant(Grant(msg.run_start_s, msg.until_s, msg.linear_x, msg.angular_z)):
             self.world.set_command(*self.gate.command)
 
-    def _reset_robot(self, request: ResetRobot.Request,
-                     response: ResetRobot.Response) -> ResetRobot.Response:
+    def _reset_robot(
+        self, request: ResetRobot.Request, response: ResetRobot.Response
+    ) -> ResetRobot.Response:
         bad = non_finite(x=request.x, y=request.y, yaw=request.yaw)
         if bad is not None:
             self.rejections.reject('reset_robot_not_finite', bad)
@@ -207,12 +263,21 @@ class SimulatorNode(Node):
                 except (TypeError, ValueError) as err:
                     return SetParametersResult(successful=False, reason=str(err))
                 self.get_logger().info(f'real-time factor {self.pacer.factor}')
-            elif parameter.name in ('terrain_file', 'physics_timestep_s', 'publish_rate_hz',
-                                    'clock_rate_hz', 'seed', 'lockstep',
-                                    'lockstep_subscribers', 'foothold_selection'):
+            elif parameter.name in (
+                'terrain_file',
+                'physics_timestep_s',
+                'publish_rate_hz',
+                'clock_rate_hz',
+                'seed',
+                'lockstep',
+                'lockstep_subscribers',
+                'foothold_selection',
+            ):
                 return SetParametersResult(
-                    successful=False, reason=f'{parameter.name} is read at start only; '
-                                             'restart the simulator to change it')
+                    successful=False,
+                    reason=f'{parameter.name} is read at start only; '
+                    'restart the simulator to change it',
+                )
         return SetParametersResult(successful=True)
 
     def destroy_node(self) -> None:

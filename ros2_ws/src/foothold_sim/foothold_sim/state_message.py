@@ -17,21 +17,50 @@ def sim_stamp(time_s: float) -> tuple[int, int]:
     return divmod(round(time_s * 1e9), 1_000_000_000)
 
 
-def to_view(state: RobotState, sequence: int, status: HealthStatus = HealthStatus.OK,
-            status_message: str = '') -> StateView:
+def to_view(
+    state: RobotState,
+    sequence: int,
+    status: HealthStatus = HealthStatus.OK,
+    status_message: str = '',
+) -> StateView:
     """The QuadrupedState fields of `state`, stamped with its sim time."""
     sec, nanosec = sim_stamp(state.time_s)
-    feet = tuple(FootView(f.foot_id, f.in_contact, f.contact_position_m, f.foot_position_m,
-                          f.foot_orientation_xyzw, f.contact_force_n, f.contact_torque_nm)
-                 for f in state.feet)
-    return StateView(sec, nanosec, WORLD_FRAME, sequence, int(status), status_message,
-                     state.base_position_m, state.base_orientation_xyzw,
-                     state.base_linear_velocity_mps, state.base_angular_velocity_radps,
-                     state.joint_names, state.joint_positions_rad, state.joint_velocities_radps,
-                     state.joint_torques_nm, feet)
+    feet = tuple(
+        FootView(
+            f.foot_id,
+            f.in_contact,
+            f.contact_position_m,
+            f.foot_position_m,
+            f.foot_orientation_xyzw,
+            f.contact_force_n,
+            f.contact_torque_nm,
+        )
+        for f in state.feet
+    )
+    return StateView(
+        sec,
+        nanosec,
+        WORLD_FRAME,
+        sequence,
+        int(status),
+        status_message,
+        state.base_position_m,
+        state.base_orientation_xyzw,
+        state.base_linear_velocity_mps,
+        state.base_angular_velocity_radps,
+        state.joint_names,
+        state.joint_positions_rad,
+        state.joint_velocities_radps,
+        state.joint_torques_nm,
+        feet,
+    )
 
 
-def to_cdr(state: RobotState, sequence: int, status: HealthStatus = HealthStatus.OK,
-           status_message: str = '') -> bytes:
+def to_cdr(
+    state: RobotState,
+    sequence: int,
+    status: HealthStatus = HealthStatus.OK,
+    status_message: str = '',
+) -> bytes:
     """The serialized QuadrupedState of `state`, ready for Publisher.publish."""
     return encode_quadruped_state(to_view(state, sequence, status, status_message))

@@ -74,7 +74,8 @@ class TerrainConfig:
             problems.append(f'layer weights {weights} must be >= 0 with a positive sum')
         if problems:
             raise TerrainConfigError(
-                'invalid TerrainConfig: ' + '; '.join(problems) + '. Fix these fields.')
+                'invalid TerrainConfig: ' + '; '.join(problems) + '. Fix these fields.'
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,7 +94,8 @@ class Terrain:
         heights = np.ascontiguousarray(self.heights_m, dtype=np.float32)
         if heights.ndim != 2 or min(heights.shape) < 2:
             raise TerrainConfigError(
-                f'heights_m must be a 2-D array of at least 2 x 2, got shape {heights.shape}')
+                f'heights_m must be a 2-D array of at least 2 x 2, got shape {heights.shape}'
+            )
         if not np.all(np.isfinite(heights)):
             raise TerrainConfigError('heights_m contains NaN or inf; give finite heights')
         heights.setflags(write=False)
@@ -112,8 +114,13 @@ class Terrain:
         return None if self.config is None else self.config.step_height_m
 
     @classmethod
-    def flat(cls, size_px: int = 513, resolution_m: float = 0.01, height_m: float = 0.0,
-             terrain_id: str = 'flat') -> Terrain:
+    def flat(
+        cls,
+        size_px: int = 513,
+        resolution_m: float = 0.01,
+        height_m: float = 0.0,
+        terrain_id: str = 'flat',
+    ) -> Terrain:
         """Make a flat terrain (all pixels at `height_m`), e.g. for gait tests."""
         heights = np.full((size_px, size_px), height_m, dtype=np.float32)
         return cls(terrain_id=terrain_id, heights_m=heights, resolution_m=resolution_m)
@@ -131,16 +138,18 @@ class Terrain:
         half_y = (rows - 1) / 2.0 * self.resolution_m
         return (-half_x, half_x, -half_y, half_y)
 
-    def world_to_pixel(self, x_m: npt.ArrayLike,
-                       y_m: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    def world_to_pixel(
+        self, x_m: npt.ArrayLike, y_m: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Fractional (row, col) of world point(s) (x, y); scalars or arrays."""
         row0, col0 = self._origin_px
         row = np.asarray(y_m, dtype=np.float64) / self.resolution_m + row0
         col = np.asarray(x_m, dtype=np.float64) / self.resolution_m + col0
         return row, col
 
-    def pixel_to_world(self, row: npt.ArrayLike,
-                       col: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    def pixel_to_world(
+        self, row: npt.ArrayLike, col: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray]:
         """World (x, y) of (fractional) pixel coordinates (row, col); scalars or arrays."""
         row0, col0 = self._origin_px
         x = (np.asarray(col, dtype=np.float64) - col0) * self.resolution_m
@@ -182,8 +191,10 @@ class Terrain:
     def contains(self, x_m: float, y_m: float, margin_m: float = 0.0) -> bool:
         """True when (x, y) lies inside the extent shrunk by `margin_m`."""
         x_min, x_max, y_min, y_max = self.extent_m
-        return (x_min + margin_m <= x_m <= x_max - margin_m
-                and y_min + margin_m <= y_m <= y_max - margin_m)
+        return (
+            x_min + margin_m <= x_m <= x_max - margin_m
+            and y_min + margin_m <= y_m <= y_max - margin_m
+        )
 
 
 def decode_heights(counts: np.ndarray, offset_m: float, scale_m_per_count: float) -> np.ndarray:
@@ -216,26 +227,34 @@ def _unit_range(layer: np.ndarray) -> np.ndarray:
     return (layer - layer.min()) / span if span > 0.0 else np.zeros_like(layer)
 
 
-def _difficult_heights(config: TerrainConfig, low: np.ndarray, high: np.ndarray,
-                       step: np.ndarray) -> np.ndarray:
+def _difficult_heights(
+    config: TerrainConfig, low: np.ndarray, high: np.ndarray, step: np.ndarray
+) -> np.ndarray:
     """Heights (float64, min 0) of a terrain with an explicit step height and/or a slope."""
     weights = config.low_freq_weight + config.high_freq_weight + config.step_height_weight
     rough_share = (config.low_freq_weight + config.high_freq_weight) / weights
     rough = _unit_range(config.low_freq_weight * low + config.high_freq_weight * high)
     if config.step_height_m is None:
-        total = _unit_range(config.low_freq_weight * low + config.high_freq_weight * high
-                            + config.step_height_weight * step) * config.max_height_m
+        total = (
+            _unit_range(
+                config.low_freq_weight * low
+                + config.high_freq_weight * high
+                + config.step_height_weight * step
+            )
+            * config.max_height_m
+        )
     else:
-        total = (rough.astype(np.float64) * config.max_height_m * rough_share
-                 + step * config.step_height_m)
+        total = (
+            rough.astype(np.float64) * config.max_height_m * rough_share
+            + step * config.step_height_m
+        )
     size = config.size_px
     x_m = (np.arange(size, dtype=np.float64) - (size - 1) / 2.0) * config.resolution_m
     total = total + np.tan(np.radians(config.slope_deg)) * x_m[np.newaxis, :]
     return total - total.min()
 
 
-def generate_terrain(config: TerrainConfig, seed: int,
-                     terrain_id: str = 'terrain_000') -> Terrain:
+def generate_terrain(config: TerrainConfig, seed: int, terrain_id: str = 'terrain_000') -> Terrain:
     """Generate a terrain (thesis 2.1.1): two blurred-noise layers plus a thresholded step.
 
     The sum is rescaled to [0, max_height_m] and quantised to the 16-bit grid of the file
@@ -246,10 +265,14 @@ def generate_terrain(config: TerrainConfig, seed: int,
     size = config.size_px
     low = _unit_range(_blurred_noise(rng, size, config.low_freq_sigma_px))
     high = _unit_range(_blurred_noise(rng, size, config.high_freq_sigma_px))
-    step = (_blurred_noise(rng, size, config.step_sigma_px)
-            > config.step_threshold_std).astype(np.float32)
-    total = (config.low_freq_weight * low + config.high_freq_weight * high
-             + config.step_height_weight * step)
+    step = (_blurred_noise(rng, size, config.step_sigma_px) > config.step_threshold_std).astype(
+        np.float32
+    )
+    total = (
+        config.low_freq_weight * low
+        + config.high_freq_weight * high
+        + config.step_height_weight * step
+    )
     if config.step_height_m is None and config.slope_deg == 0.0:
         counts = np.rint(_unit_range(total) * HEIGHT_COUNTS_MAX).astype(np.uint16)
         span_m = config.max_height_m
@@ -260,17 +283,24 @@ def generate_terrain(config: TerrainConfig, seed: int,
     # Same offset/scale as encode_heights derives from the float32 result: exact round trip.
     scale = float(np.float32(span_m)) / HEIGHT_COUNTS_MAX
     heights = decode_heights(counts, 0.0, scale)
-    return Terrain(terrain_id=terrain_id, heights_m=heights, resolution_m=config.resolution_m,
-                   seed=int(seed), config=config)
+    return Terrain(
+        terrain_id=terrain_id,
+        heights_m=heights,
+        resolution_m=config.resolution_m,
+        seed=int(seed),
+        config=config,
+    )
 
 
 def save_terrain(terrain: Terrain, out_dir: str | os.PathLike) -> Path:
     """Write `<id>.png`, `<id>.json` and `<id>_preview.png` (see foothold_sim.terrain_io)."""
     from foothold_sim.terrain_io import save_terrain as _save
+
     return _save(terrain, out_dir)
 
 
 def load_terrain(path: str | os.PathLike) -> Terrain:
     """Load and validate a terrain from its .png or .json path (see foothold_sim.terrain_io)."""
     from foothold_sim.terrain_io import load_terrain as _load
+
     return _load(path)

@@ -37,17 +37,26 @@ def terrain_id(index: int, prefix: str = DEFAULT_PREFIX) -> str:
 def check_set_request(count: int, seed: int, prefix: str) -> None:
     """TerrainConfigError for a count, seed or prefix that cannot make a set."""
     if not 1 <= count <= MAX_TERRAIN_COUNT:
-        raise TerrainConfigError(f'--count {count} is outside [1, {MAX_TERRAIN_COUNT}]; '
-                                 'generate a set of at most that many terrains')
+        raise TerrainConfigError(
+            f'--count {count} is outside [1, {MAX_TERRAIN_COUNT}]; '
+            'generate a set of at most that many terrains'
+        )
     if not 0 <= seed <= SEED_MAX:
-        raise TerrainConfigError(f'--seed {seed} is out of range; pass an integer in '
-                                 f'[0, {SEED_MAX}]')
+        raise TerrainConfigError(
+            f'--seed {seed} is out of range; pass an integer in [0, {SEED_MAX}]'
+        )
     if not prefix or not all(c.isalnum() or c in '_-' for c in prefix) or not prefix.isascii():
         raise TerrainConfigError(f'--prefix {prefix!r} must be letters, digits, _ or -')
 
 
-def generate_set(count: int, seed: int, out_dir: Path, config: TerrainConfig,
-                 progress: bool = True, prefix: str = DEFAULT_PREFIX) -> list[Path]:
+def generate_set(
+    count: int,
+    seed: int,
+    out_dir: Path,
+    config: TerrainConfig,
+    progress: bool = True,
+    prefix: str = DEFAULT_PREFIX,
+) -> list[Path]:
     """Generate and save `count` terrains into `out_dir`; return the JSON sidecar paths.
 
     Refuses before writing anything if a terrain of the set exists already; the set file
@@ -59,16 +68,23 @@ def generate_set(count: int, seed: int, out_dir: Path, config: TerrainConfig,
     ids = [terrain_id(i, prefix) for i in range(count)]
     existing = [str(p) for i in ids for p in terrain_paths(out_dir, i) if p.exists()]
     if existing:
-        raise TerrainExistsError(f'refusing to overwrite {existing[0]} (and {len(existing) - 1}'
-                                 ' more); remove them or choose another --out')
+        raise TerrainExistsError(
+            f'refusing to overwrite {existing[0]} (and {len(existing) - 1}'
+            ' more); remove them or choose another --out'
+        )
     out_dir.mkdir(parents=True, exist_ok=True)
     seeds = terrain_seeds(seed, count)
     paths = []
     for index in tqdm(range(count), desc='terrains', unit='terrain', disable=not progress):
         terrain = generate_terrain(config, seeds[index], terrain_id=ids[index])
         paths.append(save_terrain(terrain, out_dir))
-    manifest = {'set_seed': seed, 'count': count, 'terrain_seeds': seeds,
-                'terrain_ids': ids, 'config': dataclasses.asdict(config)}
+    manifest = {
+        'set_seed': seed,
+        'count': count,
+        'terrain_seeds': seeds,
+        'terrain_ids': ids,
+        'config': dataclasses.asdict(config),
+    }
     # the terrains are new: so is their set
     write_json(out_dir / TERRAIN_SET_FILE, manifest, replace=True, indent=2)
     return paths
@@ -76,36 +92,63 @@ def generate_set(count: int, seed: int, out_dir: Path, config: TerrainConfig,
 
 def _run_generate(args: argparse.Namespace) -> int:
     """Handler of `terrain generate`; errors are raised for the `foothold` shell to map."""
-    config = TerrainConfig(size_px=args.size_px, slope_deg=args.slope_deg,
-                           step_height_m=args.step_height_m)
+    config = TerrainConfig(
+        size_px=args.size_px, slope_deg=args.slope_deg, step_height_m=args.step_height_m
+    )
     config.validate()  # before anything is created
-    paths = generate_set(args.count, args.seed, Path(args.out), config,
-                         progress=not args.quiet, prefix=args.prefix)
+    paths = generate_set(
+        args.count, args.seed, Path(args.out), config, progress=not args.quiet, prefix=args.prefix
+    )
     print(f'wrote {len(paths)} terrains of {args.size_px} x {args.size_px} px to {args.out}')
     return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the `terrain` command (with `generate`) to a CLI's subparsers."""
-    terrain = subparsers.add_parser('terrain', help='generate and inspect terrains',
-                                    description='Terrain height images (thesis 2.1.1).')
+    terrain = subparsers.add_parser(
+        'terrain',
+        help='generate and inspect terrains',
+        description='Terrain height images (thesis 2.1.1).',
+    )
     commands = terrain.add_subparsers(dest='terrain_command', required=True)
-    gen = commands.add_parser('generate', help='generate a set of rough terrains',
-                              description='Write terrain_000.png/.json/_preview.png, ...')
+    gen = commands.add_parser(
+        'generate',
+        help='generate a set of rough terrains',
+        description='Write terrain_000.png/.json/_preview.png, ...',
+    )
     gen.add_argument('--count', type=int, required=True, help='number of terrains')
-    gen.add_argument('--seed', type=int, required=True,
-                     help='set seed; each terrain gets a seed derived from it')
+    gen.add_argument(
+        '--seed',
+        type=int,
+        required=True,
+        help='set seed; each terrain gets a seed derived from it',
+    )
     gen.add_argument('--out', required=True, help='output directory (files never overwritten)')
-    gen.add_argument('--size-px', type=int, default=TerrainConfig.size_px,
-                     help=f'image side in pixels at 1 cm (default {TerrainConfig.size_px})')
-    gen.add_argument('--slope-deg', type=float, default=0.0,
-                     help='tilt the whole terrain by this angle, rising along +x (uphill '
-                          'for heading 0); default 0')
-    gen.add_argument('--step-height-m', type=float, default=None,
-                     help='height of the steps on top of the rough layers, m (default: the '
-                          'thesis mix, steps about 2 cm within 6 cm)')
-    gen.add_argument('--prefix', default=DEFAULT_PREFIX,
-                     help=f'terrain ids are <prefix>_000, ... (default {DEFAULT_PREFIX})')
+    gen.add_argument(
+        '--size-px',
+        type=int,
+        default=TerrainConfig.size_px,
+        help=f'image side in pixels at 1 cm (default {TerrainConfig.size_px})',
+    )
+    gen.add_argument(
+        '--slope-deg',
+        type=float,
+        default=0.0,
+        help='tilt the whole terrain by this angle, rising along +x (uphill '
+        'for heading 0); default 0',
+    )
+    gen.add_argument(
+        '--step-height-m',
+        type=float,
+        default=None,
+        help='height of the steps on top of the rough layers, m (default: the '
+        'thesis mix, steps about 2 cm within 6 cm)',
+    )
+    gen.add_argument(
+        '--prefix',
+        default=DEFAULT_PREFIX,
+        help=f'terrain ids are <prefix>_000, ... (default {DEFAULT_PREFIX})',
+    )
     gen.add_argument('--quiet', action='store_true', help='no progress bar')
     gen.set_defaults(func=_run_generate)
     return terrain

@@ -74,8 +74,14 @@ class _Reading(NamedTuple):
 class SimWorld:
     """A robot, its gait and a terrain in one PyBullet DIRECT client."""
 
-    def __init__(self, terrain: Terrain, config: PhysicsConfig | None = None, seed: int = 0,
-                 robot: RobotParams | None = None, gait_config: GaitConfig | None = None) -> None:
+    def __init__(
+        self,
+        terrain: Terrain,
+        config: PhysicsConfig | None = None,
+        seed: int = 0,
+        robot: RobotParams | None = None,
+        gait_config: GaitConfig | None = None,
+    ) -> None:
         """Connect PyBullet, build the ground window and load the robot standing at the origin."""
         self.terrain = terrain
         self.config = config or PhysicsConfig()
@@ -98,25 +104,37 @@ class SimWorld:
     def _setup(self) -> None:
         """Engine parameters, ground and robot."""
         c, cid = self.config, self.client
-        pybullet.setPhysicsEngineParameter(fixedTimeStep=c.timestep_s,
-                                           numSolverIterations=c.solver_iterations,
-                                           physicsClientId=cid)
+        pybullet.setPhysicsEngineParameter(
+            fixedTimeStep=c.timestep_s,
+            numSolverIterations=c.solver_iterations,
+            physicsClientId=cid,
+        )
         pybullet.setGravity(0.0, 0.0, -c.gravity_mps2, physicsClientId=cid)
         if c.ground == 'plane':
             self.ground = PlaneGround(cid, self.terrain)
         elif c.ground == 'heightfield':
-            self.ground = HeightfieldWindow(cid, self.terrain, c.window_size_px,
-                                            c.window_recentre_margin_m)
+            self.ground = HeightfieldWindow(
+                cid, self.terrain, c.window_size_px, c.window_recentre_margin_m
+            )
         else:
-            raise SimulationError(f"PhysicsConfig.ground must be 'heightfield' or 'plane', "
-                                  f'got {c.ground!r}')
+            raise SimulationError(
+                f"PhysicsConfig.ground must be 'heightfield' or 'plane', got {c.ground!r}"
+            )
         ground_kw = {}
         if c.contact_stiffness_n_per_m > 0.0:
-            ground_kw = {'contactStiffness': c.contact_stiffness_n_per_m,
-                         'contactDamping': c.contact_damping_n_s_per_m}
+            ground_kw = {
+                'contactStiffness': c.contact_stiffness_n_per_m,
+                'contactDamping': c.contact_damping_n_s_per_m,
+            }
         # Bullet multiplies the friction (and restitution) of the two bodies: feet carry 1.
-        pybullet.changeDynamics(self.ground.body_id, -1, lateralFriction=c.lateral_friction,
-                                restitution=c.restitution, physicsClientId=cid, **ground_kw)
+        pybullet.changeDynamics(
+            self.ground.body_id,
+            -1,
+            lateralFriction=c.lateral_friction,
+            restitution=c.restitution,
+            physicsClientId=cid,
+            **ground_kw,
+        )
         self._load_robot()
 
     def _load_robot(self) -> None:
@@ -124,21 +142,37 @@ class SimWorld:
         c, cid = self.config, self.client
         self._body_stepped = False
         urdf = write_robot_urdf(self.robot)
-        self.robot_id = pybullet.loadURDF(str(urdf), [0.0, 0.0, 1.0],
-                                          flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
-                                          physicsClientId=cid)
-        names = {pybullet.getJointInfo(self.robot_id, j, physicsClientId=cid)[1].decode(): j
-                 for j in range(pybullet.getNumJoints(self.robot_id, physicsClientId=cid))}
+        self.robot_id = pybullet.loadURDF(
+            str(urdf),
+            [0.0, 0.0, 1.0],
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=cid,
+        )
+        names = {
+            pybullet.getJointInfo(self.robot_id, j, physicsClientId=cid)[1].decode(): j
+            for j in range(pybullet.getNumJoints(self.robot_id, physicsClientId=cid))
+        }
         self.joint_ids = [names[n] for n in JOINT_NAMES]
         self.foot_links = [names[f'{f}_FOOT_FIXED'] for f in FOOT_IDS]
         self._foot_index = {link: i for i, link in enumerate(self.foot_links)}
         for link in [-1, *names.values()]:
-            pybullet.changeDynamics(self.robot_id, link, lateralFriction=1.0, restitution=1.0,
-                                    linearDamping=0.0, angularDamping=0.0, physicsClientId=cid)
+            pybullet.changeDynamics(
+                self.robot_id,
+                link,
+                lateralFriction=1.0,
+                restitution=1.0,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                physicsClientId=cid,
+            )
         # Free the joints from PyBullet's default velocity motors: torques come from our PD.
-        pybullet.setJointMotorControlArray(self.robot_id, self.joint_ids,
-                                           pybullet.VELOCITY_CONTROL, forces=[0.0] * 12,
-                                           physicsClientId=cid)
+        pybullet.setJointMotorControlArray(
+            self.robot_id,
+            self.joint_ids,
+            pybullet.VELOCITY_CONTROL,
+            forces=[0.0] * 12,
+            physicsClientId=cid,
+        )
         # Joint drive gains and targets as lists of 12 floats: the drive runs every physics
         # step, and plain floats are faster than numpy calls on 12 numbers.
         self._kp = [float(k) for k in c.joint_stiffness_nm_per_rad] * 4
@@ -180,7 +214,8 @@ class SimWorld:
         if not self.terrain.contains(x_m, y_m, PLACEMENT_EDGE_MARGIN_M):
             raise SimulationError(
                 f'cannot place the robot at ({x_m:.2f}, {y_m:.2f}) m: it must be at least '
-                f'{PLACEMENT_EDGE_MARGIN_M} m inside the terrain extent {self.terrain.extent_m}')
+                f'{PLACEMENT_EDGE_MARGIN_M} m inside the terrain extent {self.terrain.extent_m}'
+            )
         if self._body_stepped:
             pybullet.removeBody(self.robot_id, physicsClientId=self.client)
             self._load_robot()  # ~7 ms
@@ -190,18 +225,26 @@ class SimWorld:
         feet_xy = np.array([x_m, y_m]) + (nominal @ rot.T)[:, :2]
         radius = self.robot.foot_radius_m
         ground_z = np.array([self._max_height_near(fx, fy, radius) for fx, fy in feet_xy])
-        base = np.array([x_m, y_m, float(np.mean(ground_z)) + radius
-                         + self.gait.config.standing_height_m + PLACEMENT_CLEARANCE_M])
+        base = np.array(
+            [
+                x_m,
+                y_m,
+                float(np.mean(ground_z))
+                + radius
+                + self.gait.config.standing_height_m
+                + PLACEMENT_CLEARANCE_M,
+            ]
+        )
         feet_world = np.column_stack((feet_xy, ground_z + radius + PLACEMENT_CLEARANCE_M))
         q = self.gait.kin.inverse((feet_world - base) @ rot).reshape(12)
         quat = pybullet.getQuaternionFromEuler([0.0, 0.0, yaw_rad])
         cid = self.client
-        pybullet.resetBasePositionAndOrientation(self.robot_id, base.tolist(), quat,
-                                                 physicsClientId=cid)
+        pybullet.resetBasePositionAndOrientation(
+            self.robot_id, base.tolist(), quat, physicsClientId=cid
+        )
         pybullet.resetBaseVelocity(self.robot_id, [0.0] * 3, [0.0] * 3, physicsClientId=cid)
         for joint, angle in zip(self.joint_ids, q):
-            pybullet.resetJointState(self.robot_id, joint, float(angle), 0.0,
-                                     physicsClientId=cid)
+            pybullet.resetJointState(self.robot_id, joint, float(angle), 0.0, physicsClientId=cid)
         self._q_des = q.tolist()
         self._tau_ff = [0.0] * 12
         self._run_steps = 0
@@ -251,36 +294,55 @@ class SimWorld:
         cid, rid = self.client, self.robot_id
         pos, quat = pybullet.getBasePositionAndOrientation(rid, physicsClientId=cid)
         lin, ang = pybullet.getBaseVelocity(rid, physicsClientId=cid)
-        return _Reading(pos, quat, lin, ang,
-                        pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid),
-                        pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid))
+        return _Reading(
+            pos,
+            quat,
+            lin,
+            ang,
+            pybullet.getJointStates(rid, self.joint_ids, physicsClientId=cid),
+            pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid),
+        )
 
     def _state_of(self, reading: _Reading) -> RobotState:
         threshold = self.config.contact_force_threshold_n
         feet = []
-        for foot_id, link, (force, point, torque, normal) in zip(FOOT_IDS, reading.links,
-                                                                self._foot_contacts()):
+        for foot_id, link, (force, point, torque, normal) in zip(
+            FOOT_IDS, reading.links, self._foot_contacts()
+        ):
             in_contact = normal > threshold
-            feet.append(FootState(
-                foot_id=foot_id, in_contact=in_contact,
-                contact_position_m=point if in_contact else tuple(link[0]),
-                foot_position_m=tuple(link[0]),
-                foot_orientation_xyzw=tuple(link[1]),
-                contact_force_n=force, contact_torque_nm=torque))
+            feet.append(
+                FootState(
+                    foot_id=foot_id,
+                    in_contact=in_contact,
+                    contact_position_m=point if in_contact else tuple(link[0]),
+                    foot_position_m=tuple(link[0]),
+                    foot_orientation_xyzw=tuple(link[1]),
+                    contact_force_n=force,
+                    contact_torque_nm=torque,
+                )
+            )
         joints = reading.joints
         return RobotState(
-            time_s=self.time_s, base_position_m=tuple(reading.position),
+            time_s=self.time_s,
+            base_position_m=tuple(reading.position),
             base_orientation_xyzw=tuple(reading.orientation),
             base_linear_velocity_mps=tuple(reading.linear_velocity),
             base_angular_velocity_radps=tuple(reading.angular_velocity),
-            joint_names=JOINT_NAMES, joint_positions_rad=tuple(j[0] for j in joints),
+            joint_names=JOINT_NAMES,
+            joint_positions_rad=tuple(j[0] for j in joints),
             joint_velocities_radps=tuple(j[1] for j in joints),
-            joint_torques_nm=tuple(self._tau), feet=tuple(feet))
+            joint_torques_nm=tuple(self._tau),
+            feet=tuple(feet),
+        )
 
     def _health_of(self, reading: _Reading) -> tuple[HealthStatus, str]:
         c = self.config
-        pos, lin, ang, joints = (reading.position, reading.linear_velocity,
-                                 reading.angular_velocity, reading.joints)
+        pos, lin, ang, joints = (
+            reading.position,
+            reading.linear_velocity,
+            reading.angular_velocity,
+            reading.joints,
+        )
         joint_speed = max(abs(j[1]) for j in joints)
         values = (*pos, *reading.orientation, *lin, *ang, *(j[0] for j in joints), joint_speed)
         if not all(map(math.isfinite, values)):
@@ -295,7 +357,8 @@ class SimWorld:
         ground = surface(pos[0], pos[1])
         if pos[2] < ground:
             return HealthStatus.BELOW_TERRAIN, (
-                f'trunk centre {pos[2]:.3f} m is below the terrain surface {ground:.3f} m')
+                f'trunk centre {pos[2]:.3f} m is below the terrain surface {ground:.3f} m'
+            )
         # A whole foot ball below the (bilinear) surface fell through; one radius of slack keeps
         # feet at step edges, where bilinear and triangulated surfaces differ, from counting.
         # (All finite: the feet follow from the trunk pose and joint angles checked above.)
@@ -304,8 +367,8 @@ class SimWorld:
         if deepest > self.robot.foot_radius_m:
             foot = depth.index(deepest)
             return HealthStatus.BELOW_TERRAIN, (
-                f'foot {FOOT_IDS[foot]} centre is {deepest * 100:.1f} cm below the terrain '
-                'surface')
+                f'foot {FOOT_IDS[foot]} centre is {deepest * 100:.1f} cm below the terrain surface'
+            )
         return HealthStatus.OK, ''
 
     # -- internals --------------------------------------------------------------------------
@@ -315,34 +378,45 @@ class SimWorld:
         t = self.terrain
         offsets = np.arange(-radius_m, radius_m + 1e-9, t.resolution_m)
         dx, dy = np.meshgrid(offsets, offsets)
-        disc = dx ** 2 + dy ** 2 <= radius_m ** 2
+        disc = dx**2 + dy**2 <= radius_m**2
         return float(np.max(t.height_at(x_m + dx[disc], y_m + dy[disc])))
 
     def _take_command(self, command: JointCommand) -> None:
         """Hold the gait's joint targets, feed-forward torques and per-leg damping."""
         self._q_des = command.q_des_rad.reshape(12).tolist()
         self._tau_ff = command.tau_ff_nm.reshape(12).tolist()
-        self._kd = [kd for down in command.stance.tolist()
-                    for kd in (self._kd_stance if down else self._kd_swing)]
+        self._kd = [
+            kd
+            for down in command.stance.tolist()
+            for kd in (self._kd_stance if down else self._kd_swing)
+        ]
 
     def _apply_joint_torques(self, q: list[float], dq: list[float]) -> None:
         """Torque-limited PD of every joint towards the gait's targets plus feed-forward."""
         limit = self._tau_limit
         # min(max(t, -limit), limit) keeps NaN as np.clip does (t first).
-        tau = [min(max(kp * (q_des - qi) - kd * dqi + ff, -limit), limit)
-               for kp, q_des, qi, kd, dqi, ff in zip(self._kp, self._q_des, q, self._kd, dq,
-                                                     self._tau_ff)]
+        tau = [
+            min(max(kp * (q_des - qi) - kd * dqi + ff, -limit), limit)
+            for kp, q_des, qi, kd, dqi, ff in zip(
+                self._kp, self._q_des, q, self._kd, dq, self._tau_ff
+            )
+        ]
         self._tau = tau
-        pybullet.setJointMotorControlArray(self.robot_id, self.joint_ids,
-                                           pybullet.TORQUE_CONTROL, forces=tau,
-                                           physicsClientId=self.client)
+        pybullet.setJointMotorControlArray(
+            self.robot_id,
+            self.joint_ids,
+            pybullet.TORQUE_CONTROL,
+            forces=tau,
+            physicsClientId=self.client,
+        )
 
     def _foot_normal_forces(self) -> np.ndarray:
         """Total contact normal force (N) of each foot with the ground (fast path for the gait)."""
         forces = [0.0, 0.0, 0.0, 0.0]
         index = self._foot_index
-        for cp in pybullet.getContactPoints(self.robot_id, self.ground.body_id,
-                                            physicsClientId=self.client):
+        for cp in pybullet.getContactPoints(
+            self.robot_id, self.ground.body_id, physicsClientId=self.client
+        ):
             i = index.get(cp[3])
             if i is not None:
                 forces[i] += cp[9]
@@ -353,8 +427,9 @@ class SimWorld:
         total normal force). Plain Python: a handful of points is faster than numpy."""
         per_foot: list[list] = [[], [], [], []]
         index = self._foot_index
-        for cp in pybullet.getContactPoints(self.robot_id, self.ground.body_id,
-                                            physicsClientId=self.client):
+        for cp in pybullet.getContactPoints(
+            self.robot_id, self.ground.body_id, physicsClientId=self.client
+        ):
             i = index.get(cp[3])
             if i is not None:
                 per_foot[i].append(cp)
@@ -370,10 +445,13 @@ class SimWorld:
             q = np.array([j[0] for j in joints])
         links = pybullet.getLinkStates(rid, self.foot_links, physicsClientId=cid)
         return GaitObservation(
-            time_s=self._run_steps * self.config.timestep_s, base_position_m=np.array(pos),
-            base_rotation=rot, joint_positions_rad=q.reshape(4, 3),
+            time_s=self._run_steps * self.config.timestep_s,
+            base_position_m=np.array(pos),
+            base_rotation=rot,
+            joint_positions_rad=q.reshape(4, 3),
             foot_positions_m=np.array([link[0] for link in links]),
-            foot_normal_forces_n=self._foot_normal_forces())
+            foot_normal_forces_n=self._foot_normal_forces(),
+        )
 
 
 def _contact_resultant(points: list[tuple]) -> tuple[Vec3, Vec3, Vec3, float]:
@@ -388,8 +466,7 @@ def _contact_resultant(points: list[tuple]) -> tuple[Vec3, Vec3, Vec3, float]:
         fn, f1, f2 = cp[9], cp[10], cp[12]
         (nx, ny, nz), (ax, ay, az), (bx, by, bz) = cp[7], cp[11], cp[13]
         # contactNormalOnB points from the ground to the foot: force on the foot.
-        f = (fn * nx + f1 * ax + f2 * bx, fn * ny + f1 * ay + f2 * by,
-             fn * nz + f1 * az + f2 * bz)
+        f = (fn * nx + f1 * ax + f2 * bx, fn * ny + f1 * ay + f2 * by, fn * nz + f1 * az + f2 * bz)
         p = cp[6]
         items.append((p, f))
         weight = max(0.0, fn)
@@ -413,4 +490,3 @@ def _contact_resultant(points: list[tuple]) -> tuple[Vec3, Vec3, Vec3, float]:
         ty += rz * gx - rx * gz
         tz += rx * gy - ry * gx
     return (fx, fy, fz), centre, (tx, ty, tz), normal_total
-

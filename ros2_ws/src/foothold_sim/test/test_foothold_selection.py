@@ -29,9 +29,14 @@ def front_right_context(nominal_x_m: float = EDGE_X_M) -> SwingContext:
     """RF about to swing, the robot standing around the origin facing +x."""
     feet = np.array([[0.28, 0.20], [0.28, -0.20], [-0.28, 0.20], [-0.28, -0.20]])
     leg = FOOT_IDS.index('RF')
-    return SwingContext(leg=leg, nominal_xy=np.array([nominal_x_m, -0.20]), heading_rad=0.0,
-                        feet_xy=feet, stance_point_xy=feet[leg].copy(),
-                        next_legs=(FOOT_IDS.index('LH'), FOOT_IDS.index('LF')))
+    return SwingContext(
+        leg=leg,
+        nominal_xy=np.array([nominal_x_m, -0.20]),
+        heading_rad=0.0,
+        feet_xy=feet,
+        stance_point_xy=feet[leg].copy(),
+        next_legs=(FOOT_IDS.index('LH'), FOOT_IDS.index('LF')),
+    )
 
 
 def test_grid_is_the_documented_7_by_7_disc_with_nominal_first():
@@ -94,13 +99,13 @@ def test_gait_asks_the_selector_before_each_swing():
     q = gait.nominal_joint_positions()
     feet = gait.nominal_feet_m
     feet[:, 2] = 0.0
-    obs = GaitObservation(0.0, np.array([0.0, 0.0, 0.34]), np.eye(3), q, feet,
-                          np.full(4, 60.0))
+    obs = GaitObservation(0.0, np.array([0.0, 0.0, 0.34]), np.eye(3), q, feet, np.full(4, 60.0))
     gait.reset(obs)
     gait.set_command(0.05)
     for k in range(1, 200):
-        obs = GaitObservation(k * 0.005, obs.base_position_m, obs.base_rotation, q, feet,
-                              obs.foot_normal_forces_n)
+        obs = GaitObservation(
+            k * 0.005, obs.base_position_m, obs.base_rotation, q, feet, obs.foot_normal_forces_n
+        )
         gait.update(obs)
         if gait.phase is Phase.SWING:
             break

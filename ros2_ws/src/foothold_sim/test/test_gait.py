@@ -38,8 +38,9 @@ class KinematicRobot:
     def observe(self) -> GaitObservation:
         touching = self.feet[:, 2] <= GROUND_Z_M + self.radius + 1e-4
         forces = np.where(touching & self.ground, 100.0, 0.0)
-        return GaitObservation(self.time_s, self.base.copy(), self.rot.copy(), self.q.copy(),
-                               self.feet.copy(), forces)
+        return GaitObservation(
+            self.time_s, self.base.copy(), self.rot.copy(), self.q.copy(), self.feet.copy(), forces
+        )
 
     def tick(self) -> None:
         command = self.gait.update(self.observe())
@@ -108,8 +109,9 @@ def test_speed_is_limited_by_the_stride():
     gait = CrawlGait()
     gait.set_command(5.0)
     c = gait.config
-    assert gait.speed_mps == pytest.approx(min(c.max_speed_mps, c.max_stride_m
-                                               / c.cycle_duration_s))
+    assert gait.speed_mps == pytest.approx(
+        min(c.max_speed_mps, c.max_stride_m / c.cycle_duration_s)
+    )
 
 
 def test_yaw_rate_turns_the_heading():

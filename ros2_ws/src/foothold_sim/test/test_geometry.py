@@ -36,8 +36,9 @@ def test_support_forces_equal_the_lapack_solution_on_random_stances(n_feet):
         com = rng.uniform(-0.6, 0.6, 2)  # inside and outside the support
         forces = support_forces(feet, com, WEIGHT_N)
         assert forces.shape == (n_feet,)
-        assert np.allclose(forces, lapack_support_forces(feet, com, WEIGHT_N),
-                           rtol=1e-12, atol=1e-9)
+        assert np.allclose(
+            forces, lapack_support_forces(feet, com, WEIGHT_N), rtol=1e-12, atol=1e-9
+        )
 
 
 def test_support_forces_balance_the_weight_without_moment_inside_the_support():
@@ -48,25 +49,30 @@ def test_support_forces_balance_the_weight_without_moment_inside_the_support():
     assert forces @ (feet - com) == pytest.approx([0.0, 0.0], abs=1e-9)
 
 
-@pytest.mark.parametrize('feet', [
-    [[0.1, 0.2]],  # one foot
-    [[0.1, 0.2], [-0.3, 0.1]],  # two feet
-    [[0.0, 0.0], [0.2, 0.1], [0.4, 0.2]],  # collinear
-    [[0.0, 0.0], [0.2, 0.1], [0.4, 0.2 + 1e-9]],  # nearly collinear
-    [[0.1, 0.1], [0.1, 0.1], [0.1, 0.1], [0.1, 0.1]],  # all on one spot
-])
+@pytest.mark.parametrize(
+    'feet',
+    [
+        [[0.1, 0.2]],  # one foot
+        [[0.1, 0.2], [-0.3, 0.1]],  # two feet
+        [[0.0, 0.0], [0.2, 0.1], [0.4, 0.2]],  # collinear
+        [[0.0, 0.0], [0.2, 0.1], [0.4, 0.2 + 1e-9]],  # nearly collinear
+        [[0.1, 0.1], [0.1, 0.1], [0.1, 0.1], [0.1, 0.1]],  # all on one spot
+    ],
+)
 def test_degenerate_stances_give_what_lapack_gives(feet):
     feet = np.array(feet)
     com = np.array([0.15, 0.05])
-    assert np.array_equal(support_forces(feet, com, WEIGHT_N),
-                          lapack_support_forces(feet, com, WEIGHT_N))
+    assert np.array_equal(
+        support_forces(feet, com, WEIGHT_N), lapack_support_forces(feet, com, WEIGHT_N)
+    )
 
 
 def test_no_feet_and_nan_feet():
     assert support_forces(np.zeros((0, 2)), np.zeros(2), WEIGHT_N).shape == (0,)
     feet = np.array([[0.3, 0.2], [math.nan, -0.2], [-0.3, 0.2]])
-    assert np.array_equal(support_forces(feet, np.zeros(2), WEIGHT_N),
-                          np.full(3, WEIGHT_N / 3))  # as the LAPACK formulation gives
+    assert np.array_equal(
+        support_forces(feet, np.zeros(2), WEIGHT_N), np.full(3, WEIGHT_N / 3)
+    )  # as the LAPACK formulation gives
 
 
 def test_clamp_equals_np_clip_and_keeps_nan():

@@ -21,7 +21,7 @@ def numpy_inverse(kin: LegKinematics, feet: np.ndarray) -> np.ndarray:
     rel = feet - kin.hips
     x, y, z = rel[:, 0], rel[:, 1], rel[:, 2]
     d = np.hypot(y, z)
-    cos_knee = (x * x + d * d - kin.l1 ** 2 - kin.l2 ** 2) / (2.0 * kin.l1 * kin.l2)
+    cos_knee = (x * x + d * d - kin.l1**2 - kin.l2**2) / (2.0 * kin.l1 * kin.l2)
     q3 = kin.knee_signs * np.arccos(np.clip(cos_knee, -1.0, MAX_COS_KNEE))
     q2 = np.arctan2(-x, d) - np.arctan2(kin.l2 * np.sin(q3), kin.l1 + kin.l2 * np.cos(q3))
     q = np.stack((np.arctan2(y, -z), q2, q3), axis=1)
@@ -60,8 +60,12 @@ def test_jacobian_and_joint_torques_equal_numpy_formulas(kin):
         jac = kin.jacobian(q)
         assert np.allclose(jac, numpy_jacobian(kin, q), rtol=0.0, atol=1e-14)
         forces = rng.normal(0.0, 80.0, (4, 3))
-        assert np.allclose(kin.joint_torques(q, forces),
-                           np.einsum('lkj,lk->lj', jac, forces), rtol=1e-12, atol=1e-11)
+        assert np.allclose(
+            kin.joint_torques(q, forces),
+            np.einsum('lkj,lk->lj', jac, forces),
+            rtol=1e-12,
+            atol=1e-11,
+        )
 
 
 def test_non_finite_angles_give_nan_not_an_error(kin):

@@ -15,8 +15,7 @@ def test_free_running_gate_always_steps_and_takes_cmd_vel():
 def test_gate_holds_until_a_grant_of_the_run_then_up_to_its_limit():
     gate = LockstepGate(enabled=True, time_s=0.0)
     assert not gate.may_advance(STATE_PERIOD_S) and not gate.takes_cmd_vel
-    assert gate.on_grant(Grant(run_start_s=0.0, until_s=0.5, speed_mps=0.15,
-                               yaw_rate_radps=0.0))
+    assert gate.on_grant(Grant(run_start_s=0.0, until_s=0.5, speed_mps=0.15, yaw_rate_radps=0.0))
     assert gate.command == (0.15, 0.0)
     assert gate.may_advance(0.5) and not gate.may_advance(0.5 + STATE_PERIOD_S)
 

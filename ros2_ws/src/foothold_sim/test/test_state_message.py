@@ -16,20 +16,30 @@ def to_message(*args) -> QuadrupedState:
 
 
 def robot_state() -> RobotState:
-    feet = tuple(FootState(foot_id=foot_id, in_contact=i != 1,
-                           contact_position_m=(i, 0.1 * i, 0.02),
-                           foot_orientation_xyzw=(0.0, 0.0, 0.0, 1.0),
-                           contact_force_n=(0.0, 1.0, 60.0 + i),
-                           contact_torque_nm=(0.0, 0.0, 0.1 * i),
-                           foot_position_m=(i, 0.1 * i - 0.01, 0.045))
-                 for i, foot_id in enumerate(FOOT_IDS))
-    return RobotState(time_s=12.3456, base_position_m=(1.0, 2.0, 0.45),
-                      base_orientation_xyzw=(0.0, 0.0, 0.3826834, 0.9238795),
-                      base_linear_velocity_mps=(0.04, 0.0, 0.0),
-                      base_angular_velocity_radps=(0.0, 0.0, 0.01),
-                      joint_names=JOINT_NAMES, joint_positions_rad=tuple(range(12)),
-                      joint_velocities_radps=(0.5,) * 12, joint_torques_nm=(-2.0,) * 12,
-                      feet=feet)
+    feet = tuple(
+        FootState(
+            foot_id=foot_id,
+            in_contact=i != 1,
+            contact_position_m=(i, 0.1 * i, 0.02),
+            foot_orientation_xyzw=(0.0, 0.0, 0.0, 1.0),
+            contact_force_n=(0.0, 1.0, 60.0 + i),
+            contact_torque_nm=(0.0, 0.0, 0.1 * i),
+            foot_position_m=(i, 0.1 * i - 0.01, 0.045),
+        )
+        for i, foot_id in enumerate(FOOT_IDS)
+    )
+    return RobotState(
+        time_s=12.3456,
+        base_position_m=(1.0, 2.0, 0.45),
+        base_orientation_xyzw=(0.0, 0.0, 0.3826834, 0.9238795),
+        base_linear_velocity_mps=(0.04, 0.0, 0.0),
+        base_angular_velocity_radps=(0.0, 0.0, 0.01),
+        joint_names=JOINT_NAMES,
+        joint_positions_rad=tuple(range(12)),
+        joint_velocities_radps=(0.5,) * 12,
+        joint_torques_nm=(-2.0,) * 12,
+        feet=feet,
+    )
 
 
 def test_fields_are_copied_and_stamped_with_sim_time():

@@ -70,8 +70,9 @@ def test_height_at_point_equals_the_vectorised_height_at():
     x = np.concatenate([rng.uniform(x_min - 0.3, x_max + 0.3, 500), [x_max, x_min, 0.0]])
     y = np.concatenate([rng.uniform(y_min - 0.3, y_max + 0.3, 500), [y_max, 0.0, y_min]])
     expected = terrain.height_at(x, y)
-    assert [terrain.height_at_point(a, b) for a, b in zip(x.tolist(), y.tolist())] == \
-        expected.tolist()
+    assert [
+        terrain.height_at_point(a, b) for a, b in zip(x.tolist(), y.tolist())
+    ] == expected.tolist()
 
 
 def test_flat_terrain():

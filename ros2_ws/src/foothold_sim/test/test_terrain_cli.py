@@ -14,13 +14,30 @@ from process_supervisor.foothold_cli import main
 
 def test_generate_writes_a_set(tmp_path, capsys):
     out = tmp_path / 'set'
-    argv = ['terrain', 'generate', '--count', '2', '--seed', '3', '--out', str(out),
-            '--size-px', '65', '--quiet']
+    argv = [
+        'terrain',
+        'generate',
+        '--count',
+        '2',
+        '--seed',
+        '3',
+        '--out',
+        str(out),
+        '--size-px',
+        '65',
+        '--quiet',
+    ]
     assert main(argv) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == ['terrain_000.json', 'terrain_000.png', 'terrain_000_preview.png',
-                     'terrain_001.json', 'terrain_001.png', 'terrain_001_preview.png',
-                     'terrain_set.json']
+    assert names == [
+        'terrain_000.json',
+        'terrain_000.png',
+        'terrain_000_preview.png',
+        'terrain_001.json',
+        'terrain_001.png',
+        'terrain_001_preview.png',
+        'terrain_set.json',
+    ]
     first, second = load_terrain(out / 'terrain_000.png'), load_terrain(out / 'terrain_001.png')
     assert first.shape_px == (65, 65)
     assert first.seed == terrain_seeds(3, 2)[0] != second.seed
@@ -38,16 +55,26 @@ def test_seeds_do_not_depend_on_count():
 def test_register_into_a_project_cli():
     parser = argparse.ArgumentParser(prog='foothold')
     register(parser.add_subparsers(dest='command'))
-    args = parser.parse_args(['terrain', 'generate', '--count', '1', '--seed', '0',
-                              '--out', 'x'])
+    args = parser.parse_args(['terrain', 'generate', '--count', '1', '--seed', '0', '--out', 'x'])
     assert args.size_px == 2049 and callable(args.func)
 
 
 def test_regenerated_set_gets_a_fresh_set_file_and_a_prefix(tmp_path):
     """terrain_set.json never keeps the seed of terrains that are gone."""
     out = tmp_path / 'set'
-    argv = ['terrain', 'generate', '--count', '1', '--seed', '3', '--out', str(out),
-            '--size-px', '33', '--quiet']
+    argv = [
+        'terrain',
+        'generate',
+        '--count',
+        '1',
+        '--seed',
+        '3',
+        '--out',
+        str(out),
+        '--size-px',
+        '33',
+        '--quiet',
+    ]
     assert main(argv) == 0
     for path in out.glob('terrain_000*'):
         path.unlink()

@@ -43,8 +43,9 @@ def test_default_config_is_unchanged_by_the_new_fields():
 
 
 def test_difficulty_round_trips_through_the_sidecar(tmp_path):
-    terrain = generate_terrain(TerrainConfig(size_px=SIZE_PX, slope_deg=10.0,
-                                             step_height_m=0.09), seed=7)
+    terrain = generate_terrain(
+        TerrainConfig(size_px=SIZE_PX, slope_deg=10.0, step_height_m=0.09), seed=7
+    )
     json_path = save_terrain(terrain, tmp_path)
     loaded = load_terrain(json_path)
     assert np.array_equal(loaded.heights_m, terrain.heights_m)
@@ -54,8 +55,10 @@ def test_difficulty_round_trips_through_the_sidecar(tmp_path):
     assert meta['difficulty']['step_height_m'] == 0.09
 
 
-@pytest.mark.parametrize('field, value', [('slope_deg', -1.0), ('slope_deg', 45.0),
-                                          ('step_height_m', 0.0), ('step_height_m', 0.5)])
+@pytest.mark.parametrize(
+    'field, value',
+    [('slope_deg', -1.0), ('slope_deg', 45.0), ('step_height_m', 0.0), ('step_height_m', 0.5)],
+)
 def test_impossible_difficulty_is_refused(field, value):
     with pytest.raises(TerrainConfigError, match=field):
         generate_terrain(TerrainConfig(size_px=SIZE_PX, **{field: value}), seed=0)
@@ -63,12 +66,49 @@ def test_impossible_difficulty_is_refused(field, value):
 
 def test_cli_writes_the_difficulty(tmp_path, capsys):
     out = tmp_path / 'hard'
-    assert main(['terrain', 'generate', '--count', '1', '--seed', '1', '--out', str(out),
-                 '--size-px', '65', '--slope-deg', '5', '--step-height-m', '0.06',
-                 '--quiet']) == 0
+    assert (
+        main(
+            [
+                'terrain',
+                'generate',
+                '--count',
+                '1',
+                '--seed',
+                '1',
+                '--out',
+                str(out),
+                '--size-px',
+                '65',
+                '--slope-deg',
+                '5',
+                '--step-height-m',
+                '0.06',
+                '--quiet',
+            ]
+        )
+        == 0
+    )
     loaded = load_terrain(out / 'terrain_000.json')
     assert (loaded.slope_deg, loaded.step_height_m) == (5.0, 0.06)
-    assert main(['terrain', 'generate', '--count', '1', '--seed', '1', '--out',
-                 str(tmp_path / 'bad'), '--size-px', '65', '--slope-deg', '50', '--quiet']) == 2
+    assert (
+        main(
+            [
+                'terrain',
+                'generate',
+                '--count',
+                '1',
+                '--seed',
+                '1',
+                '--out',
+                str(tmp_path / 'bad'),
+                '--size-px',
+                '65',
+                '--slope-deg',
+                '50',
+                '--quiet',
+            ]
+        )
+        == 2
+    )
     assert 'slope_deg=50.0' in capsys.readouterr().err
     assert not (tmp_path / 'bad').exists()  # refused before anything was created

@@ -42,7 +42,10 @@ def test_round_trip_is_exact_for_generated_terrains(saved, tmp_path):
         assert loaded.config == terrain.config
         assert loaded.resolution_m == terrain.resolution_m
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        'terrain_007.json', 'terrain_007.png', 'terrain_007_preview.png']
+        'terrain_007.json',
+        'terrain_007.png',
+        'terrain_007_preview.png',
+    ]
 
 
 def test_round_trip_of_arbitrary_heights_is_within_one_count(tmp_path):
@@ -66,7 +69,8 @@ def test_sidecar_documents_format_and_formulas(saved):
     assert meta['format_version'] == 1
     assert (meta['width_px'], meta['height_px']) == (129, 129)
     assert meta['height_encoding']['formula'] == (
-        'height_m = offset_m + scale_m_per_count * pixel_value')
+        'height_m = offset_m + scale_m_per_count * pixel_value'
+    )
     assert meta['world_frame']['x_formula'] == 'x_m = (col - (width_px - 1) / 2) * resolution_m'
     assert meta['generator']['params']['max_height_m'] == 0.06
     png = saved[1].with_suffix('.png').read_bytes()

@@ -51,8 +51,12 @@ def window_points(world: SimWorld, rng: np.random.Generator) -> np.ndarray:
     ground, res = world.ground, world.terrain.resolution_m
     cx, cy = ground.centre_m
     half = ((ground.cols - 1) / 2.0 - 3.0) * res
-    return np.column_stack((rng.uniform(cx - half, cx + half, RAY_POINTS),
-                            rng.uniform(cy - half, cy + half, RAY_POINTS)))
+    return np.column_stack(
+        (
+            rng.uniform(cx - half, cx + half, RAY_POINTS),
+            rng.uniform(cy - half, cy + half, RAY_POINTS),
+        )
+    )
 
 
 def assert_ground_matches_image(world: SimWorld, rng: np.random.Generator) -> None:
@@ -129,8 +133,9 @@ def test_state_layout_and_forward_kinematics(rough_world):
     rot = np.array(pybullet.getMatrixFromQuaternion(state.base_orientation_xyzw)).reshape(3, 3)
     q = np.array(state.joint_positions_rad).reshape(4, 3)
     feet = np.array(state.base_position_m) + LegKinematics(rough_world.robot).forward(q) @ rot.T
-    links = pybullet.getLinkStates(rough_world.robot_id, rough_world.foot_links,
-                                   physicsClientId=rough_world.client)
+    links = pybullet.getLinkStates(
+        rough_world.robot_id, rough_world.foot_links, physicsClientId=rough_world.client
+    )
     assert np.allclose(feet, [link[0] for link in links], atol=1e-6)
     assert state.foot('RH').foot_id == 'RH'
 
@@ -139,8 +144,7 @@ def test_state_and_health_equals_state_and_health_status(rough_world):
     rough_world.reset_robot(0.0, 0.0, 0.3)
     rough_world.set_command(0.05)
     rough_world.step(300)
-    assert rough_world.state_and_health() == (rough_world.state(),
-                                              *rough_world.health_status())
+    assert rough_world.state_and_health() == (rough_world.state(), *rough_world.health_status())
     rough_world.set_command(0.0)
 
 
@@ -171,8 +175,9 @@ def test_health_detects_falling_through_and_explosions():
         pybullet.resetBaseVelocity(rid, [math.nan, 0.0, 0.0], [0.0] * 3, physicsClientId=cid)
         assert world.health() == (False, 'NaN or inf in the trunk or joint state')
         world.reset_robot(0.0, 0.0, 0.0)
-        pybullet.resetBasePositionAndOrientation(rid, [0.0, 0.0, -0.3], [0, 0, 0, 1],
-                                                 physicsClientId=cid)
+        pybullet.resetBasePositionAndOrientation(
+            rid, [0.0, 0.0, -0.3], [0, 0, 0, 1], physicsClientId=cid
+        )
         status, reason = world.health_status()
         assert status is HealthStatus.BELOW_TERRAIN and 'below the terrain surface' in reason
         assert world.state_and_health()[1:] == (status, reason)
@@ -180,8 +185,9 @@ def test_health_detects_falling_through_and_explosions():
 
 def test_rays_hit_a_sloped_terrain_after_a_window_move():
     """A 20 deg slope spans metres of height: the pinned window must still show it exactly."""
-    terrain = generate_terrain(TerrainConfig(size_px=513, slope_deg=20.0, step_height_m=0.09),
-                               seed=22)
+    terrain = generate_terrain(
+        TerrainConfig(size_px=513, slope_deg=20.0, step_height_m=0.09), seed=22
+    )
     with SimWorld(terrain, PhysicsConfig(window_size_px=257)) as world:
         world.reset_robot(1.2, -0.8, 0.0)
         assert world.ground.centre_m == pytest.approx((1.2, -0.8), abs=0.006)

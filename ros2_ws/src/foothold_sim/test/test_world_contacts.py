@@ -16,14 +16,22 @@ FOOT_SURFACE_TOLERANCE_M = 0.002  # penetration and the force-weighted mean of p
 
 def numpy_contacts(world: SimWorld, link: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """(force, force-weighted centre, torque about it, normal total) of one foot link."""
-    points = [cp for cp in pybullet.getContactPoints(world.robot_id, world.ground.body_id,
-                                                     physicsClientId=world.client)
-              if cp[3] == link]
+    points = [
+        cp
+        for cp in pybullet.getContactPoints(
+            world.robot_id, world.ground.body_id, physicsClientId=world.client
+        )
+        if cp[3] == link
+    ]
     if not points:
         return np.zeros(3), np.zeros(3), np.zeros(3), 0.0
     where = np.array([cp[6] for cp in points])
-    forces = np.array([cp[9] * np.array(cp[7]) + cp[10] * np.array(cp[11])
-                       + cp[12] * np.array(cp[13]) for cp in points])
+    forces = np.array(
+        [
+            cp[9] * np.array(cp[7]) + cp[10] * np.array(cp[11]) + cp[12] * np.array(cp[13])
+            for cp in points
+        ]
+    )
     weights = np.maximum([cp[9] for cp in points], 0.0)
     total = float(weights.sum())
     centre = weights @ where / total if total > 0.0 else where.mean(axis=0)
@@ -41,8 +49,9 @@ def test_state_contacts_equal_numpy_sums_while_walking_on_rough_terrain():
             world.step(23)
             state = world.state()
             assert world.health_status() == (HealthStatus.OK, '')
-            links = pybullet.getLinkStates(world.robot_id, world.foot_links,
-                                           physicsClientId=world.client)
+            links = pybullet.getLinkStates(
+                world.robot_id, world.foot_links, physicsClientId=world.client
+            )
             for foot, link, link_state in zip(state.feet, world.foot_links, links):
                 force, centre, torque, normal = numpy_contacts(world, link)
                 assert foot.in_contact == (normal > threshold)
@@ -52,8 +61,9 @@ def test_state_contacts_equal_numpy_sums_while_walking_on_rough_terrain():
                 assert foot.contact_position_m == pytest.approx(expected, abs=1e-12)
                 assert foot.foot_position_m == pytest.approx(link_state[0], abs=1e-12)
                 if foot.in_contact:  # the contact point lies on the ball's surface
-                    gap = np.linalg.norm(np.subtract(foot.contact_position_m,
-                                                     foot.foot_position_m))
+                    gap = np.linalg.norm(
+                        np.subtract(foot.contact_position_m, foot.foot_position_m)
+                    )
                     assert gap < world.robot.foot_radius_m + FOOT_SURFACE_TOLERANCE_M
             swings |= {f.foot_id for f in state.feet if not f.in_contact}
             assert max(map(abs, state.joint_torques_nm)) <= world.robot.joint_torque_limit_nm

@@ -35,4 +35,3 @@ def test_a_run_after_another_equals_the_same_run_in_a_fresh_world(terrain):
     # Bit-identical. Before reset_robot reloaded a walked body, the same comparison differed
     # by 4.3e-6 m (Bullet's contact-pair bookkeeping survived the teleport).
     np.testing.assert_array_equal(after, alone)
-

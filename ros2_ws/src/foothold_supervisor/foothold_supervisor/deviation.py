@@ -42,8 +42,11 @@ class DeviationThresholds:
 
     def __post_init__(self) -> None:
         """Refuse thresholds that could never or would always trigger."""
-        problems = [f'{f.name}={getattr(self, f.name)} must be >= 0'
-                    for f in dataclasses.fields(self) if getattr(self, f.name) < 0]
+        problems = [
+            f'{f.name}={getattr(self, f.name)} must be >= 0'
+            for f in dataclasses.fields(self)
+            if getattr(self, f.name) < 0
+        ]
         if not 0.0 < self.max_roll_pitch_deg <= 180.0:
             problems.append(f'max_roll_pitch_deg={self.max_roll_pitch_deg} must be in (0, 180]')
         if not 0 <= self.max_feet_in_air < 4:
@@ -52,7 +55,8 @@ class DeviationThresholds:
             problems.append(f'no_movement_timeout_s={self.no_movement_timeout_s} must be > 0')
         if problems:
             raise SupervisorConfigError(
-                'invalid deviation thresholds: ' + '; '.join(problems) + '. Fix the parameters.')
+                'invalid deviation thresholds: ' + '; '.join(problems) + '. Fix the parameters.'
+            )
 
 
 @dataclass(frozen=True)
@@ -84,8 +88,9 @@ def roll_pitch_rad(x: float, y: float, z: float, w: float) -> tuple[float, float
 class DeviationMonitor:
     """Feed it the samples of one run; it returns the first deviation it sees, or None."""
 
-    def __init__(self, thresholds: DeviationThresholds, half_extent_x_m: float,
-                 half_extent_y_m: float) -> None:
+    def __init__(
+        self, thresholds: DeviationThresholds, half_extent_x_m: float, half_extent_y_m: float
+    ) -> None:
         """Store the limits and the terrain's half extents (the edge is at +-half extent)."""
         self.thresholds = thresholds
         self.half_extent_x_m = half_extent_x_m
@@ -111,8 +116,12 @@ class DeviationMonitor:
             self._start_s = sample.stamp_s
         if sample.stamp_s - self._start_s < self.thresholds.settle_time_s:
             return None
-        return (self._check_tilt(sample) or self._check_edge(sample)
-                or self._check_feet(sample) or self._check_movement(sample))
+        return (
+            self._check_tilt(sample)
+            or self._check_edge(sample)
+            or self._check_feet(sample)
+            or self._check_movement(sample)
+        )
 
     def _check_tilt(self, sample: StateSample) -> StopReason | None:
         """Roll or pitch beyond the limit (a NaN orientation counts as beyond)."""
@@ -125,8 +134,10 @@ class DeviationMonitor:
         """Body or a foot inside the confinement margin along the terrain's border."""
         margin_m = self.thresholds.edge_margin_m
         for x_m, y_m in ((sample.x_m, sample.y_m), *sample.feet_xy_m):
-            if (abs(x_m) > self.half_extent_x_m - margin_m
-                    or abs(y_m) > self.half_extent_y_m - margin_m):
+            if (
+                abs(x_m) > self.half_extent_x_m - margin_m
+                or abs(y_m) > self.half_extent_y_m - margin_m
+            ):
                 return StopReason.TERRAIN_EDGE
         return None
 
@@ -149,7 +160,8 @@ class DeviationMonitor:
             return None
         x0_m, y0_m, since_s = self._anchor
         if math.hypot(sample.x_m - x0_m, sample.y_m - y0_m) > (
-                self.thresholds.no_movement_distance_m):
+            self.thresholds.no_movement_distance_m
+        ):
             self._anchor = (sample.x_m, sample.y_m, sample.stamp_s)
             return None
         if sample.stamp_s - since_s > self.thresholds.no_movement_timeout_s:

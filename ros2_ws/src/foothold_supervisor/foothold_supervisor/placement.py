@@ -26,13 +26,15 @@ def rim_placement(rng: np.random.Generator, rim_diameter_m: float = RIM_DIAMETER
     """Draw a point uniformly on the rim around the world origin, yaw facing the origin."""
     if not rim_diameter_m > 0.0:
         raise SupervisorConfigError(
-            f'rim_diameter_m={rim_diameter_m} must be > 0; the thesis uses {RIM_DIAMETER_M}.')
+            f'rim_diameter_m={rim_diameter_m} must be > 0; the thesis uses {RIM_DIAMETER_M}.'
+        )
     angle_rad = float(rng.uniform(-math.pi, math.pi))
     radius_m = 0.5 * rim_diameter_m
     # Facing the centre means heading along -(cos a, sin a), i.e. yaw = a + pi, wrapped.
     yaw_rad = math.atan2(-math.sin(angle_rad), -math.cos(angle_rad))
-    return Placement(x_m=radius_m * math.cos(angle_rad), y_m=radius_m * math.sin(angle_rad),
-                     yaw_rad=yaw_rad)
+    return Placement(
+        x_m=radius_m * math.cos(angle_rad), y_m=radius_m * math.sin(angle_rad), yaw_rad=yaw_rad
+    )
 
 
 class RimPlacer:
@@ -52,8 +54,9 @@ class RimPlacer:
         return rim_placement(self._rng, self.rim_diameter_m)
 
 
-def run_placer(campaign_seed: int, run_index: int,
-               rim_diameter_m: float = RIM_DIAMETER_M) -> RimPlacer:
+def run_placer(
+    campaign_seed: int, run_index: int, rim_diameter_m: float = RIM_DIAMETER_M
+) -> RimPlacer:
     """The placements of run `run_index` of a campaign: its first is the run's start pose, the
     next ones replace refused resets. They depend on (seed, index) only, never on which graph
     or worker does the run."""

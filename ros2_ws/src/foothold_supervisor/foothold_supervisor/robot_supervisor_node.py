@@ -68,41 +68,62 @@ STATUS_OK = QuadrupedState.STATUS_OK
 # Every state is judged (a skipped one could hide the deviation, and then the run's end would
 # depend on CPU timing): reliable, and deeper than a lockstep simulator can run ahead (one
 # grant window, 100 states by default). A free-running simulator may still outrun it.
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                       reliability=ReliabilityPolicy.RELIABLE)
+STATE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE
+)
 GRANT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-CMD_VEL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                         reliability=ReliabilityPolicy.RELIABLE)
+CMD_VEL_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE
+)
 
 # name -> (description with unit, (min, max)) of every DeviationThresholds parameter.
 THRESHOLD_PARAMETERS: dict[str, tuple[str, tuple[float, float]]] = {
-    'max_roll_pitch_deg': (('end the run when |roll| or |pitch| exceeds this, deg '
-                            '(thesis 3.1.4: 40)'), (1.0, 180.0)),
-    'max_feet_in_air': (('end the run when more feet than this are in the air, count '
-                         '(thesis 3.1.4: 2)'), (0, 3)),
-    'feet_in_air_debounce_s': ('the feet condition must last longer than this, s sim time',
-                               (0.0, 10.0)),
-    'edge_margin_m': (('end the run within this distance of the terrain edge, m '
-                       '(thesis 3.1.4: 0.2)'), (0.0, 5.0)),
-    'no_movement_timeout_s': (('end the run when the body stays put longer than this, s sim '
-                               'time (thesis 3.1.4: 15)'), (0.1, 600.0)),
-    'no_movement_distance_m': (('the body counts as moving once it leaves a disc of this '
-                                'radius, m'), (0.0, 1.0)),
-    'settle_time_s': (('after the start of a run only sim health is checked for this long, '
-                       's sim time'), (0.0, 60.0)),
+    'max_roll_pitch_deg': (
+        ('end the run when |roll| or |pitch| exceeds this, deg (thesis 3.1.4: 40)'),
+        (1.0, 180.0),
+    ),
+    'max_feet_in_air': (
+        ('end the run when more feet than this are in the air, count (thesis 3.1.4: 2)'),
+        (0, 3),
+    ),
+    'feet_in_air_debounce_s': (
+        'the feet condition must last longer than this, s sim time',
+        (0.0, 10.0),
+    ),
+    'edge_margin_m': (
+        ('end the run within this distance of the terrain edge, m (thesis 3.1.4: 0.2)'),
+        (0.0, 5.0),
+    ),
+    'no_movement_timeout_s': (
+        ('end the run when the body stays put longer than this, s sim time (thesis 3.1.4: 15)'),
+        (0.1, 600.0),
+    ),
+    'no_movement_distance_m': (
+        ('the body counts as moving once it leaves a disc of this radius, m'),
+        (0.0, 1.0),
+    ),
+    'settle_time_s': (
+        ('after the start of a run only sim health is checked for this long, s sim time'),
+        (0.0, 60.0),
+    ),
 }
 
 
-def _descriptor(description: str, value_range: tuple[float, float] | None = None,
-                integer: bool = False) -> ParameterDescriptor:
+def _descriptor(
+    description: str, value_range: tuple[float, float] | None = None, integer: bool = False
+) -> ParameterDescriptor:
     """A read-only ParameterDescriptor (parameters are read once at start-up)."""
     descriptor = ParameterDescriptor(description=description, read_only=True)
     if value_range is not None and integer:
-        descriptor.integer_range = [IntegerRange(from_value=int(value_range[0]),
-                                                 to_value=int(value_range[1]), step=1)]
+        descriptor.integer_range = [
+            IntegerRange(from_value=int(value_range[0]), to_value=int(value_range[1]), step=1)
+        ]
     elif value_range is not None:
-        descriptor.floating_point_range = [FloatingPointRange(
-            from_value=float(value_range[0]), to_value=float(value_range[1]), step=0.0)]
+        descriptor.floating_point_range = [
+            FloatingPointRange(
+                from_value=float(value_range[0]), to_value=float(value_range[1]), step=0.0
+            )
+        ]
     return descriptor
 
 
@@ -114,10 +135,14 @@ def sample_from_state(msg: StateView, origin_ns: int = 0) -> StateSample:
     round differently).
     """
     return StateSample(
-        stamp_s=(msg.stamp_ns - origin_ns) * 1e-9, status_ok=msg.status == STATUS_OK,
-        x_m=msg.position[0], y_m=msg.position[1], orientation_xyzw=msg.orientation,
+        stamp_s=(msg.stamp_ns - origin_ns) * 1e-9,
+        status_ok=msg.status == STATUS_OK,
+        x_m=msg.position[0],
+        y_m=msg.position[1],
+        orientation_xyzw=msg.orientation,
         feet_in_contact=tuple(foot.in_contact for foot in msg.feet),
-        feet_xy_m=tuple(foot.contact_position[:2] for foot in msg.feet))
+        feet_xy_m=tuple(foot.contact_position[:2] for foot in msg.feet),
+    )
 
 
 class CallSlot:
@@ -186,10 +211,12 @@ class RobotSupervisorNode(Node):
         param = self._param
         self._terrain = read_terrain_info(param('terrain_file'))
         self._thresholds = DeviationThresholds(
-            **{name: param(name) for name in THRESHOLD_PARAMETERS})
+            **{name: param(name) for name in THRESHOLD_PARAMETERS}
+        )
         check_rim_fits(self._terrain, param('rim_diameter_m'), self._thresholds.edge_margin_m)
-        self._runs = RunList(param('seed'), param('rim_diameter_m'),
-                             parse_run_indices(param('runs')))
+        self._runs = RunList(
+            param('seed'), param('rim_diameter_m'), parse_run_indices(param('runs'))
+        )
         self._lockstep = param('lockstep')
         self._clearance = Clearance(param('grant_window_s'))
         self._end_stamp_s = 0.0  # stamp of the state that ended the run being stopped
@@ -197,8 +224,9 @@ class RobotSupervisorNode(Node):
         self._run_origin_ns = 0  # lockstep: the run's start; stamps count from it
         self._placement: Placement | None = None  # drawn, not yet sent
         self._touchdowns = TouchdownCounter()
-        self._monitor = DeviationMonitor(self._thresholds, self._terrain.half_extent_x_m,
-                                         self._terrain.half_extent_y_m)
+        self._monitor = DeviationMonitor(
+            self._thresholds, self._terrain.half_extent_x_m, self._terrain.half_extent_y_m
+        )
         self._machine = RunStateMachine(param('max_start_attempts'), param('max_stop_attempts'))
         self._walk_speed_mps = param('walk_speed_mps')
         self._status_file = param('status_file')
@@ -209,18 +237,23 @@ class RobotSupervisorNode(Node):
         self._cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', CMD_VEL_QOS)
         self._grant_pub = self.create_publisher(SimGrant, 'sim_grant', GRANT_QOS)
         # Raw: the struct codec decodes a state ~15x faster than rclpy's deserialization.
-        self.create_subscription(QuadrupedState, 'quadruped_state', self._on_state, STATE_QOS,
-                                 raw=True)
+        self.create_subscription(
+            QuadrupedState, 'quadruped_state', self._on_state, STATE_QOS, raw=True
+        )
 
         timeout_s = param('service_timeout_s')
 
         def slot(srv_type: Any, name: str) -> CallSlot:
             return CallSlot(self, self.create_client(srv_type, name), timeout_s, self._steady)
+
         self._reset = slot(ResetRobot, 'reset_robot')
         self._start = slot(StartRecording, 'start_recording')
         self._stop = slot(StopRecording, 'stop_recording')
-        self._set_rtf = (slot(SetParameters, f'{param("simulator_node")}/set_parameters')
-                         if self._rtf_pending else None)
+        self._set_rtf = (
+            slot(SetParameters, f'{param("simulator_node")}/set_parameters')
+            if self._rtf_pending
+            else None
+        )
 
         self.create_timer(1.0 / param('cmd_vel_rate_hz'), self._publish_cmd_vel)  # sim time
         self.create_timer(TICK_PERIOD_S, self._advance, clock=self._steady)
@@ -231,7 +264,8 @@ class RobotSupervisorNode(Node):
             self.get_logger().warning('status_file is empty: no status file is written')
         self.get_logger().info(
             f'terrain {self._terrain.terrain_id} (+-{self._terrain.half_extent_x_m:.2f} x '
-            f'+-{self._terrain.half_extent_y_m:.2f} m), {self._thresholds}')
+            f'+-{self._terrain.half_extent_y_m:.2f} m), {self._thresholds}'
+        )
 
     def _default_to_sim_time(self) -> None:
         """Use sim time unless use_sim_time was given on the command line or in a params file."""
@@ -244,50 +278,119 @@ class RobotSupervisorNode(Node):
         """Declare every parameter with its description, unit and range."""
         defaults = DeviationThresholds()
         table: list[tuple[str, Any, ParameterDescriptor]] = [
-            ('terrain_file', '', _descriptor(
-                'terrain PNG (or its JSON sidecar) the simulator loaded; gives the terrain id '
-                '(file stem) and the edge. Required')),
+            (
+                'terrain_file',
+                '',
+                _descriptor(
+                    'terrain PNG (or its JSON sidecar) the simulator loaded; gives the terrain id '
+                    '(file stem) and the edge. Required'
+                ),
+            ),
             ('seed', 0, _descriptor('seed of the random rim placements', (0, 2**31 - 1), True)),
-            ('runs', '', _descriptor(
-                'comma-separated indices of the numbered runs to do (placements from seed and '
-                'index), then stop; empty = endless runs')),
-            ('lockstep', False, _descriptor(
-                'grant the simulator sim time on sim_grant and reset only once it is held '
-                '(the simulator must run with lockstep:=true too)')),
-            ('grant_window_s', GRANT_WINDOW_S, _descriptor(
-                'lockstep: how far past the last judged state the simulator may run, s sim '
-                'time', (0.01, 60.0))),
-            ('status_file', '', _descriptor(
-                'JSON status file for the process supervisor, replaced atomically; empty = '
-                'none')),
-            ('real_time_factor', 0.0, _descriptor(
-                'real-time factor set on the simulator at start-up (thesis 3.1.4 used 3); '
-                '0 = as fast as possible', (0.0, 1000.0))),
-            ('simulator_node', '/simulator', _descriptor(
-                'node whose real_time_factor parameter is set; empty = leave it alone')),
-            ('walk_speed_mps', WALK_SPEED_MPS, _descriptor(
-                'forward speed commanded on cmd_vel while walking, m/s', (0.0, 2.0))),
-            ('rim_diameter_m', RIM_DIAMETER_M, _descriptor(
-                'diameter of the start circle around the terrain centre, m (thesis 3.1.4)',
-                (0.1, 1000.0))),
-            ('cmd_vel_rate_hz', CMD_VEL_RATE_HZ, _descriptor(
-                'rate of cmd_vel messages, Hz of sim time', (0.1, 100.0))),
-            ('status_period_s', STATUS_PERIOD_S, _descriptor(
-                'period of status file writes, s of wall time', (0.05, 1.0))),
-            ('service_timeout_s', SERVICE_TIMEOUT_S, _descriptor(
-                'a service call unanswered for this long counts as failed, s of wall time',
-                (0.1, 600.0))),
-            ('max_start_attempts', MAX_START_ATTEMPTS, _descriptor(
-                'start_recording failures in a row before resetting to a new point, count',
-                (1, 1000), True)),
-            ('max_stop_attempts', MAX_STOP_ATTEMPTS, _descriptor(
-                'stop_recording failures in a row before giving the run up, count',
-                (1, 1000), True)),
+            (
+                'runs',
+                '',
+                _descriptor(
+                    'comma-separated indices of the numbered runs to do (placements from seed and '
+                    'index), then stop; empty = endless runs'
+                ),
+            ),
+            (
+                'lockstep',
+                False,
+                _descriptor(
+                    'grant the simulator sim time on sim_grant and reset only once it is held '
+                    '(the simulator must run with lockstep:=true too)'
+                ),
+            ),
+            (
+                'grant_window_s',
+                GRANT_WINDOW_S,
+                _descriptor(
+                    'lockstep: how far past the last judged state the simulator may run, s sim '
+                    'time',
+                    (0.01, 60.0),
+                ),
+            ),
+            (
+                'status_file',
+                '',
+                _descriptor(
+                    'JSON status file for the process supervisor, replaced atomically; empty = '
+                    'none'
+                ),
+            ),
+            (
+                'real_time_factor',
+                0.0,
+                _descriptor(
+                    'real-time factor set on the simulator at start-up (thesis 3.1.4 used 3); '
+                    '0 = as fast as possible',
+                    (0.0, 1000.0),
+                ),
+            ),
+            (
+                'simulator_node',
+                '/simulator',
+                _descriptor(
+                    'node whose real_time_factor parameter is set; empty = leave it alone'
+                ),
+            ),
+            (
+                'walk_speed_mps',
+                WALK_SPEED_MPS,
+                _descriptor('forward speed commanded on cmd_vel while walking, m/s', (0.0, 2.0)),
+            ),
+            (
+                'rim_diameter_m',
+                RIM_DIAMETER_M,
+                _descriptor(
+                    'diameter of the start circle around the terrain centre, m (thesis 3.1.4)',
+                    (0.1, 1000.0),
+                ),
+            ),
+            (
+                'cmd_vel_rate_hz',
+                CMD_VEL_RATE_HZ,
+                _descriptor('rate of cmd_vel messages, Hz of sim time', (0.1, 100.0)),
+            ),
+            (
+                'status_period_s',
+                STATUS_PERIOD_S,
+                _descriptor('period of status file writes, s of wall time', (0.05, 1.0)),
+            ),
+            (
+                'service_timeout_s',
+                SERVICE_TIMEOUT_S,
+                _descriptor(
+                    'a service call unanswered for this long counts as failed, s of wall time',
+                    (0.1, 600.0),
+                ),
+            ),
+            (
+                'max_start_attempts',
+                MAX_START_ATTEMPTS,
+                _descriptor(
+                    'start_recording failures in a row before resetting to a new point, count',
+                    (1, 1000),
+                    True,
+                ),
+            ),
+            (
+                'max_stop_attempts',
+                MAX_STOP_ATTEMPTS,
+                _descriptor(
+                    'stop_recording failures in a row before giving the run up, count',
+                    (1, 1000),
+                    True,
+                ),
+            ),
         ]
         for name, (description, value_range) in THRESHOLD_PARAMETERS.items():
             default = getattr(defaults, name)
-            table.append((name, default, _descriptor(description, value_range,
-                                                     isinstance(default, int))))
+            table.append(
+                (name, default, _descriptor(description, value_range, isinstance(default, int)))
+            )
         for name, default, descriptor in table:
             self.declare_parameter(name, default, descriptor)
 
@@ -305,8 +408,9 @@ class RobotSupervisorNode(Node):
         try:
             view = decode_quadruped_state(data)
         except StateDecodeError as err:
-            self.get_logger().error(f'ignoring a quadruped_state: {err}',
-                                    throttle_duration_sec=LOG_THROTTLE_S)
+            self.get_logger().error(
+                f'ignoring a quadruped_state: {err}', throttle_duration_sec=LOG_THROTTLE_S
+            )
             return
         stamp_s = view.stamp_s
         if self._lockstep:
@@ -328,16 +432,22 @@ class RobotSupervisorNode(Node):
         self._cmd_vel_pub.publish(Twist())
         self.get_logger().info(
             f'run {self._machine.current_run_id} ends: {reason} at x={sample.x_m:.2f} '
-            f'y={sample.y_m:.2f} m, sim t={stamp_s:.2f} s')
+            f'y={sample.y_m:.2f} m, sim t={stamp_s:.2f} s'
+        )
         self._advance()
 
     def _grant(self, until_s: float | None) -> None:
         """Publish a new limit (None: nothing new) with the run's command."""
         if until_s is None:
             return
-        self._grant_pub.publish(SimGrant(
-            run_start_s=self._clearance.run_start_s, until_s=until_s,
-            linear_x=self._walk_speed_mps, angular_z=0.0))
+        self._grant_pub.publish(
+            SimGrant(
+                run_start_s=self._clearance.run_start_s,
+                until_s=until_s,
+                linear_x=self._walk_speed_mps,
+                angular_z=0.0,
+            )
+        )
 
     def _publish_cmd_vel(self) -> None:
         """Repeat the walk command while walking, a stand command otherwise."""
@@ -370,16 +480,25 @@ class RobotSupervisorNode(Node):
                 self._placement = None
                 self.get_logger().info(
                     f'reset to x={placement.x_m:.3f} y={placement.y_m:.3f} m, '
-                    f'yaw={math.degrees(placement.yaw_rad):.1f} deg')
+                    f'yaw={math.degrees(placement.yaw_rad):.1f} deg'
+                )
         elif state is RunState.STARTING_RECORDING:
             start_s = self._clearance.sim_time_s if self._lockstep else 0.0
-            self._start.call(StartRecording.Request(
-                terrain_id=self._terrain.terrain_id, run_label=self._runs.label(),
-                start_stamp_s=start_s), self._on_start_done)
+            self._start.call(
+                StartRecording.Request(
+                    terrain_id=self._terrain.terrain_id,
+                    run_label=self._runs.label(),
+                    start_stamp_s=start_s,
+                ),
+                self._on_start_done,
+            )
         elif state is RunState.STOPPING:
-            self._stop.call(StopRecording.Request(reason=self._machine.stop_reason,
-                                                  end_stamp_s=self._end_stamp_s),
-                            self._on_stop_done)
+            self._stop.call(
+                StopRecording.Request(
+                    reason=self._machine.stop_reason, end_stamp_s=self._end_stamp_s
+                ),
+                self._on_stop_done,
+            )
 
     def _on_reset_done(self, response: ResetRobot.Response | None) -> None:
         """Robot placed: start the recording; refused: another point."""
@@ -425,7 +544,8 @@ class RobotSupervisorNode(Node):
             self._touchdowns.reset()
             self.get_logger().info(
                 f'run {run_id} stopped ({self._machine.last_stop_reason}): '
-                f'{response.footholds_recorded} footholds, {list(response.paths_written)}')
+                f'{response.footholds_recorded} footholds, {list(response.paths_written)}'
+            )
         else:
             why = 'no answer' if response is None else response.message
             state = self._machine.stop_failed()
@@ -444,10 +564,12 @@ class RobotSupervisorNode(Node):
 
     def _rtf_request(self) -> SetParameters.Request:
         """SetParameters request for the simulator's real_time_factor."""
-        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
-                               double_value=float(self._real_time_factor))
+        value = ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=float(self._real_time_factor)
+        )
         return SetParameters.Request(
-            parameters=[ParameterMsg(name='real_time_factor', value=value)])
+            parameters=[ParameterMsg(name='real_time_factor', value=value)]
+        )
 
     def _on_rtf_done(self, response: SetParameters.Response | None) -> None:
         """Log the outcome; only a missing answer is retried (a refusal would be again)."""
@@ -465,10 +587,14 @@ class RobotSupervisorNode(Node):
         """Replace the status file (wall_time is the one wall-clock value in it)."""
         machine = self._machine
         status = SupervisorStatus(
-            wall_time=time.time(), sim_time_s=self.get_clock().now().nanoseconds * 1e-9,
-            runs_started=machine.runs_started, runs_completed=machine.runs_completed,
+            wall_time=time.time(),
+            sim_time_s=self.get_clock().now().nanoseconds * 1e-9,
+            runs_started=machine.runs_started,
+            runs_completed=machine.runs_completed,
             footholds_recorded=machine.footholds_recorded + self._touchdowns.count,
-            current_run_id=machine.current_run_id, last_stop_reason=machine.last_stop_reason)
+            current_run_id=machine.current_run_id,
+            last_stop_reason=machine.last_stop_reason,
+        )
         try:
             write_status_file(self._status_file, status)
         except StatusFileError as err:
@@ -490,8 +616,7 @@ def main(args: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=SPIN_SLICE_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (SupervisorError, InvalidParameterTypeException,
-            InvalidParameterValueException) as err:
+    except (SupervisorError, InvalidParameterTypeException, InvalidParameterValueException) as err:
         rclpy.logging.get_logger(NODE_NAME).fatal(str(err))
         code = 1
     finally:

@@ -25,7 +25,8 @@ def parse_run_indices(text: str) -> list[int] | None:
     except ValueError as err:
         raise SupervisorConfigError(
             f'runs={text!r} is not a comma-separated list of run indices (e.g. 0,3,6); leave '
-            'it empty for an endless sequence of runs') from err
+            'it empty for an endless sequence of runs'
+        ) from err
     if any(i < 0 for i in indices) or len(set(indices)) != len(indices):
         raise SupervisorConfigError(f'runs={text!r} must list distinct indices >= 0')
     return indices
@@ -39,8 +40,9 @@ def run_label(index: int) -> str:
 class RunList:
     """The current run's label and placements; `finished()` moves on to the next run."""
 
-    def __init__(self, seed: int, rim_diameter_m: float = RIM_DIAMETER_M,
-                 indices: list[int] | None = None) -> None:
+    def __init__(
+        self, seed: int, rim_diameter_m: float = RIM_DIAMETER_M, indices: list[int] | None = None
+    ) -> None:
         """`indices` None: endless runs labelled seed<seed>_run<NNNN>."""
         self.seed = seed
         self.rim_diameter_m = rim_diameter_m

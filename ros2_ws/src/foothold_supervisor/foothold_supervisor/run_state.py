@@ -70,13 +70,17 @@ TRANSITIONS: dict[tuple[RunState, RunEvent], RunState] = {
 class RunStateMachine:
     """The state, the retry counts and the counters the status file reports."""
 
-    def __init__(self, max_start_attempts: int = MAX_START_ATTEMPTS,
-                 max_stop_attempts: int = MAX_STOP_ATTEMPTS) -> None:
+    def __init__(
+        self,
+        max_start_attempts: int = MAX_START_ATTEMPTS,
+        max_stop_attempts: int = MAX_STOP_ATTEMPTS,
+    ) -> None:
         """Start IDLE with zero counters."""
         if max_start_attempts < 1 or max_stop_attempts < 1:
             raise SupervisorConfigError(
                 f'max_start_attempts={max_start_attempts} and max_stop_attempts='
-                f'{max_stop_attempts} must both be >= 1.')
+                f'{max_stop_attempts} must both be >= 1.'
+            )
         self.max_start_attempts = max_start_attempts
         self.max_stop_attempts = max_stop_attempts
         self.state = RunState.IDLE

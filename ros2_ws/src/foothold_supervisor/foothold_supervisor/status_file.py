@@ -25,8 +25,10 @@ def write_status_file(path: str | os.PathLike, status: SupervisorStatus) -> None
         target.parent.mkdir(parents=True, exist_ok=True)
         write_status(target, status)
     except OSError as err:
-        raise StatusFileError(f'cannot write status file {target} ({err}); check the '
-                              'status_file parameter, free space and permissions.') from err
+        raise StatusFileError(
+            f'cannot write status file {target} ({err}); check the '
+            'status_file parameter, free space and permissions.'
+        ) from err
 
 
 def read_status_file(path: str | os.PathLike) -> SupervisorStatus:

@@ -26,14 +26,18 @@ def read_terrain_info(path: str | os.PathLike) -> TerrainInfo:
     if not str(path):
         raise SupervisorConfigError(
             'terrain_file is empty; pass the terrain the simulator loaded, for example '
-            '--ros-args -p terrain_file:=terrains/terrain_003.png')
+            '--ros-args -p terrain_file:=terrains/terrain_003.png'
+        )
     try:
         terrain = load_terrain(path)
     except FootholdSimError as err:
         raise SupervisorConfigError(f'cannot use terrain_file {path}: {err}') from err
     x_min, x_max, y_min, y_max = terrain.extent_m
-    return TerrainInfo(terrain_id=Path(path).stem, half_extent_x_m=0.5 * (x_max - x_min),
-                       half_extent_y_m=0.5 * (y_max - y_min))
+    return TerrainInfo(
+        terrain_id=Path(path).stem,
+        half_extent_x_m=0.5 * (x_max - x_min),
+        half_extent_y_m=0.5 * (y_max - y_min),
+    )
 
 
 def check_rim_fits(info: TerrainInfo, rim_diameter_m: float, edge_margin_m: float) -> None:
@@ -43,4 +47,5 @@ def check_rim_fits(info: TerrainInfo, rim_diameter_m: float, edge_margin_m: floa
         raise SupervisorConfigError(
             f'rim_diameter_m={rim_diameter_m} does not fit terrain {info.terrain_id}: its '
             f'radius must be < {limit_m:.3f} m (half extent minus edge_margin_m). Use a larger '
-            'terrain or a smaller rim.')
+            'terrain or a smaller rim.'
+        )

@@ -37,8 +37,14 @@ FOOTHOLDS_PER_RUN = 7
 class StandinSimRecorder(Node):
     """A kinematic 'robot' and a recorder that only logs what it is asked."""
 
-    def __init__(self, events: Path, tilt_after_s: float, fail_first_reset: bool,
-                 fail_first_start: bool, slow_first_stop_s: float) -> None:
+    def __init__(
+        self,
+        events: Path,
+        tilt_after_s: float,
+        fail_first_reset: bool,
+        fail_first_start: bool,
+        slow_first_stop_s: float,
+    ) -> None:
         """Publishers, services and the loop timer (wall clock)."""
         super().__init__('simulator')
         self.declare_parameter('real_time_factor', 1.0)
@@ -60,10 +66,12 @@ class StandinSimRecorder(Node):
         # Services in their own threads: a hanging stop must not stop the clock.
         services = ReentrantCallbackGroup()
         self.create_service(ResetRobot, 'reset_robot', self._on_reset, callback_group=services)
-        self.create_service(StartRecording, 'start_recording', self._on_start,
-                            callback_group=services)
-        self.create_service(StopRecording, 'stop_recording', self._on_stop,
-                            callback_group=services)
+        self.create_service(
+            StartRecording, 'start_recording', self._on_start, callback_group=services
+        )
+        self.create_service(
+            StopRecording, 'stop_recording', self._on_stop, callback_group=services
+        )
         self.create_timer(TICK_S, self._tick)
 
     def _log(self, **event) -> None:
@@ -92,8 +100,9 @@ class StandinSimRecorder(Node):
             self._pose = (request.x, request.y, request.yaw)
             self._reset_at_ns = self._sim_ns
         response.message = 'placed' if response.success else 'stand-in refuses the first reset'
-        self._log(event='reset', x=request.x, y=request.y, yaw=request.yaw,
-                  success=response.success)
+        self._log(
+            event='reset', x=request.x, y=request.y, yaw=request.yaw, success=response.success
+        )
         return response
 
     def _on_start(self, request, response):
@@ -104,8 +113,13 @@ class StandinSimRecorder(Node):
             self._recordings += 1
             response.recording_id = f'{request.terrain_id}_{self._recordings:04d}'
         response.message = 'started' if response.success else 'stand-in refuses the first start'
-        self._log(event='start', terrain_id=request.terrain_id, run_label=request.run_label,
-                  success=response.success, recording_id=response.recording_id)
+        self._log(
+            event='start',
+            terrain_id=request.terrain_id,
+            run_label=request.run_label,
+            success=response.success,
+            recording_id=response.recording_id,
+        )
         return response
 
     def _on_stop(self, request, response):
@@ -163,8 +177,13 @@ def main() -> None:
     parser.add_argument('--slow-first-stop-s', type=float, default=0.0)
     options = parser.parse_args()
     rclpy.init()
-    node = StandinSimRecorder(options.events, options.tilt_after_s, options.fail_first_reset,
-                              options.fail_first_start, options.slow_first_stop_s)
+    node = StandinSimRecorder(
+        options.events,
+        options.tilt_after_s,
+        options.fail_first_reset,
+        options.fail_first_start,
+        options.slow_first_stop_s,
+    )
     try:
         rclpy.spin(node, MultiThreadedExecutor(num_threads=3))
     except (KeyboardInterrupt, ExternalShutdownException):

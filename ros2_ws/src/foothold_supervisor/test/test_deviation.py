@@ -27,17 +27,29 @@ def quaternion(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> tuple
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
 
 
-def sample(t_s: float, x_m: float = -4.95, y_m: float = 0.0, roll_deg: float = 0.0,
-           pitch_deg: float = 0.0, yaw_deg: float = 0.0, feet: tuple = ALL_DOWN,
-           ok: bool = True) -> StateSample:
+def sample(
+    t_s: float,
+    x_m: float = -4.95,
+    y_m: float = 0.0,
+    roll_deg: float = 0.0,
+    pitch_deg: float = 0.0,
+    yaw_deg: float = 0.0,
+    feet: tuple = ALL_DOWN,
+    ok: bool = True,
+) -> StateSample:
     """A state at sim time t_s."""
     q = quaternion(math.radians(roll_deg), math.radians(pitch_deg), math.radians(yaw_deg))
-    return StateSample(stamp_s=t_s, status_ok=ok, x_m=x_m, y_m=y_m, orientation_xyzw=q,
-                       feet_in_contact=feet)
+    return StateSample(
+        stamp_s=t_s, status_ok=ok, x_m=x_m, y_m=y_m, orientation_xyzw=q, feet_in_contact=feet
+    )
 
 
 def monitor(**overrides) -> DeviationMonitor:
@@ -61,12 +73,14 @@ def test_normal_walk_has_no_deviation():
     assert walk(monitor(), 0.0, 60.0) == (None, None)
 
 
-@pytest.mark.parametrize(('roll_deg', 'pitch_deg'), [(41, 0), (-41, 0), (0, 41), (0, -41),
-                                                     (180, 0), (30, 89)])
+@pytest.mark.parametrize(
+    ('roll_deg', 'pitch_deg'), [(41, 0), (-41, 0), (0, 41), (0, -41), (180, 0), (30, 89)]
+)
 def test_roll_or_pitch_beyond_40_deg(roll_deg, pitch_deg):
     m = monitor()
     assert m.update(sample(SETTLE_S + 1, roll_deg=roll_deg, pitch_deg=pitch_deg)) == (
-        StopReason.ROLL_PITCH)
+        StopReason.ROLL_PITCH
+    )
 
 
 @pytest.mark.parametrize('yaw_deg', [0, 90, 179, -135])
@@ -88,8 +102,7 @@ def test_nan_orientation_counts_as_tilt():
     assert m.update(bad) == StopReason.ROLL_PITCH
 
 
-@pytest.mark.parametrize(('x_m', 'y_m'), [(10.1, 0.0), (-10.1, 0.0), (0.0, 10.05),
-                                          (3.0, -10.2)])
+@pytest.mark.parametrize(('x_m', 'y_m'), [(10.1, 0.0), (-10.1, 0.0), (0.0, 10.05), (3.0, -10.2)])
 def test_within_edge_margin(x_m, y_m):
     m = monitor()
     assert m.update(sample(SETTLE_S + 1, x_m=x_m, y_m=y_m)) == StopReason.TERRAIN_EDGE
@@ -116,8 +129,7 @@ def test_flickering_contacts_do_not_trigger():
     m = monitor()
     for i in range(1000):  # 3 feet up every other sample (10 ms), for 10 s
         feet = (True, False, False, False) if i % 2 else (True, True, False, True)
-        assert m.update(sample(SETTLE_S + i / RATE_HZ, x_m=-4.95 + 0.0015 * i,
-                               feet=feet)) is None
+        assert m.update(sample(SETTLE_S + i / RATE_HZ, x_m=-4.95 + 0.0015 * i, feet=feet)) is None
 
 
 def test_crawl_swing_one_foot_up_is_normal():
@@ -181,9 +193,16 @@ def test_sim_time_going_backwards_restarts_the_run():
     assert m.update(sample(0.5, roll_deg=90)) is None  # simulator restarted: settling again
 
 
-@pytest.mark.parametrize('overrides', [{'max_roll_pitch_deg': 0.0}, {'max_feet_in_air': 4},
-                                       {'edge_margin_m': -0.1}, {'no_movement_timeout_s': 0.0},
-                                       {'settle_time_s': -1.0}])
+@pytest.mark.parametrize(
+    'overrides',
+    [
+        {'max_roll_pitch_deg': 0.0},
+        {'max_feet_in_air': 4},
+        {'edge_margin_m': -0.1},
+        {'no_movement_timeout_s': 0.0},
+        {'settle_time_s': -1.0},
+    ],
+)
 def test_bad_thresholds_are_refused(overrides):
     with pytest.raises(SupervisorConfigError, match=next(iter(overrides))):
         DeviationThresholds(**overrides)
@@ -191,10 +210,19 @@ def test_bad_thresholds_are_refused(overrides):
 
 def test_thesis_defaults():
     t = DeviationThresholds()
-    assert (t.max_roll_pitch_deg, t.max_feet_in_air, t.edge_margin_m,
-            t.no_movement_timeout_s) == (40.0, 2, 0.2, 15.0)
-    assert [str(r) for r in StopReason] == ['sim_unhealthy', 'roll_pitch', 'terrain_edge',
-                                            'feet_in_air', 'no_movement']
+    assert (t.max_roll_pitch_deg, t.max_feet_in_air, t.edge_margin_m, t.no_movement_timeout_s) == (
+        40.0,
+        2,
+        0.2,
+        15.0,
+    )
+    assert [str(r) for r in StopReason] == [
+        'sim_unhealthy',
+        'roll_pitch',
+        'terrain_edge',
+        'feet_in_air',
+        'no_movement',
+    ]
 
 
 def test_a_front_foot_at_the_edge_stops_the_run_before_the_body_gets_there():

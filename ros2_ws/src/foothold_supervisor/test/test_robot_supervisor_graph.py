@@ -42,34 +42,63 @@ def wait_for(predicate, timeout_s: float, poll_s: float = 0.1) -> bool:
 
 
 def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
-        ros_graph: GraphHarness, tmp_path: Path):
-    terrain_png = save_terrain(Terrain.flat(size_px=TERRAIN_SIZE_PX, terrain_id='flat_001'),
-                               tmp_path / 'terrains').with_suffix('.png')
+    ros_graph: GraphHarness, tmp_path: Path
+):
+    terrain_png = save_terrain(
+        Terrain.flat(size_px=TERRAIN_SIZE_PX, terrain_id='flat_001'), tmp_path / 'terrains'
+    ).with_suffix('.png')
     events_path, status_path = tmp_path / 'events.jsonl', tmp_path / 'status.json'
     executable = shutil.which('robot_supervisor')
     assert executable, 'robot_supervisor is not on PATH: source env.sh (after make setup)'
     # The supervisor starts first: it must wait for the services, not crash.
-    ros_graph.start('supervisor', [
-        executable, '--ros-args', '-p', f'terrain_file:={terrain_png}',
-        '-p', f'status_file:={status_path}', '-p', 'seed:=7', '-p', 'real_time_factor:=3.0',
-        '-p', 'settle_time_s:=1.0', '-p', 'status_period_s:=0.2',
-        '-p', 'service_timeout_s:=1.0'])
+    ros_graph.start(
+        'supervisor',
+        [
+            executable,
+            '--ros-args',
+            '-p',
+            f'terrain_file:={terrain_png}',
+            '-p',
+            f'status_file:={status_path}',
+            '-p',
+            'seed:=7',
+            '-p',
+            'real_time_factor:=3.0',
+            '-p',
+            'settle_time_s:=1.0',
+            '-p',
+            'status_period_s:=0.2',
+            '-p',
+            'service_timeout_s:=1.0',
+        ],
+    )
     time.sleep(1.0)
-    ros_graph.start_python('standin', STANDIN, '--events', str(events_path),
-                           '--tilt-after-s', '3.0', '--fail-first-reset', '--fail-first-start',
-                           '--slow-first-stop-s', '1.5')
+    ros_graph.start_python(
+        'standin',
+        STANDIN,
+        '--events',
+        str(events_path),
+        '--tilt-after-s',
+        '3.0',
+        '--fail-first-reset',
+        '--fail-first-start',
+        '--slow-first-stop-s',
+        '1.5',
+    )
 
     def second_run_started() -> bool:
         return sum(e['event'] == 'start' and e['success'] for e in read_events(events_path)) >= 2
 
     def logs():
         return ros_graph.log('supervisor') + ros_graph.log('standin')
+
     assert wait_for(second_run_started, TIMEOUT_S), logs()
     events = read_events(events_path)
     kinds = [e['event'] for e in events if e['event'] in ('reset', 'start', 'stop')]
 
     assert {'event': 'set_parameter', 'name': 'real_time_factor', 'value': 3.0}.items() <= (
-        next(e for e in events if e['event'] == 'set_parameter').items())
+        next(e for e in events if e['event'] == 'set_parameter').items()
+    )
     # Failed reset -> a new point; failed start -> retried; tilt -> stop with its reason;
     # unanswered stop -> retried.
     resets = [e for e in events if e['event'] == 'reset']
@@ -82,7 +111,7 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     stops = [e for e in events if e['event'] == 'stop']
     assert [e['reason'] for e in stops[:2]] == ['roll_pitch', 'roll_pitch']
     assert stops[0]['sim_time_s'] >= 3.0  # the stand-in tilts 3 s of sim time after the reset
-    assert kinds[kinds.index('stop'):kinds.index('stop') + 3] == ['stop', 'stop', 'reset']
+    assert kinds[kinds.index('stop') : kinds.index('stop') + 3] == ['stop', 'stop', 'reset']
     assert 'stop_recording did not answer in time' in ros_graph.log('supervisor')
     for reset in resets:
         assert math.hypot(reset['x'], reset['y']) == pytest.approx(RIM_RADIUS_M)
@@ -111,11 +140,13 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     assert abs(status.wall_time - time.time()) < 5.0
     assert 'run flat_001_0001 ends: roll_pitch' in ros_graph.log('supervisor')
     # The late answer to the timed-out stop is ignored (the node lives on).
-    assert wait_for(lambda: any(e['event'] == 'late_stop_answer'
-                                for e in read_events(events_path)), 5.0), logs()
+    assert wait_for(
+        lambda: any(e['event'] == 'late_stop_answer' for e in read_events(events_path)), 5.0
+    ), logs()
     # ...and keeps living: the node must not exit within a short watch
-    assert not wait_for(lambda: ros_graph.processes['supervisor'].poll() is not None,
-                        LIVES_ON_WATCH_S), logs()
+    assert not wait_for(
+        lambda: ros_graph.processes['supervisor'].poll() is not None, LIVES_ON_WATCH_S
+    ), logs()
     # SIGINT ends the node cleanly within the grace period (no SIGKILL needed).
     ros_graph.stop()
     assert ros_graph.processes['supervisor'].returncode == 0, logs()

@@ -26,8 +26,10 @@ def test_a_run_has_the_same_placement_whatever_runs_before_it():
         after_others.finished()
     assert after_others.label() == alone.label() == run_label(3) == 'r000003'
     assert after_others.next_placement() == alone.next_placement()
-    assert RunList(seed=8, indices=[3]).next_placement() != RunList(seed=7, indices=[3]) \
-        .next_placement()
+    assert (
+        RunList(seed=8, indices=[3]).next_placement()
+        != RunList(seed=7, indices=[3]).next_placement()
+    )
 
 
 def test_a_refused_reset_draws_the_runs_next_point_and_the_list_ends():

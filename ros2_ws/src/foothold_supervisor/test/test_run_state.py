@@ -95,8 +95,7 @@ def test_second_run_counts_up():
     machine.start_succeeded('r2')
     machine.deviation('feet_in_air')
     machine.stop_succeeded(6)
-    assert (machine.runs_started, machine.runs_completed, machine.footholds_recorded) == (
-        2, 2, 11)
+    assert (machine.runs_started, machine.runs_completed, machine.footholds_recorded) == (2, 2, 11)
 
 
 @pytest.mark.parametrize('state', list(RunState))

@@ -15,15 +15,28 @@ from foothold_supervisor.status_file import (
     write_status_file,
 )
 
-CONTRACT_KEYS = {'wall_time', 'sim_time_s', 'runs_started', 'runs_completed',
-                 'footholds_recorded', 'current_run_id', 'last_stop_reason'}
+CONTRACT_KEYS = {
+    'wall_time',
+    'sim_time_s',
+    'runs_started',
+    'runs_completed',
+    'footholds_recorded',
+    'current_run_id',
+    'last_stop_reason',
+}
 
 
 def status(**overrides) -> SupervisorStatus:
     """A status with plausible values."""
-    values = {'wall_time': 1.7e9, 'sim_time_s': 12.5, 'runs_started': 3, 'runs_completed': 2,
-              'footholds_recorded': 410, 'current_run_id': 'terrain_003_0003',
-              'last_stop_reason': 'roll_pitch'}
+    values = {
+        'wall_time': 1.7e9,
+        'sim_time_s': 12.5,
+        'runs_started': 3,
+        'runs_completed': 2,
+        'footholds_recorded': 410,
+        'current_run_id': 'terrain_003_0003',
+        'last_stop_reason': 'roll_pitch',
+    }
     values.update(overrides)
     return SupervisorStatus(**values)
 

@@ -10,8 +10,9 @@ from foothold_supervisor.terrain_info import TerrainInfo, check_rim_fits, read_t
 
 
 def test_reads_id_from_the_stem_and_half_extents(tmp_path):
-    json_path = save_terrain(Terrain.flat(size_px=201, resolution_m=0.01, terrain_id='t_042'),
-                             tmp_path)
+    json_path = save_terrain(
+        Terrain.flat(size_px=201, resolution_m=0.01, terrain_id='t_042'), tmp_path
+    )
     for path in (json_path, json_path.with_suffix('.png')):
         info = read_terrain_info(path)
         assert info == TerrainInfo('t_042', pytest.approx(1.0), pytest.approx(1.0))

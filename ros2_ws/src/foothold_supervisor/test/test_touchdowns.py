@@ -7,9 +7,14 @@ from foothold_supervisor.touchdowns import TouchdownCounter
 
 def test_counts_air_to_contact_transitions_only():
     counter = TouchdownCounter()
-    for contacts in [(True, True, True, True), (True, False, True, True),
-                     (True, False, True, True), (True, True, True, True),
-                     (False, True, True, True), (True, True, True, True)]:
+    for contacts in [
+        (True, True, True, True),
+        (True, False, True, True),
+        (True, False, True, True),
+        (True, True, True, True),
+        (False, True, True, True),
+        (True, True, True, True),
+    ]:
         counter.update(contacts)
     assert counter.count == 2  # the first sample's stance feet are not new touchdowns
 

@@ -13,5 +13,12 @@ from foothold_learning.dataset.config import (
     DatasetConfig,
 )
 
-__all__ = ['BUILDER_VERSION', 'FILTER_NAMES', 'FOOT_CODES', 'FOOT_NAMES', 'BuildReport',
-           'DatasetConfig', 'build_dataset']
+__all__ = [
+    'BUILDER_VERSION',
+    'FILTER_NAMES',
+    'FOOT_CODES',
+    'FOOT_NAMES',
+    'BuildReport',
+    'DatasetConfig',
+    'build_dataset',
+]

@@ -79,10 +79,12 @@ class BuildReport:
         flags = columns['filter_flags']
         kept = flags == 0
         has_centre = columns['has_foot_centre'].astype(bool)
-        self.heavy_contact_label += int(np.count_nonzero(
-            contract.is_heavy_slip(columns['slip_m'][kept])))
-        self.heavy_foot_label += int(np.count_nonzero(
-            contract.is_heavy_slip(columns['foot_slip_m'][kept & has_centre])))
+        self.heavy_contact_label += int(
+            np.count_nonzero(contract.is_heavy_slip(columns['slip_m'][kept]))
+        )
+        self.heavy_foot_label += int(
+            np.count_nonzero(contract.is_heavy_slip(columns['foot_slip_m'][kept & has_centre]))
+        )
         self.kept_with_foot_centre += int(np.count_nonzero(kept & has_centre))
         self.footholds_without_foot_centre += int(np.count_nonzero(~has_centre))
         self.footholds_in += int(flags.shape[0])
@@ -99,8 +101,11 @@ class BuildReport:
     def heavy_rates(self) -> tuple[float, float]:
         """Heavy-slip rate of the kept footholds under the contact and the ball-centre label."""
         contact = self.heavy_contact_label / self.footholds_kept if self.footholds_kept else 0.0
-        foot = (self.heavy_foot_label / self.kept_with_foot_centre
-                if self.kept_with_foot_centre else float('nan'))
+        foot = (
+            self.heavy_foot_label / self.kept_with_foot_centre
+            if self.kept_with_foot_centre
+            else float('nan')
+        )
         return contact, foot
 
     def summary(self) -> str:
@@ -123,9 +128,11 @@ class BuildReport:
             f'  time: {self.elapsed_s:.1f} s ({rate:.0f} footholds/s)',
         ]
         if self.footholds_without_foot_centre:
-            lines.append(f'  warning: {self.footholds_without_foot_centre} footholds come from '
-                         'recordings without the ball centre (format 1): foot_slip_m is NaN, '
-                         'patches on the contact point; --target foot drops them')
+            lines.append(
+                f'  warning: {self.footholds_without_foot_centre} footholds come from '
+                'recordings without the ball centre (format 1): foot_slip_m is NaN, '
+                'patches on the contact point; --target foot drops them'
+            )
         lines += [f'  warning {w["path"]}: {w["reason"]}' for w in self.warnings]
         lines += [f'  skipped {s["path"]}: {s["reason"]}' for s in self.skipped]
         lines += [f'  recovered {line}' for line in self.recovered]
@@ -135,15 +142,22 @@ class BuildReport:
 def _read_nothing_message(report: BuildReport) -> str:
     """Why a build that read no recording writes no dataset."""
     first = report.skipped[0] if report.skipped else {'path': '-', 'reason': 'none given'}
-    return (f'read none of the {report.inputs_found} recordings, so no dataset was written '
-            f'({len(report.skipped)} skipped; first: {first["path"]}: {first["reason"]}); '
-            'check --terrains and the recordings')
+    return (
+        f'read none of the {report.inputs_found} recordings, so no dataset was written '
+        f'({len(report.skipped)} skipped; first: {first["path"]}: {first["reason"]}); '
+        'check --terrains and the recordings'
+    )
 
 
-def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | os.PathLike[str],
-                  out: str | os.PathLike[str], config: DatasetConfig | None = None,
-                  append: bool = False, progress: bool = False,
-                  terrain_loader: TerrainLoader | None = None) -> BuildReport:
+def build_dataset(
+    inputs: Sequence[str | os.PathLike[str]],
+    terrains_dir: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    config: DatasetConfig | None = None,
+    append: bool = False,
+    progress: bool = False,
+    terrain_loader: TerrainLoader | None = None,
+) -> BuildReport:
     """Build `out` from recordings (files or folders), or add new ones to it with append=True.
 
     The output is written under a temporary name and renamed when complete (append works
@@ -164,8 +178,9 @@ def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | 
     if append and not out.is_file():
         raise DatasetError(f'{out} does not exist; build it first (without --append)')
     if not append and out.exists():
-        raise OutputExistsError(f'{out} exists; use --append to add recordings to it, or '
-                                'choose another --out')
+        raise OutputExistsError(
+            f'{out} exists; use --append to add recordings to it, or choose another --out'
+        )
     # append works on a copy that replaces the file; a new build never overwrites one
     try:
         with atomic_path(out, replace=append, start_from_final=append) as tmp:
@@ -175,14 +190,22 @@ def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | 
                     if config is not None and config != file_config:
                         raise DatasetError(
                             f'{out} was built with config {file_config.to_json()}; append with '
-                            'the same config (omit it to use the stored one) or rebuild')
+                            'the same config (omit it to use the stored one) or rebuild'
+                        )
                     config = file_config
                 else:
                     config = config or DatasetConfig()
                     create_layout(h5, config, str(terrains.resolve()))
                 writer = DatasetAppender(h5, config)
-                _add_files(files, writer, terrains, config, report, progress,
-                           terrain_loader or default_terrain_loader())
+                _add_files(
+                    files,
+                    writer,
+                    terrains,
+                    config,
+                    report,
+                    progress,
+                    terrain_loader or default_terrain_loader(),
+                )
                 if report.inputs_read == 0 and report.inputs_already_present == 0:
                     raise DatasetError(_read_nothing_message(report))
                 writer.flush()
@@ -190,14 +213,22 @@ def build_dataset(inputs: Sequence[str | os.PathLike[str]], terrains_dir: str | 
                 report.elapsed_s = round(time.perf_counter() - started, 3)
                 writer.add_report(report.to_dict())
     except FinalNameTakenError as err:
-        raise OutputExistsError(f'{out} appeared while building (another build?); it was not '
-                                'overwritten: choose another --out') from err
+        raise OutputExistsError(
+            f'{out} appeared while building (another build?); it was not '
+            'overwritten: choose another --out'
+        ) from err
     return report
 
 
-def _add_files(files: list[Path], writer: DatasetAppender, terrains_dir: Path,
-               config: DatasetConfig, report: BuildReport, progress: bool,
-               loader: TerrainLoader) -> None:
+def _add_files(
+    files: list[Path],
+    writer: DatasetAppender,
+    terrains_dir: Path,
+    config: DatasetConfig,
+    report: BuildReport,
+    progress: bool,
+    loader: TerrainLoader,
+) -> None:
     """Read, label and queue each file; a bad file is reported and leaves no rows."""
     known = writer.known_checksums()
     added: dict[str, Path] = {}
@@ -229,10 +260,17 @@ def _add_files(files: list[Path], writer: DatasetAppender, terrains_dir: Path,
         added[digest] = path
         if recovered is not None:
             report.recovered.append(recovered.describe())
-        writer.add_run(columns, paths, {
-            'path': str(path), 'sha256': digest, 'recording_key': recording.key,
-            'run_id': run_id, 'terrain_id': recording.meta.terrain_id})
+        writer.add_run(
+            columns,
+            paths,
+            {
+                'path': str(path),
+                'sha256': digest,
+                'recording_key': recording.key,
+                'run_id': run_id,
+                'terrain_id': recording.meta.terrain_id,
+            },
+        )
         report.inputs_read += 1
         report.count(columns)
-        bar.set_postfix(footholds=report.footholds_in, skipped=len(report.skipped),
-                        refresh=False)
+        bar.set_postfix(footholds=report.footholds_in, skipped=len(report.skipped), refresh=False)

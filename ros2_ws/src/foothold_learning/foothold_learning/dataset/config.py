@@ -57,14 +57,20 @@ class DatasetConfig:
         problems = []
         if not 0 < self.patch_size_px <= self.extract_size_px:
             problems.append('need 0 < patch_size_px <= extract_size_px')
-        if self.patch_size_px * 2 ** 0.5 > self.extract_size_px + 1e-9:
-            problems.append('patch_size_px * sqrt(2) > extract_size_px: rotated corners would '
-                            'fall outside the extracted patch')
+        if self.patch_size_px * 2**0.5 > self.extract_size_px + 1e-9:
+            problems.append(
+                'patch_size_px * sqrt(2) > extract_size_px: rotated corners would '
+                'fall outside the extracted patch'
+            )
         for name in ('patch_pitch_m', 'heightmap_scale_m', 'slip_threshold_m'):
             if not getattr(self, name) > 0:
                 problems.append(f'{name} must be > 0')
-        for name in ('edge_footholds', 'min_run_footholds', 'after_slip_footholds',
-                     'min_stance_samples'):
+        for name in (
+            'edge_footholds',
+            'min_run_footholds',
+            'after_slip_footholds',
+            'min_stance_samples',
+        ):
             if getattr(self, name) < 0:
                 problems.append(f'{name} must be >= 0')
         if self.min_stance_duration_s < 0:

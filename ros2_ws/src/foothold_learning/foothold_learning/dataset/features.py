@@ -23,8 +23,9 @@ def wrap_angle(angle_rad: np.ndarray) -> np.ndarray:
     return (angle_rad + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
-             run_id: str) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+def run_rows(
+    recording: Recording, terrain: object, config: DatasetConfig, run_id: str
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Dataset rows of one run: (columns, path columns of all stance samples).
 
     Two labels, between the same loaded samples (contract.loaded_bounds): `slip_m` of the
@@ -41,8 +42,12 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
         positions = np.concatenate([f.foot_position for f in footholds])
         times = np.concatenate([f.timestamps for f in footholds])
         forces = np.concatenate([f.force_profile for f in footholds])
-        centres = np.concatenate([f.foot_centre if f.foot_centre is not None
-                                  else np.full((f.n_samples, 3), np.nan) for f in footholds])
+        centres = np.concatenate(
+            [
+                f.foot_centre if f.foot_centre is not None else np.full((f.n_samples, 3), np.nan)
+                for f in footholds
+            ]
+        )
     else:
         positions, times, forces = np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
         centres = np.zeros((0, 3))
@@ -101,8 +106,11 @@ def run_rows(recording: Recording, terrain: object, config: DatasetConfig,
         'path_start': starts,
         'path_length': lengths,
     }
-    paths = {'position_m': positions, 'foot_centre_m': centres,
-             'time_s': times - np.repeat(t0, lengths)}
+    paths = {
+        'position_m': positions,
+        'foot_centre_m': centres,
+        'time_s': times - np.repeat(t0, lengths),
+    }
     return columns, paths
 
 

@@ -16,9 +16,13 @@ def after_slip_mask(slipped: np.ndarray, count: int) -> np.ndarray:
     return window > 0
 
 
-def run_filter_flags(slip_m: np.ndarray, stance_duration_s: np.ndarray,
-                     n_samples: np.ndarray, finite: np.ndarray,
-                     config: DatasetConfig) -> np.ndarray:
+def run_filter_flags(
+    slip_m: np.ndarray,
+    stance_duration_s: np.ndarray,
+    n_samples: np.ndarray,
+    finite: np.ndarray,
+    config: DatasetConfig,
+) -> np.ndarray:
     """Filter flags (N,) uint8 of one run's footholds, given in foothold index order."""
     n = slip_m.shape[0]
     flags = np.zeros(n, dtype=np.uint8)
@@ -29,8 +33,11 @@ def run_filter_flags(slip_m: np.ndarray, stance_duration_s: np.ndarray,
         flags |= FILTER_BITS['short_run']
     slipped = np.nan_to_num(slip_m, nan=0.0) > config.slip_threshold_m
     flags[after_slip_mask(slipped, config.after_slip_footholds)] |= FILTER_BITS['after_slip']
-    short = ((stance_duration_s < config.min_stance_duration_s)
-             | (n_samples < config.min_stance_samples) | ~finite)
+    short = (
+        (stance_duration_s < config.min_stance_duration_s)
+        | (n_samples < config.min_stance_samples)
+        | ~finite
+    )
     flags[short] |= FILTER_BITS['short_touchdown']
     return flags
 

@@ -25,8 +25,14 @@ INPUTS = 'inputs'
 REPORTS = 'build_reports'
 PATH_CHUNK_FACTOR = 16  # path samples per foothold row in a chunk (stances of ~16+ samples)
 INPUT_CHUNK_ROWS = 256
-FILTER_PARAMETERS = ('edge_footholds', 'min_run_footholds', 'slip_threshold_m',
-                     'after_slip_footholds', 'min_stance_duration_s', 'min_stance_samples')
+FILTER_PARAMETERS = (
+    'edge_footholds',
+    'min_run_footholds',
+    'slip_threshold_m',
+    'after_slip_footholds',
+    'min_stance_duration_s',
+    'min_stance_samples',
+)
 # HDF5 chunk cache per open dataset (each has its own): holds two heightmap chunks.
 CHUNK_CACHE_BYTES = 4 << 20
 
@@ -49,12 +55,21 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
         'heightmap': Field(f4, s, '1', 'normalised patch 0.5 * (h - h[c, c]) / scale + 0.5'),
         'heightmap_raw_m': Field(f4, s, 'm', 'terrain height patch, same pixels as heightmap'),
         'slip_m': Field(f4, (), 'm', '3D distance touchdown to lift-off contact point'),
-        'foot_slip_m': Field(f4, (), 'm', '3D distance touchdown to lift-off ball centre, same '
-                             'loaded samples; NaN without a recorded ball centre'),
+        'foot_slip_m': Field(
+            f4,
+            (),
+            'm',
+            '3D distance touchdown to lift-off ball centre, same '
+            'loaded samples; NaN without a recorded ball centre',
+        ),
         'has_foot_centre': Field(u1, (), '1', '1: the recording has the ball centre (format 2)'),
         'max_displacement_m': Field(f4, (), 'm', 'largest 3D distance from touchdown in stance'),
-        'slip_direction_body_rad': Field(f4, (), 'rad', 'direction of touchdown->lift-off in '
-                                         'body xy at touchdown yaw, 0 forward, +pi/2 left'),
+        'slip_direction_body_rad': Field(
+            f4,
+            (),
+            'rad',
+            'direction of touchdown->lift-off in body xy at touchdown yaw, 0 forward, +pi/2 left',
+        ),
         'filter_flags': Field(u1, (), '1', 'bit i set: filter filter_names[i] fired'),
         'run_id': Field(STRING, (), '', '<meta.run_id>@<meta.date> of the recording'),
         'terrain_id': Field(STRING, (), '', 'terrain the run walked on'),
@@ -67,10 +82,18 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
         'liftoff_position_m': Field(f4, (3,), 'm', 'last contact point before lift-off, world'),
         'foot_touchdown_position_m': Field(f4, (3,), 'm', 'ball centre at touchdown, world'),
         'foot_liftoff_position_m': Field(f4, (3,), 'm', 'ball centre at lift-off, world'),
-        'patch_centre_m': Field(f8, (3,), 'm', 'world point the patch is centred on (its xy; '
-                                'contract.patches_for_points input)'),
-        'patch_heading_rad': Field(f8, (), 'rad', 'heading of the patch (body yaw at '
-                                   'touchdown), float64 as the builder used it'),
+        'patch_centre_m': Field(
+            f8,
+            (3,),
+            'm',
+            'world point the patch is centred on (its xy; contract.patches_for_points input)',
+        ),
+        'patch_heading_rad': Field(
+            f8,
+            (),
+            'rad',
+            'heading of the patch (body yaw at touchdown), float64 as the builder used it',
+        ),
         'touchdown_time_s': Field(f8, (), 's', 'sim time of touchdown'),
         'stance_duration_s': Field(f4, (), 's', 'last minus first stance sample time'),
         'path_start': Field(i8, (), '1', 'first row of this foothold in /foot_paths'),
@@ -94,8 +117,9 @@ INPUT_FIELDS = {
 }
 
 
-def _create_columns(group: h5py.Group, fields: dict[str, Field], chunk_rows: int,
-                    config: DatasetConfig) -> None:
+def _create_columns(
+    group: h5py.Group, fields: dict[str, Field], chunk_rows: int, config: DatasetConfig
+) -> None:
     """Empty, resizable, chunked and compressed datasets for each field."""
     for name, spec in fields.items():
         options = {}
@@ -105,9 +129,14 @@ def _create_columns(group: h5py.Group, fields: dict[str, Field], chunk_rows: int
                 options['compression_opts'] = config.compression_level
             options['shuffle'] = spec.dtype is not STRING
         dataset = group.create_dataset(
-            name, shape=(0, *spec.row_shape), maxshape=(None, *spec.row_shape),
-            chunks=(chunk_rows, *spec.row_shape), dtype=spec.dtype, track_times=False,
-            **options)
+            name,
+            shape=(0, *spec.row_shape),
+            maxshape=(None, *spec.row_shape),
+            chunks=(chunk_rows, *spec.row_shape),
+            dtype=spec.dtype,
+            track_times=False,
+            **options,
+        )
         dataset.attrs['units'] = spec.units
         dataset.attrs['description'] = spec.description
 
@@ -137,24 +166,35 @@ def create_layout(h5: h5py.File, config: DatasetConfig, terrains_dir: str) -> No
         footholds[name].attrs['pixel_pitch_m'] = config.patch_pitch_m
         footholds[name].attrs['orientation'] = (
             'patch[row, col]: +col = forward (body x at touchdown yaw), +row = left (body y); '
-            'patch[c, c] = touchdown point; imshow(origin="lower") shows it from above')
+            'patch[c, c] = touchdown point; imshow(origin="lower") shows it from above'
+        )
         footholds[name].attrs['patch_centre'] = config.patch_centre
-    _create_columns(h5.create_group(PATHS, track_order=True), PATH_FIELDS,
-                    config.chunk_rows * PATH_CHUNK_FACTOR, config)
-    _create_columns(h5.create_group(INPUTS, track_order=True), INPUT_FIELDS, INPUT_CHUNK_ROWS,
-                    config)
-    h5.create_dataset(REPORTS, shape=(0,), maxshape=(None,), dtype=STRING, chunks=(16,),
-                      track_times=False)
+    _create_columns(
+        h5.create_group(PATHS, track_order=True),
+        PATH_FIELDS,
+        config.chunk_rows * PATH_CHUNK_FACTOR,
+        config,
+    )
+    _create_columns(
+        h5.create_group(INPUTS, track_order=True), INPUT_FIELDS, INPUT_CHUNK_ROWS, config
+    )
+    h5.create_dataset(
+        REPORTS, shape=(0,), maxshape=(None,), dtype=STRING, chunks=(16,), track_times=False
+    )
 
 
 def stored_config(h5: h5py.File) -> DatasetConfig:
     """The config a dataset was built with; DatasetError if the file is not a dataset."""
     if h5.attrs.get('format') != FORMAT_NAME or FOOTHOLDS not in h5:
-        raise DatasetError(f'{h5.filename} is not a foothold dataset (format attribute '
-                           f'{h5.attrs.get("format")!r}); build a new one without --append')
+        raise DatasetError(
+            f'{h5.filename} is not a foothold dataset (format attribute '
+            f'{h5.attrs.get("format")!r}); build a new one without --append'
+        )
     if int(h5.attrs.get('schema_version', -1)) != SCHEMA_VERSION:
-        raise DatasetError(f'{h5.filename} has schema version {h5.attrs.get("schema_version")}, '
-                           f'this builder writes {SCHEMA_VERSION}; rebuild it from the recordings')
+        raise DatasetError(
+            f'{h5.filename} has schema version {h5.attrs.get("schema_version")}, '
+            f'this builder writes {SCHEMA_VERSION}; rebuild it from the recordings'
+        )
     return DatasetConfig.from_json(h5.attrs['config_json'])
 
 
@@ -187,8 +227,12 @@ class DatasetAppender:
         """Sha256 of every input already in the file."""
         return set(self._h5[INPUTS]['sha256'].asstr()[()])
 
-    def add_run(self, columns: dict[str, np.ndarray], paths: dict[str, np.ndarray],
-                source: dict[str, object]) -> None:
+    def add_run(
+        self,
+        columns: dict[str, np.ndarray],
+        paths: dict[str, np.ndarray],
+        source: dict[str, object],
+    ) -> None:
         """Queue one run's rows (path_start relative to the run) and its /inputs row."""
         n = columns['slip_m'].shape[0]
         for name, spec in self._fields.items():
@@ -198,8 +242,9 @@ class DatasetAppender:
                 value = columns[name] + self.n_path
             else:
                 value = columns[name]
-            self._rows[name].append(np.asarray(value, dtype=spec.dtype if spec.dtype is not
-                                               STRING else object))
+            self._rows[name].append(
+                np.asarray(value, dtype=spec.dtype if spec.dtype is not STRING else object)
+            )
         for name in PATH_FIELDS:
             self._paths[name].append(paths[name].astype(np.float32))
         source = {**source, 'n_footholds': n, 'first_row': self.n_rows}
@@ -234,12 +279,16 @@ class DatasetAppender:
         self._h5.attrs['last_report_json'] = text
 
 
-def read_columns(h5: h5py.File, names: list[str] | None = None,
-                 group: str = FOOTHOLDS) -> dict[str, np.ndarray]:
+def read_columns(
+    h5: h5py.File, names: list[str] | None = None, group: str = FOOTHOLDS
+) -> dict[str, np.ndarray]:
     """Read whole columns of a group (strings as str arrays)."""
     out = {}
     for name in names if names is not None else list(h5[group]):
         dataset = h5[group][name]
-        out[name] = (np.asarray(dataset.asstr()[()], dtype=str)
-                     if dataset.dtype.kind == 'O' else dataset[()])
+        out[name] = (
+            np.asarray(dataset.asstr()[()], dtype=str)
+            if dataset.dtype.kind == 'O'
+            else dataset[()]
+        )
     return out

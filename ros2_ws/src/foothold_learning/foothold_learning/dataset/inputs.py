@@ -38,8 +38,9 @@ def supported_suffixes() -> tuple[str, ...]:
     return tuple(sorted(_READERS))
 
 
-def discover_inputs(paths: Iterable[str | os.PathLike[str]]
-                    ) -> tuple[list[Path], list[tuple[str, str]]]:
+def discover_inputs(
+    paths: Iterable[str | os.PathLike[str]],
+) -> tuple[list[Path], list[tuple[str, str]]]:
     """Expand files and folders (recursively) into sorted unique files with a known suffix.
 
     Returns (files, skipped) where skipped lists (path, reason) for unusable arguments.
@@ -58,13 +59,21 @@ def discover_inputs(paths: Iterable[str | os.PathLike[str]]
                         found.add(candidate.resolve())
         elif path.is_file():
             if reader_for(path) is None:
-                skipped.append((str(path), f'unsupported file type "{path.suffix}"; readers '
-                                           f'exist for {", ".join(supported_suffixes())}'))
+                skipped.append(
+                    (
+                        str(path),
+                        f'unsupported file type "{path.suffix}"; readers '
+                        f'exist for {", ".join(supported_suffixes())}',
+                    )
+                )
             else:
                 found.add(path.resolve())
         else:
             skipped.append((str(path), 'no such file or directory'))
     # The recorder writes each run twice (JSON and MCAP): read the JSON, the bag only alone.
-    found = {path for path in found
-             if not (path.suffix.lower() == '.mcap' and path.with_suffix('.json') in found)}
+    found = {
+        path
+        for path in found
+        if not (path.suffix.lower() == '.mcap' and path.with_suffix('.json') in found)
+    }
     return sorted(found, key=str), skipped

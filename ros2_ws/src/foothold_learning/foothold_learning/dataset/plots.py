@@ -32,8 +32,7 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def slip_histogram(slip_m: np.ndarray, flags: np.ndarray, threshold_m: float,
-                   path: Path) -> Path:
+def slip_histogram(slip_m: np.ndarray, flags: np.ndarray, threshold_m: float, path: Path) -> Path:
     """Histogram of slip with a log count axis, all vs unfiltered footholds (thesis Fig 4.1)."""
     fig = Figure(figsize=(6.4, 4.0))
     ax = fig.add_subplot()
@@ -42,10 +41,20 @@ def slip_histogram(slip_m: np.ndarray, flags: np.ndarray, threshold_m: float,
     bins = np.linspace(0.0, top, HISTOGRAM_BINS + 1)
     ax.hist(slip_m[finite], bins=bins, color='0.7', label=f'all ({finite.sum()})')
     kept = finite & (flags == 0)
-    ax.hist(slip_m[kept], bins=bins, color='tab:red', alpha=0.7,
-            label=f'no filter fired ({kept.sum()})')
-    ax.axvline(threshold_m, color='k', linestyle='--', linewidth=1,
-               label=f'slip threshold {threshold_m * 100:.0f} cm')
+    ax.hist(
+        slip_m[kept],
+        bins=bins,
+        color='tab:red',
+        alpha=0.7,
+        label=f'no filter fired ({kept.sum()})',
+    )
+    ax.axvline(
+        threshold_m,
+        color='k',
+        linestyle='--',
+        linewidth=1,
+        label=f'slip threshold {threshold_m * 100:.0f} cm',
+    )
     ax.set_yscale('log')
     ax.set_xlabel('slip: touchdown to lift-off distance [m]')
     ax.set_ylabel('footholds (log scale)')
@@ -55,31 +64,56 @@ def slip_histogram(slip_m: np.ndarray, flags: np.ndarray, threshold_m: float,
     return _save(fig, path)
 
 
-def footholds_on_terrain(terrain: object | None, terrain_id: str, xy_m: np.ndarray,
-                         slip_m: np.ndarray, path: Path, rng: np.random.Generator) -> Path:
+def footholds_on_terrain(
+    terrain: object | None,
+    terrain_id: str,
+    xy_m: np.ndarray,
+    slip_m: np.ndarray,
+    path: Path,
+    rng: np.random.Generator,
+) -> Path:
     """Touchdown points over the terrain, coloured by slip, with a colour bar (thesis Fig 4.2)."""
     fig = Figure(figsize=(7.0, 6.0))
     ax = fig.add_subplot()
     if terrain is not None:
         x_min, x_max, y_min, y_max = terrain.extent_m
-        image = ax.imshow(terrain.heights_m, origin='lower', cmap='gray_r',
-                          extent=(x_min, x_max, y_min, y_max), interpolation='nearest')
-        fig.colorbar(image, ax=ax, label='terrain height [m] (dark = high)', shrink=0.6,
-                     location='bottom', pad=0.08)
+        image = ax.imshow(
+            terrain.heights_m,
+            origin='lower',
+            cmap='gray_r',
+            extent=(x_min, x_max, y_min, y_max),
+            interpolation='nearest',
+        )
+        fig.colorbar(
+            image,
+            ax=ax,
+            label='terrain height [m] (dark = high)',
+            shrink=0.6,
+            location='bottom',
+            pad=0.08,
+        )
     if xy_m.shape[0] > MAX_POINTS_PER_TERRAIN:
         pick = np.sort(rng.choice(xy_m.shape[0], MAX_POINTS_PER_TERRAIN, replace=False))
         xy_m, slip_m = xy_m[pick], slip_m[pick]
     order = np.argsort(slip_m)  # heavy slips drawn on top
     finite = slip_m[np.isfinite(slip_m)]
     vmax = float(np.percentile(finite, SLIP_COLOUR_PERCENTILE)) if finite.size else 1.0
-    points = ax.scatter(xy_m[order, 0], xy_m[order, 1], c=slip_m[order], s=4, cmap='plasma',
-                        vmin=0.0, vmax=max(vmax, 1e-6))
+    points = ax.scatter(
+        xy_m[order, 0],
+        xy_m[order, 1],
+        c=slip_m[order],
+        s=4,
+        cmap='plasma',
+        vmin=0.0,
+        vmax=max(vmax, 1e-6),
+    )
     fig.colorbar(points, ax=ax, label='slip [m]', shrink=0.8)
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.set_aspect('equal')
-    ax.set_title(f'Footholds on {terrain_id}' + ('' if terrain is not None
-                                                 else ' (terrain file not found)'))
+    ax.set_title(
+        f'Footholds on {terrain_id}' + ('' if terrain is not None else ' (terrain file not found)')
+    )
     fig.tight_layout()
     return _save(fig, path)
 
@@ -89,13 +123,15 @@ def fired_filters(flags: int) -> list[str]:
     return [name for i, name in enumerate(FILTER_NAMES) if flags & (1 << i)]
 
 
-def patch_gallery(rows: np.ndarray, h5: h5py.File, config: DatasetConfig, title: str,
-                  path: Path) -> Path:
+def patch_gallery(
+    rows: np.ndarray, h5: h5py.File, config: DatasetConfig, title: str, path: Path
+) -> Path:
     """Normalised patches with the stance contact path in red (thesis Figs 4.3 and 4.4)."""
     group, paths = h5[FOOTHOLDS], h5[PATHS]
     fig = Figure(figsize=(2.6 * GALLERY_COLUMNS, 2.9 * GALLERY_ROWS + 0.4))
-    fig.suptitle(title + '  (+col forward, +row left; red: contact path, blue: ball centre, '
-                 'o patch centre)')
+    fig.suptitle(
+        title + '  (+col forward, +row left; red: contact path, blue: ball centre, o patch centre)'
+    )
     for k in range(GALLERY_COLUMNS * GALLERY_ROWS):
         ax = fig.add_subplot(GALLERY_ROWS, GALLERY_COLUMNS, k + 1)
         ax.set_xticks([])
@@ -104,21 +140,28 @@ def patch_gallery(rows: np.ndarray, h5: h5py.File, config: DatasetConfig, title:
             ax.axis('off')
             continue
         i = int(rows[k])
-        image = ax.imshow(group['heightmap'][i], origin='lower', cmap='gray',
-                          vmin=PATCH_GREY_RANGE[0], vmax=PATCH_GREY_RANGE[1])
+        image = ax.imshow(
+            group['heightmap'][i],
+            origin='lower',
+            cmap='gray',
+            vmin=PATCH_GREY_RANGE[0],
+            vmax=PATCH_GREY_RANGE[1],
+        )
         start, length = int(group['path_start'][i]), int(group['path_length'][i])
         centre, heading = patch_centre_and_heading(group, i)
         for name, colour in (('position_m', 'red'), ('foot_centre_m', 'tab:blue')):
             if name in paths:
-                xy = paths[name][start:start + length, :2]
+                xy = paths[name][start : start + length, :2]
                 prow, pcol = path_in_patch_px(xy, centre, heading, config)
                 ax.plot(pcol, prow, color=colour, linewidth=1.2)
         ax.plot([config.centre_px], [config.centre_px], 'o', color='red', markersize=3)
         ax.set_xlim(-0.5, config.patch_size_px - 0.5)
         ax.set_ylim(-0.5, config.patch_size_px - 0.5)
         fired = fired_filters(int(group['filter_flags'][i])) or ['kept']
-        ax.set_title(f'{FOOT_NAMES[group["foot_id"][i]]} {label_text(group, i)}'
-                     f'\n{", ".join(fired)}', fontsize=8)
+        ax.set_title(
+            f'{FOOT_NAMES[group["foot_id"][i]]} {label_text(group, i)}\n{", ".join(fired)}',
+            fontsize=8,
+        )
     fig.tight_layout(rect=(0.0, 0.0, 0.92, 1.0))
     if rows.size:
         bar_axes = fig.add_axes((0.93, 0.15, 0.015, 0.7))
@@ -157,8 +200,9 @@ def heavy_slip_rates(h5: h5py.File) -> dict[str, dict[str, float]]:
     return out
 
 
-def _gallery_rows(slip: np.ndarray, flags: np.ndarray, threshold_m: float,
-                  rng: np.random.Generator) -> dict[str, np.ndarray]:
+def _gallery_rows(
+    slip: np.ndarray, flags: np.ndarray, threshold_m: float, rng: np.random.Generator
+) -> dict[str, np.ndarray]:
     """Row choices: random kept with little slip, kept with the most slip, filtered examples."""
     n = GALLERY_COLUMNS * GALLERY_ROWS
     kept = np.flatnonzero((flags == 0) & np.isfinite(slip))
@@ -172,13 +216,20 @@ def _gallery_rows(slip: np.ndarray, flags: np.ndarray, threshold_m: float,
             filtered.append(int(rng.choice(candidates)))
     others = np.setdiff1d(np.flatnonzero(flags), filtered)
     extra = rng.choice(others, min(n - len(filtered), others.size), replace=False)
-    return {'little_slip': little, 'heavy_slip': heavy,
-            'filtered': np.array(filtered + sorted(int(e) for e in extra), dtype=np.int64)}
+    return {
+        'little_slip': little,
+        'heavy_slip': heavy,
+        'filtered': np.array(filtered + sorted(int(e) for e in extra), dtype=np.int64),
+    }
 
 
-def plot_dataset(dataset_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
-                 terrains_dir: str | os.PathLike[str] | None = None, seed: int = 0,
-                 terrain_loader: TerrainLoader | None = None) -> list[Path]:
+def plot_dataset(
+    dataset_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    terrains_dir: str | os.PathLike[str] | None = None,
+    seed: int = 0,
+    terrain_loader: TerrainLoader | None = None,
+) -> list[Path]:
     """Write the dataset figures as PNG files into out_dir and return their paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -189,11 +240,13 @@ def plot_dataset(dataset_path: str | os.PathLike[str], out_dir: str | os.PathLik
         raise DatasetError(f'{dataset_path} is not a readable HDF5 file: {err}') from err
     with h5:
         config = DatasetConfig.from_json(h5.attrs['config_json'])
-        columns = read_columns(h5, ['slip_m', 'filter_flags', 'terrain_id',
-                                    'touchdown_position_m'])
+        columns = read_columns(
+            h5, ['slip_m', 'filter_flags', 'terrain_id', 'touchdown_position_m']
+        )
         slip, flags = columns['slip_m'], columns['filter_flags']
-        written = [slip_histogram(slip, flags, config.slip_threshold_m,
-                                  out / 'slip_histogram.png')]
+        written = [
+            slip_histogram(slip, flags, config.slip_threshold_m, out / 'slip_histogram.png')
+        ]
         terrains = Path(terrains_dir or h5.attrs.get('terrains_dir', '.'))
         cache = TerrainCache(terrains, terrain_loader or default_terrain_loader(), 1)
         for terrain_id in sorted(set(columns['terrain_id'])):
@@ -202,23 +255,35 @@ def plot_dataset(dataset_path: str | os.PathLike[str], out_dir: str | os.PathLik
                 terrain = cache.get(terrain_id)
             except DatasetError:
                 terrain = None
-            written.append(footholds_on_terrain(
-                terrain, terrain_id, columns['touchdown_position_m'][mask, :2], slip[mask],
-                out / f'footholds_on_{terrain_id}.png', rng))
-        titles = {'little_slip': 'Kept footholds with little slip',
-                  'heavy_slip': 'Kept footholds with the most slip',
-                  'filtered': 'Filtered footholds (titles: filters that fired)'}
+            written.append(
+                footholds_on_terrain(
+                    terrain,
+                    terrain_id,
+                    columns['touchdown_position_m'][mask, :2],
+                    slip[mask],
+                    out / f'footholds_on_{terrain_id}.png',
+                    rng,
+                )
+            )
+        titles = {
+            'little_slip': 'Kept footholds with little slip',
+            'heavy_slip': 'Kept footholds with the most slip',
+            'filtered': 'Filtered footholds (titles: filters that fired)',
+        }
         for name, rows in _gallery_rows(slip, flags, config.slip_threshold_m, rng).items():
-            written.append(patch_gallery(rows, h5, config, titles[name],
-                                         out / f'patches_{name}.png'))
+            written.append(
+                patch_gallery(rows, h5, config, titles[name], out / f'patches_{name}.png')
+            )
         rates = heavy_slip_rates(h5)
         boundary = contract.HEAVY_SLIP_BOUNDARY_M
         lines = [f'heavy slip (> {boundary} m) of unfiltered footholds, per label:'] + [
             f'  {name}: {r["heavy"]} of {r["footholds"]} ({100 * r["rate"]:.1f} %)'
-            for name, r in rates.items()]
+            for name, r in rates.items()
+        ]
         rates_path = out / 'heavy_slip_rates.txt'
         rates_path.write_text('\n'.join(lines) + '\n')
         written.append(rates_path)
         (out / 'last_build_report.json').write_text(
-            json.dumps(json.loads(h5.attrs.get('last_report_json', '{}')), indent=2) + '\n')
+            json.dumps(json.loads(h5.attrs.get('last_report_json', '{}')), indent=2) + '\n'
+        )
     return written

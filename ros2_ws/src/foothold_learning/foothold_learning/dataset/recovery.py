@@ -41,6 +41,7 @@ def read_with_recovery(path: Path) -> tuple[Recording, Recovered | None]:
     try:
         recording = reader_for(bag)(bag)
     except INPUT_ERRORS as bag_err:
-        raise type(bag_err)(f'{json_error}; its bag {bag.name} is unreadable too: '
-                            f'{bag_err}') from bag_err
+        raise type(bag_err)(
+            f'{json_error}; its bag {bag.name} is unreadable too: {bag_err}'
+        ) from bag_err
     return recording, Recovered(path, bag, json_error)

@@ -17,6 +17,7 @@ TerrainLoader = Callable[[Path], object]
 def default_terrain_loader() -> TerrainLoader:
     """foothold_sim.terrain.load_terrain, imported on first use."""
     from foothold_sim.terrain import load_terrain
+
     return load_terrain
 
 
@@ -64,8 +65,10 @@ class TerrainCache:
             if path.is_file():
                 break
         else:
-            raise DatasetError(f'terrain {terrain_id!r} not found in {self._dir} (expected '
-                               f'{terrain_id}.png + {terrain_id}.json); pass --terrains')
+            raise DatasetError(
+                f'terrain {terrain_id!r} not found in {self._dir} (expected '
+                f'{terrain_id}.png + {terrain_id}.json); pass --terrains'
+            )
         try:
             return self._loader(path)
         except Exception as err:  # a loader's own error class; the message says what is wrong
@@ -82,12 +85,15 @@ def check_terrain_binding(recording: object, cache: TerrainCache) -> str | None:
     meta = recording.meta
     bound = (meta.terrain or {}).get('png_sha256')
     if bound is None:
-        return (f'recording has no terrain hash (recorded before format 2 or without a '
-                f'terrain folder): terrain {meta.terrain_id!r} accepted unchecked')
+        return (
+            f'recording has no terrain hash (recorded before format 2 or without a '
+            f'terrain folder): terrain {meta.terrain_id!r} accepted unchecked'
+        )
     on_disk = cache.png_sha256(meta.terrain_id)
     if on_disk != bound:
         raise DatasetError(
             f'terrain {meta.terrain_id!r} on disk is not the one the run walked on: the '
             f'recording has png_sha256 {bound}, {cache.directory / (meta.terrain_id + ".png")} '
-            f'has {on_disk}; pass the --terrains folder the campaign used')
+            f'has {on_disk}; pass the --terrains folder the campaign used'
+        )
     return None
