@@ -29,7 +29,7 @@ from process_supervisor.foothold_cli import main
 
 TERRAIN_PX = 301  # 3 m: big enough for a synthetic run, far too small for the 9.9 m rim
 SMALL_DATASET = SyntheticConfig(n_terrains=2, runs_per_terrain=4, footholds_per_run=(20, 30))
-INTERRUPT_AFTER_S = 0.5  # after the output folder appears: inside the first terrain
+INTERRUPT_AFTER_S = 0.5  # after the first terrain appears: inside the second one
 INTERRUPT_TIMEOUT_S = 30.0
 
 
@@ -295,8 +295,10 @@ def test_ctrl_c_exits_130_in_one_line_without_a_traceback(tmp_path: Path) -> Non
     ]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + INTERRUPT_TIMEOUT_S
-    while time.monotonic() < deadline and not (tmp_path / 'set').exists():
-        time.sleep(0.1)  # the command is past its imports once it writes
+    first = tmp_path / 'set' / 'terrain_000.png'
+    while time.monotonic() < deadline and not first.exists():
+        time.sleep(0.1)  # once the first terrain is whole the command is in its loop
+    assert first.exists(), 'terrain generate did not write its first terrain in time'
     time.sleep(INTERRUPT_AFTER_S)
     os.kill(process.pid, signal.SIGINT)
     _, err = process.communicate(timeout=INTERRUPT_TIMEOUT_S)

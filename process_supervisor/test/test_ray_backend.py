@@ -40,7 +40,7 @@ OBJECT_STORE_BYTES = 80 * 1024 * 1024
 FAST_HEALTH_CHECKS = {'health_check_period_ms': 1000, 'health_check_failure_threshold': 5}
 # Ray gives a raylet a fixed 30 s to register; on two busy cores that can pass once.
 CLUSTER_START_ATTEMPTS = 2
-WAIT_S = 60.0  # actors start in seconds on an idle machine; two shared cores are not idle
+WAIT_S = 150.0  # actors start in seconds on an idle machine; a cold, shared 2-core one is slow
 TICK_S = 0.1
 DOMAIN_BASE = 150
 
