@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -13,6 +14,12 @@ from process_supervisor.ros_environment import ros_environment
 
 # The test process itself joins graphs as a participant: it needs the same DDS profile.
 os.environ.update(ros_environment())
+# Tests act as a user at a terminal: Ctrl-C reaches every command they start. A suite run
+# from a script in the background (`make test &`, nohup) inherits SIGINT and SIGQUIT ignored,
+# every child would keep them ignored through exec, and the Ctrl-C and stop tests would
+# measure the launcher instead of the product.
+signal.signal(signal.SIGINT, signal.default_int_handler)
+signal.signal(signal.SIGQUIT, signal.SIG_DFL)
 
 
 @pytest.fixture
