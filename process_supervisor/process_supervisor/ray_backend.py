@@ -356,14 +356,18 @@ class RemoteSlot:
     def _on_actor_error(self, now: float, err: Exception) -> None:
         """The actor died or is unreachable: Ray restarts it (maybe elsewhere); log it once."""
         self._retry_at = now + RETRY_AFTER_S
-        if self._lost:
+        # Ray does not restart an actor whose __init__ raised (also in a restart): every later
+        # call fails the same way, so the slot fails now, with the reason.
+        init_failed = bool(getattr(err, 'actor_init_failed', False))
+        if self._lost and not init_failed:
             return
-        self._lost = True
-        self.actor_losses += 1
-        self.state = S.BACKOFF
-        self.last_reason = f'actor lost on {self.node}: {_first_line(err)}'
+        if not self._lost:
+            self._lost = True
+            self.actor_losses += 1
+            self.state = S.BACKOFF
+            self.last_reason = f'actor lost on {self.node}: {_first_line(err)}'
         limit = self.owner.ray_config.max_actor_restarts
-        gave_up = limit != -1 and self.actor_losses > limit
+        gave_up = init_failed or (limit != -1 and self.actor_losses > limit)
         self.owner.events.emit(
             'actor_lost',
             worker=self.worker_id,
@@ -373,15 +377,18 @@ class RemoteSlot:
             instance=self.instance,
             restarting=not gave_up,
         )
-        if gave_up:
-            self.state = S.FAILED
-            self.owner.events.emit(
-                'failed',
-                worker=self.worker_id,
-                node=self.node,
-                reason=f'actor lost {self.actor_losses} times (limit --ray-max-restarts {limit})',
-            )
-            self._close('gave up')
+        if not gave_up:
+            return
+        self.state = S.FAILED
+        self.last_reason = (
+            f'its actor could not set up on {self.node}: {_init_error(err)}'
+            if init_failed
+            else f'actor lost {self.actor_losses} times (limit --ray-max-restarts {limit})'
+        )
+        self.owner.events.emit(
+            'failed', worker=self.worker_id, node=self.node, reason=self.last_reason
+        )
+        self._close('gave up')
 
     def _tick_shutdown(self) -> None:
         """Wait for the actor's last words, then kill it for good."""
@@ -591,3 +598,9 @@ def _first_line(err: BaseException) -> str:
     """The first line of an exception's message, shortened."""
     text = str(err).strip().splitlines()
     return (text[0] if text else type(err).__name__)[:_FIRST_LINE_CHARS]
+
+
+def _init_error(err: BaseException) -> str:
+    """The last line of the traceback Ray carries for an actor whose __init__ raised."""
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    return lines[-1] if lines else type(err).__name__

@@ -85,8 +85,9 @@ def ship_file(path: Path, put: Put, chunk_bytes: int = DEFAULT_CHUNK_BYTES) -> S
 def land_file(shipped: ShippedFile, target_dir: Path, get: Get) -> Path:
     """Write a shipped file under target_dir: temporary name, fsync, check sha256, rename.
 
-    An existing file with the same sha256 is kept (a resend after a lost acknowledgement);
-    one with other content is never overwritten.
+    An existing file with the same sha256 is kept (a resend after a lost acknowledgement, or
+    another slot of the same node landing the same terrain at the same time); one with other
+    content is never overwritten.
     """
     target = target_dir / shipped.name
     if target.exists():
@@ -113,7 +114,12 @@ def land_file(shipped: ShippedFile, target_dir: Path, get: Get) -> Path:
             )
         landing.commit()
     except FinalNameTakenError as err:
-        raise TransferError(f'{target} appeared while landing {shipped.name}; kept it') from err
+        # Two slots of one node land the same terrain at once: the other one's copy will do.
+        if sha256_of(target) == shipped.sha256:
+            return target
+        raise TransferError(
+            f'{target} appeared with other content while landing {shipped.name}; kept it'
+        ) from err
     finally:
         landing.abort()
     return target

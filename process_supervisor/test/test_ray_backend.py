@@ -118,9 +118,20 @@ def _drive(supervisor: RaySupervisor, until: Callable[[], bool], what: str) -> N
     """Tick until the condition holds."""
     deadline = time.monotonic() + WAIT_S
     while not until():
-        assert time.monotonic() < deadline, f'not within {WAIT_S:g} s: {what}'
+        assert time.monotonic() < deadline, f'not within {WAIT_S:g} s: {what}\n' + _story(
+            supervisor
+        )
         supervisor.tick()
         time.sleep(TICK_S)
+
+
+def _story(supervisor: RaySupervisor) -> str:
+    """Each slot's state and reason and the last events: what a failure report needs."""
+    slots = [
+        f'{w.worker_id} {w.state.name} on {w.node}: {w.last_reason}' for w in supervisor.workers
+    ]
+    events = [json.dumps(e, default=str)[:300] for e in list(supervisor.events.records)[-15:]]
+    return '\n'.join(slots + events)
 
 
 def _received(supervisor: RaySupervisor, worker_id: str) -> int:
@@ -189,11 +200,29 @@ def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
     assert staged == []  # every finished run reached the driver before the actors went
 
 
-@pytest.mark.xfail(
-    reason='known bug, issue 15 open: in a cold fresh clone one slot lands no run within '
-    '150 s after the previous test killed its actor (passes in a warm checkout)',
-    strict=False,
-)
+def test_an_actor_that_cannot_set_up_fails_its_slot_with_the_reason(
+    open_ray_supervisor: Callable[..., RaySupervisor], tmp_path: Path
+) -> None:
+    """A node whose stage holds another file under a terrain's name: failed, never a hang."""
+    supervisor = open_ray_supervisor()
+    spec = supervisor.workers[0].spec
+    stage = tmp_path / 'nodes' / 'terrains' / spec.terrain_set_sha256[:16]
+    stage.mkdir(parents=True)
+    squatter = stage / spec.terrains[0].png.name
+    squatter.write_bytes(b'not the terrain')
+    supervisor.start()
+    _drive(
+        supervisor,
+        lambda: len(supervisor.events.of_kind('failed')) == len(supervisor.workers),
+        'both slots failed',
+    )
+    reasons = {e['worker']: e['reason'] for e in supervisor.events.of_kind('failed')}
+    assert set(reasons) == {w.worker_id for w in supervisor.workers}
+    assert all('could not set up' in r and 'other content' in r for r in reasons.values())
+    assert squatter.read_bytes() == b'not the terrain'  # never overwritten
+    assert all(w.done for w in supervisor.workers)
+
+
 def test_losing_a_node_keeps_the_runs_that_arrived_and_the_other_node_goes_on(
     open_ray_supervisor: Callable[..., RaySupervisor], cluster: tuple[Cluster, object]
 ) -> None:

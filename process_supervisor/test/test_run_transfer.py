@@ -56,6 +56,42 @@ def test_a_file_crosses_in_chunks_and_lands_whole(tmp_path: Path) -> None:
     assert [p.name for p in (tmp_path / 'out').iterdir()] == ['a.bin']
 
 
+def test_two_slots_landing_one_file_at_once_both_get_it(tmp_path: Path) -> None:
+    """The other slot's copy lands while this one is mid-way: same bytes, so it is taken."""
+    source = tmp_path / 'terrain.png'
+    source.write_bytes(b'heights' * 500)
+    store = Store()
+    shipped = ship_file(source, store.put, chunk_bytes=1000)
+    out = tmp_path / 'stage'
+    other_landed = []
+
+    def get_while_the_other_slot_lands(handles: list[int]) -> list[bytes]:
+        if not other_landed:
+            other_landed.append(land_file(shipped, out, store.get))
+        return store.get(handles)
+
+    landed = land_file(shipped, out, get_while_the_other_slot_lands)
+    assert landed == other_landed[0] and landed.read_bytes() == source.read_bytes()
+    assert [p.name for p in out.iterdir()] == ['terrain.png']  # no temporary left
+
+
+def test_a_different_file_landing_first_is_kept_and_refused(tmp_path: Path) -> None:
+    """Another content under the same name appears mid-way: kept, and this landing refused."""
+    source = tmp_path / 'terrain.png'
+    source.write_bytes(b'heights' * 500)
+    store = Store()
+    shipped = ship_file(source, store.put, chunk_bytes=1000)
+    out = tmp_path / 'stage'
+
+    def get_while_another_file_appears(handles: list[int]) -> list[bytes]:
+        out.joinpath('terrain.png').write_bytes(b'other')
+        return store.get(handles)
+
+    with pytest.raises(TransferError, match='other content'):
+        land_file(shipped, out, get_while_another_file_appears)
+    assert (out / 'terrain.png').read_bytes() == b'other'
+
+
 def test_a_damaged_chunk_is_refused_and_leaves_no_file(tmp_path: Path) -> None:
     """A chunk that changed on the way: TransferError, no final and no temporary file."""
     source = tmp_path / 'a.bin'
