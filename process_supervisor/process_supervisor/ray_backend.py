@@ -279,6 +279,8 @@ class RemoteSlot:
         if self.report is None or report.incarnation != self.report.incarnation:
             if self.report is not None:
                 self._banked.add(self.report.finished_stats)
+                if not self._lost:
+                    self._note_silent_restart()
             if self._lost:
                 events.emit(
                     'actor_restarted',
@@ -302,6 +304,20 @@ class RemoteSlot:
         self.last_reason = report.last_reason
         self.graph_pids = report.graph_pids
         self._uptime_s = report.uptime_s
+
+    def _note_silent_restart(self) -> None:
+        """A new incarnation answered though no call failed: it restarted between two polls."""
+        self._lost = True
+        self.actor_losses += 1
+        self.owner.events.emit(
+            'actor_lost',
+            worker=self.worker_id,
+            node=self.node,
+            cause='restarted between polls',
+            reason='a new incarnation of the actor answered the poll',
+            instance=self.instance,
+            restarting=True,
+        )
 
     def _forward(self, records: list[dict[str, Any]], node: str | None) -> None:
         """The actor's events into the campaign log, with this slot's worker id and node."""

@@ -10,6 +10,7 @@ the children need nothing installed.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import signal
@@ -105,6 +106,19 @@ def _spawn_grandchild(escape: bool, pid_file: str | None) -> None:
     subprocess.Popen(argv, start_new_session=escape)
 
 
+def _hold_shm_segment(shm_dir: Path) -> list[Any]:
+    """A Fast DDS-like segment and its flocked `_el` lock, open till death, never removed.
+
+    Like a node that is killed, this leaves both files behind for the supervisor to clean.
+    """
+    shm_dir.mkdir(parents=True, exist_ok=True)
+    name = f'fastrtps_standin_{os.getpid()}'
+    segment = open(shm_dir / name, 'wb')  # noqa: SIM115 - held open until the process dies
+    lock = open(shm_dir / f'{name}_el', 'wb')  # noqa: SIM115
+    fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    return [segment, lock]
+
+
 class _Recorder:
     """Writes one run every run_every_s: a partial MCAP grows, then both files get final names."""
 
@@ -171,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--escape-grandchild', action='store_true')
     parser.add_argument('--grandchild-pid-file')
     parser.add_argument('--ready-file', help='written once the signal handlers are set')
+    parser.add_argument('--shm-segment-dir', help='leave a Fast DDS-like segment there')
     args = parser.parse_args(argv)
 
     handler = signal.SIG_IGN if args.ignore_signals else _on_stop_signal
@@ -180,6 +195,7 @@ def main(argv: list[str] | None = None) -> int:
         _write_atomic(Path(args.ready_file), str(os.getpid()).encode())
     if args.grandchild or args.escape_grandchild:
         _spawn_grandchild(args.escape_grandchild, args.grandchild_pid_file)
+    held = _hold_shm_segment(Path(args.shm_segment_dir)) if args.shm_segment_dir else []
     time.sleep(args.start_delay)
     start = time.monotonic()
     recorder = None
@@ -216,6 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         time.sleep(_LOOP_S)
     if recorder is not None:
         recorder.finish()
+    del held  # closed at exit; the files stay, as a killed node's do
     return 0
 
 

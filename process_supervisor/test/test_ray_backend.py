@@ -148,7 +148,8 @@ def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
     open_ray_supervisor: Callable[..., RaySupervisor], tmp_path: Path
 ) -> None:
     """One actor per node; a killed node process restarts the graph, a killed actor the slot."""
-    supervisor = open_ray_supervisor()
+    shm = tmp_path / 'shm'
+    supervisor = open_ray_supervisor(StandInGraph({'simulator': ['--shm-segment-dir', str(shm)]}))
     supervisor.start()
     w0, w1 = supervisor.workers
     _drive(
@@ -162,7 +163,8 @@ def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
     # Graphs run at the niceness of a local graph, not at Ray's worker niceness of 15.
     assert {os.getpriority(os.PRIO_PROCESS, pid) for pid in w0.graph_pids.values()} == {0}
 
-    os.kill(w0.graph_pids['simulator'], signal.SIGKILL)
+    killed = w0.graph_pids['simulator']
+    os.kill(killed, signal.SIGKILL)
     _drive(
         supervisor,
         lambda: any(
@@ -173,9 +175,18 @@ def test_two_nodes_write_verified_runs_and_survive_killed_graphs_and_actors(
     )
     crash = next(e for e in supervisor.events.of_kind('crash') if e['worker'] == w0.worker_id)
     assert crash['node'] == w0.node and crash['exits'][0]['signal'] == 'SIGKILL'
+    # The killed simulator's shared memory is cleaned on its node; live graphs keep theirs.
+    _drive(
+        supervisor,
+        lambda: not (shm / f'fastrtps_standin_{killed}').exists(),
+        "the killed simulator's shm segment removed",
+    )
+    assert (shm / f'fastrtps_standin_{w1.graph_pids["simulator"]}').exists()
 
     first_pid = w1.report.pid
-    ray.kill(w1.actor, no_restart=False)
+    # A dead actor process (OOM killer, crash). Not ray.kill: its RPC to the raylet can fail
+    # ('Socket closed'), after which the GCS waits for a restart while the old process runs.
+    os.kill(first_pid, signal.SIGKILL)
     _drive(supervisor, lambda: supervisor.events.of_kind('actor_restarted'), 'actor restart')
     lost = supervisor.events.of_kind('actor_lost')[0]
     assert lost['worker'] == w1.worker_id and lost['node'] and lost['cause']
@@ -264,10 +275,12 @@ def test_losing_a_node_keeps_the_runs_that_arrived_and_the_other_node_goes_on(
 
 
 CLI_SCRIPT = """
+import os
 import sys
 from process_supervisor.cli import main
 from process_supervisor.stand_in import StandInGraph
-sys.exit(main(sys.argv[1:], graph_builder=StandInGraph()))
+shm = ['--shm-segment-dir', os.environ['STAND_IN_SHM_DIR']]
+sys.exit(main(sys.argv[1:], graph_builder=StandInGraph({'simulator': shm})))
 """
 
 
@@ -301,13 +314,20 @@ def test_ctrl_c_of_the_driver_stops_every_actor_and_leaves_no_graph(
         '--seed',
         '5',
     ]
-    driver = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    shm = tmp_path / 'shm'
+    driver = subprocess.Popen(
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        env={**os.environ, 'STAND_IN_SHM_DIR': str(shm)},
+    )
     try:
         deadline = time.monotonic() + WAIT_S
         while not any(e['event'] == 'run_received' for e in read_events(out / EVENTS_FILE)):
             assert driver.poll() is None, driver.stdout.read().decode()
             assert time.monotonic() < deadline, 'no run landed'
             time.sleep(0.2)
+        assert list(shm.glob('fastrtps_standin_*'))  # a live graph holds its segment
         driver.send_signal(signal.SIGINT)
         output = driver.communicate(timeout=WAIT_S)[0].decode()
     finally:
@@ -323,6 +343,7 @@ def test_ctrl_c_of_the_driver_stops_every_actor_and_leaves_no_graph(
     while not (_no_graph_left(campaign_id) and all(gone(pid) for pid in actor_pids)):
         assert time.monotonic() < deadline, 'graph or actor processes left behind'
         time.sleep(0.2)
+    assert list(shm.iterdir()) == []  # no shared-memory file left behind
     stop = next(e for e in events if e['event'] == 'stop')
     assert stop['signals'] == ['SIGINT']  # the nodes got the polite signal and took it
     summary = json.loads((out / 'summary.json').read_text())
