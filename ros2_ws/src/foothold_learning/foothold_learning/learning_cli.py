@@ -240,6 +240,7 @@ def _scoremap(args: argparse.Namespace) -> int:
             progress=not args.quiet,
             overwrite=args.overwrite,
             zoom=ZoomWindow(tuple(args.zoom_centre), args.zoom_size_m),
+            threads=args.threads,
         )
         timing = ', '.join(f'{k} {v:.2f} s' for k, v in summary['timings_s'].items())
         print(
@@ -460,6 +461,7 @@ def _add_scoremap(subparsers) -> None:
         default=3.0,
         help='side of the square zoomed window in metres (3)',
     )
+    p.add_argument('--threads', type=int, default=2, help='CPU threads for the models (2)')
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true')
     p.set_defaults(func=functools.partial(_guarded, 'scoremap', _scoremap))

@@ -13,12 +13,19 @@ TOP_VIEW_PNG = 'walk_eval_top_view.png'
 
 
 def markdown_to_html(markdown: str) -> str:
-    """A pipe table (walk_eval.md) as an HTML table; the |---| separator row is dropped."""
-    rows = [
-        [cell.strip() for cell in line.strip().strip('|').split('|')]
-        for line in markdown.splitlines()
-        if line.strip().startswith('|')
-    ]
+    """walk_eval.md as HTML: each pipe table (blocks between blank lines) a table, other
+    lines paragraphs; the |---| separator rows are dropped."""
+    parts = []
+    for block in markdown.split('\n\n'):
+        lines = [line for line in block.splitlines() if line.strip()]
+        table = [line for line in lines if line.strip().startswith('|')]
+        parts += [f'<p>{html.escape(line)}</p>' for line in lines if line not in table]
+        parts.append(_table_to_html(table))
+    return ''.join(parts)
+
+
+def _table_to_html(lines: list[str]) -> str:
+    rows = [[cell.strip() for cell in line.strip().strip('|').split('|')] for line in lines]
     rows = [r for r in rows if not all(set(c) <= set('-: ') for c in r)]
     if not rows:
         return ''

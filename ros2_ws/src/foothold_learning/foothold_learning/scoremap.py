@@ -8,9 +8,11 @@ Score maps use the contract's NaN edge: a patch that leaves the terrain is not s
 Slow reference (thesis 4.2, Fig 4.6): extract and score the patches one by one.
 Fast path: resample the terrain once onto a grid aligned with the heading (same bilinear
 interpolation), so every patch becomes a plain 20x20 window of that grid; the SVR features are
-sliding-window filters (features.map_features) and the CNN runs fully-convolutionally
-(cnn_map.score_map). On grid cells both paths are equal up to float rounding; the grid map is then
-resampled (bilinear) back onto the terrain's own cells for display.
+sliding-window filters (features.map_features), predicted in float32 blocks on one worker per
+thread (scoremap_svr), and the CNN runs fully-convolutionally (cnn_map.score_map). On grid
+cells both paths are equal up to float rounding (the float32 SVR map: within
+scoremap_svr.FLOAT32_ATOL_M); the grid map is then resampled (bilinear) back onto the
+terrain's own cells for display.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from foothold_learning.contract import PATCH_SIZE_PX
 from foothold_learning.errors import TerrainInputError
 from foothold_learning.features import map_features
 from foothold_learning.runtime import warn_if_spinning
-from foothold_learning.svr import predict_from_features
+from foothold_learning.scoremap_svr import MAP_DTYPE, check_against_sklearn, predict_map
 
 RESOLUTION_M = contract.PIXEL_PITCH_M
 FULL_WEIGHT_TOLERANCE = 1e-9
@@ -175,8 +177,15 @@ def score_grid_fast(
     scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M,
     progress: bool = False,
     timings: dict | None = None,
+    threads: int = 2,
+    svr_dtype: torch.dtype = MAP_DTYPE,
+    checks: dict | None = None,
 ) -> dict[str, np.ndarray]:
-    """Score every cell of an already heading-aligned map (see module docstring)."""
+    """Score every cell of an already heading-aligned map (see module docstring).
+
+    The SVR runs on `threads` workers in `svr_dtype` (scoremap_svr); `checks['svr']` gets
+    its max abs difference from sklearn's predict on a sample of cells (not timed).
+    """
     out, timings = {}, timings if timings is not None else {}
     if svr is not None:
         started = time.perf_counter()
@@ -184,8 +193,11 @@ def score_grid_fast(
         flat = features.reshape(-1, features.shape[-1])
         timings['svr_features_s'] = time.perf_counter() - started
         with tqdm(total=flat.shape[0], desc='svr', disable=not progress, leave=False) as bar:
-            out['svr'] = predict_from_features(svr, flat, progress=bar).reshape(rotated_m.shape)
+            scores = predict_map(svr, flat, threads, svr_dtype, progress=bar)
         timings['svr_s'] = time.perf_counter() - started
+        if checks is not None:
+            checks['svr'] = {'dtype': str(svr_dtype), **check_against_sklearn(svr, flat, scores)}
+        out['svr'] = scores.reshape(rotated_m.shape)
     if cnn is not None:
         started = time.perf_counter()
         with tqdm(
@@ -221,6 +233,7 @@ class ScoreMaps:
     grid_scores: dict[str, np.ndarray]
     grid: HeadingGrid
     timings: dict = field(default_factory=dict)
+    checks: dict = field(default_factory=dict)  # e.g. the SVR map against sklearn's predict
 
 
 def score_terrain(
@@ -231,6 +244,7 @@ def score_terrain(
     scale_m: float = DEFAULT_HEIGHTMAP_SCALE_M,
     progress: bool = False,
     threads: int = 2,
+    svr_dtype: torch.dtype = MAP_DTYPE,
 ) -> ScoreMaps:
     """Fast path end to end: rotate once, score all grid cells, resample to terrain cells."""
     warn_if_spinning(threads)
@@ -243,8 +257,11 @@ def score_terrain(
     grid = heading_grid(terrain.heights_m.shape, heading_rad)
     rotated = rotate_terrain(terrain.heights_m, grid)
     timings['rotate_s'] = time.perf_counter() - started
-    grid_scores = score_grid_fast(rotated, svr, cnn, scale_m, progress, timings)
+    checks: dict = {}
+    grid_scores = score_grid_fast(
+        rotated, svr, cnn, scale_m, progress, timings, threads, svr_dtype, checks
+    )
     started = time.perf_counter()
     scores = {name: to_terrain_frame(value, grid) for name, value in grid_scores.items()}
     timings['resample_s'] = time.perf_counter() - started
-    return ScoreMaps(terrain, float(heading_rad), scores, grid_scores, grid, timings)
+    return ScoreMaps(terrain, float(heading_rad), scores, grid_scores, grid, timings, checks)

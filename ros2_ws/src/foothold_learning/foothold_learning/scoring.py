@@ -13,6 +13,7 @@ from foothold_learning.errors import TerrainInputError
 from foothold_learning.evaluation import load_models
 from foothold_learning.figures import plot_scoremap
 from foothold_learning.scoremap import as_terrain, score_patches_slow, score_terrain
+from foothold_learning.scoremap_svr import MAP_DTYPE, tolerance_m
 from foothold_learning.scoremap_zoom import ZoomWindow, plot_scoremap_zoom
 
 SLOW_REGION_PX = 24  # side of the square of grid cells scored patch by patch (reference)
@@ -25,6 +26,11 @@ def _region(shape: tuple[int, int], side: int) -> tuple[slice, slice]:
     side = min(side, *shape)
     r0, c0 = (shape[0] - side) // 2, (shape[1] - side) // 2
     return slice(r0, r0 + side), slice(c0, c0 + side)
+
+
+def _tolerance_m(model: str) -> float:
+    """Fast vs slow tolerance: the SVR map is float32 (scoremap_svr), the CNN float64-exact."""
+    return max(FAST_SLOW_ATOL_M, tolerance_m(MAP_DTYPE)) if model == 'svr' else FAST_SLOW_ATOL_M
 
 
 def compare_slow(maps, models, slow_region_px: int, scale_m: float) -> dict:
@@ -50,7 +56,7 @@ def compare_slow(maps, models, slow_region_px: int, scale_m: float) -> dict:
             'max_abs_diff_m': diff,
             'n_compared': int(both.sum()),
             'nan_mismatch': int((np.isfinite(fast) != np.isfinite(values)).sum()),
-            'allclose': bool(diff is not None and diff <= FAST_SLOW_ATOL_M),
+            'allclose': bool(diff is not None and diff <= _tolerance_m(name)),
         }
     return out
 
@@ -64,6 +70,7 @@ def write_scoremap(
     progress: bool = True,
     overwrite: bool = False,
     zoom: ZoomWindow | None = None,
+    threads: int = 2,
 ) -> dict:
     """Score with every model in models_dir; write <stem>.npz, .json and the 4-panel .png."""
     terrain = as_terrain(terrain)
@@ -79,7 +86,7 @@ def write_scoremap(
             f'learnt {pitch} m patch pixels; resample the terrain first'
         )
     heading = np.radians(heading_deg)
-    maps = score_terrain(terrain, heading, models.svr, models.cnn, scale, progress)
+    maps = score_terrain(terrain, heading, models.svr, models.cnn, scale, progress, threads)
     check = compare_slow(maps, models, slow_region_px, scale) if slow_region_px else {}
     stem = f'scoremap_{terrain.terrain_id}_{heading_deg:g}deg'
     out_dir = Path(out_dir)
@@ -122,6 +129,7 @@ def write_scoremap(
         'scored_cells': scored,
         'zoom': {'centre_xy_m': list(zoom.centre_xy_m), 'size_m': zoom.size_m},
         'timings_s': maps.timings,
+        'svr_vs_sklearn': maps.checks.get('svr'),
         'slow_check': check,
         'models': {k: str(Path(models_dir) / m['file']) for k, m in models.metas().items()},
         'files': [f'{stem}.npz', f'{stem}.png', f'{stem}_zoom.png', f'{stem}.json'],

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.artifacts import write_json
+from foothold_learning.walk_eval_paired import paired_markdown, paired_table
 
 FIGURE_METRICS = (
     ('heavy_slips_per_100', 'heavy slips per 100 footholds'),
@@ -175,14 +176,19 @@ def top_view(nominal, guided, scorer, out_path: Path) -> Path:
 
 
 def write_outputs(results: list, table: dict, out_dir: Path, meta: dict) -> dict:
-    """Write walk_eval.json, walk_eval.md and the metric figures; return the file names."""
+    """Write walk_eval.json (with the paired tests), walk_eval.md and the metric figures."""
     out_dir.mkdir(parents=True, exist_ok=True)
+    paired = paired_table(results, int(meta.get('seed', 0)))
     markdown = markdown_table(table)
+    if paired:
+        markdown += '\nPaired trials, each guided arm against nominal:\n\n'
+        markdown += paired_markdown(paired)
     (out_dir / 'walk_eval.md').write_text(markdown)
     figures = metric_figures(table, out_dir)
     payload = {
         'meta': meta,
         'table': table,
+        'paired': paired,
         'trials': [r.to_json() for r in results],
         'files': ['walk_eval.md', *(p.name for p in figures)],
     }

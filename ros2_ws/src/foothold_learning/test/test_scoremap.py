@@ -11,6 +11,7 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 # isort: split
 import numpy as np
 import pytest
+import torch
 
 from foothold_learning.cnn import load_cnn
 from foothold_learning.errors import TerrainInputError
@@ -63,7 +64,8 @@ def test_fast_scores_equal_slow_patch_by_patch_scores(models, heading_deg):
     heights = synthetic_terrain(64, seed=5).astype(np.float64)
     heading = np.radians(heading_deg)
     grid = heading_grid(heights.shape, heading)
-    fast = score_grid_fast(rotate_terrain(heights, grid), svr, cnn)
+    # float64: the geometry must match exactly (the float32 map has its own test)
+    fast = score_grid_fast(rotate_terrain(heights, grid), svr, cnn, svr_dtype=torch.float64)
     i, j = np.mgrid[
         grid.shape[0] // 2 - 8 : grid.shape[0] // 2 + 8,
         grid.shape[1] // 2 - 8 : grid.shape[1] // 2 + 8,
@@ -80,7 +82,7 @@ def test_fast_scores_equal_slow_patch_by_patch_scores(models, heading_deg):
 def test_at_heading_zero_terrain_cells_are_scored_exactly_as_the_thesis_did(models):
     svr, cnn = models
     heights = synthetic_terrain(48, seed=6)
-    maps = score_terrain(heights, 0.0, svr, cnn)
+    maps = score_terrain(heights, 0.0, svr, cnn, svr_dtype=torch.float64)
     rows, cols = np.mgrid[10:39, 10:39]
     centres = np.stack([rows.ravel(), cols.ravel()], axis=1).astype(np.float64)
     slow = score_patches_slow(heights, centres, 0.0, svr, cnn)

@@ -113,6 +113,9 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     assert (tmp_path / 'out' / 'walk_eval_top_view.png').is_file()
     assert len(list((tmp_path / 'out' / 'recordings').rglob('*.json'))) == 2
     assert 'heuristic' in (tmp_path / 'out' / 'walk_eval.md').read_text()
+    pair = payload['paired']['slope 5 deg, thesis steps']['heuristic']['distance_m']
+    assert pair['n_folds'] == 1 and pair['b'] == 'nominal'
+    assert 'Paired trials' in (tmp_path / 'out' / 'walk_eval.md').read_text()
     assert_report_embeds_walk_eval(tmp_path, payload)
 
 
@@ -128,6 +131,7 @@ def assert_report_embeds_walk_eval(tmp_path, payload):
     for name in figures + ['paired top view']:
         assert f'alt="{name}" src="data:image/png;base64,' in page, name
     assert '<th>heavy slips / 100</th>' in page and '<td>heuristic</td>' in page
+    assert '<th>sign test p</th>' in page  # the paired table is its own table
     campaign = tmp_path / 'campaign'
     shutil.copytree(
         tmp_path / 'out', campaign / 'walk_eval', ignore=shutil.ignore_patterns('recordings')
