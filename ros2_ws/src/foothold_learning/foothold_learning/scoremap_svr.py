@@ -136,19 +136,25 @@ def check_against_sklearn(
     seed: int = CHECK_SEED,
 ) -> dict:
     """Max abs difference (m) between `predicted` and sklearn's own predict on a random
-    sample of the finite rows, and the time sklearn takes per row."""
+    sample of the finite rows, and the wall and CPU time sklearn takes per row."""
     import time
 
     finite = np.flatnonzero(np.isfinite(predicted))
     pick = np.random.default_rng(seed).choice(finite, min(sample, finite.size), replace=False)
     if pick.size == 0:
-        return {'n_compared': 0, 'max_abs_diff_m': None, 'sklearn_s_per_row': None}
+        return {
+            'n_compared': 0,
+            'max_abs_diff_m': None,
+            'sklearn_s_per_row': None,
+            'sklearn_cpu_s_per_row': None,
+        }
     scaled = pipeline.named_steps['scaler'].transform(np.asarray(features)[pick])
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     expected = pipeline.named_steps['svr'].predict(scaled)
-    seconds = time.perf_counter() - started
+    seconds, cpu_seconds = time.perf_counter() - started, time.process_time() - cpu_started
     return {
         'n_compared': int(pick.size),
         'max_abs_diff_m': float(np.max(np.abs(predicted[pick] - expected))),
         'sklearn_s_per_row': seconds / pick.size,
+        'sklearn_cpu_s_per_row': cpu_seconds / pick.size,
     }
