@@ -180,8 +180,10 @@ def run_trial(
     scorer=None,
     rim_diameter_m: float = RIM_DIAMETER_M,
     record_dir: Path | None = None,
+    gait_config=None,
 ) -> TrialResult:
-    """Walk one trial with one arm; `scorer` None = nominal footholds."""
+    """Walk one trial with one arm; `scorer` None = nominal footholds; `gait_config` None =
+    the crawl's defaults (a `foothold_sim.gait.GaitConfig` otherwise, the same for every arm)."""
     from foothold_learning.dataset.config import DatasetConfig
     from foothold_learning.dataset.features import run_rows
     from foothold_recorder.recording import RunRecorder, write_recording
@@ -198,7 +200,7 @@ def run_trial(
     recorder = RunRecorder(spec.terrain_id, run_id, terrain=binding)
     monitor = _monitor(terrain)
     started = time.perf_counter()
-    with SimWorld(terrain, seed=spec.seed) as world:
+    with SimWorld(terrain, seed=spec.seed, gait_config=gait_config) as world:
         selector = None
         if scorer is not None:
             selector = FootholdSelector(scorer)

@@ -11,6 +11,7 @@ from pathlib import Path
 ARMS = ('nominal', 'heuristic', 'svr', 'cnn')
 DEFAULT_SEED = 0
 DEFAULT_THREADS = 1  # issue 13's latency target is for one core
+MAX_STANDING_HEIGHT_M = 0.42  # thigh + shank: a straight leg
 
 
 def _parse_arms(text: str) -> list[str]:
@@ -43,6 +44,31 @@ def trained_terrains(models: str, terrains: list[Path]) -> tuple[list[str], str]
         digests |= {json.loads(p.read_text()).get('png_sha256') for p in folder.glob('*.json')}
     same = [str(p) for p in terrains if json.loads(p.read_text()).get('png_sha256') in digests]
     return same, ''
+
+
+def _default_gait():
+    from foothold_sim.gait import GaitConfig
+
+    return GaitConfig()
+
+
+def gait_config_for(standing_height_m: float | None):
+    """None (the crawl's own defaults, untouched) or its GaitConfig with another trunk height."""
+    if standing_height_m is None:
+        return None
+    import dataclasses
+
+    return dataclasses.replace(_default_gait(), standing_height_m=standing_height_m)
+
+
+def _standing_height(text: str) -> float:
+    value = float(text)
+    if not 0.0 < value < MAX_STANDING_HEIGHT_M:
+        raise argparse.ArgumentTypeError(
+            f'{value} m is outside (0, {MAX_STANDING_HEIGHT_M}) m (hip to foot-ball centre; '
+            f'a straight leg is {MAX_STANDING_HEIGHT_M} m)'
+        )
+    return value
 
 
 def _scorer_for(arm: str, terrain_file: str, models: str | None, cache: dict):
@@ -107,6 +133,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         print(f'walk-eval: {out}/walk_eval.json exists; choose a new --out', file=sys.stderr)
         return 1
     specs = make_specs(terrains, args.runs_per_terrain, args.seed, args.rim_diameter_m)
+    gait_config = gait_config_for(getattr(args, 'standing_height_m', None))
     cache: dict = {}
     results = []
     started = time.perf_counter()
@@ -115,7 +142,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
             for arm in args.arms:
                 scorer = _scorer_for(arm, spec.terrain_file, args.models, cache)
                 record = out / 'recordings' / arm if args.record else None
-                result = run_trial(spec, arm, scorer, args.rim_diameter_m, record)
+                result = run_trial(spec, arm, scorer, args.rim_diameter_m, record, gait_config)
                 results.append(result)
                 print(
                     f'[{k + 1}/{len(specs)}] {spec.terrain_id} run {spec.run_index} {arm}: '
@@ -137,6 +164,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         'seed': args.seed,
         'rim_diameter_m': args.rim_diameter_m,
         'torch_threads': args.threads,
+        'standing_height_m': (gait_config or _default_gait()).standing_height_m,
         'wall_s': time.perf_counter() - started,
         'machine': platform.platform(),
     }
@@ -199,6 +227,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         type=int,
         default=DEFAULT_THREADS,
         help='torch threads of the scorers (default 1: one core)',
+    )
+    parser.add_argument(
+        '--standing-height-m',
+        type=_standing_height,
+        default=None,
+        help='trunk height of the crawl for every arm (hip to foot-ball centre; default the '
+        "gait's 0.34 m; lower keeps the downhill legs in reach on slopes)",
     )
     parser.add_argument(
         '--record',

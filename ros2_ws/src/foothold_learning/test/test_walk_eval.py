@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import json
 import math
 import shutil
@@ -11,7 +13,7 @@ import pytest
 
 from foothold_learning.learning_cli import main
 from foothold_learning.walk_eval import TrialResult, TrialSpec, make_specs, trial_seed
-from foothold_learning.walk_eval_cli import run_walk_eval
+from foothold_learning.walk_eval_cli import gait_config_for, register, run_walk_eval
 from foothold_learning.walk_eval_report import FIGURE_METRICS
 from foothold_learning.walk_eval_stats import (
     bootstrap_interval,
@@ -19,6 +21,7 @@ from foothold_learning.walk_eval_stats import (
     check_pairing,
     wilson_interval,
 )
+from foothold_sim.gait import GaitConfig
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
 
@@ -109,6 +112,7 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     nominal, heuristic = payload['trials']
     assert nominal['spec'] == heuristic['spec'] and nominal['arm'] != heuristic['arm']
     assert nominal['spec']['seed'] == specs[0].seed
+    assert payload['meta']['standing_height_m'] == GaitConfig().standing_height_m
     assert heuristic['latencies_s'] and not nominal['latencies_s']
     assert (tmp_path / 'out' / 'walk_eval_top_view.png').is_file()
     assert len(list((tmp_path / 'out' / 'recordings').rglob('*.json'))) == 2
@@ -158,3 +162,17 @@ def test_terrains_the_models_were_trained_on_are_found(tmp_path):
     (tmp_path / 'd.h5').unlink()
     same, note = trained_terrains(str(tmp_path / 'models'), [train])
     assert not same and 'cannot check' in note
+
+
+def test_the_default_gait_is_untouched_and_a_lower_trunk_changes_only_its_height(capsys):
+    assert gait_config_for(None) is None  # run_trial then builds SimWorld's own default gait
+    lower = gait_config_for(0.30)
+    assert lower.standing_height_m == 0.30
+    assert dataclasses.replace(lower, standing_height_m=0.34) == GaitConfig()
+    parser = argparse.ArgumentParser(prog='foothold')
+    register(parser.add_subparsers())
+    with pytest.raises(SystemExit):
+        parser.parse_args(
+            ['walk-eval', '--terrains', 'x', '--out', 'y', '--standing-height-m', '0.5']
+        )
+    assert 'outside (0, 0.42) m' in capsys.readouterr().err
