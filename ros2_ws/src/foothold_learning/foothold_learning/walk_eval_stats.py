@@ -15,6 +15,9 @@ import numpy as np
 Z_95 = 1.959963984540054  # two-sided 95 % normal quantile
 BOOTSTRAP_RESAMPLES = 2000
 PER_100 = 100.0
+# Speed needs this much walking: a run that fell or slid off while standing (before or just
+# after the walk command) has a distance but no walking time, and no speed.
+MIN_WALKING_TIME_S = 1.0
 
 
 def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float, float]:
@@ -62,7 +65,10 @@ def cell_metrics(results: list, seed: int = 0) -> dict:
     per_run_mean = np.array([np.mean(r.slips_m) if r.slips_m else np.nan for r in results])
     distance = np.array([r.distance_m for r in results])
     speed = np.array(
-        [r.distance_m / r.sim_time_s if r.sim_time_s > 0 else np.nan for r in results]
+        [
+            r.distance_m / r.sim_time_s if r.sim_time_s >= MIN_WALKING_TIME_S else np.nan
+            for r in results
+        ]
     )
     latency_ms = np.array([x for r in results for x in r.latencies_s]) * 1e3
     wall = sum(r.wall_time_s for r in results)

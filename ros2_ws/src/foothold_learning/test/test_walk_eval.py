@@ -74,6 +74,9 @@ def test_cell_metrics_on_a_synthetic_table():
     assert m['mean_slip_m'] == pytest.approx((20 * 0.03 + 80 * 0.005) / 100)
     assert m['speed_mps'] == pytest.approx(0.02)
     assert m['latency_ms_median'] == pytest.approx(2.0)
+    standing_fall = synthetic_result('cnn', 2, True, 5, 0, 0.6)
+    standing_fall.sim_time_s = 0.01  # slid 0.6 m while standing: no walking speed
+    assert cell_metrics(results + [standing_fall])['speed_mps'] == pytest.approx(0.02)
 
 
 def test_pairing_is_checked():
