@@ -85,7 +85,9 @@ def metric_figures(table: dict, out_dir: Path) -> list[Path]:
             err = np.abs(np.vstack((values - ci[:, 0], ci[:, 1] - values)))
             x = np.arange(len(levels)) + (k - (len(arms) - 1) / 2) * width
             ax.bar(x, values, width, label=arm, yerr=np.nan_to_num(err), capsize=3)
-        ax.set_xticks(np.arange(len(levels)), levels, fontsize=8)
+        ax.set_xticks(
+            np.arange(len(levels)), [lv.replace(', ', '\n') for lv in levels], fontsize=8
+        )
         ax.set_ylabel(label)
         ax.legend(fontsize=8)
         fig.tight_layout()
