@@ -1,4 +1,5 @@
-"""Paired tests of walk-eval: each guided arm against nominal over the same trials.
+"""Paired tests of walk-eval: each guided arm against nominal, and the learned arms against
+the heuristic, over the same trials.
 
 A pair is one trial (terrain, run index) walked by both arms. Per trial and metric the
 guided value minus the nominal one is a difference; `foothold_learning.paired` turns the
@@ -35,6 +36,8 @@ PAIRED_METRICS = (
     ('distance_m', 'distance [m]', False, lambda r: r.distance_m),
 )
 CLAIM_SEPARATOR = ' is better than '
+HEURISTIC_ARM = 'heuristic'
+LEARNED_ARMS = ('svr', 'cnn')
 
 
 def _by_trial(results: list, level: str, arm: str) -> dict[tuple[str, int], object]:
@@ -45,17 +48,20 @@ def _by_trial(results: list, level: str, arm: str) -> dict[tuple[str, int], obje
     }
 
 
-def paired_table(results: list, seed: int = 0) -> dict[str, dict[str, dict[str, dict]]]:
-    """{level: {guided arm: {metric: paired comparison guided vs nominal}}}.
+def paired_table(
+    results: list, seed: int = 0, baseline: str = BASELINE_ARM, arms: list[str] | None = None
+) -> dict[str, dict[str, dict[str, dict]]]:
+    """{level: {arm: {metric: paired comparison arm vs baseline}}}.
 
-    Each comparison is `paired.paired_comparison(guided, nominal)` (its `n_folds` counts
+    Each comparison is `paired.paired_comparison(arm, baseline)` (its `n_folds` counts
     trials) plus `claim`: the better arm's name when the sign test and the interval agree,
-    else None.
+    else None. `arms` default: every arm but the baseline.
     """
     table: dict[str, dict[str, dict[str, dict]]] = {}
-    arms = [a for a in dict.fromkeys(r.arm for r in results) if a != BASELINE_ARM]
+    if arms is None:
+        arms = [a for a in dict.fromkeys(r.arm for r in results) if a != baseline]
     for level in sorted({r.spec.level for r in results}):
-        nominal = _by_trial(results, level, BASELINE_ARM)
+        nominal = _by_trial(results, level, baseline)
         if not nominal:
             continue
         for arm in arms:
@@ -68,7 +74,7 @@ def paired_table(results: list, seed: int = 0) -> dict[str, dict[str, dict[str, 
                 b = np.array([value(nominal[k]) for k in keys], dtype=np.float64)
                 both = np.isfinite(a) & np.isfinite(b)
                 c = paired_comparison(
-                    a[both], b[both], (arm, BASELINE_ARM), label, lower_is_better, seed=seed
+                    a[both], b[both], (arm, baseline), label, lower_is_better, seed=seed
                 )
                 claimed = CLAIM_SEPARATOR in c['verdict']
                 c['claim'] = c['verdict'].split(CLAIM_SEPARATOR)[0] if claimed else None
@@ -80,11 +86,20 @@ def _number(value: float, digits: int = 3) -> str:
     return '-' if value is None or value != value else f'{value:.{digits}g}'
 
 
-def paired_markdown(table: dict) -> str:
-    """One row per level, guided arm and metric: guided - nominal over paired trials."""
+def learned_vs_heuristic(results: list, seed: int = 0) -> dict:
+    """The learned arms (svr, cnn) paired against the heuristic ({} without one of them)."""
+    arms = list(dict.fromkeys(r.arm for r in results))
+    learned = [a for a in LEARNED_ARMS if a in arms]
+    if HEURISTIC_ARM not in arms or not learned:
+        return {}
+    return paired_table(results, seed, HEURISTIC_ARM, learned)
+
+
+def paired_markdown(table: dict, baseline: str = BASELINE_ARM) -> str:
+    """One row per level, arm and metric: arm - baseline over paired trials."""
     lines = [
-        '| level | arm vs nominal | metric | pairs | arm better / worse / tie | '
-        'sign test p | mean difference (arm - nominal) [95 % CI] | claim |',
+        f'| level | arm vs {baseline} | metric | pairs | arm better / worse / tie | '
+        f'sign test p | mean difference (arm - {baseline}) [95 % CI] | claim |',
         '|' + '---|' * 8,
     ]
     for level, arms in table.items():
@@ -97,3 +112,43 @@ def paired_markdown(table: dict) -> str:
                     f'{format_ci(c)} | {c["claim"] or "none"} |'
                 )
     return '\n'.join(lines) + '\n'
+
+
+def results_from_json(payload: dict) -> list:
+    """The TrialResults of a walk_eval.json payload (its `trials`)."""
+    from foothold_learning.walk_eval import TrialResult, TrialSpec
+
+    fields = set(TrialResult.__dataclass_fields__)
+    return [
+        TrialResult(
+            **{
+                **{k: v for k, v in t.items() if k in fields},
+                'spec': TrialSpec(**t['spec']),
+            }
+        )
+        for t in payload['trials']
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m foothold_learning.walk_eval_paired DIR`: the paired tables of an existing
+    walk-eval folder (e.g. one written before the learned-vs-heuristic table existed)."""
+    import sys
+
+    from foothold_learning.artifacts import read_json
+
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print('usage: python -m foothold_learning.walk_eval_paired WALK_EVAL_DIR', file=sys.stderr)
+        return 2
+    payload = read_json(f'{args[0]}/walk_eval.json')
+    results, seed = results_from_json(payload), int(payload['meta'].get('seed', 0))
+    print(paired_markdown(paired_table(results, seed)))
+    against = learned_vs_heuristic(results, seed)
+    if against:
+        print(paired_markdown(against, HEURISTIC_ARM))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

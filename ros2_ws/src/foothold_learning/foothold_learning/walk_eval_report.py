@@ -8,7 +8,12 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.artifacts import write_json
-from foothold_learning.walk_eval_paired import paired_markdown, paired_table
+from foothold_learning.walk_eval_paired import (
+    HEURISTIC_ARM,
+    learned_vs_heuristic,
+    paired_markdown,
+    paired_table,
+)
 
 FIGURE_METRICS = (
     ('heavy_slips_per_100', 'heavy slips per 100 footholds'),
@@ -181,16 +186,21 @@ def write_outputs(results: list, table: dict, out_dir: Path, meta: dict) -> dict
     """Write walk_eval.json (with the paired tests), walk_eval.md and the metric figures."""
     out_dir.mkdir(parents=True, exist_ok=True)
     paired = paired_table(results, int(meta.get('seed', 0)))
+    against_heuristic = learned_vs_heuristic(results, int(meta.get('seed', 0)))
     markdown = markdown_table(table)
     if paired:
         markdown += '\nPaired trials, each guided arm against nominal:\n\n'
         markdown += paired_markdown(paired)
+    if against_heuristic:
+        markdown += '\nPaired trials, the learned arms against the heuristic:\n\n'
+        markdown += paired_markdown(against_heuristic, HEURISTIC_ARM)
     (out_dir / 'walk_eval.md').write_text(markdown)
     figures = metric_figures(table, out_dir)
     payload = {
         'meta': meta,
         'table': table,
         'paired': paired,
+        'paired_vs_heuristic': against_heuristic,
         'trials': [r.to_json() for r in results],
         'files': ['walk_eval.md', *(p.name for p in figures)],
     }

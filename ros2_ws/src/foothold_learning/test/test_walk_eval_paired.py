@@ -7,7 +7,11 @@ import pytest
 from scipy.stats import binomtest
 
 from foothold_learning.walk_eval import TrialResult, TrialSpec, trial_seed
-from foothold_learning.walk_eval_paired import paired_markdown, paired_table
+from foothold_learning.walk_eval_paired import (
+    learned_vs_heuristic,
+    paired_markdown,
+    paired_table,
+)
 
 FOOTHOLDS = 50
 
@@ -80,3 +84,39 @@ def test_a_clear_difference_is_claimed_and_shown():
     text = paired_markdown(paired)
     assert '| slope 0 deg | svr | heavy slips / 100 footholds | 8 | 8 / 0 / 0 | 0.00781 |' in text
     assert text.count('\n') == 2 + 4
+
+
+def test_learned_arms_are_paired_against_the_heuristic():
+    results = [
+        r
+        for run in range(6)
+        for r in (
+            trial('nominal', run, 10, False, 2.0),
+            trial('heuristic', run, 4, False, 2.0),
+            trial('cnn', run, 2, False, 2.0),
+        )
+    ]
+    table = learned_vs_heuristic(results)
+    heavy = table['slope 0 deg']['cnn']['heavy_slips_per_100']
+    assert set(table['slope 0 deg']) == {'cnn'} and heavy['b'] == 'heuristic'
+    assert heavy['wins_a'] == 6 and heavy['mean_difference'] == pytest.approx(-4.0)
+    assert 'arm vs heuristic' in paired_markdown(table, 'heuristic')
+    assert learned_vs_heuristic([r for r in results if r.arm != 'heuristic']) == {}
+
+
+def test_an_existing_walk_eval_json_is_reanalysed(tmp_path, capsys):
+    from foothold_learning.walk_eval_paired import main
+    from foothold_learning.walk_eval_report import write_outputs
+    from foothold_learning.walk_eval_stats import metrics_table
+
+    results = [
+        trial(arm, run, h, False, 2.0)
+        for run in range(3)
+        for arm, h in (('nominal', 5), ('heuristic', 3), ('svr', 1))
+    ]
+    write_outputs(results, metrics_table(results), tmp_path, {'seed': 0})
+    assert main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert '| slope 0 deg | svr | heavy slips / 100 footholds | 3 | 3 / 0 / 0 |' in out
+    assert 'arm vs heuristic' in out
+    assert out.count('| slope 0 deg | svr |') == 8  # 4 metrics against each baseline
