@@ -8,6 +8,12 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.artifacts import write_json
+from foothold_learning.walk_eval_paired import (
+    HEURISTIC_ARM,
+    learned_vs_heuristic,
+    paired_markdown,
+    paired_table,
+)
 
 FIGURE_METRICS = (
     ('heavy_slips_per_100', 'heavy slips per 100 footholds'),
@@ -84,7 +90,9 @@ def metric_figures(table: dict, out_dir: Path) -> list[Path]:
             err = np.abs(np.vstack((values - ci[:, 0], ci[:, 1] - values)))
             x = np.arange(len(levels)) + (k - (len(arms) - 1) / 2) * width
             ax.bar(x, values, width, label=arm, yerr=np.nan_to_num(err), capsize=3)
-        ax.set_xticks(np.arange(len(levels)), levels, fontsize=8)
+        ax.set_xticks(
+            np.arange(len(levels)), [lv.replace(', ', '\n') for lv in levels], fontsize=8
+        )
         ax.set_ylabel(label)
         ax.legend(fontsize=8)
         fig.tight_layout()
@@ -175,14 +183,24 @@ def top_view(nominal, guided, scorer, out_path: Path) -> Path:
 
 
 def write_outputs(results: list, table: dict, out_dir: Path, meta: dict) -> dict:
-    """Write walk_eval.json, walk_eval.md and the metric figures; return the file names."""
+    """Write walk_eval.json (with the paired tests), walk_eval.md and the metric figures."""
     out_dir.mkdir(parents=True, exist_ok=True)
+    paired = paired_table(results, int(meta.get('seed', 0)))
+    against_heuristic = learned_vs_heuristic(results, int(meta.get('seed', 0)))
     markdown = markdown_table(table)
+    if paired:
+        markdown += '\nPaired trials, each guided arm against nominal:\n\n'
+        markdown += paired_markdown(paired)
+    if against_heuristic:
+        markdown += '\nPaired trials, the learned arms against the heuristic:\n\n'
+        markdown += paired_markdown(against_heuristic, HEURISTIC_ARM)
     (out_dir / 'walk_eval.md').write_text(markdown)
     figures = metric_figures(table, out_dir)
     payload = {
         'meta': meta,
         'table': table,
+        'paired': paired,
+        'paired_vs_heuristic': against_heuristic,
         'trials': [r.to_json() for r in results],
         'files': ['walk_eval.md', *(p.name for p in figures)],
     }
