@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foothold_learning.dataset.synthetic import synthetic_recording
-from foothold_learning.synthetic import SyntheticConfig, write_synthetic
 from foothold_recorder.recording import default_filename, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
+from foothold_testing.synthetic_recordings import synthetic_recording
 from process_supervisor.foothold_cli import main
 
 TERRAIN_PX = 301  # 3 m: big enough for a synthetic run, far too small for the 9.9 m rim

@@ -17,7 +17,7 @@ from test_recorder_graph import call
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros2_ws/src/foothold_learning/test'))
 from learning_fixtures import campaign_fixture  # noqa: E402, F401 (fixture)
 
-from foothold_learning.foothold_scorers import TerrainHeightSource, make_scorer  # noqa: E402
+from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer  # noqa: E402
 from foothold_recorder.recording import read_recording  # noqa: E402
 from foothold_sim.terrain import (  # noqa: E402
     TerrainConfig,

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.contract import HEAVY_SLIP_BOUNDARY_M, heavy_slip_rate
-from foothold_learning.data import load_dataset
 from foothold_learning.dataset import build_dataset
+from foothold_learning.dataset.reader import load_dataset
 from foothold_recorder.recording import RunRecorder, default_filename, write_recording
 from foothold_recorder.terrain_binding import terrain_binding
 from foothold_sim.state_message import to_view

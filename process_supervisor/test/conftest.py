@@ -11,14 +11,14 @@ from pathlib import Path
 
 import pytest
 
+from foothold_testing.stand_in import StandInGraph
+from foothold_testing.supervision import FAST, TICK_S, make_terrains
 from process_supervisor.campaign import Campaign, EventLog
 from process_supervisor.collect import Supervisor
 from process_supervisor.config import SupervisorConfig, TerrainOrder, WorkerConfig
 from process_supervisor.graph import graph_environment
-from process_supervisor.stand_in import StandInGraph
 from process_supervisor.terrain_choice import TerrainChooser, TerrainFile
 from process_supervisor.terrains import find_terrains
-from process_supervisor.testing import FAST, TICK_S, make_terrains
 from process_supervisor.worker import Worker, WorkerSetup
 
 

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
+from foothold_testing.stand_in import StandInGraph
+from foothold_testing.supervision import drive
 from process_supervisor.campaign import Campaign, EventLog, read_events
 from process_supervisor.errors import CampaignLockedError, InputError
-from process_supervisor.stand_in import StandInGraph
-from process_supervisor.testing import drive
 
 REASONED_EVENTS = (
     'crash',

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
+from foothold_testing.stand_in import StandInGraph
 from process_supervisor import cli
 from process_supervisor.config import parse_duration
 from process_supervisor.errors import ConfigError
-from process_supervisor.stand_in import StandInGraph
 
 HOLD_LOCK = (
     'import sys, time\n'

@@ -15,10 +15,10 @@ from pathlib import Path
 
 import psutil
 
+from foothold_testing.stand_in import StandInGraph
+from foothold_testing.supervision import FAST, drive, gone
 from process_supervisor.collect import stop_on_signals
-from process_supervisor.stand_in import StandInGraph
 from process_supervisor.states import WorkerState
-from process_supervisor.testing import FAST, drive, gone
 from process_supervisor.worker import MARKER_ENV
 
 S = WorkerState

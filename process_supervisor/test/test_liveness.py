@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from foothold_msgs_py.status_schema import SupervisorStatus
+from foothold_testing.supervision import FAST
 from process_supervisor.liveness import LivenessMonitor, count_recordings
-from process_supervisor.testing import FAST
 
 CONFIG = replace(FAST, hang_timeout_s=10.0, foothold_stall_timeout_s=30.0)
 

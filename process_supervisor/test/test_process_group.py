@@ -8,10 +8,10 @@ import sys
 import time
 from pathlib import Path
 
+from foothold_testing.stand_in import SCRIPT
+from foothold_testing.supervision import gone
 from process_supervisor.config import StopEscalation
 from process_supervisor.process_group import Command, ExitInfo, ProcessGroup, stop_group
-from process_supervisor.stand_in import SCRIPT
-from process_supervisor.testing import gone
 
 SLEEPER = (sys.executable, '-c', 'import time; time.sleep(30)')
 QUICK = StopEscalation(sigint_timeout_s=0.3, sigterm_timeout_s=0.3, sigkill_timeout_s=2.0)

@@ -20,6 +20,8 @@ import pytest
 import ray  # pinned in requirements.lock: a missing Ray fails these tests, never skips them
 from ray.cluster_utils import Cluster
 
+from foothold_testing.stand_in import StandInGraph
+from foothold_testing.supervision import FAST, gone
 from process_supervisor.campaign import EVENTS_FILE, Campaign, read_events
 from process_supervisor.config import SupervisorConfig
 from process_supervisor.graph import DEFAULT_DDS_PROFILE
@@ -30,9 +32,7 @@ from process_supervisor.ray_backend import (
     RayBackendConfig,
     RaySupervisor,
 )
-from process_supervisor.stand_in import StandInGraph
 from process_supervisor.terrains import find_terrains
-from process_supervisor.testing import FAST, gone
 from process_supervisor.worker import MARKER_ENV
 
 OBJECT_STORE_BYTES = 80 * 1024 * 1024
@@ -237,7 +237,7 @@ def test_losing_a_node_keeps_the_runs_that_arrived_and_the_other_node_goes_on(
 CLI_SCRIPT = """
 import sys
 from process_supervisor.cli import main
-from process_supervisor.stand_in import StandInGraph
+from foothold_testing.stand_in import StandInGraph
 sys.exit(main(sys.argv[1:], graph_builder=StandInGraph()))
 """
 

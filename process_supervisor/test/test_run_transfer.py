@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from foothold_testing.stand_in import MCAP_MAGIC, read_json
 from process_supervisor.run_transfer import (
     TransferError,
     discard_run,
@@ -16,7 +17,6 @@ from process_supervisor.run_transfer import (
     receive_run,
     ship_file,
 )
-from process_supervisor.stand_in import MCAP_MAGIC, read_json
 from process_supervisor.verify import verify_recordings
 
 

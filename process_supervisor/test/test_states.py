@@ -8,11 +8,11 @@ from dataclasses import replace
 
 import pytest
 
+from foothold_testing.stand_in import StandInGraph
+from foothold_testing.supervision import FAST, drive, gone, in_state
 from process_supervisor.config import BackoffPolicy, StopEscalation
 from process_supervisor.errors import IllegalTransitionError
-from process_supervisor.stand_in import StandInGraph
 from process_supervisor.states import TRANSITIONS, WorkerState, check_transition
-from process_supervisor.testing import FAST, drive, gone, in_state
 
 S = WorkerState
 CRASHING_RECORDER = StandInGraph({'recorder': ['--exit-after', '0.3', '--exit-code', '3']})

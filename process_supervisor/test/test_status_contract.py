@@ -8,7 +8,8 @@ import time
 from pathlib import Path
 
 from foothold_supervisor.status_file import SupervisorStatus, read_status_file, write_status_file
-from process_supervisor import liveness, stand_in
+from foothold_testing import stand_in
+from process_supervisor import liveness
 
 STAND_IN_RUN_S = 3.0
 POLL_S = 0.02

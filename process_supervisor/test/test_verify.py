@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from process_supervisor.stand_in import read_json
+from foothold_testing.stand_in import read_json
 from process_supervisor.verify import MCAP_MAGIC, verify_recordings
 
 

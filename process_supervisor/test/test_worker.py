@@ -11,12 +11,12 @@ from pathlib import Path
 
 import pytest
 
+from foothold_testing.stand_in import StandInGraph
+from foothold_testing.supervision import FAST, drive, gone, in_state
 from process_supervisor.config import RestartPolicy, StopEscalation
 from process_supervisor.process_group import Command
 from process_supervisor.progress import format_event
-from process_supervisor.stand_in import StandInGraph
 from process_supervisor.states import WorkerState
-from process_supervisor.testing import FAST, drive, gone, in_state
 
 S = WorkerState
 

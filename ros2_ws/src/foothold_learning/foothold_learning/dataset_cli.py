@@ -6,7 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from foothold_learning.dataset.config import PATCH_CENTRES, DatasetConfig
+from foothold_learning.dataset.build_config import PATCH_CENTRES, DatasetConfig
 
 EXIT_OK = 0
 

@@ -13,10 +13,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from foothold_learning.data import FILTER_NAMES, TARGETS
+from foothold_learning.dataset.reader import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
+from foothold_learning.models.splits import SLIP_BOUNDARY_M, TEST_FRACTION, VAL_FRACTION
 from foothold_learning.runtime import prepare_environment
-from foothold_learning.splits import SLIP_BOUNDARY_M, TEST_FRACTION, VAL_FRACTION
 
 EXIT_OK, EXIT_ERROR = 0, 2
 # Names of cnn.CNN_VARIANTS and cnn.PADDINGS (kept here so `foothold --help` does not import
@@ -60,7 +60,7 @@ def _given(config, **values):
 
 def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
     """The SplitConfig the training options ask for."""
-    from foothold_learning.splits import SplitConfig
+    from foothold_learning.models.splits import SplitConfig
 
     return _given(
         SplitConfig(
@@ -77,7 +77,7 @@ def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
 
 def _cnn_train_config(args: argparse.Namespace):
     """The CnnTrainConfig the training options ask for."""
-    from foothold_learning.training import CnnTrainConfig
+    from foothold_learning.models.cnn_training import CnnTrainConfig
 
     return _given(
         CnnTrainConfig(),
@@ -91,7 +91,7 @@ def _cnn_train_config(args: argparse.Namespace):
 
 def _svr_config(args: argparse.Namespace):
     """The SvrConfig the training options ask for."""
-    from foothold_learning.svr import SvrConfig
+    from foothold_learning.models.svr import SvrConfig
 
     return _given(
         SvrConfig(),
@@ -105,9 +105,9 @@ def _train(args: argparse.Namespace) -> int:
     """Train the requested model(s) into --out."""
     from dataclasses import replace
 
-    from foothold_learning.cnn import cnn_variant
-    from foothold_learning.data import load_dataset
-    from foothold_learning.workflow import train
+    from foothold_learning.dataset.reader import load_dataset
+    from foothold_learning.models.cnn import cnn_variant
+    from foothold_learning.models.train_command import train
 
     split = _split_config(args, args.holdout_terrain)
     cnn = cnn_variant(args.cnn_variant)
@@ -140,8 +140,8 @@ def _train(args: argparse.Namespace) -> int:
 
 def _cross_validate(args: argparse.Namespace) -> int:
     """Leave-one-terrain-out: train per fold, write crossval.json/.md, print the tables."""
-    from foothold_learning.crossval import CrossValConfig, cross_validate_terrain
-    from foothold_learning.crossval_tables import crossval_markdown
+    from foothold_learning.evaluation.crossval import CrossValConfig, cross_validate_terrain
+    from foothold_learning.reporting.crossval_tables import crossval_markdown
 
     config = _given(
         CrossValConfig(
@@ -153,7 +153,7 @@ def _cross_validate(args: argparse.Namespace) -> int:
         n_bootstrap=args.bootstrap,
         cnn_variants=args.cnn_variant and tuple(args.cnn_variant),
     )
-    from foothold_learning.data import load_dataset
+    from foothold_learning.dataset.reader import load_dataset
 
     result = cross_validate_terrain(
         args.dataset,
@@ -202,7 +202,11 @@ def _evaluate(args: argparse.Namespace) -> int:
             f'{", ".join(ignored)} only apply with --cross-validate '
             'terrain; the models in --models are already trained'
         )
-    from foothold_learning.evaluation import EvaluationConfig, evaluate, markdown_table
+    from foothold_learning.evaluation.evaluate_command import (
+        EvaluationConfig,
+        evaluate,
+        markdown_table,
+    )
 
     config = _given(
         EvaluationConfig(learning_curve=not args.no_learning_curve, seed=args.seed),
@@ -225,9 +229,9 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 def _scoremap(args: argparse.Namespace) -> int:
     """Score the terrain for every --heading and write npz/png/json per heading."""
-    from foothold_learning.scoremap import as_terrain
-    from foothold_learning.scoremap_zoom import ZoomWindow
-    from foothold_learning.scoring import write_scoremap
+    from foothold_learning.maps.scoremap_command import write_scoremap
+    from foothold_learning.maps.terrain_scores import as_terrain
+    from foothold_learning.maps.zoom_window import ZoomWindow
 
     terrain = as_terrain(args.terrain)
     for heading in args.heading:
@@ -251,7 +255,7 @@ def _scoremap(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     """Assemble the HTML report from a campaign directory or explicit paths."""
-    from foothold_learning.report import REPORT_FILE, ReportInputs, write_report
+    from foothold_learning.reporting.report_command import REPORT_FILE, ReportInputs, write_report
 
     if args.campaign is not None:
         inputs = ReportInputs.from_campaign(args.campaign)

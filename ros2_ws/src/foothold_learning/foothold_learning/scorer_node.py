@@ -1,8 +1,8 @@
 """Scorer node: serves ScoreFootholds and shows the last scored window as an OccupancyGrid.
 
-Thin adapter around `foothold_learning.score_service.ScoreHandler` (issue 13). The heights
-come from `terrain_file` through `TerrainHeightSource`; an elevation-map subscriber would
-implement the same two-method `HeightSource` and replace it.
+Thin adapter around `foothold_learning.closed_loop.score_service.ScoreHandler` (issue 13).
+The heights come from `terrain_file` through `TerrainHeightSource`; an elevation-map subscriber
+would implement the same two-method `HeightSource` and replace it.
 """
 
 from __future__ import annotations
@@ -16,13 +16,17 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
-from foothold_learning.errors import FootholdLearningError
-from foothold_learning.foothold_scorers import MODEL_NAMES, TerrainHeightSource, make_scorer
-from foothold_learning.score_service import (
+from foothold_learning.closed_loop.foothold_scorers import (
+    MODEL_NAMES,
+    TerrainHeightSource,
+    make_scorer,
+)
+from foothold_learning.closed_loop.score_service import (
     OCCUPANCY_FULL_SCALE_M,
     ScoreHandler,
     occupancy_window,
 )
+from foothold_learning.errors import FootholdLearningError
 from foothold_msgs.srv import ScoreFootholds
 from foothold_sim.errors import FootholdSimError
 from foothold_sim.terrain import load_terrain

@@ -49,7 +49,11 @@ def _scorer_for(arm: str, terrain_file: str, models: str | None, cache: dict):
     """The in-process scorer of an arm on one terrain (models loaded once per arm)."""
     if arm == 'nominal':
         return None
-    from foothold_learning.foothold_scorers import PatchScorer, TerrainHeightSource, make_scorer
+    from foothold_learning.closed_loop.foothold_scorers import (
+        PatchScorer,
+        TerrainHeightSource,
+        make_scorer,
+    )
     from foothold_sim.terrain import load_terrain
 
     source = TerrainHeightSource(load_terrain(terrain_file))
@@ -66,9 +70,9 @@ def run_walk_eval(args: argparse.Namespace) -> int:
     prepare_environment()
     import torch
 
-    from foothold_learning.walk_eval import make_specs, run_trial
-    from foothold_learning.walk_eval_report import top_view, write_outputs
-    from foothold_learning.walk_eval_stats import check_pairing, metrics_table
+    from foothold_learning.closed_loop.walk_eval import make_specs, run_trial
+    from foothold_learning.closed_loop.walk_eval_report import top_view, write_outputs
+    from foothold_learning.closed_loop.walk_eval_stats import check_pairing, metrics_table
 
     torch.set_num_threads(args.threads)
     folders = [args.terrains] if isinstance(args.terrains, str) else args.terrains
@@ -158,7 +162,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add `walk-eval` to a CLI's subparsers."""
-    from foothold_learning.walk_eval import RIM_DIAMETER_M
+    from foothold_learning.closed_loop.walk_eval import RIM_DIAMETER_M
 
     parser = subparsers.add_parser(
         'walk-eval',

@@ -19,11 +19,11 @@ prepare_environment()  # before any test module imports torch
 
 import pytest
 
-from foothold_learning.cnn import CnnConfig
-from foothold_learning.splits import SplitConfig
-from foothold_learning.synthetic import SyntheticConfig, write_synthetic
-from foothold_learning.training import CnnTrainConfig
-from foothold_learning.workflow import train
+from foothold_learning.models.cnn import CnnConfig
+from foothold_learning.models.cnn_training import CnnTrainConfig
+from foothold_learning.models.splits import SplitConfig
+from foothold_learning.models.train_command import train
+from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 
 # A few thousand footholds: 3 terrains x 20 runs of 6..120 footholds (thesis-like filters).
 PLANTED = SyntheticConfig(n_terrains=3, runs_per_terrain=20, seed=7)

@@ -15,7 +15,10 @@ import numpy as np
 import pytest
 import torch
 
-from foothold_learning.cnn import (
+from foothold_learning.errors import ModelFileError
+from foothold_learning.maps.cnn_fully_conv import score_map
+from foothold_learning.maps.terrain_scores import normalise
+from foothold_learning.models.cnn import (
     CNN_VARIANTS,
     PADDINGS,
     CnnConfig,
@@ -26,10 +29,7 @@ from foothold_learning.cnn import (
     save_cnn,
     variant_name,
 )
-from foothold_learning.cnn_map import score_map
-from foothold_learning.errors import ModelFileError
-from foothold_learning.scoremap import normalise
-from foothold_learning.synthetic import synthetic_terrain
+from foothold_testing.synthetic_datasets import synthetic_terrain
 
 
 @pytest.mark.parametrize('padding', ['valid', 'same', 'replicate'])

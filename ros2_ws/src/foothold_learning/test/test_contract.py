@@ -10,10 +10,10 @@ import pytest
 
 from foothold_learning import contract
 from foothold_learning.dataset import build_dataset
-from foothold_learning.dataset.synthetic import synthetic_recording
-from foothold_learning.scoremap import extract_patches as scorer_patches
+from foothold_learning.maps.terrain_scores import extract_patches as scorer_patches
 from foothold_recorder.recording import default_filename, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
+from foothold_testing.synthetic_recordings import synthetic_recording
 
 FLOAT32_M = 1e-6  # the dataset stores float32 metres; the scorer samples in float64
 

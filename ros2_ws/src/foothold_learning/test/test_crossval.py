@@ -14,13 +14,17 @@ import json
 import numpy as np
 import pytest
 
-from foothold_learning.crossval import CrossValConfig, cross_validate_terrain, terrain_folds
-from foothold_learning.data import load_dataset
+from foothold_learning.dataset.reader import load_dataset
 from foothold_learning.errors import SplitError
+from foothold_learning.evaluation.crossval import (
+    CrossValConfig,
+    cross_validate_terrain,
+    terrain_folds,
+)
 from foothold_learning.learning_cli import main
-from foothold_learning.report import ReportInputs, write_report
-from foothold_learning.splits import SplitConfig
-from foothold_learning.synthetic import SyntheticConfig, write_synthetic
+from foothold_learning.models.splits import SplitConfig
+from foothold_learning.reporting.report_command import ReportInputs, write_report
+from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 
 FOUR_TERRAINS = SyntheticConfig(n_terrains=4, runs_per_terrain=5, seed=4)
 

@@ -8,9 +8,9 @@ import h5py
 import numpy as np
 import pytest
 
-from foothold_learning.data import FILTER_NAMES, filter_counts, filter_mask, load_dataset
+from foothold_learning.dataset.reader import FILTER_NAMES, filter_counts, filter_mask, load_dataset
 from foothold_learning.errors import DatasetError
-from foothold_learning.synthetic import SyntheticConfig, make_synthetic, write_synthetic
+from foothold_testing.synthetic_datasets import SyntheticConfig, make_synthetic, write_synthetic
 
 SMALL = SyntheticConfig(n_terrains=2, runs_per_terrain=3, seed=3)
 
@@ -70,7 +70,7 @@ def test_filters_are_chosen_by_name_and_unknown_names_rejected(small_file):
 
 def test_the_real_builder_output_loads(tmp_path):
     builder = pytest.importorskip('foothold_learning.dataset')
-    synthetic = pytest.importorskip('foothold_learning.dataset.synthetic')
+    synthetic = pytest.importorskip('foothold_testing.synthetic_recordings')
     recording_io = pytest.importorskip('foothold_recorder.recording')
     terrain_io = pytest.importorskip('foothold_sim.terrain')
     terrain = terrain_io.generate_terrain(

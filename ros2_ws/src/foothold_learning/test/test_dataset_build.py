@@ -13,10 +13,10 @@ import pytest
 from foothold_learning.dataset import BUILDER_VERSION, FILTER_NAMES, DatasetConfig, build_dataset
 from foothold_learning.dataset.h5store import foothold_fields
 from foothold_learning.dataset.inputs import file_sha256
-from foothold_learning.dataset.synthetic import synthetic_recording
 from foothold_learning.errors import DatasetError, OutputExistsError
 from foothold_recorder.recording import default_filename, read_recording, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.synthetic_recordings import synthetic_recording
 
 N_RUNS = 5
 FOOTHOLDS_PER_RUN = 40
@@ -119,7 +119,7 @@ def test_schema_round_trip(campaign, tmp_path: Path) -> None:
 
 
 def test_learning_loader_reads_the_file(campaign, tmp_path: Path) -> None:
-    data = pytest.importorskip('foothold_learning.data')
+    data = pytest.importorskip('foothold_learning.dataset.reader')
     terrains, rec, _ = campaign
     build_dataset([rec], terrains, tmp_path / 'ds.h5')
     dataset = data.load_dataset(tmp_path / 'ds.h5')

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from foothold_learning.dataset.config import FILTER_BITS, FILTER_NAMES, DatasetConfig
+from foothold_learning.dataset.build_config import FILTER_BITS, FILTER_NAMES, DatasetConfig
 from foothold_learning.dataset.features import run_rows
 from foothold_learning.dataset.filters import after_slip_mask, flag_counts
-from foothold_learning.dataset.synthetic import STANCE_SAMPLES, synthetic_recording
 from foothold_sim.terrain import Terrain
+from foothold_testing.synthetic_recordings import STANCE_SAMPLES, synthetic_recording
 
 FIRST_LAST, SHORT_RUN, AFTER_SLIP, SHORT_TOUCHDOWN = (FILTER_BITS[n] for n in FILTER_NAMES)
 DATE = '2024-05-01T12:00:00.000+00:00'

@@ -13,13 +13,13 @@ import h5py
 import numpy as np
 import pytest
 
-from foothold_learning.data import load_dataset
 from foothold_learning.dataset import DatasetConfig, build_dataset
-from foothold_learning.dataset.synthetic import FOOT_RADIUS_M, synthetic_recording
+from foothold_learning.dataset.reader import load_dataset
 from foothold_learning.errors import DatasetError
 from foothold_recorder.recording import default_filename, write_recording
 from foothold_recorder.terrain_binding import terrain_binding
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.synthetic_recordings import FOOT_RADIUS_M, synthetic_recording
 
 N_FOOTHOLDS = 16
 PLANTED = 8  # the foothold that slides or hops
@@ -172,8 +172,8 @@ def test_target_foot_on_a_dataset_without_ball_labels_says_what_to_do(campaign_d
 
 @pytest.fixture
 def campaign_dataset(tmp_path: Path) -> Path:
-    """A dataset in the older layout (no foot_slip_m), as foothold_learning.synthetic writes."""
-    from foothold_learning.synthetic import SyntheticConfig, write_synthetic
+    """A dataset in the older layout (no foot_slip_m), as foothold_testing writes it."""
+    from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 
     return write_synthetic(
         tmp_path / 'old.h5', SyntheticConfig(n_terrains=1, runs_per_terrain=2, seed=1)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from foothold_learning.dataset.config import DatasetConfig
+from foothold_learning.dataset.build_config import DatasetConfig
 from foothold_learning.dataset.features import quaternion_yaw
 from foothold_learning.dataset.heightmap import (
     extract_patches,

@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from foothold_learning.dataset.config import FOOT_CODES, DatasetConfig
+from foothold_learning.dataset.build_config import FOOT_CODES, DatasetConfig
 from foothold_learning.dataset.features import run_rows
-from foothold_learning.dataset.synthetic import STANCE_SAMPLES, synthetic_recording
 from foothold_recorder.recording import Foothold
 from foothold_sim.terrain import Terrain
+from foothold_testing.synthetic_recordings import STANCE_SAMPLES, synthetic_recording
 
 CONFIG = DatasetConfig()
 DATE = '2024-05-01T12:00:00.000+00:00'

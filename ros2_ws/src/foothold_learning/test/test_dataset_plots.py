@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.dataset.plots import fired_filters
-from foothold_learning.dataset.synthetic import synthetic_recording
 from foothold_recorder.recording import default_filename, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.synthetic_recordings import synthetic_recording
 from process_supervisor.foothold_cli import main
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'

@@ -14,17 +14,17 @@ import shutil
 import numpy as np
 import pytest
 
-from foothold_learning.data import load_dataset
+from foothold_learning.dataset.reader import load_dataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.evaluation import (
+from foothold_learning.evaluation.evaluate_command import (
     EvaluationConfig,
     evaluate,
     load_models,
 )
-from foothold_learning.metrics import rmse
-from foothold_learning.splits import SplitConfig
-from foothold_learning.synthetic import SyntheticConfig, write_synthetic
-from foothold_learning.workflow import load_splits, train
+from foothold_learning.evaluation.metrics import rmse
+from foothold_learning.models.splits import SplitConfig
+from foothold_learning.models.train_command import load_splits, train
+from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 
 CURVE = EvaluationConfig(curve_fractions=(0.3, 1.0), curve_seeds=2)
 

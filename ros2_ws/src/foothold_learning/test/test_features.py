@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from foothold_learning.features import FEATURE_NAMES, disk_mask, map_features, patch_features
+from foothold_learning.models.svr_features import (
+    FEATURE_NAMES,
+    disk_mask,
+    map_features,
+    patch_features,
+)
 
 STEP_M = 0.05
 

@@ -12,12 +12,12 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 import numpy as np
 import pytest
 
-from foothold_learning.cnn import load_cnn, predict_patches
-from foothold_learning.dataset.config import DatasetConfig
+from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer
+from foothold_learning.dataset.build_config import DatasetConfig
 from foothold_learning.dataset.heightmap import extract_patches, normalise_patches
 from foothold_learning.errors import ModelFileError
-from foothold_learning.foothold_scorers import TerrainHeightSource, make_scorer
-from foothold_learning.svr import load_svr
+from foothold_learning.models.cnn import load_cnn, predict_patches
+from foothold_learning.models.svr import load_svr
 from foothold_sim.terrain import Terrain
 
 STEP_M = 0.06

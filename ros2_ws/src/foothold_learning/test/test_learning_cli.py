@@ -15,7 +15,7 @@ import json
 import numpy as np
 
 from foothold_learning.learning_cli import main, register
-from foothold_learning.synthetic import SyntheticConfig, synthetic_terrain, write_synthetic
+from foothold_testing.synthetic_datasets import SyntheticConfig, synthetic_terrain, write_synthetic
 
 TINY = SyntheticConfig(n_terrains=2, runs_per_terrain=6, seed=1)
 

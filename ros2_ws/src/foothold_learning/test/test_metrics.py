@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from foothold_learning.metrics import (
+from foothold_learning.evaluation.metrics import (
     MIN_SET_FOOTHOLDS,
     MIN_SET_HEAVY,
     ranking_metrics,
     size_warning,
     tail_heavy_rate,
 )
-from foothold_learning.scorecard import score_set, training_baseline
-from foothold_learning.tables import scorecard_markdown
+from foothold_learning.evaluation.scorecard import score_set, training_baseline
+from foothold_learning.reporting.tables import scorecard_markdown
 
 BOUNDARY_M = 0.02
 

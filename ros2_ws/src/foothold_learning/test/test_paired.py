@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from foothold_learning.paired import paired_comparison, smallest_sign_test_p
+from foothold_learning.evaluation.paired import paired_comparison, smallest_sign_test_p
 
 
 def test_six_of_six_wins_give_p_one_in_32_and_a_claim():

@@ -12,9 +12,8 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 import numpy as np
 import pytest
 
-from foothold_learning.cnn import load_cnn
 from foothold_learning.errors import TerrainInputError
-from foothold_learning.scoremap import (
+from foothold_learning.maps.terrain_scores import (
     as_terrain,
     extract_patches,
     heading_grid,
@@ -23,8 +22,9 @@ from foothold_learning.scoremap import (
     score_patches_slow,
     score_terrain,
 )
-from foothold_learning.svr import load_svr
-from foothold_learning.synthetic import synthetic_terrain
+from foothold_learning.models.cnn import load_cnn
+from foothold_learning.models.svr import load_svr
+from foothold_testing.synthetic_datasets import synthetic_terrain
 
 TOLERANCE_M = 1e-6
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from foothold_learning.scoremap_zoom import plot_scoremap_zoom, window_slices
+from foothold_learning.maps.zoom_window import plot_scoremap_zoom, window_slices
 
 
 def test_window_is_centred_on_the_world_point_and_clipped_to_the_map():

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from foothold_learning.data import filter_mask, load_dataset
+from foothold_learning.dataset.reader import filter_mask, load_dataset
 from foothold_learning.errors import SplitError
-from foothold_learning.splits import SplitConfig, make_splits, rebalance
-from foothold_learning.synthetic import SyntheticConfig, write_synthetic
+from foothold_learning.models.splits import SplitConfig, make_splits, rebalance
+from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 
 CONFIG = SyntheticConfig(n_terrains=3, runs_per_terrain=10, seed=11)
 

@@ -12,10 +12,9 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 import numpy as np
 import pytest
 
-from foothold_learning.data import load_dataset
+from foothold_learning.dataset.reader import load_dataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.features import FEATURE_NAMES, patch_features
-from foothold_learning.svr import (
+from foothold_learning.models.svr import (
     PREDICT_BLOCK_ELEMENTS,
     SvrConfig,
     fit_svr,
@@ -25,6 +24,7 @@ from foothold_learning.svr import (
     predict_from_features,
     save_svr,
 )
+from foothold_learning.models.svr_features import FEATURE_NAMES, patch_features
 
 
 def test_default_pipeline_is_the_thesis_svr():

@@ -11,9 +11,9 @@ from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP 
 # isort: split
 import numpy as np
 
-from foothold_learning.cnn import CnnConfig
-from foothold_learning.synthetic import SyntheticConfig, make_synthetic
-from foothold_learning.training import CnnRegressor, CnnTrainConfig
+from foothold_learning.models.cnn import CnnConfig
+from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
+from foothold_testing.synthetic_datasets import SyntheticConfig, make_synthetic
 
 
 def test_cnn_beats_the_mean_and_the_svr_on_the_directional_signal(campaign):

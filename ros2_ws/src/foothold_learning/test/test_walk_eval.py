@@ -9,16 +9,16 @@ import shutil
 import numpy as np
 import pytest
 
-from foothold_learning.learning_cli import main
-from foothold_learning.walk_eval import TrialResult, TrialSpec, make_specs, trial_seed
-from foothold_learning.walk_eval_cli import run_walk_eval
-from foothold_learning.walk_eval_report import FIGURE_METRICS
-from foothold_learning.walk_eval_stats import (
+from foothold_learning.closed_loop.walk_eval import TrialResult, TrialSpec, make_specs, trial_seed
+from foothold_learning.closed_loop.walk_eval_report import FIGURE_METRICS
+from foothold_learning.closed_loop.walk_eval_stats import (
     bootstrap_interval,
     cell_metrics,
     check_pairing,
     wilson_interval,
 )
+from foothold_learning.learning_cli import main
+from foothold_learning.walk_eval_cli import run_walk_eval
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
 

@@ -4,14 +4,14 @@
 extracts its yaw-aligned heightmap patch and writes chunked, compressed columns.
 """
 
-from foothold_learning.dataset.builder import BuildReport, build_dataset
-from foothold_learning.dataset.config import (
+from foothold_learning.dataset.build_config import (
     BUILDER_VERSION,
     FILTER_NAMES,
     FOOT_CODES,
     FOOT_NAMES,
     DatasetConfig,
 )
+from foothold_learning.dataset.builder import BuildReport, build_dataset
 
 __all__ = [
     'BUILDER_VERSION',

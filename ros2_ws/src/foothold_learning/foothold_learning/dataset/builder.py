@@ -13,7 +13,7 @@ import numpy as np
 from tqdm import tqdm
 
 from foothold_learning import contract
-from foothold_learning.dataset.config import FILTER_NAMES, DatasetConfig
+from foothold_learning.dataset.build_config import FILTER_NAMES, DatasetConfig
 from foothold_learning.dataset.features import run_rows
 from foothold_learning.dataset.filters import flag_counts
 from foothold_learning.dataset.h5store import (
@@ -28,7 +28,7 @@ from foothold_learning.dataset.inputs import (
     file_sha256,
 )
 from foothold_learning.dataset.recovery import read_with_recovery
-from foothold_learning.dataset.terrains import (
+from foothold_learning.dataset.terrain_cache import (
     TerrainCache,
     TerrainLoader,
     check_terrain_binding,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from foothold_learning.contract import loaded_bounds, slip_between
-from foothold_learning.dataset.config import FOOT_CODES, PATCH_CENTRE_FOOT, DatasetConfig
+from foothold_learning.dataset.build_config import FOOT_CODES, PATCH_CENTRE_FOOT, DatasetConfig
 from foothold_learning.dataset.filters import run_filter_flags
 from foothold_learning.dataset.heightmap import dataset_patches
 from foothold_learning.errors import DatasetError

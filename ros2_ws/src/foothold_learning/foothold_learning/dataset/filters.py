@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from foothold_learning.dataset.config import FILTER_BITS, DatasetConfig
+from foothold_learning.dataset.build_config import FILTER_BITS, DatasetConfig
 
 
 def after_slip_mask(slipped: np.ndarray, count: int) -> np.ndarray:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import h5py
 import numpy as np
 
-from foothold_learning.dataset.config import (
+from foothold_learning.dataset.build_config import (
     BUILDER_VERSION,
     FILTER_NAMES,
     FOOT_NAMES,

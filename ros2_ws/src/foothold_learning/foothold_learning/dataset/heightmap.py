@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from foothold_learning import contract
-from foothold_learning.dataset.config import DatasetConfig
+from foothold_learning.dataset.build_config import DatasetConfig
 
 
 def extract_patches(

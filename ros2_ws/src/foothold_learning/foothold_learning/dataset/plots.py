@@ -11,10 +11,14 @@ import numpy as np
 from matplotlib.figure import Figure  # pyplot-free: renders with Agg, no display needed
 
 from foothold_learning import contract
-from foothold_learning.dataset.config import FILTER_NAMES, FOOT_NAMES, DatasetConfig
+from foothold_learning.dataset.build_config import FILTER_NAMES, FOOT_NAMES, DatasetConfig
 from foothold_learning.dataset.h5store import FOOTHOLDS, PATHS, read_columns
 from foothold_learning.dataset.heightmap import path_in_patch_px
-from foothold_learning.dataset.terrains import TerrainCache, TerrainLoader, default_terrain_loader
+from foothold_learning.dataset.terrain_cache import (
+    TerrainCache,
+    TerrainLoader,
+    default_terrain_loader,
+)
 from foothold_learning.errors import DatasetError
 
 DPI = 110

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from foothold_learning.foothold_scorers import FOOT_IDS, PatchScorer
+from foothold_learning.closed_loop.foothold_scorers import FOOT_IDS, PatchScorer
 
 MAX_CANDIDATES = 10_000  # a request beyond this is a bug in the caller, not a foothold plan
 OCCUPANCY_FULL_SCALE_M = 0.04  # 100 % = 4 cm of predicted slip: twice the heavy-slip label

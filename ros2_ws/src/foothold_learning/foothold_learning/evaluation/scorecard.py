@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from foothold_learning.errors import SplitError
-from foothold_learning.metrics import (
+from foothold_learning.evaluation.metrics import (
     TAIL_FRACTION,
     ranking_metrics,
     regression_metrics,

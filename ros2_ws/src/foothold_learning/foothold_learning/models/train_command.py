@@ -12,14 +12,14 @@ import sklearn
 import torch
 
 from foothold_learning.artifacts import atomic_path, check_writable, read_json
-from foothold_learning.cnn import CNN_META, CnnConfig, export_onnx, save_cnn
-from foothold_learning.data import FootholdDataset, load_dataset
+from foothold_learning.dataset.reader import FootholdDataset, load_dataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.metrics import regression_metrics
-from foothold_learning.scorecard import KINDS, training_baseline
-from foothold_learning.splits import SET_NAMES, SplitConfig, Splits, make_splits
-from foothold_learning.svr import SVR_META, SvrConfig, fit_svr, save_svr
-from foothold_learning.training import CnnRegressor, CnnTrainConfig
+from foothold_learning.evaluation.metrics import regression_metrics
+from foothold_learning.evaluation.scorecard import KINDS, training_baseline
+from foothold_learning.models.cnn import CNN_META, CnnConfig, export_onnx, save_cnn
+from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
+from foothold_learning.models.splits import SET_NAMES, SplitConfig, Splits, make_splits
+from foothold_learning.models.svr import SVR_META, SvrConfig, fit_svr, save_svr
 
 MODELS = ('svr', 'cnn')
 SPLIT_FILE = '{model}_split.npz'
@@ -153,7 +153,7 @@ def train(
         )
         metadata['metrics'] = set_metrics(regressor.predict, dataset, splits, model)
         save_cnn(out_dir, regressor.model_, metadata, overwrite)
-        from foothold_learning.figures import plot_training_curve
+        from foothold_learning.reporting.figures import plot_training_curve
 
         plot_training_curve(regressor.history_, regressor.best_epoch_, out_dir / TRAINING_FIGURE)
     save_splits(out_dir / SPLIT_FILE.format(model=model), splits, overwrite)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from foothold_learning.paired import format_ci
-from foothold_learning.tables import NOT_SHOWN, fmt
+from foothold_learning.evaluation.paired import format_ci
+from foothold_learning.reporting.tables import NOT_SHOWN, fmt
 
 METRIC_TITLES = {
     'rmse_m': 'RMSE [m]',

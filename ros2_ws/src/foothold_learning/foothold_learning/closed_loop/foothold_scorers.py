@@ -28,7 +28,7 @@ from typing import Protocol
 import numpy as np
 
 from foothold_learning import contract
-from foothold_learning.dataset.config import DatasetConfig
+from foothold_learning.dataset.build_config import DatasetConfig
 from foothold_learning.errors import ModelFileError
 
 MODEL_NAMES = ('heuristic', 'svr', 'cnn')
@@ -125,7 +125,7 @@ def heuristic_predictor(config: DatasetConfig) -> object:
 
 def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig) -> object:
     """The offline scorer of a `foothold train` folder: svr on metres, cnn on normalised."""
-    from foothold_learning.evaluation import load_models
+    from foothold_learning.evaluation.evaluate_command import load_models
 
     models = load_models(models_dir)
     if model == 'svr':
@@ -135,7 +135,7 @@ def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig)
                 '`foothold train --model svr` or choose model cnn'
             )
         return lambda patches: models.svr.predict(patches.heightmap_raw_m)
-    from foothold_learning.cnn import predict_patches
+    from foothold_learning.models.cnn import predict_patches
 
     if models.cnn is None:
         raise ModelFileError(

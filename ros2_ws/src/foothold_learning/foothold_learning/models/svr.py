@@ -16,7 +16,7 @@ from sklearn.svm import SVR
 
 from foothold_learning.artifacts import atomic_path, read_json, write_json
 from foothold_learning.errors import ModelFileError
-from foothold_learning.features import FEATURE_DEFINITION, FEATURE_NAMES, patch_features
+from foothold_learning.models.svr_features import FEATURE_DEFINITION, FEATURE_NAMES, patch_features
 
 SVR_EPSILON = 1e-5  # thesis 4.2.2
 SVR_C = 1.0  # thesis 4.2.2

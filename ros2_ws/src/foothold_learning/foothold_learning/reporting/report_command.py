@@ -12,16 +12,16 @@ from pathlib import Path
 import numpy as np
 
 from foothold_learning.artifacts import atomic_path, read_json
-from foothold_learning.crossval import CV_JSON, CV_PNG
-from foothold_learning.data import filter_counts, filter_mask, load_dataset
+from foothold_learning.dataset.reader import filter_counts, filter_mask, load_dataset
 from foothold_learning.errors import FootholdLearningError
-from foothold_learning.evaluation import METRICS_JSON, THESIS_RMSE_M, set_title
-from foothold_learning.figures import plot_slip_histogram
-from foothold_learning.paired import format_ci
-from foothold_learning.report_walk_eval import WALK_EVAL_DIR, walk_eval_section
-from foothold_learning.splits import SLIP_BOUNDARY_M
-from foothold_learning.tables import NOT_SHOWN, fmt, set_heading
-from foothold_learning.workflow import TRAINING_FIGURE
+from foothold_learning.evaluation.crossval import CV_JSON, CV_PNG
+from foothold_learning.evaluation.evaluate_command import METRICS_JSON, THESIS_RMSE_M, set_title
+from foothold_learning.evaluation.paired import format_ci
+from foothold_learning.models.splits import SLIP_BOUNDARY_M
+from foothold_learning.models.train_command import TRAINING_FIGURE
+from foothold_learning.reporting.figures import plot_slip_histogram
+from foothold_learning.reporting.tables import NOT_SHOWN, fmt, set_heading
+from foothold_learning.reporting.walk_eval_section import WALK_EVAL_DIR, walk_eval_section
 
 REPORT_FILE = 'report.html'
 STYLE = (

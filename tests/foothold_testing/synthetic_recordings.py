@@ -118,6 +118,6 @@ def synthetic_recording(
         stop_reason='synthetic',
         message_counts={'quadruped_state': n_samples},
         message_drops={},
-        extra={'generator': 'foothold_learning.dataset.synthetic'},
+        extra={'generator': 'foothold_testing.synthetic_recordings'},
     )
     return Recording(meta, tuple(footholds), track)

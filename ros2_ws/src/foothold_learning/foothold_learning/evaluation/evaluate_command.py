@@ -9,16 +9,16 @@ import numpy as np
 from tqdm import tqdm
 
 from foothold_learning.artifacts import atomic_path, write_json
-from foothold_learning.cnn import CnnConfig, load_cnn, predict_patches
-from foothold_learning.data import FootholdDataset, load_dataset
+from foothold_learning.dataset.reader import FootholdDataset, load_dataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.figures import plot_learning_curve, plot_scatter
-from foothold_learning.metrics import rmse
-from foothold_learning.scorecard import score_splits
-from foothold_learning.svr import SvrConfig, fit_svr, load_svr
-from foothold_learning.tables import scorecard_markdown
-from foothold_learning.training import CnnRegressor, CnnTrainConfig
-from foothold_learning.workflow import SPLIT_FILE, load_splits
+from foothold_learning.evaluation.metrics import rmse
+from foothold_learning.evaluation.scorecard import score_splits
+from foothold_learning.models.cnn import CnnConfig, load_cnn, predict_patches
+from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
+from foothold_learning.models.svr import SvrConfig, fit_svr, load_svr
+from foothold_learning.models.train_command import SPLIT_FILE, load_splits
+from foothold_learning.reporting.figures import plot_learning_curve, plot_scatter
+from foothold_learning.reporting.tables import scorecard_markdown
 
 # Thesis chapter 5, validation RMSE in metres (for the report's comparison row).
 THESIS_RMSE_M = {'mean': 0.03144315885, 'svr': 0.03001497502, 'cnn': 0.02209672532}

@@ -13,10 +13,10 @@ import torch.nn.functional as F
 from scipy import ndimage
 from torch import nn
 
-from foothold_learning.cnn import FootholdCnn, predict_patches
 from foothold_learning.contract import CENTRE_PX as CENTER_PX
 from foothold_learning.contract import HEIGHTMAP_SCALE_M as DEFAULT_HEIGHTMAP_SCALE_M
 from foothold_learning.contract import PATCH_SIZE_PX, normalise_patches
+from foothold_learning.models.cnn import FootholdCnn, predict_patches
 
 ROWS_PER_CHUNK = 8  # output rows per strip: 8 x 2049 cells, ~70 MB of activations
 HALO_BEFORE, HALO_AFTER = CENTER_PX, PATCH_SIZE_PX - CENTER_PX - 1  # patch rows i-10..i+9

@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from foothold_learning import contract
-from foothold_learning.data import FootholdDataset, filter_mask
+from foothold_learning.dataset.reader import FootholdDataset, filter_mask
 from foothold_learning.errors import SplitError
 
 SLIP_BOUNDARY_M = contract.HEAVY_SLIP_BOUNDARY_M  # little slip <= 2 cm < heavy slip

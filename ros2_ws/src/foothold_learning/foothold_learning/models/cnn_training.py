@@ -11,8 +11,8 @@ from torch import nn
 from torch.utils.data import DataLoader, TensorDataset
 from tqdm import tqdm
 
-from foothold_learning.cnn import CnnConfig, FootholdCnn, predict_patches
-from foothold_learning.metrics import rmse
+from foothold_learning.evaluation.metrics import rmse
+from foothold_learning.models.cnn import CnnConfig, FootholdCnn, predict_patches
 from foothold_learning.runtime import warn_if_spinning
 
 TORCH_THREADS = 2  # the machine budget: 2 cores

@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.colors import TwoSlopeNorm
 
 from foothold_learning.errors import TerrainInputError
-from foothold_learning.figures import N_ISOLINES, SCORE_CMAP, save_figure
+from foothold_learning.reporting.figures import N_ISOLINES, SCORE_CMAP, save_figure
 
 ZOOM_HALF_M = 1.5  # a 3 m window: a few body lengths, 300 px at 1 cm
 MIN_ZOOM_PX = 2  # a window narrower than this cannot be drawn with isolines

@@ -24,14 +24,14 @@ import torch
 from tqdm import tqdm
 
 from foothold_learning import contract
-from foothold_learning.cnn import FootholdCnn, predict_patches
-from foothold_learning.cnn_map import score_map
 from foothold_learning.contract import HEIGHTMAP_SCALE_M as DEFAULT_HEIGHTMAP_SCALE_M
 from foothold_learning.contract import PATCH_SIZE_PX
 from foothold_learning.errors import TerrainInputError
-from foothold_learning.features import map_features
+from foothold_learning.maps.cnn_fully_conv import score_map
+from foothold_learning.models.cnn import FootholdCnn, predict_patches
+from foothold_learning.models.svr import predict_from_features
+from foothold_learning.models.svr_features import map_features
 from foothold_learning.runtime import warn_if_spinning
-from foothold_learning.svr import predict_from_features
 
 RESOLUTION_M = contract.PIXEL_PITCH_M
 FULL_WEIGHT_TOLERANCE = 1e-9

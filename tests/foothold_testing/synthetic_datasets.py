@@ -18,7 +18,7 @@ import numpy as np
 from scipy import ndimage
 
 from foothold_learning.contract import HEIGHTMAP_SCALE_M, normalise_patches
-from foothold_learning.data import CENTER_PX, FILTER_NAMES, GROUP, PATCH_SIZE_PX
+from foothold_learning.dataset.reader import CENTER_PX, FILTER_NAMES, GROUP, PATCH_SIZE_PX
 
 SCALE_M = HEIGHTMAP_SCALE_M
 FIRST_LAST_N = 4  # thesis 2.2.1

@@ -32,7 +32,7 @@ STAND_BEFORE_WALK_S = 2.0
 STATE_PERIOD_S = 0.01  # 100 Hz samples, as the simulator node publishes
 TIME_LIMIT_FACTOR = 2.5  # sim-time limit = factor * rim diameter / the gait's top speed
 FALL_REASONS = ('roll_pitch', 'feet_in_air')  # issue 13: a fall is one of these
-LABEL_COLUMN = 'foot_slip_m'  # the training label (ball-centre slip, foothold_learning.data)
+LABEL_COLUMN = 'foot_slip_m'  # training label (ball-centre slip, foothold_learning.dataset.reader)
 CROSSED = 'crossed'
 TIME_LIMIT = 'time_limit'
 
@@ -182,7 +182,7 @@ def run_trial(
     record_dir: Path | None = None,
 ) -> TrialResult:
     """Walk one trial with one arm; `scorer` None = nominal footholds."""
-    from foothold_learning.dataset.config import DatasetConfig
+    from foothold_learning.dataset.build_config import DatasetConfig
     from foothold_learning.dataset.features import run_rows
     from foothold_recorder.recording import RunRecorder, write_recording
     from foothold_recorder.terrain_binding import terrain_binding

@@ -20,16 +20,16 @@ import numpy as np
 from tqdm import tqdm
 
 from foothold_learning.artifacts import atomic_path, check_writable, write_json
-from foothold_learning.cnn import cnn_variant
-from foothold_learning.crossval_tables import crossval_markdown
-from foothold_learning.data import FootholdDataset, filter_mask, load_dataset
+from foothold_learning.dataset.reader import FootholdDataset, filter_mask, load_dataset
 from foothold_learning.errors import SplitError
-from foothold_learning.figures import plot_crossval
-from foothold_learning.paired import N_BOOTSTRAP, paired_comparison
-from foothold_learning.scorecard import KINDS, score_set, training_baseline
-from foothold_learning.splits import SplitConfig, Splits, make_splits
-from foothold_learning.svr import SvrConfig, fit_svr
-from foothold_learning.training import CnnRegressor, CnnTrainConfig
+from foothold_learning.evaluation.paired import N_BOOTSTRAP, paired_comparison
+from foothold_learning.evaluation.scorecard import KINDS, score_set, training_baseline
+from foothold_learning.models.cnn import cnn_variant
+from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
+from foothold_learning.models.splits import SplitConfig, Splits, make_splits
+from foothold_learning.models.svr import SvrConfig, fit_svr
+from foothold_learning.reporting.crossval_tables import crossval_markdown
+from foothold_learning.reporting.figures import plot_crossval
 
 CV_JSON, CV_MD, CV_PNG = 'crossval.json', 'crossval.md', 'crossval.png'
 CNN_VARIANTS_DEFAULT = ('thesis', 'modern')

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from foothold_learning.data import CENTER_PX, PATCH_SIZE_PX
+from foothold_learning.dataset.reader import CENTER_PX, PATCH_SIZE_PX
 
 STD_RADII_PX = (2, 4)  # thesis 4.2.1 (after Hoepflinger 2013)
 FEATURE_NAMES = ('std_r2_m', 'std_r4_m', 'std_patch_m', 'range_patch_m', 'max_minus_center_m')

@@ -35,7 +35,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from foothold_learning.artifacts import atomic_path, read_json, write_json
-from foothold_learning.data import PATCH_SIZE_PX
+from foothold_learning.dataset.reader import PATCH_SIZE_PX
 from foothold_learning.errors import ModelFileError
 
 CNN_FILE, CNN_META = 'cnn.pt', 'cnn.json'

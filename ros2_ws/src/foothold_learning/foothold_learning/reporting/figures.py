@@ -232,7 +232,7 @@ def plot_scoremap(
 
 def plot_crossval(result: dict, path: str | Path) -> Path:
     """Per held-out terrain: natural RMSE and ROC-AUC of every model (paired across folds)."""
-    from foothold_learning.crossval import fold_value  # the one rule for usable folds
+    from foothold_learning.evaluation.crossval import fold_value  # the one rule for usable folds
 
     terrains = [f['terrain'] for f in result['folds']]
     panels = (

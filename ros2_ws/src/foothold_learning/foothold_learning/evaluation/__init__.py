@@ -1,0 +1,1 @@
+"""Evaluation: metrics, scorecards, paired comparisons, `foothold evaluate`, cross-validation."""

@@ -1,0 +1,1 @@
+"""Reporting: figures, markdown tables and the `foothold report` HTML page."""

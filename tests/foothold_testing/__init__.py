@@ -1,0 +1,1 @@
+"""Test support, never imported by the product: stand-in graphs, synthetic data, waits."""
