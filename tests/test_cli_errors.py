@@ -14,7 +14,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,11 +24,11 @@ from foothold_recorder.recording import default_filename, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 from foothold_testing.synthetic_recordings import synthetic_recording
+from foothold_testing.waiting import wait_until
 from process_supervisor.foothold_cli import main
 
 TERRAIN_PX = 301  # 3 m: big enough for a synthetic run, far too small for the 9.9 m rim
 SMALL_DATASET = SyntheticConfig(n_terrains=2, runs_per_terrain=4, footholds_per_run=(20, 30))
-INTERRUPT_AFTER_S = 0.5  # after the first terrain appears: inside the second one
 INTERRUPT_TIMEOUT_S = 30.0
 
 
@@ -294,12 +293,9 @@ def test_ctrl_c_exits_130_in_one_line_without_a_traceback(tmp_path: Path) -> Non
         '--quiet',
     ]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + INTERRUPT_TIMEOUT_S
     first = tmp_path / 'set' / 'terrain_000.png'
-    while time.monotonic() < deadline and not first.exists():
-        time.sleep(0.1)  # once the first terrain is whole the command is in its loop
-    assert first.exists(), 'terrain generate did not write its first terrain in time'
-    time.sleep(INTERRUPT_AFTER_S)
+    # Once the first terrain is whole the command is in its loop (49 more to go).
+    assert wait_until(first.exists, INTERRUPT_TIMEOUT_S), 'no first terrain written in time'
     os.kill(process.pid, signal.SIGINT)
     _, err = process.communicate(timeout=INTERRUPT_TIMEOUT_S)
     assert process.returncode == 130, err

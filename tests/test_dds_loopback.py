@@ -3,25 +3,34 @@
 from __future__ import annotations
 
 import ipaddress
-import time
 from pathlib import Path
 
 import psutil
 from ros_graph import GraphHarness
+from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
+
+from foothold_msgs.msg import QuadrupedState
 
 STANDIN = Path(__file__).parent / 'standins' / 'state_and_recording_standin.py'
-SETTLE_S = 3.0
+# Messages received before the sockets are judged: by then discovery has matched the
+# stand-in's writer with our reader, so every transport it uses is open.
+MESSAGES_BEFORE_CHECK = 5
 
 
 def test_node_sockets_are_bound_to_loopback_only(ros_graph: GraphHarness, ros_node):
     process = ros_graph.start_python('standin', STANDIN)
-    deadline = time.monotonic() + 20.0
-    while 'standin' not in ros_node.get_node_names() and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert 'standin' in ros_node.get_node_names(), ros_graph.log('standin')
-    time.sleep(SETTLE_S)  # let discovery open every socket it is going to open
+    psutil_process = psutil.Process(process.pid)
+    received: list[QuadrupedState] = []
+    ros_node.create_subscription(QuadrupedState, 'quadruped_state', received.append, 10)
+    seen = set()
 
-    sockets = psutil.Process(process.pid).net_connections(kind='inet')
-    assert sockets, 'the node opened no sockets at all; is it really a DDS participant?'
-    addresses = {ipaddress.ip_address(s.laddr.ip) for s in sockets}
+    def data_flows() -> bool:
+        """Collect the stand-in's sockets on every poll; done once its data reaches us."""
+        seen.update(s.laddr.ip for s in psutil_process.net_connections(kind='inet'))
+        return len(received) >= MESSAGES_BEFORE_CHECK
+
+    assert spin_until(ros_node, data_flows, DISCOVERY_TIMEOUT_S), ros_graph.log('standin')
+
+    assert seen, 'the node opened no sockets at all; is it really a DDS participant?'
+    addresses = {ipaddress.ip_address(ip) for ip in seen}
     assert all(address.is_loopback for address in addresses), addresses

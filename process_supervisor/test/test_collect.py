@@ -17,6 +17,7 @@ import psutil
 
 from foothold_testing.stand_in import StandInGraph
 from foothold_testing.supervision import FAST, drive, gone
+from foothold_testing.waiting import wait_until
 from process_supervisor.collect import stop_on_signals
 from process_supervisor.states import WorkerState
 from process_supervisor.worker import MARKER_ENV
@@ -31,7 +32,9 @@ def test_failing_worker_does_not_stop_the_other(open_supervisor, fast_supervisor
     supervisor = open_supervisor(config, crash_w0)
     supervisor.start()
     w0, w1 = supervisor.workers
-    assert (w0.setup.domain_id, w1.setup.domain_id) == (40, 41)
+    # Leased machine-wide from the base up: other sessions may hold the first ones.
+    assert w0.setup.domain_id != w1.setup.domain_id
+    assert min(w0.setup.domain_id, w1.setup.domain_id) >= config.domain_id_base
     drive(supervisor, lambda: w0.state is S.FAILED)
     assert w1.state is S.RUNNING and w1.instance == 1
     sim_before = w1.monitor.status.sim_time_s
@@ -74,15 +77,15 @@ def test_dead_shm_files_are_cleaned_at_start(
     assert supervisor.events.of_kind('shm_cleanup')[0]['removed'] == 2
 
 
-def _wait_until_marked(pid: int, timeout_s: float = 10.0) -> None:
+def _wait_until_marked(pid: int) -> None:
     """Wait until the started process runs with the marker in its environment (exec done)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
+
+    def marked() -> bool:
         with contextlib.suppress(psutil.Error):
-            if MARKER_ENV in psutil.Process(pid).environ():
-                return
-        time.sleep(0.01)
-    raise AssertionError(f'process {pid} never showed {MARKER_ENV} in its environment')
+            return MARKER_ENV in psutil.Process(pid).environ()
+        return False
+
+    assert wait_until(marked), f'process {pid} never showed {MARKER_ENV} in its environment'
 
 
 def test_orphans_of_a_dead_session_are_killed(open_supervisor, fast_supervisor_config) -> None:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import json
+import os
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -14,6 +16,9 @@ from foothold_testing.supervision import FAST
 from process_supervisor.liveness import LivenessMonitor, count_recordings
 
 CONFIG = replace(FAST, hang_timeout_s=10.0, foothold_stall_timeout_s=30.0)
+# Every write gets a later mtime (1 ms apart), so the monitor sees each replace as a change
+# even when the file system reuses the inode within its timestamp granularity.
+_MTIMES_NS = itertools.count(time.time_ns(), 1_000_000)
 
 
 def write_status(
@@ -31,6 +36,8 @@ def write_status(
     }
     tmp = path.with_name('.status.tmp')
     tmp.write_text(json.dumps(data))
+    mtime_ns = next(_MTIMES_NS)
+    os.utime(tmp, ns=(mtime_ns, mtime_ns))
     tmp.replace(path)
 
 
@@ -87,7 +94,6 @@ def test_hung_when_sim_time_stuck_but_file_updated(tmp_path: Path) -> None:
     live.arm(0.0)
     for step in range(12):
         write_status(tmp_path / 'status.json', 4.0, footholds=step)
-        time.sleep(0.002)  # a new mtime
         live.poll(float(step))
     assert 'sim_time_s stuck at 4.000 s' in live.hang_reason(11.0)
 
@@ -98,7 +104,6 @@ def test_advancing_sim_time_is_alive(tmp_path: Path) -> None:
     live.arm(0.0)
     for step in range(40):
         write_status(tmp_path / 'status.json', float(step), footholds=step)
-        time.sleep(0.002)
         live.poll(float(step))
         assert live.hang_reason(float(step)) is None
 
@@ -109,7 +114,6 @@ def test_foothold_stall(tmp_path: Path) -> None:
     live.arm(0.0)
     for step in range(31):
         write_status(tmp_path / 'status.json', float(step), footholds=3)
-        time.sleep(0.002)
         live.poll(float(step))
     assert 'no new foothold or recording for 30.0 s' in live.hang_reason(30.0)
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from foothold_testing.stand_in import SCRIPT
 from foothold_testing.supervision import gone
+from foothold_testing.waiting import wait_until
 from process_supervisor.config import StopEscalation
 from process_supervisor.process_group import Command, ExitInfo, ProcessGroup, stop_group
 
@@ -25,12 +26,9 @@ def stand_in(*flags: str) -> tuple[str, ...]:
     return (sys.executable, str(SCRIPT), '--role', 'simulator', *flags)
 
 
-def wait_for(path: Path, timeout_s: float = 10.0) -> None:
+def wait_for(path: Path) -> None:
     """Wait until a child wrote path."""
-    deadline = time.monotonic() + timeout_s
-    while not path.exists():
-        assert time.monotonic() < deadline, f'{path} never appeared'
-        time.sleep(0.02)
+    assert wait_until(path.exists), f'{path} never appeared'
 
 
 def test_commands_share_one_new_process_group(tmp_path: Path) -> None:

@@ -9,10 +9,8 @@ from pathlib import Path
 
 from foothold_supervisor.status_file import SupervisorStatus, read_status_file, write_status_file
 from foothold_testing import stand_in
+from foothold_testing.waiting import wait_until
 from process_supervisor import liveness
-
-STAND_IN_RUN_S = 3.0
-POLL_S = 0.02
 
 
 def test_liveness_reads_what_the_robot_supervisor_writes(tmp_path: Path) -> None:
@@ -43,9 +41,7 @@ def test_the_supervisor_reads_what_the_stand_in_writes(tmp_path: Path) -> None:
         ]
     )
     try:
-        deadline = time.monotonic() + STAND_IN_RUN_S
-        while not path.exists() and time.monotonic() < deadline:
-            time.sleep(POLL_S)
+        assert wait_until(path.exists), 'the stand-in wrote no status file'
         status = read_status_file(path)
     finally:
         proc.terminate()

@@ -14,6 +14,7 @@ from ros_graph import GraphHarness
 from foothold_sim.terrain import Terrain, save_terrain
 from foothold_supervisor.errors import StatusFileError
 from foothold_supervisor.status_file import read_status_file
+from foothold_testing.waiting import wait_until as wait_for
 
 STANDIN = Path(__file__).parent / 'standin_sim_recorder.py'
 TIMEOUT_S = 40.0  # wall; the scenario below takes about 5 s on an idle machine
@@ -29,16 +30,6 @@ def read_events(path: Path) -> list[dict]:
 
 
 LIVES_ON_WATCH_S = 0.3
-
-
-def wait_for(predicate, timeout_s: float, poll_s: float = 0.1) -> bool:
-    """Poll `predicate` on the wall clock (the graph runs in other processes)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(poll_s)
-    return predicate()
 
 
 def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
@@ -72,7 +63,10 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
             'service_timeout_s:=1.0',
         ],
     )
-    time.sleep(1.0)
+    supervisor = ros_graph.processes['supervisor']
+    # Up (its first status file written at start) before the stand-in offers any service.
+    assert wait_for(status_path.exists, TIMEOUT_S), ros_graph.log('supervisor')
+    assert supervisor.poll() is None, ros_graph.log('supervisor')
     ros_graph.start_python(
         'standin',
         STANDIN,
