@@ -58,27 +58,18 @@ def test_one_terrain_cannot_be_cross_validated(tmp_path):
 
 def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp_path, capsys):
     out = tmp_path / 'cv'
-    assert (
-        main(
-            [
-                'evaluate',
-                '--dataset',
-                str(dataset_path),
-                '--cross-validate',
-                'terrain',
-                '--out',
-                str(out),
-                '--epochs',
-                '3',
-                '--patience',
-                '2',
-                '--bootstrap',
-                '500',
-                '--quiet',
-            ]
-        )
-        == 0
-    )
+    cross_validate = [
+        'evaluate',
+        '--dataset',
+        str(dataset_path),
+        '--cross-validate',
+        'terrain',
+        '--out',
+        str(out),
+        '--quiet',
+    ]
+    quick = ['--epochs', '3', '--patience', '2', '--bootstrap', '500']
+    assert main([*cross_validate, *quick]) == 0
     printed = capsys.readouterr().out
     assert 'Paired comparisons across folds' in printed and 'cnn_modern' in printed
     result = json.loads((out / 'crossval.json').read_text())
@@ -100,72 +91,33 @@ def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp
         assert set(card['ranking']) == {'svr', 'cnn_thesis', 'cnn_modern'}
     page = write_report(ReportInputs(evaluation=out), tmp_path / 'report.html').read_text()
     assert 'Leave-one-terrain-out cross-validation (4 folds)' in page
-    assert (
-        main(
-            [
-                'evaluate',
-                '--dataset',
-                str(dataset_path),
-                '--cross-validate',
-                'terrain',
-                '--out',
-                str(out),
-                '--quiet',
-            ]
-        )
-        == 2
-    )  # refuses to overwrite
-    assert (
-        main(
-            [
-                'evaluate',
-                '--dataset',
-                str(dataset_path),
-                '--cross-validate',
-                'terrain',
-                '--models',
-                str(tmp_path),
-                '--out',
-                str(tmp_path / 'x'),
-            ]
-        )
-        == 2
-    )
-    assert 'drop --models' in capsys.readouterr().err
-    assert (
-        main(
-            [
-                'evaluate',
-                '--dataset',
-                str(dataset_path),
-                '--models',
-                str(tmp_path),
-                '--out',
-                str(tmp_path / 'x'),
-                '--epochs',
-                '3',
-            ]
-        )
-        == 2
-    )
-    assert '--epochs only apply with --cross-validate' in capsys.readouterr().err
-    assert (
-        main(
-            [
-                'evaluate',
-                '--dataset',
-                str(dataset_path),
-                '--cross-validate',
-                'terrain',
-                '--out',
-                str(tmp_path / 'x'),
-                '--curve-seeds',
-                '2',
-            ]
-        )
-        == 2
-    )
-    assert '--curve-seeds set the learning curve' in capsys.readouterr().err
+    assert main(cross_validate) == 2  # refuses to overwrite
+
+
+# Options of the other mode: refused before the dataset is read ({tmp}: the test's folder).
+WRONG_MODE_CALLS = {
+    'cross_validate_with_models': (
+        '--cross-validate terrain --models {tmp} --out {tmp}/x',
+        'drop --models',
+    ),
+    'training_option_without_cross_validate': (
+        '--models {tmp} --out {tmp}/x --epochs 3',
+        '--epochs only apply with --cross-validate',
+    ),
+    'curve_option_with_cross_validate': (
+        '--cross-validate terrain --out {tmp}/x --curve-seeds 2',
+        '--curve-seeds set the learning curve',
+    ),
+}
+
+
+@pytest.mark.parametrize('case', sorted(WRONG_MODE_CALLS))
+def test_options_of_the_other_mode_are_refused(case, tmp_path, capsys):
+    options, message = WRONG_MODE_CALLS[case]
+    argv = ['evaluate', '--dataset', str(tmp_path / 'ds.h5')]
+    assert main([*argv, *options.format(tmp=tmp_path).split()]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / 'x').exists()
 
 
 def test_a_boundary_above_every_label_is_a_clear_error(dataset_path, tmp_path):

@@ -38,54 +38,13 @@ def _campaign(root: Path) -> tuple[Path, Path]:
 def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
     terrains, rec = _campaign(tmp_path)
     out = tmp_path / 'ds.h5'
-    assert (
-        main(
-            [
-                'dataset',
-                'build',
-                str(rec),
-                '--terrains',
-                str(terrains),
-                '--out',
-                str(out),
-                '--no-progress',
-            ]
-        )
-        == 0
-    )
+    build = ['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out)]
+    build.append('--no-progress')
+    assert main(build) == 0
     assert '180 in' in capsys.readouterr().out
-    assert (
-        main(
-            [
-                'dataset',
-                'build',
-                str(rec),
-                '--terrains',
-                str(terrains),
-                '--out',
-                str(out),
-                '--no-progress',
-            ]
-        )
-        == 2
-    )  # refuses to overwrite
+    assert main(build) == 2  # refuses to overwrite
     assert '--append' in capsys.readouterr().err
-    assert (
-        main(
-            [
-                'dataset',
-                'build',
-                str(rec),
-                '--terrains',
-                str(terrains),
-                '--out',
-                str(out),
-                '--append',
-                '--no-progress',
-            ]
-        )
-        == 0
-    )
+    assert main([*build, '--append']) == 0
     assert '3 already present' in capsys.readouterr().out
     figures = tmp_path / 'figures'
     assert main(['dataset', 'plot', str(out), '--out', str(figures)]) == 0

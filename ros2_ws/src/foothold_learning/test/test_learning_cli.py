@@ -13,6 +13,7 @@ import argparse
 import json
 
 import numpy as np
+import pytest
 
 from foothold_learning.learning_cli import main, register
 from foothold_testing.synthetic_datasets import SyntheticConfig, synthetic_terrain, write_synthetic
@@ -133,69 +134,39 @@ def test_train_evaluate_scoremap_report_write_their_files(tmp_path, capsys):
     assert 'RMSE / mean RMSE' in page and 'Score maps' in page and 'terrain01' in page
 
 
-def test_errors_become_one_line_and_exit_code_2(tmp_path, capsys):
-    assert (
-        main(
-            ['train', str(tmp_path / 'missing.h5'), '--model', 'svr', '--out', str(tmp_path / 'm')]
-        )
-        == 2
-    )
-    err = capsys.readouterr().err
-    assert err.startswith('foothold train: error:') and 'does not exist' in err
-    assert (
-        main(
-            [
-                'evaluate',
-                '--dataset',
-                str(tmp_path / 'missing.h5'),
-                '--models',
-                str(tmp_path),
-                '--out',
-                str(tmp_path / 'e'),
-            ]
-        )
-        == 2
-    )
-    assert main(['report', '--models', str(tmp_path / 'nothing')]) == 2
-    assert 'does not exist' in capsys.readouterr().err
+# (argv with {tmp} for the test's folder, words the one error line must hold)
+BAD_CALLS = {
+    'train_missing_dataset': (
+        'train {tmp}/missing.h5 --model svr --out {tmp}/m',
+        ('foothold train: error:', 'does not exist'),
+    ),
+    'evaluate_missing_dataset': (
+        'evaluate --dataset {tmp}/missing.h5 --models {tmp} --out {tmp}/e',
+        ('foothold evaluate: error:', 'does not exist'),
+    ),
+    'report_missing_models': (
+        'report --models {tmp}/nothing',
+        ('foothold report: error:', 'does not exist'),
+    ),
+    'zoom_too_small': (
+        'scoremap {tmp}/flat.npy --models {tmp} --heading 0 --out {tmp} --zoom-size-m 0',
+        ('--zoom-size-m 0 is smaller than',),
+    ),
+    'zoom_off_the_terrain': (
+        'scoremap {tmp}/flat.npy --models {tmp} --heading 0 --out {tmp} --zoom-centre 5 0',
+        ('off the terrain',),
+    ),
+}
+
+
+@pytest.mark.parametrize('case', sorted(BAD_CALLS))
+def test_errors_become_one_line_and_exit_code_2(case, tmp_path, capsys):
+    argv, words = BAD_CALLS[case]
     np.save(tmp_path / 'flat.npy', np.zeros((60, 60)))
-    assert (
-        main(
-            [
-                'scoremap',
-                str(tmp_path / 'flat.npy'),
-                '--models',
-                str(tmp_path),
-                '--heading',
-                '0',
-                '--out',
-                str(tmp_path),
-                '--zoom-size-m',
-                '0',
-            ]
-        )
-        == 2
-    )
-    assert '--zoom-size-m 0 is smaller than' in capsys.readouterr().err
-    assert (
-        main(
-            [
-                'scoremap',
-                str(tmp_path / 'flat.npy'),
-                '--models',
-                str(tmp_path),
-                '--heading',
-                '0',
-                '--out',
-                str(tmp_path),
-                '--zoom-centre',
-                '5',
-                '0',
-            ]
-        )
-        == 2
-    )
-    assert 'off the terrain' in capsys.readouterr().err
+    assert main(argv.format(tmp=tmp_path).split()) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert all(word in err for word in words), err
 
 
 def test_training_twice_into_one_directory_needs_overwrite(tmp_path, capsys):

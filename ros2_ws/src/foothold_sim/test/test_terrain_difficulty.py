@@ -64,51 +64,17 @@ def test_impossible_difficulty_is_refused(field, value):
         generate_terrain(TerrainConfig(size_px=SIZE_PX, **{field: value}), seed=0)
 
 
+def generate_argv(out) -> list[str]:
+    """argv of `foothold terrain generate` for one small terrain into out."""
+    return ['terrain', 'generate', '--count', '1', '--seed', '1', '--out', str(out), '--quiet']
+
+
 def test_cli_writes_the_difficulty(tmp_path, capsys):
     out = tmp_path / 'hard'
-    assert (
-        main(
-            [
-                'terrain',
-                'generate',
-                '--count',
-                '1',
-                '--seed',
-                '1',
-                '--out',
-                str(out),
-                '--size-px',
-                '65',
-                '--slope-deg',
-                '5',
-                '--step-height-m',
-                '0.06',
-                '--quiet',
-            ]
-        )
-        == 0
-    )
+    difficulty = ['--size-px', '65', '--slope-deg', '5', '--step-height-m', '0.06']
+    assert main([*generate_argv(out), *difficulty]) == 0
     loaded = load_terrain(out / 'terrain_000.json')
     assert (loaded.slope_deg, loaded.step_height_m) == (5.0, 0.06)
-    assert (
-        main(
-            [
-                'terrain',
-                'generate',
-                '--count',
-                '1',
-                '--seed',
-                '1',
-                '--out',
-                str(tmp_path / 'bad'),
-                '--size-px',
-                '65',
-                '--slope-deg',
-                '50',
-                '--quiet',
-            ]
-        )
-        == 2
-    )
+    assert main([*generate_argv(tmp_path / 'bad'), '--size-px', '65', '--slope-deg', '50']) == 2
     assert 'slope_deg=50.0' in capsys.readouterr().err
     assert not (tmp_path / 'bad').exists()  # refused before anything was created
