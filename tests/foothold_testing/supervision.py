@@ -12,16 +12,18 @@ from typing import Any
 
 import psutil
 
+from foothold_testing.waiting import WAIT_S
 from process_supervisor.config import BackoffPolicy, StopEscalation, WorkerConfig
 from process_supervisor.states import WorkerState
 from process_supervisor.terrain_choice import TerrainFile
 
 TICK_S = 0.02
 SMALL_TERRAIN_PX = 33
-WAIT_S = 15.0  # generous: two shared cores; the timeouts under test are far shorter
-
 FAST = WorkerConfig(
-    start_grace_period_s=5.0,
+    # Stand-ins write their first status in well under a second when idle; at a load of 9 on
+    # two cores a 5 s grace restarted a healthy graph at start (test_states saw instance 2).
+    # Tests of the start hang set their own.
+    start_grace_period_s=15.0,
     # Long enough that a stand-in descheduled on a loaded machine is not taken for hung.
     hang_timeout_s=3.0,
     foothold_stall_timeout_s=None,
