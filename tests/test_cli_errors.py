@@ -277,6 +277,7 @@ def test_bad_input_gives_one_line_and_its_exit_code_and_changes_nothing(
     assert _tree(root) == before  # nothing changed, nothing half-made
 
 
+@pytest.mark.slow
 def test_ctrl_c_exits_130_in_one_line_without_a_traceback(tmp_path: Path) -> None:
     command = [
         sys.executable,

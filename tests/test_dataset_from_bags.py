@@ -7,6 +7,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+import pytest
 from rclpy.serialization import serialize_message
 from synthetic_states import crawl_states
 
@@ -42,6 +43,7 @@ def rows(path: Path) -> dict[str, np.ndarray]:
         return {name: file['footholds'][name][()] for name in COMPARED}
 
 
+@pytest.mark.slow
 def test_bags_alone_build_the_rows_of_the_json_recordings(tmp_path: Path):
     terrain_png = save_terrain(
         generate_terrain(TerrainConfig(size_px=257), seed=3), tmp_path / 'terrains'

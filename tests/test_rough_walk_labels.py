@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from foothold_learning.contract import HEAVY_SLIP_BOUNDARY_M, heavy_slip_rate
 from foothold_learning.dataset import build_dataset
@@ -56,6 +57,7 @@ def walk_and_record(
     return recorder.finish('walked')
 
 
+@pytest.mark.slow
 def test_rough_terrain_footholds_slip_under_both_labels(tmp_path: Path, record_property):
     # Steps in smaller patches than the default: more edges, so more slips per minute.
     terrain = generate_terrain(

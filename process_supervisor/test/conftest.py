@@ -132,3 +132,15 @@ def open_supervisor(tmp_path: Path, terrain_dir: Path) -> Iterator[Callable[...,
         if supervisor.started and not supervisor.finished:
             supervisor.stop('test teardown')
         campaign.close()
+
+
+# A Ray cluster takes tens of seconds to start and its tests wait up to minutes: every test
+# that uses one (directly or through another fixture) is `slow`, left out of `make test-fast`.
+RAY_CLUSTER_FIXTURE = 'cluster'
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the tests of a Ray cluster `slow`, as ros_graph_fixtures marks graph tests."""
+    for item in items:
+        if RAY_CLUSTER_FIXTURE in getattr(item, 'fixturenames', ()):
+            item.add_marker(pytest.mark.slow)

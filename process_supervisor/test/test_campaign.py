@@ -66,6 +66,7 @@ def test_non_campaign_folder_is_refused(tmp_path: Path) -> None:
         Campaign.open(tmp_path)
 
 
+@pytest.mark.slow
 def test_resume_continues_without_overwriting(
     open_supervisor, fast_supervisor_config, tmp_path: Path
 ) -> None:
@@ -102,6 +103,7 @@ def test_resume_continues_without_overwriting(
     assert picks == list(range(len(picks)))  # the terrain rotation continued
 
 
+@pytest.mark.slow
 def test_events_are_json_lines_with_reasons(
     open_supervisor, fast_supervisor_config, tmp_path: Path
 ) -> None:

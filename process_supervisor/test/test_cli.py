@@ -164,6 +164,7 @@ def test_register_adds_collect() -> None:
     assert args.max_graph_lifetime is None and args.terrain_order == 'random'
 
 
+@pytest.mark.slow
 def test_short_campaign_end_to_end(capsys, tmp_path: Path, terrain_dir: Path) -> None:
     """A 1.5 s campaign with two stand-in workers: exit 0, summary written and printed."""
     code = cli.main(

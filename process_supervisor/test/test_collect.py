@@ -14,6 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import psutil
+import pytest
 
 from foothold_testing.stand_in import StandInGraph
 from foothold_testing.supervision import FAST, drive, gone
@@ -25,6 +26,7 @@ from process_supervisor.worker import MARKER_ENV
 S = WorkerState
 
 
+@pytest.mark.slow
 def test_failing_worker_does_not_stop_the_other(open_supervisor, fast_supervisor_config) -> None:
     """Worker 0 fails fast until FAILED; worker 1 keeps collecting on its own domain."""
     crash_w0 = StandInGraph(per_worker={0: {'simulator': ['--exit-after', '0.1']}})

@@ -21,6 +21,7 @@ from process_supervisor.states import WorkerState
 S = WorkerState
 
 
+@pytest.mark.slow
 def test_crash_restarts_with_growing_backoff(make_worker) -> None:
     """Each fast consecutive crash doubles the delay before the restart."""
     crashing = StandInGraph({'recorder': ['--exit-after', '0.2', '--exit-code', '3']})
@@ -59,6 +60,7 @@ def test_sigstopped_node_is_hung_and_restarted(make_worker) -> None:
     assert gone(stopped_pid)
 
 
+@pytest.mark.slow
 def test_frozen_sim_time_is_a_hang(make_worker) -> None:
     """A live graph whose status stops advancing is hung after hang_timeout_s."""
     frozen = StandInGraph(per_instance={1: {'robot_supervisor': ['--freeze-after', '0.3']}})

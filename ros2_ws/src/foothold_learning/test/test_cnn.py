@@ -77,6 +77,7 @@ def test_whole_map_scores_equal_patch_by_patch_scores(config):
     assert np.isnan(scores[:10]).all() and np.isnan(scores[:, 39:]).all()
 
 
+@pytest.mark.slow
 def test_trained_cnn_whole_map_equals_patch_by_patch(campaign):
     model, _ = load_cnn(campaign.models)
     heights = synthetic_terrain(40, seed=4).astype(np.float64)

@@ -41,6 +41,7 @@ def built(tmp_path_factory) -> tuple[Path, object]:
     return root / 'd.h5', terrain
 
 
+@pytest.mark.slow
 def test_dataset_patch_equals_contract_and_scorer_patch(built) -> None:
     path, terrain = built
     with h5py.File(path, 'r') as h5:

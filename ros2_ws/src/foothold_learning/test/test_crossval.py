@@ -56,6 +56,7 @@ def test_one_terrain_cannot_be_cross_validated(tmp_path):
         terrain_folds(load_dataset(path), SplitConfig())
 
 
+@pytest.mark.slow
 def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp_path, capsys):
     out = tmp_path / 'cv'
     cross_validate = [

@@ -68,6 +68,7 @@ def test_filters_are_chosen_by_name_and_unknown_names_rejected(small_file):
         filter_mask(dataset, ['no_such_filter'])
 
 
+@pytest.mark.slow
 def test_the_real_builder_output_loads(tmp_path):
     builder = pytest.importorskip('foothold_learning.dataset')
     synthetic = pytest.importorskip('foothold_testing.synthetic_recordings')

@@ -72,6 +72,7 @@ def _assert_same(left: dict, right: dict, skip: tuple[str, ...] = ()) -> None:
             np.testing.assert_array_equal(left[name], right[name], err_msg=name)
 
 
+@pytest.mark.slow
 def test_schema_round_trip(campaign, tmp_path: Path) -> None:
     terrains, rec, files = campaign
     out = tmp_path / 'ds.h5'

@@ -80,6 +80,7 @@ def _row(path: Path, name: str) -> np.ndarray:
         return h5['footholds'][name][()]
 
 
+@pytest.mark.slow
 def test_planted_slide_is_large_under_both_labels(tmp_path: Path, terrains: Path) -> None:
     rec = _recording('slide')
     ball = rec.footholds[PLANTED].foot_centre.copy()

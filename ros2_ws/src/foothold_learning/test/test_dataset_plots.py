@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from foothold_learning.dataset.plots import fired_filters
 from foothold_recorder.recording import default_filename, write_recording
@@ -35,6 +36,7 @@ def _campaign(root: Path) -> tuple[Path, Path]:
     return root / 'terrains', root / 'rec'
 
 
+@pytest.mark.slow
 def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
     terrains, rec = _campaign(tmp_path)
     out = tmp_path / 'ds.h5'

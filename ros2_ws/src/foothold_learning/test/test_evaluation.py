@@ -29,6 +29,7 @@ from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 CURVE = EvaluationConfig(curve_fractions=(0.3, 1.0), curve_seeds=2)
 
 
+@pytest.mark.slow
 def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(campaign, tmp_path):
     """Also: the learning curve retrains every point with the full budget, several seeds."""
     result = evaluate(campaign.dataset, campaign.models, tmp_path, CURVE, progress=False)
@@ -56,6 +57,7 @@ def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(ca
     _check_learning_curve(result['learning_curve'], campaign)
 
 
+@pytest.mark.slow
 def test_natural_set_baselines_are_the_natural_training_mean_and_median(campaign, tmp_path):
     result = evaluate(
         campaign.dataset,

@@ -30,6 +30,7 @@ def test_register_adds_the_four_subcommands():
     assert callable(args.func) and args.filters is None and args.seed == 0
 
 
+@pytest.mark.slow
 def test_train_evaluate_scoremap_report_write_their_files(tmp_path, capsys):
     dataset = write_synthetic(tmp_path / 'dataset.h5', TINY)
     models, evaluation = tmp_path / 'models', tmp_path / 'evaluation'

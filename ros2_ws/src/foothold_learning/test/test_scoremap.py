@@ -77,6 +77,7 @@ def test_fast_scores_equal_slow_patch_by_patch_scores(models, heading_deg):
         np.testing.assert_allclose(region, slow[name], atol=TOLERANCE_M, rtol=0)
 
 
+@pytest.mark.slow
 def test_at_heading_zero_terrain_cells_are_scored_exactly_as_the_thesis_did(models):
     svr, cnn = models
     heights = synthetic_terrain(48, seed=6)

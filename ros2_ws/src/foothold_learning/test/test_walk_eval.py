@@ -84,6 +84,7 @@ def test_pairing_is_checked():
         check_pairing(paired[:3])
 
 
+@pytest.mark.slow
 def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     terrain = generate_terrain(TerrainConfig(size_px=257, slope_deg=5.0), seed=3)
     save_terrain(terrain, tmp_path / 'terrains')

@@ -90,6 +90,7 @@ def test_swing_order_is_the_thesis_order():
     assert swings[:8] == ['RF', 'LH', 'LF', 'RH'] * 2
 
 
+@pytest.mark.slow
 def test_com_stays_inside_support_triangle_with_margin_during_swings():
     gait = CrawlGait()
     gait.set_command(0.04)
@@ -97,6 +98,7 @@ def test_com_stays_inside_support_triangle_with_margin_during_swings():
     assert min(margins) >= gait.config.support_margin_m - 1e-6
 
 
+@pytest.mark.slow
 def test_walks_forward_at_the_commanded_speed():
     gait = CrawlGait()
     gait.set_command(0.04)
@@ -114,6 +116,7 @@ def test_speed_is_limited_by_the_stride():
     )
 
 
+@pytest.mark.slow
 def test_yaw_rate_turns_the_heading():
     gait = CrawlGait()
     gait.set_command(0.03, yaw_rate_radps=0.05)

@@ -6,12 +6,14 @@ import argparse
 import json
 
 import numpy as np
+import pytest
 
 from foothold_sim.terrain import load_terrain
 from foothold_sim.terrain_cli import register, terrain_seeds
 from process_supervisor.foothold_cli import main
 
 
+@pytest.mark.slow
 def test_generate_writes_a_set(tmp_path, capsys):
     out = tmp_path / 'set'
     argv = [
@@ -59,6 +61,7 @@ def test_register_into_a_project_cli():
     assert args.size_px == 2049 and callable(args.func)
 
 
+@pytest.mark.slow
 def test_regenerated_set_gets_a_fresh_set_file_and_a_prefix(tmp_path):
     """terrain_set.json never keeps the seed of terrains that are gone."""
     out = tmp_path / 'set'

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pybullet
+import pytest
 
 from foothold_sim.terrain import Terrain
 from foothold_sim.world import SimWorld
@@ -39,6 +40,7 @@ def walk(world: SimWorld, x: float, y: float, yaw: float) -> np.ndarray:
     return np.array(poses)
 
 
+@pytest.mark.slow
 def test_walks_a_straight_line_on_flat_ground():
     with SimWorld(Terrain.flat(513)) as world:
         poses = walk(world, -1.5, 0.3, 0.0)

@@ -82,6 +82,7 @@ def test_rays_hit_the_terrain_image_after_a_window_move(rough_world):
     rough_world.ground.move_to(0.0, 0.0)
 
 
+@pytest.mark.slow
 def test_full_size_terrain_file_loads_into_a_correct_ground(tmp_path):
     terrain = generate_terrain(TerrainConfig(), seed=2)
     loaded = load_terrain(save_terrain(terrain, tmp_path))
@@ -92,6 +93,7 @@ def test_full_size_terrain_file_loads_into_a_correct_ground(tmp_path):
         assert_ground_matches_image(world, np.random.default_rng(2))
 
 
+@pytest.mark.slow
 def test_robot_stands_on_flat_ground_carrying_its_weight():
     with SimWorld(Terrain.flat(257)) as world:
         world.step(800)
@@ -107,6 +109,7 @@ def test_robot_stands_on_flat_ground_carrying_its_weight():
             assert foot.contact_position_m[2] == pytest.approx(0.0, abs=1e-3)
 
 
+@pytest.mark.slow
 def test_friction_holds_the_robot_on_a_slope():
     slope = math.tan(math.radians(10.0))
     x = (np.arange(257) - 128) * 0.01

@@ -38,6 +38,7 @@ def numpy_contacts(world: SimWorld, link: int) -> tuple[np.ndarray, np.ndarray, 
     return forces.sum(axis=0), centre, np.cross(where - centre, forces).sum(axis=0), total
 
 
+@pytest.mark.slow
 def test_state_contacts_equal_numpy_sums_while_walking_on_rough_terrain():
     terrain = generate_terrain(TerrainConfig(size_px=513), seed=21)
     with SimWorld(terrain) as world:

@@ -26,6 +26,7 @@ def walk(world: SimWorld, pose: tuple[float, float, float]) -> np.ndarray:
     return np.array([state.base_position_m, *(f.contact_position_m for f in state.feet)])
 
 
+@pytest.mark.slow
 def test_a_run_after_another_equals_the_same_run_in_a_fresh_world(terrain):
     with SimWorld(terrain, PhysicsConfig()) as fresh:
         alone = walk(fresh, SECOND)

@@ -66,6 +66,7 @@ def test_replace_leaves_no_temporary_files_and_a_readable_mode(tmp_path):
     assert os.stat(path).st_mode & 0o044  # not the 0600 of mkstemp
 
 
+@pytest.mark.slow
 def test_reader_never_sees_a_partial_file(tmp_path):
     path = tmp_path / 'status.json'
     write_status_file(path, status())
