@@ -15,14 +15,19 @@ from pathlib import Path
 
 from foothold_learning.dataset.reader import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
-from foothold_learning.models.splits import SLIP_BOUNDARY_M, TEST_FRACTION, VAL_FRACTION
+from foothold_learning.models.model_configs import (
+    CNN_VARIANTS,
+    PADDINGS,
+    CnnTrainConfig,
+    SvrConfig,
+)
+from foothold_learning.models.splits import SplitConfig
 from foothold_learning.runtime import prepare_environment
 
 EXIT_OK, EXIT_ERROR = 0, 2
-# Names of cnn.CNN_VARIANTS and cnn.PADDINGS (kept here so `foothold --help` does not import
-# torch; test_learning_cli holds them equal). Numeric defaults left None come from the configs.
-CNN_VARIANT_NAMES = ('modern', 'thesis')
-PADDING_NAMES = ('valid', 'same', 'replicate')
+# Defaults live in the config dataclasses (model_configs.py and splits.py, torch-free so
+# `foothold --help` stays quick); options left None take them, the help text shows them.
+SPLIT_DEFAULTS, SVR_DEFAULTS, CNN_TRAIN_DEFAULTS = SplitConfig(), SvrConfig(), CnnTrainConfig()
 # Options of `evaluate` that belong to one mode only (defaults None/False: "not given").
 CROSS_VALIDATION_OPTIONS = (
     'cnn_variant',
@@ -60,8 +65,6 @@ def _given(config, **values):
 
 def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
     """The SplitConfig the training options ask for."""
-    from foothold_learning.models.splits import SplitConfig
-
     return _given(
         SplitConfig(
             filters=None if args.filters is None else tuple(args.filters),
@@ -77,8 +80,6 @@ def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
 
 def _cnn_train_config(args: argparse.Namespace):
     """The CnnTrainConfig the training options ask for."""
-    from foothold_learning.models.cnn_training import CnnTrainConfig
-
     return _given(
         CnnTrainConfig(),
         epochs=args.epochs,
@@ -91,8 +92,6 @@ def _cnn_train_config(args: argparse.Namespace):
 
 def _svr_config(args: argparse.Namespace):
     """The SvrConfig the training options ask for."""
-    from foothold_learning.models.svr import SvrConfig
-
     return _given(
         SvrConfig(),
         C=args.svr_c,
@@ -106,7 +105,7 @@ def _train(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from foothold_learning.dataset.reader import load_dataset
-    from foothold_learning.models.cnn import cnn_variant
+    from foothold_learning.models.model_configs import cnn_variant
     from foothold_learning.models.train_command import train
 
     split = _split_config(args, args.holdout_terrain)
@@ -290,15 +289,28 @@ def _add_training_options(p: argparse.ArgumentParser) -> None:
         default=0,
         help='split, CNN and (evaluate) learning-curve / bootstrap seed',
     )
-    p.add_argument('--epochs', type=int, default=None, help='CNN epochs (max; default 60)')
+    p.add_argument(
+        '--epochs',
+        type=int,
+        default=None,
+        help=f'CNN epochs (max; default {CNN_TRAIN_DEFAULTS.epochs})',
+    )
     p.add_argument(
         '--patience',
         type=int,
         default=None,
-        help='CNN early stopping: epochs without validation improvement (15)',
+        help='CNN early stopping: epochs without validation improvement '
+        f'({CNN_TRAIN_DEFAULTS.patience_epochs})',
     )
-    p.add_argument('--batch-size', type=int, default=None, help='CNN batch (64)')
-    p.add_argument('--learning-rate', type=float, default=None, help='Adam (1e-3)')
+    p.add_argument(
+        '--batch-size', type=int, default=None, help=f'CNN batch ({CNN_TRAIN_DEFAULTS.batch_size})'
+    )
+    p.add_argument(
+        '--learning-rate',
+        type=float,
+        default=None,
+        help=f'Adam ({CNN_TRAIN_DEFAULTS.learning_rate:g})',
+    )
     p.add_argument(
         '--filters',
         nargs='*',
@@ -311,17 +323,19 @@ def _add_training_options(p: argparse.ArgumentParser) -> None:
         '--boundary-m',
         type=float,
         default=None,
-        help=f'little/heavy slip boundary [m] (default {SLIP_BOUNDARY_M:g})',
+        help=f'little/heavy slip boundary [m] (default {SPLIT_DEFAULTS.boundary_m:g})',
     )
     p.add_argument('--no-rebalance', action='store_true')
     p.add_argument(
         '--val-fraction',
         type=float,
         default=None,
-        help=f'validation share of the footholds, whole runs ({VAL_FRACTION:g})',
+        help=f'validation share of the footholds, whole runs ({SPLIT_DEFAULTS.val_fraction:g})',
     )
-    p.add_argument('--svr-c', type=float, default=None, help='SVR C (thesis 1.0)')
-    p.add_argument('--svr-epsilon', type=float, default=None, help='SVR epsilon (1e-5)')
+    p.add_argument('--svr-c', type=float, default=None, help=f'SVR C (thesis {SVR_DEFAULTS.C:g})')
+    p.add_argument(
+        '--svr-epsilon', type=float, default=None, help=f'SVR epsilon ({SVR_DEFAULTS.epsilon:g})'
+    )
 
 
 def add_target_argument(parser: argparse.ArgumentParser) -> None:
@@ -348,20 +362,20 @@ def _add_train(subparsers) -> None:
     _add_training_options(p)
     p.add_argument(
         '--cnn-variant',
-        choices=CNN_VARIANT_NAMES,
+        choices=sorted(CNN_VARIANTS),
         default='thesis',
         help="CNN architecture: 'thesis' (4.3.1, valid padding) or 'modern' "
         '(replicate padding + batch norm)',
     )
     p.add_argument(
-        '--padding', choices=PADDING_NAMES, default=None, help="override the variant's padding"
+        '--padding', choices=PADDINGS, default=None, help="override the variant's padding"
     )
     p.add_argument('--batch-norm', action='store_true', help='add batch norm (not thesis)')
     p.add_argument(
         '--test-fraction',
         type=float,
         default=None,
-        help=f'by-run test share without --holdout-terrain ({TEST_FRACTION:g})',
+        help=f'by-run test share without --holdout-terrain ({SPLIT_DEFAULTS.test_fraction:g})',
     )
     p.add_argument(
         '--grid-search',
@@ -419,7 +433,7 @@ def _add_evaluate(subparsers) -> None:
     cv.add_argument(
         '--cnn-variant',
         nargs='+',
-        choices=CNN_VARIANT_NAMES,
+        choices=sorted(CNN_VARIANTS),
         default=None,
         help='CNN variants compared on the folds (default: thesis modern)',
     )

@@ -19,16 +19,13 @@ from foothold_learning.errors import ModelFileError
 from foothold_learning.maps.cnn_fully_conv import score_map
 from foothold_learning.maps.terrain_scores import normalise
 from foothold_learning.models.cnn import (
-    CNN_VARIANTS,
-    PADDINGS,
-    CnnConfig,
     FootholdCnn,
-    cnn_variant,
     load_cnn,
     predict_patches,
     save_cnn,
     variant_name,
 )
+from foothold_learning.models.model_configs import CNN_VARIANTS, CnnConfig, cnn_variant
 from foothold_testing.synthetic_datasets import synthetic_terrain
 
 
@@ -109,9 +106,6 @@ def test_loading_a_missing_or_mismatched_cnn_says_what_is_wrong(tmp_path):
 
 
 def test_variants_are_the_thesis_layers_and_a_replicate_padded_batch_norm_net():
-    from foothold_learning.learning_cli import CNN_VARIANT_NAMES, PADDING_NAMES
-
-    assert set(CNN_VARIANT_NAMES) == set(CNN_VARIANTS) and set(PADDING_NAMES) == set(PADDINGS)
     assert cnn_variant('thesis') == CnnConfig()
     modern = FootholdCnn(cnn_variant('modern'))
     assert isinstance(modern.pad1, torch.nn.ReplicationPad2d)

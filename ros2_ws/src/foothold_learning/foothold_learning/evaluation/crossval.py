@@ -24,8 +24,8 @@ from foothold_learning.dataset.reader import FootholdDataset, filter_mask, load_
 from foothold_learning.errors import SplitError
 from foothold_learning.evaluation.paired import N_BOOTSTRAP, paired_comparison
 from foothold_learning.evaluation.scorecard import KINDS, score_set, training_baseline
-from foothold_learning.models.cnn import cnn_variant
 from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
+from foothold_learning.models.model_configs import cnn_variant
 from foothold_learning.models.splits import SplitConfig, Splits, make_splits
 from foothold_learning.models.svr import SvrConfig, fit_svr
 from foothold_learning.reporting.crossval_tables import crossval_markdown

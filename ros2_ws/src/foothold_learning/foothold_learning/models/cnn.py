@@ -8,15 +8,17 @@ sizes do not fit without some. Two choices, set by CnnConfig.padding:
   second pool then needs padding=1 on its 1x1 map, where it is the identity. No zeros are ever
   invented: zero-padding a normalised heightmap means "6 cm below the foot" and puts a fake
   cliff round every patch. It also makes the network exactly translation-equivariant, so a
-  whole terrain is scored fully-convolutionally (cnn_map.score_map) at ~150 kMAC per cell.
+  whole terrain is scored fully-convolutionally (maps.cnn_fully_conv.score_map) at ~150 kMAC
+  per cell.
 - 'same': zero 'same' padding as most image nets (even 10x10 kernel: explicit asymmetric
   ZeroPad2d((4, 5, 4, 5)), no padded-copy warning); 20 -> 20 -> 9 -> 9 -> 4, FC in 384.
   Score maps then go through batched patches (exact, ~10x slower).
 - 'replicate': the 'same' sizes, but the border is padded with its edge heights instead of
   zeros, so no fake cliff is invented round the patch.
 
-Variants (CNN_VARIANTS, `--cnn-variant`): 'thesis' is the thesis layers with 'valid' padding;
-'modern' is 'replicate' padding plus BatchNorm2d after each convolution (ours, not thesis).
+Variants (model_configs.CNN_VARIANTS, `--cnn-variant`): 'thesis' is the thesis layers with
+'valid' padding; 'modern' is 'replicate' padding plus BatchNorm2d after each convolution
+(ours, not thesis).
 
 Activations: ReLU after both convolutions and both hidden FC layers (thesis 2.5: ReLU, the
 common choice); linear output. The net predicts standardised slip; the training set's mean and
@@ -26,7 +28,7 @@ std are buffers, so forward() returns metres.
 from __future__ import annotations
 
 import itertools
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -35,52 +37,11 @@ import torch.nn.functional as F
 from torch import nn
 
 from foothold_learning.artifacts import atomic_path, read_json, write_json
-from foothold_learning.dataset.reader import PATCH_SIZE_PX
 from foothold_learning.errors import ModelFileError
+from foothold_learning.models.model_configs import CNN_VARIANTS, PADDINGS, CnnConfig
 
 CNN_FILE, CNN_META = 'cnn.pt', 'cnn.json'
 PATCH_BATCH = 4096  # patches per forward() in the batched (exact reference) path
-
-
-@dataclass(frozen=True)
-class CnnConfig:
-    """Architecture parameters (defaults: thesis 4.3.1); saved in cnn.json."""
-
-    input_px: int = PATCH_SIZE_PX
-    conv1_filters: int = 12
-    conv1_kernel_px: int = 10
-    pool_kernel_px: int = 3
-    pool_stride_px: int = 2
-    dropout1: float = 0.3
-    conv2_filters: int = 24
-    conv2_kernel_px: int = 5
-    dropout2: float = 0.2
-    fc_sizes: tuple[int, ...] = (500, 250)
-    padding: str = 'valid'  # 'valid', 'same' or 'replicate', see module docstring
-    batch_norm: bool = False  # ours, optional: BatchNorm2d after each convolution
-
-    @classmethod
-    def from_dict(cls, values: dict) -> CnnConfig:
-        """Rebuild from cnn.json (tuples come back as lists)."""
-        known = {f.name for f in fields(cls)}
-        kwargs = {
-            k: (tuple(v) if isinstance(v, list) else v) for k, v in values.items() if k in known
-        }
-        return cls(**kwargs)
-
-
-PADDINGS = ('valid', 'same', 'replicate')
-CNN_VARIANTS = {
-    'thesis': CnnConfig(),  # thesis 4.3.1 layers, no invented border
-    'modern': CnnConfig(padding='replicate', batch_norm=True),  # ours: size-keeping + BN
-}
-
-
-def cnn_variant(name: str) -> CnnConfig:
-    """The architecture of a named variant (see CNN_VARIANTS)."""
-    if name not in CNN_VARIANTS:
-        raise ValueError(f'CNN variant must be one of {sorted(CNN_VARIANTS)}, not {name!r}')
-    return CNN_VARIANTS[name]
 
 
 def variant_name(config: CnnConfig) -> str | None:

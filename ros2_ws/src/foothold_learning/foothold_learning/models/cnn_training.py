@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -12,27 +11,9 @@ from torch.utils.data import DataLoader, TensorDataset
 from tqdm import tqdm
 
 from foothold_learning.evaluation.metrics import rmse
-from foothold_learning.models.cnn import CnnConfig, FootholdCnn, predict_patches
+from foothold_learning.models.cnn import FootholdCnn, predict_patches
+from foothold_learning.models.model_configs import CnnConfig, CnnTrainConfig
 from foothold_learning.runtime import warn_if_spinning
-
-TORCH_THREADS = 2  # the machine budget: 2 cores
-EPOCHS = 60  # the thesis does not say; Fig 4.8 shows the RMSE flat well before
-BATCH_SIZE = 64
-LEARNING_RATE = 1e-3  # Adam's default
-PATIENCE_EPOCHS = 15  # stop when validation RMSE has not improved for this many epochs
-
-
-@dataclass(frozen=True)
-class CnnTrainConfig:
-    """Optimisation settings; the RMSE history is in metres of slip."""
-
-    epochs: int = EPOCHS
-    batch_size: int = BATCH_SIZE
-    learning_rate: float = LEARNING_RATE
-    weight_decay: float = 0.0
-    patience_epochs: int = PATIENCE_EPOCHS  # 0 disables early stopping
-    seed: int = 0
-    threads: int = TORCH_THREADS
 
 
 class CnnRegressor:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 
 import joblib
@@ -16,40 +16,15 @@ from sklearn.svm import SVR
 
 from foothold_learning.artifacts import atomic_path, read_json, write_json
 from foothold_learning.errors import ModelFileError
+from foothold_learning.models.model_configs import SvrConfig
 from foothold_learning.models.svr_features import FEATURE_DEFINITION, FEATURE_NAMES, patch_features
 
-SVR_EPSILON = 1e-5  # thesis 4.2.2
-SVR_C = 1.0  # thesis 4.2.2
-SVR_KERNEL = 'rbf'  # thesis 4.2.2: RBF beat linear
-# sklearn 0.17 (2016) default gamma 'auto' = 1/n_features = 0.2; on standardised features
-# 'scale' = 1/(n_features * var) gives the same value.
-SVR_GAMMA = 'scale'
-GRID_FOLDS = 3
-DEFAULT_GRID = {
-    'svr__C': (0.1, 1.0, 10.0),
-    'svr__epsilon': (1e-5, 1e-3, 1e-2),
-    'svr__gamma': ('scale', 0.05, 1.0),
-}
 # Kernel entries per block (rows x support vectors), 1 MB in float64: the block stays in the
 # CPU cache between the matmul, exp and mat-vec passes. Measured on 100k x 5876 entries, 2
 # threads: 1 << 22 (32 MB, the old size) 2.0 s, 1 << 19 1.4 s, 1 << 17 1.2 s, 1 << 15 2.5 s.
 PREDICT_BLOCK_ELEMENTS = 1 << 17
 PROGRESS_ROWS = 1 << 16  # update a progress bar every this many rows (tqdm costs ~us)
 SVR_FILE, SVR_META = 'svr.joblib', 'svr.json'
-
-
-@dataclass(frozen=True)
-class SvrConfig:
-    """SVR hyper-parameters and the optional grid search."""
-
-    epsilon: float = SVR_EPSILON  # metres of slip inside the loss-free tube
-    C: float = SVR_C
-    gamma: str | float = SVR_GAMMA  # RBF width on standardised features
-    kernel: str = SVR_KERNEL
-    cache_size_mb: float = 500.0
-    grid_search: bool = False
-    grid: dict = field(default_factory=lambda: dict(DEFAULT_GRID))
-    grid_folds: int = GRID_FOLDS  # GroupKFold by run_id
 
 
 class PatchFeatures(TransformerMixin, BaseEstimator):
