@@ -14,7 +14,6 @@ export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 . "$_foothold_root/ros2_ws/install/setup.bash"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
-export FOOTHOLD_ROOT="$_foothold_root"
 # DDS stays on loopback and shared memory unless FOOTHOLD_DDS_PROFILE names another profile
 # (for example one for your robot network); process_supervisor/ros_environment.py decides.
 FASTRTPS_DEFAULT_PROFILES_FILE="$(python -m process_supervisor.ros_environment)" || {

@@ -17,9 +17,10 @@ import psutil
 
 from foothold_sim.terrain import Terrain, save_terrain
 from process_supervisor.domain_lease import lease_domains
-from process_supervisor.ros_environment import REPO_ROOT, ros_environment
+from process_supervisor.graph import DEFAULT_INSTALL_DIR, node_executable
+from process_supervisor.ros_environment import ros_environment
 
-NODE = REPO_ROOT / 'ros2_ws' / 'install' / 'foothold_sim' / 'lib' / 'foothold_sim' / 'simulator'
+NODE = node_executable(DEFAULT_INSTALL_DIR, 'foothold_sim', 'simulator')
 FIRST_DOMAIN_ID = 150  # leased machine-wide, so a running campaign or test is not disturbed
 WARMUP_S = 5.0  # wall seconds after the first state before timing
 COMMAND_PERIOD_S = 0.2  # cmd_vel repeat period, wall

@@ -144,7 +144,7 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         '--dds-profile',
         type=Path,
         help='Fast DDS XML profile (default: $FOOTHOLD_DDS_PROFILE'
-        ' or config/fastdds_loopback.xml)',
+        ' or the loopback profile shipped with process_supervisor)',
     )
     add(
         '--domain-id-base',

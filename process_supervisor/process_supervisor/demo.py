@@ -16,9 +16,7 @@ from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from process_supervisor.ros_environment import REPO_ROOT
-
-DEFAULT_OUT = REPO_ROOT / 'demo_out'
+DEFAULT_OUT = Path('demo_out')  # in the folder the demo runs in (`make demo`: the checkout)
 # The unseen terrain's id must not be one of the collection terrains' (terrain_000, ...):
 # a score map of `terrain_000` would read as one of a training terrain.
 UNSEEN_PREFIX = 'unseen'

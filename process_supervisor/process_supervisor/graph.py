@@ -13,14 +13,18 @@ from process_supervisor.process_group import Command
 from process_supervisor.ros_environment import (
     DDS_PROFILE_OVERRIDE_VARIABLE,
     DEFAULT_DDS_PROFILE,
-    REPO_ROOT,
     dds_profile_path,
     ros_environment,
 )
 from process_supervisor.terrain_choice import TerrainFile
 from process_supervisor.terrains import check_supervisor_rules
 
-DEFAULT_INSTALL_DIR = REPO_ROOT / 'ros2_ws' / 'install'
+# The colcon install the user sourced (env.sh sources the checkout's), else the checkout's
+# install seen from the folder the command runs in; `--install` says it explicitly.
+COLCON_PREFIX_VARIABLE = 'COLCON_PREFIX_PATH'
+DEFAULT_INSTALL_DIR = Path(
+    (os.environ.get(COLCON_PREFIX_VARIABLE) or 'ros2_ws/install').split(os.pathsep)[0]
+)
 __all__ = [
     'DEFAULT_DDS_PROFILE',
     'DEFAULT_INSTALL_DIR',

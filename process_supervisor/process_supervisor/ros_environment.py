@@ -6,12 +6,9 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
-# The checkout the tools work in: env.sh sets FOOTHOLD_ROOT; without it, the checkout this
-# (editable) package lives in. An installed copy elsewhere sets the variable.
-ROOT_VARIABLE = 'FOOTHOLD_ROOT'
-REPO_ROOT = Path(os.environ.get(ROOT_VARIABLE) or Path(__file__).resolve().parents[2])
-# The one definition of the default DDS profile (env.sh asks this module for it).
-DEFAULT_DDS_PROFILE = REPO_ROOT / 'config' / 'fastdds_loopback.xml'
+# The one definition of the default DDS profile, shipped inside this package so an installed
+# copy needs no checkout (env.sh asks this module for it).
+DEFAULT_DDS_PROFILE = Path(__file__).with_name('fastdds_loopback.xml')
 # Users on a robot network point this variable at their own Fast DDS profile.
 DDS_PROFILE_OVERRIDE_VARIABLE = 'FOOTHOLD_DDS_PROFILE'
 RMW_IMPLEMENTATION = 'rmw_fastrtps_cpp'

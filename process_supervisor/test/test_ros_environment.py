@@ -1,4 +1,4 @@
-"""One source for the checkout root and the default DDS profile (env.sh asks Python)."""
+"""One source for the default DDS profile (env.sh asks Python) and the install folder."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from process_supervisor.ros_environment import ROOT_VARIABLE
+from process_supervisor import ros_environment
+from process_supervisor.graph import COLCON_PREFIX_VARIABLE
 
 TIMEOUT_S = 60
 
@@ -22,17 +23,17 @@ def _python(code: str, **env: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_root_override_moves_the_defaults(tmp_path: Path) -> None:
+def test_defaults_come_from_the_package_and_the_sourced_install(tmp_path: Path) -> None:
+    """No checkout is guessed: the profile ships in the package, the install is the sourced one."""
     result = _python(
         'from process_supervisor import ros_environment as r, graph as g;'
-        'print(r.REPO_ROOT, r.DEFAULT_DDS_PROFILE, g.DEFAULT_INSTALL_DIR)',
-        **{ROOT_VARIABLE: str(tmp_path)},
+        'print(r.DEFAULT_DDS_PROFILE, g.DEFAULT_INSTALL_DIR)',
+        **{COLCON_PREFIX_VARIABLE: f'{tmp_path}:/elsewhere'},
     )
-    assert result.stdout.split() == [
-        str(tmp_path),
-        str(tmp_path / 'config' / 'fastdds_loopback.xml'),
-        str(tmp_path / 'ros2_ws' / 'install'),
-    ], result.stderr
+    profile, install = result.stdout.split()
+    assert Path(profile) == Path(ros_environment.__file__).with_name('fastdds_loopback.xml')
+    assert Path(profile).is_file() and install == str(tmp_path), result.stderr
+    assert not hasattr(ros_environment, 'REPO_ROOT')
 
 
 def test_env_sh_takes_the_profile_from_python(tmp_path: Path) -> None:

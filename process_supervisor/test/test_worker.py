@@ -175,6 +175,6 @@ def test_graph_processes_get_the_graph_environment(make_worker, tmp_path: Path) 
     drive(worker, out.exists)
     domain, profile, rmw = out.read_text().split()
     assert domain == '43' and rmw == 'rmw_fastrtps_cpp'
-    assert profile.endswith('config/fastdds_loopback.xml') and Path(profile).is_file()
+    assert profile.endswith('process_supervisor/fastdds_loopback.xml') and Path(profile).is_file()
     worker.request_stop(force=True)
     drive(worker, in_state(worker, S.STOPPED))
