@@ -16,12 +16,9 @@ import pytest
 
 from foothold_learning.dataset.reader import load_dataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.evaluation.evaluate_command import (
-    EvaluationConfig,
-    evaluate,
-    load_models,
-)
+from foothold_learning.evaluation.evaluate_command import EvaluationConfig, evaluate
 from foothold_learning.evaluation.metrics import rmse
+from foothold_learning.models.model_directory import load_models
 from foothold_learning.models.splits import SplitConfig
 from foothold_learning.models.train_command import load_splits, train
 from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic

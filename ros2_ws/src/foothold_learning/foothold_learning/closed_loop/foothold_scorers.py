@@ -125,7 +125,7 @@ def heuristic_predictor(config: DatasetConfig) -> object:
 
 def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig) -> object:
     """The offline scorer of a `foothold train` folder: svr on metres, cnn on normalised."""
-    from foothold_learning.evaluation.evaluate_command import load_models
+    from foothold_learning.models.model_directory import load_models
 
     models = load_models(models_dir)
     if model == 'svr':

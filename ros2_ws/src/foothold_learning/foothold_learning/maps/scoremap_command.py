@@ -10,9 +10,9 @@ import numpy as np
 from foothold_learning.artifacts import atomic_path, write_json
 from foothold_learning.contract import HEIGHTMAP_SCALE_M as DEFAULT_HEIGHTMAP_SCALE_M
 from foothold_learning.errors import TerrainInputError
-from foothold_learning.evaluation.evaluate_command import load_models
 from foothold_learning.maps.terrain_scores import as_terrain, score_patches_slow, score_terrain
 from foothold_learning.maps.zoom_window import ZoomWindow, plot_scoremap_zoom
+from foothold_learning.models.model_directory import load_models
 from foothold_learning.reporting.figures import plot_scoremap
 
 SLOW_REGION_PX = 24  # side of the square of grid cells scored patch by patch (reference)
