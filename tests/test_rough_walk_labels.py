@@ -11,10 +11,11 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from foothold_learning.contract import HEAVY_SLIP_BOUNDARY_M, heavy_slip_rate
-from foothold_learning.data import load_dataset
 from foothold_learning.dataset import build_dataset
+from foothold_learning.dataset.reader import load_dataset
 from foothold_recorder.recording import RunRecorder, default_filename, write_recording
 from foothold_recorder.terrain_binding import terrain_binding
 from foothold_sim.state_message import to_view
@@ -56,6 +57,7 @@ def walk_and_record(
     return recorder.finish('walked')
 
 
+@pytest.mark.slow
 def test_rough_terrain_footholds_slip_under_both_labels(tmp_path: Path, record_property):
     # Steps in smaller patches than the default: more edges, so more slips per minute.
     terrain = generate_terrain(

@@ -11,14 +11,14 @@ from pathlib import Path
 
 import pytest
 
+from foothold_testing.stand_in import StandInGraph
+from foothold_testing.supervision import FAST, TICK_S, make_terrains
 from process_supervisor.campaign import Campaign, EventLog
 from process_supervisor.collect import Supervisor
 from process_supervisor.config import SupervisorConfig, TerrainOrder, WorkerConfig
 from process_supervisor.graph import graph_environment
-from process_supervisor.stand_in import StandInGraph
 from process_supervisor.terrain_choice import TerrainChooser, TerrainFile
 from process_supervisor.terrains import find_terrains
-from process_supervisor.testing import FAST, TICK_S, make_terrains
 from process_supervisor.worker import Worker, WorkerSetup
 
 
@@ -132,3 +132,15 @@ def open_supervisor(tmp_path: Path, terrain_dir: Path) -> Iterator[Callable[...,
         if supervisor.started and not supervisor.finished:
             supervisor.stop('test teardown')
         campaign.close()
+
+
+# A Ray cluster takes tens of seconds to start and its tests wait up to minutes: every test
+# that uses one (directly or through another fixture) is `slow`, left out of `make test-fast`.
+RAY_CLUSTER_FIXTURE = 'cluster'
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the tests of a Ray cluster `slow`, as ros_graph_fixtures marks graph tests."""
+    for item in items:
+        if RAY_CLUSTER_FIXTURE in getattr(item, 'fixturenames', ()):
+            item.add_marker(pytest.mark.slow)

@@ -11,16 +11,17 @@ from pathlib import Path
 
 import pytest
 
+from foothold_testing.stand_in import StandInGraph
+from foothold_testing.supervision import FAST, drive, gone, in_state
 from process_supervisor.config import RestartPolicy, StopEscalation
 from process_supervisor.process_group import Command
 from process_supervisor.progress import format_event
-from process_supervisor.stand_in import StandInGraph
 from process_supervisor.states import WorkerState
-from process_supervisor.testing import FAST, drive, gone, in_state
 
 S = WorkerState
 
 
+@pytest.mark.slow
 def test_crash_restarts_with_growing_backoff(make_worker) -> None:
     """Each fast consecutive crash doubles the delay before the restart."""
     crashing = StandInGraph({'recorder': ['--exit-after', '0.2', '--exit-code', '3']})
@@ -59,6 +60,7 @@ def test_sigstopped_node_is_hung_and_restarted(make_worker) -> None:
     assert gone(stopped_pid)
 
 
+@pytest.mark.slow
 def test_frozen_sim_time_is_a_hang(make_worker) -> None:
     """A live graph whose status stops advancing is hung after hang_timeout_s."""
     frozen = StandInGraph(per_instance={1: {'robot_supervisor': ['--freeze-after', '0.3']}})
@@ -173,6 +175,6 @@ def test_graph_processes_get_the_graph_environment(make_worker, tmp_path: Path) 
     drive(worker, out.exists)
     domain, profile, rmw = out.read_text().split()
     assert domain == '43' and rmw == 'rmw_fastrtps_cpp'
-    assert profile.endswith('config/fastdds_loopback.xml') and Path(profile).is_file()
+    assert profile.endswith('process_supervisor/fastdds_loopback.xml') and Path(profile).is_file()
     worker.request_stop(force=True)
     drive(worker, in_state(worker, S.STOPPED))

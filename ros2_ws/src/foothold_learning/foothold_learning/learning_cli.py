@@ -13,16 +13,21 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from foothold_learning.data import FILTER_NAMES, TARGETS
+from foothold_learning.dataset.reader import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
+from foothold_learning.models.model_configs import (
+    CNN_VARIANTS,
+    PADDINGS,
+    CnnTrainConfig,
+    SvrConfig,
+)
+from foothold_learning.models.splits import SplitConfig
 from foothold_learning.runtime import prepare_environment
-from foothold_learning.splits import SLIP_BOUNDARY_M, TEST_FRACTION, VAL_FRACTION
 
 EXIT_OK, EXIT_ERROR = 0, 2
-# Names of cnn.CNN_VARIANTS and cnn.PADDINGS (kept here so `foothold --help` does not import
-# torch; test_learning_cli holds them equal). Numeric defaults left None come from the configs.
-CNN_VARIANT_NAMES = ('modern', 'thesis')
-PADDING_NAMES = ('valid', 'same', 'replicate')
+# Defaults live in the config dataclasses (model_configs.py and splits.py, torch-free so
+# `foothold --help` stays quick); options left None take them, the help text shows them.
+SPLIT_DEFAULTS, SVR_DEFAULTS, CNN_TRAIN_DEFAULTS = SplitConfig(), SvrConfig(), CnnTrainConfig()
 # Options of `evaluate` that belong to one mode only (defaults None/False: "not given").
 CROSS_VALIDATION_OPTIONS = (
     'cnn_variant',
@@ -60,8 +65,6 @@ def _given(config, **values):
 
 def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
     """The SplitConfig the training options ask for."""
-    from foothold_learning.splits import SplitConfig
-
     return _given(
         SplitConfig(
             filters=None if args.filters is None else tuple(args.filters),
@@ -77,8 +80,6 @@ def _split_config(args: argparse.Namespace, holdout_terrain: str | None = None):
 
 def _cnn_train_config(args: argparse.Namespace):
     """The CnnTrainConfig the training options ask for."""
-    from foothold_learning.training import CnnTrainConfig
-
     return _given(
         CnnTrainConfig(),
         epochs=args.epochs,
@@ -91,8 +92,6 @@ def _cnn_train_config(args: argparse.Namespace):
 
 def _svr_config(args: argparse.Namespace):
     """The SvrConfig the training options ask for."""
-    from foothold_learning.svr import SvrConfig
-
     return _given(
         SvrConfig(),
         C=args.svr_c,
@@ -105,9 +104,9 @@ def _train(args: argparse.Namespace) -> int:
     """Train the requested model(s) into --out."""
     from dataclasses import replace
 
-    from foothold_learning.cnn import cnn_variant
-    from foothold_learning.data import load_dataset
-    from foothold_learning.workflow import train
+    from foothold_learning.dataset.reader import load_dataset
+    from foothold_learning.models.model_configs import cnn_variant
+    from foothold_learning.models.train_command import train
 
     split = _split_config(args, args.holdout_terrain)
     cnn = cnn_variant(args.cnn_variant)
@@ -140,8 +139,8 @@ def _train(args: argparse.Namespace) -> int:
 
 def _cross_validate(args: argparse.Namespace) -> int:
     """Leave-one-terrain-out: train per fold, write crossval.json/.md, print the tables."""
-    from foothold_learning.crossval import CrossValConfig, cross_validate_terrain
-    from foothold_learning.crossval_tables import crossval_markdown
+    from foothold_learning.evaluation.crossval import CrossValConfig, cross_validate_terrain
+    from foothold_learning.reporting.crossval_tables import crossval_markdown
 
     config = _given(
         CrossValConfig(
@@ -153,7 +152,7 @@ def _cross_validate(args: argparse.Namespace) -> int:
         n_bootstrap=args.bootstrap,
         cnn_variants=args.cnn_variant and tuple(args.cnn_variant),
     )
-    from foothold_learning.data import load_dataset
+    from foothold_learning.dataset.reader import load_dataset
 
     result = cross_validate_terrain(
         args.dataset,
@@ -202,7 +201,11 @@ def _evaluate(args: argparse.Namespace) -> int:
             f'{", ".join(ignored)} only apply with --cross-validate '
             'terrain; the models in --models are already trained'
         )
-    from foothold_learning.evaluation import EvaluationConfig, evaluate, markdown_table
+    from foothold_learning.evaluation.evaluate_command import (
+        EvaluationConfig,
+        evaluate,
+        markdown_table,
+    )
 
     config = _given(
         EvaluationConfig(learning_curve=not args.no_learning_curve, seed=args.seed),
@@ -225,9 +228,9 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 def _scoremap(args: argparse.Namespace) -> int:
     """Score the terrain for every --heading and write npz/png/json per heading."""
-    from foothold_learning.scoremap import as_terrain
-    from foothold_learning.scoremap_zoom import ZoomWindow
-    from foothold_learning.scoring import write_scoremap
+    from foothold_learning.maps.scoremap_command import write_scoremap
+    from foothold_learning.maps.terrain_scores import as_terrain
+    from foothold_learning.maps.zoom_window import ZoomWindow
 
     terrain = as_terrain(args.terrain)
     for heading in args.heading:
@@ -252,7 +255,7 @@ def _scoremap(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     """Assemble the HTML report from a campaign directory or explicit paths."""
-    from foothold_learning.report import REPORT_FILE, ReportInputs, write_report
+    from foothold_learning.reporting.report_command import REPORT_FILE, ReportInputs, write_report
 
     if args.campaign is not None:
         inputs = ReportInputs.from_campaign(args.campaign)
@@ -287,15 +290,28 @@ def _add_training_options(p: argparse.ArgumentParser) -> None:
         default=0,
         help='split, CNN and (evaluate) learning-curve / bootstrap seed',
     )
-    p.add_argument('--epochs', type=int, default=None, help='CNN epochs (max; default 60)')
+    p.add_argument(
+        '--epochs',
+        type=int,
+        default=None,
+        help=f'CNN epochs (max; default {CNN_TRAIN_DEFAULTS.epochs})',
+    )
     p.add_argument(
         '--patience',
         type=int,
         default=None,
-        help='CNN early stopping: epochs without validation improvement (15)',
+        help='CNN early stopping: epochs without validation improvement '
+        f'({CNN_TRAIN_DEFAULTS.patience_epochs})',
     )
-    p.add_argument('--batch-size', type=int, default=None, help='CNN batch (64)')
-    p.add_argument('--learning-rate', type=float, default=None, help='Adam (1e-3)')
+    p.add_argument(
+        '--batch-size', type=int, default=None, help=f'CNN batch ({CNN_TRAIN_DEFAULTS.batch_size})'
+    )
+    p.add_argument(
+        '--learning-rate',
+        type=float,
+        default=None,
+        help=f'Adam ({CNN_TRAIN_DEFAULTS.learning_rate:g})',
+    )
     p.add_argument(
         '--filters',
         nargs='*',
@@ -308,17 +324,19 @@ def _add_training_options(p: argparse.ArgumentParser) -> None:
         '--boundary-m',
         type=float,
         default=None,
-        help=f'little/heavy slip boundary [m] (default {SLIP_BOUNDARY_M:g})',
+        help=f'little/heavy slip boundary [m] (default {SPLIT_DEFAULTS.boundary_m:g})',
     )
     p.add_argument('--no-rebalance', action='store_true')
     p.add_argument(
         '--val-fraction',
         type=float,
         default=None,
-        help=f'validation share of the footholds, whole runs ({VAL_FRACTION:g})',
+        help=f'validation share of the footholds, whole runs ({SPLIT_DEFAULTS.val_fraction:g})',
     )
-    p.add_argument('--svr-c', type=float, default=None, help='SVR C (thesis 1.0)')
-    p.add_argument('--svr-epsilon', type=float, default=None, help='SVR epsilon (1e-5)')
+    p.add_argument('--svr-c', type=float, default=None, help=f'SVR C (thesis {SVR_DEFAULTS.C:g})')
+    p.add_argument(
+        '--svr-epsilon', type=float, default=None, help=f'SVR epsilon ({SVR_DEFAULTS.epsilon:g})'
+    )
 
 
 def add_target_argument(parser: argparse.ArgumentParser) -> None:
@@ -345,20 +363,20 @@ def _add_train(subparsers) -> None:
     _add_training_options(p)
     p.add_argument(
         '--cnn-variant',
-        choices=CNN_VARIANT_NAMES,
+        choices=sorted(CNN_VARIANTS),
         default='thesis',
         help="CNN architecture: 'thesis' (4.3.1, valid padding) or 'modern' "
         '(replicate padding + batch norm)',
     )
     p.add_argument(
-        '--padding', choices=PADDING_NAMES, default=None, help="override the variant's padding"
+        '--padding', choices=PADDINGS, default=None, help="override the variant's padding"
     )
     p.add_argument('--batch-norm', action='store_true', help='add batch norm (not thesis)')
     p.add_argument(
         '--test-fraction',
         type=float,
         default=None,
-        help=f'by-run test share without --holdout-terrain ({TEST_FRACTION:g})',
+        help=f'by-run test share without --holdout-terrain ({SPLIT_DEFAULTS.test_fraction:g})',
     )
     p.add_argument(
         '--grid-search',
@@ -416,7 +434,7 @@ def _add_evaluate(subparsers) -> None:
     cv.add_argument(
         '--cnn-variant',
         nargs='+',
-        choices=CNN_VARIANT_NAMES,
+        choices=sorted(CNN_VARIANTS),
         default=None,
         help='CNN variants compared on the folds (default: thesis modern)',
     )

@@ -15,21 +15,18 @@ import numpy as np
 import pytest
 import torch
 
-from foothold_learning.cnn import (
-    CNN_VARIANTS,
-    PADDINGS,
-    CnnConfig,
+from foothold_learning.errors import ModelFileError
+from foothold_learning.maps.cnn_fully_conv import score_map
+from foothold_learning.maps.terrain_scores import normalise
+from foothold_learning.models.cnn import (
     FootholdCnn,
-    cnn_variant,
     load_cnn,
     predict_patches,
     save_cnn,
     variant_name,
 )
-from foothold_learning.cnn_map import score_map
-from foothold_learning.errors import ModelFileError
-from foothold_learning.scoremap import normalise
-from foothold_learning.synthetic import synthetic_terrain
+from foothold_learning.models.model_configs import CNN_VARIANTS, CnnConfig, cnn_variant
+from foothold_testing.synthetic_datasets import synthetic_terrain
 
 
 @pytest.mark.parametrize('padding', ['valid', 'same', 'replicate'])
@@ -77,6 +74,7 @@ def test_whole_map_scores_equal_patch_by_patch_scores(config):
     assert np.isnan(scores[:10]).all() and np.isnan(scores[:, 39:]).all()
 
 
+@pytest.mark.slow
 def test_trained_cnn_whole_map_equals_patch_by_patch(campaign):
     model, _ = load_cnn(campaign.models)
     heights = synthetic_terrain(40, seed=4).astype(np.float64)
@@ -108,9 +106,6 @@ def test_loading_a_missing_or_mismatched_cnn_says_what_is_wrong(tmp_path):
 
 
 def test_variants_are_the_thesis_layers_and_a_replicate_padded_batch_norm_net():
-    from foothold_learning.learning_cli import CNN_VARIANT_NAMES, PADDING_NAMES
-
-    assert set(CNN_VARIANT_NAMES) == set(CNN_VARIANTS) and set(PADDING_NAMES) == set(PADDINGS)
     assert cnn_variant('thesis') == CnnConfig()
     modern = FootholdCnn(cnn_variant('modern'))
     assert isinstance(modern.pad1, torch.nn.ReplicationPad2d)

@@ -5,11 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from foothold_learning.dataset.plots import fired_filters
-from foothold_learning.dataset.synthetic import synthetic_recording
 from foothold_recorder.recording import default_filename, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.synthetic_recordings import synthetic_recording
 from process_supervisor.foothold_cli import main
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
@@ -35,57 +36,17 @@ def _campaign(root: Path) -> tuple[Path, Path]:
     return root / 'terrains', root / 'rec'
 
 
+@pytest.mark.slow
 def test_cli_build_then_plot_writes_png_figures(tmp_path: Path, capsys) -> None:
     terrains, rec = _campaign(tmp_path)
     out = tmp_path / 'ds.h5'
-    assert (
-        main(
-            [
-                'dataset',
-                'build',
-                str(rec),
-                '--terrains',
-                str(terrains),
-                '--out',
-                str(out),
-                '--no-progress',
-            ]
-        )
-        == 0
-    )
+    build = ['dataset', 'build', str(rec), '--terrains', str(terrains), '--out', str(out)]
+    build.append('--no-progress')
+    assert main(build) == 0
     assert '180 in' in capsys.readouterr().out
-    assert (
-        main(
-            [
-                'dataset',
-                'build',
-                str(rec),
-                '--terrains',
-                str(terrains),
-                '--out',
-                str(out),
-                '--no-progress',
-            ]
-        )
-        == 2
-    )  # refuses to overwrite
+    assert main(build) == 2  # refuses to overwrite
     assert '--append' in capsys.readouterr().err
-    assert (
-        main(
-            [
-                'dataset',
-                'build',
-                str(rec),
-                '--terrains',
-                str(terrains),
-                '--out',
-                str(out),
-                '--append',
-                '--no-progress',
-            ]
-        )
-        == 0
-    )
+    assert main([*build, '--append']) == 0
     assert '3 already present' in capsys.readouterr().out
     figures = tmp_path / 'figures'
     assert main(['dataset', 'plot', str(out), '--out', str(figures)]) == 0

@@ -14,21 +14,19 @@ import shutil
 import numpy as np
 import pytest
 
-from foothold_learning.data import load_dataset
+from foothold_learning.dataset.reader import load_dataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.evaluation import (
-    EvaluationConfig,
-    evaluate,
-    load_models,
-)
-from foothold_learning.metrics import rmse
-from foothold_learning.splits import SplitConfig
-from foothold_learning.synthetic import SyntheticConfig, write_synthetic
-from foothold_learning.workflow import load_splits, train
+from foothold_learning.evaluation.evaluate_command import EvaluationConfig, evaluate
+from foothold_learning.evaluation.metrics import rmse
+from foothold_learning.models.model_directory import load_models
+from foothold_learning.models.splits import SplitConfig
+from foothold_learning.models.train_command import load_splits, train
+from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 
 CURVE = EvaluationConfig(curve_fractions=(0.3, 1.0), curve_seeds=2)
 
 
+@pytest.mark.slow
 def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(campaign, tmp_path):
     """Also: the learning curve retrains every point with the full budget, several seeds."""
     result = evaluate(campaign.dataset, campaign.models, tmp_path, CURVE, progress=False)
@@ -56,6 +54,7 @@ def test_table_compares_baselines_svr_cnn_on_the_same_sets_and_writes_figures(ca
     _check_learning_curve(result['learning_curve'], campaign)
 
 
+@pytest.mark.slow
 def test_natural_set_baselines_are_the_natural_training_mean_and_median(campaign, tmp_path):
     result = evaluate(
         campaign.dataset,

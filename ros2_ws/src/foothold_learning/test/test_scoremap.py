@@ -13,9 +13,8 @@ import numpy as np
 import pytest
 import torch
 
-from foothold_learning.cnn import load_cnn
 from foothold_learning.errors import TerrainInputError
-from foothold_learning.scoremap import (
+from foothold_learning.maps.terrain_scores import (
     as_terrain,
     extract_patches,
     heading_grid,
@@ -24,8 +23,9 @@ from foothold_learning.scoremap import (
     score_patches_slow,
     score_terrain,
 )
-from foothold_learning.svr import load_svr
-from foothold_learning.synthetic import synthetic_terrain
+from foothold_learning.models.cnn import load_cnn
+from foothold_learning.models.svr import load_svr
+from foothold_testing.synthetic_datasets import synthetic_terrain
 
 TOLERANCE_M = 1e-6
 
@@ -79,6 +79,7 @@ def test_fast_scores_equal_slow_patch_by_patch_scores(models, heading_deg):
         np.testing.assert_allclose(region, slow[name], atol=TOLERANCE_M, rtol=0)
 
 
+@pytest.mark.slow
 def test_at_heading_zero_terrain_cells_are_scored_exactly_as_the_thesis_did(models):
     svr, cnn = models
     heights = synthetic_terrain(48, seed=6)

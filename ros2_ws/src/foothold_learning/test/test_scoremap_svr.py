@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 import torch
 
-from foothold_learning.features import map_features
-from foothold_learning.scoremap import score_terrain
-from foothold_learning.scoremap_svr import FLOAT32_ATOL_M, check_against_sklearn, predict_map
-from foothold_learning.svr import load_svr
-from foothold_learning.synthetic import synthetic_terrain
+from foothold_learning.maps.svr_map import FLOAT32_ATOL_M, check_against_sklearn, predict_map
+from foothold_learning.maps.terrain_scores import score_terrain
+from foothold_learning.models.svr import load_svr
+from foothold_learning.models.svr_features import map_features
+from foothold_testing.synthetic_datasets import synthetic_terrain
 
 
 @pytest.fixture(scope='module')

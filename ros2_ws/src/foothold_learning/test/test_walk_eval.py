@@ -11,16 +11,16 @@ import shutil
 import numpy as np
 import pytest
 
-from foothold_learning.learning_cli import main
-from foothold_learning.walk_eval import TrialResult, TrialSpec, make_specs, trial_seed
-from foothold_learning.walk_eval_cli import gait_config_for, register, run_walk_eval
-from foothold_learning.walk_eval_report import FIGURE_METRICS
-from foothold_learning.walk_eval_stats import (
+from foothold_learning.closed_loop.walk_eval import TrialResult, TrialSpec, make_specs, trial_seed
+from foothold_learning.closed_loop.walk_eval_report import FIGURE_METRICS
+from foothold_learning.closed_loop.walk_eval_stats import (
     bootstrap_interval,
     cell_metrics,
     check_pairing,
     wilson_interval,
 )
+from foothold_learning.learning_cli import main
+from foothold_learning.walk_eval_cli import gait_config_for, register, run_walk_eval
 from foothold_sim.gait import GaitConfig
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
@@ -90,6 +90,7 @@ def test_pairing_is_checked():
         check_pairing(paired[:3])
 
 
+@pytest.mark.slow
 def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     terrain = generate_terrain(TerrainConfig(size_px=257, slope_deg=5.0), seed=3)
     save_terrain(terrain, tmp_path / 'terrains')

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.stats import binomtest
 
-from foothold_learning.walk_eval import TrialResult, TrialSpec, trial_seed
-from foothold_learning.walk_eval_paired import (
+from foothold_learning.closed_loop.walk_eval import TrialResult, TrialSpec, trial_seed
+from foothold_learning.closed_loop.walk_eval_paired import (
     learned_vs_heuristic,
     paired_markdown,
     paired_table,
@@ -105,9 +105,9 @@ def test_learned_arms_are_paired_against_the_heuristic():
 
 
 def test_an_existing_walk_eval_json_is_reanalysed(tmp_path, capsys):
-    from foothold_learning.walk_eval_paired import main
-    from foothold_learning.walk_eval_report import write_outputs
-    from foothold_learning.walk_eval_stats import metrics_table
+    from foothold_learning.closed_loop.walk_eval_paired import main
+    from foothold_learning.closed_loop.walk_eval_report import write_outputs
+    from foothold_learning.closed_loop.walk_eval_stats import metrics_table
 
     results = [
         trial(arm, run, h, False, 2.0)

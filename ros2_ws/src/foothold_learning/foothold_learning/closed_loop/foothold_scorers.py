@@ -1,0 +1,169 @@
+"""Foothold scorers for closed-loop selection (issue 13): heuristic, svr and cnn.
+
+A scorer answers `score(foot_id, heading_rad, xy) -> (predicted_slip_m, valid)` for world-frame
+foot-ball centres, the signature `foothold_sim.foothold_selection.FootholdSelector` takes.
+Heights come from a `HeightSource` (one small interface: the contract's patches around points),
+so an elevation-map topic can replace the terrain file.
+
+Patches come from the one patch contract (`foothold_learning.contract.patches_for_points`:
+the foot-centre patch turned into the heading, normalised relative to its centre pixel), the
+function the dataset builder calls: a learned scorer sees exactly what it was trained on, and
+a candidate whose patch leaves the map (the contract's `inside` false) is not valid. On a
+sloped terrain the patch keeps the slope relative to its centre pixel (20 deg: +-3.6 cm across
+the 20 cm patch), which the normaliser maps into the input range like any other height.
+
+The `heuristic` scorer has no learning: the height range (max - min, m) within
+`HEURISTIC_RADIUS_PX` of the foot centre after removing the least-squares plane of the whole
+patch (so a uniform slope scores 0 and a step edge under the ball scores its height). It is
+a height, not a slip, but on the same scale: the thesis's heavy slips happen at edges of a
+few centimetres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from foothold_learning import contract
+from foothold_learning.dataset.build_config import DatasetConfig
+from foothold_learning.errors import ModelFileError
+
+MODEL_NAMES = ('heuristic', 'svr', 'cnn')
+HEURISTIC_RADIUS_PX = 3  # ball foot radius 2.5 cm (RobotParams.foot_radius_m) plus 0.5 cm
+FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
+
+
+class HeightSource(Protocol):
+    """Where heights come from: the terrain file today, an elevation map later."""
+
+    def patches(self, xy: np.ndarray, heading_rad: float) -> contract.FootholdPatches:
+        """The contract's patches (raw, normalised, inside) around world points."""
+
+
+class TerrainHeightSource:
+    """Heights from a loaded `foothold_sim.terrain.Terrain` (the gait's known map)."""
+
+    def __init__(self, terrain: object, config: DatasetConfig | None = None) -> None:
+        """Keep the terrain and the dataset's patch geometry."""
+        self.terrain = terrain
+        self.config = config or DatasetConfig()
+
+    def patches(self, xy: np.ndarray, heading_rad: float) -> contract.FootholdPatches:
+        """contract.patches_for_points on the terrain (one interpolation for all points)."""
+        c = self.config
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        return contract.patches_for_points(
+            self.terrain.heights_m,
+            xy,
+            heading_rad,
+            float(self.terrain.resolution_m),
+            c.heightmap_scale_m,
+            c.patch_size_px,
+            c.patch_pitch_m,
+        )
+
+
+def _plane_design(size_px: int) -> np.ndarray:
+    """(S*S, 3) design matrix [1, row, col] of a least-squares plane over a patch."""
+    rows, cols = np.mgrid[0:size_px, 0:size_px]
+    return np.column_stack((np.ones(size_px * size_px), rows.ravel(), cols.ravel()))
+
+
+@dataclass
+class PatchScorer:
+    """Score points with a patch model: `predict(contract patches) -> slip_m`."""
+
+    name: str
+    source: HeightSource
+    predict: object  # Callable[[contract.FootholdPatches], np.ndarray]
+
+    def __call__(
+        self, foot_id: str, heading_rad: float, xy: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted slip (m, NaN where invalid) and validity for each point."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        valid = np.isfinite(xy).all(axis=1) & np.isfinite(heading_rad)
+        slip = np.full(len(xy), np.nan)
+        if valid.any():
+            patches = self.source.patches(xy[valid], float(heading_rad))
+            scored = np.flatnonzero(valid)[patches.inside]
+            valid[:] = False
+            valid[scored] = True
+            if scored.size:
+                inside = contract.FootholdPatches(
+                    patches.heightmap[patches.inside],
+                    patches.heightmap_raw_m[patches.inside],
+                    patches.inside[patches.inside],
+                )
+                slip[scored] = np.asarray(self.predict(inside), dtype=np.float64)
+        valid &= np.isfinite(slip)
+        return slip, valid
+
+
+def heuristic_predictor(config: DatasetConfig) -> object:
+    """Detrended height range within HEURISTIC_RADIUS_PX of the patch centre (m)."""
+    size, c = config.patch_size_px, config.centre_px
+    design = _plane_design(size)
+    fit = np.linalg.pinv(design)  # (3, S*S): plane coefficients of a flattened patch
+    rows, cols = np.mgrid[0:size, 0:size]
+    disc = ((rows - c) ** 2 + (cols - c) ** 2 <= HEURISTIC_RADIUS_PX**2).ravel()
+    design_disc = design[disc]
+
+    def predict(patches: contract.FootholdPatches) -> np.ndarray:
+        raw = patches.heightmap_raw_m
+        flat = raw.reshape(len(raw), -1).astype(np.float64)
+        # einsum, not BLAS: a few hundred thousand products, and BLAS threads only contend
+        coef = np.einsum('nk,jk->nj', flat, fit)
+        residual = flat[:, disc] - np.einsum('nj,dj->nd', coef, design_disc)
+        return residual.max(axis=1) - residual.min(axis=1)
+
+    return predict
+
+
+def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig) -> object:
+    """The offline scorer of a `foothold train` folder: svr on metres, cnn on normalised."""
+    from foothold_learning.models.model_directory import load_models
+
+    models = load_models(models_dir)
+    if model == 'svr':
+        if models.svr is None:
+            raise ModelFileError(
+                f'{models_dir} holds no svr model; train one with '
+                '`foothold train --model svr` or choose model cnn'
+            )
+        return lambda patches: models.svr.predict(patches.heightmap_raw_m)
+    from foothold_learning.models.cnn import predict_patches
+
+    if models.cnn is None:
+        raise ModelFileError(
+            f'{models_dir} holds no cnn model; train one with '
+            '`foothold train --model cnn` or choose model svr'
+        )
+    scale = float(models.cnn_meta['dataset'].get('heightmap_scale_m', config.heightmap_scale_m))
+    if abs(scale - config.heightmap_scale_m) > 1e-12:
+        raise ModelFileError(
+            f'the cnn in {models_dir} learnt a {scale} m normaliser, the '
+            f'scorer uses {config.heightmap_scale_m} m; pass a matching '
+            'DatasetConfig'
+        )
+    return lambda patches: predict_patches(models.cnn, patches.heightmap)
+
+
+def make_scorer(
+    model: str,
+    source: HeightSource,
+    models_dir: str | Path | None = None,
+    config: DatasetConfig | None = None,
+) -> PatchScorer:
+    """A scorer by name: 'heuristic' (no models needed), 'svr' or 'cnn' (from models_dir)."""
+    config = config or DatasetConfig()
+    if model == 'heuristic':
+        return PatchScorer('heuristic', source, heuristic_predictor(config))
+    if model not in MODEL_NAMES:
+        raise ModelFileError(f'unknown scorer model {model!r}; choose one of {MODEL_NAMES}')
+    if not models_dir:
+        raise ModelFileError(f'model {model} needs a models folder from `foothold train`')
+    return PatchScorer(model, source, learned_predictor(models_dir, model, config))

@@ -1,0 +1,182 @@
+"""The thesis CNN (4.3.1) in PyTorch, its model files, and whole-map scoring with it.
+
+Layers (thesis 4.3.1): 20x20 input; conv 12@10x10; max-pool 3x3/2; dropout 0.3; conv 24@5x5;
+max-pool 3x3/2; dropout 0.2; FC 500; FC 250; output 1. The thesis gives no padding, and its
+sizes do not fit without some. Two choices, set by CnnConfig.padding:
+
+- 'valid' (default): no padding in the convolutions: 20 -> conv 11 -> pool 5 -> conv 1; the
+  second pool then needs padding=1 on its 1x1 map, where it is the identity. No zeros are ever
+  invented: zero-padding a normalised heightmap means "6 cm below the foot" and puts a fake
+  cliff round every patch. It also makes the network exactly translation-equivariant, so a
+  whole terrain is scored fully-convolutionally (maps.cnn_fully_conv.score_map) at ~150 kMAC
+  per cell.
+- 'same': zero 'same' padding as most image nets (even 10x10 kernel: explicit asymmetric
+  ZeroPad2d((4, 5, 4, 5)), no padded-copy warning); 20 -> 20 -> 9 -> 9 -> 4, FC in 384.
+  Score maps then go through batched patches (exact, ~10x slower).
+- 'replicate': the 'same' sizes, but the border is padded with its edge heights instead of
+  zeros, so no fake cliff is invented round the patch.
+
+Variants (model_configs.CNN_VARIANTS, `--cnn-variant`): 'thesis' is the thesis layers with
+'valid' padding; 'modern' is 'replicate' padding plus BatchNorm2d after each convolution
+(ours, not thesis).
+
+Activations: ReLU after both convolutions and both hidden FC layers (thesis 2.5: ReLU, the
+common choice); linear output. The net predicts standardised slip; the training set's mean and
+std are buffers, so forward() returns metres.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from foothold_learning.artifacts import atomic_path, read_json, write_json
+from foothold_learning.errors import ModelFileError
+from foothold_learning.models.model_configs import CNN_VARIANTS, PADDINGS, CnnConfig
+
+CNN_FILE, CNN_META = 'cnn.pt', 'cnn.json'
+PATCH_BATCH = 4096  # patches per forward() in the batched (exact reference) path
+
+
+def variant_name(config: CnnConfig) -> str | None:
+    """The variant a config is, or None for a custom architecture."""
+    return next((name for name, c in CNN_VARIANTS.items() if c == config), None)
+
+
+def _same_pad(kernel: int, mode: str) -> nn.Module:
+    """Asymmetric padding that keeps the size for an even or odd kernel (zeros or edges)."""
+    before, after = (kernel - 1) // 2, kernel // 2
+    pads = (before, after, before, after)
+    return nn.ReplicationPad2d(pads) if mode == 'replicate' else nn.ZeroPad2d(pads)
+
+
+class FootholdCnn(nn.Module):
+    """Patch (B, 20, 20) normalised heightmap -> predicted slip (B,) in metres."""
+
+    def __init__(
+        self, config: CnnConfig = CnnConfig(), slip_mean_m: float = 0.0, slip_std_m: float = 1.0
+    ) -> None:
+        super().__init__()
+        if config.padding not in PADDINGS:
+            raise ValueError(f'padding must be one of {PADDINGS}, not {config.padding!r}')
+        same = config.padding != 'valid'
+        self.config = config
+        self.pad1 = _same_pad(config.conv1_kernel_px, config.padding) if same else nn.Identity()
+        self.conv1 = nn.Conv2d(1, config.conv1_filters, config.conv1_kernel_px)
+        self.bn1 = nn.BatchNorm2d(config.conv1_filters) if config.batch_norm else nn.Identity()
+        self.pool1 = nn.MaxPool2d(config.pool_kernel_px, config.pool_stride_px)
+        self.drop1 = nn.Dropout(config.dropout1)
+        self.pad2 = _same_pad(config.conv2_kernel_px, config.padding) if same else nn.Identity()
+        self.conv2 = nn.Conv2d(config.conv1_filters, config.conv2_filters, config.conv2_kernel_px)
+        self.bn2 = nn.BatchNorm2d(config.conv2_filters) if config.batch_norm else nn.Identity()
+        self.pool2 = nn.MaxPool2d(
+            config.pool_kernel_px, config.pool_stride_px, padding=0 if same else 1
+        )
+        self.drop2 = nn.Dropout(config.dropout2)
+        self.eval()  # probe the flattened size without touching BatchNorm statistics
+        with torch.no_grad():
+            n_flat = self._features(torch.zeros(1, 1, config.input_px, config.input_px))
+        self.train()
+        sizes = (n_flat.shape[1], *config.fc_sizes)
+        layers: list[nn.Module] = []
+        for n_in, n_out in itertools.pairwise(sizes):
+            layers += [nn.Linear(n_in, n_out), nn.ReLU()]
+        layers.append(nn.Linear(sizes[-1], 1))
+        self.head = nn.Sequential(*layers)
+        self.register_buffer('slip_mean_m', torch.tensor(float(slip_mean_m)))
+        self.register_buffer('slip_std_m', torch.tensor(float(slip_std_m)))
+
+    def _features(self, x: torch.Tensor) -> torch.Tensor:
+        """Convolutional part, flattened."""
+        x = self.pool1(F.relu(self.bn1(self.conv1(self.pad1(x)))))
+        x = self.pool2(F.relu(self.bn2(self.conv2(self.pad2(self.drop1(x))))))
+        return torch.flatten(self.drop2(x), 1)
+
+    def forward_standardised(self, x: torch.Tensor) -> torch.Tensor:
+        """Prediction in units of the training slip std around its mean (what MSE sees)."""
+        if x.dim() == 3:
+            x = x.unsqueeze(1)
+        return self.head(self._features(x)).squeeze(1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Predicted slip in metres."""
+        return self.forward_standardised(x) * self.slip_std_m + self.slip_mean_m
+
+
+def predict_patches(
+    model: FootholdCnn, heightmaps: np.ndarray, batch: int = PATCH_BATCH
+) -> np.ndarray:
+    """Predict (N, 20, 20) normalised heightmaps in eval mode, in batches; returns metres."""
+    model.eval()
+    data = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
+    out = []
+    with torch.no_grad():
+        for start in range(0, data.shape[0], batch):
+            out.append(model(data[start : start + batch]).numpy())
+    return np.concatenate(out) if out else np.zeros(0, dtype=np.float32)
+
+
+def save_cnn(
+    directory: str | Path, model: FootholdCnn, metadata: dict, overwrite: bool = False
+) -> Path:
+    """Write cnn.pt (state_dict only: weights + slip scaling buffers) and cnn.json."""
+    directory = Path(directory)
+    with atomic_path(directory / CNN_FILE, overwrite) as tmp:
+        torch.save(model.state_dict(), tmp)
+    sidecar = {
+        **metadata,
+        'model': 'cnn',
+        'file': CNN_FILE,
+        'architecture': asdict(model.config),
+        'n_parameters': int(sum(p.numel() for p in model.parameters())),
+        'input': 'heightmap (N, 20, 20) normalised 0.5*(h - h[10,10])/scale + 0.5',
+    }
+    write_json(directory / CNN_META, sidecar, overwrite)
+    return directory / CNN_FILE
+
+
+def load_cnn(directory: str | Path) -> tuple[FootholdCnn, dict]:
+    """Rebuild the net from cnn.json, load cnn.pt, return it in eval mode with the sidecar."""
+    directory = Path(directory)
+    path, meta_path = directory / CNN_FILE, directory / CNN_META
+    if not path.is_file() or not meta_path.is_file():
+        raise ModelFileError(
+            f'{directory} has no {CNN_FILE} + {CNN_META}; run '
+            '`foothold train DATASET --model cnn --out DIR` first'
+        )
+    meta = read_json(meta_path)
+    model = FootholdCnn(CnnConfig.from_dict(meta['architecture']))
+    try:
+        model.load_state_dict(torch.load(path, map_location='cpu', weights_only=True))
+    except (RuntimeError, KeyError) as err:
+        raise ModelFileError(
+            f'{path} does not match the architecture in {meta_path}: {err}'
+        ) from err
+    return model.eval(), meta
+
+
+def export_onnx(model: FootholdCnn, path: str | Path) -> str:
+    """Export to ONNX if the optional onnx package is installed; returns what happened."""
+    try:
+        import onnx  # noqa: F401 (only probing that the optional exporter dependency exists)
+    except ImportError:
+        return 'skipped: the onnx package is not installed'
+    dummy = torch.zeros(1, 1, model.config.input_px, model.config.input_px)
+    try:
+        torch.onnx.export(
+            model.eval(),
+            (dummy,),
+            str(path),
+            input_names=['heightmap'],
+            output_names=['slip_m'],
+            dynamic_axes={'heightmap': {0: 'batch'}},
+        )
+    except Exception as err:  # noqa: BLE001 (optional extra: report, never fail training)
+        return f'failed: {err}'
+    return f'written: {Path(path).name}'
