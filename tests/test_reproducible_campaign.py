@@ -9,6 +9,8 @@ build`) must have equal labels; campaign C, another seed, must not.
 
 from __future__ import annotations
 
+import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -116,7 +118,8 @@ def datasets(tmp_path_factory) -> dict[str, dict[tuple[str, int], float]]:
     )  # resumed: keeps the seed, does runs 2 and 3
     collect(terrains, root / 'c', '--runs', '2', '--seed', str(OTHER_SEED))
     return {name: labels(root / name, terrains) for name in 'abc'} | {
-        's002': {p.name for p in (root / 'b').glob('recordings/s002-*/*.json')}
+        's002': {p.name for p in (root / 'b').glob('recordings/s002-*/*.json')},
+        'summary_a': json.loads((root / 'a' / 'summary.json').read_text()),
     }
 
 
@@ -132,3 +135,24 @@ def test_another_seed_gives_other_footholds(datasets):
     a, c = datasets['a'], datasets['c']
     assert set(a) & set(c)  # the same run names ...
     assert sorted(a.values()) != sorted(c.values())  # ... other placements, other labels
+
+
+def test_summary_shows_the_cpu_of_every_process_kind_per_simulated_second(datasets):
+    summary = datasets['summary_a']
+    cpu = summary['cpu']
+    kinds = ('simulator', 'robot_supervisor', 'recorder', 'process_supervisor')
+    assert set(cpu['cpu_s_per_sim_s']) == set(kinds)
+    assert all(cpu['cpu_s'][kind] > 0 for kind in kinds)
+    per_sim_s = cpu['cpu_s_per_sim_s']
+    # Plausible, not timing: the simulator steps the physics, so it costs the most, and the
+    # processes cannot have used more CPU than all cores for the whole wall time.
+    assert per_sim_s['simulator'] > max(per_sim_s['robot_supervisor'], per_sim_s['recorder'])
+    assert cpu['cpu_s_total'] <= summary['wall_time_s'] * os.cpu_count()
+    assert cpu['cpu_s_total'] == pytest.approx(sum(cpu['cpu_s'].values()), abs=0.01)
+    assert cpu['cpu_s_per_sim_s_total'] == pytest.approx(
+        cpu['cpu_s_total'] / summary['sim_time_s'], rel=1e-3
+    )
+    assert cpu['footholds_per_cpu_s'] == pytest.approx(
+        summary['footholds'] / cpu['cpu_s_total'], rel=1e-3
+    )
+    assert summary['footholds'] > 0

@@ -12,6 +12,7 @@ from typing import Any
 
 from process_supervisor.campaign import RECORDINGS_DIR, Campaign, iso_time
 from process_supervisor.config import SupervisorConfig
+from process_supervisor.cpu_accounting import own_cpu_s
 from process_supervisor.domain_lease import lease_domains
 from process_supervisor.graph import GraphBuilder, graph_environment
 from process_supervisor.process_group import (
@@ -240,6 +241,7 @@ class Supervisor:
             footholds=totals.footholds,
             runs_completed=totals.runs_completed,
             restarts=dict(totals.restarts),
+            cpu_s=round(own_cpu_s(), 3),  # this process's own: the summary's process supervisor
             **numbered,
         )
         self.summary = campaign_summary(self.campaign.folder, self.recording_reader)

@@ -11,6 +11,7 @@ from rich.table import Table
 
 from process_supervisor.campaign import EVENTS_FILE, RECORDINGS_DIR, read_events
 from process_supervisor.config import format_duration
+from process_supervisor.cpu_use import cpu_use, cpu_use_rows
 from process_supervisor.verify import RecordingReader, verify_recordings
 
 SECONDS_PER_HOUR = 3600.0
@@ -76,6 +77,7 @@ def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dic
         'per_worker': {w: dict(c) for w, c in sorted(per_worker.items())},
         'recordings': recordings.to_json(),
     }
+    summary['cpu'] = cpu_use(events, stops, sim_time_s, recordings.footholds)
     per_node = _per_node(events)
     if per_node:  # --backend ray
         summary['per_node'] = per_node
@@ -127,6 +129,7 @@ def print_summary(summary: dict[str, Any], console: Console) -> None:
             'yes' if recordings['verified'] else f'NO: {len(recordings["corrupt"])} corrupt',
         ),
     ]
+    rows.extend(cpu_use_rows(summary.get('cpu')))
     for node, entry in summary.get('per_node', {}).items():
         rows.append(
             (

@@ -16,6 +16,7 @@ from typing import Any
 
 from process_supervisor.campaign import EventLog
 from process_supervisor.config import RestartPolicy, WorkerConfig, format_duration
+from process_supervisor.cpu_accounting import GraphCpu
 from process_supervisor.exit_report import describe_exit
 from process_supervisor.graph import GraphBuilder, GraphLaunch
 from process_supervisor.liveness import LivenessMonitor, stuck_processes
@@ -119,6 +120,7 @@ class Worker:
         self.last_reason: str | None = None
         self.graph: ProcessGroup | None = None
         self.monitor: LivenessMonitor | None = None
+        self.cpu = GraphCpu()  # CPU seconds of the current graph's processes
         self._teardown: Teardown | None = None
         self._started_at = 0.0
         self._running_since: float | None = None
@@ -249,6 +251,8 @@ class Worker:
         if self._stop_requested and self._after_stop in (S.BACKOFF, S.STARTING):
             self._after_stop = S.STOPPED
         if self._teardown is not None:
+            if self.graph is not None:
+                self.cpu.sample(self.graph.running_pids())  # before the teardown reaps them
             if self._force:
                 self._teardown.force(now)
             if not self._teardown.step(now):
@@ -325,6 +329,7 @@ class Worker:
         self._running_since = None
         self._stuck_since = {}
         self.backoff_until = None
+        self.cpu = GraphCpu()
         setup = self.setup
         pick = self.terrains.choose()
         seed = graph_seed(setup.campaign_seed, setup.session, setup.index, self.instance)
@@ -404,6 +409,7 @@ class Worker:
             self._begin_stop(now, Cause.STOP, 'stop requested', after=S.STOPPED)
             return True
         assert self.graph is not None and self.monitor is not None
+        self.cpu.sample(self.graph.running_pids())  # a zombie's final figure, before the reap
         exits = self.graph.poll()
         if exits:
             self._on_exits(now, exits)
@@ -530,6 +536,7 @@ class Worker:
             sim_time_s=round(status.sim_time_s, 3) if status else 0.0,
             recordings=new_recordings,
             status_read_errors=monitor.read_errors if monitor else 0,
+            cpu_s=self.cpu.totals(),
         )
         self.graph, self.monitor, self._teardown = None, None, None
         if self.batch is not None and self.runs is not None:
