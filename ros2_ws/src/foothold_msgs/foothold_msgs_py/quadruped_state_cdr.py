@@ -90,7 +90,14 @@ def decode_quadruped_state(data: bytes, with_foot_position: bool = True) -> Stat
             f'{CDR_LE_HEADER.hex()}); was it written by another middleware or byte order?'
         )
     try:
-        return _decode(data, with_foot_position)
+        if with_foot_position:
+            view = _decode_known_shape(data)
+            if view is not None:
+                return view
+        view = _decode(data, with_foot_position)
+        if with_foot_position:
+            _learn_shape(data, view)
+        return view
     except (struct.error, IndexError, UnicodeDecodeError) as err:
         raise StateDecodeError(
             f'QuadrupedState of {len(data)} bytes is truncated or corrupt: {err}'
@@ -143,6 +150,113 @@ def _decode(b: bytes, with_foot_position: bool) -> StateView:
         body[7:10],
         body[10:13],
         tuple(names),
+        *arrays,
+        tuple(feet),
+    )
+
+
+class _Shape(NamedTuple):
+    """One message shape for decoding: its struct and where its parts sit in the values."""
+
+    struct: struct.Struct
+    names: tuple  # the joint-name values as encoded: count, (size, bytes) per name
+    names_end: int
+    arrays: tuple[tuple[int, int], ...]  # (index of the count, count) of the three arrays
+    feet: tuple[tuple[int, tuple], ...]  # (index of the id size, (size, id bytes)) per foot
+    joint_names: tuple[str, ...]
+    foot_ids: tuple[str, ...]
+
+
+_BODY_START = 8  # values: sec, nanosec, frame size, frame, sequence, status, size, message
+_BODY_END = _BODY_START + _BODY.size // 8
+_FOOT_DOUBLES = _FOOT_VECTORS.size // 8
+MAX_SHAPES = 64  # distinct (size, frame_id, status_message lengths); more decode field by field
+_shapes: dict[tuple[int, int, int], _Shape] = {}
+
+
+def _shape_key(b: bytes) -> tuple[int, int, int]:
+    """(message size, frame_id size, status_message size): selects a known shape."""
+    (frame_size,) = _U32.unpack_from(b, 12)
+    (message_size,) = _U32.unpack_from(b, _align(_align(16 + frame_size, 8) + 9, 4))
+    return len(b), frame_size, message_size
+
+
+def _learn_shape(b: bytes, view: StateView) -> None:
+    """Remember the shape of a message decoded field by field, so the next is one unpack."""
+    key = _shape_key(b)
+    if key in _shapes or len(_shapes) >= MAX_SHAPES:
+        return
+    arrays = (view.joint_positions, view.joint_velocities, view.joint_efforts)
+    layout = _Layout(
+        key[1] - 1,
+        key[2] - 1,
+        view.joint_names,
+        tuple(len(a) for a in arrays),
+        tuple(foot.foot_id for foot in view.feet),
+    )
+    if layout.struct.size != len(b) - _HEADER_SIZE:
+        return  # padding the encoder would not write: keep decoding field by field
+    # As struct unpacks them: each string's bytes end with its NUL.
+    names = tuple(v + b'\0' if isinstance(v, bytes) else v for v in layout.names)
+    i = _BODY_END + len(names)
+    array_slots = []
+    for values in arrays:
+        array_slots.append((i, len(values)))
+        i += 1 + len(values)
+    feet = []
+    for size, foot_id in layout.foot_ids:
+        feet.append((i, (size, foot_id + b'\0')))
+        i += 3 + _FOOT_DOUBLES
+    _shapes[key] = _Shape(
+        layout.struct,
+        names,
+        _BODY_END + len(names),
+        tuple(array_slots),
+        tuple(feet),
+        tuple(view.joint_names),
+        tuple(foot.foot_id for foot in view.feet),
+    )
+
+
+def _decode_known_shape(b: bytes) -> StateView | None:
+    """One struct unpack for a message of a known shape; None if its shape is new."""
+    if len(b) < 16:
+        return None
+    shape = _shapes.get(_shape_key(b))
+    if shape is None:
+        return None
+    v = shape.struct.unpack_from(b, _HEADER_SIZE)
+    if v[_BODY_END : shape.names_end] != shape.names:
+        return None  # same sizes, other joint names
+    arrays = []
+    for index, count in shape.arrays:
+        if v[index] != count:
+            return None
+        arrays.append(v[index + 1 : index + 1 + count])
+    feet = []
+    for (index, encoded_id), foot_id in zip(shape.feet, shape.foot_ids):
+        if v[index : index + 2] != encoded_id:
+            return None
+        d = index + 3
+        feet.append(
+            FootView(
+                foot_id, v[index + 2], v[d : d + 3], v[d + 3 : d + 6], v[d + 6 : d + 10],
+                v[d + 10 : d + 13], v[d + 13 : d + 16],
+            )
+        )  # fmt: skip
+    body = v[_BODY_START:_BODY_END]
+    return StateView(
+        v[0],
+        v[1],
+        v[3][:-1].decode(),
+        v[4],
+        v[5],
+        v[7][:-1].decode(),
+        body[0:3],
+        body[3:7],
+        body[7:10],
+        body[10:13],
+        shape.joint_names,
         *arrays,
         tuple(feet),
     )

@@ -166,3 +166,18 @@ def test_states_without_foot_position_decode_with_it_absent():
     assert decoded.feet == tuple(
         f._replace(foot_position=decoded.feet[0].foot_position) for f in view.feet
     )
+
+
+def test_a_known_shape_with_other_names_or_values_decodes_as_itself():
+    """The decoder unpacks a shape it has seen in one go: it must check the names."""
+    rng = np.random.default_rng(5)
+    first = random_view(rng)
+    decode_quadruped_state(encode_quadruped_state(first))  # learns the shape
+    joints_renamed = first._replace(joint_names=tuple(n[::-1] for n in first.joint_names))
+    feet_renamed = first._replace(
+        feet=tuple(foot._replace(foot_id=foot.foot_id[::-1]) for foot in first.feet)
+    )
+    other = random_view(rng)
+    for view in (first, joints_renamed, feet_renamed, other, first):
+        assert decode_quadruped_state(encode_quadruped_state(view)) == view
+        assert decode_quadruped_state(serialize_message(to_msg(view))) == view
