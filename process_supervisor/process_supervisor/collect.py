@@ -95,6 +95,7 @@ class Supervisor:
         self.stop_reason: str | None = None
         self.summary: dict[str, Any] | None = None
         self._start_mono = 0.0
+        self._start_cpu_s = 0.0
         self._next_shm_cleanup: float | None = None
         self._last_periodic_cleanup = 0.0
 
@@ -149,6 +150,7 @@ class Supervisor:
         """Kill orphans of an earlier dead session, clean /dev/shm, start every worker."""
         now = time.monotonic() if now is None else now
         self._start_mono = self._last_periodic_cleanup = now
+        self._start_cpu_s = own_cpu_s()
         self._kill_orphans()
         self.events.emit(
             'session_start',
@@ -241,7 +243,7 @@ class Supervisor:
             footholds=totals.footholds,
             runs_completed=totals.runs_completed,
             restarts=dict(totals.restarts),
-            cpu_s=round(own_cpu_s(), 3),  # this process's own: the summary's process supervisor
+            cpu_s=round(own_cpu_s() - self._start_cpu_s, 3),  # the supervisor's own, this session
             **numbered,
         )
         self.summary = campaign_summary(self.campaign.folder, self.recording_reader)

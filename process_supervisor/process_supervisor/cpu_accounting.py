@@ -33,7 +33,7 @@ def process_cpu_s(pid: int) -> float | None:
 
 
 def own_cpu_s() -> float:
-    """CPU seconds of this process (all its threads) since it started."""
+    """CPU seconds of this process (all its threads) so far."""
     return time.process_time()
 
 
