@@ -198,30 +198,63 @@ def stored_config(h5: h5py.File) -> DatasetConfig:
     return DatasetConfig.from_json(h5.attrs['config_json'])
 
 
-def _append(group: h5py.Group, columns: dict[str, list[np.ndarray]]) -> None:
-    """Concatenate buffered pieces per column and write them after the existing rows."""
-    for name, pieces in columns.items():
-        data = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
-        dataset = group[name]
-        start = dataset.shape[0]
-        dataset.resize(start + data.shape[0], axis=0)
-        dataset[start:] = data
+class ChunkAlignedColumns:
+    """Buffers rows for the columns of one group and writes them whole chunks at a time.
+
+    Each write ends on a chunk boundary, so every chunk is compressed and written once. A
+    write ending mid-chunk would leave a partial chunk that the next write must read back,
+    decompress, recompress and store again in new file space: the heightmap chunks
+    (chunk_rows x 20 x 20 float32, 6.6 MB) do not fit the chunk cache, and that rewrite
+    made the build slower per foothold the larger the campaign (issue 17).
+    """
+
+    def __init__(self, group: h5py.Group, names: list[str]) -> None:
+        self._group = group
+        first = group[names[0]]
+        self.chunk_rows = first.chunks[0]  # create_layout gives a group's columns one chunking
+        self.rows_written = first.shape[0]
+        self.rows_buffered = 0
+        self._pieces: dict[str, list[np.ndarray]] = {name: [] for name in names}
+
+    def add(self, values: dict[str, np.ndarray], n_rows: int) -> None:
+        """Queue n_rows rows (one array per column), then write the whole chunks they fill."""
+        for name, pieces in self._pieces.items():
+            pieces.append(values[name])
+        self.rows_buffered += n_rows
+        end = self.rows_written + self.rows_buffered
+        self._write(end - end % self.chunk_rows - self.rows_written)
+
+    def flush(self) -> None:
+        """Write every buffered row (the last chunk may be partial)."""
+        self._write(self.rows_buffered)
+
+    def _write(self, n_rows: int) -> None:
+        if n_rows <= 0:
+            return
+        start = self.rows_written
+        for name, pieces in self._pieces.items():
+            data = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
+            rest = data[n_rows:]
+            pieces[:] = [rest] if rest.shape[0] else []
+            dataset = self._group[name]
+            dataset.resize(start + n_rows, axis=0)
+            dataset[start:] = data[:n_rows]
+        self.rows_written += n_rows
+        self.rows_buffered -= n_rows
 
 
 class DatasetAppender:
-    """Buffers whole runs and writes them to an open dataset a chunk at a time."""
+    """Queues whole runs and writes them to an open dataset, chunk by chunk per group."""
 
     def __init__(self, h5: h5py.File, config: DatasetConfig) -> None:
         self._h5 = h5
-        self._config = config
         self._fields = foothold_fields(config)
-        self.n_rows = h5[FOOTHOLDS]['slip_m'].shape[0]
-        self.n_path = h5[PATHS]['time_s'].shape[0]
-        self.n_inputs = h5[INPUTS]['sha256'].shape[0]
-        self._buffered = 0
-        self._rows: dict[str, list[np.ndarray]] = {name: [] for name in self._fields}
-        self._paths: dict[str, list[np.ndarray]] = {name: [] for name in PATH_FIELDS}
-        self._inputs: dict[str, list[np.ndarray]] = {name: [] for name in INPUT_FIELDS}
+        self._rows = ChunkAlignedColumns(h5[FOOTHOLDS], list(self._fields))
+        self._paths = ChunkAlignedColumns(h5[PATHS], list(PATH_FIELDS))
+        self._inputs = ChunkAlignedColumns(h5[INPUTS], list(INPUT_FIELDS))
+        self.n_rows = self._rows.rows_written
+        self.n_path = self._paths.rows_written
+        self.n_inputs = self._inputs.rows_written
 
     def known_checksums(self) -> set[str]:
         """Sha256 of every input already in the file."""
@@ -235,6 +268,7 @@ class DatasetAppender:
     ) -> None:
         """Queue one run's rows (path_start relative to the run) and its /inputs row."""
         n = columns['slip_m'].shape[0]
+        rows = {}
         for name, spec in self._fields.items():
             if name == 'input_index':
                 value = np.full(n, self.n_inputs, dtype=np.int32)
@@ -242,33 +276,24 @@ class DatasetAppender:
                 value = columns[name] + self.n_path
             else:
                 value = columns[name]
-            self._rows[name].append(
-                np.asarray(value, dtype=spec.dtype if spec.dtype is not STRING else object)
-            )
-        for name in PATH_FIELDS:
-            self._paths[name].append(paths[name].astype(np.float32))
+            rows[name] = np.asarray(value, dtype=object if spec.dtype is STRING else spec.dtype)
+        n_path = paths['time_s'].shape[0]
         source = {**source, 'n_footholds': n, 'first_row': self.n_rows}
-        for name, spec in INPUT_FIELDS.items():
-            dtype = object if spec.dtype is STRING else spec.dtype
-            self._inputs[name].append(np.array([source[name]], dtype=dtype))
+        inputs = {
+            name: np.array([source[name]], dtype=object if spec.dtype is STRING else spec.dtype)
+            for name, spec in INPUT_FIELDS.items()
+        }
+        self._rows.add(rows, n)
+        self._paths.add({name: paths[name].astype(np.float32) for name in PATH_FIELDS}, n_path)
+        self._inputs.add(inputs, 1)
         self.n_rows += n
-        self.n_path += paths['time_s'].shape[0]
+        self.n_path += n_path
         self.n_inputs += 1
-        self._buffered += n
-        if self._buffered >= self._config.chunk_rows:
-            self.flush()
 
     def flush(self) -> None:
         """Write everything buffered."""
-        if not self._inputs['sha256']:
-            return
-        _append(self._h5[FOOTHOLDS], self._rows)
-        _append(self._h5[PATHS], self._paths)
-        _append(self._h5[INPUTS], self._inputs)
-        for buffers in (self._rows, self._paths, self._inputs):
-            for pieces in buffers.values():
-                pieces.clear()
-        self._buffered = 0
+        for columns in (self._rows, self._paths, self._inputs):
+            columns.flush()
 
     def add_report(self, report: dict) -> None:
         """Store one build report (JSON) in /build_reports and as the root attribute."""
