@@ -1,4 +1,4 @@
-"""Building the HDF5 file: schema round trip, determinism, append, bad inputs, no overwrite."""
+"""Building the HDF5 file: schema, determinism, append, bad inputs, no overwrite, chunk writes."""
 
 from __future__ import annotations
 
@@ -11,9 +11,17 @@ import numpy as np
 import pytest
 
 from foothold_learning.dataset import BUILDER_VERSION, FILTER_NAMES, DatasetConfig, build_dataset
-from foothold_learning.dataset.h5store import foothold_fields
+from foothold_learning.dataset.compare import dataset_differences
+from foothold_learning.dataset.features import run_rows
+from foothold_learning.dataset.h5store import (
+    STRING,
+    ChunkAlignedColumns,
+    foothold_fields,
+    read_columns,
+)
 from foothold_learning.dataset.inputs import file_sha256
 from foothold_learning.dataset.synthetic import synthetic_recording
+from foothold_learning.dataset.terrains import TerrainCache, default_terrain_loader
 from foothold_learning.errors import DatasetError, OutputExistsError
 from foothold_recorder.recording import default_filename, read_recording, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
@@ -226,3 +234,72 @@ def test_report_counts_filters(campaign, tmp_path: Path) -> None:
         assert report.filtered[name] == np.count_nonzero(flags & (1 << i))
     assert report.footholds_kept == np.count_nonzero(flags == 0)
     assert report.footholds_kept + report.footholds_flagged == report.footholds_in
+
+
+def test_writes_end_on_chunk_boundaries(tmp_path: Path) -> None:
+    """Rows reach the file a whole chunk at a time (a partial chunk only at the end)."""
+    rng = np.random.default_rng(3)
+    with h5py.File(tmp_path / 'columns.h5', 'w') as h5:
+        group = h5.create_group('g')
+        group.create_dataset('x', (0, 2, 2), maxshape=(None, 2, 2), chunks=(10, 2, 2), dtype='f4')
+        group.create_dataset('s', (0,), maxshape=(None,), chunks=(10,), dtype=STRING)
+        pieces = [(rng.normal(size=(7, 2, 2)), [f'r{i}'] * 7) for i in range(5)]
+        columns = ChunkAlignedColumns(group, ['x', 's'])
+        lengths_on_disk = []
+        for x, s in pieces[:3]:
+            columns.add({'x': x, 's': np.array(s, dtype=object)}, 7)
+            lengths_on_disk.append(group['x'].shape[0])
+        columns.flush()
+        assert lengths_on_disk == [0, 10, 20] and group['x'].shape[0] == 21
+        # Appending to a file that ends mid-chunk first fills that chunk up.
+        columns = ChunkAlignedColumns(group, ['x', 's'])
+        columns.add({'x': pieces[3][0], 's': np.array(pieces[3][1], dtype=object)}, 7)
+        assert group['x'].shape[0] == 21
+        columns.add({'x': pieces[4][0], 's': np.array(pieces[4][1], dtype=object)}, 7)
+        assert (group['x'].shape[0], group['s'].shape[0]) == (30, 30)
+        columns.flush()
+        expected = np.concatenate([x for x, _ in pieces]).astype(np.float32)
+        np.testing.assert_array_equal(group['x'][()], expected)
+        assert list(group['s'].asstr()[()]) == [v for _, s in pieces for v in s]
+
+
+def test_small_chunks_store_what_run_rows_computed(campaign, tmp_path: Path) -> None:
+    """Runs split across many chunks (7 rows each) keep every value of every column."""
+    terrains, _, files = campaign
+    config = DatasetConfig(chunk_rows=7)
+    build_dataset(files, terrains, tmp_path / 'small.h5', config=config)
+    build_dataset(files, terrains, tmp_path / 'default.h5')
+    _assert_same(_all_data(tmp_path / 'small.h5'), _all_data(tmp_path / 'default.h5'))
+    cache = TerrainCache(terrains, default_terrain_loader(), 2)
+    expected: dict[str, list[np.ndarray]] = {}
+    for path in files:
+        recording = read_recording(path)
+        run_id = f'{recording.meta.run_id}@{recording.meta.date}'
+        columns, _ = run_rows(recording, cache.get(recording.meta.terrain_id), config, run_id)
+        for name, value in columns.items():
+            expected.setdefault(name, []).append(value)
+    with h5py.File(tmp_path / 'small.h5', 'r') as h5:
+        assert h5['footholds/heightmap'].chunks == (7, 20, 20)
+        stored = read_columns(h5)
+    for name in ('heightmap', 'heightmap_raw_m', 'slip_m', 'foot_slip_m', 'run_id', 'foot_id'):
+        want = np.concatenate(expected[name])
+        want = want.astype(stored[name].dtype) if want.dtype != object else want.astype(str)
+        np.testing.assert_array_equal(stored[name], want, err_msg=name)
+
+
+def test_compare_lists_what_differs(campaign, tmp_path: Path) -> None:
+    terrains, rec, _ = campaign
+    one, two = tmp_path / 'one.h5', tmp_path / 'two.h5'
+    build_dataset([rec], terrains, one)
+    build_dataset([rec], terrains, two)
+    timing_and_name = ('elapsed_s', 'output')
+    assert dataset_differences(one, two, timing_and_name) == []
+    assert any('last_report_json' in line for line in dataset_differences(one, two))
+    with h5py.File(two, 'r+') as h5:
+        h5['footholds/slip_m'][3] += 0.001
+        h5['footholds/heightmap'].attrs['heightmap_scale_m'] = 0.05
+    found = dataset_differences(one, two, timing_and_name)
+    assert '/footholds/slip_m: values differ in 1 rows, first row 3' in found
+    assert any(
+        line.startswith('/footholds/heightmap: attribute heightmap_scale_m') for line in found
+    )

@@ -205,7 +205,8 @@ class ChunkAlignedColumns:
     write ending mid-chunk would leave a partial chunk that the next write must read back,
     decompress, recompress and store again in new file space: the heightmap chunks
     (chunk_rows x 20 x 20 float32, 6.6 MB) do not fit the chunk cache, and that rewrite
-    made the build slower per foothold the larger the campaign (issue 17).
+    made the build slower per foothold the larger the campaign (issue 17). Rows are copied
+    once, into one preallocated chunk per column.
     """
 
     def __init__(self, group: h5py.Group, names: list[str]) -> None:
@@ -213,34 +214,38 @@ class ChunkAlignedColumns:
         first = group[names[0]]
         self.chunk_rows = first.chunks[0]  # create_layout gives a group's columns one chunking
         self.rows_written = first.shape[0]
-        self.rows_buffered = 0
-        self._pieces: dict[str, list[np.ndarray]] = {name: [] for name in names}
+        self._buffers = {
+            name: np.empty((self.chunk_rows, *group[name].shape[1:]), dtype=group[name].dtype)
+            for name in names
+        }
+        self._filled = 0
+        # An appended file may end mid-chunk: the first write fills that chunk up.
+        self._room = self.chunk_rows - self.rows_written % self.chunk_rows
 
     def add(self, values: dict[str, np.ndarray], n_rows: int) -> None:
-        """Queue n_rows rows (one array per column), then write the whole chunks they fill."""
-        for name, pieces in self._pieces.items():
-            pieces.append(values[name])
-        self.rows_buffered += n_rows
-        end = self.rows_written + self.rows_buffered
-        self._write(end - end % self.chunk_rows - self.rows_written)
+        """Queue n_rows rows (one array per column); write each chunk as it fills."""
+        done = 0
+        while done < n_rows:
+            take = min(n_rows - done, self._room - self._filled)
+            for name, buffer in self._buffers.items():
+                buffer[self._filled : self._filled + take] = values[name][done : done + take]
+            self._filled += take
+            done += take
+            if self._filled == self._room:
+                self.flush()
 
     def flush(self) -> None:
         """Write every buffered row (the last chunk may be partial)."""
-        self._write(self.rows_buffered)
-
-    def _write(self, n_rows: int) -> None:
-        if n_rows <= 0:
+        if not self._filled:
             return
-        start = self.rows_written
-        for name, pieces in self._pieces.items():
-            data = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
-            rest = data[n_rows:]
-            pieces[:] = [rest] if rest.shape[0] else []
+        start, end = self.rows_written, self.rows_written + self._filled
+        for name, buffer in self._buffers.items():
             dataset = self._group[name]
-            dataset.resize(start + n_rows, axis=0)
-            dataset[start:] = data[:n_rows]
-        self.rows_written += n_rows
-        self.rows_buffered -= n_rows
+            dataset.resize(end, axis=0)
+            dataset[start:end] = buffer[: self._filled]
+        self.rows_written = end
+        self._room = self.chunk_rows - end % self.chunk_rows
+        self._filled = 0
 
 
 class DatasetAppender:
@@ -284,7 +289,7 @@ class DatasetAppender:
             for name, spec in INPUT_FIELDS.items()
         }
         self._rows.add(rows, n)
-        self._paths.add({name: paths[name].astype(np.float32) for name in PATH_FIELDS}, n_path)
+        self._paths.add(paths, n_path)  # float32 by the copy into the chunk buffer
         self._inputs.add(inputs, 1)
         self.n_rows += n
         self.n_path += n_path
