@@ -33,7 +33,8 @@ FILTER_PARAMETERS = (
     'min_stance_duration_s',
     'min_stance_samples',
 )
-# HDF5 chunk cache per open dataset (each has its own): holds two heightmap chunks.
+# HDF5 chunk cache per open dataset (each has its own). The 6.6 MB heightmap chunks do not
+# fit: ChunkAlignedColumns writes every chunk whole, so none is read back.
 CHUNK_CACHE_BYTES = 4 << 20
 
 
