@@ -14,6 +14,7 @@ from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
 DISCOVERY_TIMEOUT_S = 20.0
 TERRAIN_SIZE_PX = 513  # 5.12 m: the rim of a full-size terrain is outside it
+PLACED_TOLERANCE_M = 0.05
 
 
 @pytest.fixture
@@ -82,10 +83,15 @@ def test_cmd_vel_walks_and_reset_robot_places_or_refuses(simulator, ros_node):
     assert not refused.success and 'cannot place the robot' in refused.message
     placed = call(ros_node, ResetRobot, 'reset_robot', ResetRobot.Request(x=-1.0, y=0.5, yaw=0.0))
     assert placed.success, placed.message
-    mark = len(received['states'])
-    assert spin_until(ros_node, lambda: len(received['states']) > mark + 50, 10.0)
+    # States published before the reset may still be queued for this reader (the simulator
+    # runs many times faster than real time): wait for the placed pose, not for a count.
+
+    def placed_there() -> bool:
+        pose = received['states'][-1].body_pose.position
+        return abs(pose.x + 1.0) < PLACED_TOLERANCE_M and abs(pose.y - 0.5) < PLACED_TOLERANCE_M
+
+    assert spin_until(ros_node, placed_there, 10.0), received['states'][-1].body_pose.position
     start = received['states'][-1].body_pose.position
-    assert (start.x, start.y) == (pytest.approx(-1.0, abs=0.05), pytest.approx(0.5, abs=0.05))
     walk = Twist()
     walk.linear.x = 0.05
 
