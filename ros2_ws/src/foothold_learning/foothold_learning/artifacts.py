@@ -1,4 +1,4 @@
-"""Write output files whole or not at all, and refuse to overwrite unless told to."""
+"""Write output files whole or not at all, refuse to overwrite unless told to; find model files."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from foothold_learning.errors import OutputExistsError
+from foothold_learning.errors import ModelFileError, OutputExistsError
 from foothold_msgs_py.atomic_file import FinalNameTakenError
 from foothold_msgs_py.atomic_file import atomic_path as shared_atomic_path
 
@@ -38,6 +38,17 @@ def atomic_path(path: str | Path, overwrite: bool = False) -> Iterator[Path]:
             f'{path} appeared while writing (another writer?); it was '
             'not overwritten: remove it or pass --overwrite'
         ) from err
+
+
+def model_files(directory: str | Path, model: str, *names: str) -> list[Path]:
+    """The paths of one model's files in `directory`; ModelFileError if any is missing."""
+    paths = [Path(directory) / name for name in names]
+    if not all(path.is_file() for path in paths):
+        raise ModelFileError(
+            f'{directory} has no {" + ".join(names)}; run '
+            f'`foothold train DATASET --model {model} --out DIR` first'
+        )
+    return paths
 
 
 def _jsonable(value: Any) -> Any:

@@ -15,9 +15,12 @@ from pathlib import Path
 
 from foothold_learning.dataset.reader import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
+from foothold_learning.evaluation.evaluation_configs import CrossValConfig, EvaluationConfig
+from foothold_learning.maps.map_configs import SLOW_REGION_PX, ZoomWindow
 from foothold_learning.models.model_configs import (
     CNN_VARIANTS,
     PADDINGS,
+    TORCH_THREADS,
     CnnTrainConfig,
     SvrConfig,
 )
@@ -25,9 +28,12 @@ from foothold_learning.models.splits import SplitConfig
 from foothold_learning.runtime import prepare_environment
 
 EXIT_OK, EXIT_ERROR = 0, 2
-# Defaults live in the config dataclasses (model_configs.py and splits.py, torch-free so
-# `foothold --help` stays quick); options left None take them, the help text shows them.
+# Defaults live in the config dataclasses (model_configs.py, splits.py, evaluation_configs.py,
+# map_configs.py: torch-free so `foothold --help` stays quick); options left None take them,
+# the help text shows them.
 SPLIT_DEFAULTS, SVR_DEFAULTS, CNN_TRAIN_DEFAULTS = SplitConfig(), SvrConfig(), CnnTrainConfig()
+EVALUATION_DEFAULTS, CROSS_VALIDATION_DEFAULTS = EvaluationConfig(), CrossValConfig()
+ZOOM_DEFAULTS = ZoomWindow()
 # Options of `evaluate` that belong to one mode only (defaults None/False: "not given").
 CROSS_VALIDATION_OPTIONS = (
     'cnn_variant',
@@ -139,7 +145,7 @@ def _train(args: argparse.Namespace) -> int:
 
 def _cross_validate(args: argparse.Namespace) -> int:
     """Leave-one-terrain-out: train per fold, write crossval.json/.md, print the tables."""
-    from foothold_learning.evaluation.crossval import CrossValConfig, cross_validate_terrain
+    from foothold_learning.evaluation.crossval import cross_validate_terrain
     from foothold_learning.reporting.crossval_tables import crossval_markdown
 
     config = _given(
@@ -201,11 +207,7 @@ def _evaluate(args: argparse.Namespace) -> int:
             f'{", ".join(ignored)} only apply with --cross-validate '
             'terrain; the models in --models are already trained'
         )
-    from foothold_learning.evaluation.evaluate_command import (
-        EvaluationConfig,
-        evaluate,
-        markdown_table,
-    )
+    from foothold_learning.evaluation.evaluate_command import evaluate, markdown_table
 
     config = _given(
         EvaluationConfig(learning_curve=not args.no_learning_curve, seed=args.seed),
@@ -230,7 +232,6 @@ def _scoremap(args: argparse.Namespace) -> int:
     """Score the terrain for every --heading and write npz/png/json per heading."""
     from foothold_learning.maps.scoremap_command import write_scoremap
     from foothold_learning.maps.terrain_scores import as_terrain
-    from foothold_learning.maps.zoom_window import ZoomWindow
 
     terrain = as_terrain(args.terrain)
     for heading in args.heading:
@@ -410,13 +411,15 @@ def _add_evaluate(subparsers) -> None:
         type=float,
         nargs='+',
         default=None,
-        help='learning curve: fractions of the training set (0.1 0.2 0.4 0.7 1)',
+        help='learning curve: fractions of the training set '
+        f'({" ".join(f"{v:g}" for v in EVALUATION_DEFAULTS.curve_fractions)})',
     )
     p.add_argument(
         '--curve-seeds',
         type=int,
         default=None,
-        help='learning curve: subsets and CNN seeds per point, the error bars (3)',
+        help='learning curve: subsets and CNN seeds per point, the error bars '
+        f'({EVALUATION_DEFAULTS.curve_seeds})',
     )
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true')
@@ -436,10 +439,14 @@ def _add_evaluate(subparsers) -> None:
         nargs='+',
         choices=sorted(CNN_VARIANTS),
         default=None,
-        help='CNN variants compared on the folds (default: thesis modern)',
+        help='CNN variants compared on the folds (default: '
+        f'{" ".join(CROSS_VALIDATION_DEFAULTS.cnn_variants)})',
     )
     cv.add_argument(
-        '--bootstrap', type=int, default=None, help='paired bootstrap resamples (10000)'
+        '--bootstrap',
+        type=int,
+        default=None,
+        help=f'paired bootstrap resamples ({CROSS_VALIDATION_DEFAULTS.n_bootstrap})',
     )
     _add_training_options(cv)
     p.set_defaults(func=functools.partial(_guarded, 'evaluate', _evaluate))
@@ -461,25 +468,27 @@ def _add_scoremap(subparsers) -> None:
     p.add_argument(
         '--slow-region',
         type=int,
-        default=24,
-        help='side in cells of the patch-by-patch reference region (0: skip)',
+        default=SLOW_REGION_PX,
+        help=f'side in cells of the patch-by-patch reference region (0: skip; {SLOW_REGION_PX})',
     )
     p.add_argument(
         '--zoom-centre',
         type=float,
         nargs=2,
-        default=(0.0, 0.0),
+        default=ZOOM_DEFAULTS.centre_xy_m,
         metavar=('X', 'Y'),
-        help='centre of the zoomed window in metres, terrain frame (default 0 0: '
-        'the terrain centre)',
+        help='centre of the zoomed window in metres, terrain frame (default '
+        f'{" ".join(f"{v:g}" for v in ZOOM_DEFAULTS.centre_xy_m)}: the terrain centre)',
     )
     p.add_argument(
         '--zoom-size-m',
         type=float,
-        default=3.0,
-        help='side of the square zoomed window in metres (3)',
+        default=ZOOM_DEFAULTS.size_m,
+        help=f'side of the square zoomed window in metres ({ZOOM_DEFAULTS.size_m:g})',
     )
-    p.add_argument('--threads', type=int, default=2, help='CPU threads for the models (2)')
+    p.add_argument(
+        '--threads', type=int, default=TORCH_THREADS, help='model CPU threads (%(default)s)'
+    )
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true')
     p.set_defaults(func=functools.partial(_guarded, 'scoremap', _scoremap))

@@ -12,7 +12,7 @@ against the SVR and of the CNN variants against each other.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, replace
 from itertools import combinations
 from pathlib import Path
 
@@ -22,17 +22,17 @@ from tqdm import tqdm
 from foothold_learning.artifacts import atomic_path, check_writable, write_json
 from foothold_learning.dataset.reader import FootholdDataset, filter_mask, load_dataset
 from foothold_learning.errors import SplitError
-from foothold_learning.evaluation.paired import N_BOOTSTRAP, paired_comparison
+from foothold_learning.evaluation.evaluation_configs import CrossValConfig
+from foothold_learning.evaluation.paired import paired_comparison
 from foothold_learning.evaluation.scorecard import KINDS, score_set, training_baseline
-from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
+from foothold_learning.models.cnn_training import CnnRegressor
 from foothold_learning.models.model_configs import cnn_variant
 from foothold_learning.models.splits import SplitConfig, Splits, make_splits
-from foothold_learning.models.svr import SvrConfig, fit_svr
+from foothold_learning.models.svr import fit_svr
 from foothold_learning.reporting.crossval_tables import crossval_markdown
 from foothold_learning.reporting.figures import plot_crossval
 
 CV_JSON, CV_MD, CV_PNG = 'crossval.json', 'crossval.md', 'crossval.png'
-CNN_VARIANTS_DEFAULT = ('thesis', 'modern')
 # (set, metric, lower is better): what the paired comparisons and the summary look at
 COMPARED = (
     ('test_natural', 'rmse_m', True),
@@ -41,18 +41,6 @@ COMPARED = (
     ('test_balanced', 'rmse_m', True),
 )
 PRIMARY = ('test_natural', 'rmse_m')  # the comparison each CNN vs SVR claim rests on
-
-
-@dataclass(frozen=True)
-class CrossValConfig:
-    """What a leave-one-terrain-out run trains; split.holdout_terrain is set per fold."""
-
-    split: SplitConfig = SplitConfig()
-    svr: SvrConfig = SvrConfig()
-    cnn_variants: tuple[str, ...] = CNN_VARIANTS_DEFAULT
-    cnn_train: CnnTrainConfig = field(default_factory=CnnTrainConfig)
-    n_bootstrap: int = N_BOOTSTRAP
-    seed: int = 0  # of the bootstrap
 
 
 def model_names(config: CrossValConfig) -> list[str]:

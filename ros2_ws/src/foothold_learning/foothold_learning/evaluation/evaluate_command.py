@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +10,7 @@ from tqdm import tqdm
 
 from foothold_learning.artifacts import atomic_path, write_json
 from foothold_learning.dataset.reader import FootholdDataset, load_dataset
+from foothold_learning.evaluation.evaluation_configs import EvaluationConfig
 from foothold_learning.evaluation.metrics import rmse
 from foothold_learning.evaluation.scorecard import score_splits
 from foothold_learning.models.cnn import CnnConfig, predict_patches
@@ -21,20 +22,8 @@ from foothold_learning.reporting.tables import scorecard_markdown
 
 # Thesis chapter 5, validation RMSE in metres (for the report's comparison row).
 THESIS_RMSE_M = {'mean': 0.03144315885, 'svr': 0.03001497502, 'cnn': 0.02209672532}
-CURVE_FRACTIONS = (0.1, 0.2, 0.4, 0.7, 1.0)
-CURVE_SEEDS = 3  # subsets and CNN seeds per point: the error bars
 METRICS_JSON, METRICS_MD = 'metrics.json', 'metrics.md'
 CURVE_JSON, CURVE_PNG = 'learning_curve.json', 'learning_curve.png'
-
-
-@dataclass(frozen=True)
-class EvaluationConfig:
-    """What `foothold evaluate` computes."""
-
-    learning_curve: bool = True
-    curve_fractions: tuple[float, ...] = CURVE_FRACTIONS
-    curve_seeds: int = CURVE_SEEDS
-    seed: int = 0
 
 
 def svr_config_from_meta(meta: dict) -> SvrConfig:
@@ -151,6 +140,11 @@ def set_title(set_name: str, kind: str, holdout: str | None) -> str:
     return f'{names[set_name]}, {"natural" if kind == "natural" else "rebalanced"}'
 
 
+def thesis_rmse_text() -> str:
+    """The thesis's chapter 5 RMSEs as one phrase: 'mean 0.03144 m, svr 0.03001 m, ...'."""
+    return ', '.join(f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items())
+
+
 def markdown_table(table: dict, split: dict) -> str:
     """The chapter 5 table and the heavy-slip ranking as Markdown, one block per set."""
     holdout = split['config'].get('holdout_terrain')
@@ -159,8 +153,7 @@ def markdown_table(table: dict, split: dict) -> str:
         set_name, kind = key.split('_')
         lines += scorecard_markdown(set_title(set_name, kind, holdout), card)
     lines += [
-        'Thesis chapter 5 (its own validation set, rebalanced mean): '
-        + ', '.join(f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items()),
+        f'Thesis chapter 5 (its own validation set, rebalanced mean): {thesis_rmse_text()}',
         '',
     ]
     return '\n'.join(lines)

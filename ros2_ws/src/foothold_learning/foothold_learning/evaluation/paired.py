@@ -10,9 +10,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import binomtest, bootstrap
 
+from foothold_learning.evaluation.evaluation_configs import N_BOOTSTRAP
+
 ALPHA = 0.05  # significance level of the claim
 CONFIDENCE = 0.95  # of the paired bootstrap interval
-N_BOOTSTRAP = 10_000  # resamples of the folds
 
 
 def smallest_sign_test_p(n_folds: int) -> float:

@@ -10,13 +10,14 @@ import numpy as np
 from foothold_learning.artifacts import atomic_path, write_json
 from foothold_learning.contract import HEIGHTMAP_SCALE_M as DEFAULT_HEIGHTMAP_SCALE_M
 from foothold_learning.errors import TerrainInputError
+from foothold_learning.maps.map_configs import SLOW_REGION_PX, ZoomWindow
 from foothold_learning.maps.svr_map import MAP_DTYPE, tolerance_m
 from foothold_learning.maps.terrain_scores import as_terrain, score_patches_slow, score_terrain
-from foothold_learning.maps.zoom_window import ZoomWindow, plot_scoremap_zoom
+from foothold_learning.maps.zoom_window import plot_scoremap_zoom
+from foothold_learning.models.model_configs import TORCH_THREADS
 from foothold_learning.models.model_directory import load_models
 from foothold_learning.reporting.figures import plot_scoremap
 
-SLOW_REGION_PX = 24  # side of the square of grid cells scored patch by patch (reference)
 FAST_SLOW_ATOL_M = 1e-6  # fast and slow must agree to a micrometre of slip
 PITCH_TOLERANCE = 1e-6
 
@@ -70,7 +71,7 @@ def write_scoremap(
     progress: bool = True,
     overwrite: bool = False,
     zoom: ZoomWindow | None = None,
-    threads: int = 2,
+    threads: int = TORCH_THREADS,
 ) -> dict:
     """Score with every model in models_dir; write <stem>.npz, .json and the 4-panel .png."""
     terrain = as_terrain(terrain)

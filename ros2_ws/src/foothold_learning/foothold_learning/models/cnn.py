@@ -36,7 +36,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from foothold_learning.artifacts import atomic_path, read_json, write_json
+from foothold_learning.artifacts import atomic_path, model_files, read_json, write_json
 from foothold_learning.errors import ModelFileError
 from foothold_learning.models.model_configs import CNN_VARIANTS, PADDINGS, CnnConfig
 
@@ -143,13 +143,7 @@ def save_cnn(
 
 def load_cnn(directory: str | Path) -> tuple[FootholdCnn, dict]:
     """Rebuild the net from cnn.json, load cnn.pt, return it in eval mode with the sidecar."""
-    directory = Path(directory)
-    path, meta_path = directory / CNN_FILE, directory / CNN_META
-    if not path.is_file() or not meta_path.is_file():
-        raise ModelFileError(
-            f'{directory} has no {CNN_FILE} + {CNN_META}; run '
-            '`foothold train DATASET --model cnn --out DIR` first'
-        )
+    path, meta_path = model_files(directory, 'cnn', CNN_FILE, CNN_META)
     meta = read_json(meta_path)
     model = FootholdCnn(CnnConfig.from_dict(meta['architecture']))
     try:

@@ -14,8 +14,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVR
 
-from foothold_learning.artifacts import atomic_path, read_json, write_json
-from foothold_learning.errors import ModelFileError
+from foothold_learning.artifacts import atomic_path, model_files, read_json, write_json
 from foothold_learning.models.model_configs import SvrConfig
 from foothold_learning.models.svr_features import FEATURE_DEFINITION, FEATURE_NAMES, patch_features
 
@@ -195,13 +194,7 @@ def save_svr(
 
 def load_svr(directory: str | Path) -> tuple[Pipeline, dict]:
     """Load the pipeline and its sidecar from a model directory."""
-    directory = Path(directory)
-    path, meta = directory / SVR_FILE, directory / SVR_META
-    if not path.is_file() or not meta.is_file():
-        raise ModelFileError(
-            f'{directory} has no {SVR_FILE} + {SVR_META}; run '
-            '`foothold train DATASET --model svr --out DIR` first'
-        )
+    path, meta = model_files(directory, 'svr', SVR_FILE, SVR_META)
     return joblib.load(path), read_json(meta)
 
 

@@ -15,7 +15,11 @@ from foothold_learning.artifacts import atomic_path, read_json
 from foothold_learning.dataset.reader import filter_counts, filter_mask, load_dataset
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.evaluation.crossval import CV_JSON, CV_PNG
-from foothold_learning.evaluation.evaluate_command import METRICS_JSON, THESIS_RMSE_M, set_title
+from foothold_learning.evaluation.evaluate_command import (
+    METRICS_JSON,
+    set_title,
+    thesis_rmse_text,
+)
 from foothold_learning.evaluation.paired import format_ci
 from foothold_learning.models.splits import SLIP_BOUNDARY_M
 from foothold_learning.models.train_command import TRAINING_FIGURE
@@ -170,11 +174,7 @@ def _evaluation_section(evaluation: Path) -> str:
     holdout = result['split']['config'].get('holdout_terrain')
     for key, card in result['table'].items():
         parts.append(_scorecard_html(set_title(*key.split('_'), holdout), card))
-    parts.append(
-        '<p>Thesis chapter 5 (its validation set): '
-        + ', '.join(f'{k} {v:.5f} m' for k, v in THESIS_RMSE_M.items())
-        + '.</p>'
-    )
+    parts.append(f'<p>Thesis chapter 5 (its validation set): {thesis_rmse_text()}.</p>')
     for name in ('scatter_val.png', 'scatter_test.png', 'learning_curve.png'):
         parts.append(_image(evaluation / name, alt=name))
     return ''.join(parts)
