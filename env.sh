@@ -16,7 +16,7 @@ export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # DDS stays on loopback and shared memory unless FOOTHOLD_DDS_PROFILE names another profile
 # (for example one for your robot network); process_supervisor/ros_environment.py decides.
-FASTRTPS_DEFAULT_PROFILES_FILE="$(python -m process_supervisor.ros_environment)" || {
+FASTRTPS_DEFAULT_PROFILES_FILE="$(python -m process_supervisor.dds_profile_cli)" || {
   echo "Foothold: no usable Fast DDS profile (see the message above)." >&2
   return 1 2>/dev/null || exit 1
 }

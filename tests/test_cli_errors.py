@@ -196,6 +196,12 @@ CASES = [
         'cannot write in /proc',
     ),
     Case(
+        'run unknown executable',
+        'run no_such_package no_such_node',
+        2,
+        "foothold run: error: no executable 'no_such_node' in package 'no_such_package'",
+    ),
+    Case(
         'collect terrain too small for the rim',
         'collect --terrains {root}/terrains --out {root}/campaign --duration 10s',
         2,

@@ -173,7 +173,7 @@ def resolve_dds_profile(
     """The Fast DDS profile to use: the argument, else $FOOTHOLD_DDS_PROFILE, else the repo's."""
     try:
         return dds_profile_path(_with_profile(base_env, dds_profile))
-    except FileNotFoundError as err:
+    except InputError as err:
         message = f'{err} No ROS process starts without a DDS profile (it keeps DDS on loopback).'
         raise InputError(message) from err
 

@@ -6,6 +6,8 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
+from process_supervisor.errors import InputError
+
 # The one definition of the default DDS profile, shipped inside this package so an installed
 # copy needs no checkout (env.sh asks this module for it).
 DEFAULT_DDS_PROFILE = Path(__file__).with_name('fastdds_loopback.xml')
@@ -15,11 +17,14 @@ RMW_IMPLEMENTATION = 'rmw_fastrtps_cpp'
 
 
 def dds_profile_path(environ: Mapping[str, str] | None = None) -> Path:
-    """Return the Fast DDS profile to use: the user's override or the loopback profile."""
+    """Return the Fast DDS profile to use: the user's override or the loopback profile.
+
+    Raises InputError if the profile it names is not a file.
+    """
     environ = os.environ if environ is None else environ
     path = Path(environ.get(DDS_PROFILE_OVERRIDE_VARIABLE) or DEFAULT_DDS_PROFILE)
     if not path.is_file():
-        raise FileNotFoundError(
+        raise InputError(
             f'Fast DDS profile {path} does not exist; unset {DDS_PROFILE_OVERRIDE_VARIABLE} '
             f'to use the loopback profile {DEFAULT_DDS_PROFILE}.'
         )
@@ -36,12 +41,3 @@ def ros_environment(
     if domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(domain_id)
     return env
-
-
-if __name__ == '__main__':  # env.sh: `python -m process_supervisor.ros_environment`
-    import sys
-
-    try:
-        print(dds_profile_path())
-    except FileNotFoundError as err:
-        sys.exit(f'foothold: {err}')

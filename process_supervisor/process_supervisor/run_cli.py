@@ -6,6 +6,7 @@ import argparse
 import os
 from pathlib import Path
 
+from process_supervisor.errors import InputError
 from process_supervisor.ros_environment import ros_environment
 
 
@@ -16,9 +17,9 @@ def find_executable(package: str, executable: str) -> Path:
         candidate = Path(prefix) / 'lib' / package / executable
         if candidate.is_file() and os.access(candidate, os.X_OK):
             return candidate
-    raise SystemExit(
-        f"foothold run: no executable '{executable}' in package '{package}'. "
-        'Build the workspace (make setup) and source env.sh.'
+    raise InputError(
+        f"no executable '{executable}' in package '{package}'; "
+        'build the workspace (make setup) and source env.sh'
     )
 
 

@@ -7,7 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from process_supervisor import ros_environment
+from process_supervisor.errors import InputError
 from process_supervisor.graph import COLCON_PREFIX_VARIABLE
 
 TIMEOUT_S = 60
@@ -48,3 +51,24 @@ def test_env_sh_takes_the_profile_from_python(tmp_path: Path) -> None:
         timeout=TIMEOUT_S,
     )
     assert result.stdout.strip() == str(profile), result.stderr
+
+
+def test_a_missing_profile_is_the_package_error_and_one_line_from_its_shell(
+    tmp_path: Path,
+) -> None:
+    """Library code raises InputError; only the shell env.sh runs turns it into an exit code."""
+    missing = tmp_path / 'gone.xml'
+    with pytest.raises(InputError, match='gone.xml does not exist'):
+        ros_environment.dds_profile_path(
+            {ros_environment.DDS_PROFILE_OVERRIDE_VARIABLE: str(missing)}
+        )
+    result = subprocess.run(
+        [sys.executable, '-m', 'process_supervisor.dds_profile_cli'],
+        capture_output=True,
+        text=True,
+        env={**os.environ, ros_environment.DDS_PROFILE_OVERRIDE_VARIABLE: str(missing)},
+        timeout=TIMEOUT_S,
+    )
+    assert result.returncode == InputError.exit_code and not result.stdout
+    assert result.stderr.startswith('foothold: error: Fast DDS profile'), result.stderr
+    assert len(result.stderr.splitlines()) == 1, result.stderr
