@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from foothold_testing.learning_campaign import campaign_fixture  # noqa: F401 (fixture, OMP env)
+
+# isort: split
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -11,23 +13,18 @@ import numpy as np
 import pytest
 from collection_graph import executable, start_collection_graph
 from ros_graph import GraphHarness
-from test_graph_harness import spin_until
-from test_recorder_graph import call
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros2_ws/src/foothold_learning/test'))
-from learning_fixtures import campaign_fixture  # noqa: E402, F401 (fixture)
-
-from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer  # noqa: E402
-from foothold_recorder.recording import read_recording  # noqa: E402
-from foothold_sim.terrain import (  # noqa: E402
+from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer
+from foothold_recorder.recording import read_recording
+from foothold_sim.terrain import (
     TerrainConfig,
     generate_terrain,
     load_terrain,
     save_terrain,
 )
+from foothold_testing.graph_calls import DISCOVERY_TIMEOUT_S, call, spin_until
 
 TERRAIN_SIZE_PX = 513
-DISCOVERY_TIMEOUT_S = 20.0
 SLOW_SCORER_S = 0.4
 STANDINS = Path(__file__).resolve().parent / 'standins'
 GUIDED_WALL_S = 60.0

@@ -14,6 +14,7 @@ from rosbags.highlevel import AnyReader
 
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
+from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
 
 TERRAIN_SIZE_PX = 513  # 5.12 m: small, so the rim is scaled down with it
 RIM_DIAMETER_M = 3.0
@@ -99,8 +100,6 @@ def test_bags_are_read_by_the_independent_rosbags_reader(collected):
 def test_replaying_a_simulated_run_gives_the_same_footholds(
     collected, ros_graph, ros_node, tmp_path: Path
 ):
-    from test_recorder_graph import BAG_PLAYER, call, start_recorder
-
     from foothold_msgs.srv import StartRecording, StopRecording
 
     bag = sorted(collected['out'].glob('*.mcap'))[0]

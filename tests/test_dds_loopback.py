@@ -7,9 +7,9 @@ from pathlib import Path
 
 import psutil
 from ros_graph import GraphHarness
-from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
 
 from foothold_msgs.msg import QuadrupedState
+from foothold_testing.graph_calls import DISCOVERY_TIMEOUT_S, spin_until
 
 STANDIN = Path(__file__).parent / 'standins' / 'state_and_recording_standin.py'
 # Messages received before the sockets are judged: by then discovery has matched the

@@ -21,11 +21,11 @@ from geometry_msgs.msg import Twist
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter
 from ros_graph import GraphHarness
-from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
 
 from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.graph_calls import DISCOVERY_TIMEOUT_S, spin_until
 from process_supervisor.verify import verify_recordings
 
 TERRAIN_SIZE_PX = 513  # 5.12 m; the rim is scaled down with it (as test_collection_graph)

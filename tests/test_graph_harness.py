@@ -4,26 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import rclpy
 from ros_graph import GraphHarness
 
 from foothold_msgs.msg import QuadrupedState
 from foothold_msgs.srv import StartRecording
+from foothold_testing.graph_calls import DISCOVERY_TIMEOUT_S, spin_until
 
 STANDIN = Path(__file__).parent / 'standins' / 'state_and_recording_standin.py'
-DISCOVERY_TIMEOUT_S = 20.0
-
-
-def spin_until(node, predicate, timeout_s: float) -> bool:
-    """Spin the node's context until `predicate()` holds or the timeout passes."""
-    executor = rclpy.executors.SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
-    clock = node.get_clock()
-    deadline = clock.now().nanoseconds + int(timeout_s * 1e9)
-    while not predicate() and clock.now().nanoseconds < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    executor.remove_node(node)
-    return predicate()
 
 
 def test_state_topic_and_start_recording_between_processes(ros_graph: GraphHarness, ros_node):

@@ -23,9 +23,8 @@ from foothold_msgs_py.input_checks import (
 )
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.pacing import checked_real_time_factor
-from process_supervisor.graph import DEFAULT_INSTALL_DIR, node_executable
+from foothold_testing.graph_calls import BAG_PLAYER
 
-BAG_PLAYER = node_executable(DEFAULT_INSTALL_DIR, 'foothold_recorder', 'bag_player')
 NODE_EXIT_TIMEOUT_S = 30.0
 
 

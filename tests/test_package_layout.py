@@ -71,3 +71,22 @@ def test_no_two_product_classes_share_a_name() -> None:
                 homes[node.name].append(str(path.relative_to(ROOT)))
     shared = {name: paths for name, paths in homes.items() if len(paths) > 1}
     assert not shared, f'rename one of each: {shared}'
+
+
+def suite_modules() -> list[Path]:
+    """Every test module of the suite (pytest.ini testpaths)."""
+    folders = [ROOT / 'tests', ROOT / 'process_supervisor' / 'test']
+    folders += sorted((ROOT / 'ros2_ws' / 'src').glob('*/test'))
+    return [path for folder in folders for path in sorted(folder.glob('test_*.py'))]
+
+
+def test_no_test_module_imports_another() -> None:
+    """Shared helpers live in test support (tests/foothold_testing), not in a test module."""
+    offenders = [
+        f'{path.relative_to(ROOT)} imports {name}'
+        for path in suite_modules()
+        for name in sorted(imported_names(path))
+        if name.split('.')[0].startswith('test_')
+    ]
+    assert len(suite_modules()) > 50
+    assert not offenders, f'move the helper into {TEST_SUPPORT}: {offenders}'

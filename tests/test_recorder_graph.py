@@ -8,32 +8,11 @@ from pathlib import Path
 from rclpy.serialization import serialize_message
 from ros_graph import GraphHarness
 from synthetic_states import crawl_states
-from test_graph_harness import DISCOVERY_TIMEOUT_S, spin_until
 
 from foothold_msgs.srv import StartRecording, StopRecording
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
-from process_supervisor.graph import DEFAULT_INSTALL_DIR, node_executable
-
-RECORDER = node_executable(DEFAULT_INSTALL_DIR, 'foothold_recorder', 'recorder')
-BAG_PLAYER = node_executable(DEFAULT_INSTALL_DIR, 'foothold_recorder', 'bag_player')
-
-
-def call(node, srv_type, name: str, request):
-    client = node.create_client(srv_type, name)
-    assert client.wait_for_service(timeout_sec=DISCOVERY_TIMEOUT_S), f'no service {name}'
-    future = client.call_async(request)
-    assert spin_until(node, future.done, DISCOVERY_TIMEOUT_S), f'{name} did not answer'
-    return future.result()
-
-
-def start_recorder(
-    graph: GraphHarness, out: Path, terrain_dir: Path | None = None, name='recorder'
-):
-    args = ['--ros-args', '-p', f'output_dir:={out}']
-    if terrain_dir is not None:
-        args += ['-p', f'terrain_dir:={terrain_dir}']
-    graph.start(name, [RECORDER, *args])
+from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
 
 
 def test_service_misuse_answers_false_and_changes_nothing(

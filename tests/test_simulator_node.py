@@ -7,12 +7,10 @@ from pathlib import Path
 import pytest
 from collection_graph import executable
 from ros_graph import GraphHarness
-from test_graph_harness import spin_until
-from test_recorder_graph import call
 
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.graph_calls import DISCOVERY_TIMEOUT_S, call, spin_until
 
-DISCOVERY_TIMEOUT_S = 20.0
 TERRAIN_SIZE_PX = 513  # 5.12 m: the rim of a full-size terrain is outside it
 
 

@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # --import-mode=importlib
-from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP env)
+from foothold_testing.learning_campaign import campaign_fixture  # noqa: F401 (fixture, OMP env)
 
 # isort: split
 import shutil
@@ -16,7 +12,8 @@ import pytest
 
 from foothold_learning.dataset.reader import load_dataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.evaluation.evaluate_command import EvaluationConfig, evaluate
+from foothold_learning.evaluation.evaluate_command import evaluate
+from foothold_learning.evaluation.evaluation_configs import EvaluationConfig
 from foothold_learning.evaluation.metrics import rmse
 from foothold_learning.models.model_directory import load_models
 from foothold_learning.models.splits import SplitConfig

@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # --import-mode=importlib
-import learning_fixtures  # noqa: F401 (sets the OMP env before torch)
+import foothold_testing.learning_campaign  # noqa: F401 (sets the OMP env before torch)
 
 # isort: split
 import argparse

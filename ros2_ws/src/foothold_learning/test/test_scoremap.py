@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # --import-mode=importlib
-from learning_fixtures import campaign_fixture  # noqa: F401 (fixture, sets OMP env)
+from foothold_testing.learning_campaign import campaign_fixture  # noqa: F401 (fixture, OMP env)
 
 # isort: split
 import numpy as np

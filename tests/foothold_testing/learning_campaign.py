@@ -1,9 +1,9 @@
 """Shared fixtures of the learning tests: a planted-signal dataset and models trained on it.
 
-Import the fixture into a test module with `from learning_fixtures import campaign_fixture`
-(its name is `campaign`); importing this module first also prepares the OpenMP environment
-before torch is loaded. The
-expensive work is memoised per pytest session directory, so every module shares one dataset
+Import the fixture into a test module with
+`from foothold_testing.learning_campaign import campaign_fixture` (its name is `campaign`),
+before torch, then `# isort: split`: importing this module prepares the OpenMP environment.
+The expensive work is memoised per pytest session directory, so every module shares one dataset
 and one SVR + CNN even though pytest registers the fixture once per module.
 """
 
