@@ -92,6 +92,29 @@ def test_saving_refuses_to_overwrite_and_loading_names_the_missing_files(tmp_pat
         load_svr(tmp_path / 'empty')
 
 
+def test_a_model_folder_saved_before_the_stage_layout_still_loads(campaign, tmp_path, monkeypatch):
+    """svr.joblib names PatchFeatures under its module of then, foothold_learning.svr."""
+    import sys
+
+    import joblib
+
+    from foothold_learning.models import svr as svr_module
+
+    pipeline, _ = load_svr(campaign.models)
+    monkeypatch.setattr(svr_module.PatchFeatures, '__module__', 'foothold_learning.svr')
+    monkeypatch.setitem(sys.modules, 'foothold_learning.svr', svr_module)
+    save_svr(tmp_path, pipeline, {'note': 'old layout'})
+    monkeypatch.undo()
+    assert b'foothold_learning.svr\x94' in (tmp_path / 'svr.joblib').read_bytes()
+    assert 'foothold_learning.svr' not in sys.modules
+    with pytest.raises(ModuleNotFoundError):
+        joblib.load(tmp_path / 'svr.joblib')  # what load_svr has to get around
+    old, _ = load_svr(tmp_path)
+    patches = load_dataset(campaign.dataset).heightmap_raw_m[:50]
+    np.testing.assert_array_equal(old.predict(patches), pipeline.predict(patches))
+    assert 'foothold_learning.svr' not in sys.modules  # the alias lives only while loading
+
+
 def test_grid_search_reports_the_grid_and_uses_groups():
     rng = np.random.default_rng(0)
     patches = rng.uniform(0, 0.06, (120, 20, 20))

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import sys
+from collections.abc import Iterator
 from dataclasses import asdict
 from pathlib import Path
 
@@ -193,9 +196,29 @@ def save_svr(
 
 
 def load_svr(directory: str | Path) -> tuple[Pipeline, dict]:
-    """Load the pipeline and its sidecar from a model directory."""
+    """Load the pipeline and its sidecar from a model directory, old layouts included."""
     path, meta = model_files(directory, 'svr', SVR_FILE, SVR_META)
-    return joblib.load(path), read_json(meta)
+    with _former_module_names():
+        pipeline = joblib.load(path)
+    return pipeline, read_json(meta)
+
+
+# Pickles name the module of each class: svr.joblib files written before foothold_learning
+# was laid out by stage name PatchFeatures under its former module.
+FORMER_MODULE_NAMES = ('foothold_learning.svr',)
+
+
+@contextlib.contextmanager
+def _former_module_names() -> Iterator[None]:
+    """This module also under its former names while a pickle is read."""
+    added = [name for name in FORMER_MODULE_NAMES if name not in sys.modules]
+    for name in added:
+        sys.modules[name] = sys.modules[__name__]
+    try:
+        yield
+    finally:
+        for name in added:
+            sys.modules.pop(name, None)
 
 
 def config_dict(config: SvrConfig) -> dict:
