@@ -12,6 +12,7 @@ ARMS = ('nominal', 'heuristic', 'svr', 'cnn')
 DEFAULT_SEED = 0
 DEFAULT_THREADS = 1  # issue 13's latency target is for one core
 MAX_STANDING_HEIGHT_M = 0.42  # thigh + shank: a straight leg
+POSTURES = ('level', 'slope')  # foothold_sim.gait.POSTURES (not imported: keeps --help fast)
 
 
 def _parse_arms(text: str) -> list[str]:
@@ -52,13 +53,16 @@ def _default_gait():
     return GaitConfig()
 
 
-def gait_config_for(standing_height_m: float | None):
-    """None (the crawl's own defaults, untouched) or its GaitConfig with another trunk height."""
-    if standing_height_m is None:
+def gait_config_for(standing_height_m: float | None, posture: str | None = None):
+    """None (the crawl's own defaults, untouched) or its GaitConfig with another trunk height
+    and/or posture ('level' or 'slope', foothold_sim.posture)."""
+    changes = {'standing_height_m': standing_height_m, 'posture': posture}
+    changes = {name: value for name, value in changes.items() if value is not None}
+    if not changes:
         return None
     import dataclasses
 
-    return dataclasses.replace(_default_gait(), standing_height_m=standing_height_m)
+    return dataclasses.replace(_default_gait(), **changes)
 
 
 def _standing_height(text: str) -> float:
@@ -137,7 +141,9 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         print(f'walk-eval: {out}/walk_eval.json exists; choose a new --out', file=sys.stderr)
         return 1
     specs = make_specs(terrains, args.runs_per_terrain, args.seed, args.rim_diameter_m)
-    gait_config = gait_config_for(getattr(args, 'standing_height_m', None))
+    gait_config = gait_config_for(
+        getattr(args, 'standing_height_m', None), getattr(args, 'posture', None)
+    )
     cache: dict = {}
     results = []
     started = time.perf_counter()
@@ -169,6 +175,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         'rim_diameter_m': args.rim_diameter_m,
         'torch_threads': args.threads,
         'standing_height_m': (gait_config or _default_gait()).standing_height_m,
+        'posture': (gait_config or _default_gait()).posture,
         'wall_s': time.perf_counter() - started,
         'machine': platform.platform(),
     }
@@ -238,6 +245,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default=None,
         help='trunk height of the crawl for every arm (hip to foot-ball centre; default the '
         "gait's 0.34 m; lower keeps the downhill legs in reach on slopes)",
+    )
+    parser.add_argument(
+        '--posture',
+        choices=POSTURES,
+        default=None,
+        help="trunk posture of the crawl for every arm: 'level' (the gait's default) or "
+        "'slope' (trunk tilted with the plane of the stance feet, foothold_sim.posture)",
     )
     parser.add_argument(
         '--record',

@@ -20,8 +20,9 @@ from foothold_learning.closed_loop.walk_eval_stats import (
     wilson_interval,
 )
 from foothold_learning.learning_cli import main
+from foothold_learning.walk_eval_cli import POSTURES as CLI_POSTURES
 from foothold_learning.walk_eval_cli import gait_config_for, register, run_walk_eval
-from foothold_sim.gait import GaitConfig
+from foothold_sim.gait import POSTURES, GaitConfig
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
 
@@ -117,6 +118,7 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     assert nominal['spec'] == heuristic['spec'] and nominal['arm'] != heuristic['arm']
     assert nominal['spec']['seed'] == specs[0].seed
     assert payload['meta']['standing_height_m'] == GaitConfig().standing_height_m
+    assert payload['meta']['posture'] == 'level'
     assert heuristic['latencies_s'] and not nominal['latencies_s']
     assert (tmp_path / 'out' / 'walk_eval_top_view.png').is_file()
     assert len(list((tmp_path / 'out' / 'recordings').rglob('*.json'))) == 2
@@ -168,11 +170,14 @@ def test_terrains_the_models_were_trained_on_are_found(tmp_path):
     assert not same and 'cannot check' in note
 
 
-def test_the_default_gait_is_untouched_and_a_lower_trunk_changes_only_its_height(capsys):
+def test_the_default_gait_is_untouched_and_height_or_posture_change_only_themselves(capsys):
     assert gait_config_for(None) is None  # run_trial then builds SimWorld's own default gait
     lower = gait_config_for(0.30)
     assert lower.standing_height_m == 0.30
     assert dataclasses.replace(lower, standing_height_m=0.34) == GaitConfig()
+    sloped = gait_config_for(None, 'slope')
+    assert sloped.posture == 'slope'
+    assert dataclasses.replace(sloped, posture='level') == GaitConfig()
     parser = argparse.ArgumentParser(prog='foothold')
     register(parser.add_subparsers())
     with pytest.raises(SystemExit):
@@ -180,3 +185,7 @@ def test_the_default_gait_is_untouched_and_a_lower_trunk_changes_only_its_height
             ['walk-eval', '--terrains', 'x', '--out', 'y', '--standing-height-m', '0.5']
         )
     assert 'outside (0, 0.42) m' in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parser.parse_args(['walk-eval', '--terrains', 'x', '--out', 'y', '--posture', 'tilted'])
+    assert "invalid choice: 'tilted'" in capsys.readouterr().err
+    assert POSTURES == CLI_POSTURES

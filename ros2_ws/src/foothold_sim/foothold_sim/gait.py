@@ -37,11 +37,15 @@ from foothold_sim.geometry import (
     yaw_of,
 )
 from foothold_sim.kinematics import LegKinematics
+from foothold_sim.posture import SlopePosture
 from foothold_sim.robot_description import FOOT_IDS, RobotParams
 
 GRAVITY_MPS2 = 9.81
 THESIS_FOOT_ORDER = ('RF', 'LH', 'LF', 'RH')  # thesis 3.1.1: front right, hind left, ...
 STAND_CENTRING_TAU_S = 0.3  # standing trunk drifts to the centre of its feet with this lag
+POSTURE_LEVEL = 'level'  # trunk level, standing height above the mean of the feet (thesis)
+POSTURE_SLOPE = 'slope'  # trunk parallel to the feet's plane, each hip above its foot
+POSTURES = (POSTURE_LEVEL, POSTURE_SLOPE)
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,10 @@ class GaitConfig:
     max_foot_behind_m: float = 0.14  # stance feet at most this far behind their nominal place
     yaw_error_clip_rad: float = 0.15  # heading feedback: trunk yaw command within this of now
     height_filter_tau_s: float = 0.3  # low-pass of the trunk height target
+    # Trunk posture (foothold_sim.posture): 'level' is the thesis crawl, bit for bit; 'slope'
+    # tilts the trunk with the plane of the stance feet so no leg runs out of reach on slopes.
+    posture: str = POSTURE_LEVEL
+    tilt_filter_tau_s: float = 0.3  # slope posture: low-pass of the trunk tilt target
 
     @property
     def cycle_duration_s(self) -> float:
@@ -121,6 +129,10 @@ class CrawlGait:
         self.robot = robot or RobotParams()
         if sorted(self.config.foot_order) != sorted(FOOT_IDS):
             raise GaitError(f'foot_order {self.config.foot_order} must list each of {FOOT_IDS}')
+        if self.config.posture not in POSTURES:
+            raise GaitError(
+                f'posture {self.config.posture!r} is not known; use one of {", ".join(POSTURES)}'
+            )
         self.kin = LegKinematics(self.robot)
         self.height_fn = height_fn
         self.weight_n = self.robot.total_mass_kg * GRAVITY_MPS2
@@ -129,6 +141,12 @@ class CrawlGait:
         self._nominal[:, 1] += np.sign(self._nominal[:, 1]) * self.config.foot_offset_y_m
         self._nominal[:, 2] = -self.config.standing_height_m
         self._nominal_centre = self._nominal.mean(axis=0).tolist()
+        # None = the level posture (the code paths of the thesis crawl, untouched).
+        self.posture: SlopePosture | None = None
+        if self.config.posture == POSTURE_SLOPE:
+            self.posture = SlopePosture(
+                self.kin.hips, self.config.tilt_filter_tau_s, self.config.height_filter_tau_s
+            )
         self.speed_mps = 0.0
         self.yaw_rate_radps = 0.0
         self.phase = Phase.STAND
@@ -166,6 +184,9 @@ class CrawlGait:
         self._body_xy_start = self._ref_xy
         self._body_xy_goal = self._ref_xy
         self._height_ref = float(np.mean(obs.foot_positions_m[:, 2]))
+        self._rotation_des = None  # level posture: rot_z(yaw target)
+        if self.posture is not None:
+            self._rotation_des = self.posture.reset(obs.foot_positions_m.tolist(), self._ref_yaw)
         self._last_time = obs.time_s
         self._phase_start = obs.time_s
         self._slot = 0
@@ -189,12 +210,18 @@ class CrawlGait:
         feet = obs.foot_positions_m.tolist()
         self._advance_reference(dt, base)
         self._advance_phase(obs, feet, dt)
-        self._filter_height(feet, dt)
         yaw_err = wrap_angle(self._ref_yaw - yaw_meas)
         yaw_des = yaw_meas + clamp(yaw_err, -c.yaw_error_clip_rad, c.yaw_error_clip_rad)
-        self._body_des = (*self._body_xy, self._height_ref + c.standing_height_m)
         self._yaw_des = yaw_des
-        feet_body = _in_yawed_frame(feet, self._body_des, yaw_des)
+        if self.posture is None:
+            self._filter_height(feet, dt)
+            self._body_des = (*self._body_xy, self._height_ref + c.standing_height_m)
+            feet_body = _in_yawed_frame(feet, self._body_des, yaw_des)
+        else:
+            rotation = self.posture.update(feet, self._stance.tolist(), dt, yaw_des)
+            self._rotation_des = rotation
+            self._body_des = (*self._body_xy, self.posture.height_ref_m + c.standing_height_m)
+            feet_body = [_in_trunk_frame(foot, self._body_des, rotation) for foot in feet]
         if self._swing is not None:
             feet_body[self._swing['leg']] = _in_trunk_frame(
                 self._swing_target(obs.time_s), base, obs.base_rotation.tolist()
@@ -386,6 +413,13 @@ class CrawlGait:
     def yaw_target_rad(self) -> float:
         """Trunk heading the stance legs drive towards."""
         return self._yaw_des
+
+    @property
+    def rotation_target(self) -> np.ndarray:
+        """Trunk-to-world rotation (3, 3) the stance legs drive towards."""
+        if self._rotation_des is None:
+            return rot_z(self._yaw_des)
+        return np.array(self._rotation_des)
 
     @property
     def swing_leg(self) -> str | None:

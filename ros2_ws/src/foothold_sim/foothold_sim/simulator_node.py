@@ -20,6 +20,7 @@ from foothold_msgs_py.input_checks import (
     start_up_parameter_errors,
 )
 from foothold_sim.errors import FootholdSimError
+from foothold_sim.gait import POSTURE_LEVEL, POSTURES, GaitConfig
 from foothold_sim.lockstep import Grant, LockstepGate
 from foothold_sim.pacing import RealTimePacer, checked_real_time_factor
 from foothold_sim.selection_hook import attach_selection
@@ -100,6 +101,14 @@ class SimulatorNode(Node):
             ),
         )
         self.declare_parameter(
+            'gait_posture',
+            POSTURE_LEVEL,
+            ParameterDescriptor(
+                description="Crawl trunk posture: 'level' (default) or 'slope' (tilted with the "
+                'plane of the stance feet, docs/closed_loop.md). Read at start.'
+            ),
+        )
+        self.declare_parameter(
             'lockstep',
             False,
             ParameterDescriptor(
@@ -126,10 +135,17 @@ class SimulatorNode(Node):
         except FootholdSimError as err:
             raise SystemExit(f'simulator: {err}') from err
         timestep_s = float(self.get_parameter('physics_timestep_s').value)
+        posture = self.get_parameter('gait_posture').value
+        if posture not in POSTURES:
+            known = ', '.join(POSTURES)
+            raise SystemExit(
+                f'simulator: gait_posture {posture!r} is not known; use one of {known}'
+            )
         self.world = SimWorld(
             terrain,
             PhysicsConfig(timestep_s=timestep_s),
             seed=int(self.get_parameter('seed').value),
+            gait_config=None if posture == POSTURE_LEVEL else GaitConfig(posture=posture),
         )
         rate_hz = float(self.get_parameter('publish_rate_hz').value)
         self.steps_per_publish = max(1, round(1.0 / (rate_hz * timestep_s)))

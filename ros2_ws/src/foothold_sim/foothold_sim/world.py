@@ -236,8 +236,14 @@ class SimWorld:
             ]
         )
         feet_world = np.column_stack((feet_xy, ground_z + radius + PLACEMENT_CLEARANCE_M))
-        q = self.gait.kin.inverse((feet_world - base) @ rot).reshape(12)
         quat = pybullet.getQuaternionFromEuler([0.0, 0.0, yaw_rad])
+        if self.gait.posture is not None:  # slope posture: stand tilted with the feet's plane
+            base, rot, rpy = self.gait.posture.standing_pose(
+                feet_world.tolist(), x_m, y_m, yaw_rad, self.gait.config.standing_height_m
+            )
+            base, rot = np.array(base), np.array(rot)
+            quat = pybullet.getQuaternionFromEuler(rpy)
+        q = self.gait.kin.inverse((feet_world - base) @ rot).reshape(12)
         cid = self.client
         pybullet.resetBasePositionAndOrientation(
             self.robot_id, base.tolist(), quat, physicsClientId=cid
