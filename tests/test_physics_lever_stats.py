@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.machinery
 import importlib.util
+import json
 import sys
 from pathlib import Path
 
@@ -98,7 +99,42 @@ def test_bench_table_compares_every_variant_with_the_first() -> None:
     )
     assert [r['cpu_ratio_to_first'] for r in rows] == pytest.approx([1.0, 0.75, 0.75])
     assert rows[1]['footholds_per_cpu_s'] == pytest.approx(3000 / 9.0)
+    # A campaign's simulator share (0.123 of 0.169 CPU s per sim s) shrinks to 0.75.
+    assert rows[0]['campaign_footholds_per_cpu_s'] == pytest.approx(8.57)
+    assert rows[1]['campaign_footholds_per_cpu_s'] == pytest.approx(
+        8.57 * 0.169 / (0.169 - 0.123 * 0.25)
+    )
     assert rows[0]['deviations_per_sim_min'] == {'roll_pitch': pytest.approx(1.2)}
     lines = levers.table(rows).splitlines()
     assert len(lines) == 2 + 3
     assert [line.rstrip(' |').split(' | ')[-1] for line in lines[2:]] == ['yes', 'yes', 'no']
+
+
+def test_table_is_remade_from_a_partial_file_with_todays_settings_first(tmp_path: Path) -> None:
+    levers = _load_bench('physics_levers')
+    partial = [
+        {
+            'variant': name,
+            'note': name,
+            'physics': {},
+            'engine': {},
+            'sim_s': 50.0,
+            'cpu_s': cpu_s,
+            'slips': {'foot_slip_m': _slips(seed, 500), 'slip_m': _slips(seed, 500)},
+            'reasons': {},
+            'timeouts': 0,
+            'window_moves': 1,
+            'window_escapes': 0,
+        }
+        for name, cpu_s, seed in (('iter20', 5.0, 2), ('today', 6.0, 1))
+    ]
+    source = tmp_path / 'run.partial.json'
+    source.write_text(json.dumps(partial))
+    out = tmp_path / 'table'
+    assert levers.main(['--table-from', str(source), '--out', str(out)]) == 0
+    rows = json.loads(out.with_suffix('.json').read_text())['rows']
+    assert [r['variant'] for r in rows] == ['today', 'iter20']
+    assert rows[1]['cpu_ratio_to_first'] == pytest.approx(5.0 / 6.0)
+    assert '| iter20 |' in out.with_suffix('.md').read_text()
+    (tmp_path / 'bad.json').write_text('{not json')
+    assert levers.main(['--table-from', str(tmp_path / 'bad.json'), '--out', str(out)]) == 2
