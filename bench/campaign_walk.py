@@ -53,47 +53,60 @@ def run_slips(recorder: RunRecorder, terrain: object) -> dict[str, list[float]]:
     return {name: [float(v) for v in columns[name] if np.isfinite(v)] for name in LABELS}
 
 
-def walk_campaign(
-    gait: GaitConfig,
-    physics: PhysicsConfig,
-    sim_seconds: float,
-    seed: int,
-    engine_params: dict | None = None,
-) -> dict:
-    """Walk campaign-like runs for `sim_seconds`; return slips, deviations and CPU seconds.
+class CampaignWalk:
+    """One world walking campaign-like runs, advanced in slices (so variants can interleave
+    in one process and share the machine's load alike); CPU counted only inside advance()."""
 
-    `engine_params` go to pybullet.setPhysicsEngineParameter after the world is built (they
-    stay with the client across the robot reloads of reset_robot)."""
-    terrain = generate_terrain(TerrainConfig(), seed=TERRAIN_SEED)
-    x_min, x_max, y_min, y_max = terrain.extent_m
-    monitor = DeviationMonitor(DeviationThresholds(), 0.5 * (x_max - x_min), 0.5 * (y_max - y_min))
-    placer = RimPlacer(seed)
-    slips, reasons = {name: [] for name in LABELS}, collections.Counter()
-    recorder = None
-    with SimWorld(terrain, physics, gait_config=gait) as world:
+    def __init__(
+        self,
+        gait: GaitConfig,
+        physics: PhysicsConfig,
+        seed: int,
+        engine_params: dict | None = None,
+    ) -> None:
+        """Build the terrain and world; `engine_params` go to setPhysicsEngineParameter (they
+        stay with the client across the robot reloads of reset_robot)."""
+        self.terrain = generate_terrain(TerrainConfig(), seed=TERRAIN_SEED)
+        x_min, x_max, y_min, y_max = self.terrain.extent_m
+        self.monitor = DeviationMonitor(
+            DeviationThresholds(), 0.5 * (x_max - x_min), 0.5 * (y_max - y_min)
+        )
+        self.placer = RimPlacer(seed)
+        self.world = SimWorld(self.terrain, physics, gait_config=gait)
         if engine_params:
-            pybullet.setPhysicsEngineParameter(**engine_params, physicsClientId=world.client)
-        period_steps = max(1, round(STATE_PERIOD_S / physics.timestep_s))
-        steps_total = int(sim_seconds / physics.timestep_s)
+            pybullet.setPhysicsEngineParameter(**engine_params, physicsClientId=self.world.client)
+        self.period_steps = max(1, round(STATE_PERIOD_S / physics.timestep_s))
+        self.slips = {name: [] for name in LABELS}
+        self.reasons = collections.Counter()
+        self.recorder = None
+        self.new_run = True
+        self.sim_s = self.cpu_s = 0.0
         # A foot ball nearer the window edge than its radius may miss the ground: counted, so
         # a smaller window or margin shows whether it stays valid.
-        covers, radius_m, window_escapes = world.ground.covers, world.robot.foot_radius_m, 0
+        self.window_escapes = 0
+
+    def advance(self, sim_seconds: float) -> None:
+        """Walk `sim_seconds` more (whole state periods)."""
+        world, terrain, period = self.world, self.terrain, self.period_steps
+        covers, radius_m = world.ground.covers, world.robot.foot_radius_m
+        periods = int(round(sim_seconds / world.config.timestep_s)) // period
         cpu0 = time.process_time()
-        new_run = True
-        for _ in range(steps_total // period_steps):
-            if new_run:
-                p = placer.next()
+        for _ in range(periods):
+            if self.new_run:
+                p = self.placer.next()
                 world.reset_robot(p.x_m, p.y_m, p.yaw_rad)
                 world.set_command(COMMAND_MPS)
-                monitor.begin_run()
-                recorder = RunRecorder(terrain.terrain_id, 'bench')
-                new_run = False
-            world.step(period_steps)
+                self.monitor.begin_run()
+                self.recorder = RunRecorder(terrain.terrain_id, 'bench')
+                self.new_run = False
+            world.step(period)
             state = world.state()
             status_ok = world.health()[0]
-            window_escapes += not all(covers(*f.foot_position_m[:2], radius_m) for f in state.feet)
+            self.window_escapes += not all(
+                covers(*f.foot_position_m[:2], radius_m) for f in state.feet
+            )
             view = to_view(state, 0)
-            recorder.add_sample(
+            self.recorder.add_sample(
                 view.stamp_s,
                 view.position,
                 view.orientation,
@@ -103,7 +116,7 @@ def walk_campaign(
                 0.0,
                 view.feet,
             )
-            reason = monitor.update(
+            reason = self.monitor.update(
                 StateSample(
                     stamp_s=state.time_s,
                     status_ok=status_ok,
@@ -115,23 +128,46 @@ def walk_campaign(
                 )
             )
             if reason is not None:
-                reasons[str(reason)] += 1
-                new_run = True
-                for name, values in run_slips(recorder, terrain).items():
-                    slips[name] += values
-        if not new_run:  # the run still walking at the end
-            for name, values in run_slips(recorder, terrain).items():
-                slips[name] += values
-        cpu_s = time.process_time() - cpu0
-        timeouts, speed_mps = world.gait.touchdown_timeouts, world.gait.speed_mps
-        window_moves = world.ground.moves
-    return {
-        'sim_s': sim_seconds,
-        'cpu_s': cpu_s,
-        'slips': slips,
-        'reasons': dict(reasons),
-        'timeouts': timeouts,
-        'speed_mps': speed_mps,
-        'window_moves': window_moves,
-        'window_escapes': window_escapes,
-    }
+                self.reasons[str(reason)] += 1
+                self.new_run = True
+                self._add_run_slips()
+        self.cpu_s += time.process_time() - cpu0
+        self.sim_s += periods * period * world.config.timestep_s
+
+    def _add_run_slips(self) -> None:
+        for name, values in run_slips(self.recorder, self.terrain).items():
+            self.slips[name] += values
+
+    def finish(self) -> dict:
+        """Label the run still walking, close the world, return the tallies."""
+        cpu0 = time.process_time()
+        if not self.new_run:
+            self._add_run_slips()
+            self.new_run = True
+        self.cpu_s += time.process_time() - cpu0
+        world = self.world
+        result = {
+            'sim_s': self.sim_s,
+            'cpu_s': self.cpu_s,
+            'slips': self.slips,
+            'reasons': dict(self.reasons),
+            'timeouts': world.gait.touchdown_timeouts,
+            'speed_mps': world.gait.speed_mps,
+            'window_moves': world.ground.moves,
+            'window_escapes': self.window_escapes,
+        }
+        world.close()
+        return result
+
+
+def walk_campaign(
+    gait: GaitConfig,
+    physics: PhysicsConfig,
+    sim_seconds: float,
+    seed: int,
+    engine_params: dict | None = None,
+) -> dict:
+    """Walk campaign-like runs for `sim_seconds`; return slips, deviations and CPU seconds."""
+    walk = CampaignWalk(gait, physics, seed, engine_params)
+    walk.advance(sim_seconds)
+    return walk.finish()
