@@ -108,6 +108,10 @@ def test_bench_table_compares_every_variant_with_the_first() -> None:
     lines = levers.table(rows).splitlines()
     assert len(lines) == 2 + 3
     assert [line.rstrip(' |').split(' | ')[-1] for line in lines[2:]] == ['yes', 'yes', 'no']
+    head, *body = [line.strip('| ').split(' | ') for line in lines[:1] + lines[2:]]
+    assert all(len(cells) == len(head) for cells in body)  # every value under its column
+    estimate = head.index('campaign footholds / CPU s (est.)')
+    assert float(body[1][estimate]) == pytest.approx(rows[1]['campaign_footholds_per_cpu_s'], 1e-2)
 
 
 def test_table_is_remade_from_a_partial_file_with_todays_settings_first(tmp_path: Path) -> None:
