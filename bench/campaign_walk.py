@@ -116,17 +116,7 @@ class CampaignWalk:
                 0.0,
                 view.feet,
             )
-            reason = self.monitor.update(
-                StateSample(
-                    stamp_s=state.time_s,
-                    status_ok=status_ok,
-                    x_m=state.base_position_m[0],
-                    y_m=state.base_position_m[1],
-                    orientation_xyzw=state.base_orientation_xyzw,
-                    feet_in_contact=tuple(f.in_contact for f in state.feet),
-                    feet_xy_m=tuple(f.contact_position_m[:2] for f in state.feet),
-                )
-            )
+            reason = self.monitor.update(StateSample.of_sim_state(state, status_ok))
             if reason is not None:
                 self.reasons[str(reason)] += 1
                 self.new_run = True

@@ -14,6 +14,11 @@ def executable(package: str, name: str) -> Path:
     return node_executable(DEFAULT_INSTALL_DIR, package, name)
 
 
+def ros_parameters(params: dict[str, object]) -> list[str]:
+    """`-p name:=value` pairs for a node's --ros-args."""
+    return [arg for name, value in params.items() for arg in ('-p', f'{name}:={value}')]
+
+
 def start_collection_graph(
     graph: GraphHarness,
     terrain_png: Path,
@@ -23,11 +28,7 @@ def start_collection_graph(
     simulator_params: dict[str, object] | None = None,
 ) -> None:
     """Start the three nodes of one graph; recordings go to `out`, the status to out/.."""
-    extra = [
-        arg
-        for name, value in (simulator_params or {}).items()
-        for arg in ('-p', f'{name}:={value}')
-    ]
+    extra = ros_parameters(simulator_params or {})
     graph.start(
         'simulator',
         [
@@ -57,7 +58,7 @@ def start_collection_graph(
         'status_file': out.parent / 'status.json',
         **(supervisor_params or {}),
     }
-    args = [arg for name, value in params.items() for arg in ('-p', f'{name}:={value}')]
+    args = ros_parameters(params)
     graph.start(
         'robot_supervisor',
         [executable('foothold_supervisor', 'robot_supervisor'), '--ros-args', *args],

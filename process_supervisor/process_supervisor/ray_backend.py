@@ -309,14 +309,20 @@ class RemoteSlot:
         """A new incarnation answered though no call failed: it restarted between two polls."""
         self._lost = True
         self.actor_losses += 1
+        self._log_lost(
+            'restarted between polls', 'a new incarnation of the actor answered the poll', True
+        )
+
+    def _log_lost(self, cause: str, reason: str, restarting: bool) -> None:
+        """The one `actor_lost` event, however the loss was noticed."""
         self.owner.events.emit(
             'actor_lost',
             worker=self.worker_id,
             node=self.node,
-            cause='restarted between polls',
-            reason='a new incarnation of the actor answered the poll',
+            cause=cause,
+            reason=reason,
             instance=self.instance,
-            restarting=True,
+            restarting=restarting,
         )
 
     def _forward(self, records: list[dict[str, Any]], node: str | None) -> None:
@@ -384,15 +390,7 @@ class RemoteSlot:
             self.last_reason = f'actor lost on {self.node}: {_first_line(err)}'
         limit = self.owner.ray_config.max_actor_restarts
         gave_up = init_failed or (limit != -1 and self.actor_losses > limit)
-        self.owner.events.emit(
-            'actor_lost',
-            worker=self.worker_id,
-            node=self.node,
-            cause=type(err).__name__,
-            reason=_first_line(err),
-            instance=self.instance,
-            restarting=not gave_up,
-        )
+        self._log_lost(type(err).__name__, _first_line(err), not gave_up)
         if not gave_up:
             return
         self.state = S.FAILED

@@ -9,6 +9,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import Any
 
 from foothold_supervisor.errors import SupervisorConfigError
 
@@ -72,6 +73,19 @@ class StateSample:
     # Foot positions (x, y): the feet reach ~0.3 m ahead of the body, so a body-only check
     # would let the front feet step off the terrain before the margin is reached.
     feet_xy_m: tuple[tuple[float, float], ...] = ()
+
+    @classmethod
+    def of_sim_state(cls, state: Any, status_ok: bool = True) -> StateSample:
+        """From a foothold_sim SimWorld state, for runs judged in-process without ROS."""
+        return cls(
+            stamp_s=state.time_s,
+            status_ok=status_ok,
+            x_m=state.base_position_m[0],
+            y_m=state.base_position_m[1],
+            orientation_xyzw=state.base_orientation_xyzw,
+            feet_in_contact=tuple(f.in_contact for f in state.feet),
+            feet_xy_m=tuple(f.contact_position_m[:2] for f in state.feet),
+        )
 
 
 def roll_pitch_rad(x: float, y: float, z: float, w: float) -> tuple[float, float]:

@@ -160,20 +160,6 @@ def _monitor(terrain):
     return DeviationMonitor(DeviationThresholds(), 0.5 * (x_max - x_min), 0.5 * (y_max - y_min))
 
 
-def _sample(state):
-    from foothold_supervisor.deviation import StateSample
-
-    return StateSample(
-        stamp_s=state.time_s,
-        status_ok=True,
-        x_m=state.base_position_m[0],
-        y_m=state.base_position_m[1],
-        orientation_xyzw=state.base_orientation_xyzw,
-        feet_in_contact=tuple(f.in_contact for f in state.feet),
-        feet_xy_m=tuple(f.contact_position_m[:2] for f in state.feet),
-    )
-
-
 def run_trial(
     spec: TrialSpec,
     arm: str,
@@ -192,6 +178,7 @@ def run_trial(
     from foothold_sim.state import HealthStatus
     from foothold_sim.terrain import load_terrain
     from foothold_sim.world import SimWorld
+    from foothold_supervisor.deviation import StateSample
 
     terrain = load_terrain(spec.terrain_file)
     config = DatasetConfig()
@@ -232,7 +219,7 @@ def run_trial(
                 0.0,
                 [_Foot(f) for f in state.feet],
             )
-            stop = monitor.update(_sample(state))
+            stop = monitor.update(StateSample.of_sim_state(state))
             if stop is not None:
                 reason = str(stop)
                 break
