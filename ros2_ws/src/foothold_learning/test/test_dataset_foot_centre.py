@@ -26,6 +26,7 @@ PLANTED = 8  # the foothold that slides or hops
 SLIDE_M = 0.03
 EDGE_OFFSET_M = 0.018  # first loaded contact on the step edge, beside the ball (issue 12)
 BALL_MOTION_M = 0.001
+BRUSH_N = 3.0  # a swinging foot brushing a step face, below contract.LOADED_CONTACT_FORCE_N
 
 
 @pytest.fixture(scope='module')
@@ -119,6 +120,27 @@ def test_planted_edge_hop_is_large_only_under_the_contact_label(
     assert both.target == 'foot' and both.slip_m[PLANTED] == pytest.approx(foot_slip)
     assert load_dataset(out, 'contact').slip_m[PLANTED] == pytest.approx(slip)
     np.testing.assert_array_equal(both.contact_slip_m, _row(out, 'slip_m'))
+
+
+def test_light_brushes_at_both_ends_are_left_out_of_both_labels(
+    tmp_path: Path, terrains: Path
+) -> None:
+    rec = _recording('brush')
+    ball = rec.footholds[PLANTED].foot_centre.copy()
+    ball[0, 0] -= SLIDE_M  # touchdown brush 3 cm behind, lift-off scrape 3 cm ahead
+    ball[-1, 0] += SLIDE_M
+    contact = ball - (0.0, 0.0, FOOT_RADIUS_M)
+    planted = _plant(rec, contact, ball)
+    footholds = list(planted.footholds)
+    force = footholds[PLANTED].force_profile.copy()
+    force[[0, -1], 2] = BRUSH_N
+    footholds[PLANTED] = dataclasses.replace(footholds[PLANTED], force_profile=force)
+    out = _build(
+        tmp_path, [dataclasses.replace(planted, footholds=tuple(footholds))], terrains / 'right'
+    )
+    assert _row(out, 'foot_slip_m')[PLANTED] < 1e-6
+    assert _row(out, 'slip_m')[PLANTED] < 1e-6
+    np.testing.assert_allclose(_row(out, 'patch_centre_m')[PLANTED], ball[1], atol=1e-12)
 
 
 def test_version_1_recordings_are_kept_marked_absent(tmp_path: Path, terrains: Path) -> None:
