@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
-from foothold_learning.dataset.plots import fired_filters
+from foothold_learning.dataset.plots import fired_filters, heavy_slips_on_flat, rates_text
 from foothold_recorder.recording import default_filename, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_testing.synthetic_recordings import synthetic_recording
@@ -85,3 +86,29 @@ def test_cli_reports_missing_inputs(tmp_path: Path, capsys) -> None:
 
 def test_fired_filters_names_bits() -> None:
     assert fired_filters(0) == [] and fired_filters(5) == ['first_last', 'after_slip']
+
+
+def test_heavy_slips_on_flat_patches_are_counted_per_label(tmp_path: Path) -> None:
+    """Rows: heavy on flat, heavy at a step, heavy at a step under the contact label only,
+    little slip on flat, heavy on flat but filtered. Only kept heavy slips count."""
+    flat = np.zeros((20, 20))
+    flat[0, 0] = 0.005  # rough ground: 5 mm of relief
+    step = np.zeros((20, 20))
+    step[:, 12:] = 0.03  # a 3 cm step just ahead of the centre
+    patches = np.stack([flat, step, step, flat, flat]).astype(np.float32)
+    with h5py.File(tmp_path / 'd.h5', 'w') as h5:
+        group = h5.create_group('footholds')
+        group['heightmap_raw_m'] = patches
+        group['foot_slip_m'] = np.array([0.025, 0.03, 0.01, 0.01, 0.05], dtype=np.float32)
+        group['slip_m'] = np.array([0.021, 0.03, 0.04, 0.01, 0.05], dtype=np.float32)
+        group['has_foot_centre'] = np.ones(5, dtype=np.uint8)
+        group['filter_flags'] = np.array([0, 0, 0, 0, 4], dtype=np.uint8)
+    with h5py.File(tmp_path / 'd.h5', 'r') as h5:
+        counts = heavy_slips_on_flat(h5)
+        text = rates_text(h5)
+    ball, contact = counts['ball centre (foot_slip_m)'], counts['contact (slip_m)']
+    assert (ball['heavy'], ball['on_flat']) == (2, 1)
+    assert ball['largest_m'] == pytest.approx(0.025)
+    assert (contact['heavy'], contact['on_flat']) == (3, 1)
+    assert contact['largest_m'] == pytest.approx(0.021)
+    assert 'ball centre (foot_slip_m): 1 of 2, largest 0.0250 m' in text

@@ -29,6 +29,8 @@ GALLERY_ROWS = 2
 SLIP_COLOUR_PERCENTILE = 99.0  # colour scale tops out here so a few outliers do not wash it
 # Grey range of the gallery: X in [0.25, 0.75] is +-3 cm around the touchdown height.
 PATCH_GREY_RANGE = (0.25, 0.75)
+# A patch whose heights span less than this has no step edge (the thesis's steps are ~2 cm).
+FLAT_PATCH_RANGE_M = 0.01
 
 
 def _save(fig: Figure, path: Path) -> Path:
@@ -188,20 +190,62 @@ def label_text(group: h5py.Group, i: int) -> str:
     return contact
 
 
-def heavy_slip_rates(h5: h5py.File) -> dict[str, dict[str, float]]:
-    """Heavy-slip rate (> contract boundary) of the unfiltered footholds under each label."""
-    group = h5[FOOTHOLDS]
+def _kept_labels(group: h5py.Group) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """{label name: (slip per row, rows kept by every filter that have the label)}."""
     kept = group['filter_flags'][()] == 0
     labels = {'contact (slip_m)': (group['slip_m'][()], kept)}
     if 'foot_slip_m' in group:
         has = group['has_foot_centre'][()].astype(bool)
         labels['ball centre (foot_slip_m)'] = (group['foot_slip_m'][()], kept & has)
+    return labels
+
+
+def heavy_slip_rates(h5: h5py.File) -> dict[str, dict[str, float]]:
+    """Heavy-slip rate (> contract boundary) of the unfiltered footholds under each label."""
     out = {}
-    for name, (slip, rows) in labels.items():
+    for name, (slip, rows) in _kept_labels(h5[FOOTHOLDS]).items():
         heavy = int(np.count_nonzero(contract.is_heavy_slip(slip[rows])))
         n = int(np.count_nonzero(rows))
         out[name] = {'footholds': n, 'heavy': heavy, 'rate': heavy / n if n else float('nan')}
     return out
+
+
+def heavy_slips_on_flat(
+    h5: h5py.File, range_m: float = FLAT_PATCH_RANGE_M
+) -> dict[str, dict[str, float]]:
+    """Per label: kept heavy slips whose stored patch spans less than range_m in height.
+
+    Such a patch has no step edge, so these are slips on flat (rough) ground; 'largest_m' is
+    the largest of them (NaN if none).
+    """
+    group = h5[FOOTHOLDS]
+    out = {}
+    for name, (slip, rows) in _kept_labels(group).items():
+        heavy = np.flatnonzero(rows & contract.is_heavy_slip(np.nan_to_num(slip)))
+        patches = group['heightmap_raw_m'][heavy] if heavy.size else np.zeros((0, 1, 1))
+        flat = np.ptp(patches.reshape(heavy.size, -1), axis=1) < range_m
+        largest = float(slip[heavy][flat].max()) if flat.any() else float('nan')
+        out[name] = {'heavy': int(heavy.size), 'on_flat': int(flat.sum()), 'largest_m': largest}
+    return out
+
+
+def rates_text(h5: h5py.File) -> str:
+    """The text of heavy_slip_rates.txt: rates per label, and how many lie on flat patches."""
+    boundary = contract.HEAVY_SLIP_BOUNDARY_M
+    lines = [f'heavy slip (> {boundary} m) of unfiltered footholds, per label:'] + [
+        f'  {name}: {r["heavy"]} of {r["footholds"]} ({100 * r["rate"]:.1f} %)'
+        for name, r in heavy_slip_rates(h5).items()
+    ]
+    lines.append(
+        f'of them on flat patches (height range of the stored patch < {FLAT_PATCH_RANGE_M} m: '
+        'no step edge), per label:'
+    )
+    lines += [
+        f'  {name}: {r["on_flat"]} of {r["heavy"]}'
+        + (f', largest {r["largest_m"]:.4f} m' if r['on_flat'] else '')
+        for name, r in heavy_slips_on_flat(h5).items()
+    ]
+    return '\n'.join(lines) + '\n'
 
 
 def _gallery_rows(
@@ -278,14 +322,8 @@ def plot_dataset(
             written.append(
                 patch_gallery(rows, h5, config, titles[name], out / f'patches_{name}.png')
             )
-        rates = heavy_slip_rates(h5)
-        boundary = contract.HEAVY_SLIP_BOUNDARY_M
-        lines = [f'heavy slip (> {boundary} m) of unfiltered footholds, per label:'] + [
-            f'  {name}: {r["heavy"]} of {r["footholds"]} ({100 * r["rate"]:.1f} %)'
-            for name, r in rates.items()
-        ]
         rates_path = out / 'heavy_slip_rates.txt'
-        rates_path.write_text('\n'.join(lines) + '\n')
+        rates_path.write_text(rates_text(h5))
         written.append(rates_path)
         (out / 'last_build_report.json').write_text(
             json.dumps(json.loads(h5.attrs.get('last_report_json', '{}')), indent=2) + '\n'
