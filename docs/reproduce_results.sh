@@ -45,6 +45,14 @@ run foothold scoremap "$ROOT/unseen/unseen_000.png" --models "$OUT/models" --hea
 run foothold report --campaign "$OUT"
 
 mkdir -p "$TABLES" "$FIGURES"
+# The campaign table: summary.json as `foothold collect` prints it at the end of a session.
+cp "$ROOT/campaign/summary.json" "$TABLES/campaign_summary.json"
+python -c 'import json, sys
+from rich.console import Console
+from process_supervisor.summary import print_summary
+with open(sys.argv[2], "w") as out:
+    print_summary(json.load(open(sys.argv[1])), Console(file=out, width=100, color_system=None))
+' "$ROOT/campaign/summary.json" "$TABLES/campaign_summary.txt"
 cp "$OUT/dataset_build.txt" "$OUT/figures/heavy_slip_rates.txt" "$OUT/crossval/crossval.md" \
     "$OUT/crossval/crossval.json" "$OUT/evaluation/metrics.md" "$TABLES/"
 cp "$OUT/crossval_contact/crossval.md" "$TABLES/crossval_contact_label.md"
