@@ -170,6 +170,7 @@ def run_trial(
 ) -> TrialResult:
     """Walk one trial with one arm; `scorer` None = nominal footholds; `gait_config` None =
     the crawl's defaults (a `foothold_sim.gait.GaitConfig` otherwise, the same for every arm)."""
+    from foothold_learning import contract
     from foothold_learning.dataset.build_config import DatasetConfig
     from foothold_learning.dataset.features import run_rows
     from foothold_recorder.recording import RunRecorder, write_recording
@@ -244,7 +245,7 @@ def run_trial(
         wall_time_s=time.perf_counter() - started,
         distance_m=float(np.hypot(*(end_xy - start_xy))),
         footholds=int(slips.size),
-        heavy_slips=int(np.sum(slips > config.slip_threshold_m)),
+        heavy_slips=int(np.count_nonzero(contract.is_heavy_slip(slips))),
         slips_m=slips.tolist(),
         latencies_s=[h.latency_s for h in history],
         chosen_xy=[h.chosen_xy.tolist() for h in history],
