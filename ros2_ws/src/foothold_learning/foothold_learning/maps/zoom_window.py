@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import TwoSlopeNorm
 
+from foothold_learning import contract
 from foothold_learning.maps.map_configs import ZOOM_HALF_M
 from foothold_learning.reporting.figures import N_ISOLINES, SCORE_CMAP, save_figure
 
@@ -23,8 +24,8 @@ def window_slices(
     """Row and column slices of the square window around a world point (clipped to the map)."""
     rows, cols = shape
     half_px = int(round(half_m / resolution_m))
-    c_row = int(round(centre_xy_m[1] / resolution_m + (rows - 1) / 2))
-    c_col = int(round(centre_xy_m[0] / resolution_m + (cols - 1) / 2))
+    row, col = contract.world_to_pixel(shape, resolution_m, centre_xy_m[0], centre_xy_m[1])
+    c_row, c_col = int(round(float(row))), int(round(float(col)))
     r0, c0 = max(c_row - half_px, 0), max(c_col - half_px, 0)
     return slice(r0, min(c_row + half_px + 1, rows)), slice(c0, min(c_col + half_px + 1, cols))
 
