@@ -75,6 +75,8 @@ def test_cli_cross_validates_both_cnn_variants_against_the_svr(dataset_path, tmp
     assert (out / 'crossval.md').read_text() in printed
     assert [f['terrain'] for f in result['folds']] == [f'terrain{i:02d}' for i in range(4)]
     assert result['models'] == ['svr', 'cnn_thesis', 'cnn_modern']
+    assert result['dataset']['target'] == 'contact'  # the synthetic file has no ball label
+    assert 'label `--target contact` (slip_m, contact point)' in printed
     primary = [c for c in result['comparisons'] if c['primary']]
     assert {(c['a'], c['b']) for c in primary} == {('cnn_thesis', 'svr'), ('cnn_modern', 'svr')}
     # 4 folds cannot reach sign-test p < 0.05, so no sentence may call a model better

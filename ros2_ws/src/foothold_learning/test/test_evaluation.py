@@ -7,6 +7,7 @@ from foothold_testing.learning_campaign import campaign_fixture  # noqa: F401 (f
 # isort: split
 import shutil
 
+import h5py
 import numpy as np
 import pytest
 
@@ -134,3 +135,25 @@ def test_holdout_terrain_models_are_evaluated_on_that_terrain(campaign, tmp_path
     )
     assert 'test_balanced' in result['table']
     assert 'held-out terrain terrain02' in (tmp_path / 'eval' / 'metrics.md').read_text()
+
+
+def test_evaluate_scores_the_label_the_models_learnt_and_refuses_another(tmp_path):
+    path = write_synthetic(tmp_path / 'both.h5', SyntheticConfig(runs_per_terrain=4, seed=3))
+    with h5py.File(path, 'r+') as h5:  # a ball-centre label beside the contact label
+        group = h5['footholds']
+        group['foot_slip_m'] = group['slip_m'][()] * 0.5
+        group['has_foot_centre'] = np.ones(group['slip_m'].shape[0], dtype=np.uint8)
+    assert load_dataset(path).target == 'foot'  # the default when the file has both labels
+    contact = load_dataset(path, 'contact')
+    models = tmp_path / 'models'
+    train(path, 'svr', models, SplitConfig(seed=0), progress=False, dataset=contact)
+    result = evaluate(path, models, tmp_path / 'eval', EvaluationConfig(learning_curve=False))
+    assert result['dataset']['target'] == 'contact'
+    rows = load_splits(models / 'svr_split.npz')['natural']['train']
+    baseline = result['table']['val_natural']['baseline']
+    assert baseline['mean_m'] == pytest.approx(contact.slip_m[rows].astype(np.float64).mean())
+    with pytest.raises(ModelFileError, match='learnt the .contact. label.*--target contact'):
+        evaluate(
+            path, models, tmp_path / 'foot', EvaluationConfig(learning_curve=False), target='foot'
+        )
+    assert not (tmp_path / 'foot' / 'metrics.json').exists()

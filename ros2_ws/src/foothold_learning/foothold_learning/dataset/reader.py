@@ -37,6 +37,7 @@ OPTIONAL_FIELDS = ('foot_id', 'body_yaw_rad', 'touchdown_position_m')
 TARGET_FOOT = 'foot'
 TARGET_CONTACT = 'contact'
 TARGETS = (TARGET_FOOT, TARGET_CONTACT)
+TARGET_COLUMNS = {TARGET_FOOT: 'foot_slip_m, ball centre', TARGET_CONTACT: 'slip_m, contact point'}
 FOOT_LABEL_FIELDS = ('foot_slip_m', 'has_foot_centre')
 VERSION_ATTRS = ('builder_version', 'schema_version', 'version')
 HASH_CHUNK_BYTES = 1 << 20

@@ -192,7 +192,7 @@ def cross_validate_terrain(
             }
         )
     result = {
-        'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
+        'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256, 'target': dataset.target},
         'cross_validation': 'leave one terrain out',
         'config': {
             **asdict(config),

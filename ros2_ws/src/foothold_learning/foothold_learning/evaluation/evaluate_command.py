@@ -15,7 +15,7 @@ from foothold_learning.evaluation.metrics import rmse
 from foothold_learning.evaluation.scorecard import score_splits
 from foothold_learning.models.cnn import CnnConfig, predict_patches
 from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
-from foothold_learning.models.model_directory import LoadedModels, load_models
+from foothold_learning.models.model_directory import LoadedModels, load_models, trained_target
 from foothold_learning.models.svr import SvrConfig, fit_svr
 from foothold_learning.reporting.figures import plot_learning_curve, plot_scatter
 from foothold_learning.reporting.tables import scorecard_markdown
@@ -171,7 +171,7 @@ def evaluate(
     """Write metrics.json/.md, scatter_<set>.png and the learning curve into out_dir."""
     config = config or EvaluationConfig()
     out_dir = Path(out_dir)
-    dataset = load_dataset(dataset_path, target)
+    dataset = load_dataset(dataset_path, target or trained_target(models_dir))
     models = load_models(models_dir, dataset)
     split = next(iter(models.metas().values()))['split']
     boundary, holdout = split['config']['boundary_m'], split['config'].get('holdout_terrain')
@@ -191,7 +191,7 @@ def evaluate(
         )
         files.append(path.name)
     result = {
-        'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256},
+        'dataset': {'path': str(dataset_path), 'sha256': dataset.sha256, 'target': dataset.target},
         'models_dir': str(models_dir),
         'table': table,
         'thesis_rmse_m': THESIS_RMSE_M,

@@ -7,10 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
+from foothold_learning.artifacts import read_json
 from foothold_learning.dataset.reader import FootholdDataset
 from foothold_learning.errors import ModelFileError
-from foothold_learning.models.cnn import load_cnn
-from foothold_learning.models.svr import load_svr
+from foothold_learning.models.cnn import CNN_META, load_cnn
+from foothold_learning.models.svr import SVR_META, load_svr
 from foothold_learning.models.train_command import SPLIT_FILE, load_splits
 
 
@@ -27,6 +28,23 @@ class LoadedModels:
     def metas(self) -> dict[str, dict]:
         """Sidecars of the models present."""
         return {k: m for k, m in (('svr', self.svr_meta), ('cnn', self.cnn_meta)) if m}
+
+
+def trained_target(models_dir: str | Path) -> str | None:
+    """The label (--target) the models of a folder learnt, from their sidecars.
+
+    None when no sidecar records one (older models) or they disagree; an unreadable sidecar
+    is left for load_models to report.
+    """
+    targets = set()
+    for name in (SVR_META, CNN_META):
+        path = Path(models_dir) / name
+        try:
+            targets.add(read_json(path).get('dataset', {}).get('target'))
+        except (OSError, ValueError, AttributeError):
+            continue
+    targets.discard(None)
+    return targets.pop() if len(targets) == 1 else None
 
 
 def load_models(models_dir: str | Path, dataset: FootholdDataset | None = None) -> LoadedModels:
@@ -52,11 +70,23 @@ def load_models(models_dir: str | Path, dataset: FootholdDataset | None = None) 
                     )
     loaded = LoadedModels(svr, svr_meta, cnn, cnn_meta, splits[names[0]])
     if dataset is not None:
-        for name, meta in loaded.metas().items():
-            if meta['dataset']['sha256'] != dataset.sha256:
-                raise ModelFileError(
-                    f'the {name} model was trained on dataset sha256 '
-                    f'{meta["dataset"]["sha256"][:12]}..., {dataset.path} is '
-                    f'{dataset.sha256[:12]}...; evaluate on the dataset it was trained on'
-                )
+        check_models_match(loaded, dataset)
     return loaded
+
+
+def check_models_match(models: LoadedModels, dataset: FootholdDataset) -> None:
+    """Raise ModelFileError unless every model learnt this file and this label."""
+    for name, meta in models.metas().items():
+        if meta['dataset']['sha256'] != dataset.sha256:
+            raise ModelFileError(
+                f'the {name} model was trained on dataset sha256 '
+                f'{meta["dataset"]["sha256"][:12]}..., {dataset.path} is '
+                f'{dataset.sha256[:12]}...; evaluate on the dataset it was trained on'
+            )
+        learnt = meta['dataset'].get('target')
+        if learnt is not None and learnt != dataset.target:
+            raise ModelFileError(
+                f'the {name} model learnt the {learnt!r} label, but {dataset.path} is '
+                f'loaded with --target {dataset.target}; evaluate with --target {learnt} '
+                "(or leave --target out: evaluate then uses the models' label)"
+            )

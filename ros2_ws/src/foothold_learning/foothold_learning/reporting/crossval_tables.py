@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from foothold_learning.dataset.reader import TARGET_COLUMNS
 from foothold_learning.evaluation.paired import format_ci
 from foothold_learning.reporting.tables import NOT_SHOWN, fmt
 
@@ -127,6 +128,12 @@ def _comparisons(result: dict) -> list[str]:
     return lines + ['', 'Every comparison with its sentence: `comparisons` in crossval.json.', '']
 
 
+def _label(result: dict) -> str:
+    """Which slip label the folds learnt and were scored on (--target)."""
+    target = result['dataset'].get('target')
+    return f'`--target {target}` ({TARGET_COLUMNS[target]})' if target else 'not recorded'
+
+
 def crossval_markdown(result: dict) -> str:
     """The whole crossval.md page."""
     cfg, models = result['config'], result['models']
@@ -139,7 +146,8 @@ def crossval_markdown(result: dict) -> str:
         '## Leave-one-terrain-out cross-validation',
         '',
         f'Dataset `{result["dataset"]["path"]}` (sha256 '
-        f'{result["dataset"]["sha256"][:12]}), {len(result["folds"])} folds, one per '
+        f'{result["dataset"]["sha256"][:12]}), label {_label(result)}, '
+        f'{len(result["folds"])} folds, one per '
         'terrain; inside each fold the other terrains are split by run into training '
         f'and validation (split seed {cfg["split"]["seed"]}, heavy slip > '
         f'{cfg["split"]["boundary_m"]:g} m). Models trained per fold: {", ".join(models)}'
