@@ -10,6 +10,7 @@ build`) must have equal labels; campaign C, another seed, must not.
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 from pathlib import Path
@@ -70,8 +71,9 @@ def collect(terrains: Path, out: Path, *extra: str) -> None:
     assert collect_main(argv, graph_builder=ShortRuns()) == 0
 
 
-def labels(campaign: Path, terrains: Path) -> dict[tuple[str, int], float]:
-    """(run, foothold index) -> slip_m of the dataset `foothold dataset build` makes."""
+def labels(campaign: Path, terrains: Path) -> dict[tuple[str, int], tuple[float, float]]:
+    """(run, foothold index) -> (foot_slip_m, slip_m) of the dataset `foothold dataset build`
+    makes: the ball-centre (default) and the contact-point label."""
     out = campaign.parent / f'{campaign.name}.h5'
     subprocess.run(
         [
@@ -92,11 +94,12 @@ def labels(campaign: Path, terrains: Path) -> dict[tuple[str, int], float]:
         rows = h5['footholds']
         runs = [r.decode() if isinstance(r, bytes) else str(r) for r in rows['run_id'][()]]
         keys = [(run.split('@')[0], int(i)) for run, i in zip(runs, rows['foothold_index'][()])]
-        return dict(zip(keys, rows['slip_m'][()].tolist()))
+        both = zip(rows['foot_slip_m'][()].tolist(), rows['slip_m'][()].tolist())
+        return dict(zip(keys, both))
 
 
 @pytest.fixture(scope='module')
-def datasets(tmp_path_factory) -> dict[str, dict[tuple[str, int], float]]:
+def datasets(tmp_path_factory) -> dict[str, dict[tuple[str, int], tuple[float, float]]]:
     root = tmp_path_factory.mktemp('reproducible')
     terrains = root / 'terrains'
     save_terrain(generate_terrain(TerrainConfig(size_px=TERRAIN_SIZE_PX), seed=11), terrains)
@@ -127,7 +130,8 @@ def test_same_seed_gives_equal_labels_whatever_the_workers_and_restarts(datasets
     a, b = datasets['a'], datasets['b']
     assert {run for run, _ in a} == {f'run_r{i:06d}_terrain_000' for i in range(RUNS)}
     assert len(a) >= 4 * RUNS
-    assert a == b  # same footholds, bit-identical slip labels
+    assert a == b  # same footholds, bit-identical labels (ball centre and contact point)
+    assert all(math.isfinite(label) for pair in a.values() for label in pair)
     assert datasets['s002'] == {'run_r000002_terrain_000.json', 'run_r000003_terrain_000.json'}
 
 
