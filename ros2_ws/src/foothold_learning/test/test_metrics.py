@@ -47,7 +47,7 @@ def test_one_class_sets_have_no_auc():
     assert result['roc_auc'] is None and result['average_precision'] is None
 
 
-def test_small_sets_are_named_and_shown_without_ratios():
+def test_small_sets_are_named_shown_without_ratios_and_ranked_with_a_caveat():
     assert size_warning(MIN_SET_FOOTHOLDS, MIN_SET_HEAVY) is None
     assert '49 footholds' in size_warning(MIN_SET_FOOTHOLDS - 1, MIN_SET_HEAVY)
     assert '9 heavy slips' in size_warning(500, MIN_SET_HEAVY - 1)
@@ -57,7 +57,9 @@ def test_small_sets_are_named_and_shown_without_ratios():
     assert card['n'] == 4 and card['n_heavy'] == 2 and card['warning']
     text = '\n'.join(scorecard_markdown('tiny set', card))
     assert 'n = 4 footholds, 2 heavy slips' in text and 'too small to say anything' in text
-    assert 'ROC-AUC' not in text
+    ranking_head = next(line for line in text.splitlines() if 'ROC-AUC 0.5' in line)
+    assert 'Indicative only: 2 heavy slips' in ranking_head
+    assert any(line.startswith('| svr | 1.000 |') for line in text.splitlines())
     svr_row = next(line for line in text.splitlines() if line.startswith('| svr |'))
     assert svr_row.endswith('| - |')  # the ratio is not shown
 

@@ -229,7 +229,10 @@ def _scorecard_html(title: str, card: dict) -> str:
         f'mean {base["mean_m"]:.5f} m, median {base["median_m"]:.5f} m.</p>',
     ]
     if small:
-        parts.append(f'<p><b>Warning</b>: {html.escape(card["warning"])}.</p>')
+        parts.append(
+            f'<p><b>Warning</b>: {html.escape(card["warning"])}; ratios are not shown and '
+            'the ranking is indicative only.</p>'
+        )
     parts.append(
         _table(
             ['predictor', 'RMSE [m]', 'MAE [m]', 'RMSE / mean RMSE'],
@@ -239,7 +242,7 @@ def _scorecard_html(title: str, card: dict) -> str:
             ],
         )
     )
-    if 'ranking' in card and not small:
+    if 'ranking' in card:
         tail = round(100 * card['tail_fraction'])
         parts.append(
             _table(

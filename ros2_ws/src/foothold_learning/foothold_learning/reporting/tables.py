@@ -41,7 +41,8 @@ def scorecard_markdown(title: str, card: dict) -> list[str]:
     small = card['warning'] is not None
     if small:
         lines += [
-            f'> **Warning**: {card["warning"]}; ratios and ranking metrics are not shown.',
+            f'> **Warning**: {card["warning"]}; ratios are not shown and the ranking is '
+            'indicative only.',
             '',
         ]
     lines += [
@@ -54,12 +55,13 @@ def scorecard_markdown(title: str, card: dict) -> list[str]:
         ratio = NOT_SHOWN if small else fmt(m['rmse_ratio_to_mean'], 3)
         lines.append(f'| {label} | {fmt(m["rmse_m"])} | {fmt(m["mae_m"])} | {ratio} |')
     lines.append('')
-    if 'ranking' in card and not small:
+    if 'ranking' in card:
         tail = round(100 * card['tail_fraction'])
         rate = fmt(card['heavy_rate'], 3)
+        caveat = f' **Indicative only: {card["n_heavy"]} heavy slips.**' if small else ''
         lines += [
             f'Heavy-slip ranking (label > {card["boundary_m"]:g} m). No skill: ROC-AUC '
-            f'0.5, average precision = base rate {rate}, both tails = base rate.',
+            f'0.5, average precision = base rate {rate}, both tails = base rate.{caveat}',
             '',
             f'| predictor | ROC-AUC | average precision (base rate {rate}) | '
             f'heavy-slip rate, safest {tail} % | heavy-slip rate, riskiest {tail} % |',
