@@ -7,6 +7,7 @@ import sys
 from collections.abc import Sequence
 
 from foothold_learning.dataset.build_config import PATCH_CENTRES, DatasetConfig
+from foothold_learning.dataset.reader import TARGETS
 
 EXIT_OK = 0
 
@@ -81,6 +82,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help='terrain folder (default: the one the dataset was built from)',
     )
     plot.add_argument('--seed', type=int, default=0, help='seed of the example choice')
+    plot.add_argument(
+        '--target',
+        choices=TARGETS,
+        default=None,
+        help='label the figures show: foot (ball centre, default where the file has it) or '
+        'contact (contact point)',
+    )
     plot.set_defaults(func=_run_plot)
     return parser
 
@@ -124,7 +132,9 @@ def _run_build(args: argparse.Namespace) -> int:
 def _run_plot(args: argparse.Namespace) -> int:
     from foothold_learning.dataset.plots import plot_dataset
 
-    written = plot_dataset(args.dataset, args.out, terrains_dir=args.terrains, seed=args.seed)
+    written = plot_dataset(
+        args.dataset, args.out, terrains_dir=args.terrains, seed=args.seed, target=args.target
+    )
     for path in written:
         print(path)
     return EXIT_OK

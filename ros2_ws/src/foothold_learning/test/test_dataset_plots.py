@@ -8,7 +8,13 @@ import h5py
 import numpy as np
 import pytest
 
-from foothold_learning.dataset.plots import fired_filters, heavy_slips_on_flat, rates_text
+from foothold_learning.dataset.plots import (
+    fired_filters,
+    heavy_slips_on_flat,
+    plotted_label,
+    rates_text,
+)
+from foothold_learning.errors import DatasetError
 from foothold_recorder.recording import default_filename, write_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_testing.synthetic_recordings import synthetic_recording
@@ -112,3 +118,23 @@ def test_heavy_slips_on_flat_patches_are_counted_per_label(tmp_path: Path) -> No
     assert (contact['heavy'], contact['on_flat']) == (3, 1)
     assert contact['largest_m'] == pytest.approx(0.021)
     assert 'ball centre (foot_slip_m): 1 of 2, largest 0.0250 m' in text
+
+
+def test_figures_show_the_ball_centre_label_unless_told_otherwise(tmp_path: Path) -> None:
+    with h5py.File(tmp_path / 'd.h5', 'w') as h5:
+        group = h5.create_group('footholds')
+        group['slip_m'] = np.array([0.04, 0.01, 0.02], dtype=np.float32)
+        group['foot_slip_m'] = np.array([0.005, 0.03, 0.01], dtype=np.float32)
+        group['has_foot_centre'] = np.array([1, 1, 0], dtype=np.uint8)
+    with h5py.File(tmp_path / 'd.h5', 'r') as h5:
+        ball, ball_name = plotted_label(h5['footholds'], None)
+        contact, contact_name = plotted_label(h5['footholds'], 'contact')
+    np.testing.assert_allclose(ball[:2], [0.005, 0.03], rtol=1e-6)
+    assert np.isnan(ball[2]) and 'foot_slip_m' in ball_name  # no ball centre recorded
+    np.testing.assert_allclose(contact, [0.04, 0.01, 0.02], rtol=1e-6)
+    assert 'slip_m' in contact_name and 'foot' not in contact_name
+    with h5py.File(tmp_path / 'old.h5', 'w') as h5:
+        h5.create_group('footholds')['slip_m'] = np.array([0.04], dtype=np.float32)
+        assert 'contact-point' in plotted_label(h5['footholds'], None)[1]
+        with pytest.raises(DatasetError, match='--target contact'):
+            plotted_label(h5['footholds'], 'foot')

@@ -14,6 +14,7 @@ from foothold_learning import contract
 from foothold_learning.dataset.build_config import FILTER_NAMES, FOOT_NAMES, DatasetConfig
 from foothold_learning.dataset.h5store import FOOTHOLDS, PATHS, read_columns
 from foothold_learning.dataset.heightmap import path_in_patch_px
+from foothold_learning.dataset.reader import TARGET_CONTACT, TARGET_FOOT, TARGETS
 from foothold_learning.dataset.terrain_cache import (
     TerrainCache,
     TerrainLoader,
@@ -38,7 +39,9 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def slip_histogram(slip_m: np.ndarray, flags: np.ndarray, threshold_m: float, path: Path) -> Path:
+def slip_histogram(
+    slip_m: np.ndarray, flags: np.ndarray, threshold_m: float, path: Path, label: str = 'slip'
+) -> Path:
     """Histogram of slip with a log count axis, all vs unfiltered footholds (thesis Fig 4.1)."""
     fig = Figure(figsize=(6.4, 4.0))
     ax = fig.add_subplot()
@@ -64,7 +67,7 @@ def slip_histogram(slip_m: np.ndarray, flags: np.ndarray, threshold_m: float, pa
     ax.set_yscale('log')
     ax.set_xlabel('slip: touchdown to lift-off distance [m]')
     ax.set_ylabel('footholds (log scale)')
-    ax.set_title('Slip distribution')
+    ax.set_title(f'Slip distribution, {label}')
     ax.legend()
     fig.tight_layout()
     return _save(fig, path)
@@ -77,6 +80,7 @@ def footholds_on_terrain(
     slip_m: np.ndarray,
     path: Path,
     rng: np.random.Generator,
+    label: str = 'slip',
 ) -> Path:
     """Touchdown points over the terrain, coloured by slip, with a colour bar (thesis Fig 4.2)."""
     fig = Figure(figsize=(7.0, 6.0))
@@ -113,7 +117,7 @@ def footholds_on_terrain(
         vmin=0.0,
         vmax=max(vmax, 1e-6),
     )
-    fig.colorbar(points, ax=ax, label='slip [m]', shrink=0.8)
+    fig.colorbar(points, ax=ax, label=f'{label} [m]', shrink=0.8)
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.set_aspect('equal')
@@ -136,7 +140,8 @@ def patch_gallery(
     group, paths = h5[FOOTHOLDS], h5[PATHS]
     fig = Figure(figsize=(2.6 * GALLERY_COLUMNS, 2.9 * GALLERY_ROWS + 0.4))
     fig.suptitle(
-        title + '  (+col forward, +row left; red: contact path, blue: ball centre, o patch centre)'
+        title + '\n+col forward, +row left; red: contact path, blue: ball centre, o patch centre',
+        fontsize=10,
     )
     for k in range(GALLERY_COLUMNS * GALLERY_ROWS):
         ax = fig.add_subplot(GALLERY_ROWS, GALLERY_COLUMNS, k + 1)
@@ -188,6 +193,26 @@ def label_text(group: h5py.Group, i: int) -> str:
     if 'foot_slip_m' in group and group['has_foot_centre'][i]:
         return f'ball {group["foot_slip_m"][i] * 100:.1f} / {contact}'
     return contact
+
+
+def plotted_label(group: h5py.Group, target: str | None) -> tuple[np.ndarray, str]:
+    """The label the figures show (default: the ball centre, else the contact point) and its name.
+
+    Rows without a ball centre (format-1 recordings) get NaN under the ball-centre label.
+    """
+    if target is not None and target not in TARGETS:
+        raise DatasetError(f'unknown target {target!r}; choose one of {TARGETS}')
+    has_foot = 'foot_slip_m' in group
+    if target == TARGET_FOOT and not has_foot:
+        raise DatasetError(
+            'the dataset has no ball-centre label foot_slip_m (built from format-1 '
+            'recordings); plot it with --target contact'
+        )
+    if target == TARGET_CONTACT or not has_foot:
+        return group['slip_m'][()], 'contact-point label slip_m'
+    label = group['foot_slip_m'][()].astype(np.float64)
+    label[~group['has_foot_centre'][()].astype(bool)] = np.nan
+    return label, 'ball-centre label foot_slip_m'
 
 
 def _kept_labels(group: h5py.Group) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -277,8 +302,13 @@ def plot_dataset(
     terrains_dir: str | os.PathLike[str] | None = None,
     seed: int = 0,
     terrain_loader: TerrainLoader | None = None,
+    target: str | None = None,
 ) -> list[Path]:
-    """Write the dataset figures as PNG files into out_dir and return their paths."""
+    """Write the dataset figures as PNG files into out_dir and return their paths.
+
+    `target` picks the label the figures show (reader.TARGETS; default: the training default,
+    the ball centre, where the file has it).
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
@@ -288,13 +318,11 @@ def plot_dataset(
         raise DatasetError(f'{dataset_path} is not a readable HDF5 file: {err}') from err
     with h5:
         config = DatasetConfig.from_json(h5.attrs['config_json'])
-        columns = read_columns(
-            h5, ['slip_m', 'filter_flags', 'terrain_id', 'touchdown_position_m']
-        )
-        slip, flags = columns['slip_m'], columns['filter_flags']
-        written = [
-            slip_histogram(slip, flags, config.slip_threshold_m, out / 'slip_histogram.png')
-        ]
+        columns = read_columns(h5, ['filter_flags', 'terrain_id', 'touchdown_position_m'])
+        slip, label = plotted_label(h5[FOOTHOLDS], target)
+        flags = columns['filter_flags']
+        threshold_m = config.slip_threshold_m
+        written = [slip_histogram(slip, flags, threshold_m, out / 'slip_histogram.png', label)]
         terrains = Path(terrains_dir or h5.attrs.get('terrains_dir', '.'))
         cache = TerrainCache(terrains, terrain_loader or default_terrain_loader(), 1)
         for terrain_id in sorted(set(columns['terrain_id'])):
@@ -311,14 +339,15 @@ def plot_dataset(
                     slip[mask],
                     out / f'footholds_on_{terrain_id}.png',
                     rng,
+                    label,
                 )
             )
         titles = {
-            'little_slip': 'Kept footholds with little slip',
-            'heavy_slip': 'Kept footholds with the most slip',
+            'little_slip': f'Kept footholds with little slip ({label})',
+            'heavy_slip': f'Kept footholds with the most slip ({label})',
             'filtered': 'Filtered footholds (titles: filters that fired)',
         }
-        for name, rows in _gallery_rows(slip, flags, config.slip_threshold_m, rng).items():
+        for name, rows in _gallery_rows(slip, flags, threshold_m, rng).items():
             written.append(
                 patch_gallery(rows, h5, config, titles[name], out / f'patches_{name}.png')
             )
