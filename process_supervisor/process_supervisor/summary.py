@@ -50,7 +50,9 @@ def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dic
         'wall_time_s': round(wall_s, 3),
         'graphs': len(stops),
         'runs_started': runs_started,
-        'runs_completed': runs_completed,
+        # Whole runs on disk (exact); the graphs' last status files may predate their last run.
+        'runs_completed': recordings.runs_complete,
+        'runs_completed_reported_by_graphs': runs_completed,
         # Runs started whose recording is not whole on disk (a run the recorder closed on
         # SIGINT after the last status file counts as kept).
         'runs_lost': max(runs_started - recordings.runs_complete, 0),

@@ -63,6 +63,9 @@ def test_stop_writes_a_summary_with_the_numbers(
     assert summary['real_time_factor'] > 0
     assert summary['recordings']['verified'] and summary['recordings']['runs_complete'] >= 1
     assert summary['recordings']['partial_files'] == 0  # SIGINT let the recorder finish
+    # Runs completed are the whole runs on disk, whatever the last status files said.
+    assert summary['runs_completed'] == summary['recordings']['runs_complete']
+    assert 'runs_completed_reported_by_graphs' in summary
 
 
 def test_dead_shm_files_are_cleaned_at_start(

@@ -546,6 +546,8 @@ class RobotSupervisorNode(Node):
                 f'run {run_id} stopped ({self._machine.last_stop_reason}): '
                 f'{response.footholds_recorded} footholds, {list(response.paths_written)}'
             )
+            if self._status_file:  # at once: a graph whose last run this was is stopped now
+                self._write_status()
         else:
             why = 'no answer' if response is None else response.message
             state = self._machine.stop_failed()
