@@ -60,12 +60,17 @@ def refuse_existing(final: str | os.PathLike[str]) -> None:
 
 
 def publish(
-    tmp: str | os.PathLike[str], final: str | os.PathLike[str], *, replace: bool = False
+    tmp: str | os.PathLike[str],
+    final: str | os.PathLike[str],
+    *,
+    replace: bool = False,
+    durable: bool = True,
 ) -> Path:
     """Give the (fsynced) temporary `tmp` the name `final`, then fsync the folder.
 
     replace=False links (fails with FinalNameTakenError if `final` exists, even in a race, and
     leaves `tmp` in place for the caller to keep or remove); replace=True renames over it.
+    durable=False skips the folder fsync (see AtomicFile).
     """
     tmp, final = Path(tmp), Path(final)
     if replace:
@@ -85,7 +90,8 @@ def publish(
             os.rename(tmp, final)
         else:
             tmp.unlink()
-    fsync_path(final.parent)
+    if durable:
+        fsync_path(final.parent)
     return final
 
 
@@ -114,13 +120,24 @@ def atomic_path(
 
 
 class AtomicFile:
-    """An open temporary file with open/commit/abort, for writers that stream over time."""
+    """An open temporary file with open/commit/abort, for writers that stream over time.
+
+    durable=False leaves out both fsyncs: readers still see the old or the new file whole, but
+    a power cut may lose the new one. Only for files rewritten every second or so whose loss
+    costs nothing (the robot supervisor's status file: two fsyncs cost ~6 ms of CPU).
+    """
 
     def __init__(
-        self, final: str | os.PathLike[str], *, binary: bool = True, replace: bool = False
+        self,
+        final: str | os.PathLike[str],
+        *,
+        binary: bool = True,
+        replace: bool = False,
+        durable: bool = True,
     ) -> None:
         self.final = Path(final)
         self.replace = replace
+        self.durable = durable
         if not replace:
             refuse_existing(self.final)
         self.tmp = new_temp_beside(self.final)
@@ -134,9 +151,10 @@ class AtomicFile:
             return self.final
         try:
             self.file.flush()
-            os.fsync(self.file.fileno())
+            if self.durable:
+                os.fsync(self.file.fileno())
             self.file.close()
-            publish(self.tmp, self.final, replace=self.replace)
+            publish(self.tmp, self.final, replace=self.replace, durable=self.durable)
         except BaseException:
             self.abort()
             raise
@@ -160,21 +178,31 @@ class AtomicFile:
             self.abort()
 
 
-def write_bytes(final: str | os.PathLike[str], data: bytes, *, replace: bool = False) -> Path:
-    """Write `data` to `final` atomically."""
+def write_bytes(
+    final: str | os.PathLike[str], data: bytes, *, replace: bool = False, durable: bool = True
+) -> Path:
+    """Write `data` to `final` atomically (durable=False: see AtomicFile)."""
     Path(final).parent.mkdir(parents=True, exist_ok=True)
-    with AtomicFile(final, replace=replace) as out:
+    with AtomicFile(final, replace=replace, durable=durable) as out:
         out.write(data)
     return Path(final)
 
 
-def write_text(final: str | os.PathLike[str], text: str, *, replace: bool = False) -> Path:
+def write_text(
+    final: str | os.PathLike[str], text: str, *, replace: bool = False, durable: bool = True
+) -> Path:
     """Write UTF-8 `text` to `final` atomically."""
-    return write_bytes(final, text.encode('utf-8'), replace=replace)
+    return write_bytes(final, text.encode('utf-8'), replace=replace, durable=durable)
 
 
 def write_json(
-    final: str | os.PathLike[str], payload: Any, *, replace: bool = False, **dumps_kwargs: Any
+    final: str | os.PathLike[str],
+    payload: Any,
+    *,
+    replace: bool = False,
+    durable: bool = True,
+    **dumps_kwargs: Any,
 ) -> Path:
     """Write `payload` as one JSON document (plus newline) atomically."""
-    return write_text(final, json.dumps(payload, **dumps_kwargs) + '\n', replace=replace)
+    text = json.dumps(payload, **dumps_kwargs) + '\n'
+    return write_text(final, text, replace=replace, durable=durable)

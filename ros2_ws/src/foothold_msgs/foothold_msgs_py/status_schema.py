@@ -66,8 +66,11 @@ class SupervisorStatus:
 
 
 def write_status(path: str | os.PathLike[str], status: SupervisorStatus) -> None:
-    """Replace `path` with `status` atomically (NaN is refused: ValueError)."""
-    write_json(path, status.to_json(), replace=True, allow_nan=False)
+    """Replace `path` with `status` atomically (NaN is refused: ValueError).
+
+    Not fsynced: it is rewritten twice a second and read only while its graph runs.
+    """
+    write_json(path, status.to_json(), replace=True, durable=False, allow_nan=False)
 
 
 def read_status(path: str | os.PathLike[str]) -> SupervisorStatus | None:

@@ -9,6 +9,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from foothold_msgs.srv import StartRecording, StopRecording
+from foothold_msgs_py.event_spin import spin_events
 from foothold_msgs_py.input_checks import (
     RejectionLog,
     bad_start_parameter,
@@ -166,12 +167,11 @@ def main(args: list[str] | None = None) -> None:
         raise bad_start_parameter('recorder', err) from None
     # The EventsExecutor takes ~20k msg/s against ~4k for the default one (PLATFORM_NOTES).
     # Its spin() (and spin_once() without a timeout) holds the GIL in a busy loop in this
-    # Jazzy wheel and never runs callbacks; spin_once with a timeout works.
+    # Jazzy wheel and never runs callbacks; timed slices work (foothold_msgs_py.event_spin).
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        while executor.context.ok():
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        spin_events(executor, SPIN_TIMEOUT_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

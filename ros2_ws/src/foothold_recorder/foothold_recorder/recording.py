@@ -8,6 +8,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
+from array import array
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -31,9 +33,6 @@ FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)  # version 1 loads with foot_centre and the terrain binding absent
 # Foot identifiers, in the order foothold_msgs/QuadrupedState lists its feet (FootState.msg).
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
-# Rows preallocated per growable buffer; doubled when full (amortised O(1) appends).
-INITIAL_GLOBAL_ROWS = 4096
-INITIAL_FOOTHOLD_ROWS = 256
 
 # Array fields and their number of columns (0 = a 1-D array). All float64, SI units.
 FOOTHOLD_ARRAYS = {
@@ -209,28 +208,57 @@ FootSample = FootView
 
 
 class _Rows:
-    """A float64 (n, width) buffer with amortised O(1) row appends."""
+    """A float64 (n, width) table filled a row at a time (array('d'): amortised O(1) appends).
 
-    __slots__ = ('_data', '_n')
+    A row is given in parts (values, or raw little-endian doubles straight from a message),
+    so the recorder never makes a Python float of what it only stores.
+    """
 
-    def __init__(self, width: int, capacity: int) -> None:
-        self._data = np.empty((capacity, width), dtype=np.float64)
-        self._n = 0
+    __slots__ = ('_data', '_width')
 
-    def append(self, row: tuple[float, ...]) -> None:
-        if self._n == self._data.shape[0]:
-            grown = np.empty((2 * self._n, self._data.shape[1]), dtype=np.float64)
-            grown[: self._n] = self._data
-            self._data = grown
-        self._data[self._n] = row
-        self._n += 1
+    def __init__(self, width: int) -> None:
+        self._data = array('d')
+        self._width = width
+
+    def extend(self, values: Iterable[float]) -> None:
+        """Append values (part of a row)."""
+        self._data.extend(values)
+
+    def append_row(self, row: tuple[float, ...]) -> None:
+        """Append one whole row; ValueError (nothing appended) if its width is wrong."""
+        if len(row) != self._width:
+            raise ValueError(f'a row of {len(row)} values, expected {self._width}')
+        self._data.extend(row)
+
+    def append_value(self, value: float) -> None:
+        """Append one value (part of a row)."""
+        self._data.append(value)
+
+    def extend_raw(self, doubles: bytes) -> None:
+        """Append little-endian float64 bytes (part of a row), as a CDR message holds them."""
+        if _LITTLE_ENDIAN:
+            self._data.frombytes(doubles)
+        else:
+            part = array('d', doubles)
+            part.byteswap()
+            self._data.extend(part)
 
     def __len__(self) -> int:
-        return self._n
+        return len(self._data) // self._width
 
     def columns(self) -> np.ndarray:
-        """A trimmed copy of the rows."""
-        return self._data[: self._n].copy()
+        """A copy of the rows, (n, width)."""
+        return np.array(self._data, dtype=np.float64).reshape(-1, self._width)
+
+
+# Stance rows as stored: time, then the FootState vectors in message order (contact_position,
+# foot_position, foot_orientation, contact_force, contact_torque), so the recorder appends
+# them as the raw doubles of the message.
+_LITTLE_ENDIAN = sys.byteorder == 'little'
+_STANCE_WIDTH = 17
+_CONTACT, _CENTRE, _ORIENTATION = slice(1, 4), slice(4, 7), slice(7, 11)
+_FORCE, _TORQUE = slice(11, 14), slice(14, 17)
+_GLOBAL_WIDTH = 16  # time, body 13 (position, quaternion, linear, angular), speed, direction
 
 
 class _OpenStance:
@@ -242,21 +270,21 @@ class _OpenStance:
         self.index = index
         self.foot_id = foot_id
         self.touchdown_observed = touchdown_observed
-        self.rows = _Rows(17, INITIAL_FOOTHOLD_ROWS)
+        self.rows = _Rows(_STANCE_WIDTH)
 
     def close(self, liftoff_observed: bool) -> Foothold:
         data = self.rows.columns()
-        centre = data[:, 14:17]
+        centre = data[:, _CENTRE]
         # States without a ball centre (version-1 bags) give NaN rows: the field is absent.
         centre = None if np.isnan(centre).all() and centre.shape[0] else centre
         return Foothold(
             self.index,
             self.foot_id,
             data[:, 0],
-            data[:, 1:4],
-            data[:, 4:8],
-            data[:, 8:11],
-            data[:, 11:14],
+            data[:, _CONTACT],
+            data[:, _ORIENTATION],
+            data[:, _FORCE],
+            data[:, _TORQUE],
             self.touchdown_observed,
             liftoff_observed,
             centre,
@@ -266,7 +294,7 @@ class _OpenStance:
 class RunRecorder:
     """Builds a Recording from state samples; opens a foothold at touchdown, closes at lift-off.
 
-    `add_sample` costs a few microseconds (row copies into preallocated buffers) so the
+    `add_raw_sample` costs a few microseconds (raw doubles appended to array('d')) so the
     recorder node can call it once per message.
     """
 
@@ -281,7 +309,7 @@ class RunRecorder:
         self.terrain = dict(terrain) if terrain is not None else None
         self.run_id = run_id
         self.date = date if date is not None else utc_now_iso()
-        self._global = _Rows(16, INITIAL_GLOBAL_ROWS)
+        self._global = _Rows(_GLOBAL_WIDTH)
         self._open: dict[str, _OpenStance] = {}
         self._closed: list[Foothold] = []
         self._next_index = 0
@@ -325,16 +353,9 @@ class RunRecorder:
         feet: Iterable[FootSample],
     ) -> None:
         """Record one state sample; samples not later than the previous one are dropped."""
-        if self._result is not None:
-            raise RecorderStateError(
-                f'run {self.run_id!r} is finished; start a new RunRecorder for a new run'
-            )
-        if not time_s > self._last_time_s:
-            self.count_drop('non_monotonic_time')
+        if not self._take_time(time_s):
             return
-        first = len(self._global) == 0
-        self._last_time_s = time_s
-        self._global.append(
+        self._global.append_row(
             (
                 time_s,
                 *body_position,
@@ -345,28 +366,71 @@ class RunRecorder:
                 desired_direction_rad,
             )
         )
+        first = len(self._global) == 1
         for foot in feet:
-            stance = self._open.get(foot.foot_id)
-            if foot.in_contact:
-                if stance is None:
-                    if foot.foot_id not in FOOT_IDS:
-                        raise ValueError(f'foot_id {foot.foot_id!r} is not one of {FOOT_IDS}')
-                    stance = _OpenStance(self._next_index, foot.foot_id, not first)
-                    self._next_index += 1
-                    self._open[foot.foot_id] = stance
-                stance.rows.append(
+            stance = self._stance(foot.foot_id, foot.in_contact, first)
+            if stance is not None:
+                stance.rows.append_row(
                     (
                         time_s,
                         *foot.contact_position,
+                        *foot.foot_position,
                         *foot.foot_orientation,
                         *foot.contact_force,
                         *foot.contact_torque,
-                        *foot.foot_position,
                     )
                 )
-            elif stance is not None:
-                self._closed.append(stance.close(liftoff_observed=True))
-                del self._open[foot.foot_id]
+
+    def add_raw_sample(
+        self,
+        time_s: float,
+        body: bytes,
+        command: tuple[float, float],
+        feet: Iterable[tuple[str, bool, bytes]],
+    ) -> None:
+        """add_sample with the message's raw float64 bytes: the 13 body doubles (position,
+        quaternion, linear, angular twist) and, per foot, (foot_id, in_contact, its 16 FootState
+        doubles in message order; read only when in contact)."""
+        if not self._take_time(time_s):
+            return
+        rows = self._global
+        rows.append_value(time_s)
+        rows.extend_raw(body)
+        rows.extend(command)
+        first = len(rows) == 1
+        for foot_id, in_contact, vectors in feet:
+            stance = self._stance(foot_id, in_contact, first)
+            if stance is not None:
+                stance.rows.append_value(time_s)
+                stance.rows.extend_raw(vectors)
+
+    def _take_time(self, time_s: float) -> bool:
+        """False (and counted) for a sample not later than the one before."""
+        if self._result is not None:
+            raise RecorderStateError(
+                f'run {self.run_id!r} is finished; start a new RunRecorder for a new run'
+            )
+        if not time_s > self._last_time_s:
+            self.count_drop('non_monotonic_time')
+            return False
+        self._last_time_s = time_s
+        return True
+
+    def _stance(self, foot_id: str, in_contact: bool, first: bool) -> _OpenStance | None:
+        """The foot's open stance to append to (opened at touchdown), or None in the air."""
+        stance = self._open.get(foot_id)
+        if in_contact:
+            if stance is None:
+                if foot_id not in FOOT_IDS:
+                    raise ValueError(f'foot_id {foot_id!r} is not one of {FOOT_IDS}')
+                stance = _OpenStance(self._next_index, foot_id, not first)
+                self._next_index += 1
+                self._open[foot_id] = stance
+            return stance
+        if stance is not None:
+            self._closed.append(stance.close(liftoff_observed=True))
+            del self._open[foot_id]
+        return None
 
     def finish(self, stop_reason: str, extra: Mapping[str, Any] | None = None) -> Recording:
         """Close open stances (lift-off not observed) and return the Recording; idempotent."""

@@ -7,13 +7,11 @@ import re
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import NamedTuple
 
 from foothold_msgs_py.input_checks import non_finite
-from foothold_msgs_py.quadruped_state_cdr import (
-    StateDecodeError,
-    StateView,
-    decode_quadruped_state,
-)
+from foothold_msgs_py.quadruped_state_cdr import StateDecodeError, StateView
+from foothold_msgs_py.state_fields import BODY_DOUBLES, FOOT_DOUBLES, FieldReader, StateOffsets
 from foothold_msgs_py.twist_cdr import decode_twist
 from foothold_recorder.bag import BagWriter
 from foothold_recorder.errors import OutputDirError, RecorderBehind, RequestRefused
@@ -87,7 +85,7 @@ class _ActiveRun:
         self.bag.write(topic, data, stamp_ns)
         self.recorder.count_message(topic)
         if msg is not None:
-            add_state(self.recorder, msg, command)
+            add_raw_state(self.recorder, msg, command)
 
 
 class RecorderSession:
@@ -207,7 +205,7 @@ class RecorderSession:
         if run is None:
             return  # between runs nothing is kept, so nothing is decoded
         try:
-            msg = decode_quadruped_state(data)  # ~15x faster than rclpy's deserialize
+            msg = read_recorded_state(data)  # no floats made: raw doubles go to the recording
         except StateDecodeError:
             run.recorder.count_drop('undecodable_state')
             return
@@ -280,3 +278,51 @@ def add_state(recorder: RunRecorder, msg: StateView, command: tuple[float, float
         *command,
         msg.feet,
     )
+
+
+def _recorded_fields(offsets: StateOffsets) -> list[tuple[int, str]]:
+    contacts = [(offset, '?') for offset in offsets.feet_in_contact]
+    return [(offsets.stamp, 'iI'), (offsets.sequence, 'QB'), *contacts]
+
+
+_RECORDED = FieldReader(_recorded_fields)
+_BODY_BYTES = 8 * BODY_DOUBLES
+_FOOT_BYTES = 8 * FOOT_DOUBLES
+
+
+class RecordedState(NamedTuple):
+    """One state as the recorder keeps it: stamp, sequence, status and the raw doubles."""
+
+    stamp_ns: int
+    stamp_s: float  # the same float as StateView.stamp_s
+    sequence: int
+    status: int
+    body: bytes  # BODY_DOUBLES little-endian float64
+    feet: tuple[tuple[str, bool, bytes], ...]  # foot_id, in_contact, FOOT_DOUBLES float64
+
+
+def read_recorded_state(data: bytes) -> RecordedState:
+    """The recorded fields of serialized QuadrupedState `data`; StateDecodeError if corrupt."""
+    offsets, values = _RECORDED.read_with_offsets(data)
+    sec, nanosec, sequence, status = values[:4]
+    body = offsets.body
+    feet = tuple(
+        (foot_id, in_contact, data[at : at + _FOOT_BYTES] if in_contact else b'')
+        for foot_id, in_contact, at in zip(offsets.foot_ids, values[4:], offsets.feet_vectors)
+    )
+    return RecordedState(
+        sec * 1_000_000_000 + nanosec,
+        sec + nanosec * 1e-9,
+        sequence,
+        status,
+        data[body : body + _BODY_BYTES],
+        feet,
+    )
+
+
+def add_raw_state(recorder: RunRecorder, msg: RecordedState, command: tuple[float, float]) -> None:
+    """add_state for a state read by read_recorded_state (the live recorder's path)."""
+    if msg.status != STATUS_OK:
+        recorder.count_drop('unhealthy_state')
+        return
+    recorder.add_raw_sample(msg.stamp_s, msg.body, command, msg.feet)

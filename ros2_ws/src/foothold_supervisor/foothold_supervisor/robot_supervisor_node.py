@@ -35,13 +35,10 @@ from rclpy.task import Future
 
 from foothold_msgs.msg import QuadrupedState, SimGrant
 from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
-from foothold_msgs_py.quadruped_state_cdr import (
-    StateDecodeError,
-    StateView,
-    decode_quadruped_state,
-)
+from foothold_msgs_py.event_spin import spin_events
+from foothold_msgs_py.quadruped_state_cdr import StateDecodeError
 from foothold_supervisor.clearance import GRANT_WINDOW_S, Clearance
-from foothold_supervisor.deviation import DeviationMonitor, DeviationThresholds, StateSample
+from foothold_supervisor.deviation import DeviationMonitor, DeviationThresholds
 from foothold_supervisor.errors import StatusFileError, SupervisorError
 from foothold_supervisor.placement import RIM_DIAMETER_M, Placement
 from foothold_supervisor.run_list import RunList, parse_run_indices
@@ -51,6 +48,7 @@ from foothold_supervisor.run_state import (
     RunState,
     RunStateMachine,
 )
+from foothold_supervisor.state_reader import read_judged_state
 from foothold_supervisor.status_file import SupervisorStatus, write_status_file
 from foothold_supervisor.terrain_info import check_rim_fits, read_terrain_info
 from foothold_supervisor.touchdowns import TouchdownCounter
@@ -125,24 +123,6 @@ def _descriptor(
             )
         ]
     return descriptor
-
-
-def sample_from_state(msg: StateView, origin_ns: int = 0) -> StateSample:
-    """The fields of a decoded QuadrupedState the deviation monitor uses.
-
-    The stamp is counted from `origin_ns` in whole nanoseconds: a run's thresholds then fall
-    on the same sample whatever sim time the run started at (float sums of absolute times
-    round differently).
-    """
-    return StateSample(
-        stamp_s=(msg.stamp_ns - origin_ns) * 1e-9,
-        status_ok=msg.status == STATUS_OK,
-        x_m=msg.position[0],
-        y_m=msg.position[1],
-        orientation_xyzw=msg.orientation,
-        feet_in_contact=tuple(foot.in_contact for foot in msg.feet),
-        feet_xy_m=tuple(foot.contact_position[:2] for foot in msg.feet),
-    )
 
 
 class CallSlot:
@@ -406,7 +386,7 @@ class RobotSupervisorNode(Node):
         if not (walking or self._lockstep):
             return
         try:
-            view = decode_quadruped_state(data)
+            view = read_judged_state(data)  # only the judged fields, at fixed offsets
         except StateDecodeError as err:
             self.get_logger().error(
                 f'ignoring a quadruped_state: {err}', throttle_duration_sec=LOG_THROTTLE_S
@@ -419,7 +399,7 @@ class RobotSupervisorNode(Node):
             if self._machine.state is RunState.RESETTING and self._clearance.sim_held():
                 self._advance()  # the reset waited for the simulator to stand still
             return
-        sample = sample_from_state(view, self._run_origin_ns)
+        sample = view.sample(self._run_origin_ns)
         self._touchdowns.update(sample.feet_in_contact)
         reason = self._monitor.update(sample)
         if reason is None:
@@ -611,9 +591,8 @@ def main(args: list[str] | None = None) -> int:
         executor = EventsExecutor()
         executor.add_node(node)
         # Bounded slices: in this Jazzy wheel EventsExecutor.spin() and spin_once() without a
-        # timeout never run timers nor see SIGINT (measured); with a timeout both work.
-        while executor.context.ok():
-            executor.spin_once(timeout_sec=SPIN_SLICE_S)
+        # timeout never run timers nor see SIGINT (measured); a slice serves all events in it.
+        spin_events(executor, SPIN_SLICE_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (SupervisorError, InvalidParameterTypeException, InvalidParameterValueException) as err:

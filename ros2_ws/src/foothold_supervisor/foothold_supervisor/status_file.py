@@ -1,7 +1,8 @@
 """The robot supervisor's status file, replaced atomically (schema in foothold_msgs_py).
 
 The process supervisor polls it from outside ROS; a reader must never see a half-written file,
-so every write goes through foothold_msgs_py.atomic_file (temporary, fsync, rename over).
+so every write goes through foothold_msgs_py.atomic_file (temporary, rename over; not
+fsynced: the file is rewritten twice a second and read only while its graph runs).
 """
 
 from __future__ import annotations
