@@ -184,6 +184,41 @@ CASES = [
         "format_version is '1', not an integer",
     ),
     Case(
+        'scoremap svr pickle truncated',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_cut --heading 0 '
+        '--out {root}/maps',
+        2,
+        'svr.joblib cannot be read (',
+    ),
+    Case(
+        'scoremap svr pickle of another object',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_dict --heading 0 '
+        '--out {root}/maps',
+        2,
+        'svr.joblib holds a dict, not the SVR pipeline',
+    ),
+    Case(
+        'scoremap cnn weights of another shape',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_shape --heading 0 '
+        '--out {root}/maps',
+        2,
+        'cnn.pt does not match the architecture in',
+    ),
+    Case(
+        'scoremap cnn weights garbage',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_junk --heading 0 '
+        '--out {root}/maps',
+        2,
+        'cnn.pt cannot be read (',
+    ),
+    Case(
+        'scoremap model sidecar not json',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_badjson --heading 0 '
+        '--out {root}/maps',
+        2,
+        'cnn.json cannot be read (JSONDecodeError',
+    ),
+    Case(
         'evaluate out under a file',
         'evaluate --dataset {root}/ds.h5 --models {root}/models --out {root}/afile/eval',
         2,
@@ -234,6 +269,41 @@ def _save_broken_terrains(terrain, folder: Path) -> None:
     (folder / 'v1.json').write_text(json.dumps(meta))
 
 
+def _save_broken_models(root: Path) -> None:
+    """Models folders whose svr.joblib / cnn.pt / svr.json are damaged or of another kind."""
+    import joblib
+    import torch
+
+    from foothold_learning.models.model_configs import CnnConfig
+
+    good_cnn_meta = json.dumps({'architecture': dataclasses.asdict(CnnConfig())})
+    files = {
+        'models_cut': {'svr.joblib': _pickle_bytes(joblib.dump, {'a': 1})[:20]},
+        'models_dict': {'svr.joblib': _pickle_bytes(joblib.dump, {'a': 1})},
+        'models_badjson': {'cnn.pt': b'', 'cnn.json': b'{"architecture":'},
+        'models_shape': {
+            'cnn.pt': _pickle_bytes(torch.save, {'conv.weight': torch.zeros(3, 3)}),
+            'cnn.json': good_cnn_meta.encode(),
+        },
+        'models_junk': {'cnn.pt': b'not a torch file', 'cnn.json': good_cnn_meta.encode()},
+    }
+    for folder, contents in files.items():
+        (root / folder).mkdir()
+        model = 'cnn' if 'cnn.pt' in contents else 'svr'
+        defaults = {f'{model}_split.npz': b'', f'{model}.json': b'{}'}
+        for name, data in {**defaults, **contents}.items():
+            (root / folder / name).write_bytes(data)
+
+
+def _pickle_bytes(dump, value) -> bytes:
+    """What joblib.dump / torch.save write for `value`."""
+    import io
+
+    buffer = io.BytesIO()
+    dump(value, buffer)
+    return buffer.getvalue()
+
+
 @pytest.fixture(scope='module')
 def root(tmp_path_factory) -> Path:
     """Terrains, recordings (good and broken), a small dataset, a regular file."""
@@ -259,6 +329,7 @@ def root(tmp_path_factory) -> Path:
     (root / 'corrupt' / 'run_v1.json').write_text(json.dumps(document))
     write_synthetic(root / 'ds.h5', SMALL_DATASET)
     (root / 'models').mkdir()
+    _save_broken_models(root)
     (root / 'afile').write_text('a regular file\n')
     return root
 

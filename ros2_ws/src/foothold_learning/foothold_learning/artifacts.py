@@ -14,6 +14,8 @@ from foothold_learning.errors import ModelFileError, OutputExistsError
 from foothold_msgs_py.atomic_file import FinalNameTakenError
 from foothold_msgs_py.atomic_file import atomic_path as shared_atomic_path
 
+MAX_DETAIL_CHARS = 160  # of a library's error message quoted in one line
+
 
 def check_writable(path: Path, overwrite: bool) -> None:
     """Raise OutputExistsError if path exists and overwriting was not asked for."""
@@ -76,5 +78,19 @@ def write_json(path: str | Path, payload: dict, overwrite: bool = False) -> Path
 
 
 def read_json(path: str | Path) -> dict:
-    """Read a JSON document written by write_json."""
-    return json.loads(Path(path).read_text())
+    """Read a JSON document written by write_json; ModelFileError if it is not JSON."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (ValueError, UnicodeDecodeError) as err:  # JSONDecodeError is a ValueError
+        raise ModelFileError(unreadable_file(path, err)) from err
+
+
+def unreadable_file(path: str | Path, err: BaseException) -> str:
+    """One line for an output of a foothold command that cannot be read back."""
+    lines = str(err).strip().splitlines()
+    detail = f'{type(err).__name__}: {lines[0]}' if lines else type(err).__name__
+    return (
+        f'{path} cannot be read ({detail[:MAX_DETAIL_CHARS]}); it is truncated, corrupt or '
+        'not written by foothold: write it again with the command that made it '
+        '(e.g. `foothold train`)'
+    )

@@ -58,7 +58,7 @@ def _guarded(name: str, handler, args: argparse.Namespace) -> int:
     try:
         return handler(args)
     except FootholdLearningError as err:
-        print(f'foothold {name}: error: {err}', file=sys.stderr)
+        print(f'foothold {name}: error: {" ".join(str(err).split())}', file=sys.stderr)
         return EXIT_ERROR
 
 

@@ -36,7 +36,14 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from foothold_learning.artifacts import atomic_path, model_files, read_json, write_json
+from foothold_learning.artifacts import (
+    MAX_DETAIL_CHARS,
+    atomic_path,
+    model_files,
+    read_json,
+    unreadable_file,
+    write_json,
+)
 from foothold_learning.errors import ModelFileError
 from foothold_learning.models.model_configs import CNN_VARIANTS, PADDINGS, CnnConfig
 
@@ -147,10 +154,16 @@ def load_cnn(directory: str | Path) -> tuple[FootholdCnn, dict]:
     meta = read_json(meta_path)
     model = FootholdCnn(CnnConfig.from_dict(meta['architecture']))
     try:
-        model.load_state_dict(torch.load(path, map_location='cpu', weights_only=True))
-    except (RuntimeError, KeyError) as err:
+        state = torch.load(path, map_location='cpu', weights_only=True)
+    except Exception as err:  # noqa: BLE001 - unpickling a damaged file raises anything
+        raise ModelFileError(unreadable_file(path, err)) from err
+    try:
+        model.load_state_dict(state)
+    except (RuntimeError, KeyError, TypeError, AttributeError) as err:
+        detail = ' '.join(str(err).split()) or type(err).__name__
         raise ModelFileError(
-            f'{path} does not match the architecture in {meta_path}: {err}'
+            f'{path} does not match the architecture in {meta_path} ({detail[:MAX_DETAIL_CHARS]}'
+            '); train it again with `foothold train --model cnn`'
         ) from err
     return model.eval(), meta
 

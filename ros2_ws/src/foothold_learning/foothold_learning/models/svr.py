@@ -17,7 +17,14 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVR
 
-from foothold_learning.artifacts import atomic_path, model_files, read_json, write_json
+from foothold_learning.artifacts import (
+    atomic_path,
+    model_files,
+    read_json,
+    unreadable_file,
+    write_json,
+)
+from foothold_learning.errors import ModelFileError
 from foothold_learning.models.model_configs import SvrConfig
 from foothold_learning.models.svr_features import FEATURE_DEFINITION, FEATURE_NAMES, patch_features
 
@@ -199,7 +206,15 @@ def load_svr(directory: str | Path) -> tuple[Pipeline, dict]:
     """Load the pipeline and its sidecar from a model directory, old layouts included."""
     path, meta = model_files(directory, 'svr', SVR_FILE, SVR_META)
     with _former_module_names():
-        pipeline = joblib.load(path)
+        try:
+            pipeline = joblib.load(path)
+        except Exception as err:  # noqa: BLE001 - unpickling a damaged file raises anything
+            raise ModelFileError(unreadable_file(path, err)) from err
+    if not isinstance(pipeline, Pipeline):
+        raise ModelFileError(
+            f'{path} holds a {type(pipeline).__name__}, not the SVR pipeline `foothold train` '
+            'writes; train it again with `foothold train --model svr`'
+        )
     return pipeline, read_json(meta)
 
 
