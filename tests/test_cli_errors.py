@@ -231,6 +231,58 @@ CASES = [
         'cannot write in /proc',
     ),
     Case(
+        'train zero epochs',
+        'train {root}/ds.h5 --model cnn --out {root}/m --epochs 0',
+        2,
+        'argument --epochs: 0 is out of range; pass at least 1',
+    ),
+    Case(
+        'train svr C not positive',
+        'train {root}/ds.h5 --model svr --out {root}/m --svr-c 0',
+        2,
+        'argument --svr-c: 0 is outside (0, inf]',
+    ),
+    Case(
+        'scoremap zero threads',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models --heading 0 '
+        '--out {root}/maps --threads 0',
+        2,
+        'argument --threads: 0 is out of range; pass at least 1, at most 256',
+    ),
+    Case(
+        'scoremap negative slow region',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models --heading 0 '
+        '--out {root}/maps --slow-region -5',
+        2,
+        'argument --slow-region: -5 is out of range',
+    ),
+    Case(
+        'walk-eval no runs',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we --runs-per-terrain 0',
+        2,
+        'argument --runs-per-terrain: 0 is out of range',
+    ),
+    Case(
+        'walk-eval terrain too small for the rim',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we',
+        2,
+        'is too small for the rim: a start at',
+    ),
+    Case(
+        'walk-eval damaged model, before any trial',
+        'walk-eval --terrains {root}/terrains --arms nominal,svr --models {root}/models_cut '
+        '--rim-diameter-m 1 --out {root}/we',
+        2,
+        'svr.joblib cannot be read (',
+    ),
+    Case(
+        'walk-eval model that cannot score, before any trial',
+        'walk-eval --terrains {root}/terrains --arms nominal,svr --models {root}/models_dict '
+        '--rim-diameter-m 1 --out {root}/we',
+        2,
+        'svr.joblib holds a dict',
+    ),
+    Case(
         'run unknown executable',
         'run no_such_package no_such_node',
         2,

@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from foothold_learning import cli_values as values
 from foothold_learning.dataset.reader import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.evaluation.evaluation_configs import CrossValConfig, EvaluationConfig
@@ -293,23 +294,26 @@ def _add_training_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         '--epochs',
-        type=int,
+        type=values.AT_LEAST_ONE,
         default=None,
         help=f'CNN epochs (max; default {CNN_TRAIN_DEFAULTS.epochs})',
     )
     p.add_argument(
         '--patience',
-        type=int,
+        type=values.NON_NEGATIVE_INT,
         default=None,
         help='CNN early stopping: epochs without validation improvement '
         f'({CNN_TRAIN_DEFAULTS.patience_epochs})',
     )
     p.add_argument(
-        '--batch-size', type=int, default=None, help=f'CNN batch ({CNN_TRAIN_DEFAULTS.batch_size})'
+        '--batch-size',
+        type=values.AT_LEAST_ONE,
+        default=None,
+        help=f'CNN batch ({CNN_TRAIN_DEFAULTS.batch_size})',
     )
     p.add_argument(
         '--learning-rate',
-        type=float,
+        type=values.POSITIVE,
         default=None,
         help=f'Adam ({CNN_TRAIN_DEFAULTS.learning_rate:g})',
     )
@@ -330,13 +334,18 @@ def _add_training_options(p: argparse.ArgumentParser) -> None:
     p.add_argument('--no-rebalance', action='store_true')
     p.add_argument(
         '--val-fraction',
-        type=float,
+        type=values.POSITIVE_SHARE,
         default=None,
         help=f'validation share of the footholds, whole runs ({SPLIT_DEFAULTS.val_fraction:g})',
     )
-    p.add_argument('--svr-c', type=float, default=None, help=f'SVR C (thesis {SVR_DEFAULTS.C:g})')
     p.add_argument(
-        '--svr-epsilon', type=float, default=None, help=f'SVR epsilon ({SVR_DEFAULTS.epsilon:g})'
+        '--svr-c', type=values.POSITIVE, default=None, help=f'SVR C (thesis {SVR_DEFAULTS.C:g})'
+    )
+    p.add_argument(
+        '--svr-epsilon',
+        type=values.NON_NEGATIVE,
+        default=None,
+        help=f'SVR epsilon ({SVR_DEFAULTS.epsilon:g})',
     )
 
 
@@ -375,7 +384,7 @@ def _add_train(subparsers) -> None:
     p.add_argument('--batch-norm', action='store_true', help='add batch norm (not thesis)')
     p.add_argument(
         '--test-fraction',
-        type=float,
+        type=values.SHARE,
         default=None,
         help=f'by-run test share without --holdout-terrain ({SPLIT_DEFAULTS.test_fraction:g})',
     )
@@ -408,7 +417,7 @@ def _add_evaluate(subparsers) -> None:
     add_target_argument(p)
     p.add_argument(
         '--curve-fractions',
-        type=float,
+        type=values.POSITIVE_SHARE_OR_ALL,
         nargs='+',
         default=None,
         help='learning curve: fractions of the training set '
@@ -416,7 +425,7 @@ def _add_evaluate(subparsers) -> None:
     )
     p.add_argument(
         '--curve-seeds',
-        type=int,
+        type=values.AT_LEAST_ONE,
         default=None,
         help='learning curve: subsets and CNN seeds per point, the error bars '
         f'({EVALUATION_DEFAULTS.curve_seeds})',
@@ -444,7 +453,7 @@ def _add_evaluate(subparsers) -> None:
     )
     cv.add_argument(
         '--bootstrap',
-        type=int,
+        type=values.AT_LEAST_ONE,
         default=None,
         help=f'paired bootstrap resamples ({CROSS_VALIDATION_DEFAULTS.n_bootstrap})',
     )
@@ -467,7 +476,7 @@ def _add_scoremap(subparsers) -> None:
     p.add_argument('--out', type=Path, required=True)
     p.add_argument(
         '--slow-region',
-        type=int,
+        type=values.NON_NEGATIVE_INT,
         default=SLOW_REGION_PX,
         help=f'side in cells of the patch-by-patch reference region (0: skip; {SLOW_REGION_PX})',
     )
@@ -487,7 +496,10 @@ def _add_scoremap(subparsers) -> None:
         help=f'side of the square zoomed window in metres ({ZOOM_DEFAULTS.size_m:g})',
     )
     p.add_argument(
-        '--threads', type=int, default=TORCH_THREADS, help='model CPU threads (%(default)s)'
+        '--threads',
+        type=values.THREADS,
+        default=TORCH_THREADS,
+        help='model CPU threads (%(default)s)',
     )
     p.add_argument('--overwrite', action='store_true')
     p.add_argument('--quiet', action='store_true')

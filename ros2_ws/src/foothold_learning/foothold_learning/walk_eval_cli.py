@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+from foothold_learning import cli_values as values
+
 ARMS = ('nominal', 'heuristic', 'svr', 'cnn')
 DEFAULT_SEED = 0
 DEFAULT_THREADS = 1  # issue 13's latency target is for one core
@@ -33,7 +35,9 @@ def trained_terrains(models: str, terrains: list[Path]) -> tuple[list[str], str]
     import h5py
 
     metas = [Path(models) / f'{m}.json' for m in ('svr', 'cnn')]
-    paths = {json.loads(p.read_text())['dataset'].get('path') for p in metas if p.is_file()}
+    from foothold_learning.artifacts import read_json
+
+    paths = {read_json(p).get('dataset', {}).get('path') for p in metas if p.is_file()}
     digests: set[str] = set()
     for path in paths:
         if not path or not Path(path).is_file():
@@ -92,6 +96,23 @@ def _scorer_for(arm: str, terrain_file: str, models: str | None, cache: dict):
     return PatchScorer(arm, source, cache[arm])
 
 
+def check_scorer(scorer, models: str) -> None:
+    """ModelFileError unless the scorer answers one candidate at its terrain's centre: the
+    crawl falls back to nominal footholds when a scorer raises, which would hide a broken
+    model behind plausible numbers."""
+    import numpy as np
+
+    from foothold_learning.errors import ModelFileError
+
+    try:
+        scorer('LF', 0.0, np.zeros((1, 2)))
+    except Exception as err:  # noqa: BLE001 - whatever a broken model raises, say so here
+        raise ModelFileError(
+            f'the {scorer.name} model in {models} cannot score a foothold '
+            f'({type(err).__name__}: {str(err).strip()[:160]}); train it again'
+        ) from err
+
+
 def run_walk_eval(args: argparse.Namespace) -> int:
     """Handler: paired trials for every arm, then the table, figures and the top view."""
     from foothold_learning.errors import FootholdLearningError
@@ -103,6 +124,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
     from foothold_learning.closed_loop.walk_eval import make_specs, run_trial
     from foothold_learning.closed_loop.walk_eval_report import top_view, write_outputs
     from foothold_learning.closed_loop.walk_eval_stats import check_pairing, metrics_table
+    from foothold_learning.errors import ModelFileError, OutputExistsError, TerrainInputError
 
     torch.set_num_threads(args.threads)
     folders = [args.terrains] if isinstance(args.terrains, str) else args.terrains
@@ -113,38 +135,32 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         if p.name != 'terrain_set.json'
     ]
     if not terrains:
-        print(
-            f'walk-eval: no terrains (<id>.json + .png) in {args.terrains}; make some with '
-            '`foothold terrain generate`',
-            file=sys.stderr,
+        raise TerrainInputError(
+            f'no terrains (<id>.json + .png) in {args.terrains}; make some with '
+            '`foothold terrain generate`'
         )
-        return 2
     learned = [a for a in args.arms if a in ('svr', 'cnn')]
     if learned and not args.models:
-        print(
-            f'walk-eval: arms {learned} need --models (a `foothold train` folder)', file=sys.stderr
-        )
-        return 2
+        raise ModelFileError(f'arms {learned} need --models (a `foothold train` folder)')
+    out = Path(args.out)
+    if (out / 'walk_eval.json').exists():
+        raise OutputExistsError(f'{out}/walk_eval.json exists; choose a new --out')
+    specs = make_specs(terrains, args.runs_per_terrain, args.seed, args.rim_diameter_m)
+    cache: dict = {}
+    for arm in learned:  # a damaged models folder fails now, not after hours of other arms
+        check_scorer(_scorer_for(arm, specs[0].terrain_file, args.models, cache), args.models)
     if args.models:
         same, note = trained_terrains(args.models, terrains)
         if same:
-            print(
-                f'walk-eval: the models were trained on {", ".join(same)}; the benchmark '
-                'needs held-out terrains (generate them with another --seed)',
-                file=sys.stderr,
+            raise TerrainInputError(
+                f'the models were trained on {", ".join(same)}; the benchmark '
+                'needs held-out terrains (generate them with another --seed)'
             )
-            return 2
         if note:
             print(f'walk-eval: warning: {note}', file=sys.stderr)
-    out = Path(args.out)
-    if (out / 'walk_eval.json').exists():
-        print(f'walk-eval: {out}/walk_eval.json exists; choose a new --out', file=sys.stderr)
-        return 1
-    specs = make_specs(terrains, args.runs_per_terrain, args.seed, args.rim_diameter_m)
     gait_config = gait_config_for(
         getattr(args, 'standing_height_m', None), getattr(args, 'posture', None)
     )
-    cache: dict = {}
     results = []
     started = time.perf_counter()
     try:
@@ -162,7 +178,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
                     flush=True,
                 )
     except FootholdLearningError as err:
-        print(f'walk-eval: {err}', file=sys.stderr)
+        print(f'foothold walk-eval: error: {" ".join(str(err).split())}', file=sys.stderr)
         return 1
     check_pairing(results)
     table = metrics_table(results, args.seed)
@@ -218,7 +234,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help=f'comma-separated arms (default {",".join(ARMS)})',
     )
     parser.add_argument(
-        '--runs-per-terrain', type=int, default=2, help='paired trials per terrain (default 2)'
+        '--runs-per-terrain',
+        type=values.AT_LEAST_ONE,
+        default=2,
+        help='paired trials per terrain (default 2)',
     )
     parser.add_argument('--out', required=True, help='output folder')
     parser.add_argument(
@@ -229,13 +248,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         '--rim-diameter-m',
-        type=float,
+        type=values.POSITIVE,
         default=RIM_DIAMETER_M,
         help=f'start circle and crossing rim (default {RIM_DIAMETER_M} m)',
     )
     parser.add_argument(
         '--threads',
-        type=int,
+        type=values.THREADS,
         default=DEFAULT_THREADS,
         help='torch threads of the scorers (default 1: one core)',
     )

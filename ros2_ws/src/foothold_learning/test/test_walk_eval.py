@@ -95,7 +95,9 @@ def test_pairing_is_checked():
 def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     terrain = generate_terrain(TerrainConfig(size_px=257, slope_deg=5.0), seed=3)
     save_terrain(terrain, tmp_path / 'terrains')
-    specs = make_specs([tmp_path / 'terrains' / 'terrain_000.json'], 2, set_seed=4)
+    specs = make_specs(
+        [tmp_path / 'terrains' / 'terrain_000.json'], 2, set_seed=4, rim_diameter_m=0.3
+    )
     assert len({s.seed for s in specs}) == 2 and specs[0].x_m < 0  # starts low, uphill
     args = type(
         'Args',

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from foothold_learning.errors import TerrainInputError
+
 RIM_DIAMETER_M = 3.0  # start circle on the benchmark's small terrains (collection: 9.9 m)
 START_JITTER_RAD = math.radians(20.0)  # start on the low (-x) side, facing the centre
 WALK_SPEED_MPS = 0.15  # what the robot supervisor commands (the gait clips it)
@@ -98,6 +100,18 @@ def trial_seed(set_seed: int, terrain_index: int, run_index: int) -> int:
     return int(child.generate_state(1, dtype=np.uint32)[0])
 
 
+def _check_start_fits(terrain, path: Path, x_m: float, y_m: float) -> None:
+    """TerrainInputError before any trial if a start pose is too near the terrain's edge."""
+    from foothold_sim.world import PLACEMENT_EDGE_MARGIN_M
+
+    if not terrain.contains(x_m, y_m, PLACEMENT_EDGE_MARGIN_M):
+        raise TerrainInputError(
+            f'terrain {terrain.terrain_id} ({path}) is too small for the rim: a start at '
+            f'({x_m:.2f}, {y_m:.2f}) m must be {PLACEMENT_EDGE_MARGIN_M} m inside its extent '
+            f'{terrain.extent_m}; use larger terrains or a smaller --rim-diameter-m'
+        )
+
+
 def make_specs(
     terrain_files: list[Path],
     runs_per_terrain: int,
@@ -115,6 +129,7 @@ def make_specs(
             rng = np.random.default_rng(seed)
             angle = math.pi + float(rng.uniform(-START_JITTER_RAD, START_JITTER_RAD))
             radius = 0.5 * rim_diameter_m
+            _check_start_fits(terrain, path, radius * math.cos(angle), radius * math.sin(angle))
             specs.append(
                 TrialSpec(
                     terrain_file=str(path),
