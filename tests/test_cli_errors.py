@@ -289,6 +289,26 @@ CASES = [
         "foothold run: error: no executable 'no_such_node' in package 'no_such_package'",
     ),
     Case(
+        'collect ray cpus not positive, before the campaign folder',
+        'collect --backend ray --ray-cpus-per-worker 0 --terrains {root}/terrains '
+        '--out {root}/campaign --duration 10s',
+        2,
+        '--ray-cpus-per-worker must be > 0, got 0.0',
+    ),
+    Case(
+        'collect ray restarts below -1',
+        'collect --backend ray --ray-max-restarts -5 --terrains {root}/terrains '
+        '--out {root}/campaign --duration 10s',
+        2,
+        '--ray-max-restarts must be >= 0, or -1 for no limit',
+    ),
+    Case(
+        'collect ray shared terrains without terrains',
+        'collect --backend ray --ray-shared-terrains --out {root}/campaign --duration 10s',
+        2,
+        '--ray-shared-terrains needs --terrains DIR',
+    ),
+    Case(
         'collect terrain too small for the rim',
         'collect --terrains {root}/terrains --out {root}/campaign --duration 10s',
         2,

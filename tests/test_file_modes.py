@@ -34,3 +34,19 @@ def test_terrains_recordings_bags_and_datasets_share_one_mode(tmp_path: Path):
     outputs = [terrain_json, terrain_json.with_suffix('.png'), *result.paths, dataset]
     modes = {path.suffix: oct(_mode(path)) for path in outputs}
     assert set(modes.values()) == {oct(usual_file_mode())}, modes
+
+
+def test_campaign_files_follow_the_umask_too(tmp_path: Path):
+    """campaign.json and campaign.lock were created 0644 whatever the umask."""
+    from process_supervisor.campaign import Campaign
+
+    old = os.umask(0o002)  # a group-shared campaign folder: 0664 expected, not 0644
+    try:
+        with Campaign.open(tmp_path / 'campaign', argv=['collect']) as campaign:
+            campaign.events.emit('test')
+        files = [p for p in (tmp_path / 'campaign').rglob('*') if p.is_file()]
+        modes = {p.name: oct(_mode(p)) for p in files}
+        assert {'campaign.json', 'campaign.lock', 'events.jsonl'} <= set(modes), modes
+        assert set(modes.values()) == {oct(usual_file_mode())}, modes
+    finally:
+        os.umask(old)

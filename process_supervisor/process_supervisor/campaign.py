@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any, Self
 
 from foothold_msgs_py.atomic_file import write_json
+from foothold_msgs_py.file_mode import OPEN_MODE
 from process_supervisor.errors import CampaignLockedError, InputError
 
 CAMPAIGN_FILE = 'campaign.json'
@@ -52,7 +53,7 @@ def write_json_atomic(path: Path, data: Any) -> None:
 def _create_json(path: Path, data: Any) -> bool:
     """Create path with JSON content only if it does not exist yet; False if it existed."""
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, OPEN_MODE)
     except FileExistsError:
         return False
     with os.fdopen(fd, 'w', encoding='utf-8') as out:
@@ -277,7 +278,7 @@ def _make_writable_folder(folder: Path) -> None:
 
 def _lock(path: Path) -> int:
     """flock the lock file; CampaignLockedError naming the holder if another one has it."""
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, OPEN_MODE)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError as err:

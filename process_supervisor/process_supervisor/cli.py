@@ -43,7 +43,11 @@ from process_supervisor.graph import (
     sourced_environment,
 )
 from process_supervisor.progress import ProgressView, format_event
-from process_supervisor.ray_backend import add_ray_arguments, backend_supervisor
+from process_supervisor.ray_backend import (
+    add_ray_arguments,
+    backend_supervisor,
+    ray_config_from_args,
+)
 from process_supervisor.run_plan import numbered_runs_seed
 from process_supervisor.summary import print_summary
 from process_supervisor.terrains import (
@@ -212,6 +216,8 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         args.terrains = args.terrains.absolute()
     try:
         config = config_from_args(args)
+        if getattr(args, 'backend', 'local') == 'ray':
+            ray_config_from_args(args)  # bad --ray-* flags: refused before the campaign folder
         terrains = load_terrain_set(args.terrains) if args.terrains is not None else None
         builder = graph_builder if graph_builder is not None else RosGraph(args.install)
         check = getattr(builder, 'check', None)

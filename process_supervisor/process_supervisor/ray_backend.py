@@ -552,6 +552,19 @@ def add_ray_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def ray_config_from_args(args: argparse.Namespace) -> RayBackendConfig:
+    """The Ray backend's config from the --ray-* flags; InputError for a bad one."""
+    if args.ray_shared_terrains and args.terrains is None:
+        raise InputError('--ray-shared-terrains needs --terrains DIR on a path every node has')
+    return RayBackendConfig(
+        address=args.ray_address,
+        cpus_per_worker=args.ray_cpus_per_worker,
+        max_actor_restarts=args.ray_max_restarts,
+        shared_terrains=args.ray_shared_terrains,
+        stage_root=args.ray_stage_dir.absolute(),
+    )
+
+
 def backend_supervisor(
     args: argparse.Namespace,
     stack: contextlib.ExitStack,
@@ -575,15 +588,7 @@ def backend_supervisor(
             dds_profile=dds_profile,
             base_env=base_env,
         )
-    if args.ray_shared_terrains and args.terrains is None:
-        raise InputError('--ray-shared-terrains needs --terrains DIR on a path every node has')
-    ray_config = RayBackendConfig(
-        address=args.ray_address,
-        cpus_per_worker=args.ray_cpus_per_worker,
-        max_actor_restarts=args.ray_max_restarts,
-        shared_terrains=args.ray_shared_terrains,
-        stage_root=args.ray_stage_dir.absolute(),
-    )
+    ray_config = ray_config_from_args(args)
     stack.enter_context(ray_session(ray_config))
     return RaySupervisor(
         campaign,
