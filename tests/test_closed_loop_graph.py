@@ -53,6 +53,8 @@ def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_reque
     ros_graph: GraphHarness, ros_node, terrain_png: Path, campaign
 ):
     from nav_msgs.msg import OccupancyGrid
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, QoSProfile
 
     from foothold_msgs.srv import ScoreFootholds
@@ -97,6 +99,19 @@ def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_reque
     grid = grids[-1]
     assert grid.header.frame_id == 'world' and grid.info.resolution == pytest.approx(0.02)
     assert set(grid.data) <= set(range(-1, 101))
+    # Candidates 1e308 m or a kilometre apart: the grid of the last request once needed
+    # billions of cells (or an index overflowed) and the node died in its timer.
+    far = np.array([[1e308, 0.0], [-1e308, 0.0], [0.1, 0.2], [1e3, 1e3]])
+    answer = call(ros_node, ScoreFootholds, 'score_footholds', score_request('LF', 0.0, far))
+    assert answer.success and list(answer.valid) == [0, 0, 1, 0], answer.message
+    one_cell = lambda: grids and grids[-1].info.width == 1  # noqa: E731 (the one valid point)
+    assert spin_until(ros_node, one_cell, DISCOVERY_TIMEOUT_S), ros_graph.log('scorer')
+    rate = Parameter('grid_rate_hz', value=10.0).to_parameter_msg()
+    answer = call(
+        ros_node, SetParameters, '/scorer/set_parameters', SetParameters.Request(parameters=[rate])
+    )
+    assert not answer.results[0].successful and 'read at start only' in answer.results[0].reason
+    assert ros_graph.processes['scorer'].poll() is None
 
 
 def test_simulator_waits_for_a_slow_scorer_without_advancing_time(

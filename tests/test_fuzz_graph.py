@@ -37,6 +37,12 @@ CMD_VEL_BURST = 5  # topic messages cost nothing to send: a few per round
 # Robot supervisor startup + the simulator's first states, then time to run.
 GRAPH_READY_TIMEOUT_S = 30.0
 STATE_AFTER_FUZZ_TIMEOUT_S = 10.0
+# service_timeout_s of the supervisor applies at run time: a tiny one would only fail runs.
+PARAMETER_NAMES = {
+    'sim_set': ('real_time_factor', 'real_time_factor', 'seed', 'terrain_file', 'no_such'),
+    'rec_set': ('output_dir', 'terrain_dir', 'real_time_factor', 'no_such'),
+    'sup_set': ('rim_diameter_m', 'runs', 'seed', 'walk_speed_mps', 'no_such'),
+}
 KINDS = ('cmd_vel', 'reset_robot', 'start_recording', 'stop_recording', 'set_parameters')
 
 
@@ -53,6 +59,7 @@ class Prober:
             'sim_get': node.create_client(GetParameters, '/simulator/get_parameters'),
             'rec_set': node.create_client(SetParameters, '/recorder/set_parameters'),
             'sup_get': node.create_client(GetParameters, '/robot_supervisor/get_parameters'),
+            'sup_set': node.create_client(SetParameters, '/robot_supervisor/set_parameters'),
         }
         for name, client in self.clients.items():
             assert client.wait_for_service(timeout_sec=DISCOVERY_TIMEOUT_S), f'no {name}'
@@ -65,8 +72,9 @@ class Prober:
         return future.result()
 
 
-def _fuzz_once(prober: Prober, inputs: HostileInputs, kind: str) -> None:
-    """Send one input of `kind`; a service must answer (success or a reason)."""
+def _fuzz_once(prober: Prober, inputs: HostileInputs, kind: str) -> str:
+    """Send one input of `kind`; a service must answer (success or a reason). Returns the
+    kind as counted (parameter requests by node)."""
     if kind == 'cmd_vel':
         for _ in range(CMD_VEL_BURST):
             twist = Twist()
@@ -91,20 +99,13 @@ def _fuzz_once(prober: Prober, inputs: HostileInputs, kind: str) -> None:
         answer = prober.call('stop_recording', StopRecording.Request(reason=inputs.text()))
         assert answer.success or answer.message
     else:
-        target = inputs.choice(('sim_set', 'rec_set'))
-        name = inputs.choice(
-            (
-                'real_time_factor',
-                'real_time_factor',
-                'seed',
-                'terrain_file',
-                'output_dir',
-                'no_such_parameter',
-            )
-        )
+        target = inputs.choice(('sim_set', 'rec_set', 'sup_set'))
+        name = inputs.choice(PARAMETER_NAMES[target])
         parameter = Parameter(name, value=inputs.parameter_value()).to_parameter_msg()
         answer = prober.call(target, SetParameters.Request(parameters=[parameter]))
         assert len(answer.results) == 1
+        return f'{kind} {target.split("_")[0]}'
+    return kind
 
 
 @pytest.fixture
@@ -135,8 +136,7 @@ def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(
     prober.call('start_recording', StartRecording.Request(terrain_id=GOOD_TERRAIN_ID))
     for _ in range(ROUNDS):
         kind = inputs.choice(KINDS)
-        _fuzz_once(prober, inputs, kind)
-        sent[kind] += CMD_VEL_BURST if kind == 'cmd_vel' else 1
+        sent[_fuzz_once(prober, inputs, kind)] += CMD_VEL_BURST if kind == 'cmd_vel' else 1
         dead = {n: p.returncode for n, p in graph.processes.items() if p.poll() is not None}
         assert not dead, (
             f'died after {sum(sent.values())} inputs {dict(sent)}: {dead}\n'
@@ -156,6 +156,9 @@ def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(
     moved = Parameter('output_dir', value='/tmp/elsewhere').to_parameter_msg()
     refused = prober.call('rec_set', SetParameters.Request(parameters=[moved])).results[0]
     assert not refused.successful and 'read at start only' in refused.reason
+    kept = Parameter('rim_diameter_m', value=2.0).to_parameter_msg()
+    refused = prober.call('sup_set', SetParameters.Request(parameters=[kept])).results[0]
+    assert not refused.successful and 'read-only' in refused.reason  # rclpy's read_only
     reset = prober.call('reset_robot', ResetRobot.Request(x=0.0, y=0.0, yaw=0.5))
     assert reset.success, reset.message
     assert (

@@ -11,7 +11,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import Pose
 from nav_msgs.msg import OccupancyGrid
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -28,9 +28,17 @@ from foothold_learning.closed_loop.score_service import (
 )
 from foothold_learning.errors import FootholdLearningError
 from foothold_msgs.srv import ScoreFootholds
+from foothold_msgs_py.input_checks import (
+    RejectionLog,
+    bad_start_parameter,
+    start_up_parameter_errors,
+)
 from foothold_sim.errors import FootholdSimError
 from foothold_sim.terrain import load_terrain
 
+START_ONLY_PARAMETERS = frozenset(
+    {'terrain_file', 'model', 'models', 'grid_rate_hz', 'grid_resolution_m', 'grid_full_scale_m'}
+)
 GRID_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)  # late viewers
 WORLD_FRAME = 'world'
 
@@ -98,6 +106,8 @@ class ScorerNode(Node):
         self._full_scale_m = float(param('grid_full_scale_m'))
         self._grid_dirty = False
         self.requests = 0
+        self._rejections = RejectionLog(self.get_logger().warning)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._grid_pub = self.create_publisher(OccupancyGrid, 'foothold_scores', GRID_QOS)
         self.create_service(ScoreFootholds, 'score_footholds', self._score)
@@ -119,9 +129,20 @@ class ScorerNode(Node):
         response.model = answer.model
         response.success, response.message = answer.success, answer.message
         if not answer.success:
-            self.get_logger().warning(f'refused a request: {answer.message}')
+            self._rejections.reject('score_request_refused', answer.message)
         self._grid_dirty = self._grid_dirty or answer.success
         return response
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        """Every parameter is read at start: refuse a change instead of ignoring it."""
+        for parameter in parameters:
+            if parameter.name in START_ONLY_PARAMETERS:
+                return SetParametersResult(
+                    successful=False,
+                    reason=f'{parameter.name} is read at start only; restart the scorer to '
+                    'change it',
+                )
+        return SetParametersResult(successful=True)
 
     def _publish_grid(self) -> None:
         if not self._grid_dirty or self._handler.last_xy is None:
@@ -131,6 +152,9 @@ class ScorerNode(Node):
         window = occupancy_window(
             h.last_xy, h.last_slip, h.last_valid, self._resolution_m, self._full_scale_m
         )
+        if window.width == 0:  # nothing on the map to show, or too wide a window
+            self._rejections.reject('grid_window_empty', 'no scored candidate fits a grid')
+            return
         msg = OccupancyGrid()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.header.frame_id = WORLD_FRAME
@@ -151,6 +175,8 @@ def main(args: list[str] | None = None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except start_up_parameter_errors() as err:
+        raise bad_start_parameter('scorer', err) from None
     finally:
         if node is not None:
             node.destroy_node()

@@ -19,6 +19,9 @@ from foothold_learning.closed_loop.foothold_scorers import FOOT_IDS, PatchScorer
 MAX_CANDIDATES = 10_000  # a request beyond this is a bug in the caller, not a foothold plan
 OCCUPANCY_FULL_SCALE_M = 0.04  # 100 % = 4 cm of predicted slip: twice the heavy-slip label
 OCCUPANCY_UNKNOWN = -1
+# A window is one cell per candidate spacing around the scored candidates; a request with
+# candidates kilometres apart would need billions of cells (and once killed the node).
+MAX_GRID_CELLS = 4_000_000  # 40 m x 40 m at 2 cm
 
 
 @dataclass
@@ -98,12 +101,17 @@ def occupancy_window(
     resolution_m: float,
     full_scale_m: float = OCCUPANCY_FULL_SCALE_M,
 ) -> GridWindow:
-    """The bounding window of scored points at `resolution_m`, one cell per point."""
-    finite = np.isfinite(xy).all(axis=1)
-    xy, slip_m, valid = xy[finite], slip_m[finite], valid[finite]
+    """The bounding window of the valid (scored, on-map) points at `resolution_m`, one cell
+    per point; an empty window (0 x 0) if it would exceed MAX_GRID_CELLS."""
+    keep = np.isfinite(xy).all(axis=1) & np.asarray(valid, dtype=bool)
+    xy, slip_m, valid = xy[keep], slip_m[keep], valid[keep]
+    empty = GridWindow((0.0, 0.0), resolution_m, 0, 0, [])
     if len(xy) == 0:
-        return GridWindow((0.0, 0.0), resolution_m, 0, 0, [])
+        return empty
     low = xy.min(axis=0) - 0.5 * resolution_m
+    span = np.floor((xy.max(axis=0) - low) / resolution_m) + 1
+    if not np.isfinite(span).all() or float(np.prod(span)) > MAX_GRID_CELLS:
+        return empty
     cells = np.floor((xy - low) / resolution_m).astype(int)
     width, height = (int(v) + 1 for v in cells.max(axis=0))
     grid = np.full((height, width), OCCUPANCY_UNKNOWN, dtype=np.int8)
