@@ -31,6 +31,7 @@ from foothold_msgs.srv import ScoreFootholds
 from foothold_msgs_py.input_checks import (
     RejectionLog,
     bad_start_parameter,
+    start_only_problem,
     start_up_parameter_errors,
 )
 from foothold_sim.errors import FootholdSimError
@@ -135,14 +136,8 @@ class ScorerNode(Node):
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         """Every parameter is read at start: refuse a change instead of ignoring it."""
-        for parameter in parameters:
-            if parameter.name in START_ONLY_PARAMETERS:
-                return SetParametersResult(
-                    successful=False,
-                    reason=f'{parameter.name} is read at start only; restart the scorer to '
-                    'change it',
-                )
-        return SetParametersResult(successful=True)
+        reason = start_only_problem(parameters, START_ONLY_PARAMETERS, 'scorer')
+        return SetParametersResult(successful=reason is None, reason=reason or '')
 
     def _publish_grid(self) -> None:
         if not self._grid_dirty or self._handler.last_xy is None:

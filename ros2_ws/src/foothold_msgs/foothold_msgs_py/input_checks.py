@@ -65,6 +65,15 @@ class RejectionLog:
             self._log(f'rejected {cause}: {detail} (further ones are counted, not logged)')
 
 
+def start_only_problem(parameters, start_only: frozenset[str], node_name: str) -> str | None:
+    """Why a run-time parameter change is refused (None if it is not): the node reads these
+    parameters at start only, so accepting the change would ignore it silently."""
+    for parameter in parameters:
+        if parameter.name in start_only:
+            return f'{parameter.name} is read at start only; restart the {node_name} to change it'
+    return None
+
+
 def start_up_parameter_errors() -> tuple[type[Exception], ...]:
     """rclpy's errors for a bad `-p name:=value` at start (caught in each node's main)."""
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException

@@ -14,6 +14,7 @@ from foothold_msgs_py.input_checks import (
     bad_start_parameter,
     identifier_problem,
     reason_problem,
+    start_only_problem,
     start_up_parameter_errors,
 )
 from foothold_recorder.errors import OutputDirError, RecorderBehind
@@ -27,7 +28,7 @@ from foothold_recorder.topics import (
 )
 
 SPIN_TIMEOUT_S = 0.1
-START_ONLY_PARAMETERS = ('output_dir', 'terrain_dir')
+START_ONLY_PARAMETERS = frozenset({'output_dir', 'terrain_dir'})
 
 
 class RecorderNode(Node):
@@ -141,14 +142,8 @@ class RecorderNode(Node):
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         """Refuse changes of the start-only parameters instead of ignoring them silently."""
-        for parameter in parameters:
-            if parameter.name in START_ONLY_PARAMETERS:
-                return SetParametersResult(
-                    successful=False,
-                    reason=f'{parameter.name} is read at start only; '
-                    'restart the recorder to change it',
-                )
-        return SetParametersResult(successful=True)
+        reason = start_only_problem(parameters, START_ONLY_PARAMETERS, 'recorder')
+        return SetParametersResult(successful=reason is None, reason=reason or '')
 
     def close(self, reason: str) -> None:
         """Close the run in progress so that a clean shutdown keeps it."""
