@@ -11,12 +11,14 @@ import dataclasses
 import hashlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
@@ -283,6 +285,25 @@ CASES = [
         'svr.joblib holds a dict',
     ),
     Case(
+        'train dataset of a newer schema',
+        'train {root}/ds_new.h5 --model svr --out {root}/m',
+        2,
+        'ds_new.h5 has schema version 99, newer than this reader',
+    ),
+    Case(
+        'build append to a file that is not HDF5',
+        'dataset build {root}/recordings --terrains {root}/terrains --out {root}/afile --append',
+        2,
+        'afile is not an HDF5 file; --append to a dataset',
+    ),
+    Case(
+        'build append to a file that is not a dataset, named as given (not its temporary)',
+        'dataset build {root}/recordings --terrains {root}/terrains --out {root}/ds_new.h5 '
+        '--append --no-progress',
+        2,
+        '/ds_new.h5 is not a foothold dataset (format attribute None)',
+    ),
+    Case(
         'run unknown executable',
         'run no_such_package no_such_node',
         2,
@@ -400,6 +421,9 @@ def root(tmp_path_factory) -> Path:
     next(iter(document.values()))['meta']['format_version'] = '1'
     (root / 'corrupt' / 'run_v1.json').write_text(json.dumps(document))
     write_synthetic(root / 'ds.h5', SMALL_DATASET)
+    shutil.copy(root / 'ds.h5', root / 'ds_new.h5')
+    with h5py.File(root / 'ds_new.h5', 'r+') as h5:
+        h5.attrs['schema_version'] = 99  # written by a later Foothold
     (root / 'models').mkdir()
     _save_broken_models(root)
     (root / 'afile').write_text('a regular file\n')

@@ -177,6 +177,11 @@ def build_dataset(
         raise DatasetError(f'no recordings found ({reasons}); nothing to build')
     if append and not out.is_file():
         raise DatasetError(f'{out} does not exist; build it first (without --append)')
+    if append and not h5py.is_hdf5(out):
+        raise DatasetError(
+            f'{out} is not an HDF5 file; --append to a dataset `foothold dataset build` '
+            'wrote, or build a new one without --append'
+        )
     if not append and out.exists():
         raise OutputExistsError(
             f'{out} exists; use --append to add recordings to it, or choose another --out'
@@ -186,7 +191,7 @@ def build_dataset(
         with atomic_path(out, replace=append, start_from_final=append) as tmp:
             with h5py.File(tmp, 'r+' if append else 'w', rdcc_nbytes=CHUNK_CACHE_BYTES) as h5:
                 if append:
-                    file_config = stored_config(h5)
+                    file_config = stored_config(h5, shown_as=out)
                     if config is not None and config != file_config:
                         raise DatasetError(
                             f'{out} was built with config {file_config.to_json()}; append with '

@@ -184,16 +184,18 @@ def create_layout(h5: h5py.File, config: DatasetConfig, terrains_dir: str) -> No
     )
 
 
-def stored_config(h5: h5py.File) -> DatasetConfig:
-    """The config a dataset was built with; DatasetError if the file is not a dataset."""
+def stored_config(h5: h5py.File, shown_as: object = None) -> DatasetConfig:
+    """The config a dataset was built with; DatasetError if the file is not a dataset.
+    `shown_as` names the file in messages (the user's path, not the temporary copy)."""
+    name = shown_as or h5.filename
     if h5.attrs.get('format') != FORMAT_NAME or FOOTHOLDS not in h5:
         raise DatasetError(
-            f'{h5.filename} is not a foothold dataset (format attribute '
+            f'{name} is not a foothold dataset (format attribute '
             f'{h5.attrs.get("format")!r}); build a new one without --append'
         )
     if int(h5.attrs.get('schema_version', -1)) != SCHEMA_VERSION:
         raise DatasetError(
-            f'{h5.filename} has schema version {h5.attrs.get("schema_version")}, '
+            f'{name} has schema version {h5.attrs.get("schema_version")}, '
             f'this builder writes {SCHEMA_VERSION}; rebuild it from the recordings'
         )
     return DatasetConfig.from_json(h5.attrs['config_json'])

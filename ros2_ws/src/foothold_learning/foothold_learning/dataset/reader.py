@@ -13,6 +13,7 @@ import h5py
 import numpy as np
 
 from foothold_learning import contract
+from foothold_learning.dataset.build_config import SCHEMA_VERSION
 from foothold_learning.errors import DatasetError
 
 GROUP = 'footholds'
@@ -136,6 +137,12 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
         raise DatasetError(f'dataset {path} is not a readable HDF5 file: {err}') from err
     with handle:
         version = _builder_version(handle)
+        schema = handle.attrs.get('schema_version')
+        if schema is not None and int(schema) > SCHEMA_VERSION:
+            raise DatasetError(
+                f'dataset {path} has schema version {schema}, newer than this reader '
+                f'({SCHEMA_VERSION}); update Foothold, or rebuild it from the recordings'
+            )
         if GROUP not in handle:
             raise DatasetError(f'{path}: group /{GROUP} is missing (builder version: {version})')
         group = handle[GROUP]
