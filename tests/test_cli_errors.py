@@ -476,3 +476,14 @@ def test_ctrl_c_exits_130_in_one_line_without_a_traceback(tmp_path: Path) -> Non
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and 'interrupted (Ctrl-C)' in lines[0], err
     assert not list((tmp_path / 'set').glob('.*.tmp')), 'a temporary was left behind'
+
+
+def test_importing_the_simulator_writes_nothing_to_stderr() -> None:
+    """pybullet's C build banner once made every walk-eval error two lines on stderr."""
+    done = subprocess.run(
+        [sys.executable, '-c', 'import foothold_sim.world'],
+        capture_output=True,
+        text=True,
+        timeout=INTERRUPT_TIMEOUT_S,
+    )
+    assert done.returncode == 0 and done.stderr == '', done.stderr

@@ -19,9 +19,9 @@ Two facts of PyBullet's heightfield shape shape the code:
 from __future__ import annotations
 
 import numpy as np
-import pybullet
 
 from foothold_sim.errors import SimulationError
+from foothold_sim.quiet_pybullet import pybullet
 from foothold_sim.terrain import Terrain
 
 GROUND_RAY_GROUP = 0x2  # collision group bit carried only by the ground

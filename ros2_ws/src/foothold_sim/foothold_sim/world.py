@@ -12,12 +12,12 @@ from dataclasses import dataclass
 from typing import NamedTuple, Self
 
 import numpy as np
-import pybullet
 
 from foothold_sim.errors import SimulationError
 from foothold_sim.gait import CrawlGait, GaitConfig, GaitObservation, JointCommand
 from foothold_sim.geometry import rot_z
 from foothold_sim.ground import HeightfieldWindow, PlaneGround
+from foothold_sim.quiet_pybullet import pybullet
 from foothold_sim.robot_description import (
     FOOT_IDS,
     JOINT_NAMES,
