@@ -65,6 +65,18 @@ CASES = [
         '--count 1000000000 is outside [1, 1000]',
     ),
     Case(
+        'terrain size beyond memory',
+        'terrain generate --count 1 --seed 1 --size-px 100000 --out {root}/new',
+        2,
+        'size_px=100000 must be in [3, 8193]',
+    ),
+    Case(
+        'terrain prefix too long for a terrain id',
+        'terrain generate --count 1 --seed 1 --size-px 65 --out {root}/new --prefix ' + 'p' * 300,
+        2,
+        '--prefix has 300 characters: its terrain ids would have 304, the recorder takes at most',
+    ),
+    Case(
         'terrain out under a file',
         'terrain generate --count 1 --seed 1 --out {root}/afile/new',
         2,

@@ -26,6 +26,8 @@ from foothold_sim.errors import TerrainConfigError
 # saved-and-loaded copy has, so the simulator and the dataset builder see identical heights.
 HEIGHT_COUNTS_MAX = 65535  # uint16 PNG full scale
 MAX_STEP_M = 0.3  # steps above this are walls for a 0.34 m tall crawl, not terrain
+# 82 m at 1 cm; the float32 heights alone are 270 MB (100000 px was a MemoryError traceback)
+MAX_SIZE_PX = 8193
 MAX_SLOPE_DEG = 30.0  # beyond friction 0.8's limit with margin (atan 0.8 = 39 deg)
 
 
@@ -56,8 +58,8 @@ class TerrainConfig:
     def validate(self) -> None:
         """Raise TerrainConfigError when a value cannot give a valid terrain."""
         problems = []
-        if self.size_px < 3:
-            problems.append(f'size_px={self.size_px} must be >= 3')
+        if not 3 <= self.size_px <= MAX_SIZE_PX:
+            problems.append(f'size_px={self.size_px} must be in [3, {MAX_SIZE_PX}]')
         if self.resolution_m <= 0.0:
             problems.append(f'resolution_m={self.resolution_m} must be > 0')
         if self.max_height_m <= 0.0:

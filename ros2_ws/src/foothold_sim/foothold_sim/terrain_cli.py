@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from foothold_msgs_py.atomic_file import write_json
+from foothold_msgs_py.input_checks import MAX_IDENTIFIER_CHARS
 from foothold_sim.errors import TerrainConfigError, TerrainExistsError
 from foothold_sim.terrain import TerrainConfig, generate_terrain
 from foothold_sim.terrain_io import save_terrain, terrain_paths
@@ -47,6 +48,12 @@ def check_set_request(count: int, seed: int, prefix: str) -> None:
         )
     if not prefix or not all(c.isalnum() or c in '_-' for c in prefix) or not prefix.isascii():
         raise TerrainConfigError(f'--prefix {prefix!r} must be letters, digits, _ or -')
+    longest = len(terrain_id(MAX_TERRAIN_COUNT - 1, prefix))
+    if longest > MAX_IDENTIFIER_CHARS:
+        raise TerrainConfigError(
+            f'--prefix has {len(prefix)} characters: its terrain ids would have {longest}, the '
+            f'recorder takes at most {MAX_IDENTIFIER_CHARS}; pass a shorter --prefix'
+        )
 
 
 def generate_set(
