@@ -342,6 +342,12 @@ CASES = [
         '--ray-shared-terrains needs --terrains DIR',
     ),
     Case(
+        'collect terrain id the recorder refuses',
+        'collect --terrains {root}/spaced --out {root}/campaign --duration 10s',
+        2,
+        "terrain_id 'a b' has characters other than A-Z a-z 0-9 _ -",
+    ),
+    Case(
         'collect terrain too small for the rim',
         'collect --terrains {root}/terrains --out {root}/campaign --duration 10s',
         2,
@@ -416,6 +422,7 @@ def root(tmp_path_factory) -> Path:
     terrain = generate_terrain(TerrainConfig(size_px=TERRAIN_PX), seed=5, terrain_id='terrain_000')
     save_terrain(terrain, root / 'terrains')
     _save_broken_terrains(terrain, root / 'broken')
+    save_terrain(dataclasses.replace(terrain, terrain_id='a b'), root / 'spaced')
     recording = synthetic_recording(
         'terrain_000',
         'run-0',

@@ -17,7 +17,7 @@ from process_supervisor.ros_environment import (
     ros_environment,
 )
 from process_supervisor.terrain_choice import TerrainFile
-from process_supervisor.terrains import check_supervisor_rules
+from process_supervisor.terrains import check_recorder_rules, check_supervisor_rules
 
 # The colcon install the user sourced (env.sh sources the checkout's), else the checkout's
 # install seen from the folder the command runs in; `--install` says it explicitly.
@@ -155,7 +155,8 @@ class RosGraph:
             )
 
     def check_terrain(self, terrain: TerrainFile) -> None:
-        """Refuse a terrain its robot supervisor would refuse at start (rim, margins)."""
+        """Refuse a terrain its robot supervisor or recorder would refuse (rim, margins, id)."""
+        check_recorder_rules(terrain)
         check_supervisor_rules(terrain)
 
 

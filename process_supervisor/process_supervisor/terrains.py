@@ -125,6 +125,20 @@ def check_supervisor_rules(terrain: TerrainFile, rim_diameter_m: float | None = 
         raise InputError(f'terrain {terrain.terrain_id} ({terrain.png}): {err}') from err
 
 
+def check_recorder_rules(terrain: TerrainFile) -> None:
+    """Refuse a terrain id the recorder would refuse in every start_recording (the id becomes
+    part of each run's file name): the campaign would run and record nothing."""
+    from foothold_msgs_py.input_checks import identifier_problem
+
+    problem = identifier_problem('terrain_id', terrain.terrain_id)
+    if problem is not None:
+        raise InputError(
+            f'terrain {terrain.terrain_id!r} ({terrain.png}): {problem}; the recorder would '
+            'refuse every run: rename the terrain (or generate it with `foothold terrain '
+            'generate --prefix`)'
+        )
+
+
 def default_terrain_id(index: int, campaign_id: str | None) -> str:
     """default_<12 hex digits of the campaign id>_<index>; default_<index> without an id."""
     if not campaign_id:
