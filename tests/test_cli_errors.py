@@ -192,6 +192,18 @@ CASES = [
         'cannot be decoded as a PNG image (truncated',
     ),
     Case(
+        'scoremap height array with NaN',
+        'scoremap {root}/broken/holes.npy --models {root}/models --heading 0 --out {root}/maps',
+        2,
+        'holes.npy has 1 heights that are NaN or infinite',
+    ),
+    Case(
+        'scoremap .npy that is not an array',
+        'scoremap {root}/broken/junk.npy --models {root}/models --heading 0 --out {root}/maps',
+        2,
+        'junk.npy is not a .npy array of heights in metres (',
+    ),
+    Case(
         'terrain format_version string',
         'scoremap {root}/broken/v1.png --models {root}/models --heading 0 --out {root}/maps',
         2,
@@ -423,6 +435,10 @@ def root(tmp_path_factory) -> Path:
     save_terrain(terrain, root / 'terrains')
     _save_broken_terrains(terrain, root / 'broken')
     save_terrain(dataclasses.replace(terrain, terrain_id='a b'), root / 'spaced')
+    holes = terrain.heights_m.copy()
+    holes[5, 5] = np.nan
+    np.save(root / 'broken' / 'holes.npy', holes)
+    (root / 'broken' / 'junk.npy').write_text('not an array\n')
     recording = synthetic_recording(
         'terrain_000',
         'run-0',

@@ -48,12 +48,33 @@ class TerrainInput:
     resolution_m: float = RESOLUTION_M
 
 
+def _height_array(path: Path) -> np.ndarray:
+    """A .npy of finite heights in metres, (H, W); TerrainInputError saying what is wrong."""
+    try:
+        heights = np.load(path, allow_pickle=False).astype(np.float64)
+    except (OSError, ValueError, TypeError) as err:  # missing, not .npy, pickled, text
+        detail = ' '.join(str(err).split())[:160]
+        raise TerrainInputError(
+            f'{path} is not a .npy array of heights in metres ({detail}); save one with '
+            'numpy.save, or pass a terrain .png/.json'
+        ) from err
+    if heights.ndim != 2:
+        raise TerrainInputError(f'{path}: a terrain is a 2D height array, got {heights.shape}')
+    if not np.isfinite(heights).all():
+        bad = int((~np.isfinite(heights)).sum())
+        raise TerrainInputError(
+            f'{path} has {bad} heights that are NaN or infinite; fill them (e.g. from their '
+            'neighbours) before scoring'
+        )
+    return heights
+
+
 def as_terrain(terrain) -> TerrainInput:
     """Accept a foothold_sim Terrain, a path to one, or a plain (H, W) height array."""
     if isinstance(terrain, TerrainInput):
         return terrain
     if isinstance(terrain, (str, Path)) and Path(terrain).suffix == '.npy':
-        return TerrainInput(np.load(terrain).astype(np.float64), Path(terrain).stem)
+        return TerrainInput(_height_array(Path(terrain)), Path(terrain).stem)
     if isinstance(terrain, (str, Path)):
         try:
             from foothold_sim.terrain import load_terrain
