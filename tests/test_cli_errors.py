@@ -147,6 +147,18 @@ CASES = [
         'val set; lower --boundary-m or pass --no-rebalance',
     ),
     Case(
+        'train unknown holdout terrain names the choices',
+        'train {root}/ds.h5 --model svr --out {root}/m --holdout-terrain nope',
+        2,
+        "holdout terrain 'nope' has no filtered footholds; pass one of terrain00, terrain01",
+    ),
+    Case(
+        'report campaign that is a file',
+        'report --campaign {root}/afile',
+        2,
+        'campaign directory {root}/afile is a file, not a folder',
+    ),
+    Case(
         'train out under a file',
         'train {root}/ds.h5 --model svr --out {root}/afile/m',
         2,
@@ -480,7 +492,7 @@ def test_bad_input_gives_one_line_and_its_exit_code_and_changes_nothing(
     assert code == case.code, captured.err
     assert len(lines) == 1, captured.err
     assert lines[0].startswith('foothold'), lines[0]
-    assert case.message in lines[0], lines[0]
+    assert case.message.replace('{root}', str(root)) in lines[0], lines[0]
     assert 'Traceback' not in captured.err + captured.out
     assert _tree(root) == before  # nothing changed, nothing half-made
 

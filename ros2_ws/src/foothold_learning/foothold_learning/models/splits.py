@@ -145,7 +145,7 @@ def make_splits(dataset: FootholdDataset, config: SplitConfig = SplitConfig()) -
         if config.holdout_terrain not in set(terrain_of_run):
             raise SplitError(
                 f'holdout terrain {config.holdout_terrain!r} has no filtered footholds; '
-                f'terrains are {sorted(set(terrain_of_run))}'
+                f'pass one of {", ".join(sorted(str(t) for t in set(terrain_of_run)))}'
             )
         held = terrain_of_run == config.holdout_terrain
         test_runs = runs[held]

@@ -52,7 +52,10 @@ class ReportInputs:
         walk_eval/."""
         root = Path(campaign)
         if not root.is_dir():
-            raise FootholdLearningError(f'campaign directory {root} does not exist')
+            what = 'is a file, not a folder' if root.exists() else 'does not exist'
+            raise FootholdLearningError(
+                f'campaign directory {root} {what}; pass the folder of a campaign (--campaign)'
+            )
         datasets = (
             [root / 'dataset.h5']
             if (root / 'dataset.h5').is_file()
