@@ -11,12 +11,14 @@ import dataclasses
 import hashlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
@@ -61,6 +63,18 @@ CASES = [
         'terrain generate --count 1000000000 --seed 1 --out {root}/new',
         2,
         '--count 1000000000 is outside [1, 1000]',
+    ),
+    Case(
+        'terrain size beyond memory',
+        'terrain generate --count 1 --seed 1 --size-px 100000 --out {root}/new',
+        2,
+        'size_px=100000 must be in [3, 8193]',
+    ),
+    Case(
+        'terrain prefix too long for a terrain id',
+        'terrain generate --count 1 --seed 1 --size-px 65 --out {root}/new --prefix ' + 'p' * 300,
+        2,
+        '--prefix has 300 characters: its terrain ids would have 304, the recorder takes at most',
     ),
     Case(
         'terrain out under a file',
@@ -133,6 +147,18 @@ CASES = [
         'val set; lower --boundary-m or pass --no-rebalance',
     ),
     Case(
+        'train unknown holdout terrain names the choices',
+        'train {root}/ds.h5 --model svr --out {root}/m --holdout-terrain nope',
+        2,
+        "holdout terrain 'nope' has no filtered footholds; pass one of terrain00, terrain01",
+    ),
+    Case(
+        'report campaign that is a file',
+        'report --campaign {root}/afile',
+        2,
+        'campaign directory {root}/afile is a file, not a folder',
+    ),
+    Case(
         'train out under a file',
         'train {root}/ds.h5 --model svr --out {root}/afile/m',
         2,
@@ -178,10 +204,57 @@ CASES = [
         'cannot be decoded as a PNG image (truncated',
     ),
     Case(
+        'scoremap height array with NaN',
+        'scoremap {root}/broken/holes.npy --models {root}/models --heading 0 --out {root}/maps',
+        2,
+        'holes.npy has 1 heights that are NaN or infinite',
+    ),
+    Case(
+        'scoremap .npy that is not an array',
+        'scoremap {root}/broken/junk.npy --models {root}/models --heading 0 --out {root}/maps',
+        2,
+        'junk.npy is not a .npy array of heights in metres (',
+    ),
+    Case(
         'terrain format_version string',
         'scoremap {root}/broken/v1.png --models {root}/models --heading 0 --out {root}/maps',
         2,
         "format_version is '1', not an integer",
+    ),
+    Case(
+        'scoremap svr pickle truncated',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_cut --heading 0 '
+        '--out {root}/maps',
+        2,
+        'svr.joblib cannot be read (',
+    ),
+    Case(
+        'scoremap svr pickle of another object',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_dict --heading 0 '
+        '--out {root}/maps',
+        2,
+        'svr.joblib holds a dict, not the SVR pipeline',
+    ),
+    Case(
+        'scoremap cnn weights of another shape',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_shape --heading 0 '
+        '--out {root}/maps',
+        2,
+        'cnn.pt does not match the architecture in',
+    ),
+    Case(
+        'scoremap cnn weights garbage',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_junk --heading 0 '
+        '--out {root}/maps',
+        2,
+        'cnn.pt cannot be read (',
+    ),
+    Case(
+        'scoremap model sidecar not json',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models_badjson --heading 0 '
+        '--out {root}/maps',
+        2,
+        'cnn.json cannot be read (JSONDecodeError',
     ),
     Case(
         'evaluate out under a file',
@@ -196,10 +269,107 @@ CASES = [
         'cannot write in /proc',
     ),
     Case(
+        'train zero epochs',
+        'train {root}/ds.h5 --model cnn --out {root}/m --epochs 0',
+        2,
+        'argument --epochs: 0 is out of range; pass at least 1',
+    ),
+    Case(
+        'train svr C not positive',
+        'train {root}/ds.h5 --model svr --out {root}/m --svr-c 0',
+        2,
+        'argument --svr-c: 0 is outside (0, inf]',
+    ),
+    Case(
+        'scoremap zero threads',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models --heading 0 '
+        '--out {root}/maps --threads 0',
+        2,
+        'argument --threads: 0 is out of range; pass at least 1, at most 256',
+    ),
+    Case(
+        'scoremap negative slow region',
+        'scoremap {root}/terrains/terrain_000.png --models {root}/models --heading 0 '
+        '--out {root}/maps --slow-region -5',
+        2,
+        'argument --slow-region: -5 is out of range',
+    ),
+    Case(
+        'walk-eval no runs',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we --runs-per-terrain 0',
+        2,
+        'argument --runs-per-terrain: 0 is out of range',
+    ),
+    Case(
+        'walk-eval terrain too small for the rim',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we',
+        2,
+        'is too small for the rim: a start at',
+    ),
+    Case(
+        'walk-eval damaged model, before any trial',
+        'walk-eval --terrains {root}/terrains --arms nominal,svr --models {root}/models_cut '
+        '--rim-diameter-m 1 --out {root}/we',
+        2,
+        'svr.joblib cannot be read (',
+    ),
+    Case(
+        'walk-eval model that cannot score, before any trial',
+        'walk-eval --terrains {root}/terrains --arms nominal,svr --models {root}/models_dict '
+        '--rim-diameter-m 1 --out {root}/we',
+        2,
+        'svr.joblib holds a dict',
+    ),
+    Case(
+        'train dataset of a newer schema',
+        'train {root}/ds_new.h5 --model svr --out {root}/m',
+        2,
+        'ds_new.h5 has schema version 99, newer than this reader',
+    ),
+    Case(
+        'build append to a file that is not HDF5',
+        'dataset build {root}/recordings --terrains {root}/terrains --out {root}/afile --append',
+        2,
+        'afile is not an HDF5 file; --append to a dataset',
+    ),
+    Case(
+        'build append to a file that is not a dataset, named as given (not its temporary)',
+        'dataset build {root}/recordings --terrains {root}/terrains --out {root}/ds_new.h5 '
+        '--append --no-progress',
+        2,
+        '/ds_new.h5 is not a foothold dataset (format attribute None)',
+    ),
+    Case(
         'run unknown executable',
         'run no_such_package no_such_node',
         2,
         "foothold run: error: no executable 'no_such_node' in package 'no_such_package'",
+    ),
+    Case(
+        'collect ray cpus not positive, before the campaign folder',
+        'collect --backend ray --ray-cpus-per-worker 0 --terrains {root}/terrains '
+        '--out {root}/campaign --duration 10s',
+        2,
+        '--ray-cpus-per-worker must be > 0, got 0.0',
+    ),
+    Case(
+        'collect ray restarts below -1',
+        'collect --backend ray --ray-max-restarts -5 --terrains {root}/terrains '
+        '--out {root}/campaign --duration 10s',
+        2,
+        '--ray-max-restarts must be >= 0, or -1 for no limit',
+    ),
+    Case(
+        'collect ray shared terrains without terrains',
+        'collect --backend ray --ray-shared-terrains --out {root}/campaign --duration 10s',
+        2,
+        '--ray-shared-terrains needs --terrains DIR',
+    ),
+    Case(
+        'collect terrain id the recorder refuses',
+        'collect --terrains {root}/spaced --out {root}/campaign --duration 10s',
+        2,
+        "terrain_id 'a b' has characters other than A-Z a-z 0-9 _ -",
     ),
     Case(
         'collect terrain too small for the rim',
@@ -234,6 +404,41 @@ def _save_broken_terrains(terrain, folder: Path) -> None:
     (folder / 'v1.json').write_text(json.dumps(meta))
 
 
+def _save_broken_models(root: Path) -> None:
+    """Models folders whose svr.joblib / cnn.pt / svr.json are damaged or of another kind."""
+    import joblib
+    import torch
+
+    from foothold_learning.models.model_configs import CnnConfig
+
+    good_cnn_meta = json.dumps({'architecture': dataclasses.asdict(CnnConfig())})
+    files = {
+        'models_cut': {'svr.joblib': _pickle_bytes(joblib.dump, {'a': 1})[:20]},
+        'models_dict': {'svr.joblib': _pickle_bytes(joblib.dump, {'a': 1})},
+        'models_badjson': {'cnn.pt': b'', 'cnn.json': b'{"architecture":'},
+        'models_shape': {
+            'cnn.pt': _pickle_bytes(torch.save, {'conv.weight': torch.zeros(3, 3)}),
+            'cnn.json': good_cnn_meta.encode(),
+        },
+        'models_junk': {'cnn.pt': b'not a torch file', 'cnn.json': good_cnn_meta.encode()},
+    }
+    for folder, contents in files.items():
+        (root / folder).mkdir()
+        model = 'cnn' if 'cnn.pt' in contents else 'svr'
+        defaults = {f'{model}_split.npz': b'', f'{model}.json': b'{}'}
+        for name, data in {**defaults, **contents}.items():
+            (root / folder / name).write_bytes(data)
+
+
+def _pickle_bytes(dump, value) -> bytes:
+    """What joblib.dump / torch.save write for `value`."""
+    import io
+
+    buffer = io.BytesIO()
+    dump(value, buffer)
+    return buffer.getvalue()
+
+
 @pytest.fixture(scope='module')
 def root(tmp_path_factory) -> Path:
     """Terrains, recordings (good and broken), a small dataset, a regular file."""
@@ -241,6 +446,11 @@ def root(tmp_path_factory) -> Path:
     terrain = generate_terrain(TerrainConfig(size_px=TERRAIN_PX), seed=5, terrain_id='terrain_000')
     save_terrain(terrain, root / 'terrains')
     _save_broken_terrains(terrain, root / 'broken')
+    save_terrain(dataclasses.replace(terrain, terrain_id='a b'), root / 'spaced')
+    holes = terrain.heights_m.copy()
+    holes[5, 5] = np.nan
+    np.save(root / 'broken' / 'holes.npy', holes)
+    (root / 'broken' / 'junk.npy').write_text('not an array\n')
     recording = synthetic_recording(
         'terrain_000',
         'run-0',
@@ -258,7 +468,11 @@ def root(tmp_path_factory) -> Path:
     next(iter(document.values()))['meta']['format_version'] = '1'
     (root / 'corrupt' / 'run_v1.json').write_text(json.dumps(document))
     write_synthetic(root / 'ds.h5', SMALL_DATASET)
+    shutil.copy(root / 'ds.h5', root / 'ds_new.h5')
+    with h5py.File(root / 'ds_new.h5', 'r+') as h5:
+        h5.attrs['schema_version'] = 99  # written by a later Foothold
     (root / 'models').mkdir()
+    _save_broken_models(root)
     (root / 'afile').write_text('a regular file\n')
     return root
 
@@ -278,7 +492,7 @@ def test_bad_input_gives_one_line_and_its_exit_code_and_changes_nothing(
     assert code == case.code, captured.err
     assert len(lines) == 1, captured.err
     assert lines[0].startswith('foothold'), lines[0]
-    assert case.message in lines[0], lines[0]
+    assert case.message.replace('{root}', str(root)) in lines[0], lines[0]
     assert 'Traceback' not in captured.err + captured.out
     assert _tree(root) == before  # nothing changed, nothing half-made
 
@@ -309,3 +523,14 @@ def test_ctrl_c_exits_130_in_one_line_without_a_traceback(tmp_path: Path) -> Non
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and 'interrupted (Ctrl-C)' in lines[0], err
     assert not list((tmp_path / 'set').glob('.*.tmp')), 'a temporary was left behind'
+
+
+def test_importing_the_simulator_writes_nothing_to_stderr() -> None:
+    """pybullet's C build banner once made every walk-eval error two lines on stderr."""
+    done = subprocess.run(
+        [sys.executable, '-c', 'import foothold_sim.world'],
+        capture_output=True,
+        text=True,
+        timeout=INTERRUPT_TIMEOUT_S,
+    )
+    assert done.returncode == 0 and done.stderr == '', done.stderr
