@@ -4,95 +4,38 @@ Real graphs (simulator, robot supervisor, recorder) in lockstep on a small gener
 Campaign A: one worker doing all runs in one graph. Campaign B, same seed: two workers, one
 run per graph, in two sessions (the second resumes it and extends --runs), so runs land on
 other workers, after other runs and after graph restarts. Both datasets (`foothold dataset
-build`) must have equal labels; campaign C, another seed, must not.
+build`) must have equal labels; campaign C, another seed, must not; campaign D, as A but with
+graphs of one process (`--graph-process one`), must give A's labels too.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import subprocess
 from pathlib import Path
 
-import h5py
 import pytest
 
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.short_runs import (
+    TERRAIN_SIZE_PX,
+    ShortRuns,
+    collect_argv,
+    labels,
+)
 from process_supervisor.cli import main as collect_main
-from process_supervisor.graph import RosGraph
-from process_supervisor.process_group import Command
-from process_supervisor.terrains import check_supervisor_rules
+from process_supervisor.graph_process import COMPOSED_GRAPH
 
 # Domains of this test only (faults 210+, graph harness 100-199, campaigns 40+, soak 80+).
 DOMAIN_ID_BASE = 216
-TERRAIN_SIZE_PX = 513  # 5.12 m, so the rim shrinks with it
-# Short forced runs: the crawl does not cover 1 m in 3 s, so each run ends with no_movement
-# 2 s (settle) + 3 s of sim time after its start, with 5-8 footholds.
-SHORT_RUNS = (
-    '-p',
-    'rim_diameter_m:=3.0',
-    '-p',
-    'no_movement_timeout_s:=3.0',
-    '-p',
-    'no_movement_distance_m:=1.0',
-)
 RUNS = 4
 SEED, OTHER_SEED = 7, 8
 
 
-class ShortRuns(RosGraph):
-    """The real graph with short runs on the small terrain."""
-
-    def __call__(self, launch):
-        return [
-            Command(c.name, c.argv + SHORT_RUNS) if c.name == 'robot_supervisor' else c
-            for c in super().__call__(launch)
-        ]
-
-    def check_terrain(self, terrain) -> None:
-        check_supervisor_rules(terrain, rim_diameter_m=3.0)
-
-
-def collect(terrains: Path, out: Path, *extra: str) -> None:
+def collect(terrains: Path, out: Path, *extra: str, graph_process: str = 'three') -> None:
     """One `foothold collect` session; it must end with every worker done (exit 0)."""
-    argv = [
-        'collect',
-        '--terrains',
-        str(terrains),
-        '--out',
-        str(out),
-        '--domain-id-base',
-        str(DOMAIN_ID_BASE),
-        '--max-graph-lifetime',
-        'off',
-        *extra,
-    ]
-    assert collect_main(argv, graph_builder=ShortRuns()) == 0
-
-
-def labels(campaign: Path, terrains: Path) -> dict[tuple[str, int], float]:
-    """(run, foothold index) -> slip_m of the dataset `foothold dataset build` makes."""
-    out = campaign.parent / f'{campaign.name}.h5'
-    subprocess.run(
-        [
-            'foothold',
-            'dataset',
-            'build',
-            str(campaign / 'recordings'),
-            '--terrains',
-            str(terrains),
-            '--out',
-            str(out),
-            '--no-progress',
-        ],
-        check=True,
-        capture_output=True,
-    )
-    with h5py.File(out, 'r') as h5:
-        rows = h5['footholds']
-        runs = [r.decode() if isinstance(r, bytes) else str(r) for r in rows['run_id'][()]]
-        keys = [(run.split('@')[0], int(i)) for run, i in zip(runs, rows['foothold_index'][()])]
-        return dict(zip(keys, rows['slip_m'][()].tolist()))
+    argv = collect_argv(terrains, out, DOMAIN_ID_BASE, *extra)
+    assert collect_main(argv, graph_builder=ShortRuns(graph_process)) == 0
 
 
 @pytest.fixture(scope='module')
@@ -117,9 +60,12 @@ def datasets(tmp_path_factory) -> dict[str, dict[tuple[str, int], float]]:
         terrains, root / 'b', '--runs', str(RUNS), '--workers', '2', '--runs-per-graph', '1'
     )  # resumed: keeps the seed, does runs 2 and 3
     collect(terrains, root / 'c', '--runs', '2', '--seed', str(OTHER_SEED))
-    return {name: labels(root / name, terrains) for name in 'abc'} | {
+    # The same runs by graphs of one process (--graph-process one).
+    collect(terrains, root / 'd', '--runs', str(RUNS), '--seed', str(SEED), graph_process='one')
+    return {name: labels(root / name, terrains) for name in 'abcd'} | {
         's002': {p.name for p in (root / 'b').glob('recordings/s002-*/*.json')},
         'summary_a': json.loads((root / 'a' / 'summary.json').read_text()),
+        'summary_d': json.loads((root / 'd' / 'summary.json').read_text()),
     }
 
 
@@ -156,3 +102,10 @@ def test_summary_shows_the_cpu_of_every_process_kind_per_simulated_second(datase
         summary['footholds'] / cpu['cpu_s_total'], rel=1e-3
     )
     assert summary['footholds'] > 0
+
+
+def test_one_process_graphs_give_the_labels_of_three(datasets):
+    assert datasets['d'] == datasets['a']  # same footholds, bit-identical slip labels
+    cpu = datasets['summary_d']['cpu']
+    assert set(cpu['cpu_s_per_sim_s']) == {COMPOSED_GRAPH[0], 'process_supervisor'}
+    assert cpu['cpu_s'][COMPOSED_GRAPH[0]] > 0

@@ -42,6 +42,7 @@ from process_supervisor.graph import (
     resolve_dds_profile,
     sourced_environment,
 )
+from process_supervisor.graph_process import DEFAULT_GRAPH_PROCESS, GraphProcess
 from process_supervisor.progress import ProgressView, format_event
 from process_supervisor.ray_backend import add_ray_arguments, backend_supervisor
 from process_supervisor.run_plan import numbered_runs_seed
@@ -100,6 +101,13 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         action='store_true',
         help='let the simulator run ahead of the robot supervisor (no lockstep; runs then'
         ' depend on CPU timing)',
+    )
+    add(
+        '--graph-process',
+        choices=[g.value for g in GraphProcess],
+        default=DEFAULT_GRAPH_PROCESS.value,
+        help='three: simulator, robot supervisor and recorder as 3 processes; one: the same'
+        f' nodes in one process (collection_graph) (default {DEFAULT_GRAPH_PROCESS.value})',
     )
     add(
         '--runs-per-graph',
@@ -213,7 +221,7 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
     try:
         config = config_from_args(args)
         terrains = load_terrain_set(args.terrains) if args.terrains is not None else None
-        builder = graph_builder if graph_builder is not None else RosGraph(args.install)
+        builder = graph_builder or RosGraph(args.install, args.graph_process)
         check = getattr(builder, 'check', None)
         if check is not None:
             check()

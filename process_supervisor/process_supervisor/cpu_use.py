@@ -11,9 +11,17 @@ from collections import Counter
 from typing import Any
 
 from process_supervisor.cpu_accounting import PROCESS_SUPERVISOR
+from process_supervisor.graph_process import COMPOSED_GRAPH
 
-# Summary order: the graph's nodes (graph.GRAPH_NODES), then the supervisor.
-PROCESS_KINDS = ('simulator', 'robot_supervisor', 'recorder', PROCESS_SUPERVISOR)
+# Summary order: the graph's nodes (graph.GRAPH_NODES), the three composed into one process
+# (--graph-process one), then the supervisor.
+PROCESS_KINDS = (
+    'simulator',
+    'robot_supervisor',
+    'recorder',
+    COMPOSED_GRAPH[0],
+    PROCESS_SUPERVISOR,
+)
 
 
 def cpu_use(

@@ -9,6 +9,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from process_supervisor.errors import InputError
+from process_supervisor.graph_process import (
+    COMPOSED_GRAPH,
+    DEFAULT_GRAPH_PROCESS,
+    GraphProcess,
+    composed_command,
+)
 from process_supervisor.process_group import Command
 from process_supervisor.ros_environment import (
     DDS_PROFILE_OVERRIDE_VARIABLE,
@@ -131,21 +137,35 @@ def ros_graph_commands(
 
 
 class RosGraph:
-    """GraphBuilder for the real nodes of a colcon install."""
+    """GraphBuilder for the real nodes of a colcon install, as three processes or one."""
 
-    def __init__(self, install_dir: Path = DEFAULT_INSTALL_DIR) -> None:
-        """Use the executables under install_dir."""
+    def __init__(
+        self,
+        install_dir: Path = DEFAULT_INSTALL_DIR,
+        graph_process: GraphProcess | str = DEFAULT_GRAPH_PROCESS,
+    ) -> None:
+        """Use the executables under install_dir; `graph_process` one or three (graph_process)."""
         self.install_dir = Path(install_dir)
+        self.graph_process = GraphProcess(graph_process)
+
+    def node_commands(self, launch: GraphLaunch) -> list[Command]:
+        """The three node commands of this start (composed into one by __call__ if asked)."""
+        return ros_graph_commands(launch, self.install_dir)
 
     def __call__(self, launch: GraphLaunch) -> list[Command]:
-        """The three node commands for this start."""
-        return ros_graph_commands(launch, self.install_dir)
+        """The commands for this start: the three nodes, or the one composed graph."""
+        commands = self.node_commands(launch)
+        if self.graph_process is GraphProcess.ONE:
+            _, pkg, exe = COMPOSED_GRAPH
+            return [composed_command(commands, node_executable(self.install_dir, pkg, exe))]
+        return commands
 
     def check(self) -> None:
         """Refuse a missing or unbuilt install before anything starts."""
+        executables = [COMPOSED_GRAPH] if self.graph_process is GraphProcess.ONE else GRAPH_NODES
         missing = [
             str(path)
-            for _, pkg, exe in GRAPH_NODES
+            for _, pkg, exe in executables
             if not os.access(path := node_executable(self.install_dir, pkg, exe), os.X_OK)
         ]
         if missing:
