@@ -7,33 +7,14 @@ from pathlib import Path
 
 import pytest
 
+from foothold_testing.graph_launches import launch
 from process_supervisor.errors import InputError
 from process_supervisor.graph import (
     DEFAULT_DDS_PROFILE,
-    GraphLaunch,
     RosGraph,
     graph_environment,
     ros_graph_commands,
 )
-from process_supervisor.terrain_choice import TerrainFile
-
-
-def launch(tmp_path: Path) -> GraphLaunch:
-    """A launch description as a worker makes it."""
-    folder = tmp_path / 'terrains'
-    terrain = TerrainFile('t0', folder / 't0.png', folder / 't0.json')
-    return GraphLaunch(
-        worker_id='s001-w0',
-        worker_index=0,
-        instance=3,
-        domain_id=40,
-        terrain=terrain,
-        terrain_dir=tmp_path / 'terrains',
-        seed=1234,
-        graph_dir=tmp_path / 'g',
-        status_file=tmp_path / 'g' / 'status.json',
-        recordings_dir=tmp_path / 'rec' / 's001-w0',
-    )
 
 
 def test_commands_follow_the_node_contract(tmp_path: Path) -> None:

@@ -36,8 +36,6 @@ from foothold_sim.simulator_node import HELD_SPIN_TIMEOUT_S, STATES_PER_SPIN, Si
 from foothold_supervisor.errors import SupervisorError
 from foothold_supervisor.robot_supervisor_node import RobotSupervisorNode
 
-# The node names, as in the three-process graph (parameter prefixes, log names).
-NODE_NAMES = ('simulator', 'robot_supervisor', 'recorder')
 # Wall time one executor wait of a drain may last; a drain ends when its marker task ran,
 # so this only bounds a wait for an event that is already queued.
 DRAIN_SPIN_TIMEOUT_S = 0.05
