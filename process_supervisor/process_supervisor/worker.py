@@ -198,7 +198,9 @@ class Worker:
             self._running_since = now
             self.monitor.arm(now)
             ready_after_s = round(now - self._started_at, 3)
-            self._emit('running', instance=self.instance, ready_after_s=ready_after_s)
+            # cpu_s: what the start (imports, terrain, physics set-up) cost the graph.
+            cpu_s = self.cpu.totals()
+            self._emit('running', instance=self.instance, ready_after_s=ready_after_s, cpu_s=cpu_s)
             return
         grace_s = self.config.start_grace_period_s
         if now - self._started_at >= grace_s:
