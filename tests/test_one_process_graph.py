@@ -75,7 +75,7 @@ def test_graph_process_option_checks_the_composed_executable(terrains, tmp_path,
     argv = ['collect', '--terrains', str(terrains), '--out', str(tmp_path / 'c')]
     argv += ['--graph-process', 'one', '--install', str(tmp_path / 'no_install')]
     assert collect_main(argv) == 2
-    assert f'foothold_bringup/lib/foothold_bringup/{COMPOSED}' in capsys.readouterr().err
+    assert f'foothold_supervisor/lib/foothold_supervisor/{COMPOSED}' in capsys.readouterr().err
 
 
 def supervisor_for(terrains: Path, out: Path, builder: RosGraph, **worker) -> Supervisor:

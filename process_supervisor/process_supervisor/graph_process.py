@@ -2,7 +2,7 @@
 
 `three` (default): simulator, robot supervisor and recorder are three processes of one
 process group. `one`: the same nodes in the `collection_graph` executable of
-foothold_bringup (one rclpy context, one executor; docs/process_supervisor.md, "One process
+foothold_supervisor (one rclpy context, one executor; docs/process_supervisor.md, "One process
 per graph"). Each node's `-p name:=value` becomes `-p <node>:name:=value` on the one command
 line, so every node gets exactly the parameters it gets as a process of its own.
 """
@@ -19,7 +19,7 @@ from process_supervisor.process_group import Command
 ROS_ARGS = '--ros-args'
 PARAMETER_FLAG = '-p'
 # (command name, package, executable) of the composed graph; its log is <name>.log.
-COMPOSED_GRAPH = ('collection_graph', 'foothold_bringup', 'collection_graph')
+COMPOSED_GRAPH = ('collection_graph', 'foothold_supervisor', 'collection_graph')
 
 
 class GraphProcess(StrEnum):

@@ -19,7 +19,7 @@ def test_each_node_parameter_is_prefixed_with_its_node(tmp_path: Path) -> None:
     (graph,) = RosGraph(install, 'one')(launch(tmp_path))
     assert graph.name == 'collection_graph'
     assert graph.argv[:2] == (
-        str(install / 'foothold_bringup/lib/foothold_bringup/collection_graph'),
+        str(install / 'foothold_supervisor/lib/foothold_supervisor/collection_graph'),
         '--ros-args',
     )
     expected = []
@@ -61,7 +61,7 @@ def test_a_node_without_arguments_adds_none(tmp_path: Path) -> None:
 
 
 def test_check_names_the_missing_composed_executable(tmp_path: Path) -> None:
-    with pytest.raises(InputError, match='lib/foothold_bringup/collection_graph'):
+    with pytest.raises(InputError, match='lib/foothold_supervisor/collection_graph'):
         RosGraph(tmp_path / 'install', 'one').check()
     with pytest.raises(ValueError):
         RosGraph(tmp_path / 'install', 'two')

@@ -14,6 +14,8 @@
   <exec_depend>foothold_msgs</exec_depend>
   <!-- foothold_sim.terrain.load_terrain: the one terrain loader (docs/architecture.md) -->
   <exec_depend>foothold_sim</exec_depend>
+  <!-- collection_graph runs the simulator, this node and the recorder in one process. -->
+  <exec_depend>foothold_recorder</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

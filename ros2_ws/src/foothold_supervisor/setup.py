@@ -19,6 +19,7 @@ setup(
     entry_points={
         'console_scripts': [
             'robot_supervisor = foothold_supervisor.robot_supervisor_node:main',
+            'collection_graph = foothold_supervisor.collection_graph_node:main',
         ],
     },
 )
