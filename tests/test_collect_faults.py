@@ -39,6 +39,7 @@ from process_supervisor.config import (
     WorkerConfig,
 )
 from process_supervisor.graph import DEFAULT_INSTALL_DIR, RosGraph, sourced_environment
+from process_supervisor.graph_process import GraphProcess
 from process_supervisor.process_group import find_marked_processes
 from process_supervisor.states import WorkerState
 from process_supervisor.terrains import find_terrains
@@ -239,8 +240,9 @@ def outcome(tmp_path_factory: pytest.TempPathFactory, terrain_dir: Path) -> Outc
     """Run the whole fault campaign once; the tests below assert on what it left."""
     started = time.monotonic()
     folder = tmp_path_factory.mktemp('fault_campaign') / 'campaign'
+    # Three processes: the faults hit each node by its own pid.
     builder = MissingTerrainFor(
-        RosGraph(DEFAULT_INSTALL_DIR), [FAILING], terrain_dir / MISSING_TERRAIN
+        RosGraph(DEFAULT_INSTALL_DIR, GraphProcess.THREE), [FAILING], terrain_dir / MISSING_TERRAIN
     )
     shm_before = shm_snapshot()
     campaign = Campaign.open(folder, argv=['test_collect_faults'])

@@ -29,7 +29,10 @@ class GraphProcess(StrEnum):
     THREE = 'three'
 
 
-DEFAULT_GRAPH_PROCESS = GraphProcess.THREE
+# One process per graph: 1.2 to 1.5 times the footholds per CPU second of three, and a
+# 2-worker campaign that scales with the machine (docs/process_supervisor.md, "One process
+# per graph"). `three` keeps the per-node CPU figures and suits a machine shared with other work.
+DEFAULT_GRAPH_PROCESS = GraphProcess.ONE
 
 
 def node_parameters(command: Command) -> list[str]:

@@ -31,9 +31,11 @@ def test_each_node_parameter_is_prefixed_with_its_node(tmp_path: Path) -> None:
     assert f'recorder:output_dir:={tmp_path / "rec" / "s001-w0"}' in expected
 
 
-def test_three_processes_stay_the_default(tmp_path: Path) -> None:
-    names = [c.name for c in RosGraph(tmp_path / 'install')(launch(tmp_path))]
-    assert names == ['simulator', 'robot_supervisor', 'recorder']
+def test_one_process_is_the_default_and_three_is_a_process_each(tmp_path: Path) -> None:
+    default = [c.name for c in RosGraph(tmp_path / 'install')(launch(tmp_path))]
+    assert default == ['collection_graph']
+    three = RosGraph(tmp_path / 'install', GraphProcess.THREE)(launch(tmp_path))
+    assert [c.name for c in three] == ['simulator', 'robot_supervisor', 'recorder']
 
 
 def test_the_mode_survives_pickling_as_ray_ships_the_builder(tmp_path: Path) -> None:
