@@ -1,7 +1,7 @@
 """One process or three per graph: the command of a graph composed into one process.
 
-`three` (default): simulator, robot supervisor and recorder are three processes of one
-process group. `one`: the same nodes in the `collection_graph` executable of
+`three`: simulator, robot supervisor and recorder are three processes of one process
+group. `one` (default): the same nodes in the `collection_graph` executable of
 foothold_supervisor (one rclpy context, one executor; docs/process_supervisor.md, "One process
 per graph"). Each node's `-p name:=value` becomes `-p <node>:name:=value` on the one command
 line, so every node gets exactly the parameters it gets as a process of its own.
