@@ -6,13 +6,19 @@ Checked: words in backticks in README.md and docs/*.md that look like paths into
 bare module names (`atomic_file.py`: some file of the source has that name), and relative
 markdown links. Outputs (`demo_out/...`, campaign folders, /tmp) and ROS type
 names (`foothold_msgs/QuadrupedState`) are not paths into the source and are passed over.
+What counts as source is the tracked folders named below, never what the work tree holds:
+`make demo` before `make test` leaves `demo_out/` in the checkout, and a benchmark or a
+campaign may leave `bench_out/`, `campaigns/` or `out/`.
 """
 
 from __future__ import annotations
 
 import re
+import subprocess
 from functools import cache
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / 'README.md', *sorted((ROOT / 'docs').glob('*.md'))]
@@ -27,6 +33,10 @@ BACKTICKED = re.compile(r'`([^`\n]+)`')
 LINK = re.compile(r'\]\(([^)\s]+)\)')
 MODULE_NAME = re.compile(r'\w+\.py')
 SOURCE_FOLDERS = ('ros2_ws/src', 'process_supervisor', 'tests', 'bench')
+# The repository's top-level folders (git ls-files); a doc path starting at the root must start
+# with one of them. What the tools write into the checkout is not among them.
+TRACKED_TOP_FOLDERS = frozenset({'bench', 'docs', 'process_supervisor', 'ros2_ws', 'tests'})
+WORK_TREE_OUTPUTS = ('demo_out', 'campaigns', 'bench_out', 'out')
 
 
 @cache
@@ -45,8 +55,11 @@ def roots() -> tuple[Path, ...]:
     )
 
 
-def top_level_folders() -> set[str]:
-    return {p.name for p in ROOT.iterdir() if p.is_dir() and not p.name.startswith('.')}
+def starts_in_the_source(first: str) -> bool:
+    """True if a path's first folder is a tracked top-level folder or one inside the source."""
+    if first in TRACKED_TOP_FOLDERS:
+        return True
+    return any((root / first).is_dir() for root in roots() if root != ROOT)
 
 
 def is_source_path(word: str) -> bool:
@@ -54,12 +67,12 @@ def is_source_path(word: str) -> bool:
     if '/' not in word or word.startswith(('/', '.')) or word.startswith(BUILD_OUTPUTS):
         return False
     first = word.split('/')[0]
-    if not any((root / first).is_dir() for root in roots()):
+    if not starts_in_the_source(first):
         return False
     return (
         word.endswith('/')
         or Path(word).suffix in FILE_SUFFIXES
-        or first in top_level_folders() - {'ros2_ws'}
+        or first in TRACKED_TOP_FOLDERS - {'ros2_ws'}
         or word.startswith('ros2_ws/src/')
     )
 
@@ -90,7 +103,26 @@ def test_the_docs_name_source_paths() -> None:
     found = {word for doc in DOCS for word in named_paths(doc)}
     assert 'process_supervisor/' in ' '.join(found) and len(found) > 30, sorted(found)
     assert not is_source_path('foothold_msgs/QuadrupedState')
-    assert not is_source_path('demo_out/latest/report.html')
+
+
+def test_outputs_left_in_the_checkout_are_not_source() -> None:
+    """`make demo` then `make test`: demo_out/ exists, and its files are still not source."""
+    for folder in WORK_TREE_OUTPUTS:
+        for word in (f'{folder}/latest/report.html', f'{folder}/latest/commands.sh', f'{folder}/'):
+            assert not is_source_path(word), word
+    assert is_source_path('docs/results.md') and is_source_path('foothold_sim/terrain.py')
+
+
+def test_the_tracked_top_level_folders_are_the_repository_s() -> None:
+    """TRACKED_TOP_FOLDERS follows the repository (checked where git knows the checkout)."""
+    result = subprocess.run(
+        ['git', 'ls-files'], cwd=ROOT, capture_output=True, text=True, check=False
+    )
+    if result.returncode != 0:
+        pytest.skip('not a git checkout: ' + result.stderr.strip())
+    tracked = {line.split('/')[0] for line in result.stdout.splitlines() if '/' in line}
+    assert tracked - {'.ci'} == TRACKED_TOP_FOLDERS
+    assert not set(WORK_TREE_OUTPUTS) & tracked
 
 
 def test_every_path_named_in_the_docs_exists() -> None:

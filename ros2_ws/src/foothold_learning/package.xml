@@ -13,6 +13,18 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>foothold_sim</exec_depend>
   <exec_depend>foothold_supervisor</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <!-- Third-party Python: rosdep keys of ros/rosdistro rosdep/python.yaml. -->
+  <exec_depend>python3-h5py</exec_depend>
+  <exec_depend>python3-joblib</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-sklearn</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- pip: torch and torchvision, latest; README: the pinned CPU build instead. -->
+  <exec_depend>python3-pytorch-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -15,6 +15,11 @@
   <depend>geometry_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
+  <!-- foothold_msgs_py: the state codec's spin helpers and input checks. -->
+  <exec_depend>rclpy</exec_depend>
+
+  <test_depend>python3-numpy</test_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <member_of_group>rosidl_interface_packages</member_of_group>
 

@@ -11,8 +11,13 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>foothold_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <!-- mcap (the bag writer) has no rosdep key: the README installs it with pip. -->
 
   <test_depend>python3-pytest</test_depend>
+  <!-- test_run_session generates its terrain with foothold_sim. -->
+  <test_depend>foothold_sim</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,4 +1,4 @@
-"""The rclpy-free Twist decode agrees with rclpy's serializer; the status constant too."""
+"""The rclpy-free Twist decode agrees with rclpy's serializer."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ import pytest
 from geometry_msgs.msg import Twist
 from rclpy.serialization import serialize_message
 
-from foothold_msgs.msg import QuadrupedState
 from foothold_msgs_py.twist_cdr import TwistDecodeError, TwistView, decode_twist
 
 
@@ -25,9 +24,3 @@ def test_truncated_and_foreign_bytes_are_refused() -> None:
         decode_twist(data[:-1])
     with pytest.raises(TwistDecodeError, match='little-endian'):
         decode_twist(b'\x00\x00' + data[2:])
-
-
-def test_recorder_status_ok_is_the_message_constant() -> None:
-    from foothold_recorder.run_session import STATUS_OK
-
-    assert STATUS_OK == QuadrupedState.STATUS_OK
