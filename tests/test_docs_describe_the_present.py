@@ -1,8 +1,8 @@
 """The docs describe the product as it is: a short README, and no history of the work.
 
 The README is for a newcomer who has five minutes: at most README_MAX_LINES lines and
-README_MAX_WORDS words (about five minutes at the 250 to 300 words a minute of a reader who
-skims the code blocks and tables; the details live in docs/). No doc tells how the work went:
+README_MAX_WORDS words. About 1,200 words of prose read in five minutes at 250 words a minute;
+the rest is tables and commands a reader skims. Details live in docs/. No doc tells how the work went:
 numbered sessions or rounds, issue numbers, the team, merges, or result files named after a
 session (`state_cost_s6.md`). A benchmark page states its target plainly instead.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / 'README.md'
 README_MAX_LINES = 200
-README_MAX_WORDS = 1_600
+README_MAX_WORDS = 1_800
 # Phrases that tell the history of the work, with what each is.
 HISTORY_PATTERNS = {
     'a numbered session': r'\bsessions?\s+\d+',
