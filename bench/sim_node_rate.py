@@ -7,10 +7,10 @@ Used by bench/sim_speed. The node runs as its own process with the project's env
          (this process, taking raw bytes on the recorder's reliable KEEP_ALL QoS and decoding
          them with the struct codec as the robot supervisor does, and granting sim time in
          the supervisor's windows on sim_grant; and a real recorder node, idle between runs)
-  rclpy  the probe of before: free-running, one reader that deserialises every state into a
+  rclpy  the simple probe: free-running, one reader that deserialises every state into a
          rclpy QuadrupedState object. Its reader is slower than the node, so on a 2-core
          machine the node waits on the reliable KEEP_ALL back-pressure: that probe measured
-         the reader as much as the node (issue 17).
+         the reader as much as the node.
 """
 
 from __future__ import annotations
