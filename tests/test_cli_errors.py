@@ -1,4 +1,4 @@
-"""The CLI error convention, table-driven (issue #14, docs/reliability.md).
+"""The CLI error convention, table-driven (docs/reliability.md).
 
 Every case runs one `foothold` command on bad input and gives its exit code and its one
 line on stderr; the files it was given stay byte-for-byte the same (sha256) and no file or

@@ -1,4 +1,4 @@
-"""Closed loop over ROS (issue 13): the scorer node, the simulator's wait, a guided run."""
+"""Closed loop over ROS: the scorer node, the simulator's wait, a guided run."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Fuzzing a running collection graph (issue #14): no input kills a node or a recording.
+"""Fuzzing a running collection graph: no input kills a node or a recording.
 
 The real simulator, robot supervisor and recorder run on a small terrain while the test sends
 a few hundred seeded random and hostile cmd_vel messages, reset_robot, start_recording and

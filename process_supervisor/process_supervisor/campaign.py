@@ -6,7 +6,7 @@ Layout (docs/process_supervisor.md):
     events.jsonl             one JSON object per line, appended by every session
     summary.json             summary of all sessions, recomputed from events at each end
     sessions/s001.json       resolved config and command line of each session
-    recordings/s001-w0/      the recorder's output of worker 0 in session 1
+    recordings/s001-w0/      the recorder's output of worker 0 in session s001
     workers/s001-w0/graph-0001/   status.json and node logs of each graph start
 """
 

@@ -12,7 +12,7 @@ PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 DEFAULT_TERRAIN_COUNT = 4
 DEFAULT_TERRAIN_PREFIX = 'default_'
 # Default ids carry this many hex digits of the campaign id: two campaigns' default_00 are
-# different terrains and must not share an id in one dataset (issue #14).
+# different terrains and must not share an id in one dataset.
 CAMPAIGN_ID_DIGITS = 12  # 48 bits of a uuid4: 1,000 campaigns collide with p ~ 2e-9
 # foothold_sim.terrain_io writes <id>_preview.png next to every terrain; it is not a terrain.
 PREVIEW_SUFFIX = '_preview'

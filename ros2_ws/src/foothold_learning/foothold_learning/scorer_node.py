@@ -1,6 +1,6 @@
 """Scorer node: serves ScoreFootholds and shows the last scored window as an OccupancyGrid.
 
-Thin adapter around `foothold_learning.closed_loop.score_service.ScoreHandler` (issue 13).
+Thin adapter around `foothold_learning.closed_loop.score_service.ScoreHandler`.
 The heights come from `terrain_file` through `TerrainHeightSource`; an elevation-map subscriber
 would implement the same two-method `HeightSource` and replace it.
 """

@@ -1,4 +1,4 @@
-"""`foothold walk-eval`: the closed-loop benchmark of issue 13 (docs/closed_loop.md)."""
+"""`foothold walk-eval`: the closed-loop benchmark (docs/closed_loop.md)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from foothold_learning import cli_values as values
 
 ARMS = ('nominal', 'heuristic', 'svr', 'cnn')
 DEFAULT_SEED = 0
-DEFAULT_THREADS = 1  # issue 13's latency target is for one core
+DEFAULT_THREADS = 1  # the selection latency target is for one core
 MAX_STANDING_HEIGHT_M = 0.42  # thigh + shank: a straight leg
 POSTURES = ('level', 'slope')  # foothold_sim.gait.POSTURES (not imported: keeps --help fast)
 

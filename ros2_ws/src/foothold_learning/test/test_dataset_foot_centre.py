@@ -24,7 +24,7 @@ from foothold_testing.synthetic_recordings import FOOT_RADIUS_M, synthetic_recor
 N_FOOTHOLDS = 16
 PLANTED = 8  # the foothold that slides or hops
 SLIDE_M = 0.03
-EDGE_OFFSET_M = 0.018  # first loaded contact on the step edge, beside the ball (issue 12)
+EDGE_OFFSET_M = 0.018  # first loaded contact on the step edge, beside the ball
 BALL_MOTION_M = 0.001
 BRUSH_N = 3.0  # a swinging foot brushing a step face, below contract.LOADED_CONTACT_FORCE_N
 

@@ -1,4 +1,4 @@
-"""Checks every node callback runs on its input before any library call (issue #14).
+"""Checks every node callback runs on its input before any library call.
 
 A bad request is answered (`success: false` and a reason) and a bad topic message is dropped
 and counted; nothing a publisher or client sends may end a node. Shared by the simulator and

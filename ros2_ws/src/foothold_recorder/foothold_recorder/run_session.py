@@ -222,7 +222,7 @@ class RecorderSession:
         """Keep the commanded speed and direction; bag it at the latest state stamp."""
         twist = decode_twist(data)
         if non_finite(x=twist.linear_x, y=twist.linear_y) is not None:
-            if self._run is not None:  # only finite commands are kept (issue #14)
+            if self._run is not None:  # only finite commands are kept
                 self._run.recorder.count_drop('cmd_vel_not_finite')
             return
         self._command = command_from_twist(twist.linear_x, twist.linear_y)

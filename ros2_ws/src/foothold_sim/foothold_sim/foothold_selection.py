@@ -1,4 +1,4 @@
-"""Foothold selection for the crawl (issue 13, thesis Outlook 5.1): score candidates, pick one.
+"""Foothold selection for the crawl (thesis Outlook 5.1): score candidates, pick one.
 
 Plain Python: before each swing the gait hands a `SwingContext` to a `FootholdSelector`, which
 1. proposes a square grid of candidates around the nominal foothold (`radius_m`, `spacing_m`;
@@ -34,7 +34,7 @@ Scorer = Callable[[str, float, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 @dataclass(frozen=True)
 class SelectionConfig:
-    """Candidate grid, limits and cost weight; units in the names (issue 13's example grid)."""
+    """Candidate grid, limits and cost weight; units in the names."""
 
     radius_m: float = 0.06  # grid half-width: 7 x 7 at 2 cm
     spacing_m: float = 0.02

@@ -1,4 +1,4 @@
-"""Foothold scorers for closed-loop selection (issue 13): heuristic, svr and cnn.
+"""Foothold scorers for closed-loop selection: heuristic, svr and cnn.
 
 A scorer answers `score(foot_id, heading_rad, xy) -> (predicted_slip_m, valid)` for world-frame
 foot-ball centres, the signature `foothold_sim.foothold_selection.FootholdSelector` takes.

@@ -1,4 +1,4 @@
-"""Closed-loop trials of `foothold walk-eval` (issue 13): one crawl per arm, paired per trial.
+"""Closed-loop trials of `foothold walk-eval`: one crawl per arm, paired per trial.
 
 A trial is a `TrialSpec` (terrain, start pose, heading, seed) and is run once per arm with
 exactly the same spec: `nominal` (the gait's own footholds) or a scorer (`heuristic`, `svr`,
@@ -33,7 +33,7 @@ WALK_SPEED_MPS = 0.15  # what the robot supervisor commands (the gait clips it)
 STAND_BEFORE_WALK_S = 2.0
 STATE_PERIOD_S = 0.01  # 100 Hz samples, as the simulator node publishes
 TIME_LIMIT_FACTOR = 2.5  # sim-time limit = factor * rim diameter / the gait's top speed
-FALL_REASONS = ('roll_pitch', 'feet_in_air')  # issue 13: a fall is one of these
+FALL_REASONS = ('roll_pitch', 'feet_in_air')  # a fall is one of these
 LABEL_COLUMN = 'foot_slip_m'  # training label (ball-centre slip, foothold_learning.dataset.reader)
 CROSSED = 'crossed'
 TIME_LIMIT = 'time_limit'

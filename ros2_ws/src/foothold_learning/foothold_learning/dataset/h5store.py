@@ -208,7 +208,7 @@ class ChunkAlignedColumns:
     write ending mid-chunk would leave a partial chunk that the next write must read back,
     decompress, recompress and store again in new file space: the heightmap chunks
     (chunk_rows x 20 x 20 float32, 6.6 MB) do not fit the chunk cache, and that rewrite
-    made the build slower per foothold the larger the campaign (issue 17). Rows are copied
+    made the build slower per foothold the larger the campaign. Rows are copied
     once, into one preallocated chunk per column.
     """
 

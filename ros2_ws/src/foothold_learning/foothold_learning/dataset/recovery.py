@@ -1,7 +1,7 @@
 """Recovery instead of loss: a run whose JSON is damaged is rebuilt from its MCAP bag.
 
 The recorder writes every run twice; the bag holds every state message, so a truncated or
-corrupt `run_*.json` next to an intact `run_*.mcap` loses nothing (issue #14).
+corrupt `run_*.json` next to an intact `run_*.mcap` loses nothing.
 """
 
 from __future__ import annotations

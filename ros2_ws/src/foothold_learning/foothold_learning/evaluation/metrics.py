@@ -1,4 +1,4 @@
-"""Regression and heavy-slip ranking metrics of a slip scorer (thesis chapter 5, issue #12).
+"""Regression and heavy-slip ranking metrics of a slip scorer (thesis chapter 5).
 
 Regression metrics compare a model with a constant predictor (the training mean of the same
 kind of set, see scorecard.py). Ranking metrics ask what a planner asks: does the model put
@@ -12,8 +12,8 @@ import numpy as np
 from sklearn.metrics import average_precision_score, roc_auc_score
 
 TAIL_FRACTION = 0.1  # the safest / riskiest 10 % of footholds a model ranks
-MIN_SET_FOOTHOLDS = 50  # fewer footholds: a set's ratios say nothing (issue #12)
-MIN_SET_HEAVY = 10  # fewer heavy slips: its ratios and rankings say nothing (issue #12)
+MIN_SET_FOOTHOLDS = 50  # fewer footholds: a set's ratios say nothing
+MIN_SET_HEAVY = 10  # fewer heavy slips: its ratios and rankings say nothing
 
 
 def rmse(prediction: np.ndarray, target: np.ndarray) -> float:

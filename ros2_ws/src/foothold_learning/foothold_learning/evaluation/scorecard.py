@@ -3,7 +3,7 @@
 The constant baselines of a set come from the training set of the same kind: the natural
 (filtered, not rebalanced) training set for natural sets, the rebalanced one for rebalanced
 sets. Rebalancing moves the mean from ~12 mm to ~22 mm on real data, so a rebalanced mean on a
-natural set is a biased constant that any model beats (issue #12). The label is read only
+natural set is a biased constant that any model beats. The label is read only
 through `dataset.slip_m` (the training label of the chosen target).
 """
 

@@ -1,5 +1,5 @@
 """Whole-map SVR prediction: the RBF expansion in cache-sized float32 blocks, one row range
-per worker thread (issue 13: a full-terrain SVR map in under 30 s).
+per worker thread (target: a full-terrain SVR map in under 30 s).
 
 Same decision function as sklearn, sum_i a_i exp(-g |x - s_i|^2) + b, evaluated as in
 `svr.predict_from_features` (one matmul of augmented rows per block, exp in place, one

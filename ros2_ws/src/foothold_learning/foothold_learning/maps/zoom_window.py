@@ -1,4 +1,4 @@
-"""The zoomed score-map window (issue 13): a few metres at full resolution, with isolines.
+"""The zoomed score-map window: a few metres at full resolution, with isolines.
 
 The overview of a 20 m terrain shows 1 cm step edges thinner than a figure pixel (a wall of
 blue); this window shows the same scores unstrided around a centre (default the terrain
