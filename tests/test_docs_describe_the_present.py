@@ -1,10 +1,11 @@
 """The docs describe the product as it is: a short README, and no history of the work.
 
 The README is for a newcomer who has five minutes: at most README_MAX_LINES lines and
-README_MAX_WORDS words. About 1,200 words of prose read in five minutes at 250 words a minute;
-the rest is tables and commands a reader skims. Details live in docs/. No doc tells how the work went:
-numbered sessions or rounds, issue numbers, the team, merges, or result files named after a
-session (`state_cost_s6.md`). A benchmark page states its target plainly instead.
+README_MAX_WORDS words. About 1,200 words of prose read in five minutes at 250 words a
+minute; the rest is tables and commands a reader skims. Details live in docs/. No doc tells
+how the work went: numbered sessions or rounds, issue numbers, the team, merges, or result
+files named after a session (`state_cost_s6.md`). A benchmark page states its target plainly
+instead.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ README_MAX_WORDS = 1_800
 HISTORY_PATTERNS = {
     'a numbered session': r'\bsessions?\s+\d+',
     'a numbered round': r'(?<![-\w])rounds?\s+\d+\b',
-    'a session of the work': r"\b(this|last|previous|earlier|next|since)\s+session\b",
+    'a session of the work': r'\b(this|last|previous|earlier|next|since)\s+session\b',
     'an issue number': r'\bissues?\s*#?\d+',
     'a ticket number': r'(?<![\w&/#])#\d+\b',
     'the team': r'\bengineers?\b',

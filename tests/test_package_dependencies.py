@@ -162,7 +162,7 @@ def declared(package: Path, tags: tuple[str, ...]) -> set[str]:
 
 @cache
 def verified_keys() -> tuple[frozenset[str], frozenset[str]]:
-    """(keys present in python.yaml, PyPI names checked to have no key) from the checked-in file."""
+    """(keys present in python.yaml, PyPI names checked to have none) from the checked-in file."""
     lines = [line.strip() for line in KEYS_FILE.read_text().splitlines()]
     lines = [line for line in lines if line and not line.startswith('#')]
     absent = {line[1:] for line in lines if line.startswith('!')}
