@@ -56,8 +56,12 @@ def bench_docstrings() -> dict[Path, str]:
 
 
 def docs() -> dict[Path, str]:
-    """README, docs/*.md, any README under bench/, and the benchmarks' docstrings."""
-    pages = [README, *sorted((ROOT / 'docs').glob('*.md')), *sorted(ROOT.glob('bench/**/README*'))]
+    """README, docs/*.md, the tables in docs/results/, any README under bench/, and the
+    benchmarks' docstrings."""
+    results = ROOT / 'docs' / 'results'
+    pages = [README, *sorted((ROOT / 'docs').glob('*.md'))]
+    pages += [*sorted(results.glob('*.md')), *sorted(results.glob('*.txt'))]
+    pages += sorted(ROOT.glob('bench/**/README*'))
     return {**{page: page.read_text() for page in pages}, **bench_docstrings()}
 
 
