@@ -10,7 +10,11 @@ from pathlib import Path
 
 from foothold_learning import cli_values as values
 
-ARMS = ('nominal', 'heuristic', 'svr', 'cnn')
+ARMS = ('nominal', 'heuristic', 'random', 'svr', 'cnn')
+BACKENDS = ('local', 'ray')  # closed_loop.walk_eval_runner.BACKENDS (not imported: fast --help)
+# --footholds-per-arm adds batches of --runs-per-terrain runs until every arm has this many
+# footholds at every level, or each terrain has walked this many runs.
+DEFAULT_MAX_RUNS_PER_TERRAIN = 200
 DEFAULT_SEED = 0
 DEFAULT_THREADS = 1  # issue 13's latency target is for one core
 MAX_STANDING_HEIGHT_M = 0.42  # thigh + shank: a straight leg
@@ -79,21 +83,85 @@ def _standing_height(text: str) -> float:
     return value
 
 
-def _scorer_for(arm: str, terrain_file: str, models: str | None, cache: dict):
-    """The in-process scorer of an arm on one terrain (models loaded once per arm)."""
-    if arm == 'nominal':
-        return None
-    from foothold_learning.closed_loop.foothold_scorers import (
-        PatchScorer,
-        TerrainHeightSource,
-        make_scorer,
-    )
-    from foothold_sim.terrain import load_terrain
+def _scorer_for(arm: str, spec, models: str | None, cache: dict):
+    """The in-process scorer of an arm on one trial (models loaded once per arm)."""
+    from foothold_learning.closed_loop.walk_eval_runner import TrialJob, scorer_for
 
-    source = TerrainHeightSource(load_terrain(terrain_file))
-    if arm not in cache:
-        cache[arm] = make_scorer(arm, source, models).predict
-    return PatchScorer(arm, source, cache[arm])
+    return scorer_for(TrialJob(spec, arm), models, cache)
+
+
+def _short_cells(results: list, arms: list[str], footholds: int) -> list[str]:
+    """'level / arm (n)' for every cell with fewer than `footholds` footholds."""
+    counts: dict[tuple[str, str], int] = {}
+    for r in results:
+        key = (r.spec.level, r.arm)
+        counts[key] = counts.get(key, 0) + r.footholds
+    levels = sorted({r.spec.level for r in results})
+    return [
+        f'{level} / {arm} ({counts.get((level, arm), 0)})'
+        for level in levels
+        for arm in arms
+        if counts.get((level, arm), 0) < footholds
+    ]
+
+
+def _run_trials(args: argparse.Namespace, terrains: list[Path], gait_config) -> tuple:
+    """All trials of the benchmark: one batch of --runs-per-terrain runs, then more batches
+    while --footholds-per-arm is not reached. (specs of the first batch, results)"""
+    from foothold_learning.closed_loop.walk_eval import make_specs
+    from foothold_learning.closed_loop.walk_eval_runner import JobSettings, TrialJob, run_jobs
+
+    out = Path(args.out)
+    settings = JobSettings(
+        args.models,
+        args.rim_diameter_m,
+        str(out / 'recordings') if args.record else None,
+        gait_config,
+        args.threads,
+    )
+    results: list = []
+    first_specs: list = []
+    first_run = 0
+    while True:
+        specs = make_specs(
+            terrains, args.runs_per_terrain, args.seed, args.rim_diameter_m, first_run
+        )
+        first_specs = first_specs or specs
+        jobs = [TrialJob(spec, arm) for spec in specs for arm in args.arms]
+        done, before = [0], len(results)
+
+        def report(index: int, result, jobs=jobs, done=done, before=before) -> None:
+            done[0] += 1
+            spec = jobs[index].spec
+            print(
+                f'[{before + done[0]}/{before + len(jobs)}] {spec.terrain_id} '
+                f'run {spec.run_index} {result.arm}: {result.stop_reason}, '
+                f'{result.distance_m:.2f} m, {result.heavy_slips}/{result.footholds} heavy, '
+                f'{result.wall_time_s:.0f} s',
+                flush=True,
+            )
+
+        results += run_jobs(
+            jobs, settings, args.workers, args.backend, args.ray_address, on_result=report
+        )
+        first_run += args.runs_per_terrain
+        if not args.footholds_per_arm:
+            return first_specs, results
+        short = _short_cells(results, args.arms, args.footholds_per_arm)
+        if not short:
+            return first_specs, results
+        if first_run >= args.max_runs_per_terrain:
+            print(
+                f'walk-eval: warning: after {first_run} runs per terrain, fewer than '
+                f'{args.footholds_per_arm} footholds in {"; ".join(short)}',
+                file=sys.stderr,
+            )
+            return first_specs, results
+        print(
+            f'walk-eval: {len(short)} cells short of {args.footholds_per_arm} footholds; '
+            f'adding runs {first_run} to {first_run + args.runs_per_terrain - 1}',
+            flush=True,
+        )
 
 
 def check_scorer(scorer, models: str) -> None:
@@ -121,7 +189,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
     prepare_environment()
     import torch
 
-    from foothold_learning.closed_loop.walk_eval import make_specs, run_trial
+    from foothold_learning.closed_loop.walk_eval import make_specs
     from foothold_learning.closed_loop.walk_eval_report import top_view, write_outputs
     from foothold_learning.closed_loop.walk_eval_stats import check_pairing, metrics_table
     from foothold_learning.errors import ModelFileError, OutputExistsError, TerrainInputError
@@ -148,7 +216,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
     specs = make_specs(terrains, args.runs_per_terrain, args.seed, args.rim_diameter_m)
     cache: dict = {}
     for arm in learned:  # a damaged models folder fails now, not after hours of other arms
-        check_scorer(_scorer_for(arm, specs[0].terrain_file, args.models, cache), args.models)
+        check_scorer(_scorer_for(arm, specs[0], args.models, cache), args.models)
     if args.models:
         same, note = trained_terrains(args.models, terrains)
         if same:
@@ -161,22 +229,9 @@ def run_walk_eval(args: argparse.Namespace) -> int:
     gait_config = gait_config_for(
         getattr(args, 'standing_height_m', None), getattr(args, 'posture', None)
     )
-    results = []
     started = time.perf_counter()
     try:
-        for k, spec in enumerate(specs):
-            for arm in args.arms:
-                scorer = _scorer_for(arm, spec.terrain_file, args.models, cache)
-                record = out / 'recordings' / arm if args.record else None
-                result = run_trial(spec, arm, scorer, args.rim_diameter_m, record, gait_config)
-                results.append(result)
-                print(
-                    f'[{k + 1}/{len(specs)}] {spec.terrain_id} run {spec.run_index} {arm}: '
-                    f'{result.stop_reason}, {result.distance_m:.2f} m, '
-                    f'{result.heavy_slips}/{result.footholds} heavy, '
-                    f'{result.wall_time_s:.0f} s',
-                    flush=True,
-                )
+        specs, results = _run_trials(args, terrains, gait_config)
     except FootholdLearningError as err:
         print(f'foothold walk-eval: error: {" ".join(str(err).split())}', file=sys.stderr)
         return 1
@@ -187,6 +242,10 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         'arms': args.arms,
         'terrains': [str(p) for p in terrains],
         'runs_per_terrain': args.runs_per_terrain,
+        'runs_walked_per_terrain': len(results) // max(len(terrains) * len(args.arms), 1),
+        'footholds_per_arm': args.footholds_per_arm,
+        'workers': args.workers,
+        'backend': args.backend,
         'seed': args.seed,
         'rim_diameter_m': args.rim_diameter_m,
         'torch_threads': args.threads,
@@ -203,7 +262,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         top_view(
             pick('nominal'),
             pick(guided[0]),
-            _scorer_for(guided[0], spec.terrain_file, args.models, cache),
+            _scorer_for(guided[0], spec, args.models, cache),
             out / 'walk_eval_top_view.png',
         )
     print((out / 'walk_eval.md').read_text())
@@ -271,6 +330,39 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default=None,
         help="trunk posture of the crawl for every arm: 'level' (the gait's default) or "
         "'slope' (trunk tilted with the plane of the stance feet, foothold_sim.posture)",
+    )
+    parser.add_argument(
+        '--footholds-per-arm',
+        type=values.AT_LEAST_ONE,
+        default=None,
+        help='add batches of --runs-per-terrain runs until every arm has at least this many '
+        'footholds at every level (for example 3000)',
+    )
+    parser.add_argument(
+        '--max-runs-per-terrain',
+        type=values.AT_LEAST_ONE,
+        default=DEFAULT_MAX_RUNS_PER_TERRAIN,
+        help=f'stop adding runs here (default {DEFAULT_MAX_RUNS_PER_TERRAIN}); a warning names '
+        'the cells still short',
+    )
+    parser.add_argument(
+        '--workers',
+        type=values.AT_LEAST_ONE,
+        default=1,
+        help='trials run on this many processes (or Ray tasks at a time); results do not '
+        'depend on it (default 1)',
+    )
+    parser.add_argument(
+        '--backend',
+        choices=BACKENDS,
+        default='local',
+        help="'local' processes (default) or 'ray' tasks, on this machine or --ray-address",
+    )
+    parser.add_argument(
+        '--ray-address',
+        default=None,
+        help="with --backend ray: 'auto' or HOST:PORT of a running cluster (default: start "
+        'one here)',
     )
     parser.add_argument(
         '--record',

@@ -112,6 +112,11 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
             rim_diameter_m=0.3,
             threads=1,
             record=True,
+            workers=1,
+            backend='local',
+            ray_address=None,
+            footholds_per_arm=None,
+            max_runs_per_terrain=200,
         ),
     )()
     assert run_walk_eval(args) == 0
@@ -143,7 +148,7 @@ def assert_report_embeds_walk_eval(tmp_path, payload):
     for name in figures + ['paired top view']:
         assert f'alt="{name}" src="data:image/png;base64,' in page, name
     assert '<th>heavy slips / 100</th>' in page and '<td>heuristic</td>' in page
-    assert '<th>sign test p</th>' in page  # the paired table is its own table
+    assert '<th>smallest detectable effect</th>' in page  # the paired table is its own table
     campaign = tmp_path / 'campaign'
     shutil.copytree(
         tmp_path / 'out', campaign / 'walk_eval', ignore=shutil.ignore_patterns('recordings')

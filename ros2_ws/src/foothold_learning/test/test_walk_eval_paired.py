@@ -82,8 +82,11 @@ def test_a_clear_difference_is_claimed_and_shown():
     assert paired['slope 0 deg']['svr']['distance_m']['claim'] is None  # all ties
     assert 'svr' not in paired.get('slope 10 deg', {})  # svr did not walk it
     text = paired_markdown(paired)
-    assert '| slope 0 deg | svr | heavy slips / 100 footholds | 8 | 8 / 0 / 0 | 0.00781 |' in text
-    assert text.count('\n') == 2 + 4
+    assert (
+        '| slope 0 deg | svr | heavy slips / 100 footholds | 8 | 8 / 0 / 0 | sign test | 0.00781 |'
+        in text
+    )
+    assert text.count('\n') == 2 + 5  # one row per metric
 
 
 def test_learned_arms_are_paired_against_the_heuristic():
@@ -119,4 +122,4 @@ def test_an_existing_walk_eval_json_is_reanalysed(tmp_path, capsys):
     out = capsys.readouterr().out
     assert '| slope 0 deg | svr | heavy slips / 100 footholds | 3 | 3 / 0 / 0 |' in out
     assert 'arm vs heuristic' in out
-    assert out.count('| slope 0 deg | svr |') == 8  # 4 metrics against each baseline
+    assert out.count('| slope 0 deg | svr |') == 10  # 5 metrics against each baseline

@@ -117,14 +117,17 @@ def make_specs(
     runs_per_terrain: int,
     set_seed: int,
     rim_diameter_m: float = RIM_DIAMETER_M,
+    first_run: int = 0,
 ) -> list[TrialSpec]:
-    """Paired trial specs: start on the rim's low (-x) side facing the centre, uphill."""
+    """Paired trial specs: start on the rim's low (-x) side facing the centre, uphill. Runs
+    first_run .. first_run + runs_per_terrain - 1 of each terrain: a later batch of a growing
+    sample adds new trials and repeats none."""
     from foothold_sim.terrain import load_terrain
 
     specs = []
     for t_index, path in enumerate(terrain_files):
         terrain = load_terrain(path)
-        for run in range(runs_per_terrain):
+        for run in range(first_run, first_run + runs_per_terrain):
             seed = trial_seed(set_seed, t_index, run)
             rng = np.random.default_rng(seed)
             angle = math.pi + float(rng.uniform(-START_JITTER_RAD, START_JITTER_RAD))

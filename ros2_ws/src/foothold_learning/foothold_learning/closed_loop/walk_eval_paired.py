@@ -4,8 +4,10 @@ the heuristic, over the same trials.
 A pair is one trial (terrain, run index) walked by both arms. Per trial and metric the
 guided value minus the nominal one is a difference; `foothold_learning.evaluation.paired` turns the
 differences into wins/losses, a two-sided sign test and a paired bootstrap 95 % interval of
-the mean difference (trials resampled with their pairs). A trial without a value in either
-arm (no foothold, so no slip rate) is left out of that metric.
+the mean difference (trials resampled with their pairs). On a yes/no outcome (crossed, fell)
+the sign test over pairs is the exact McNemar test: only discordant pairs count. Each
+comparison also carries the smallest effect its sample can detect (`walk_eval_power`). A trial
+without a value in either arm (no foothold, so no slip rate) is left out of that metric.
 """
 
 from __future__ import annotations
@@ -14,6 +16,10 @@ import math
 
 import numpy as np
 
+from foothold_learning.closed_loop.walk_eval_power import (
+    smallest_detectable_difference,
+    smallest_detectable_share,
+)
 from foothold_learning.closed_loop.walk_eval_stats import PER_100
 from foothold_learning.evaluation.paired import format_ci, paired_comparison
 
@@ -32,9 +38,14 @@ PAIRED_METRICS = (
         True,
         lambda r: float(np.mean(r.slips_m)) if r.slips_m else math.nan,
     ),
+    ('crossed', 'crossed', False, lambda r: float(r.crossed)),
     ('falls', 'falls', True, lambda r: float(r.fell)),
     ('distance_m', 'distance [m]', False, lambda r: r.distance_m),
 )
+# Yes/no outcomes per trial: their paired test is the exact McNemar test.
+BINARY_METRICS = frozenset({'crossed', 'falls'})
+MCNEMAR = 'McNemar (exact)'
+SIGN_TEST = 'sign test'
 CLAIM_SEPARATOR = ' is better than '
 HEURISTIC_ARM = 'heuristic'
 LEARNED_ARMS = ('svr', 'cnn')
@@ -76,6 +87,13 @@ def paired_table(
                 c = paired_comparison(
                     a[both], b[both], (arm, baseline), label, lower_is_better, seed=seed
                 )
+                binary = metric in BINARY_METRICS
+                c['test'] = MCNEMAR if binary else SIGN_TEST
+                c['smallest_detectable_effect'] = (
+                    smallest_detectable_share(int(both.sum()))
+                    if binary
+                    else smallest_detectable_difference(a[both] - b[both])
+                )
                 claimed = CLAIM_SEPARATOR in c['verdict']
                 c['claim'] = c['verdict'].split(CLAIM_SEPARATOR)[0] if claimed else None
                 table.setdefault(level, {}).setdefault(arm, {})[metric] = c
@@ -96,11 +114,13 @@ def learned_vs_heuristic(results: list, seed: int = 0) -> dict:
 
 
 def paired_markdown(table: dict, baseline: str = BASELINE_ARM) -> str:
-    """One row per level, arm and metric: arm - baseline over paired trials."""
+    """One row per level, arm and metric: arm - baseline over paired trials, the test, and
+    the smallest effect the pairs can detect (alpha 0.05; 80 % power for numbers)."""
     lines = [
         f'| level | arm vs {baseline} | metric | pairs | arm better / worse / tie | '
-        f'sign test p | mean difference (arm - {baseline}) [95 % CI] | claim |',
-        '|' + '---|' * 8,
+        f'test | p | mean difference (arm - {baseline}) [95 % CI] | '
+        'smallest detectable effect | claim |',
+        '|' + '---|' * 10,
     ]
     for level, arms in table.items():
         for arm, metrics in arms.items():
@@ -108,8 +128,9 @@ def paired_markdown(table: dict, baseline: str = BASELINE_ARM) -> str:
                 lines.append(
                     f'| {level} | {arm} | {c["metric"]} | {c["n_folds"]} | '
                     f'{c["wins_a"]} / {c["wins_b"]} / {c["ties"]} | '
-                    f'{_number(c["sign_test_p"])} | {_number(c["mean_difference"])} '
-                    f'{format_ci(c)} | {c["claim"] or "none"} |'
+                    f'{c.get("test", SIGN_TEST)} | {_number(c["sign_test_p"])} | '
+                    f'{_number(c["mean_difference"])} {format_ci(c)} | '
+                    f'{_number(c.get("smallest_detectable_effect"))} | {c["claim"] or "none"} |'
                 )
     return '\n'.join(lines) + '\n'
 
