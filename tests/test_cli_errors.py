@@ -301,6 +301,25 @@ CASES = [
         'argument --runs-per-terrain: 0 is out of range',
     ),
     Case(
+        'walk-eval no workers',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we --workers 0',
+        2,
+        'argument --workers: 0 is out of range',
+    ),
+    Case(
+        'walk-eval footholds per arm of zero',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we '
+        '--footholds-per-arm 0',
+        2,
+        'argument --footholds-per-arm: 0 is out of range',
+    ),
+    Case(
+        'walk-eval unknown backend',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we --backend slurm',
+        2,
+        "argument --backend: invalid choice: 'slurm'",
+    ),
+    Case(
         'walk-eval terrain too small for the rim',
         'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we',
         2,

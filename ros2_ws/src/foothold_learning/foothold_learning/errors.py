@@ -27,3 +27,7 @@ class TerrainInputError(FootholdLearningError):
 
 class OutputExistsError(FootholdLearningError):
     """An output file exists already; writers refuse to overwrite without being told to."""
+
+
+class BackendError(FootholdLearningError):
+    """The chosen compute backend (Ray) cannot be reached or started."""

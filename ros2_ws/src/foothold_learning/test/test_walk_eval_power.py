@@ -78,6 +78,12 @@ def test_the_random_arm_is_seeded_by_the_trial():
     assert not np.array_equal(first, other) and len(np.unique(first)) == 30
 
 
+def _same(r: TrialResult) -> dict:
+    """What must not depend on the process: all but wall time and scorer latency."""
+    skip = ('wall_time_s', 'latencies_s')
+    return {k: v for k, v in dataclasses.asdict(r).items() if k not in skip}
+
+
 @pytest.mark.slow
 def test_trials_on_two_processes_equal_trials_in_one(tmp_path):
     terrain = generate_terrain(TerrainConfig(size_px=257, slope_deg=5.0), seed=3)
@@ -88,16 +94,21 @@ def test_trials_on_two_processes_equal_trials_in_one(tmp_path):
     one = run_jobs(jobs, settings, workers=1)
     two = run_jobs(jobs, settings, workers=2)
 
-    def same(r: TrialResult) -> dict:
-        return {
-            k: v
-            for k, v in dataclasses.asdict(r).items()
-            if k not in ('wall_time_s', 'latencies_s')
-        }
-
-    assert [same(r) for r in one] == [same(r) for r in two]
+    assert [_same(r) for r in one] == [_same(r) for r in two]
     nominal, random = one[0], one[1]
     assert random.arm == 'random' and random.chosen_xy
     moved = np.hypot(*(np.array(random.chosen_xy) - np.array(random.nominal_xy)).T)
     assert np.mean(moved > 1e-6) > 0.5  # it moves most footholds: the cost of moving at all
     assert not nominal.chosen_xy
+
+
+@pytest.mark.slow
+def test_trials_as_ray_tasks_on_a_local_cluster_equal_trials_here(tmp_path):
+    terrain = generate_terrain(TerrainConfig(size_px=257, slope_deg=5.0), seed=5)
+    save_terrain(terrain, tmp_path / 'terrains')
+    specs = make_specs([tmp_path / 'terrains' / 'terrain_000.json'], 1, 2, rim_diameter_m=0.3)
+    jobs = [TrialJob(specs[0], 'random')]
+    settings = JobSettings(None, 0.3, None, None, 1)
+    here = run_jobs(jobs, settings)
+    on_ray = run_jobs(jobs, settings, workers=1, backend='ray')
+    assert _same(on_ray[0]) == _same(here[0]) and on_ray[0].footholds > 0

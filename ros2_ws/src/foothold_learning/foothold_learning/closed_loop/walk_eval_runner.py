@@ -139,7 +139,16 @@ def _run_on_ray(jobs, settings, workers, address, done) -> None:
     if address is None:
         kwargs['object_store_memory'] = RAY_OBJECT_STORE_BYTES
         kwargs['num_cpus'] = max(1, workers)
-    ray.init(address=address, runtime_env={'env_vars': env}, **kwargs)
+    try:
+        ray.init(address=address, runtime_env={'env_vars': env}, **kwargs)
+    except (ConnectionError, RuntimeError, ValueError) as err:
+        from foothold_learning.errors import BackendError
+
+        where = f'at {address}' if address else 'on this machine'
+        raise BackendError(
+            f'cannot reach or start Ray {where}: {str(err).strip().splitlines()[0][:160]}; '
+            'start a cluster with `ray start --head` or leave out --ray-address'
+        ) from err
     try:
         task = ray.remote(num_cpus=1)(_ray_job)
         pending = {task.remote(job, settings): i for i, job in enumerate(jobs)}
