@@ -21,6 +21,12 @@ import numpy as np
 import numpy.typing as npt
 
 from foothold_sim.errors import TerrainConfigError
+from foothold_sim.terrain_families import (
+    FAMILY_THESIS,
+    FamilyConfig,
+    check_fits,
+    family_to_dict,
+)
 
 # Heights are stored as 16-bit counts; generated terrains are quantised to exactly the values a
 # saved-and-loaded copy has, so the simulator and the dataset builder see identical heights.
@@ -89,6 +95,8 @@ class Terrain:
     resolution_m: float
     seed: int | None = None
     config: TerrainConfig | None = None
+    # None: the thesis family (config above); else a foothold_sim.terrain_families config
+    family: FamilyConfig | None = None
     _origin_px: tuple[float, float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -114,6 +122,21 @@ class Terrain:
     def step_height_m(self) -> float | None:
         """Height of the thresholded steps (m), or None for the thesis mix of layers."""
         return None if self.config is None else self.config.step_height_m
+
+    @property
+    def family_name(self) -> str:
+        """'thesis', 'stones', 'gaps' or 'stairs' (foothold_sim.terrain_families)."""
+        return FAMILY_THESIS if self.family is None else self.family.FAMILY
+
+    @property
+    def family_level(self) -> int | None:
+        """Ladder level of the family (1 = easiest), or None off the ladder and for thesis."""
+        return None if self.family is None else self.family.level
+
+    @property
+    def family_label(self) -> str:
+        """Family and difficulty in a few words, e.g. 'stones L3 gap 6 cm' or 'thesis'."""
+        return family_to_dict(self.family)['label']
 
     @classmethod
     def flat(
@@ -256,13 +279,43 @@ def _difficult_heights(
     return total - total.min()
 
 
-def generate_terrain(config: TerrainConfig, seed: int, terrain_id: str = 'terrain_000') -> Terrain:
+def generate_terrain(
+    config: TerrainConfig,
+    seed: int,
+    terrain_id: str = 'terrain_000',
+    family: FamilyConfig | None = None,
+) -> Terrain:
     """Generate a terrain (thesis 2.1.1): two blurred-noise layers plus a thresholded step.
 
     The sum is rescaled to [0, max_height_m] and quantised to the 16-bit grid of the file
-    format, so `load_terrain(save_terrain(t))` returns exactly `t.heights_m`.
+    format, so `load_terrain(save_terrain(t))` returns exactly `t.heights_m`. A `family`
+    (foothold_sim.terrain_families) replaces the thesis layers by its own pattern; `config`
+    then gives only the size and resolution.
     """
     config.validate()
+    if family is None:
+        counts, span_m = _thesis_counts(config, seed)
+    else:
+        check_family_fits(config, family)
+        total = family.heights(np.random.default_rng(seed), config.size_px, config.resolution_m)
+        total = total - total.min()
+        span_m = float(total.max())  # > 0: every family has a depth or step of >= 1 cm
+        counts = np.rint(total / span_m * HEIGHT_COUNTS_MAX).astype(np.uint16)
+    # Same offset/scale as encode_heights derives from the float32 result: exact round trip.
+    scale = float(np.float32(span_m)) / HEIGHT_COUNTS_MAX
+    heights = decode_heights(counts, 0.0, scale)
+    return Terrain(
+        terrain_id=terrain_id,
+        heights_m=heights,
+        resolution_m=config.resolution_m,
+        seed=int(seed),
+        config=config,
+        family=family,
+    )
+
+
+def _thesis_counts(config: TerrainConfig, seed: int) -> tuple[np.ndarray, float]:
+    """16-bit counts and their height span (m) of a thesis terrain (with its difficulty)."""
     rng = np.random.default_rng(seed)
     size = config.size_px
     low = _unit_range(_blurred_noise(rng, size, config.low_freq_sigma_px))
@@ -277,21 +330,23 @@ def generate_terrain(config: TerrainConfig, seed: int, terrain_id: str = 'terrai
     )
     if config.step_height_m is None and config.slope_deg == 0.0:
         counts = np.rint(_unit_range(total) * HEIGHT_COUNTS_MAX).astype(np.uint16)
-        span_m = config.max_height_m
-    else:
-        total = _difficult_heights(config, low, high, step)
-        span_m = float(total.max())
-        counts = np.rint(total / span_m * HEIGHT_COUNTS_MAX).astype(np.uint16)
-    # Same offset/scale as encode_heights derives from the float32 result: exact round trip.
-    scale = float(np.float32(span_m)) / HEIGHT_COUNTS_MAX
-    heights = decode_heights(counts, 0.0, scale)
-    return Terrain(
-        terrain_id=terrain_id,
-        heights_m=heights,
-        resolution_m=config.resolution_m,
-        seed=int(seed),
-        config=config,
-    )
+        return counts, config.max_height_m
+    total = _difficult_heights(config, low, high, step)
+    span_m = float(total.max())
+    return np.rint(total / span_m * HEIGHT_COUNTS_MAX).astype(np.uint16), span_m
+
+
+def check_family_fits(config: TerrainConfig, family: FamilyConfig | None) -> None:
+    """TerrainConfigError when a family cannot be generated with that size and resolution."""
+    config.validate()
+    if family is None:
+        return
+    if config.slope_deg != 0.0 or config.step_height_m is not None:
+        raise TerrainConfigError(
+            f'--slope-deg and --step-height-m belong to the thesis family, not to '
+            f'{family.FAMILY}; leave them out'
+        )
+    check_fits(family, config.size_px, config.resolution_m)
 
 
 def save_terrain(terrain: Terrain, out_dir: str | os.PathLike) -> Path:

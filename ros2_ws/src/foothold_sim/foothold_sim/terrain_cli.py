@@ -14,7 +14,17 @@ import numpy as np
 from foothold_msgs_py.atomic_file import write_json
 from foothold_msgs_py.input_checks import MAX_IDENTIFIER_CHARS
 from foothold_sim.errors import TerrainConfigError, TerrainExistsError
-from foothold_sim.terrain import TerrainConfig, generate_terrain
+from foothold_sim.terrain import TerrainConfig, check_family_fits, generate_terrain
+from foothold_sim.terrain_families import (
+    FAMILIES,
+    FAMILY_CONFIGS,
+    FAMILY_THESIS,
+    LADDERS,
+    FamilyConfig,
+    family_params,
+    family_to_dict,
+    make_family,
+)
 from foothold_sim.terrain_io import save_terrain, terrain_paths
 
 TERRAIN_SET_FILE = 'terrain_set.json'  # the resolved config of a whole set, next to it
@@ -63,6 +73,7 @@ def generate_set(
     config: TerrainConfig,
     progress: bool = True,
     prefix: str = DEFAULT_PREFIX,
+    family: FamilyConfig | None = None,
 ) -> list[Path]:
     """Generate and save `count` terrains into `out_dir`; return the JSON sidecar paths.
 
@@ -72,6 +83,7 @@ def generate_set(
     from tqdm import tqdm
 
     check_set_request(count, seed, prefix)
+    check_family_fits(config, family)
     ids = [terrain_id(i, prefix) for i in range(count)]
     existing = [str(p) for i in ids for p in terrain_paths(out_dir, i) if p.exists()]
     if existing:
@@ -83,7 +95,7 @@ def generate_set(
     seeds = terrain_seeds(seed, count)
     paths = []
     for index in tqdm(range(count), desc='terrains', unit='terrain', disable=not progress):
-        terrain = generate_terrain(config, seeds[index], terrain_id=ids[index])
+        terrain = generate_terrain(config, seeds[index], terrain_id=ids[index], family=family)
         paths.append(save_terrain(terrain, out_dir))
     manifest = {
         'set_seed': seed,
@@ -91,10 +103,44 @@ def generate_set(
         'terrain_seeds': seeds,
         'terrain_ids': ids,
         'config': dataclasses.asdict(config),
+        'family': family_to_dict(family),
     }
     # the terrains are new: so is their set
     write_json(out_dir / TERRAIN_SET_FILE, manifest, replace=True, indent=2)
     return paths
+
+
+def _param_flag(name: str) -> str:
+    """Command-line flag of a family parameter: gap_depth_m -> --gap-depth-m."""
+    return '--' + name.replace('_', '-')
+
+
+def _all_family_params() -> list[str]:
+    """Every family parameter name once, in family order."""
+    return list(dict.fromkeys(p for name in FAMILY_CONFIGS for p in family_params(name)))
+
+
+def family_from_args(args: argparse.Namespace) -> FamilyConfig | None:
+    """The family config of `terrain generate`'s flags, or TerrainConfigError saying why not."""
+    given = {p: getattr(args, p) for p in _all_family_params() if getattr(args, p) is not None}
+    foreign = [p for p in given if p not in family_params(args.family)]
+    if foreign:
+        flags = ', '.join(_param_flag(p) for p in foreign)
+        own = ', '.join(_param_flag(p) for p in family_params(args.family)) or 'none'
+        raise TerrainConfigError(
+            f'{flags} is not a parameter of --family {args.family} (its parameters: {own})'
+        )
+    if args.family == FAMILY_THESIS and args.level is not None:
+        raise TerrainConfigError(
+            f'--level is a rung of a family ladder; thesis has none. Pass --family '
+            f'{"/".join(FAMILIES[1:])} with --level'
+        )
+    if args.level is not None and LADDERS[args.family][0] in given:
+        raise TerrainConfigError(
+            f'--level {args.level} and {_param_flag(LADDERS[args.family][0])} both set the '
+            f'{args.family} difficulty; pass one of them'
+        )
+    return make_family(args.family, args.level, given)
 
 
 def _run_generate(args: argparse.Namespace) -> int:
@@ -103,10 +149,99 @@ def _run_generate(args: argparse.Namespace) -> int:
         size_px=args.size_px, slope_deg=args.slope_deg, step_height_m=args.step_height_m
     )
     config.validate()  # before anything is created
+    family = family_from_args(args)
+    check_family_fits(config, family)
     paths = generate_set(
-        args.count, args.seed, Path(args.out), config, progress=not args.quiet, prefix=args.prefix
+        args.count,
+        args.seed,
+        Path(args.out),
+        config,
+        progress=not args.quiet,
+        prefix=args.prefix,
+        family=family,
     )
-    print(f'wrote {len(paths)} terrains of {args.size_px} x {args.size_px} px to {args.out}')
+    what = '' if family is None else f'{family.label()} '
+    print(f'wrote {len(paths)} {what}terrains of {args.size_px} x {args.size_px} px to {args.out}')
+    return 0
+
+
+def _ladder_help() -> str:
+    """One line per family ladder for --help."""
+    return '; '.join(
+        f'{name}: {param} ' + ', '.join(f'{round(v * 100):g}' for v in rungs) + ' cm'
+        for name, (param, rungs) in LADDERS.items()
+    )
+
+
+def _add_family_args(gen: argparse.ArgumentParser) -> None:
+    """--family, --level and every family parameter (None = the family's default)."""
+    gen.add_argument(
+        '--family',
+        choices=FAMILIES,
+        default=FAMILY_THESIS,
+        help='terrain family (default thesis: the rough terrain of thesis 2.1.1); '
+        'docs/terrain_format.md describes each',
+    )
+    gen.add_argument(
+        '--level',
+        type=int,
+        default=None,
+        help=f'rung of the family ladder, 1 = easiest ({_ladder_help()})',
+    )
+    for param in _all_family_params():
+        owners = [n for n in FAMILY_CONFIGS if param in family_params(n)]
+        defaults = ', '.join(f'{n} {getattr(FAMILY_CONFIGS[n](), param):g}' for n in owners)
+        kind = int if param == 'flight_steps' else float
+        gen.add_argument(
+            _param_flag(param),
+            dest=param,
+            type=kind,
+            default=None,
+            help=f'{param} of --family {"/".join(owners)} (default {defaults})',
+        )
+
+
+def terrain_summary(path: Path) -> dict:
+    """What `terrain info` prints for one terrain file (loaded and validated)."""
+    from foothold_sim.terrain import load_terrain
+
+    terrain = load_terrain(path)
+    rows, cols = terrain.shape_px
+    block = family_to_dict(terrain.family)
+    return {
+        'terrain_id': terrain.terrain_id,
+        'file': str(path),
+        'size_px': [rows, cols],
+        'resolution_m': terrain.resolution_m,
+        'min_height_m': float(terrain.heights_m.min()),
+        'max_height_m': float(terrain.heights_m.max()),
+        'seed': terrain.seed,
+        'family': block['name'],
+        'level': block['level'],
+        'label': block['label'],
+        'params': block['params'],
+        'slope_deg': terrain.slope_deg,
+        'step_height_m': terrain.step_height_m,
+    }
+
+
+def _run_info(args: argparse.Namespace) -> int:
+    """Handler of `terrain info`: one line (or JSON object) per terrain."""
+    import json
+
+    for path in args.terrains:
+        s = terrain_summary(Path(path))
+        if args.json:
+            print(json.dumps(s, sort_keys=True))
+            continue
+        params = ', '.join(f'{k}={v:g}' for k, v in s['params'].items())
+        print(
+            f'{s["terrain_id"]}: {s["size_px"][0]} x {s["size_px"][1]} px at '
+            f'{s["resolution_m"]:g} m, heights {s["min_height_m"]:.3f}..'
+            f'{s["max_height_m"]:.3f} m, '
+            f'family {s["family"]}, level {s["level"]}, {s["label"]}'
+            + (f' ({params})' if params else '')
+        )
     return 0
 
 
@@ -156,8 +291,17 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default=DEFAULT_PREFIX,
         help=f'terrain ids are <prefix>_000, ... (default {DEFAULT_PREFIX})',
     )
+    _add_family_args(gen)
     gen.add_argument('--quiet', action='store_true', help='no progress bar')
     gen.set_defaults(func=_run_generate)
+    info = commands.add_parser(
+        'info',
+        help='print what a terrain file is: size, heights, family and level',
+        description='Read <id>.png/.json terrains with the loader and describe them.',
+    )
+    info.add_argument('terrains', nargs='+', help='terrain .json or .png files')
+    info.add_argument('--json', action='store_true', help='one JSON object per line')
+    info.set_defaults(func=_run_info)
     return terrain
 
 

@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from foothold_msgs_py.atomic_file import FinalNameTakenError, write_bytes
-from foothold_sim.errors import TerrainExistsError, TerrainFormatError
+from foothold_sim.errors import TerrainConfigError, TerrainExistsError, TerrainFormatError
 from foothold_sim.terrain import (
     HEIGHT_COUNTS_MAX,
     Terrain,
@@ -25,6 +25,7 @@ from foothold_sim.terrain import (
     decode_heights,
     encode_heights,
 )
+from foothold_sim.terrain_families import family_from_dict, family_to_dict
 
 FORMAT_NAME = 'foothold_terrain'
 FORMAT_VERSION = 1
@@ -87,7 +88,10 @@ def _preview_png(terrain: Terrain) -> bytes:
     )
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
-    ax.set_title(terrain.terrain_id)
+    title = terrain.terrain_id
+    if terrain.family is not None:
+        title += f' ({terrain.family_label})'
+    ax.set_title(title, fontsize=10)
     fig.colorbar(image, ax=ax, label='height [cm]')
     fig.tight_layout()
     buf = io.BytesIO()
@@ -132,6 +136,8 @@ def terrain_metadata(terrain: Terrain, png_bytes: bytes, offset_m: float, scale:
             'name': 'foothold_sim.terrain.generate_terrain',
             'params': dataclasses.asdict(terrain.config),
         },
+        # absent in sidecars written before the families: those read as thesis terrains
+        'family': family_to_dict(terrain.family),
         'png_file': png_name,
         'png_sha256': hashlib.sha256(png_bytes).hexdigest(),
         'preview_file': preview_name,
@@ -264,9 +270,11 @@ def load_terrain(path: str | os.PathLike) -> Terrain:
             known = {f.name for f in dataclasses.fields(TerrainConfig)}
             params = meta['generator']['params']
             config = TerrainConfig(**{k: v for k, v in params.items() if k in known})
-    except (KeyError, TypeError, ValueError) as err:
+        family = family_from_dict(meta.get('family'))
+    except (KeyError, TypeError, ValueError, AttributeError, TerrainConfigError) as err:
         raise TerrainFormatError(
-            f'{json_path}: bad height_encoding or generator params ({err!r})'
+            f'{json_path}: bad height_encoding, generator params or family ({err}); '
+            'regenerate the terrain'
         ) from err
     span = float(meta['max_height_m']) - float(meta['min_height_m'])
     tolerance = span / HEIGHT_COUNTS_MAX + 1e-6
@@ -284,4 +292,5 @@ def load_terrain(path: str | os.PathLike) -> Terrain:
         resolution_m=float(meta['resolution_m']),
         seed=meta.get('seed'),
         config=config,
+        family=family,
     )
