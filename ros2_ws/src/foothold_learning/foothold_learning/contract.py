@@ -16,7 +16,10 @@ interpolation, with the foothold exactly at the centre pixel:
 - edges: EDGE_NEAREST (the dataset's) gives points beyond the terrain the edge height;
   EDGE_NAN (the score maps') gives them NaN, so an incomplete patch is never scored.
 
-Normaliser: X = 0.5 * (h - h[c, c]) / HEIGHTMAP_SCALE_M + 0.5 (docs/architecture.md).
+Normaliser: X = 0.5 * (h - h[c, c]) / HEIGHTMAP_SCALE_M + 0.5 (docs/architecture.md). It is
+linear and never clips: relief beyond +-6 cm of the centre (the gaps and stairs of the terrain
+families) lies outside [0, 1] in proportion, e.g. -0.5 over a 12 cm deep gap; thesis terrains
+span 6 cm and stay in [0, 1] (docs/dataset_schema.md, "Heights beyond the 6 cm scale").
 
 Label: a stance is loaded from its first to its last sample whose contact force is at least
 LOADED_CONTACT_FORCE_N (lighter touches are a swinging foot brushing a step face); the slip is

@@ -12,11 +12,21 @@ a candidate whose patch leaves the map (the contract's `inside` false) is not va
 sloped terrain the patch keeps the slope relative to its centre pixel (20 deg: +-3.6 cm across
 the 20 cm patch), which the normaliser maps into the input range like any other height.
 
-The `heuristic` scorer has no learning: the height range (max - min, m) within
-`HEURISTIC_RADIUS_PX` of the foot centre after removing the least-squares plane of the whole
-patch (so a uniform slope scores 0 and a step edge under the ball scores its height). It is
-a height, not a slip, but on the same scale: the thesis's heavy slips happen at edges of a
-few centimetres.
+The `heuristic` scorer has no learning. It is the larger of two heights (m):
+- the edge term: the height range (max - min) within `HEURISTIC_RADIUS_PX` of the foot centre
+  after removing the least-squares plane of the whole patch (so a uniform slope scores 0 and
+  a step edge under the ball scores its height);
+- the pit term: how far the ball's support lies below the terrain around it on two opposite
+  sides. The support is where the ball would rest if lowered onto the patch at its centre
+  (highest point of the ball's footprint, each pixel raised by the sphere's profile), so a
+  gap narrower than the ball is bridged. For each of `PIT_AXES` axes through the centre the
+  rim is the lower of the two highest heights along the opposite rays out to the patch's
+  border (10 px along the axes, 14 px along the diagonals); the pit depth is the highest rim
+  minus the support, at least 0. The floor of a gap or trench wider than the ball scores its
+  depth (the edge term reads 0 there); a foot next to a single step up, or on a slope, has
+  one side low and scores 0.
+Both are heights, not slips, but on the same scale: the thesis's heavy slips happen at edges
+of a few centimetres.
 """
 
 from __future__ import annotations
@@ -33,6 +43,8 @@ from foothold_learning.errors import ModelFileError
 
 MODEL_NAMES = ('heuristic', 'svr', 'cnn')
 HEURISTIC_RADIUS_PX = 3  # ball foot radius 2.5 cm (RobotParams.foot_radius_m) plus 0.5 cm
+BALL_RADIUS_M = 0.025  # RobotParams.foot_radius_m (tested equal; not imported: no pybullet)
+PIT_AXES = 16  # axes (32 rays) the pit term looks along, 11.25 deg apart
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 
 
@@ -103,9 +115,51 @@ class PatchScorer:
         return slip, valid
 
 
+def _ball_footprint(size_px: int, pitch_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices of the patch pixels under the ball and the sphere's profile there (m):
+    a pixel at distance d from the centre touches the lowered ball r - sqrt(r^2 - d^2) above
+    its bottom."""
+    c = size_px // 2
+    rows, cols = np.mgrid[0:size_px, 0:size_px]
+    dist_m = np.hypot(rows - c, cols - c).ravel() * pitch_m
+    under = np.flatnonzero(dist_m <= BALL_RADIUS_M)
+    lift = np.sqrt(BALL_RADIUS_M**2 - dist_m[under] ** 2) - BALL_RADIUS_M  # <= 0
+    return under, lift
+
+
+def _pit_rays(size_px: int) -> np.ndarray:
+    """(2 * PIT_AXES, K) flat pixel indices along rays from the centre to the patch's border;
+    ray k + PIT_AXES points opposite ray k. Short rays repeat their last pixel."""
+    c = size_px // 2
+    steps = np.arange(1.0, float(size_px), 0.5)
+    rays = []
+    for k in range(2 * PIT_AXES):
+        angle = np.pi * k / PIT_AXES
+        rows = np.rint(c + steps * np.sin(angle)).astype(int)
+        cols = np.rint(c + steps * np.cos(angle)).astype(int)
+        inside = (rows >= 0) & (rows < size_px) & (cols >= 0) & (cols < size_px)
+        last = int(np.flatnonzero(inside)[-1])  # rays leave the square patch once, for good
+        index = np.minimum(np.arange(len(steps)), last)
+        rays.append(rows[index] * size_px + cols[index])
+    return np.array(rays)
+
+
+def pit_depth_m(raw_m: np.ndarray, pitch_m: float) -> np.ndarray:
+    """(N,) pit term of the heuristic for raw patches (N, S, S) in metres (module docstring)."""
+    flat = np.asarray(raw_m, dtype=np.float64).reshape(len(raw_m), -1)
+    size = np.shape(raw_m)[-1]
+    under, lift = _ball_footprint(size, pitch_m)
+    support = (flat[:, under] + lift).max(axis=1)
+    side = flat[:, _pit_rays(size)].max(axis=2)  # (N, 2 * PIT_AXES) highest point per ray
+    rim = np.minimum(side[:, :PIT_AXES], side[:, PIT_AXES:]).max(axis=1)
+    return np.maximum(rim - support, 0.0)
+
+
 def heuristic_predictor(config: DatasetConfig) -> object:
-    """Detrended height range within HEURISTIC_RADIUS_PX of the patch centre (m)."""
+    """Larger of the detrended height range within HEURISTIC_RADIUS_PX of the patch centre
+    and the pit depth around the ball's support (m; module docstring)."""
     size, c = config.patch_size_px, config.centre_px
+    pitch_m = config.patch_pitch_m
     design = _plane_design(size)
     fit = np.linalg.pinv(design)  # (3, S*S): plane coefficients of a flattened patch
     rows, cols = np.mgrid[0:size, 0:size]
@@ -118,7 +172,8 @@ def heuristic_predictor(config: DatasetConfig) -> object:
         # einsum, not BLAS: a few hundred thousand products, and BLAS threads only contend
         coef = np.einsum('nk,jk->nj', flat, fit)
         residual = flat[:, disc] - np.einsum('nj,dj->nd', coef, design_disc)
-        return residual.max(axis=1) - residual.min(axis=1)
+        edge = residual.max(axis=1) - residual.min(axis=1)
+        return np.maximum(edge, pit_depth_m(raw, pitch_m))
 
     return predict
 
