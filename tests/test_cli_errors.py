@@ -101,6 +101,60 @@ CASES = [
         'refusing to overwrite',
     ),
     Case(
+        'terrain unknown family',
+        'terrain generate --count 1 --seed 1 --size-px 201 --out {root}/new --family lava',
+        2,
+        "argument --family: invalid choice: 'lava'",
+    ),
+    Case(
+        'terrain level off the ladder',
+        'terrain generate --count 1 --seed 1 --size-px 201 --out {root}/new --family stones '
+        '--level 7',
+        2,
+        'level 7 is not on the stones ladder; pass --level 1..6',
+    ),
+    Case(
+        'terrain difficulty out of range',
+        'terrain generate --count 1 --seed 1 --size-px 201 --out {root}/new --family stairs '
+        '--step-m 0.5',
+        2,
+        'step_m=0.5 must be in [0.01, 0.3]',
+    ),
+    Case(
+        'terrain stone smaller than the ball',
+        'terrain generate --count 1 --seed 1 --size-px 201 --out {root}/new --family stones '
+        '--stone-min-m 0.03',
+        2,
+        'stone_min_m=0.03 must be in [0.05, 2]',
+    ),
+    Case(
+        'terrain family pattern does not fit',
+        'terrain generate --count 1 --seed 1 --size-px 201 --out {root}/new --family gaps '
+        '--spacing-m 1.0',
+        2,
+        'but the half side is 1.00 m. Pass a larger --size-px',
+    ),
+    Case(
+        'terrain parameter of another family',
+        'terrain generate --count 1 --seed 1 --size-px 201 --out {root}/new --family gaps '
+        '--step-m 0.05',
+        2,
+        '--step-m is not a parameter of --family gaps',
+    ),
+    Case(
+        'terrain slope on a family',
+        'terrain generate --count 1 --seed 1 --size-px 201 --out {root}/new --family stones '
+        '--slope-deg 5',
+        2,
+        '--slope-deg and --step-height-m belong to the thesis family',
+    ),
+    Case(
+        'terrain info of a missing terrain',
+        'terrain info {root}/terrains/nope.json',
+        2,
+        'terrain sidecar {root}/terrains/nope.json is missing',
+    ),
+    Case(
         'build out under a file',
         'dataset build {root}/recordings --terrains {root}/terrains --out {root}/afile/ds.h5',
         2,
