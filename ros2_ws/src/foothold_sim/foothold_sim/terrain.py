@@ -138,6 +138,15 @@ class Terrain:
         """Family and difficulty in a few words, e.g. 'stones L3 gap 6 cm' or 'thesis'."""
         return family_to_dict(self.family)['label']
 
+    @property
+    def difficulty_label(self) -> str:
+        """What tools name a terrain's difficulty by: the family label of a family terrain,
+        else the thesis terrain's slope and steps ('slope 0 deg, thesis steps')."""
+        if self.family is not None:
+            return self.family_label
+        step = 'thesis steps' if self.step_height_m is None else f'step {self.step_height_m:.2f} m'
+        return f'slope {self.slope_deg:g} deg, {step}'
+
     @classmethod
     def flat(
         cls,

@@ -45,7 +45,8 @@ class TrialSpec:
 
     terrain_file: str
     terrain_id: str
-    level: str  # difficulty label, e.g. 'slope 10 deg, step 0.06 m' or 'stones L3 gap 6 cm'
+    # Terrain.difficulty_label: 'slope 10 deg, step 0.06 m' (thesis) or 'stones L3 gap 6 cm'
+    level: str
     run_index: int
     seed: int
     x_m: float
@@ -88,24 +89,6 @@ class TrialResult:
         return out
 
 
-def level_label(
-    slope_deg: float, step_height_m: float | None, family_label: str | None = None
-) -> str:
-    """Difficulty label of a terrain from its sidecar values: a family terrain's own label
-    (family, level and difficulty, e.g. 'stones L3 gap 6 cm'), else the thesis terrain's
-    slope and steps."""
-    if family_label is not None:
-        return family_label
-    step = 'thesis steps' if step_height_m is None else f'step {step_height_m:.2f} m'
-    return f'slope {slope_deg:g} deg, {step}'
-
-
-def terrain_level_label(terrain) -> str:
-    """level_label of a loaded foothold_sim Terrain."""
-    family = None if getattr(terrain, 'family', None) is None else terrain.family_label
-    return level_label(terrain.slope_deg, terrain.step_height_m, family)
-
-
 def trial_seed(set_seed: int, terrain_index: int, run_index: int) -> int:
     """Seed of trial (terrain, run), independent of the arm (the pairing)."""
     child = np.random.SeedSequence([set_seed, terrain_index, run_index])
@@ -146,7 +129,7 @@ def make_specs(
                 TrialSpec(
                     terrain_file=str(path),
                     terrain_id=terrain.terrain_id,
-                    level=terrain_level_label(terrain),
+                    level=terrain.difficulty_label,
                     run_index=run,
                     seed=seed,
                     x_m=radius * math.cos(angle),

@@ -65,6 +65,9 @@ class BuildReport:
     warnings: list[dict[str, str]] = field(default_factory=list)
     rows_in_file: int = 0
     elapsed_s: float = 0.0
+    # per terrain id: its difficulty (Terrain.difficulty_label, e.g. 'stones L3 gap 6 cm'),
+    # footholds in, kept, and heavy slips of the kept ones under the ball-centre label
+    terrains: dict[str, dict] = field(default_factory=dict)
 
     def skip(self, path: str | Path, reason: str) -> None:
         """List an input that was not used, with the reason."""
@@ -93,6 +96,34 @@ class BuildReport:
         flagged = int(np.count_nonzero(flags))
         self.footholds_flagged += flagged
         self.footholds_kept += int(flags.shape[0]) - flagged
+
+    def count_terrain(self, terrain_id: str, level: str, columns: dict[str, np.ndarray]) -> None:
+        """Add one run's footholds to its terrain's row of the per-terrain table."""
+        row = self.terrains.setdefault(
+            terrain_id, {'level': level, 'footholds': 0, 'kept': 0, 'heavy_foot_label': 0}
+        )
+        kept = columns['filter_flags'] == 0
+        row['footholds'] += int(kept.shape[0])
+        row['kept'] += int(np.count_nonzero(kept))
+        row['heavy_foot_label'] += int(
+            np.count_nonzero(contract.is_heavy_slip(columns['foot_slip_m'][kept]))
+        )
+
+    def level_lines(self) -> list[str]:
+        """One line per terrain difficulty (family and level): terrains, footholds, heavy."""
+        levels: dict[str, list[dict]] = {}
+        for row in self.terrains.values():
+            levels.setdefault(row['level'], []).append(row)
+        lines = []
+        for level, rows in sorted(levels.items()):
+            kept = sum(r['kept'] for r in rows)
+            heavy = sum(r['heavy_foot_label'] for r in rows)
+            share = f'{100 * heavy / kept:.1f} %' if kept else '-'
+            lines.append(
+                f'  {level}: {len(rows)} terrains, {sum(r["footholds"] for r in rows)} footholds, '
+                f'{kept} kept, heavy slip (foot_slip_m) {heavy} ({share})'
+            )
+        return lines
 
     def to_dict(self) -> dict:
         """JSON-able form (stored in /build_reports)."""
@@ -127,6 +158,8 @@ class BuildReport:
             f'{self.footholds_kept} ({100 * contact:.1f} %)',
             f'  time: {self.elapsed_s:.1f} s ({rate:.0f} footholds/s)',
         ]
+        if self.terrains:
+            lines += ['  by terrain difficulty:', *self.level_lines()]
         if self.footholds_without_foot_centre:
             lines.append(
                 f'  warning: {self.footholds_without_foot_centre} footholds come from '
@@ -278,4 +311,6 @@ def _add_files(
         )
         report.inputs_read += 1
         report.count(columns)
+        level = getattr(terrain, 'difficulty_label', 'unknown')  # stand-in loaders lack it
+        report.count_terrain(recording.meta.terrain_id, level, columns)
         bar.set_postfix(footholds=report.footholds_in, skipped=len(report.skipped), refresh=False)
