@@ -46,8 +46,9 @@ LADDER_M = (0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
 class StonesConfig:
     """Flat-topped rectangular stones of random size, separated by gaps of one width.
 
-    Stones lie in rows along x; each row's depth (along y) and each stone's length (along x)
-    is drawn uniformly from [stone_min_m, stone_max_m], so neighbouring rows are staggered.
+    Stones lie in columns along y; each column's width (along x) and each stone's length
+    (along y) is drawn uniformly from [stone_min_m, stone_max_m], so neighbouring columns are
+    staggered. The straight gaps between columns run along y: across walk-eval's +x walk.
     The gap floor lies `gap_depth_m` below the lowest stone top; each stone top is raised by
     a uniform draw in [0, top_jitter_m].
     """
@@ -103,7 +104,7 @@ class StonesConfig:
                 heights[band, max(col, 0) : max(min(col + length, size_px), 0)] = top + raise_m
                 col += length + gap
             row += depth + gap
-        return heights
+        return np.ascontiguousarray(heights.T)  # rows of the drawing are columns along y
 
 
 @dataclass(frozen=True)

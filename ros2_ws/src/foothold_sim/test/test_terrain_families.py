@@ -80,13 +80,15 @@ def test_stones_are_flat_topped_with_gaps_of_the_given_width_and_depth():
     h = terrain.heights_m.astype(np.float64)
     assert set(np.round(np.unique(h), 6)) == {0.0, 0.12}  # floor and flat tops only
     stone = h > 0.06
-    gap_runs = [n for row in stone for _, n in _runs(~row)]
-    stone_runs = [n for row in stone for _, n in _runs(row)]
-    assert set(gap_runs) == {6}  # every gap between two stones of a row is 6 px = 6 cm
+    gap_runs = [n for col in stone.T for _, n in _runs(~col)]
+    stone_runs = [n for col in stone.T for _, n in _runs(col)]
+    assert set(gap_runs) == {6}  # every gap between two stones of a column is 6 px = 6 cm
     assert min(stone_runs) >= 15 and max(stone_runs) <= 30  # stone lengths 15..30 cm
-    # along y the rows are separated by 6 px gaps too (columns cross rows and gaps)
-    col_gaps = {n for col in stone.T for _, n in _runs(~col) if n <= 6}
-    assert 6 in col_gaps
+    # along x (walk-eval's walk) the columns are separated by straight 6 px gaps
+    row_gaps = {n for row in stone for _, n in _runs(~row) if n <= 6}
+    assert 6 in row_gaps
+    assert stone.any(axis=1).all()  # no straight gap along x: a walk along x meets them
+    assert not stone.any(axis=0).all()  # the straight gaps run along y, between columns
     other = _family_terrain('stones', level=3, seed=6).heights_m
     assert not np.array_equal(other, terrain.heights_m)  # the layout is the seed's
 

@@ -195,3 +195,16 @@ def test_rays_hit_a_sloped_terrain_after_a_window_move():
         world.reset_robot(1.2, -0.8, 0.0)
         assert world.ground.centre_m == pytest.approx((1.2, -0.8), abs=0.006)
         assert_ground_matches_image(world, np.random.default_rng(3))
+
+
+@pytest.mark.parametrize('family', ['stones', 'gaps', 'stairs'])
+def test_rays_hit_family_terrains_floor_and_tops(family):
+    """12 cm gaps and 36 cm stairs: the simulator's ground is the image, floors included."""
+    from foothold_sim.terrain_families import make_family
+
+    terrain = generate_terrain(TerrainConfig(size_px=401), 5, family=make_family(family, 6))
+    with SimWorld(terrain, PhysicsConfig(window_size_px=257)) as world:
+        assert_ground_matches_image(world, np.random.default_rng(4))
+        points = window_points(world, np.random.default_rng(5))
+        rays = world.ground.ray_heights(points)
+        assert rays.min() < 0.005 and rays.max() > 0.115  # both the floors and the tops
