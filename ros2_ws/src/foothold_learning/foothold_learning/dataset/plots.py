@@ -121,9 +121,12 @@ def footholds_on_terrain(
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.set_aspect('equal')
-    ax.set_title(
-        f'Footholds on {terrain_id}' + ('' if terrain is not None else ' (terrain file not found)')
-    )
+    if terrain is None:
+        where = ' (terrain file not found)'
+    else:  # the family and level of a family terrain, the slope and steps of a thesis one
+        level = getattr(terrain, 'difficulty_label', None)
+        where = f' ({level})' if level else ''
+    ax.set_title(f'Footholds on {terrain_id}{where}')
     fig.tight_layout()
     return _save(fig, path)
 
