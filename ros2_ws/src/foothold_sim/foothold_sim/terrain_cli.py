@@ -160,8 +160,8 @@ def _run_generate(args: argparse.Namespace) -> int:
         prefix=args.prefix,
         family=family,
     )
-    what = '' if family is None else f'{family.label()} '
-    print(f'wrote {len(paths)} {what}terrains of {args.size_px} x {args.size_px} px to {args.out}')
+    what = '' if family is None else f' ({family.label()})'
+    print(f'wrote {len(paths)} terrains{what} of {args.size_px} x {args.size_px} px to {args.out}')
     return 0
 
 

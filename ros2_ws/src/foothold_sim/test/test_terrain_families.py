@@ -231,7 +231,7 @@ def test_cli_writes_a_family_set_and_its_manifest(tmp_path, capsys):
     argv = ['terrain', 'generate', '--count', '2', '--seed', '3', '--size-px', '201']
     argv += ['--out', str(out), '--quiet', '--family', 'stones', '--level', '4']
     assert main([*argv, '--gap-depth-m', '0.08']) == 0
-    assert 'wrote 2 stones L4 gap 8 cm, gap depth 8 cm terrains' in capsys.readouterr().out
+    assert 'wrote 2 terrains (stones L4 gap 8 cm, gap depth 8 cm) of' in capsys.readouterr().out
     loaded = load_terrain(out / 'terrain_001.json')
     assert loaded.family == StonesConfig(gap_m=0.08, gap_depth_m=0.08, level=4)
     manifest = json.loads((out / 'terrain_set.json').read_text())
