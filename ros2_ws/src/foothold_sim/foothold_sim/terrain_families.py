@@ -36,6 +36,7 @@ FAMILIES = (FAMILY_THESIS, FAMILY_STONES, FAMILY_GAPS, FAMILY_STAIRS)
 # this module stays plain numpy; test_terrain_families checks the two agree.
 FOOT_DIAMETER_M = 0.05
 MAX_DEPTH_M = 0.3  # deeper than this is a wall or a cliff for a 0.34 m tall crawl
+MAX_FLIGHT_M = 1.0  # a flight of stairs climbing more than this is a tower for this robot
 # A walk from the rim to the centre must meet the pattern at least this many times.
 MIN_PERIODS_IN_HALF_SIDE = 2
 # Rungs of every ladder: the family's main difficulty in metres, level 1 first.
@@ -195,6 +196,11 @@ class StairsConfig:
         problems = []
         if int(self.flight_steps) != self.flight_steps:
             problems.append(f'flight_steps={self.flight_steps} must be a whole number')
+        if self.flight_steps * self.step_m > MAX_FLIGHT_M + 1e-9:
+            problems.append(
+                f'a flight of {self.flight_steps} steps of {self.step_m:g} m climbs '
+                f'{self.flight_steps * self.step_m:.2f} m, more than {MAX_FLIGHT_M} m'
+            )
         # MIN_PERIODS_IN_HALF_SIDE flights: the walk to the centre meets one up and one down
         flight = self.flight_steps * self.tread_m
         problems += _fit_periods(f'a flight of {self.flight_steps} steps', flight, half_side_m)

@@ -212,6 +212,7 @@ def test_impossible_family_requests_are_refused(name, level, params, message):
         (StairsConfig(flight_steps=5, tread_m=1.0), 401, 'a flight of 5 steps span 5.00 m'),
         (StonesConfig(stone_max_m=1.5), 201, 'half side is 1.00 m'),
         (GapsConfig(spacing_m=0.06, spacing_jitter=0.5), 401, 'narrower than the 0.05 m ball'),
+        (StairsConfig(step_m=0.3, flight_steps=4, tread_m=0.1), 401, 'climbs 1.20 m, more than'),
     ],
 )
 def test_a_pattern_that_cannot_fit_the_terrain_is_refused(family, size_px, message):
