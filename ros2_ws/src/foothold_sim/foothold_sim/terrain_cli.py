@@ -110,6 +110,20 @@ def generate_set(
     return paths
 
 
+PARAM_HELP = {
+    'gap_m': 'gap width between stones / trench width, m',
+    'gap_depth_m': 'gap or trench floor below the stone tops / ground, m',
+    'stone_min_m': 'smallest stone side, m (at least the 5 cm ball)',
+    'stone_max_m': 'largest stone side, m',
+    'top_jitter_m': 'each stone top raised by a uniform draw up to this, m',
+    'spacing_m': 'solid ground between trenches, m',
+    'spacing_jitter': 'each solid band drawn within +- this share of spacing',
+    'step_m': 'step height, m',
+    'tread_m': 'tread (ring) width, m',
+    'flight_steps': 'steps up, then as many down, along every radial walk',
+}
+
+
 def _param_flag(name: str) -> str:
     """Command-line flag of a family parameter: gap_depth_m -> --gap-depth-m."""
     return '--' + name.replace('_', '-')
@@ -197,7 +211,7 @@ def _add_family_args(gen: argparse.ArgumentParser) -> None:
             dest=param,
             type=kind,
             default=None,
-            help=f'{param} of --family {"/".join(owners)} (default {defaults})',
+            help=f'{PARAM_HELP[param]} (--family {"/".join(owners)}; default {defaults})',
         )
 
 
