@@ -34,11 +34,12 @@ def _register_tools(subparsers: Any) -> None:
 
 
 def _register_learning(subparsers: Any) -> None:
-    from foothold_learning import dataset_cli, learning_cli, walk_eval_cli
+    from foothold_learning import dataset_cli, improve_cli, learning_cli, walk_eval_cli
 
     dataset_cli.register(subparsers)
     learning_cli.register(subparsers)
     walk_eval_cli.register(subparsers)
+    improve_cli.register(subparsers)
 
 
 # In the order of --help: make terrains, collect, learn, then the tools.

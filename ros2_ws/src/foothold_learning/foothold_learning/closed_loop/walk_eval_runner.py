@@ -40,7 +40,7 @@ class JobSettings:
     threads: int = 1
 
 
-_PROCESS_CACHE: dict = {}  # arm -> predictor, per process
+_PROCESS_CACHE: dict = {}  # (arm, models folder) -> predictor, per process
 
 
 def scorer_for(job: TrialJob, models: str | None, cache: dict):
@@ -59,9 +59,10 @@ def scorer_for(job: TrialJob, models: str | None, cache: dict):
     source = TerrainHeightSource(load_terrain(job.spec.terrain_file))
     if job.arm == RANDOM_ARM:
         return PatchScorer(RANDOM_ARM, source, random_predictor(job.spec.seed))
-    if job.arm not in cache:
-        cache[job.arm] = make_scorer(job.arm, source, models).predict
-    return PatchScorer(job.arm, source, cache[job.arm])
+    key = (job.arm, str(models))  # a process may score for several model folders
+    if key not in cache:
+        cache[key] = make_scorer(job.arm, source, models).predict
+    return PatchScorer(job.arm, source, cache[key])
 
 
 def run_job(job: TrialJob, settings: JobSettings, cache: dict | None = None):
