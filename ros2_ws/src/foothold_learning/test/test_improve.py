@@ -63,6 +63,8 @@ def test_two_rounds_collect_with_the_previous_scorer_and_append(tmp_path):
             '--rim-diameter-m', '0.3',
             '--seed', '5',
             '--patience', '2',
+            # a few dozen footholds: no heavy slip to rebalance on, keep the flagged rows
+            '--train-args', '--no-rebalance --filters',
         ]
     )  # fmt: skip
     assert code == 0

@@ -3,7 +3,7 @@
 Round 0 walks the training terrains with the nominal crawl. Round k >= 1 walks them with the
 round k-1 scorer choosing the footholds, so the new data comes from where the scorer steps.
 Every round then
-1. records its trials as ordinary recordings (`ROUND/recordings/<arm>/run_*.json`),
+1. records its trials as ordinary recordings (`ROUND/recordings/<arm>/`),
 2. adds them to the dataset of the previous round (`ROUND/dataset.h5`, `foothold dataset build
    --append` on a copy: earlier rounds' files are never changed),
 3. trains the scorer on it (`ROUND/models`, `foothold train`), and
@@ -139,7 +139,7 @@ def run_round(
         config.rim_diameter_m,
     )
     _walk(train_specs, [arm], prev_models, config, str(folder / 'recordings'))
-    recordings = sorted((folder / 'recordings').rglob('run_*.json*'))
+    recordings = sorted((folder / 'recordings').rglob('*.json*'))
     dataset = folder / 'dataset.h5'
     if previous is None:
         build = ['build', str(folder / 'recordings'), '--terrains', config.terrains_dir]
