@@ -1,7 +1,7 @@
 """The campaign folder: lock, sessions, events.jsonl, summary.json; never overwrites data.
 
 Layout (docs/process_supervisor.md):
-    campaign.json            id and creation time, written once
+    campaign.json            id and creation time; the disk use, updated at each session end
     campaign.lock            flock'ed by the supervisor working in the folder
     events.jsonl             one JSON object per line, appended by every session
     summary.json             summary of all sessions, recomputed from events at each end
@@ -232,6 +232,13 @@ class Campaign:
         data = json.loads(self.session_file.read_text(encoding='utf-8'))
         data.update(fields)
         write_json_atomic(self.session_file, data)
+
+    def update_info(self, **fields: Any) -> None:
+        """Add fields to campaign.json (its id and creation time stay as they are)."""
+        path = self.folder / CAMPAIGN_FILE
+        data = json.loads(path.read_text(encoding='utf-8'))
+        data.update(fields)
+        write_json_atomic(path, data)
 
     def write_summary(self, summary: dict[str, Any]) -> Path:
         """Replace summary.json (derived from events.jsonl, so nothing is lost)."""

@@ -34,6 +34,7 @@ from process_supervisor.config import (
     format_duration,
     parse_duration,
 )
+from process_supervisor.disk import megabytes
 from process_supervisor.errors import ConfigError, ProcessSupervisorError
 from process_supervisor.graph import (
     DEFAULT_INSTALL_DIR,
@@ -291,6 +292,16 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
                 raise
             summary = supervisor.stop(reason, on_tick=view)
         print_summary(summary, console)
+        disk_full = getattr(supervisor, 'disk_full', None)
+        if disk_full is not None:
+            removed = megabytes(supervisor.partial_bytes_removed)
+            print(
+                f'{PROG}: error: the disk is full, {disk_full}: the run in progress was'
+                f' discarded and its hidden files removed ({removed}), the runs recorded before'
+                ' are kept; free space, then run the same command to resume',
+                file=sys.stderr,
+            )
+            return EXIT_WORKER_FAILED
         failed = [w.worker_id for w in supervisor.workers if w.state.value == 'FAILED']
         return EXIT_WORKER_FAILED if failed else EXIT_OK
 

@@ -4,15 +4,18 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from foothold_msgs_py.disk_full import is_disk_full
 from process_supervisor.campaign import RECORDINGS_DIR, Campaign, iso_time
 from process_supervisor.config import SupervisorConfig
 from process_supervisor.cpu_accounting import own_cpu_s
+from process_supervisor.disk import disk_use, remove_partials
 from process_supervisor.domain_lease import lease_domains
 from process_supervisor.graph import GraphBuilder, graph_environment
 from process_supervisor.process_group import (
@@ -98,6 +101,7 @@ class Supervisor:
         self._start_cpu_s = 0.0
         self._next_shm_cleanup: float | None = None
         self._last_periodic_cleanup = 0.0
+        self.disk_full: str | None = None  # why the campaign stopped on a full disk
 
     def _make_worker(
         self,
@@ -152,6 +156,7 @@ class Supervisor:
         self._start_mono = self._last_periodic_cleanup = now
         self._start_cpu_s = own_cpu_s()
         self._kill_orphans()
+        self._remove_earlier_partials()
         self.events.emit(
             'session_start',
             campaign=str(self.campaign.folder),
@@ -173,6 +178,10 @@ class Supervisor:
         now = time.monotonic() if now is None else now
         for worker in self.workers:
             worker.tick(now)
+            if worker.disk_full is not None and self.disk_full is None:
+                # The other graphs write to the same disk: stop them all, restart none.
+                self.disk_full = worker.disk_full
+                self.request_stop(f'disk full: {worker.disk_full}')
         due = self._next_shm_cleanup is not None and now >= self._next_shm_cleanup
         periodic = now - self._last_periodic_cleanup >= self.config.shm_cleanup_interval_s
         if due or periodic:
@@ -224,6 +233,9 @@ class Supervisor:
             time.sleep(self.config.tick_interval_s / STOPPING_TICK_DIVISOR)
         if on_tick is not None:
             on_tick(self, time.monotonic())
+        if self.disk_full is not None:
+            for worker in self.workers:  # a graph killed by the escalation left its own
+                worker.remove_partials()
         if self._clean_shm('session end').too_young:
             # Files of the graphs just stopped are removable once older than the minimum age.
             time.sleep(self.config.shm_min_age_s)
@@ -247,8 +259,19 @@ class Supervisor:
             **numbered,
         )
         self.summary = campaign_summary(self.campaign.folder, self.recording_reader)
-        self.campaign.write_summary(self.summary)
-        self.campaign.update_session(ended=iso_time(time.time()), end_reason=reason)
+        try:
+            self.campaign.write_summary(self.summary)
+            self.campaign.update_info(disk=disk_use(self.summary))
+            self.campaign.update_session(ended=iso_time(time.time()), end_reason=reason)
+        except OSError as err:
+            if not is_disk_full(err):
+                raise
+            # Derived from events.jsonl: the next session end writes it again.
+            print(
+                f'warning: summary.json not written ({err.strerror}); the next session of this'
+                ' campaign writes it',
+                file=sys.stderr,
+            )
         for lease in self._domain_leases:
             lease.release()
         self.finished = True
@@ -271,6 +294,11 @@ class Supervisor:
                 setattr(total, name, getattr(total, name) + getattr(stats, name))
             total.restarts.update(stats.restarts)
         return total
+
+    @property
+    def partial_bytes_removed(self) -> int:
+        """Bytes the hidden files of runs lost to a full disk held, this session."""
+        return sum(worker.partial_bytes_removed for worker in self.workers)
 
     def elapsed_s(self, now: float | None = None) -> float:
         """Seconds since start()."""
@@ -295,6 +323,21 @@ class Supervisor:
                 errors=report.errors,
             )
         return report
+
+    def _remove_earlier_partials(self) -> None:
+        """Hidden files of runs lost in earlier sessions (no graph of theirs is left): remove."""
+        root = self.campaign.folder / RECORDINGS_DIR
+        mine = f'{self.campaign.session_id}-'
+        folders = [d for d in sorted(root.glob('*')) if d.is_dir() and not d.name.startswith(mine)]
+        removed = remove_partials(folders)
+        if removed.files or removed.errors:
+            self.events.emit(
+                'partials_removed',
+                files=len(removed.files),
+                bytes=removed.bytes,
+                errors=removed.errors,
+                reason='left by runs lost in earlier sessions',
+            )
 
     def _kill_orphans(self) -> None:
         """Graph processes of this campaign left by a supervisor that died: stop them."""

@@ -2,7 +2,7 @@
 
 The robot supervisor node replaces its status file atomically at least once per wall second
 (schema: foothold_msgs_py.status_schema, shared with the writer). The recorder writes
-`<run_id>.json` / `.mcap` under their final names only when complete.
+`<run_id>.json.gz` / `.mcap` under their final names only when complete.
 """
 
 from __future__ import annotations
@@ -13,25 +13,21 @@ from pathlib import Path
 
 import psutil
 
+from foothold_msgs_py.run_files import is_recording
 from foothold_msgs_py.status_schema import SupervisorStatus, read_status
 from process_supervisor.config import WorkerConfig
 
 # A status whose wall_time is older than the spawn by more than this is left over from an
 # earlier graph (a builder that reuses the path) and does not make the graph ready.
 STATUS_CLOCK_SLACK_S = 5.0
-RECORDING_SUFFIX = '.json'
 STUCK_STATUSES = frozenset({psutil.STATUS_STOPPED, psutil.STATUS_TRACING_STOP})
 
 
 def count_recordings(recordings_dir: Path) -> int:
-    """Number of finished recordings (`<run_id>.json` under its final name)."""
+    """Number of finished recordings (`<run_id>.json.gz` under its final name)."""
     try:
         with os.scandir(recordings_dir) as entries:
-            return sum(
-                1
-                for e in entries
-                if e.name.endswith(RECORDING_SUFFIX) and not e.name.startswith('.')
-            )
+            return sum(1 for e in entries if is_recording(e.name))
     except FileNotFoundError:
         return 0
 

@@ -9,6 +9,7 @@ from rich.live import Live
 from rich.table import Table
 
 from process_supervisor.config import format_duration
+from process_supervisor.disk import megabytes
 from process_supervisor.states import WorkerState
 
 if TYPE_CHECKING:
@@ -58,6 +59,11 @@ def format_event(record: dict[str, Any]) -> str | None:
         detail = f'after {record["cause"]} in {record["delay_s"]:g} s'
     elif event == 'shm_cleanup':
         detail = f'removed {record["removed"]} dead Fast DDS files from /dev/shm'
+    elif event == 'partials_removed':
+        detail = (
+            f'removed {record["files"]} hidden files of lost runs'
+            f' ({megabytes(record["bytes"])}): {record.get("reason", "")}'
+        )
     if record.get('node'):  # --backend ray: say where it happened
         detail = f'{detail}; node {record["node"]}' if detail else f'node {record["node"]}'
     return f'{who} {event}: {detail}'.rstrip(': ')

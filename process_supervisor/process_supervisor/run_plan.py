@@ -1,7 +1,7 @@
 """Numbered runs of a `foothold collect --runs N --seed S` campaign, handed out in batches.
 
 Run i's terrain and placements come from (S, i) alone (placements: the robot supervisor's
-`runs` parameter), and its recording is named `run_r<i:06d>_<terrain>.json`, so the set of
+`runs` parameter), and its recording is named `run_r<i:06d>_<terrain>.json.gz`, so the set of
 runs is the same whatever the number of workers, graph restarts or machine speed. A run is
 done once its recording exists in any worker's folder of any session: resuming a campaign
 finds them and hands out only the missing ones (docs/process_supervisor.md).
@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from foothold_msgs_py.run_files import RECORDING_SUFFIX, find_recordings, recording_of
 from process_supervisor.campaign import Campaign
 from process_supervisor.config import SupervisorConfig, TerrainOrder
 from process_supervisor.errors import InputError
@@ -21,7 +22,8 @@ from process_supervisor.terrain_choice import TerrainFile, run_terrain
 
 # Must match foothold_supervisor.run_list.run_label and the recorder's run_<label>_<terrain>.
 RUN_LABEL_DIGITS = 6
-_RECORDING_NAME = re.compile(rf'run_r(\d{{{RUN_LABEL_DIGITS}}})_(.+)\.json')
+# Recordings of recording format 3 (.json.gz) and of earlier ones (.json) both count.
+_RECORDING_NAME = re.compile(rf'run_r(\d{{{RUN_LABEL_DIGITS}}})_(.+?)\.json(\.gz)?')
 
 
 def run_label(index: int) -> str:
@@ -29,9 +31,14 @@ def run_label(index: int) -> str:
     return f'r{index:0{RUN_LABEL_DIGITS}d}'
 
 
+def run_name(index: int, terrain_id: str) -> str:
+    """`run_r<index>_<terrain>`: run `index`'s files are this plus their suffixes."""
+    return f'run_{run_label(index)}_{terrain_id}'
+
+
 def recording_name(index: int, terrain_id: str) -> str:
     """File name of run `index`'s finished recording."""
-    return f'run_{run_label(index)}_{terrain_id}.json'
+    return f'{run_name(index, terrain_id)}{RECORDING_SUFFIX}'
 
 
 @dataclass(frozen=True)
@@ -74,14 +81,19 @@ class RunPlan:
     def completed(self) -> set[int]:
         """Indices whose recording exists (a recording is complete under its final name)."""
         done = set()
-        for path in self.recordings_root.glob('*/run_r*.json'):
-            match = _RECORDING_NAME.fullmatch(path.name)
-            if match is None:
-                continue
-            index = int(match.group(1))
-            if index < self.runs and match.group(2) == self.terrain_of(index).terrain_id:
-                done.add(index)
+        for folder in (p for p in self.recordings_root.glob('*') if p.is_dir()):
+            for path in find_recordings(folder, 'run_r*'):
+                self._add_done(path, done)
         return done
+
+    def _add_done(self, path: Path, done: set[int]) -> None:
+        """Add the run a recording file is of, if it is one of this plan's."""
+        match = _RECORDING_NAME.fullmatch(path.name)
+        if match is None:
+            return
+        index = int(match.group(1))
+        if index < self.runs and match.group(2) == self.terrain_of(index).terrain_id:
+            done.add(index)
 
     def claim(self) -> RunBatch | None:
         """The next batch: the lowest run not done or claimed, and more on its terrain."""
@@ -102,7 +114,7 @@ class RunPlan:
     def batch_done(self, batch: RunBatch, recordings_dir: Path) -> bool:
         """True once every run of the batch has its recording in `recordings_dir`."""
         name = batch.terrain.terrain_id
-        return all((recordings_dir / recording_name(i, name)).is_file() for i in batch.indices)
+        return all(recording_of(recordings_dir, run_name(i, name)) for i in batch.indices)
 
 
 def earlier_numbered_seed(campaign: Campaign) -> int | None:

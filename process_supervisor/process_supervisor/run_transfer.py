@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from foothold_msgs_py.atomic_file import AtomicFile, FinalNameTakenError, publish
+from foothold_msgs_py.run_files import RECORDING_SUFFIXES, recording_suffix
 from process_supervisor.errors import ProcessSupervisorError
 from process_supervisor.verify import (
-    JSON_SUFFIX,
     MCAP_SUFFIX,
     PARTIAL_MARK,
     RecordingReader,
@@ -30,7 +30,7 @@ from process_supervisor.verify import (
 # twice in memory; a recording of a few minutes is a few MB.
 DEFAULT_CHUNK_BYTES = 8 * 1024 * 1024
 _HASH_BLOCK_BYTES = 1024 * 1024
-RUN_SUFFIXES = (JSON_SUFFIX, MCAP_SUFFIX)
+RUN_SUFFIXES = (*RECORDING_SUFFIXES, MCAP_SUFFIX)
 
 Put = Callable[[bytes], Any]
 Get = Callable[[Sequence[Any]], list[bytes]]
@@ -134,7 +134,9 @@ def finished_runs(recordings_dir: Path) -> list[str]:
         for p in recordings_dir.iterdir()
         if p.is_file() and not p.name.startswith('.') and PARTIAL_MARK not in p.name
     }
-    stems = {name.removesuffix(JSON_SUFFIX) for name in names if name.endswith(JSON_SUFFIX)}
+    stems = {
+        name[: -len(suffix)] for name in names if (suffix := recording_suffix(name)) is not None
+    }
     return sorted(s for s in stems if f'{s}{MCAP_SUFFIX}' in names)
 
 
@@ -142,16 +144,21 @@ def offer_run(
     recordings_dir: Path, stem: str, put: Put, chunk_bytes: int = DEFAULT_CHUNK_BYTES
 ) -> RunOffer:
     """Ship both files of a finished run (MCAP first: the JSON names the run as whole)."""
+    recording = next(
+        recordings_dir / f'{stem}{suffix}'
+        for suffix in RECORDING_SUFFIXES
+        if (recordings_dir / f'{stem}{suffix}').is_file()
+    )
     files = tuple(
-        ship_file(recordings_dir / f'{stem}{suffix}', put, chunk_bytes)
-        for suffix in (MCAP_SUFFIX, JSON_SUFFIX)
+        ship_file(path, put, chunk_bytes)
+        for path in (recordings_dir / f'{stem}{MCAP_SUFFIX}', recording)
     )
     return RunOffer(stem, files)
 
 
 def discard_run(recordings_dir: Path, stem: str) -> None:
     """Remove a run the driver has (JSON first, so a half-removed run is never offered)."""
-    for suffix in (JSON_SUFFIX, MCAP_SUFFIX):
+    for suffix in RUN_SUFFIXES:
         with contextlib.suppress(FileNotFoundError):
             (recordings_dir / f'{stem}{suffix}').unlink()
 
@@ -197,7 +204,7 @@ def _check_run(paths: Sequence[Path], read: RecordingReader) -> int:
     for path in paths:
         if path.suffix == MCAP_SUFFIX and not mcap_whole(path):
             raise TransferError(f'{path.name}: not a whole MCAP file (magic missing)')
-        if path.suffix == JSON_SUFFIX:
+        if recording_suffix(path.name) is not None:
             try:
                 footholds = foothold_count(read(path))
             except Exception as err:  # noqa: BLE001 - any reader failure is a bad file

@@ -12,9 +12,11 @@ from rich.table import Table
 from process_supervisor.campaign import EVENTS_FILE, RECORDINGS_DIR, read_events
 from process_supervisor.config import format_duration
 from process_supervisor.cpu_use import cpu_use, cpu_use_rows
+from process_supervisor.disk import megabytes
 from process_supervisor.verify import RecordingReader, verify_recordings
 
 SECONDS_PER_HOUR = 3600.0
+KILOBYTE = 1e3
 
 
 def _session_wall_s(events: list[dict[str, Any]]) -> float:
@@ -78,6 +80,9 @@ def campaign_summary(folder: Path, reader: RecordingReader | None = None) -> dic
         ),
         'per_worker': {w: dict(c) for w, c in sorted(per_worker.items())},
         'recordings': recordings.to_json(),
+        # Disk one foothold costs with both formats (JSON + MCAP) of the whole runs.
+        'bytes_per_foothold': round(recordings.bytes_per_foothold, 1),
+        'bytes_on_disk': recordings.bytes_complete + recordings.bytes_partial,
     }
     summary['cpu'] = cpu_use(events, stops, sim_time_s, recordings.footholds)
     per_node = _per_node(events)
@@ -131,6 +136,14 @@ def print_summary(summary: dict[str, Any], console: Console) -> None:
             'yes' if recordings['verified'] else f'NO: {len(recordings["corrupt"])} corrupt',
         ),
     ]
+    if 'bytes_per_foothold' in summary:
+        rows.append(
+            (
+                'disk per foothold',
+                f'{summary["bytes_per_foothold"] / KILOBYTE:.1f} kB (JSON + MCAP;'
+                f' {megabytes(recordings.get("bytes_complete", 0))} in whole runs)',
+            )
+        )
     rows.extend(cpu_use_rows(summary.get('cpu')))
     for node, entry in summary.get('per_node', {}).items():
         rows.append(

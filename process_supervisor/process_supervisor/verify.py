@@ -8,10 +8,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-JSON_SUFFIX = '.json'
-MCAP_SUFFIX = '.mcap'
+from foothold_msgs_py.run_files import (
+    BAG_SUFFIX,
+    HIDDEN_PREFIX,
+    MCAP_MAGIC,  # noqa: F401 (re-exported: tests write bags with it)
+    bag_is_whole,
+    recording_suffix,
+    run_stem,
+)
+
+MCAP_SUFFIX = BAG_SUFFIX
 PARTIAL_MARK = '.partial'
-MCAP_MAGIC = b'\x89MCAP0\r\n'
 RecordingReader = Callable[[Path], Any]
 
 
@@ -26,6 +33,14 @@ class RecordingsReport:
     partial_files: list[str] = field(default_factory=list)
     corrupt: list[str] = field(default_factory=list)
     unpaired: list[str] = field(default_factory=list)
+    bytes_complete: int = 0  # size of the JSON and MCAP files of the whole runs
+    bytes_partial: int = 0  # size of the hidden files of runs in progress or lost
+    footholds_complete: int = 0  # footholds of the whole runs (bytes_complete holds them)
+
+    @property
+    def bytes_per_foothold(self) -> float:
+        """Disk a foothold costs with both formats: whole runs' bytes over their footholds."""
+        return self.bytes_complete / self.footholds_complete if self.footholds_complete else 0.0
 
     @property
     def verified(self) -> bool:
@@ -43,6 +58,9 @@ class RecordingsReport:
             'corrupt': self.corrupt,
             'unpaired': self.unpaired,
             'verified': self.verified,
+            'bytes_complete': self.bytes_complete,
+            'bytes_partial': self.bytes_partial,
+            'bytes_per_foothold': round(self.bytes_per_foothold, 1),
         }
 
 
@@ -67,13 +85,7 @@ def foothold_count(recording: Any) -> int:
 
 def mcap_whole(path: Path) -> bool:
     """An MCAP file starts and ends with the magic; a cut one lacks the trailing magic."""
-    size = path.stat().st_size
-    if size < 2 * len(MCAP_MAGIC):
-        return False
-    with open(path, 'rb') as file:
-        head = file.read(len(MCAP_MAGIC))
-        file.seek(-len(MCAP_MAGIC), 2)
-        return head == MCAP_MAGIC and file.read() == MCAP_MAGIC
+    return bag_is_whole(path)
 
 
 def verify_recordings(root: Path, reader: RecordingReader | None = None) -> RecordingsReport:
@@ -82,13 +94,21 @@ def verify_recordings(root: Path, reader: RecordingReader | None = None) -> Reco
     report = RecordingsReport()
     if not root.exists():
         return report
-    json_stems, mcap_stems = set(), set()
+    json_stems: set[Path] = set()
+    mcap_stems: set[Path] = set()
+    sizes: dict[Path, int] = {}
+    run_footholds: dict[Path, int] = {}
     for path in sorted(p for p in root.rglob('*') if p.is_file()):
-        if path.name.startswith('.') or PARTIAL_MARK in path.name:
+        if path.name.startswith(HIDDEN_PREFIX) or PARTIAL_MARK in path.name:
             report.partial_files.append(str(path))
+            report.bytes_partial += _size(path)
             continue
-        stem = path.with_suffix('')
-        if path.suffix == JSON_SUFFIX:
+        name = run_stem(path.name)
+        if name is None:
+            continue
+        stem = path.with_name(name)
+        sizes[stem] = sizes.get(stem, 0) + _size(path)
+        if recording_suffix(path.name) is not None:
             report.json_files += 1
             try:
                 recording = read(path)
@@ -96,13 +116,25 @@ def verify_recordings(root: Path, reader: RecordingReader | None = None) -> Reco
             except Exception as err:  # noqa: BLE001 - any reader failure is a bad file
                 report.corrupt.append(f'{path}: {type(err).__name__}: {err}')
             else:
-                report.footholds += foothold_count(recording)
-        elif path.suffix == MCAP_SUFFIX:
+                run_footholds[stem] = foothold_count(recording)
+        else:
             report.mcap_files += 1
             if mcap_whole(path):
                 mcap_stems.add(stem)
             else:
                 report.corrupt.append(f'{path}: not a whole MCAP file (magic missing)')
-    report.runs_complete = len(json_stems & mcap_stems)
+    report.footholds = sum(run_footholds.values())
+    whole = json_stems & mcap_stems
+    report.runs_complete = len(whole)
+    report.bytes_complete = sum(sizes[stem] for stem in whole)
+    report.footholds_complete = sum(run_footholds[stem] for stem in whole)
     report.unpaired = sorted(str(s) for s in json_stems ^ mcap_stems)
     return report
+
+
+def _size(path: Path) -> int:
+    """Bytes of a file, 0 if it went meanwhile."""
+    try:
+        return path.stat().st_size
+    except FileNotFoundError:
+        return 0

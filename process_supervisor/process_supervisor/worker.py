@@ -14,9 +14,11 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from foothold_msgs_py.disk_full import DISK_FULL_EXIT_CODE
 from process_supervisor.campaign import EventLog
 from process_supervisor.config import RestartPolicy, WorkerConfig, format_duration
 from process_supervisor.cpu_accounting import GraphCpu
+from process_supervisor.disk import disk_looks_full, free_bytes, megabytes, remove_partials
 from process_supervisor.exit_report import describe_exit
 from process_supervisor.graph import GraphBuilder, GraphLaunch
 from process_supervisor.liveness import LivenessMonitor, stuck_processes
@@ -50,6 +52,7 @@ class Cause(StrEnum):
     LIFETIME = 'lifetime'  # planned restart after the maximum graph lifetime
     RUNS_DONE = 'runs_done'  # planned restart: the graph did all the numbered runs it was given
     STOP = 'stop'  # stop requested (end of campaign, Ctrl-C, SIGTERM)
+    DISK_FULL = 'disk_full'  # the recordings' file system is full: never restarted
 
 
 @dataclass(frozen=True)
@@ -131,6 +134,8 @@ class Worker:
         self._stop_cause = Cause.STOP
         self._stop_reason = ''
         self._backoff_s = 0.0
+        self.disk_full: str | None = None  # why, once a graph stopped on a full disk
+        self.partial_bytes_removed = 0  # held by the hidden files of runs lost to it
 
     # ----- public API -------------------------------------------------------------------
     @property
@@ -156,6 +161,20 @@ class Worker:
         """Ask for a stop; tick() carries it out (force: SIGKILL without waiting)."""
         self._stop_requested = True
         self._force = self._force or force
+
+    def remove_partials(self) -> int:
+        """Remove the hidden files of this worker's lost runs (no graph is running); bytes."""
+        removed = remove_partials([self.setup.recordings_dir])
+        if removed.files or removed.errors:
+            self._emit(
+                'partials_removed',
+                files=len(removed.files),
+                bytes=removed.bytes,
+                errors=removed.errors,
+                reason='hidden files of the run in progress when the graph stopped',
+            )
+        self.partial_bytes_removed += removed.bytes
+        return removed.bytes
 
     def graph_pids(self) -> dict[str, int]:
         """Pids of the current graph's live node processes (for fault injection and display)."""
@@ -280,12 +299,13 @@ class Worker:
                 self._transition(S.STOPPED)
         elif after is S.FAILED:
             self._transition(S.FAILED)
+            reason = (
+                f'{self.consecutive_fast_failures} fast consecutive failures (limit'
+                f' {self.config.max_fast_failures}); last: {self._stop_reason}'
+            )
             self._emit(
                 'failed',
-                reason=(
-                    f'{self.consecutive_fast_failures} fast consecutive failures (limit'
-                    f' {self.config.max_fast_failures}); last: {self._stop_reason}'
-                ),
+                reason=self.disk_full or reason,
                 consecutive_fast_failures=self.consecutive_fast_failures,
             )
         else:
@@ -445,15 +465,38 @@ class Worker:
         reason = '; '.join(self._describe_exit(e) for e in exits)
         if self.state is S.STARTING:
             reason += ' during start'
-        policy = self.config.restart_policy
-        restart = policy is RestartPolicy.ALWAYS or (
-            policy is RestartPolicy.ON_FAILURE and not expected
-        )
         details = [
             {'name': e.name, 'pid': e.pid, 'returncode': e.returncode, 'signal': e.signal_name}
             for e in exits
         ]
+        recordings = self.setup.recordings_dir
+        if not expected and (
+            any(e.returncode == DISK_FULL_EXIT_CODE for e in exits) or disk_looks_full(recordings)
+        ):
+            self._on_full_disk(now, reason, details)
+            return
+        policy = self.config.restart_policy
+        restart = policy is RestartPolicy.ALWAYS or (
+            policy is RestartPolicy.ON_FAILURE and not expected
+        )
         self._fail(now, cause, reason, restart=restart, exits=details)
+
+    def _on_full_disk(self, now: float, reason: str, exits: list[dict[str, Any]]) -> None:
+        """The graph stopped on a full disk: no restart (it would fill the disk again)."""
+        recordings = self.setup.recordings_dir
+        try:
+            free = f'{megabytes(free_bytes(recordings))} free'
+        except OSError as err:
+            free = f'free space unknown: {err.strerror or err}'
+        self.disk_full = f'no space left on the device of {recordings} ({free})'
+        self._emit(
+            Cause.DISK_FULL.value,
+            instance=self.instance,
+            reason=f'{self.disk_full}: {reason}',
+            uptime_s=round(now - self._started_at, 3),
+            exits=exits,
+        )
+        self._begin_stop(now, Cause.DISK_FULL, self.disk_full, after=S.FAILED)
 
     def _describe_exit(self, exit_info: ExitInfo) -> str:
         """An exit with the node's last log line and log path (crashes only)."""
@@ -541,6 +584,8 @@ class Worker:
             cpu_s=self.cpu.totals(),
         )
         self.graph, self.monitor, self._teardown = None, None, None
+        if self._stop_cause is Cause.DISK_FULL:
+            self.remove_partials()
         if self.batch is not None and self.runs is not None:
             self.runs.release(self.batch)  # unfinished runs go to the next graph
             self.batch = None

@@ -22,10 +22,10 @@ from pathlib import Path
 from typing import Any
 
 from foothold_msgs_py.atomic_file import publish, write_bytes
+from foothold_msgs_py.run_files import MCAP_MAGIC
 from foothold_msgs_py.status_schema import SupervisorStatus, write_status
 
 SCRIPT = Path(__file__).resolve()
-MCAP_MAGIC = b'\x89MCAP0\r\n'
 _LOOP_S = 0.02
 # A grandchild ignoring SIGINT/SIGTERM; it writes its pid (atomically) once it ignores them.
 _GRANDCHILD_CODE = (

@@ -7,6 +7,7 @@ never leaves a half bag under a final name.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -145,7 +146,8 @@ class BagWriter:
     def abort(self) -> None:
         """Drop an unfinished bag (its temporary file), for example when a run is discarded."""
         if self._file is not None and not self._file.closed:
-            self._file.close()
+            with contextlib.suppress(OSError):  # a full disk cannot take the buffer: it goes
+                self._file.close()
         self._partial.unlink(missing_ok=True)
         self._writer = None
 

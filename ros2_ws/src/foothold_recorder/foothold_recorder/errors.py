@@ -41,3 +41,9 @@ class RequestRefused(FootholdRecorderError):
 
 class RecorderBehind(RequestRefused):
     """A stop names a run end the recorder has not received yet; calling again will work."""
+
+
+class DiskFullError(FootholdRecorderError, OSError):
+    """The recordings folder's file system is full; the run in progress was discarded whole."""
+
+    exit_code = 1

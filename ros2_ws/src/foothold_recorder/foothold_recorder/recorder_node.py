@@ -9,6 +9,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from foothold_msgs.srv import StartRecording, StopRecording
+from foothold_msgs_py.disk_full import DISK_FULL_EXIT_CODE
 from foothold_msgs_py.event_spin import spin_events
 from foothold_msgs_py.input_checks import (
     RejectionLog,
@@ -18,7 +19,7 @@ from foothold_msgs_py.input_checks import (
     start_only_problem,
     start_up_parameter_errors,
 )
-from foothold_recorder.errors import OutputDirError, RecorderBehind
+from foothold_recorder.errors import DiskFullError, OutputDirError, RecorderBehind
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
@@ -88,10 +89,25 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording into {self._session.config.output_dir}')
 
     def _on_state(self, data: bytes) -> None:
-        self._session.on_state(data)
+        try:
+            self._session.on_state(data)
+        except DiskFullError as err:
+            self._exit_on_full_disk(err)
 
     def _on_cmd_vel(self, data: bytes) -> None:
-        self._session.on_cmd_vel(data)
+        try:
+            self._session.on_cmd_vel(data)
+        except DiskFullError as err:
+            self._exit_on_full_disk(err)
+
+    def _exit_on_full_disk(self, err: DiskFullError) -> None:
+        """The run in progress is gone already: stop the graph with the disk-full exit code.
+
+        Recording on would fill the disk again; the process supervisor reads the code and
+        stops the campaign instead of restarting the graph (foothold_msgs_py.disk_full).
+        """
+        self.get_logger().error(f'recorder: {err}')
+        raise SystemExit(DISK_FULL_EXIT_CODE)
 
     def _start(
         self, request: StartRecording.Request, response: StartRecording.Response
@@ -109,6 +125,8 @@ class RecorderNode(Node):
             )
             response.success, response.message = True, f'recording {response.recording_id}'
             self.get_logger().info(response.message)
+        except DiskFullError as err:
+            self._exit_on_full_disk(err)
         except RequestRefused as err:
             response.success, response.message = False, str(err)
             self.get_logger().warning(f'start_recording refused: {err}')
@@ -127,6 +145,8 @@ class RecorderNode(Node):
         except RecorderBehind as err:
             response.success, response.behind, response.message = False, True, str(err)
             return response
+        except DiskFullError as err:
+            self._exit_on_full_disk(err)
         except RequestRefused as err:
             response.success, response.message = False, str(err)
             self.get_logger().warning(f'stop_recording refused: {err}')
@@ -148,7 +168,10 @@ class RecorderNode(Node):
 
     def close(self, reason: str) -> None:
         """Close the run in progress so that a clean shutdown keeps it."""
-        result = self._session.close_if_recording(reason)
+        try:
+            result = self._session.close_if_recording(reason)
+        except DiskFullError as err:
+            self._exit_on_full_disk(err)
         if result is not None:
             self.get_logger().info(f'closed {result.run_id} on {reason}')
 

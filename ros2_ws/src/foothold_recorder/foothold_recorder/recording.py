@@ -5,10 +5,14 @@ The file schema is the thesis's (Figure 3.3) and is documented in docs/recording
 
 from __future__ import annotations
 
+import contextlib
+import gzip
+import io
 import json
 import math
 import os
 import sys
+import zlib
 from array import array
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -29,8 +33,13 @@ from foothold_recorder.ndarray_json import decode_ndarray, encode_ndarray
 
 FORMAT_NAME = 'foothold_recording'
 # 2: footholds carry foot_centre (the ball centre) and meta.terrain the terrain's png_sha256.
-FORMAT_VERSION = 2
-READABLE_VERSIONS = (1, 2)  # version 1 loads with foot_centre and the terrain binding absent
+# 3: the same document, written gzip-compressed as <run_id>.json.gz (plain .json still reads).
+FORMAT_VERSION = 3
+READABLE_VERSIONS = (1, 2, 3)  # version 1 loads with foot_centre and the terrain binding absent
+GZIP_SUFFIX = '.gz'  # a writer given <name>.json.gz compresses; a reader looks at the bytes
+_GZIP_MAGIC = b'\x1f\x8b'
+# zlib level 6 (gzip's default): within 2 % of level 9 on recordings, at about half its CPU.
+GZIP_LEVEL = 6
 # Foot identifiers, in the order foothold_msgs/QuadrupedState lists its feet (FootState.msg).
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 
@@ -496,6 +505,7 @@ def _foothold_to_json(foothold: Foothold) -> dict[str, Any]:
 class RecordingWriter:
     """Writes one Recording to `path`; the file appears under its name only when complete.
 
+    A path ending in `.gz` (the recorder's `<run_id>.json.gz`) gets the JSON gzip-compressed.
     Use as a context manager (`with RecordingWriter(p) as w: w.write(rec)`): a normal exit
     publishes the file (finish), an exception discards the temporary file (abort).
     """
@@ -504,6 +514,7 @@ class RecordingWriter:
         self.path = Path(path)
         self._atomic: AtomicFile | None = None
         self._file: Any = None
+        self._compress = self.path.name.endswith(GZIP_SUFFIX)
         self._written = False
         self._finished = False
 
@@ -517,13 +528,17 @@ class RecordingWriter:
                 'choose another file name (e.g. default_filename(meta))'
             )
         try:
-            self._atomic = AtomicFile(self.path, binary=False)
+            self._atomic = AtomicFile(self.path, binary=self._compress)
         except FinalNameTakenError as err:
             raise RecordingExistsError(
                 f'{self.path} already exists; recordings are never overwritten, '
                 'choose another file name (e.g. default_filename(meta))'
             ) from err
         self._file = self._atomic.file
+        if self._compress:
+            # No name and no time in the gzip header: the same run gives the same bytes.
+            packed = gzip.GzipFile('', 'wb', GZIP_LEVEL, self._atomic.file, mtime=0)
+            self._file = io.TextIOWrapper(packed, encoding='utf-8')
         return self
 
     def write(self, recording: Recording) -> None:
@@ -551,6 +566,12 @@ class RecordingWriter:
             return self.path
         if not self._written:
             raise RecorderStateError(f'{self.path}: nothing written; call write() or abort()')
+        if self._compress:
+            try:
+                self._file.close()  # the gzip trailer; the temporary file stays open
+            except BaseException:
+                self.abort()
+                raise
         self._file = None
         try:
             self._atomic.commit()  # removes the temporary if publishing fails
@@ -565,6 +586,9 @@ class RecordingWriter:
 
     def abort(self) -> None:
         """Discard the temporary file; nothing appears under the final name. Idempotent."""
+        if self._compress and self._file is not None:
+            with contextlib.suppress(OSError, ValueError):  # a full disk: the file goes anyway
+                self._file.close()
         self._file = None
         if self._atomic is not None and not self._finished:
             self._atomic.abort()
@@ -693,11 +717,24 @@ def parse_recording(document: Any, source: str = '<recording>') -> Recording:
     return Recording(meta, tuple(footholds), track)
 
 
+def _unpacked(data: bytes, path: Path) -> bytes:
+    """The JSON bytes of a recording file: gzip data decompressed, plain JSON as it is."""
+    if data[: len(_GZIP_MAGIC)] != _GZIP_MAGIC:
+        return data
+    try:
+        return gzip.decompress(data)
+    except (OSError, EOFError, zlib.error) as err:
+        raise RecordingFormatError(
+            f'{path}: not a whole gzip file ({err}); the file is truncated or corrupt, '
+            'record the run again or drop the file'
+        ) from err
+
+
 def read_recording(path: str | os.PathLike[str]) -> Recording:
-    """Read and validate a recording file; raise RecordingFormatError if it is not whole."""
+    """Read and validate a recording file (.json or .json.gz); RecordingFormatError if bad."""
     path = Path(path)
     try:
-        text = path.read_bytes()
+        text = _unpacked(path.read_bytes(), path)
         document = json.loads(text)
     except json.JSONDecodeError as err:
         raise RecordingFormatError(

@@ -7,14 +7,21 @@ import re
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import NamedTuple
+from typing import NamedTuple, NoReturn
 
+from foothold_msgs_py.disk_full import is_disk_full
 from foothold_msgs_py.input_checks import non_finite
 from foothold_msgs_py.quadruped_state_cdr import StateDecodeError, StateView
+from foothold_msgs_py.run_files import RUN_SUFFIXES, bag_path, recording_path
 from foothold_msgs_py.state_fields import BODY_DOUBLES, FOOT_DOUBLES, FieldReader, StateOffsets
 from foothold_msgs_py.twist_cdr import decode_twist
 from foothold_recorder.bag import BagWriter
-from foothold_recorder.errors import OutputDirError, RecorderBehind, RequestRefused
+from foothold_recorder.errors import (
+    DiskFullError,
+    OutputDirError,
+    RecorderBehind,
+    RequestRefused,
+)
 from foothold_recorder.recording import (
     RecordingWriter,
     RunRecorder,
@@ -126,7 +133,14 @@ class RecorderSession:
         terrain_dir = self.config.terrain_dir
         binding = terrain_binding(terrain_dir, terrain_id) if terrain_dir is not None else None
         run_id = self._new_run_id(terrain_id, run_label)
-        bag = BagWriter(self.output_dir / f'{run_id}.mcap', RECORDED_TOPICS).open()
+        bag = BagWriter(bag_path(self.output_dir, run_id), RECORDED_TOPICS)
+        try:
+            bag.open()
+        except OSError as err:
+            bag.abort()
+            if is_disk_full(err):
+                raise self._disk_full(run_id, err) from err
+            raise
         self._last_sequence = None  # gaps count from the run's first state
         self._run = _ActiveRun(
             run_id,
@@ -172,21 +186,27 @@ class RecorderSession:
         ):
             run.recorder.count_drop('written_before_end_was_known')
         self._run = None
-        after_end = run.tail.flush(end_ns)
-        extra = {
-            'run_label': run.label,
-            'bag': f'{run.run_id}.mcap',
-            'messages_dropped': run.dropped,
-            'messages_after_end': after_end,
-        }
-        recording = run.recorder.finish(reason, extra=extra)
-        json_path = self.output_dir / f'{run.run_id}.json'
-        with RecordingWriter(json_path) as writer:
-            writer.write(recording)
-        run.bag.add_metadata(RUN_END_METADATA, {'stop_reason': reason})
-        bag_path = run.bag.finish()
+        json_path = recording_path(self.output_dir, run.run_id)
+        try:
+            after_end = run.tail.flush(end_ns)
+            extra = {
+                'run_label': run.label,
+                'bag': bag_path(self.output_dir, run.run_id).name,
+                'messages_dropped': run.dropped,
+                'messages_after_end': after_end,
+            }
+            recording = run.recorder.finish(reason, extra=extra)
+            with RecordingWriter(json_path) as writer:
+                writer.write(recording)
+            run.bag.add_metadata(RUN_END_METADATA, {'stop_reason': reason})
+            bag_file = run.bag.finish()
+        except OSError as err:
+            if not is_disk_full(err):
+                raise
+            json_path.unlink(missing_ok=True)  # published just now, its bag could not be
+            self._discard(run, err)
         return RunResult(
-            run.run_id, len(recording.footholds), run.dropped, reason, (json_path, bag_path)
+            run.run_id, len(recording.footholds), run.dropped, reason, (json_path, bag_file)
         )
 
     def close_if_recording(self, reason: str) -> RunResult | None:
@@ -216,7 +236,12 @@ class RecorderSession:
         if gap:
             run.dropped += gap
             run.recorder.count_drop('sequence_gap', gap)
-        run.tail.add(stamp_ns, (STATE_TOPIC, data, stamp_ns, msg, self._command))
+        try:
+            run.tail.add(stamp_ns, (STATE_TOPIC, data, stamp_ns, msg, self._command))
+        except OSError as err:  # the bag writes a chunk now and then
+            if not is_disk_full(err):
+                raise
+            self._discard(run, err)
 
     def on_cmd_vel(self, data: bytes) -> None:
         """Keep the commanded speed and direction; bag it at the latest state stamp."""
@@ -230,7 +255,24 @@ class RecorderSession:
         if run is not None:
             # Logged at the run's latest state (sim time), so the bag stays in stamp order.
             log_ns = run.tail.newest_ns if run.tail.newest_ns is not None else run.start_ns
-            run.tail.add(log_ns, (CMD_VEL_TOPIC, data, log_ns, None, None))
+            try:
+                run.tail.add(log_ns, (CMD_VEL_TOPIC, data, log_ns, None, None))
+            except OSError as err:
+                if not is_disk_full(err):
+                    raise
+                self._discard(run, err)
+
+    def _discard(self, run: _ActiveRun, err: OSError) -> NoReturn:
+        """The disk is full: drop the run in progress (its hidden bag too), raise DiskFullError."""
+        self._run = None
+        run.bag.abort()
+        raise self._disk_full(run.run_id, err) from err
+
+    def _disk_full(self, run_id: str, err: OSError) -> DiskFullError:
+        return DiskFullError(
+            f'no space left on the device of {self.output_dir} ({err.strerror or err}): run'
+            f' {run_id} was discarded, nothing of it is kept; free space, then start again'
+        )
 
     def _sequence_gap(self, sequence: int) -> int:
         last, self._last_sequence = self._last_sequence, sequence
@@ -257,9 +299,7 @@ class RecorderSession:
             stamp = datetime.now(UTC).strftime('%Y%m%dT%H%M%S%f')[:-3]
             base = f'run_{stamp}_{terrain_id}'
         run_id, n = base, 1
-        while any(
-            (self.output_dir / f'{run_id}{suffix}').exists() for suffix in ('.json', '.mcap')
-        ):
+        while any((self.output_dir / f'{run_id}{suffix}').exists() for suffix in RUN_SUFFIXES):
             run_id, n = f'{base}_{n}', n + 1
         return run_id
 

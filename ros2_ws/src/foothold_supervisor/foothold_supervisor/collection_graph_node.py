@@ -21,6 +21,7 @@ docs/process_supervisor.md ("One process per graph").
 
 from __future__ import annotations
 
+import sys
 import time
 
 import rclpy
@@ -30,6 +31,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
+from foothold_msgs_py.disk_full import DISK_FULL_EXIT_CODE, is_disk_full
 from foothold_msgs_py.input_checks import bad_start_parameter, start_up_parameter_errors
 from foothold_recorder.recorder_node import RecorderNode
 from foothold_sim.simulator_node import HELD_SPIN_TIMEOUT_S, STATES_PER_SPIN, SimulatorNode
@@ -135,7 +137,7 @@ def spin_graph(executor: EventsExecutor, simulator: SimulatorNode, context: Cont
 
 
 def main(args: list[str] | None = None) -> int:
-    """Run the composed graph; 0 after a clean stop, else SystemExit with the reason."""
+    """Run the composed graph; 0 after a clean stop, DISK_FULL_EXIT_CODE on a full disk."""
     # The node classes take rclpy's default context, as in their own main().
     rclpy.init(args=args)
     context = rclpy.utilities.get_default_context()
@@ -149,7 +151,10 @@ def main(args: list[str] | None = None) -> int:
         spin_graph(executor, nodes.simulator, context)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception:
+    except Exception as err:
+        if is_disk_full(err):  # any node's file (the status file too): not a crash to retry
+            print(f'collection_graph: no space left on the device: {err}', file=sys.stderr)
+            return DISK_FULL_EXIT_CODE
         if context.ok():
             raise  # a real failure; after a shutdown signal, publishing just races it
     finally:

@@ -27,7 +27,7 @@ from foothold_learning.dataset.inputs import (
     discover_inputs,
     file_sha256,
 )
-from foothold_learning.dataset.recovery import read_with_recovery
+from foothold_learning.dataset.recovery import cut_bag_warning, read_with_recovery
 from foothold_learning.dataset.terrain_cache import (
     TerrainCache,
     TerrainLoader,
@@ -265,6 +265,8 @@ def _add_files(
         added[digest] = path
         if recovered is not None:
             report.recovered.append(recovered.describe())
+        elif (bag_problem := cut_bag_warning(path)) is not None:
+            report.warn(path, bag_problem)
         writer.add_run(
             columns,
             paths,

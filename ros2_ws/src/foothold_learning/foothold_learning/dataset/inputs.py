@@ -9,6 +9,14 @@ import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
+from foothold_msgs_py.run_files import (
+    BAG_SUFFIX,
+    PLAIN_RECORDING_SUFFIX,
+    RECORDING_SUFFIX,
+    RECORDING_SUFFIXES,
+    run_stem,
+    run_suffix,
+)
 from foothold_recorder.errors import FootholdRecorderError
 from foothold_recorder.recording import Recording, read_recording
 from foothold_recorder.terrain_binding import file_sha256  # noqa: F401 (identifies inputs)
@@ -23,14 +31,19 @@ def _read_bag(path: Path) -> Recording:
     return read_bag_as_recording(path)
 
 
-_READERS: dict[str, RecordingReader] = {'.json': read_recording, '.mcap': _read_bag}
+_READERS: dict[str, RecordingReader] = {
+    RECORDING_SUFFIX: read_recording,  # format 3: gzip JSON
+    PLAIN_RECORDING_SUFFIX: read_recording,  # formats 1 and 2
+    BAG_SUFFIX: _read_bag,
+}
 # Errors a reader may raise for a bad file: the file is skipped and reported, never fatal.
 INPUT_ERRORS: tuple[type[BaseException], ...] = (FootholdRecorderError, OSError, ValueError)
 
 
 def reader_for(path: Path) -> RecordingReader | None:
-    """The reader registered for the file's suffix, or None."""
-    return _READERS.get(path.suffix.lower())
+    """The reader registered for the file's suffix (.json.gz, .json, .mcap), or None."""
+    suffix = run_suffix(path.name)
+    return _READERS.get(suffix) if suffix is not None else None
 
 
 def supported_suffixes() -> tuple[str, ...]:
@@ -62,7 +75,7 @@ def discover_inputs(
                 skipped.append(
                     (
                         str(path),
-                        f'unsupported file type "{path.suffix}"; readers '
+                        f'unsupported file type "{"".join(path.suffixes) or path.name}"; readers '
                         f'exist for {", ".join(supported_suffixes())}',
                     )
                 )
@@ -71,9 +84,21 @@ def discover_inputs(
         else:
             skipped.append((str(path), 'no such file or directory'))
     # The recorder writes each run twice (JSON and MCAP): read the JSON, the bag only alone.
-    found = {
-        path
-        for path in found
-        if not (path.suffix.lower() == '.mcap' and path.with_suffix('.json') in found)
-    }
+    found = {path for path in found if not _has_recording(path, found)}
     return sorted(found, key=str), skipped
+
+
+def _has_recording(path: Path, found: set[Path]) -> bool:
+    """True for a bag whose run's recording (any format) is among the inputs."""
+    if not path.name.lower().endswith(BAG_SUFFIX):
+        return False
+    stem = run_stem(path.name)
+    return any(path.with_name(f'{stem}{suffix}') in found for suffix in RECORDING_SUFFIXES)
+
+
+def sibling_bag(path: Path) -> Path | None:
+    """The bag next to a recording (`<run>.mcap` beside `<run>.json.gz`), None for a bag."""
+    stem = run_stem(path.name)
+    if stem is None or path.name.lower().endswith(BAG_SUFFIX):
+        return None
+    return path.with_name(f'{stem}{BAG_SUFFIX}')

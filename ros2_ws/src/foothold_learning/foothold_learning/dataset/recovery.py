@@ -1,7 +1,8 @@
 """Recovery instead of loss: a run whose JSON is damaged is rebuilt from its MCAP bag.
 
 The recorder writes every run twice; the bag holds every state message, so a truncated or
-corrupt `run_*.json` next to an intact `run_*.mcap` loses nothing (issue #14).
+corrupt `run_*.json.gz` next to an intact `run_*.mcap` loses nothing. The other way round, a
+cut bag next to an intact recording is read from the recording and named in a warning.
 """
 
 from __future__ import annotations
@@ -9,10 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from foothold_learning.dataset.inputs import INPUT_ERRORS, reader_for
+from foothold_learning.dataset.inputs import INPUT_ERRORS, reader_for, sibling_bag
+from foothold_msgs_py.run_files import bag_is_whole
 from foothold_recorder.recording import Recording
-
-BAG_SUFFIX = '.mcap'
 
 
 @dataclass(frozen=True)
@@ -34,8 +34,8 @@ def read_with_recovery(path: Path) -> tuple[Recording, Recovered | None]:
     try:
         return reader(path), None
     except INPUT_ERRORS as err:
-        bag = path.with_suffix(BAG_SUFFIX)
-        if path.suffix.lower() != '.json' or not bag.is_file():
+        bag = sibling_bag(path)
+        if bag is None or not bag.is_file():
             raise
         json_error = f'{type(err).__name__}: {err}'
     try:
@@ -45,3 +45,20 @@ def read_with_recovery(path: Path) -> tuple[Recording, Recovered | None]:
             f'{json_error}; its bag {bag.name} is unreadable too: {bag_err}'
         ) from bag_err
     return recording, Recovered(path, bag, json_error)
+
+
+def cut_bag_warning(path: Path) -> str | None:
+    """A warning naming the bag beside a recording read whole, if that bag is cut or empty."""
+    bag = sibling_bag(path)
+    if bag is None or not bag.is_file():
+        return None
+    try:
+        if bag_is_whole(bag):
+            return None
+        size = bag.stat().st_size
+    except OSError as err:
+        return f'its bag {bag} cannot be read ({err.strerror or err}); the run is read from it'
+    return (
+        f'its bag {bag} is truncated ({size} bytes, no closing MCAP magic): the run is read'
+        ' from the recording; replay and viewers cannot use that bag'
+    )
