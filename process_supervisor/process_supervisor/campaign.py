@@ -246,6 +246,25 @@ class Campaign:
         write_json_atomic(path, summary)
         return path
 
+    def discard_session(self) -> None:
+        """Give this session back before it wrote anything (nothing to do, or refused); close.
+
+        A campaign created by this very session is removed again, so a refused first start
+        leaves no folder behind; an earlier campaign is left exactly as it was.
+        """
+        fresh = self.session == 1 and not self.events.records
+        self.session_file.unlink(missing_ok=True)
+        self.close()
+        if not fresh or (self.folder / EVENTS_FILE).stat().st_size:
+            return
+        for name in (SESSIONS_DIR, RECORDINGS_DIR, WORKERS_DIR):
+            with contextlib.suppress(OSError):  # left alone if anything is in it
+                (self.folder / name).rmdir()
+        for name in (EVENTS_FILE, CAMPAIGN_FILE, LOCK_FILE):
+            (self.folder / name).unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            self.folder.rmdir()
+
     def close(self) -> None:
         """Close the events file and release the lock (idempotent)."""
         self.events.close()

@@ -44,6 +44,7 @@ from process_supervisor.graph import (
     sourced_environment,
 )
 from process_supervisor.graph_process import DEFAULT_GRAPH_PROCESS, GraphProcess
+from process_supervisor.preflight import estimate_disk, runs_left
 from process_supervisor.progress import ProgressView, format_event
 from process_supervisor.ray_backend import (
     add_ray_arguments,
@@ -52,6 +53,7 @@ from process_supervisor.ray_backend import (
 )
 from process_supervisor.run_plan import numbered_runs_seed
 from process_supervisor.summary import print_summary
+from process_supervisor.terrain_choice import TerrainFile
 from process_supervisor.terrains import (
     DEFAULT_TERRAIN_COUNT,
     generate_default_terrains,
@@ -248,6 +250,10 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         campaign.close()
         print(f'{PROG}: error: {err}', file=sys.stderr)
         return EXIT_BAD_INPUT
+    refused = _preflight(config, campaign, terrains, console)
+    if refused is not None:
+        campaign.discard_session()
+        return refused
     with campaign, contextlib.ExitStack() as backend:
         try:
             if terrains is None:
@@ -304,6 +310,41 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
             return EXIT_WORKER_FAILED
         failed = [w.worker_id for w in supervisor.workers if w.state.value == 'FAILED']
         return EXIT_WORKER_FAILED if failed else EXIT_OK
+
+
+def _preflight(
+    config: SupervisorConfig,
+    campaign: Campaign,
+    terrains: list[TerrainFile] | None,
+    console: Console,
+) -> int | None:
+    """An exit code if the session must not start (nothing left to do, disk too small)."""
+    known = terrains
+    if known is None and campaign.terrains_dir.is_dir():
+        with contextlib.suppress(ProcessSupervisorError):  # generated ones: checked at start
+            known = load_terrain_set(campaign.terrains_dir)
+    left = runs_left(config, campaign, known or [])
+    if config.runs is not None and left == 0:
+        console.print(
+            f'all {config.runs} numbered runs are recorded in {campaign.folder}: nothing to do'
+            ' (no session added; summary.json stays as it is)'
+        )
+        return EXIT_OK
+    estimate = estimate_disk(config, campaign, left)
+    if estimate is not None and estimate.short:
+        print(
+            f'{PROG}: error: not enough free space in {campaign.folder}: the campaign'
+            f' {estimate.describe()}; free space, pass --out on a larger disk, or ask for fewer'
+            ' --runs or a shorter --duration',
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    if estimate is not None and estimate.tight:
+        console.print(
+            f'warning: the disk is tight: the campaign {estimate.describe()}; if it fills, the'
+            ' campaign stops and keeps every run recorded before'
+        )
+    return None
 
 
 def _echo(console: Console) -> Any:

@@ -271,7 +271,7 @@ def test_format_2_stores_the_ball_centre_and_the_terrain(tmp_path: Path) -> None
     recording = recorder.finish('stopped')
     path = write_recording(tmp_path / 'run.json', recording)
     body = json.loads(path.read_text())[recording.key]
-    assert body['meta']['format_version'] == 2
+    assert body['meta']['format_version'] >= 2  # the fields of format 2 and later
     assert body['meta']['terrain']['png_sha256'] == 'ab' * 32
     assert all('foot_centre' in f for f in body['footholds'].values())
     again = read_recording(path)
