@@ -297,8 +297,13 @@ class Supervisor:
 
     @property
     def partial_bytes_removed(self) -> int:
-        """Bytes the hidden files of runs lost to a full disk held, this session."""
-        return sum(worker.partial_bytes_removed for worker in self.workers)
+        """Bytes the hidden files of runs lost to a full disk held, this session.
+
+        The recorder removes its own at once; what it held is the size last seen.
+        """
+        return sum(
+            max(worker.partial_bytes_removed, worker.lost_partial_bytes) for worker in self.workers
+        )
 
     def elapsed_s(self, now: float | None = None) -> float:
         """Seconds since start()."""

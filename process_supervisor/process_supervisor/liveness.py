@@ -7,13 +7,14 @@ The robot supervisor node replaces its status file atomically at least once per 
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Mapping
 from pathlib import Path
 
 import psutil
 
-from foothold_msgs_py.run_files import is_recording
+from foothold_msgs_py.run_files import HIDDEN_PREFIX, is_recording
 from foothold_msgs_py.status_schema import SupervisorStatus, read_status
 from process_supervisor.config import WorkerConfig
 
@@ -30,6 +31,20 @@ def count_recordings(recordings_dir: Path) -> int:
             return sum(1 for e in entries if is_recording(e.name))
     except FileNotFoundError:
         return 0
+
+
+def hidden_bytes(recordings_dir: Path) -> int:
+    """Bytes of the hidden files (runs being written) directly in the recordings folder."""
+    total = 0
+    try:
+        with os.scandir(recordings_dir) as entries:
+            for entry in entries:
+                if entry.name.startswith(HIDDEN_PREFIX):
+                    with contextlib.suppress(FileNotFoundError):
+                        total += entry.stat(follow_symlinks=False).st_size
+    except FileNotFoundError:
+        return 0
+    return total
 
 
 def stuck_processes(pids: Mapping[str, int]) -> dict[str, str]:
@@ -74,6 +89,7 @@ class LivenessMonitor:
         self._recordings_dir_mtime: int | None = None
         self._recordings_at_start = count_recordings(recordings_dir)
         self.recordings = self._recordings_at_start
+        self.partial_bytes = 0  # size of the run in progress (its hidden files), last poll
 
     @property
     def ready(self) -> bool:
@@ -99,6 +115,7 @@ class LivenessMonitor:
         """Re-read the status file if it changed, rescan recordings if the folder changed."""
         self._poll_status(now)
         self._poll_recordings(now)
+        self.partial_bytes = hidden_bytes(self.recordings_dir)
 
     def _poll_status(self, now: float) -> None:
         """Read a replaced status file and note sim-time and foothold progress."""

@@ -40,7 +40,8 @@ TRANSITIONS: dict[tuple[WorkerState, WorkerState], str] = {
     (S.STOPPING, S.STOPPED): 'graph gone after a requested stop, or the restart policy '
     'says not to restart',
     # STOPPING -> FAILED
-    (S.STOPPING, S.FAILED): 'graph gone and the limit of fast consecutive failures reached',
+    (S.STOPPING, S.FAILED): 'graph gone and the limit of fast consecutive failures reached,'
+    ' or gone after it stopped on a full disk (never restarted)',
     # BACKOFF -> STARTING
     (S.BACKOFF, S.STARTING): 'back-off delay over: a terrain is chosen and the graph spawned',
     # BACKOFF -> STOPPED

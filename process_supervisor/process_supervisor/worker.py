@@ -135,7 +135,8 @@ class Worker:
         self._stop_reason = ''
         self._backoff_s = 0.0
         self.disk_full: str | None = None  # why, once a graph stopped on a full disk
-        self.partial_bytes_removed = 0  # held by the hidden files of runs lost to it
+        self.partial_bytes_removed = 0  # held by the hidden files removed after it
+        self.lost_partial_bytes = 0  # held by the run in progress when the disk filled
 
     # ----- public API -------------------------------------------------------------------
     @property
@@ -489,6 +490,8 @@ class Worker:
         except OSError as err:
             free = f'free space unknown: {err.strerror or err}'
         self.disk_full = f'no space left on the device of {recordings} ({free})'
+        if self.monitor is not None:  # what the run in progress held when last seen
+            self.lost_partial_bytes += self.monitor.partial_bytes
         self._emit(
             Cause.DISK_FULL.value,
             instance=self.instance,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import json
 from pathlib import Path
 
@@ -101,7 +102,7 @@ def test_files_have_final_names_only_after_stop(tmp_path: Path):
         session.on_state(serialize_message(msg))
     assert not (tmp_path / f'{run_id}.mcap').exists()
     assert partial_path(tmp_path / f'{run_id}.mcap').exists()
-    assert not (tmp_path / f'{run_id}.json').exists()
+    assert not (tmp_path / f'{run_id}.json.gz').exists()
     result = session.stop('done')
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in result.paths)
 
@@ -139,9 +140,9 @@ def test_run_meta_binds_the_terrain_by_its_png_sha256(tmp_path: Path):
     }
     assert read_recording(json_path).meta.terrain == expected
     assert (
-        json.loads(json_path.read_text())[read_recording(json_path).key]['meta']['terrain'][
-            'png_sha256'
-        ]
+        json.loads(gzip.decompress(json_path.read_bytes()))[read_recording(json_path).key]['meta'][
+            'terrain'
+        ]['png_sha256']
         == sidecar['png_sha256']
     )
     assert read_bag_as_recording(bag_path).meta.terrain == expected
@@ -252,7 +253,7 @@ def test_reproducible_runs_are_named_by_label_and_a_cut_run_is_dropped(tmp_path:
         session.on_state(serialize_message(msg))
     assert session.close_if_recording('shutdown').footholds == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        'run_r000007_terrain_000.json',
+        'run_r000007_terrain_000.json.gz',
         'run_r000007_terrain_000.mcap',
     ]
 
