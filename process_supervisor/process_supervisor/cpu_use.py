@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections import Counter
 from typing import Any
 
+from foothold_msgs_py.cpu_split import MAIN_THREAD, PARTS
 from process_supervisor.cpu_accounting import PROCESS_SUPERVISOR
 from process_supervisor.graph_process import COMPOSED_GRAPH
 
@@ -38,7 +39,15 @@ def cpu_use(
     total_s = sum(cpu_s.values())
     kinds = [k for k in PROCESS_KINDS if k in cpu_s] + sorted(set(cpu_s) - set(PROCESS_KINDS))
     per_sim_s = {k: round(cpu_s[k] / sim_time_s, 4) if sim_time_s else 0.0 for k in kinds}
+    split: Counter[str] = Counter()
+    for stop in stops:
+        for part, seconds in (stop.get('cpu_split') or {}).items():
+            split[part] += float(seconds)
+    logged = {}
+    if split:  # one-process graphs: where their main thread went, as they logged it at exit
+        logged['cpu_split'] = {part: round(split[part], 3) for part in PARTS if part in split}
     return {
+        **logged,
         'cpu_s': {k: round(cpu_s[k], 3) for k in kinds},
         'cpu_s_total': round(total_s, 3),
         'cpu_s_per_sim_s': per_sim_s,
@@ -55,6 +64,17 @@ def cpu_use_rows(cpu: dict[str, Any] | None) -> list[tuple[str, str]]:
         (f'CPU {kind.replace("_", " ")}', f'{seconds:.1f} s, {per_sim:.3f} s per sim s')
         for (kind, seconds), per_sim in zip(cpu['cpu_s'].items(), cpu['cpu_s_per_sim_s'].values())
     ]
+    split = cpu.get('cpu_split')
+    if split:
+        graph_s = cpu['cpu_s'].get(COMPOSED_GRAPH[0], 0.0)
+        other_s = graph_s - split.get(MAIN_THREAD, 0.0)
+        parts = ', '.join(f'{part} {seconds:.1f} s' for part, seconds in split.items())
+        rows.append(
+            (
+                f'CPU {COMPOSED_GRAPH[0].replace("_", " ")} split',
+                f'{parts}; other threads (DDS, logging) {other_s:.1f} s',
+            )
+        )
     rows.append(
         (
             'CPU all processes',

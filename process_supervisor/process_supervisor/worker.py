@@ -6,6 +6,7 @@ real child processes and short timeouts, and nothing in here sleeps.
 
 from __future__ import annotations
 
+import os
 import time
 from collections import Counter, deque
 from collections.abc import Callable, Mapping
@@ -14,6 +15,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from foothold_msgs_py.cpu_split import parse_cpu_split
 from foothold_msgs_py.disk_full import DISK_FULL_EXIT_CODE
 from process_supervisor.campaign import EventLog
 from process_supervisor.config import RestartPolicy, WorkerConfig, format_duration
@@ -21,6 +23,7 @@ from process_supervisor.cpu_accounting import GraphCpu
 from process_supervisor.disk import disk_looks_full, free_bytes, megabytes, remove_partials
 from process_supervisor.exit_report import describe_exit
 from process_supervisor.graph import GraphBuilder, GraphLaunch
+from process_supervisor.graph_process import COMPOSED_GRAPH
 from process_supervisor.liveness import LivenessMonitor, stuck_processes
 from process_supervisor.process_group import (
     DEFAULT_PARENT_DEATH_SIGNAL,
@@ -39,6 +42,8 @@ MARKER_ENV = 'FOOTHOLD_SUPERVISOR_GRAPH'
 STATUS_FILE_NAME = 'status.json'
 # Transitions remembered for display and tests.
 HISTORY_LENGTH = 200
+# The end of a graph's log read for the CPU split it logs at exit (the line is its last few).
+LOG_TAIL_BYTES = 16 * 1024
 
 
 class Cause(StrEnum):
@@ -422,6 +427,20 @@ class Worker:
             graph_dir=str(graph_dir),
         )
 
+    def _logged_cpu_split(self) -> dict[str, Any]:
+        """{'cpu_split': {...}} from a one-process graph's log (it logs it at exit), or {}."""
+        if self.launch is None:
+            return {}
+        log = self.launch.graph_dir / f'{COMPOSED_GRAPH[0]}.log'
+        try:
+            with open(log, 'rb') as stream:
+                stream.seek(max(stream.seek(0, os.SEEK_END) - LOG_TAIL_BYTES, 0))
+                tail = stream.read().decode(errors='replace')
+        except OSError:
+            return {}
+        split = parse_cpu_split(tail)
+        return {} if split is None else {'cpu_split': split}
+
     def _running_s(self, now: float) -> float:
         """Seconds the current graph has been RUNNING (0 before)."""
         return 0.0 if self._running_since is None else now - self._running_since
@@ -585,6 +604,7 @@ class Worker:
             recordings=new_recordings,
             status_read_errors=monitor.read_errors if monitor else 0,
             cpu_s=self.cpu.totals(),
+            **self._logged_cpu_split(),
         )
         self.graph, self.monitor, self._teardown = None, None, None
         if self._stop_cause is Cause.DISK_FULL:

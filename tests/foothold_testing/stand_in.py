@@ -10,6 +10,7 @@ the children need nothing installed.
 from __future__ import annotations
 
 import argparse
+import atexit
 import fcntl
 import json
 import os
@@ -186,7 +187,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--grandchild-pid-file')
     parser.add_argument('--ready-file', help='written once the signal handlers are set')
     parser.add_argument('--shm-segment-dir', help='leave a Fast DDS-like segment there')
+    parser.add_argument('--say-at-exit', help='a line to print on the way out (any exit)')
     args = parser.parse_args(argv)
+    if args.say_at_exit:
+        atexit.register(print, args.say_at_exit, flush=True)
 
     handler = signal.SIG_IGN if args.ignore_signals else _on_stop_signal
     signal.signal(signal.SIGINT, handler)

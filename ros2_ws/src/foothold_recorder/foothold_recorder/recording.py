@@ -38,7 +38,8 @@ FORMAT_VERSION = 3
 READABLE_VERSIONS = (1, 2, 3)  # version 1 loads with foot_centre and the terrain binding absent
 GZIP_SUFFIX = '.gz'  # a writer given <name>.json.gz compresses; a reader looks at the bytes
 _GZIP_MAGIC = b'\x1f\x8b'
-# zlib level 6 (gzip's default): within 2 % of level 9 on recordings, at about half its CPU.
+# zlib level 6 (gzip's default): on a 262 s run (22 MB of JSON) 0.1 % larger than level 9 at
+# 90 % of its CPU (1.2 s); level 1 is 4 % larger. Base64 float64 leaves about 0.59 of the text.
 GZIP_LEVEL = 6
 # Foot identifiers, in the order foothold_msgs/QuadrupedState lists its feet (FootState.msg).
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')

@@ -31,6 +31,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
+from foothold_msgs_py.cpu_split import CALLBACKS, MAIN_THREAD, STEPPING, format_cpu_split
 from foothold_msgs_py.disk_full import DISK_FULL_EXIT_CODE, is_disk_full
 from foothold_msgs_py.input_checks import bad_start_parameter, start_up_parameter_errors
 from foothold_recorder.recorder_node import RecorderNode
@@ -105,11 +106,10 @@ class StepCpu:
         return stepped
 
     def summary(self) -> str:
-        """One log line: where the main thread's CPU went."""
+        """One log line: where the main thread's CPU went (the campaign summary shows it)."""
         total_s = time.thread_time() - self._start_s
-        return (
-            f'main thread {total_s:.1f} CPU s: simulator stepping and publishing'
-            f' {self.stepping_s:.1f} s, callbacks of all nodes {total_s - self.stepping_s:.1f} s'
+        return format_cpu_split(
+            {MAIN_THREAD: total_s, STEPPING: self.stepping_s, CALLBACKS: total_s - self.stepping_s}
         )
 
 
