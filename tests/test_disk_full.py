@@ -1,11 +1,11 @@
 """A disk that fills during a run, on a real small file system (a size-limited tmpfs).
 
-Real graphs (one process each) doing short numbered runs in lockstep. Session 1 records a
-run. Session 2 starts with room to spare; once its first run is being written, another file
-fills the file system to the last byte. The run in progress must be discarded (no file of it
+Real graphs (one process each) doing short numbered runs in lockstep. Session 1 records run
+0. Session 2 (runs 0-1) starts with room to spare; once its run is being written, another
+file fills the file system to the last byte. The run in progress must be discarded (no file of it
 under a final name, its hidden files gone), the campaign must stop with one line and exit 1
 without a restart, and the run of session 1 must be byte for byte what it was. After the
-filler is deleted, the same command resumes and finishes the runs.
+filler is deleted, the same command resumes and records run 1.
 """
 
 from __future__ import annotations
@@ -33,9 +33,9 @@ from process_supervisor.verify import verify_recordings
 # Domains of this test only (faults 210+, reproducible 216+, one process 224+).
 DOMAIN_ID_BASE = 230
 SEED = 7
-# Room for the campaign's own disk estimate (a few runs of full length) and a few short runs;
-# filled to the last byte during session 2.
-TMPFS_SIZE = '48m'
+# Room for the campaign's own disk estimate of one run left (400 footholds of full-length
+# runs, about 37 MB) and a few short runs; filled to the last byte during session 2.
+TMPFS_SIZE = '64m'
 FILL_BLOCKS = (1024 * 1024, 4096)  # write large blocks, then pages, until ENOSPC
 RUN_IN_PROGRESS_TIMEOUT_S = 120.0
 
@@ -121,7 +121,7 @@ def test_a_full_disk_discards_the_run_stops_the_campaign_and_a_resume_finishes(
     )
     thread.start()
     started = time.monotonic()
-    code = collect(4)
+    code = collect(2)
     thread.join(timeout=5)
     err = capfd.readouterr().err
     assert filled, 'no run of session 2 was seen in progress'
@@ -148,8 +148,8 @@ def test_a_full_disk_discards_the_run_stops_the_campaign_and_a_resume_finishes(
     assert {k: after[k] for k in before} == before  # session 1's run: unchanged
 
     filler.unlink()
-    assert collect(4) == 0  # resumes on the same folder: the runs left are done
+    assert collect(2) == 0  # resumes on the same folder: the run left is done
     report = verify_recordings(recordings)
-    assert report.verified and report.runs_complete == 4
+    assert report.verified and report.runs_complete == 2
     assert {k: digests(recordings)[k] for k in before} == before
     assert os.path.getsize(campaign / 'summary.json') > 0

@@ -17,9 +17,10 @@ from process_supervisor.run_plan import RunPlan
 from process_supervisor.terrain_choice import TerrainFile
 
 # Disk one foothold costs with both formats (JSON .json.gz + MCAP .mcap), recording format 3:
-# 13.5 kB measured over 4 numbered runs, 1,583 footholds (`foothold collect --runs 4 --seed
-# 2016 --workers 1 ...`, then `bytes_per_foothold` of its summary.json; docs/recording_format.md).
-BYTES_PER_FOOTHOLD = 13_500
+# 92.2 kB over 2 full numbered runs, 771 footholds, 71.1 MB (`foothold terrain generate --count
+# 2 --seed 2016 --out T && foothold collect --terrains T --runs 2 --seed 2016 --out C`, then
+# `bytes_per_foothold` in C/summary.json; docs/recording_format.md, "Size").
+BYTES_PER_FOOTHOLD = 92_000
 # Footholds one worker makes per hour, one process per graph, quiet 2-core machine: 40,935
 # (bench/campaign_scaling --duration 3m --graph-process both; docs/process_supervisor.md). A
 # loaded or slower machine makes fewer, so a duration estimate errs towards more disk.
