@@ -12,6 +12,7 @@ from pathlib import Path
 
 import psutil
 
+from foothold_msgs_py.run_files import BAG_SUFFIX, RECORDING_SUFFIX, run_stem, run_suffix
 from foothold_recorder.bag import read_bag
 from foothold_recorder.recording import read_recording
 from process_supervisor.collect import Supervisor
@@ -25,7 +26,7 @@ SHM_DIR = Path('/dev/shm')
 TERRAIN_PARAMETER = 'terrain_file:='
 # Nodes that load the terrain at start and exit at once (code 1) if it is missing.
 TERRAIN_NODES = frozenset({'simulator', 'robot_supervisor'})
-FINAL_SUFFIXES = ('.json', '.mcap')
+FINAL_SUFFIXES = (RECORDING_SUFFIX, BAG_SUFFIX)  # what the recorder writes
 PORT_GROUP_PREFIX = 'fastrtps_port'
 MAPS_PATH_FIELD = 5  # /proc/<pid>/maps: address perms offset dev inode path
 DEAD_STATUSES = frozenset({psutil.STATUS_ZOMBIE, psutil.STATUS_DEAD})
@@ -269,12 +270,13 @@ def check_recordings(root: Path) -> RecordingsOnDisk:
         if path.name.startswith('.'):
             found.hidden.append(str(path))
             continue
-        if path.suffix not in FINAL_SUFFIXES:
+        suffix = run_suffix(path.name)
+        if suffix not in FINAL_SUFFIXES:
             found.stray.append(str(path))
             continue
         found.final_files.append(str(path))
         try:
-            if path.suffix == '.json':
+            if suffix == RECORDING_SUFFIX:
                 read_recording(path)
             else:
                 for _ in read_bag(path):
@@ -282,7 +284,7 @@ def check_recordings(root: Path) -> RecordingsOnDisk:
         except Exception as err:  # noqa: BLE001 - any reader failure is a bad final file
             found.bad_final.append(f'{path}: {type(err).__name__}: {err}')
             continue
-        whole.setdefault(str(path.with_suffix('')), set()).add(path.suffix)
+        whole.setdefault(str(path.with_name(run_stem(path.name))), set()).add(suffix)
     for stem, suffixes in whole.items():
         if set(FINAL_SUFFIXES) <= suffixes:
             found.whole_runs.add(Path(stem).name)

@@ -15,6 +15,7 @@ from collection_graph import executable, start_collection_graph
 from ros_graph import GraphHarness
 
 from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer
+from foothold_msgs_py.run_files import find_recordings
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import (
     TerrainConfig,
@@ -191,14 +192,14 @@ def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path)
             simulator_params={'foothold_selection': '/score_footholds'},
         )
         deadline = time.monotonic() + GUIDED_WALL_S
-        while time.monotonic() < deadline and not list(out.glob('*.json')):
+        while time.monotonic() < deadline and not list(find_recordings(out)):
             if any(p.poll() is not None for p in graph.processes.values()):
                 break
             time.sleep(0.5)
         logs = {name: graph.log(name) for name in graph.processes}
     finally:
         graph.stop()
-    runs = sorted(out.glob('*.json'))
+    runs = list(find_recordings(out))
     assert runs, logs
     recording = read_recording(runs[0])
     assert len(recording.footholds) >= 4, logs

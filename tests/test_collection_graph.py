@@ -12,6 +12,7 @@ from collection_graph import start_collection_graph
 from ros_graph import GraphHarness
 from rosbags.highlevel import AnyReader
 
+from foothold_msgs_py.run_files import find_recordings, recording_path, recording_suffix
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
 from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
@@ -43,7 +44,7 @@ def collected(tmp_path_factory) -> dict:
     try:
         start_collection_graph(graph, terrain_png, out, seed=5, supervisor_params=FORCED)
         deadline = time.monotonic() + GRAPH_WALL_S
-        while time.monotonic() < deadline and len(list(out.glob('*.json'))) < MIN_RUNS:
+        while time.monotonic() < deadline and len(list(find_recordings(out))) < MIN_RUNS:
             if any(p.poll() is not None for p in graph.processes.values()):
                 break  # a node died: the assertions below show its log
             time.sleep(0.5)
@@ -59,7 +60,7 @@ def collected(tmp_path_factory) -> dict:
 
 
 def test_graph_completes_runs_with_footholds_on_the_terrain(collected):
-    runs = sorted(collected['out'].glob('*.json'))
+    runs = list(find_recordings(collected['out']))
     assert len(runs) >= MIN_RUNS, collected['logs']
     terrain = load_terrain(collected['terrain_png'])
     recordings = [read_recording(path) for path in runs]  # validates the documented schema
@@ -74,7 +75,7 @@ def test_graph_completes_runs_with_footholds_on_the_terrain(collected):
 
 
 def test_forced_deviation_ends_runs_with_its_reason(collected):
-    clean_stops = [read_recording(p).meta.stop_reason for p in collected['out'].glob('*.json')]
+    clean_stops = [read_recording(p).meta.stop_reason for p in find_recordings(collected['out'])]
     # The last run may be closed by the shutdown at the end of the test.
     assert clean_stops.count('no_movement') >= MIN_RUNS - 1, clean_stops
     assert collected['status']['runs_completed'] >= MIN_RUNS - 1
@@ -83,7 +84,7 @@ def test_forced_deviation_ends_runs_with_its_reason(collected):
 
 def test_bags_are_read_by_the_independent_rosbags_reader(collected):
     bag = sorted(collected['out'].glob('*.mcap'))[0]
-    recording = read_recording(bag.with_suffix('.json'))
+    recording = read_recording(recording_path(bag.parent, bag.stem))
     with AnyReader([bag]) as reader:
         (state_connection,) = [c for c in reader.connections if c.topic == '/quadruped_state']
         states = [
@@ -103,7 +104,7 @@ def test_replaying_a_simulated_run_gives_the_same_footholds(
     from foothold_msgs.srv import StartRecording, StopRecording
 
     bag = sorted(collected['out'].glob('*.mcap'))[0]
-    original = read_recording(bag.with_suffix('.json'))
+    original = read_recording(recording_path(bag.parent, bag.stem))
     start_recorder(ros_graph, tmp_path / 'replay')
     assert call(
         ros_node,
@@ -118,6 +119,6 @@ def test_replaying_a_simulated_run_gives_the_same_footholds(
     stopped = call(
         ros_node, StopRecording, 'stop_recording', StopRecording.Request(reason='replayed')
     )
-    replayed = read_recording(next(Path(p) for p in stopped.paths_written if p.endswith('.json')))
+    replayed = read_recording(next(Path(p) for p in stopped.paths_written if recording_suffix(p)))
     assert len(replayed.footholds) == len(original.footholds) > 0
     assert replayed.footholds == original.footholds

@@ -12,6 +12,7 @@ from rclpy.serialization import serialize_message
 from synthetic_states import crawl_states
 
 from foothold_learning.dataset import build_dataset
+from foothold_msgs_py.run_files import bag_path, find_recordings, run_stem
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
@@ -74,14 +75,14 @@ def test_a_truncated_json_is_recovered_from_its_bag(tmp_path: Path):
     runs = tmp_path / 'runs'
     record_runs(runs, terrain_png)
     intact = build_dataset([runs], terrain_png.parent, tmp_path / 'intact.h5')
-    cut = sorted(runs.glob('*.json'))[0]
+    cut = next(find_recordings(runs))
     cut.write_bytes(cut.read_bytes()[: cut.stat().st_size // 2])
 
     report = build_dataset([runs], terrain_png.parent, tmp_path / 'recovered.h5')
 
     assert report.inputs_read == 2 and not report.skipped
     assert len(report.recovered) == 1 and cut.name in report.recovered[0]
-    assert cut.with_suffix('.mcap').name in report.recovered[0]
+    assert bag_path(runs, run_stem(cut.name)).name in report.recovered[0]
     assert '1 recovered from their bag' in report.summary()
     assert report.footholds_in == intact.footholds_in
     expected, actual = rows(tmp_path / 'intact.h5'), rows(tmp_path / 'recovered.h5')

@@ -23,6 +23,7 @@ from rclpy.parameter import Parameter
 from ros_graph import GraphHarness
 
 from foothold_msgs.srv import ResetRobot, StartRecording, StopRecording
+from foothold_msgs_py.run_files import find_recordings
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_testing.graph_calls import DISCOVERY_TIMEOUT_S, spin_until
@@ -180,7 +181,7 @@ def test_hostile_inputs_leave_every_node_alive_and_the_recording_whole(
     report = verify_recordings(out)
     assert report.verified and not report.unpaired, report.to_json()
     assert report.runs_complete >= 1
-    recordings = [read_recording(p) for p in sorted(out.glob('*.json'))]
+    recordings = [read_recording(p) for p in find_recordings(out)]
     drops = Counter()
     for recording in recordings:
         drops.update(recording.meta.message_drops)

@@ -10,7 +10,6 @@ tests/test_reproducible_campaign.py.)
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import time
@@ -20,6 +19,8 @@ from pathlib import Path
 import pytest
 from fault_campaign import run_in_progress
 
+from foothold_msgs_py.run_files import RECORDING_SUFFIX
+from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_testing.short_runs import (
     TERRAIN_SIZE_PX,
@@ -130,9 +131,8 @@ def test_sigkill_is_a_crash_and_a_stop_closes_the_run_in_progress(terrains, tmp_
     assert [(e['name'], e['returncode']) for e in last['exits']] == [(COMPOSED, 0)]
     assert time.monotonic() - stop_began < WAIT_S
     recordings = tmp_path / 'c' / 'recordings'
-    closed = next(recordings.rglob(f'{run_id}.json'))
-    meta = next(iter(json.loads(closed.read_text()).values()))['meta']
-    assert meta['stop_reason'] == 'shutdown'
+    closed = next(recordings.rglob(f'{run_id}{RECORDING_SUFFIX}'))
+    assert read_recording(closed).meta.stop_reason == 'shutdown'
     report = verify_recordings(recordings)
     assert report.verified and not report.unpaired, report
     assert report.runs_complete >= 1 and summary['footholds'] > 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import json
 from pathlib import Path
 
@@ -10,6 +11,7 @@ from ros_graph import GraphHarness
 from synthetic_states import crawl_states
 
 from foothold_msgs.srv import StartRecording, StopRecording
+from foothold_msgs_py.run_files import recording_path, recording_suffix, run_suffix
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
@@ -53,14 +55,11 @@ def test_service_misuse_answers_false_and_changes_nothing(
         ros_node, StopRecording, 'stop_recording', StopRecording.Request(reason='test_done')
     )
     assert done.success, ros_graph.log('recorder')
-    assert sorted(Path(p).suffix for p in done.paths_written) == ['.json', '.mcap']
+    assert sorted(run_suffix(Path(p).name) for p in done.paths_written) == ['.json.gz', '.mcap']
     assert sorted(p.name for p in out.iterdir()) == sorted(
         Path(p).name for p in done.paths_written
     )  # one run, nothing else, no temp files
-    assert (
-        read_recording(Path(done.paths_written[0]).with_suffix('.json')).meta.stop_reason
-        == 'test_done'
-    )
+    assert read_recording(Path(done.paths_written[0])).meta.stop_reason == 'test_done'
 
 
 def record_offline(out: Path) -> Path:
@@ -75,7 +74,7 @@ def record_offline(out: Path) -> Path:
 
 def test_replayed_bag_gives_the_same_footholds(ros_graph: GraphHarness, ros_node, tmp_path: Path):
     original_bag = record_offline(tmp_path / 'original')
-    original = read_recording(original_bag.with_suffix('.json'))
+    original = read_recording(recording_path(original_bag.parent, original_bag.stem))
     assert len(original.footholds) >= 10
 
     replay_out = tmp_path / 'replay'
@@ -97,10 +96,11 @@ def test_replayed_bag_gives_the_same_footholds(ros_graph: GraphHarness, ros_node
     assert stopped.success, ros_graph.log('recorder')
 
     replayed = read_recording(
-        next(p for p in map(Path, stopped.paths_written) if p.suffix == '.json')
+        next(p for p in map(Path, stopped.paths_written) if recording_suffix(p.name))
     )
     assert replayed.footholds == original.footholds
     assert replayed.meta.message_drops == {}
-    with open(replayed_path := Path(stopped.paths_written[0]).with_suffix('.json')) as f:
-        assert json.load(f)  # plain JSON for any consumer
+    replayed_path = Path(stopped.paths_written[0])
+    with gzip.open(replayed_path, 'rt') as f:
+        assert json.load(f)  # plain JSON for any consumer, once decompressed
     assert replayed_path.exists()

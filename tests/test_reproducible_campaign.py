@@ -64,7 +64,7 @@ def datasets(tmp_path_factory) -> dict[str, dict[tuple[str, int], tuple[float, f
     # The same runs by graphs of one process (--graph-process one).
     collect(terrains, root / 'd', '--runs', str(RUNS), '--seed', str(SEED), graph_process='one')
     return {name: labels(root / name, terrains) for name in 'abcd'} | {
-        's002': {p.name for p in (root / 'b').glob('recordings/s002-*/*.json')},
+        's002': {p.name for p in (root / 'b').glob('recordings/s002-*/*.json.gz')},
         'summary_a': json.loads((root / 'a' / 'summary.json').read_text()),
         'summary_d': json.loads((root / 'd' / 'summary.json').read_text()),
     }
@@ -76,7 +76,10 @@ def test_same_seed_gives_equal_labels_whatever_the_workers_and_restarts(datasets
     assert len(a) >= 4 * RUNS
     assert a == b  # same footholds, bit-identical labels (ball centre and contact point)
     assert all(math.isfinite(label) for pair in a.values() for label in pair)
-    assert datasets['s002'] == {'run_r000002_terrain_000.json', 'run_r000003_terrain_000.json'}
+    assert datasets['s002'] == {
+        'run_r000002_terrain_000.json.gz',
+        'run_r000003_terrain_000.json.gz',
+    }
 
 
 def test_another_seed_gives_other_footholds(datasets):
