@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,6 +20,7 @@ from foothold_msgs_py.run_files import (
 
 MCAP_SUFFIX = BAG_SUFFIX
 PARTIAL_MARK = '.partial'
+GZIP_MAGIC = b'\x1f\x8b'
 RecordingReader = Callable[[Path], Any]
 
 
@@ -65,12 +67,12 @@ class RecordingsReport:
 
 
 def read_recording_file(path: Path) -> Any:
-    """Read a recording with foothold_recorder's reader if importable, else as plain JSON."""
+    """Read a recording with foothold_recorder's reader if importable, else as (gzip) JSON."""
     try:
         from foothold_recorder.recording import read_recording
     except ImportError:
-        with open(path, encoding='utf-8') as file:
-            return json.load(file)
+        data = path.read_bytes()
+        return json.loads(gzip.decompress(data) if data[:2] == GZIP_MAGIC else data)
     return read_recording(path)
 
 
