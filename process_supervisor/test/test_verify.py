@@ -5,6 +5,8 @@ The files here are stand-in JSON, so they are read as plain JSON (not the record
 
 from __future__ import annotations
 
+import gzip
+import json
 from pathlib import Path
 
 from foothold_testing.stand_in import read_json
@@ -47,3 +49,25 @@ def test_half_a_run_is_unpaired(tmp_path: Path) -> None:
     (tmp_path / 'lone.json').write_text('{}')
     report = verify_recordings(tmp_path, read_json)
     assert report.verified and report.unpaired == [str(tmp_path / 'lone')]
+
+
+def plain_or_gzip_json(path: Path) -> object:
+    """Stand-in reader of plain or gzip JSON (not the recorder schema)."""
+    data = path.read_bytes()
+    return json.loads(gzip.decompress(data) if path.name.endswith('.gz') else data)
+
+
+def test_bytes_per_foothold_counts_both_files_of_whole_runs_only(tmp_path: Path) -> None:
+    """A gzip recording pairs with its bag by run name; a lone or hidden file is not counted."""
+    body = '{"2024": {"footholds": {"0": {}, "1": {}, "2": {}, "3": {}}}}'
+    (tmp_path / 'r1.json.gz').write_bytes(gzip.compress(body.encode()))
+    (tmp_path / 'r1.mcap').write_bytes(MCAP_MAGIC + b'x' * 984 + MCAP_MAGIC)
+    (tmp_path / 'lone.json').write_text(body)
+    (tmp_path / '.r2.mcap.partial').write_bytes(b'y' * 500)
+    report = verify_recordings(tmp_path, plain_or_gzip_json)
+    whole = (tmp_path / 'r1.json.gz').stat().st_size + 1000
+    assert report.runs_complete == 1 and report.unpaired == [str(tmp_path / 'lone')]
+    assert report.bytes_complete == whole and report.bytes_partial == 500
+    assert report.footholds == 8 and report.footholds_complete == 4
+    assert report.bytes_per_foothold == whole / 4
+    assert report.to_json()['bytes_per_foothold'] == round(whole / 4, 1)
