@@ -129,8 +129,8 @@ def test_a_full_disk_discards_the_run_stops_the_campaign_and_a_resume_finishes(
     last = err.strip().splitlines()[-1]
     assert re.search(
         r'error: the disk is full, no space left on the device of .*recordings/s002-w0'
-        r' \(\d+\.\d MB free\): the run in progress was discarded and its hidden files'
-        r' removed \(\d+\.\d MB\)',
+        r' \(\d+(\.\d+)? [kMG]B free\): the run in progress was discarded and its hidden'
+        r' files removed \(\d+(\.\d+)? [kMG]B\)',
         last,
     ), last
     events = list(read_events(campaign / 'events.jsonl'))

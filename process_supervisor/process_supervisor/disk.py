@@ -80,9 +80,11 @@ def disk_looks_full(path: Path) -> bool:
 
 
 def megabytes(n_bytes: float) -> str:
-    """'31.2 MB'; '2.40 GB' from 1 GB on."""
+    """'31.2 MB'; '2.40 GB' from 1 GB on; '12 kB' below 1 MB."""
     if n_bytes >= 1000 * MEGABYTE:
         return f'{n_bytes / 1e9:.2f} GB'
+    if n_bytes < MEGABYTE:
+        return f'{n_bytes / 1e3:.0f} kB'
     return f'{n_bytes / MEGABYTE:.1f} MB'
 
 

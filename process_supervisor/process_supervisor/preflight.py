@@ -82,7 +82,7 @@ def estimate_disk(config: SupervisorConfig, campaign: Campaign, runs: int) -> Di
     """The disk the session needs: `runs` numbered runs, or --duration with every worker."""
     if config.runs is not None:
         footholds = runs * FOOTHOLDS_PER_RUN
-        basis = f'{runs} runs x {FOOTHOLDS_PER_RUN} footholds'
+        basis = f'{runs} run(s) x {FOOTHOLDS_PER_RUN} footholds'
     elif config.duration_s is not None:
         footholds = config.workers * FOOTHOLDS_PER_WORKER_HOUR * config.duration_s
         footholds /= SECONDS_PER_HOUR

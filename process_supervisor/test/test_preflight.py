@@ -34,7 +34,7 @@ def test_the_estimate_is_runs_or_hours_times_the_measured_constants(tmp_path: Pa
     assert runs.needed_bytes == 4 * FOOTHOLDS_PER_RUN * BYTES_PER_FOOTHOLD
     assert hours.needed_bytes == pytest.approx(FOOTHOLDS_PER_WORKER_HOUR * BYTES_PER_FOOTHOLD)
     assert endless is None  # until Ctrl-C: nothing to estimate
-    assert '4 runs x 400 footholds' in runs.describe()
+    assert '4 run(s) x 400 footholds' in runs.describe()
 
 
 @pytest.mark.parametrize(
