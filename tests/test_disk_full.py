@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import errno
 import hashlib
+import json
 import os
 import re
 import shutil
@@ -22,8 +23,12 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from rclpy.serialization import serialize_message
+from synthetic_states import crawl_states
 
 from foothold_msgs_py.run_files import is_recording
+from foothold_recorder.errors import DiskFullError
+from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_testing.short_runs import TERRAIN_SIZE_PX, ShortRuns, collect_argv
 from process_supervisor.campaign import read_events
@@ -38,6 +43,7 @@ SEED = 7
 TMPFS_SIZE = '64m'
 FILL_BLOCKS = (1024 * 1024, 4096)  # write large blocks, then pages, until ENOSPC
 RUN_IN_PROGRESS_TIMEOUT_S = 120.0
+LEFT_FREE_BYTES = 64 * 1024  # for the recorder alone: a few compressed chunks fit, not a run
 
 
 @pytest.fixture
@@ -152,4 +158,23 @@ def test_a_full_disk_discards_the_run_stops_the_campaign_and_a_resume_finishes(
     report = verify_recordings(recordings)
     assert report.verified and report.runs_complete == 2
     assert {k: digests(recordings)[k] for k in before} == before
-    assert os.path.getsize(campaign / 'summary.json') > 0
+    summary = json.loads((campaign / 'summary.json').read_text())
+    disk = json.loads((campaign / 'campaign.json').read_text())['disk']
+    assert summary['bytes_per_foothold'] == disk['bytes_per_foothold'] > 0
+    assert disk['bytes_in_whole_runs'] == report.bytes_complete
+
+
+def test_the_recorder_discards_the_run_in_progress_on_a_full_disk(small_disk: Path) -> None:
+    """The recorder alone (no graph): the write that fails leaves no file of the run at all."""
+    out = small_disk / 'recordings'
+    session = RecorderSession(RecorderConfig(out))
+    filler = small_disk / 'filler'
+    fill(filler)
+    os.truncate(filler, filler.stat().st_size - LEFT_FREE_BYTES)
+    run_id = session.start('terrain_000')
+    with pytest.raises(DiskFullError, match=rf'run {run_id} was discarded, nothing of it is kept'):
+        for state in crawl_states(n_cycles=40):
+            session.on_state(serialize_message(state))
+        session.stop('done')
+    assert not session.recording
+    assert list(out.iterdir()) == []  # no final name, no hidden temporary
