@@ -6,10 +6,14 @@ The files here are stand-in JSON, so they are read as plain JSON (not the record
 from __future__ import annotations
 
 import gzip
+import io
 import json
 from pathlib import Path
 
+from rich.console import Console
+
 from foothold_testing.stand_in import read_json
+from process_supervisor.summary import campaign_summary, print_summary
 from process_supervisor.verify import MCAP_MAGIC, verify_recordings
 
 
@@ -71,3 +75,18 @@ def test_bytes_per_foothold_counts_both_files_of_whole_runs_only(tmp_path: Path)
     assert report.footholds == 8 and report.footholds_complete == 4
     assert report.bytes_per_foothold == whole / 4
     assert report.to_json()['bytes_per_foothold'] == round(whole / 4, 1)
+
+
+def test_the_summary_states_the_disk_per_foothold(tmp_path: Path) -> None:
+    """summary.json and the printed table give the bytes per foothold of the whole runs."""
+    body = '{"2024": {"footholds": {"0": {}, "1": {}}}}'
+    (tmp_path / 'recordings' / 's001-w0').mkdir(parents=True)
+    (tmp_path / 'recordings' / 's001-w0' / 'r1.json').write_text(body)
+    (tmp_path / 'recordings' / 's001-w0' / 'r1.mcap').write_bytes(
+        MCAP_MAGIC + b'x' * (3000 - 2 * len(MCAP_MAGIC) - len(body)) + MCAP_MAGIC
+    )
+    summary = campaign_summary(tmp_path, plain_or_gzip_json)
+    assert summary['bytes_per_foothold'] == 1500.0
+    out = io.StringIO()
+    print_summary(summary, Console(file=out, width=120, color_system=None))
+    assert 'disk per foothold' in out.getvalue() and '1.5 kB (JSON + MCAP;' in out.getvalue()
