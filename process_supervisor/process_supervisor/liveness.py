@@ -2,38 +2,49 @@
 
 The robot supervisor node replaces its status file atomically at least once per wall second
 (schema: foothold_msgs_py.status_schema, shared with the writer). The recorder writes
-`<run_id>.json` / `.mcap` under their final names only when complete.
+`<run_id>.json.gz` / `.mcap` under their final names only when complete.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Mapping
 from pathlib import Path
 
 import psutil
 
+from foothold_msgs_py.run_files import HIDDEN_PREFIX, is_recording
 from foothold_msgs_py.status_schema import SupervisorStatus, read_status
 from process_supervisor.config import WorkerConfig
 
 # A status whose wall_time is older than the spawn by more than this is left over from an
 # earlier graph (a builder that reuses the path) and does not make the graph ready.
 STATUS_CLOCK_SLACK_S = 5.0
-RECORDING_SUFFIX = '.json'
 STUCK_STATUSES = frozenset({psutil.STATUS_STOPPED, psutil.STATUS_TRACING_STOP})
 
 
 def count_recordings(recordings_dir: Path) -> int:
-    """Number of finished recordings (`<run_id>.json` under its final name)."""
+    """Number of finished recordings (`<run_id>.json.gz` under its final name)."""
     try:
         with os.scandir(recordings_dir) as entries:
-            return sum(
-                1
-                for e in entries
-                if e.name.endswith(RECORDING_SUFFIX) and not e.name.startswith('.')
-            )
+            return sum(1 for e in entries if is_recording(e.name))
     except FileNotFoundError:
         return 0
+
+
+def hidden_bytes(recordings_dir: Path) -> int:
+    """Bytes of the hidden files (runs being written) directly in the recordings folder."""
+    total = 0
+    try:
+        with os.scandir(recordings_dir) as entries:
+            for entry in entries:
+                if entry.name.startswith(HIDDEN_PREFIX):
+                    with contextlib.suppress(FileNotFoundError):
+                        total += entry.stat(follow_symlinks=False).st_size
+    except FileNotFoundError:
+        return 0
+    return total
 
 
 def stuck_processes(pids: Mapping[str, int]) -> dict[str, str]:
@@ -78,6 +89,7 @@ class LivenessMonitor:
         self._recordings_dir_mtime: int | None = None
         self._recordings_at_start = count_recordings(recordings_dir)
         self.recordings = self._recordings_at_start
+        self.partial_bytes = 0  # size of the run in progress (its hidden files), last poll
 
     @property
     def ready(self) -> bool:
@@ -103,6 +115,7 @@ class LivenessMonitor:
         """Re-read the status file if it changed, rescan recordings if the folder changed."""
         self._poll_status(now)
         self._poll_recordings(now)
+        self.partial_bytes = hidden_bytes(self.recordings_dir)
 
     def _poll_status(self, now: float) -> None:
         """Read a replaced status file and note sim-time and foothold progress."""
