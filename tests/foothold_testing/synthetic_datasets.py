@@ -24,6 +24,7 @@ SCALE_M = HEIGHTMAP_SCALE_M
 FIRST_LAST_N = 4  # thesis 2.2.1
 SHORT_RUN_N = 10  # thesis 2.2.1
 BUILDER_VERSION = 'synthetic-1'
+STATE_SCHEMA_VERSION = 3  # the dataset schema that has other_feet_position_m
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,64 @@ class SyntheticConfig:
     p_after_slip: float = 0.05
     p_short_touchdown: float = 0.02
     seed: int = 0
+    # Robot state (schema 3 columns): with it, feet on the low side of a rolled trunk
+    # (left feet at roll > state_roll_rad, right feet at roll < -state_roll_rad) slip by
+    # state_slip_m more, a signal the patch alone cannot show.
+    with_state: bool = False
+    state_slip_m: float = 0.04
+    state_roll_rad: float = 0.08
+
+
+# A standing crawl in the body frame (x forward, y left; m): LF, RF, LH, RH.
+STANCE_BODY_M = np.array([[0.3, 0.2], [0.3, -0.2], [-0.3, 0.2], [-0.3, -0.2]])
+STANCE_NOISE_M = 0.03
+MAX_ROLL_RAD, MAX_PITCH_RAD = 0.2, 0.1
+
+
+def _quaternions(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """(N, 4) x y z w of ZYX Euler angles."""
+    cr, sr, cp, sp = np.cos(roll / 2), np.sin(roll / 2), np.cos(pitch / 2), np.sin(pitch / 2)
+    cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
+    return np.column_stack(
+        (
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy,
+        )
+    )
+
+
+def _state_columns(columns: dict, cfg: SyntheticConfig) -> dict[str, np.ndarray]:
+    """Body orientation and the four feet of a noisy crawl stance; adds the planted slip."""
+    rng = np.random.default_rng(cfg.seed + 1)  # its own stream: the patch columns stay as they are
+    n, foot = len(columns['slip_m']), columns['foot_id'].astype(np.int64)
+    roll = rng.uniform(-MAX_ROLL_RAD, MAX_ROLL_RAD, n)
+    pitch = rng.uniform(-MAX_PITCH_RAD, MAX_PITCH_RAD, n)
+    yaw = columns['body_yaw_rad'].astype(np.float64)
+    body = STANCE_BODY_M[None] + rng.normal(0.0, STANCE_NOISE_M, (n, 4, 2))
+    cos, sin = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    centre = rng.uniform(-9.0, 9.0, (n, 2))
+    world = np.zeros((n, 4, 3))
+    world[..., 0] = centre[:, :1] + cos * body[..., 0] - sin * body[..., 1]
+    world[..., 1] = centre[:, 1:] + sin * body[..., 0] + cos * body[..., 1]
+    world[..., 2] = rng.uniform(0.0, 0.03, (n, 1)) + 0.025
+    order = np.array([[k for k in range(4) if k != i] for i in range(4)])
+    left = (foot == 0) | (foot == 2)
+    low_side = np.where(left, roll > cfg.state_roll_rad, roll < -cfg.state_roll_rad)
+    slip = (
+        columns['slip_m'] + np.where(columns['filter_flags'] == 0, low_side, 0) * cfg.state_slip_m
+    )
+    own = world[np.arange(n), foot]
+    return {
+        'slip_m': slip.astype(np.float32),
+        'body_quaternion': _quaternions(roll, pitch, yaw).astype(np.float32),
+        'foot_touchdown_position_m': own.astype(np.float32),
+        'touchdown_position_m': (own - (0.0, 0.0, 0.025)).astype(np.float32),
+        'other_feet_position_m': np.take_along_axis(world, order[foot][:, :, None], axis=1).astype(
+            np.float32
+        ),
+    }
 
 
 def _patches(n: int, cfg: SyntheticConfig, rng: np.random.Generator):
@@ -96,7 +155,7 @@ def make_synthetic(cfg: SyntheticConfig = SyntheticConfig()) -> dict[str, np.nda
     flagged = flags != 0
     slip[flagged] = rng.uniform(0.0, 0.08, int(flagged.sum()))  # filtered rows are junk
     raw = relative + rng.uniform(0.0, 0.03, n)[:, None, None]
-    return {
+    columns = {
         'heightmap': normalise_patches(raw, SCALE_M),
         'heightmap_raw_m': raw.astype(np.float32),
         'slip_m': slip.astype(np.float32),
@@ -107,6 +166,9 @@ def make_synthetic(cfg: SyntheticConfig = SyntheticConfig()) -> dict[str, np.nda
         'body_yaw_rad': rng.uniform(-np.pi, np.pi, n).astype(np.float32),
         'touchdown_position_m': rng.uniform(-9.0, 9.0, (n, 3)).astype(np.float32),
     }
+    if cfg.with_state:
+        columns.update(_state_columns(columns, cfg))
+    return columns
 
 
 def write_synthetic(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Path:
@@ -115,6 +177,8 @@ def write_synthetic(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) 
     strings = h5py.string_dtype('utf-8')
     with h5py.File(path, 'w') as handle:
         handle.attrs['builder_version'] = BUILDER_VERSION
+        if cfg.with_state:
+            handle.attrs['schema_version'] = STATE_SCHEMA_VERSION
         group = handle.create_group(GROUP)
         for name, values in columns.items():
             if name in ('run_id', 'terrain_id'):

@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from foothold_learning.contract import loaded_bounds, slip_between
-from foothold_learning.dataset.build_config import FOOT_CODES, PATCH_CENTRE_FOOT, DatasetConfig
+from foothold_learning.dataset.build_config import (
+    FOOT_CODES,
+    FOOT_NAMES,
+    PATCH_CENTRE_FOOT,
+    DatasetConfig,
+)
 from foothold_learning.dataset.filters import run_filter_flags
 from foothold_learning.dataset.heightmap import dataset_patches
 from foothold_learning.errors import DatasetError
@@ -70,6 +75,7 @@ def run_rows(
     if has.any():
         max_displacement[has] = np.maximum.reduceat(distance, starts[has])
     quaternion = _body_quaternion_at(recording, t0)
+    others = other_feet_at(footholds, t0)
     yaw = quaternion_yaw(quaternion)
     delta = p1 - p0
     direction = wrap_angle(np.arctan2(delta[:, 1], delta[:, 0]) - yaw)
@@ -99,6 +105,7 @@ def run_rows(
         'liftoff_position_m': p1,
         'foot_touchdown_position_m': c0,
         'foot_liftoff_position_m': c1,
+        'other_feet_position_m': others,
         'patch_centre_m': centre,
         'patch_heading_rad': heading,
         'touchdown_time_s': t0,
@@ -112,6 +119,37 @@ def run_rows(
         'time_s': times - np.repeat(t0, lengths),
     }
     return columns, paths
+
+
+def other_feet_at(footholds: list, times_s: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) last known ball centre of each other foot at each foothold's time.
+
+    Per foot, the stance samples of all its footholds sorted by time, the ball centre (the
+    contact point for footholds recorded without one); the sample at or before the time.
+    Other feet in foot-id order without the foothold's own foot; NaN where a foot has no
+    sample yet (or the time is NaN).
+    """
+    n = len(footholds)
+    known = {}
+    for code, name in enumerate(FOOT_NAMES):
+        own = [f for f in footholds if f.foot_id == name and f.n_samples]
+        if own:
+            times = np.concatenate([f.timestamps for f in own])
+            points = np.concatenate(
+                [f.foot_centre if f.foot_centre is not None else f.foot_position for f in own]
+            )
+            order = np.argsort(times, kind='stable')
+            known[code] = (times[order], points[order])
+    out = np.full((n, len(FOOT_NAMES), 3), np.nan)
+    times_s = np.asarray(times_s, dtype=np.float64)
+    ok = np.isfinite(times_s)
+    for code, (times, points) in known.items():
+        index = np.searchsorted(times, np.where(ok, times_s, -np.inf), side='right') - 1
+        found = ok & (index >= 0)
+        out[found, code] = points[index[found]]
+    own = np.array([FOOT_CODES[f.foot_id] for f in footholds], dtype=np.int64)
+    keep = np.array([[k for k in range(len(FOOT_NAMES)) if k != i] for i in range(4)])
+    return np.take_along_axis(out, keep[own][:, :, None], axis=1) if n else out[:, :3]
 
 
 def _body_quaternion_at(recording: Recording, times_s: np.ndarray) -> np.ndarray:

@@ -83,6 +83,13 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
         'liftoff_position_m': Field(f4, (3,), 'm', 'last contact point before lift-off, world'),
         'foot_touchdown_position_m': Field(f4, (3,), 'm', 'ball centre at touchdown, world'),
         'foot_liftoff_position_m': Field(f4, (3,), 'm', 'ball centre at lift-off, world'),
+        'other_feet_position_m': Field(
+            f4,
+            (3, 3),
+            'm',
+            'last known ball centre (contact point without one) of each other foot at '
+            'touchdown, foot-id order without the foot itself, world; NaN: not known yet',
+        ),
         'patch_centre_m': Field(
             f8,
             (3,),

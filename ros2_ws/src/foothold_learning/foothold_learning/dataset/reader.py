@@ -41,6 +41,14 @@ TARGETS = (TARGET_FOOT, TARGET_CONTACT)
 TARGET_COLUMNS = {TARGET_FOOT: 'foot_slip_m, ball centre', TARGET_CONTACT: 'slip_m, contact point'}
 FOOT_LABEL_FIELDS = ('foot_slip_m', 'has_foot_centre')
 VERSION_ATTRS = ('builder_version', 'schema_version', 'version')
+# What the robot-state inputs (state_inputs.state_features) are computed from at load time.
+STATE_SOURCE_FIELDS = (
+    'foot_id',
+    'body_quaternion',
+    'foot_touchdown_position_m',
+    'touchdown_position_m',
+    'other_feet_position_m',
+)
 HASH_CHUNK_BYTES = 1 << 20
 
 
@@ -68,6 +76,10 @@ class FootholdDataset:
     foot_slip_m: np.ndarray | None = None  # (N,) ball-centre label; None: file has none
     patch_centre: str = TARGET_CONTACT  # where the patches are centred ('foot' | 'contact')
     rows_dropped: int = 0  # rows of the file left out for this target (no ball centre)
+    # (N, STATE_FEATURES) float32 robot state at touchdown (state_inputs; NaN where a foot was
+    # not known yet); None: the file has no other_feet_position_m (schema version 2)
+    state: np.ndarray | None = None
+    schema_version: int | None = None  # the file's, None when it records none
 
     def __len__(self) -> int:
         """Number of footholds (rows)."""
@@ -154,6 +166,7 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
             name: _read_field(group, name, n_rows, str(path), version) for name in REQUIRED_FIELDS
         }
         optional = {name: (group[name][()] if name in group else None) for name in OPTIONAL_FIELDS}
+        state = _state_vectors(group, n_rows, str(path), version)
         foot = {
             name: _read_field(group, name, n_rows, str(path), version)
             for name in FOOT_LABEL_FIELDS
@@ -188,8 +201,40 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
             else None
         ),
         patch_centre=centre,
+        state=state,
+        schema_version=None if schema is None else int(schema),
     )
     return select_target(dataset, target, foot.get('has_foot_centre'))
+
+
+def _state_vectors(group: h5py.Group, n_rows: int, where: str, version: str):
+    """The robot-state vectors of every row, or None when the file lacks their sources.
+
+    The candidate is the ball centre at touchdown, the contact point where there is none.
+    """
+    if any(name not in group for name in STATE_SOURCE_FIELDS):
+        return None
+    from foothold_learning.state_inputs import state_features
+
+    shapes = {'body_quaternion': (4,), 'other_feet_position_m': (3, 3)}
+    values = {}
+    for name in STATE_SOURCE_FIELDS:
+        column = group[name][()]
+        expected = shapes.get(name, (3,) if name.endswith('_m') else ())
+        if column.shape != (n_rows, *expected):
+            raise DatasetError(
+                f'{where}: /{GROUP}/{name} has shape {column.shape}, expected '
+                f'{(n_rows, *expected)} (builder version: {version}); rebuild the dataset'
+            )
+        values[name] = column
+    candidate = np.where(
+        np.isfinite(values['foot_touchdown_position_m']),
+        values['foot_touchdown_position_m'],
+        values['touchdown_position_m'],
+    )
+    return state_features(
+        values['foot_id'], values['body_quaternion'], candidate, values['other_feet_position_m']
+    )
 
 
 def attrs_text(value: object) -> str:
