@@ -55,6 +55,50 @@ def build_campaign(root: Path) -> Campaign:
     return Campaign(root, dataset, models, svr_meta, cnn_meta)
 
 
+# Robot-state models (--inputs patch+state) on a dataset whose extra slip only the state shows.
+STATE_PLANTED = SyntheticConfig(n_terrains=3, runs_per_terrain=10, seed=11, with_state=True)
+STATE_CNN = CnnConfig(fc_sizes=(64, 32))
+STATE_CNN_TRAIN = CnnTrainConfig(epochs=12, patience_epochs=6, seed=0)
+
+
+@dataclass(frozen=True)
+class StateCampaign:
+    """The state dataset, a folder of patch models and one of patch+state models."""
+
+    dataset: Path
+    patch_models: Path
+    state_models: Path
+    metas: dict  # {(inputs, model): sidecar}
+
+
+@functools.cache
+def build_state_campaign(root: Path) -> StateCampaign:
+    """Write the state dataset and train svr + cnn with each of the two inputs once."""
+    root.mkdir(parents=True, exist_ok=True)
+    dataset = write_synthetic(root / 'state_dataset.h5', STATE_PLANTED)
+    folders = {'patch': root / 'patch_models', 'patch+state': root / 'state_models'}
+    metas = {}
+    for inputs, folder in folders.items():
+        metas[inputs, 'svr'] = train(dataset, 'svr', folder, SPLIT, progress=False, inputs=inputs)
+        metas[inputs, 'cnn'] = train(
+            dataset,
+            'cnn',
+            folder,
+            SPLIT,
+            cnn_config=STATE_CNN,
+            cnn_train=STATE_CNN_TRAIN,
+            progress=False,
+            inputs=inputs,
+        )
+    return StateCampaign(dataset, folders['patch'], folders['patch+state'], metas)
+
+
+@pytest.fixture(scope='session', name='state_campaign')
+def state_campaign_fixture(tmp_path_factory: pytest.TempPathFactory) -> StateCampaign:
+    """Patch and patch+state models trained on one robot-state dataset."""
+    return build_state_campaign(tmp_path_factory.getbasetemp() / 'state_campaign')
+
+
 @pytest.fixture(scope='session', name='campaign')
 def campaign_fixture(tmp_path_factory: pytest.TempPathFactory) -> Campaign:
     """The shared planted-signal dataset with an SVR and a CNN trained on it."""

@@ -25,6 +25,7 @@ from foothold_learning.models.model_configs import (
     CnnTrainConfig,
     SvrConfig,
 )
+from foothold_learning.models.model_inputs import INPUTS, INPUTS_PATCH, INPUTS_STATE, dataset_state
 from foothold_learning.models.splits import SplitConfig
 from foothold_learning.runtime import prepare_environment
 
@@ -122,6 +123,8 @@ def _train(args: argparse.Namespace) -> int:
     if args.batch_norm:
         cnn = replace(cnn, batch_norm=True)
     dataset = load_dataset(args.dataset, args.target)
+    if args.inputs == INPUTS_STATE:
+        dataset_state(dataset)  # a dataset without the state: one line, before any training
     models = ('svr', 'cnn') if args.model == 'both' else (args.model,)
     for model in models:
         meta = train(
@@ -135,6 +138,7 @@ def _train(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=not args.quiet,
             dataset=dataset,
+            inputs=args.inputs,
         )
         val = meta['metrics']['val_balanced']
         print(
@@ -371,6 +375,14 @@ def _add_train(subparsers) -> None:
     )
     add_target_argument(p)
     _add_training_options(p)
+    p.add_argument(
+        '--inputs',
+        choices=INPUTS,
+        default=INPUTS_PATCH,
+        help=f"what the model reads: '{INPUTS_PATCH}' (the thesis's height patch) or "
+        f"'{INPUTS_STATE}' (also foot id, trunk roll and pitch, the other feet and the "
+        'support triangles; datasets of schema 3)',
+    )
     p.add_argument(
         '--cnn-variant',
         choices=sorted(CNN_VARIANTS),

@@ -156,6 +156,16 @@ BAD_CALLS = {
 }
 
 
+def test_state_inputs_on_a_dataset_without_state_ask_for_a_rebuild(tmp_path, capsys):
+    dataset = write_synthetic(tmp_path / 'v2.h5', TINY)  # no other_feet_position_m
+    argv = f'train {dataset} --model both --inputs patch+state --out {tmp_path}/m --quiet'
+    assert main(argv.split()) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert 'no robot state' in err and 'rebuild it with `foothold dataset`' in err, err
+    assert not (tmp_path / 'm').exists()
+
+
 @pytest.mark.parametrize('case', sorted(BAD_CALLS))
 def test_errors_become_one_line_and_exit_code_2(case, tmp_path, capsys):
     argv, words = BAD_CALLS[case]

@@ -13,9 +13,11 @@ from foothold_learning.dataset.reader import FootholdDataset, load_dataset
 from foothold_learning.evaluation.evaluation_configs import EvaluationConfig
 from foothold_learning.evaluation.metrics import rmse
 from foothold_learning.evaluation.scorecard import score_splits
-from foothold_learning.models.cnn import CnnConfig, predict_patches
+from foothold_learning.models.cnn import CnnConfig
 from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
 from foothold_learning.models.model_directory import LoadedModels, load_models, trained_target
+from foothold_learning.models.model_inputs import INPUTS_STATE, dataset_state, model_inputs
+from foothold_learning.models.predictors import rows_predictor
 from foothold_learning.models.svr import SvrConfig, fit_svr
 from foothold_learning.reporting.figures import plot_learning_curve, plot_scatter
 from foothold_learning.reporting.tables import scorecard_markdown
@@ -38,9 +40,9 @@ def _predictions(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarra
     """Predictions of every loaded model on some rows."""
     out = {}
     if models.svr is not None:
-        out['svr'] = models.svr.predict(dataset.heightmap_raw_m[rows])
+        out['svr'] = rows_predictor(models.svr, dataset)(rows)
     if models.cnn is not None:
-        out['cnn'] = predict_patches(models.cnn, dataset.heightmap[rows])
+        out['cnn'] = rows_predictor(models.cnn, dataset)(rows)
     return out
 
 
@@ -62,10 +64,14 @@ def _curve_point(
     slip, target = dataset.slip_m[rows], dataset.slip_m[val_rows]
     point = {'mean': rmse(np.full(target.size, slip.mean()), target)}
     if models.svr_meta is not None:
+        state = _state_of(models.svr_meta, dataset)
         pipeline, _ = fit_svr(
-            dataset.heightmap_raw_m[rows], slip, config=svr_config_from_meta(models.svr_meta)
+            dataset.heightmap_raw_m[rows],
+            slip,
+            config=svr_config_from_meta(models.svr_meta),
+            state=None if state is None else state[rows],
         )
-        point['svr'] = rmse(pipeline.predict(dataset.heightmap_raw_m[val_rows]), target)
+        point['svr'] = rmse(rows_predictor(pipeline, dataset)(val_rows), target)
     if models.cnn_meta is not None:
         train = CnnTrainConfig(**models.cnn_meta['train_config'])
         regressor = CnnRegressor(
@@ -73,10 +79,23 @@ def _curve_point(
             replace(train, seed=train.seed + seed_offset),
             progress=False,
         )
-        regressor.fit(dataset.heightmap[rows], slip, dataset.heightmap[val_rows], target)
-        point['cnn'] = rmse(regressor.predict(dataset.heightmap[val_rows]), target)
+        state = _state_of(models.cnn_meta, dataset)
+        regressor.fit(
+            dataset.heightmap[rows],
+            slip,
+            dataset.heightmap[val_rows],
+            target,
+            state=None if state is None else state[rows],
+            val_state=None if state is None else state[val_rows],
+        )
+        point['cnn'] = rmse(rows_predictor(regressor, dataset)(val_rows), target)
         point['cnn_epochs_run'] = regressor.n_epochs_run_
     return point
+
+
+def _state_of(meta: dict, dataset: FootholdDataset) -> np.ndarray | None:
+    """The dataset's state if the model of this sidecar reads it, else None."""
+    return dataset_state(dataset) if model_inputs(meta) == INPUTS_STATE else None
 
 
 def learning_curve(

@@ -9,13 +9,14 @@ import numpy as np
 
 from foothold_learning.artifacts import atomic_path, write_json
 from foothold_learning.contract import HEIGHTMAP_SCALE_M as DEFAULT_HEIGHTMAP_SCALE_M
-from foothold_learning.errors import TerrainInputError
+from foothold_learning.errors import ModelFileError, TerrainInputError
 from foothold_learning.maps.map_configs import SLOW_REGION_PX, ZoomWindow
 from foothold_learning.maps.svr_map import MAP_DTYPE, tolerance_m
 from foothold_learning.maps.terrain_scores import as_terrain, score_patches_slow, score_terrain
 from foothold_learning.maps.zoom_window import plot_scoremap_zoom
 from foothold_learning.models.model_configs import TORCH_THREADS
 from foothold_learning.models.model_directory import load_models
+from foothold_learning.models.model_inputs import INPUTS_PATCH, INPUTS_STATE, model_inputs
 from foothold_learning.reporting.figures import plot_scoremap
 
 FAST_SLOW_ATOL_M = 1e-6  # fast and slow must agree to a micrometre of slip
@@ -78,6 +79,13 @@ def write_scoremap(
     zoom = zoom or ZoomWindow()
     zoom.check(terrain.heights_m.shape, terrain.resolution_m)  # before the slow part
     models = load_models(models_dir)
+    stateful = [n for n, m in models.metas().items() if model_inputs(m) == INPUTS_STATE]
+    if stateful:
+        raise ModelFileError(
+            f'the {" and ".join(stateful)} in {models_dir} read the robot state '
+            f'(--inputs {INPUTS_STATE}), which a whole map does not have; score maps with '
+            f'models trained with --inputs {INPUTS_PATCH}'
+        )
     meta = next(iter(models.metas().values()))['dataset']
     scale = float(meta.get('heightmap_scale_m', DEFAULT_HEIGHTMAP_SCALE_M))
     pitch = float(meta.get('pixel_pitch_m', terrain.resolution_m))

@@ -20,6 +20,11 @@ Variants (model_configs.CNN_VARIANTS, `--cnn-variant`): 'thesis' is the thesis l
 'valid' padding; 'modern' is 'replicate' padding plus BatchNorm2d after each convolution
 (ours, not thesis).
 
+Robot state (`--inputs patch+state`, ours after thesis Outlook 5.1): a vector branch, a small
+MLP (STATE_BRANCH_SIZES, ReLU) on the standardised state (model_inputs.StateScaler; its mean
+and std are buffers, so forward() takes the raw state), concatenated with the flattened conv
+features before the FC layers. A patch-only net has no branch and no state buffers.
+
 Activations: ReLU after both convolutions and both hidden FC layers (thesis 2.5: ReLU, the
 common choice); linear output. The net predicts standardised slip; the training set's mean and
 std are buffers, so forward() returns metres.
@@ -46,8 +51,15 @@ from foothold_learning.artifacts import (
 )
 from foothold_learning.errors import ModelFileError
 from foothold_learning.models.model_configs import CNN_VARIANTS, PADDINGS, CnnConfig
+from foothold_learning.models.model_inputs import (
+    INPUTS_PATCH,
+    INPUTS_STATE,
+    StateScaler,
+    state_sidecar,
+)
 
 CNN_FILE, CNN_META = 'cnn.pt', 'cnn.json'
+STATE_BRANCH_SIZES = (32, 32)  # ours: 18 state values need no more than a small MLP
 PATCH_BATCH = 4096  # patches per forward() in the batched (exact reference) path
 
 
@@ -67,7 +79,12 @@ class FootholdCnn(nn.Module):
     """Patch (B, 20, 20) normalised heightmap -> predicted slip (B,) in metres."""
 
     def __init__(
-        self, config: CnnConfig = CnnConfig(), slip_mean_m: float = 0.0, slip_std_m: float = 1.0
+        self,
+        config: CnnConfig = CnnConfig(),
+        slip_mean_m: float = 0.0,
+        slip_std_m: float = 1.0,
+        state_features: int = 0,
+        state_sizes: tuple[int, ...] = STATE_BRANCH_SIZES,
     ) -> None:
         super().__init__()
         if config.padding not in PADDINGS:
@@ -90,7 +107,18 @@ class FootholdCnn(nn.Module):
         with torch.no_grad():
             n_flat = self._features(torch.zeros(1, 1, config.input_px, config.input_px))
         self.train()
-        sizes = (n_flat.shape[1], *config.fc_sizes)
+        self.state_features = int(state_features)
+        self.state_sizes = tuple(state_sizes) if self.state_features else ()
+        n_state = 0
+        if self.state_features:
+            branch: list[nn.Module] = []
+            for n_in, n_out in itertools.pairwise((self.state_features, *self.state_sizes)):
+                branch += [nn.Linear(n_in, n_out), nn.ReLU()]
+            self.state_branch = nn.Sequential(*branch)
+            n_state = self.state_sizes[-1] if self.state_sizes else self.state_features
+            self.register_buffer('state_mean', torch.zeros(self.state_features))
+            self.register_buffer('state_std', torch.ones(self.state_features))
+        sizes = (n_flat.shape[1] + n_state, *config.fc_sizes)
         layers: list[nn.Module] = []
         for n_in, n_out in itertools.pairwise(sizes):
             layers += [nn.Linear(n_in, n_out), nn.ReLU()]
@@ -105,27 +133,59 @@ class FootholdCnn(nn.Module):
         x = self.pool2(F.relu(self.bn2(self.conv2(self.pad2(self.drop1(x))))))
         return torch.flatten(self.drop2(x), 1)
 
-    def forward_standardised(self, x: torch.Tensor) -> torch.Tensor:
+    def set_state_scaler(self, scaler: StateScaler) -> None:
+        """Store the training state's mean and std (buffers, saved with the weights)."""
+        self.state_mean.copy_(torch.as_tensor(scaler.mean, dtype=torch.float32))
+        self.state_std.copy_(torch.as_tensor(scaler.std, dtype=torch.float32))
+
+    def forward_standardised(
+        self, x: torch.Tensor, state: torch.Tensor | None = None
+    ) -> torch.Tensor:
         """Prediction in units of the training slip std around its mean (what MSE sees)."""
         if x.dim() == 3:
             x = x.unsqueeze(1)
-        return self.head(self._features(x)).squeeze(1)
+        features = self._features(x)
+        if self.state_features:
+            if state is None:
+                raise ValueError('this cnn reads the robot state; pass state (B, 18)')
+            scaled = torch.nan_to_num((state - self.state_mean) / self.state_std, nan=0.0)
+            features = torch.cat((features, self.state_branch(scaled)), dim=1)
+        return self.head(features).squeeze(1)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, state: torch.Tensor | None = None) -> torch.Tensor:
         """Predicted slip in metres."""
-        return self.forward_standardised(x) * self.slip_std_m + self.slip_mean_m
+        return self.forward_standardised(x, state) * self.slip_std_m + self.slip_mean_m
 
 
 def predict_patches(
-    model: FootholdCnn, heightmaps: np.ndarray, batch: int = PATCH_BATCH
+    model: FootholdCnn,
+    heightmaps: np.ndarray,
+    batch: int = PATCH_BATCH,
+    state: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Predict (N, 20, 20) normalised heightmaps in eval mode, in batches; returns metres."""
+    """Predict (N, 20, 20) normalised heightmaps in eval mode, in batches; returns metres.
+
+    A net with a state branch needs `state` (N, 18), raw (it standardises it); a patch-only
+    net ignores it.
+    """
     model.eval()
     data = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
+    if model.state_features and state is None:
+        raise ModelFileError(
+            'this cnn was trained with --inputs patch+state and needs the robot state of '
+            'every foothold; give it the state, or use a model trained with --inputs patch'
+        )
+    vectors = None
+    if model.state_features:
+        vectors = torch.from_numpy(np.ascontiguousarray(state, dtype=np.float32))
     out = []
     with torch.no_grad():
         for start in range(0, data.shape[0], batch):
-            out.append(model(data[start : start + batch]).numpy())
+            if vectors is None:
+                out.append(model(data[start : start + batch]).numpy())
+            else:
+                stop = start + batch
+                out.append(model(data[start:stop], vectors[start:stop]).numpy())
     return np.concatenate(out) if out else np.zeros(0, dtype=np.float32)
 
 
@@ -144,6 +204,16 @@ def save_cnn(
         'n_parameters': int(sum(p.numel() for p in model.parameters())),
         'input': 'heightmap (N, 20, 20) normalised 0.5*(h - h[10,10])/scale + 0.5',
     }
+    if model.state_features:
+        scaler = StateScaler(model.state_mean.double().numpy(), model.state_std.double().numpy())
+        sidecar.update(state_sidecar(INPUTS_STATE, scaler))
+        sidecar['state_branch'] = {
+            'features': model.state_features,
+            'hidden_sizes': list(model.state_sizes),
+        }
+        sidecar['input'] += '; state (N, 18) raw (state_inputs), standardised by the net'
+    else:
+        sidecar.update(state_sidecar(INPUTS_PATCH, None))
     write_json(directory / CNN_META, sidecar, overwrite)
     return directory / CNN_FILE
 
@@ -152,7 +222,12 @@ def load_cnn(directory: str | Path) -> tuple[FootholdCnn, dict]:
     """Rebuild the net from cnn.json, load cnn.pt, return it in eval mode with the sidecar."""
     path, meta_path = model_files(directory, 'cnn', CNN_FILE, CNN_META)
     meta = read_json(meta_path)
-    model = FootholdCnn(CnnConfig.from_dict(meta['architecture']))
+    branch = meta.get('state_branch') or {}
+    model = FootholdCnn(
+        CnnConfig.from_dict(meta['architecture']),
+        state_features=int(branch.get('features', 0)),
+        state_sizes=tuple(branch.get('hidden_sizes', STATE_BRANCH_SIZES)),
+    )
     try:
         state = torch.load(path, map_location='cpu', weights_only=True)
     except Exception as err:  # noqa: BLE001 - unpickling a damaged file raises anything
@@ -170,6 +245,8 @@ def load_cnn(directory: str | Path) -> tuple[FootholdCnn, dict]:
 
 def export_onnx(model: FootholdCnn, path: str | Path) -> str:
     """Export to ONNX if the optional onnx package is installed; returns what happened."""
+    if model.state_features:
+        return 'skipped: the ONNX export covers patch-only nets'
     try:
         import onnx  # noqa: F401 (only probing that the optional exporter dependency exists)
     except ImportError:

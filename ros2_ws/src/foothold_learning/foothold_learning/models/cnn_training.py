@@ -13,6 +13,7 @@ from tqdm import tqdm
 from foothold_learning.evaluation.metrics import rmse
 from foothold_learning.models.cnn import FootholdCnn, predict_patches
 from foothold_learning.models.model_configs import CnnConfig, CnnTrainConfig
+from foothold_learning.models.model_inputs import StateScaler
 from foothold_learning.runtime import warn_if_spinning
 
 
@@ -35,8 +36,14 @@ class CnnRegressor:
         slip_m: np.ndarray,
         val_heightmaps: np.ndarray | None = None,
         val_slip_m: np.ndarray | None = None,
+        state: np.ndarray | None = None,
+        val_state: np.ndarray | None = None,
     ) -> CnnRegressor:
-        """Train; keep the weights of the epoch with the lowest validation RMSE (or the last)."""
+        """Train; keep the weights of the epoch with the lowest validation RMSE (or the last).
+
+        With `state` (N, 18 raw robot-state values) the net gets its vector branch, whose
+        standardisation is fitted on this training state.
+        """
         cfg = self.train_config
         warn_if_spinning(cfg.threads)
         torch.set_num_threads(cfg.threads)
@@ -44,11 +51,18 @@ class CnnRegressor:
         generator = torch.Generator().manual_seed(cfg.seed)
         slip = np.asarray(slip_m, dtype=np.float64)
         mean, std = float(slip.mean()), float(slip.std()) or 1.0
-        model = FootholdCnn(self.config, mean, std)
         inputs = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
+        tensors = (inputs,)
+        if state is None:
+            model = FootholdCnn(self.config, mean, std)
+        else:
+            state = np.asarray(state, dtype=np.float32)
+            model = FootholdCnn(self.config, mean, std, state_features=state.shape[1])
+            model.set_state_scaler(StateScaler.fit(state))
+            tensors = (inputs, torch.from_numpy(np.ascontiguousarray(state)))
         targets = torch.from_numpy(((slip - mean) / std).astype(np.float32))
         loader = DataLoader(
-            TensorDataset(inputs, targets),
+            TensorDataset(*tensors, targets),
             batch_size=cfg.batch_size,
             shuffle=True,
             generator=generator,
@@ -69,18 +83,20 @@ class CnnRegressor:
         )
         for epoch in epochs:
             model.train()
-            for batch_x, batch_y in loader:
+            for *batch_x, batch_y in loader:
                 optimiser.zero_grad()
-                loss = loss_fn(model.forward_standardised(batch_x), batch_y)
+                loss = loss_fn(model.forward_standardised(*batch_x), batch_y)
                 loss.backward()
                 optimiser.step()
             record = {
                 'epoch': epoch,
-                'train_rmse_m': rmse(predict_patches(model, heightmaps), slip),
+                'train_rmse_m': rmse(predict_patches(model, heightmaps, state=state), slip),
             }
             score = record['train_rmse_m']
             if has_val:
-                record['val_rmse_m'] = rmse(predict_patches(model, val_heightmaps), val_slip_m)
+                record['val_rmse_m'] = rmse(
+                    predict_patches(model, val_heightmaps, state=val_state), val_slip_m
+                )
                 score = record['val_rmse_m']
             history.append(record)
             epochs.set_postfix({k: f'{v:.4f}' for k, v in record.items() if k != 'epoch'})
@@ -99,6 +115,6 @@ class CnnRegressor:
         self.n_epochs_run_ = len(history)
         return self
 
-    def predict(self, heightmaps: np.ndarray) -> np.ndarray:
-        """Predicted slip in metres."""
-        return predict_patches(self.model_, heightmaps)
+    def predict(self, heightmaps: np.ndarray, state: np.ndarray | None = None) -> np.ndarray:
+        """Predicted slip in metres (`state` for a net trained with it)."""
+        return predict_patches(self.model_, heightmaps, state=state)

@@ -26,7 +26,20 @@ from foothold_learning.artifacts import (
 )
 from foothold_learning.errors import ModelFileError
 from foothold_learning.models.model_configs import SvrConfig
-from foothold_learning.models.svr_features import FEATURE_DEFINITION, FEATURE_NAMES, patch_features
+from foothold_learning.models.model_inputs import (
+    INPUTS_PATCH,
+    INPUTS_STATE,
+    StateScaler,
+    check_inputs,
+    state_sidecar,
+)
+from foothold_learning.models.svr_features import (
+    FEATURE_DEFINITION,
+    FEATURE_NAMES,
+    PATCH_SIZE_PX,
+    patch_features,
+)
+from foothold_learning.state_inputs import STATE_FEATURE_NAMES
 
 # Kernel entries per block (rows x support vectors), 1 MB in float64: the block stays in the
 # CPU cache between the matmul, exp and mat-vec passes. Measured on 100k x 5876 entries, 2
@@ -53,11 +66,58 @@ class PatchFeatures(TransformerMixin, BaseEstimator):
         return np.asarray(FEATURE_NAMES, dtype=object)
 
 
-def make_svr_pipeline(config: SvrConfig = SvrConfig()) -> Pipeline:
-    """The unfitted features -> scaler -> SVR pipeline."""
+class PatchStateFeatures(TransformerMixin, BaseEstimator):
+    """(N, 400 + 18) rows [patch in metres, flattened; robot state] -> the 5 patch features
+    followed by the 18 state features (svr_rows builds the rows). A NaN state value (a foot
+    not known yet) becomes the training mean of its feature, learnt in fit."""
+
+    def fit(self, X, y=None):
+        """Learn the mean of each state feature (for unknown values); returns self."""
+        state = self._split(X)[1]
+        with np.errstate(all='ignore'):
+            self.state_mean_ = np.nan_to_num(np.nanmean(state, axis=0))
+        self.n_features_out_ = len(FEATURE_NAMES) + len(STATE_FEATURE_NAMES)
+        return self
+
+    def transform(self, X):
+        """Patch features, then the state with NaN replaced by the training mean."""
+        patches, state = self._split(X)
+        state = np.where(np.isfinite(state), state, self.state_mean_)
+        return np.hstack((patch_features(patches), state))
+
+    def get_feature_names_out(self, input_features=None):
+        """Feature names, for sklearn's introspection."""
+        return np.asarray((*FEATURE_NAMES, *STATE_FEATURE_NAMES), dtype=object)
+
+    @staticmethod
+    def _split(X) -> tuple[np.ndarray, np.ndarray]:
+        rows = np.asarray(X, dtype=np.float64)
+        width = PATCH_SIZE_PX * PATCH_SIZE_PX + len(STATE_FEATURE_NAMES)
+        if rows.ndim != 2 or rows.shape[1] != width:
+            raise ModelFileError(
+                f'this svr reads the patch and the robot state ({width} values a row), got '
+                f'an array of shape {rows.shape}; give it the state (svr_rows)'
+            )
+        patches = rows[:, : PATCH_SIZE_PX * PATCH_SIZE_PX].reshape(
+            -1, PATCH_SIZE_PX, PATCH_SIZE_PX
+        )
+        return patches, rows[:, PATCH_SIZE_PX * PATCH_SIZE_PX :]
+
+
+def svr_rows(patches_m: np.ndarray, state: np.ndarray | None) -> np.ndarray:
+    """What an SVR pipeline reads: the patches alone, or [flattened patch, state] rows."""
+    if state is None:
+        return patches_m
+    patches = np.asarray(patches_m, dtype=np.float64)
+    return np.hstack((patches.reshape(len(patches), -1), np.asarray(state, dtype=np.float64)))
+
+
+def make_svr_pipeline(config: SvrConfig = SvrConfig(), inputs: str = INPUTS_PATCH) -> Pipeline:
+    """The unfitted features -> scaler -> SVR pipeline (state features after the patch's)."""
+    features = PatchFeatures() if check_inputs(inputs) == INPUTS_PATCH else PatchStateFeatures()
     return Pipeline(
         [
-            ('features', PatchFeatures()),
+            ('features', features),
             ('scaler', StandardScaler()),
             (
                 'svr',
@@ -78,12 +138,15 @@ def fit_svr(
     slip_m: np.ndarray,
     groups: np.ndarray | None = None,
     config: SvrConfig = SvrConfig(),
+    state: np.ndarray | None = None,
 ) -> tuple[Pipeline, dict | None]:
     """Fit the pipeline; with config.grid_search, pick C/epsilon/gamma by GroupKFold on runs.
 
+    With `state` (N, 18) the pipeline reads the robot state too (inputs 'patch+state').
     Returns the fitted pipeline and the grid report (None without grid search).
     """
-    pipeline = make_svr_pipeline(config)
+    pipeline = make_svr_pipeline(config, INPUTS_PATCH if state is None else INPUTS_STATE)
+    patches_m = svr_rows(patches_m, state)
     if not config.grid_search:
         return pipeline.fit(patches_m, slip_m), None
     search = GridSearchCV(
@@ -198,8 +261,26 @@ def save_svr(
         'feature_definition': FEATURE_DEFINITION,
         'input': 'heightmap_raw_m (N, 20, 20) metres',
     }
+    if svr_inputs(pipeline) == INPUTS_STATE:
+        scaler = pipeline.named_steps['scaler']
+        n = len(FEATURE_NAMES)
+        sidecar.update(
+            features=[*FEATURE_NAMES, *STATE_FEATURE_NAMES],
+            input='[heightmap_raw_m (400 values, metres), state (18)] rows (svr.svr_rows)',
+            **state_sidecar(
+                INPUTS_STATE, StateScaler(scaler.mean_[n:].copy(), scaler.scale_[n:].copy())
+            ),
+        )
+    else:
+        sidecar.update(state_sidecar(INPUTS_PATCH, None))
     write_json(directory / SVR_META, sidecar, overwrite)
     return directory / SVR_FILE
+
+
+def svr_inputs(pipeline: Pipeline) -> str:
+    """What a fitted pipeline reads: 'patch' or 'patch+state'."""
+    features = pipeline.named_steps['features']
+    return INPUTS_STATE if isinstance(features, PatchStateFeatures) else INPUTS_PATCH
 
 
 def load_svr(directory: str | Path) -> tuple[Pipeline, dict]:

@@ -18,6 +18,13 @@ from foothold_learning.evaluation.metrics import regression_metrics
 from foothold_learning.evaluation.scorecard import KINDS, training_baseline
 from foothold_learning.models.cnn import CNN_META, CnnConfig, export_onnx, save_cnn
 from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
+from foothold_learning.models.model_inputs import (
+    INPUTS_PATCH,
+    INPUTS_STATE,
+    check_inputs,
+    dataset_state,
+)
+from foothold_learning.models.predictors import RowPredictor, rows_predictor
 from foothold_learning.models.splits import SET_NAMES, SplitConfig, Splits, make_splits
 from foothold_learning.models.svr import SVR_META, SvrConfig, fit_svr, save_svr
 
@@ -55,13 +62,13 @@ def _inputs(dataset: FootholdDataset, model: str) -> np.ndarray:
     return dataset.heightmap_raw_m if model == 'svr' else dataset.heightmap
 
 
-def set_metrics(predict, dataset: FootholdDataset, splits: Splits, model: str) -> dict:
+def set_metrics(predict_rows: RowPredictor, dataset: FootholdDataset, splits: Splits) -> dict:
     """Metrics of one model and of the training-mean predictor on every non-empty set.
 
     The mean predictor of a set is the mean of the training set of the same kind (natural or
     rebalanced), see scorecard.py.
     """
-    inputs, out = _inputs(dataset, model), {}
+    out = {}
     for kind in KINDS:
         sets = getattr(splits, kind)
         baseline = training_baseline(dataset.slip_m, sets['train'], kind)
@@ -69,7 +76,7 @@ def set_metrics(predict, dataset: FootholdDataset, splits: Splits, model: str) -
             if rows.size:
                 target = dataset.slip_m[rows]
                 out[f'{name}_{kind}'] = {
-                    **regression_metrics(predict(inputs[rows]), target, baseline.mean_m),
+                    **regression_metrics(predict_rows(rows), target, baseline.mean_m),
                     'mean_from': baseline.train_set,
                 }
     return out
@@ -111,8 +118,13 @@ def train(
     overwrite: bool = False,
     progress: bool = True,
     dataset: FootholdDataset | None = None,
+    inputs: str = INPUTS_PATCH,
 ) -> dict:
-    """Train one model on the training set and write its files into out_dir; returns sidecar."""
+    """Train one model on the training set and write its files into out_dir; returns sidecar.
+
+    `inputs` 'patch+state' adds the robot state (model_inputs); the dataset must have it.
+    """
+    check_inputs(inputs)
     split_config, svr_config = split_config or SplitConfig(), svr_config or SvrConfig()
     cnn_config, cnn_train = cnn_config or CnnConfig(), cnn_train or CnnTrainConfig()
     if model not in MODELS:
@@ -122,26 +134,36 @@ def train(
     check_writable(out_dir / meta_name, overwrite)
     out_dir.mkdir(parents=True, exist_ok=True)
     dataset = dataset if dataset is not None else load_dataset(dataset_path)
+    state = dataset_state(dataset) if inputs == INPUTS_STATE else None
     splits = make_splits(dataset, split_config)
     train_rows, val_rows = splits.balanced['train'], splits.balanced['val']
-    inputs = _inputs(dataset, model)
+    patches = _inputs(dataset, model)
     metadata = _common_metadata(dataset, splits, split_config.seed)
+    if state is not None:
+        used = np.concatenate([train_rows, val_rows])
+        metadata['state_rows_incomplete'] = int((~np.isfinite(state[used]).all(axis=1)).sum())
     started = time.perf_counter()
     if model == 'svr':
         pipeline, grid = fit_svr(
-            inputs[train_rows], dataset.slip_m[train_rows], dataset.run_id[train_rows], svr_config
+            patches[train_rows],
+            dataset.slip_m[train_rows],
+            dataset.run_id[train_rows],
+            svr_config,
+            state=None if state is None else state[train_rows],
         )
         metadata.update(
             config=asdict(svr_config), grid_search=grid, fit_seconds=time.perf_counter() - started
         )
-        metadata['metrics'] = set_metrics(pipeline.predict, dataset, splits, model)
+        metadata['metrics'] = set_metrics(rows_predictor(pipeline, dataset), dataset, splits)
         save_svr(out_dir, pipeline, metadata, overwrite)
     else:
         regressor = CnnRegressor(cnn_config, cnn_train, progress=progress).fit(
-            inputs[train_rows],
+            patches[train_rows],
             dataset.slip_m[train_rows],
-            inputs[val_rows],
+            patches[val_rows],
             dataset.slip_m[val_rows],
+            state=None if state is None else state[train_rows],
+            val_state=None if state is None else state[val_rows],
         )
         metadata.update(
             train_config=asdict(cnn_train),
@@ -151,7 +173,7 @@ def train(
             fit_seconds=time.perf_counter() - started,
             onnx_export=export_onnx(regressor.model_, out_dir / ONNX_FILE),
         )
-        metadata['metrics'] = set_metrics(regressor.predict, dataset, splits, model)
+        metadata['metrics'] = set_metrics(rows_predictor(regressor, dataset), dataset, splits)
         save_cnn(out_dir, regressor.model_, metadata, overwrite)
         from foothold_learning.reporting.figures import plot_training_curve
 

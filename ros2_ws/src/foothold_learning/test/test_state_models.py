@@ -1,0 +1,112 @@
+"""Models with robot-state inputs (--inputs patch+state): they learn what the patch cannot
+show, record their inputs and state scaling, and every predictor feeds them the state."""
+
+from __future__ import annotations
+
+from foothold_testing.learning_campaign import state_campaign_fixture  # noqa: F401 (fixture)
+
+# isort: split
+import numpy as np
+import pytest
+
+from foothold_learning.dataset.reader import load_dataset
+from foothold_learning.errors import DatasetError, ModelFileError
+from foothold_learning.evaluation.evaluate_command import metrics_table
+from foothold_learning.maps.scoremap_command import write_scoremap
+from foothold_learning.models.cnn import predict_patches
+from foothold_learning.models.model_directory import load_models
+from foothold_learning.models.model_inputs import INPUTS_STATE, StateScaler
+from foothold_learning.models.predictors import rows_predictor
+from foothold_learning.models.splits import SplitConfig
+from foothold_learning.models.svr import svr_rows
+from foothold_learning.models.train_command import train
+from foothold_learning.state_inputs import STATE_FEATURE_NAMES, STATE_FEATURES
+from foothold_sim.terrain import Terrain
+from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
+
+
+def test_the_dataset_gives_state_vectors_computed_at_load_time(state_campaign):
+    dataset = load_dataset(state_campaign.dataset)
+    assert dataset.state.shape == (len(dataset), STATE_FEATURES)
+    assert dataset.schema_version == 3
+    one_hot = dataset.state[:, :4]
+    np.testing.assert_array_equal(one_hot.argmax(axis=1), dataset.foot_id)
+    # the planted stance (noise 3 cm): the other feet lie 0.4 to 0.72 m from the candidate
+    others = dataset.state[:, 6:15].reshape(-1, 3, 3)
+    distance = np.linalg.norm(others[..., :2], axis=2)
+    assert distance.min() > 0.2 and distance.max() < 0.95
+
+
+def test_state_models_learn_the_slip_only_the_state_shows(state_campaign):
+    metas = state_campaign.metas
+    for model in ('svr', 'cnn'):
+        patch = metas['patch', model]['metrics']['test_natural']['rmse_m']
+        state = metas[INPUTS_STATE, model]['metrics']['test_natural']['rmse_m']
+        assert state < 0.8 * patch, model
+
+
+def test_sidecars_record_inputs_names_and_scaling(state_campaign):
+    dataset = load_dataset(state_campaign.dataset)
+    metas = state_campaign.metas
+    for model in ('svr', 'cnn'):
+        assert metas['patch', model]['inputs'] == 'patch' and 'state' not in metas['patch', model]
+        meta = metas[INPUTS_STATE, model]
+        assert meta['inputs'] == INPUTS_STATE
+        assert meta['state']['features'] == list(STATE_FEATURE_NAMES)
+        scaler = StateScaler.from_dict(meta['state'], model)
+        train_rows = np.load(state_campaign.state_models / f'{model}_split.npz')['balanced_train']
+        # the standardisation is the training rows' (roll: a uniform spread, not the default 1)
+        roll = STATE_FEATURE_NAMES.index('roll_rad')
+        assert scaler.mean[roll] == pytest.approx(dataset.state[train_rows, roll].mean(), abs=1e-5)
+        assert scaler.std[roll] == pytest.approx(dataset.state[train_rows, roll].std(), rel=1e-4)
+    assert metas[INPUTS_STATE, 'svr']['features'][5:] == list(STATE_FEATURE_NAMES)
+    assert metas[INPUTS_STATE, 'cnn']['state_branch']['features'] == STATE_FEATURES
+
+
+def test_loaded_models_predict_with_the_state_as_trained(state_campaign):
+    dataset = load_dataset(state_campaign.dataset)
+    models = load_models(state_campaign.state_models, dataset)
+    rows = models.splits['natural']['test']
+    svr = models.svr.predict(svr_rows(dataset.heightmap_raw_m[rows], dataset.state[rows]))
+    np.testing.assert_array_equal(rows_predictor(models.svr, dataset)(rows), svr)
+    cnn = predict_patches(models.cnn, dataset.heightmap[rows], state=dataset.state[rows])
+    np.testing.assert_array_equal(rows_predictor(models.cnn, dataset)(rows), cnn)
+    table = metrics_table(models, dataset, 0.02)
+    stored = state_campaign.metas[INPUTS_STATE, 'cnn']['metrics']['test_natural']['rmse_m']
+    assert table['test_natural']['regression']['cnn']['rmse_m'] == pytest.approx(stored, rel=1e-5)
+    with pytest.raises(ModelFileError, match='needs the robot state'):
+        predict_patches(models.cnn, dataset.heightmap[rows])
+    with pytest.raises(ModelFileError, match='robot state'):
+        models.svr.predict(dataset.heightmap_raw_m[rows])
+
+
+def test_unknown_state_values_are_the_training_mean(state_campaign):
+    dataset = load_dataset(state_campaign.dataset)
+    models = load_models(state_campaign.state_models, dataset)
+    rows = np.arange(5)
+    state = dataset.state[rows].copy()
+    state[:, 6:] = np.nan  # the other feet not known yet
+    mean = StateScaler.from_dict(state_campaign.metas[INPUTS_STATE, 'cnn']['state'], 'cnn').mean
+    imputed = dataset.state[rows].copy()
+    imputed[:, 6:] = mean[6:]
+    np.testing.assert_allclose(
+        predict_patches(models.cnn, dataset.heightmap[rows], state=state),
+        predict_patches(models.cnn, dataset.heightmap[rows], state=imputed),
+        atol=1e-5,
+    )
+    assert np.isfinite(models.svr.predict(svr_rows(dataset.heightmap_raw_m[rows], state))).all()
+
+
+def test_a_dataset_without_state_is_refused_for_state_inputs(tmp_path):
+    path = write_synthetic(tmp_path / 'v2.h5', SyntheticConfig(n_terrains=1, runs_per_terrain=4))
+    assert load_dataset(path).state is None
+    with pytest.raises(DatasetError, match='rebuild it with `foothold dataset`'):
+        train(path, 'svr', tmp_path / 'm', SplitConfig(), progress=False, inputs=INPUTS_STATE)
+    assert not (tmp_path / 'm' / 'svr.json').exists()
+
+
+def test_a_score_map_of_a_state_model_is_refused(state_campaign, tmp_path):
+    terrain = Terrain('flat', np.zeros((64, 64), dtype=np.float32), 0.01)
+    with pytest.raises(ModelFileError, match='read the robot state'):
+        write_scoremap(terrain, state_campaign.state_models, 0.0, tmp_path, progress=False)
+    assert not list(tmp_path.iterdir())
