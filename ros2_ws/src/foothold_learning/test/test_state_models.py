@@ -9,6 +9,9 @@ from foothold_testing.learning_campaign import state_campaign_fixture  # noqa: F
 import numpy as np
 import pytest
 
+from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer
+from foothold_learning.dataset.build_config import DatasetConfig
+from foothold_learning.dataset.heightmap import extract_patches, normalise_patches
 from foothold_learning.dataset.reader import load_dataset
 from foothold_learning.errors import DatasetError, ModelFileError
 from foothold_learning.evaluation.evaluate_command import metrics_table
@@ -20,7 +23,8 @@ from foothold_learning.models.predictors import rows_predictor
 from foothold_learning.models.splits import SplitConfig
 from foothold_learning.models.svr import svr_rows
 from foothold_learning.models.train_command import train
-from foothold_learning.state_inputs import STATE_FEATURE_NAMES, STATE_FEATURES
+from foothold_learning.state_inputs import STATE_FEATURE_NAMES, STATE_FEATURES, state_features
+from foothold_sim.foothold_selection import RobotState
 from foothold_sim.terrain import Terrain
 from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 
@@ -110,3 +114,32 @@ def test_a_score_map_of_a_state_model_is_refused(state_campaign, tmp_path):
     with pytest.raises(ModelFileError, match='read the robot state'):
         write_scoremap(terrain, state_campaign.state_models, 0.0, tmp_path, progress=False)
     assert not list(tmp_path.iterdir())
+
+
+def test_closed_loop_scorers_feed_the_state_and_patch_models_ignore_it(state_campaign):
+    terrain = Terrain('flat', np.zeros((201, 201), dtype=np.float32), 0.01)
+    source = TerrainHeightSource(terrain)
+    points = np.array([[0.3, -0.2], [0.32, -0.18], [0.28, -0.24]])
+    feet = np.array([[0.3, 0.2, 0.025], [0.3, -0.2, 0.025], [-0.3, 0.2, 0.025], [-0.3, -0.2, 0]])
+    rolled = np.array([np.sin(0.075), 0.0, 0.0, np.cos(0.075)])  # roll 0.15 rad
+    state = RobotState(rolled, feet)
+    cnn = make_scorer('cnn', source, state_campaign.state_models)
+    assert cnn.needs_state
+    with pytest.raises(ModelFileError, match='reads the robot state'):
+        cnn('RF', 0.0, points)
+    slip, valid = cnn('RF', 0.0, points, state=state)
+    assert valid.all()
+    # the candidate's ball centre on the flat ground: z = the foot radius
+    vectors = state_features(
+        np.full(3, 1),
+        rolled,
+        np.column_stack((points, np.full(3, 0.025))),
+        np.repeat(feet[[0, 2, 3]][None], 3, axis=0),
+    )
+    raw = extract_patches(terrain, points, np.zeros(3), DatasetConfig())
+    model = load_models(state_campaign.state_models).cnn
+    expected = predict_patches(model, normalise_patches(raw, DatasetConfig()), state=vectors)
+    np.testing.assert_allclose(slip, expected, atol=1e-6)
+    patch = make_scorer('svr', source, state_campaign.patch_models)
+    assert not patch.needs_state
+    np.testing.assert_array_equal(patch('RF', 0.0, points)[0], patch('RF', 0.0, points, state)[0])

@@ -18,6 +18,7 @@ When the scorer fails or leaves nothing valid, the nominal foothold is kept (and
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from collections.abc import Callable
@@ -28,8 +29,26 @@ import numpy as np
 from foothold_sim.errors import GaitError
 from foothold_sim.robot_description import FOOT_IDS
 
-# A scorer: (foot id, heading rad, (N, 2) world xy) -> (slip m (N,), valid (N,) bool).
-Scorer = Callable[[str, float, np.ndarray], tuple[np.ndarray, np.ndarray]]
+# A scorer: (foot id, heading rad, (N, 2) world xy) -> (slip m (N,), valid (N,) bool). A scorer
+# that also takes a keyword `state` (a RobotState or None) gets the robot's state at the swing.
+Scorer = Callable[..., tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """The robot when a swing starts, for scorers that read it (world frame)."""
+
+    body_quaternion_xyzw: np.ndarray  # (4,) trunk orientation
+    feet_xyz: np.ndarray  # (4, 3) foot-ball centres, m, in FOOT_IDS order
+
+
+def takes_state(scorer: Scorer) -> bool:
+    """True when the scorer accepts the keyword `state` (or any keyword)."""
+    try:
+        parameters = inspect.signature(scorer).parameters.values()
+    except (TypeError, ValueError):  # a builtin without a signature: the plain form
+        return False
+    return any(p.name == 'state' or p.kind is p.VAR_KEYWORD for p in parameters)
 
 
 @dataclass(frozen=True)
@@ -67,6 +86,17 @@ class SwingContext:
     feet_xy: np.ndarray  # (4, 2) current foot positions
     stance_point_xy: np.ndarray  # (2,) the leg's nominal stance point under the trunk now
     next_legs: tuple[int, ...]  # the legs that swing next, in order
+    feet_xyz: np.ndarray | None = None  # (4, 3) foot-ball centres, m (None: not known)
+    body_quaternion_xyzw: np.ndarray | None = None  # (4,) trunk orientation (None: not known)
+
+    def robot_state(self) -> RobotState | None:
+        """The state a state-reading scorer gets, or None when the gait did not give it."""
+        if self.feet_xyz is None or self.body_quaternion_xyzw is None:
+            return None
+        return RobotState(
+            np.asarray(self.body_quaternion_xyzw, dtype=np.float64).reshape(4),
+            np.asarray(self.feet_xyz, dtype=np.float64).reshape(4, 3),
+        )
 
 
 @dataclass
@@ -121,6 +151,7 @@ class FootholdSelector:
         """Check the config and build the candidate offsets once."""
         self.config.validate()
         self._offsets = candidate_offsets(self.config)
+        self._with_state = takes_state(self.scorer)
 
     def feasible(self, context: SwingContext) -> np.ndarray:
         """(K, 2) candidates that are in reach and keep the coming support triangles stable."""
@@ -144,7 +175,12 @@ class FootholdSelector:
         points = self.feasible(context)
         started = time.perf_counter()
         try:
-            slip, valid = self.scorer(FOOT_IDS[context.leg], context.heading_rad, points)
+            foot = FOOT_IDS[context.leg]
+            if self._with_state:
+                state = context.robot_state()
+                slip, valid = self.scorer(foot, context.heading_rad, points, state=state)
+            else:
+                slip, valid = self.scorer(foot, context.heading_rad, points)
             slip = np.asarray(slip, dtype=np.float64).reshape(-1)
             valid = np.asarray(valid, dtype=bool).reshape(-1) & np.isfinite(slip)
             reason = '' if valid.size == len(points) else 'scorer answered a wrong count'

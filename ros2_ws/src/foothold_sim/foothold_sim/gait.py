@@ -29,6 +29,7 @@ from foothold_sim.foothold_selection import SwingContext
 from foothold_sim.geometry import (
     clamp,
     closest_point_in_triangle,
+    quaternion_xyzw,
     rot_z,
     shrink_triangle,
     smoothstep,
@@ -369,6 +370,8 @@ class CrawlGait:
             feet_xy=obs.foot_positions_m[:, :2].copy(),
             stance_point_xy=stance_point,
             next_legs=next_legs,
+            feet_xyz=obs.foot_positions_m.copy(),
+            body_quaternion_xyzw=quaternion_xyzw(obs.base_rotation),
         )
 
     def _swing_target(self, time_s: float) -> list[float]:

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from foothold_sim.foothold_selection import (
     FootholdSelector,
+    RobotState,
     SelectionConfig,
     SwingContext,
     candidate_offsets,
@@ -85,6 +88,27 @@ def test_failing_scorer_falls_back_to_the_nominal():
     assert 'did not answer' in selector.history[-1].fallback
 
 
+def test_a_scorer_that_takes_state_gets_the_swing_state_and_a_plain_one_still_works():
+    feet_xyz = np.array([[0.28, 0.2, 0.03], [0.28, -0.2, 0.0], [-0.28, 0.2, 0], [-0.28, -0.2, 0]])
+    quaternion = np.array([0.0, 0.05, 0.0, 0.99875])
+    context = dataclasses.replace(
+        front_right_context(), feet_xyz=feet_xyz, body_quaternion_xyzw=quaternion
+    )
+    seen: list[RobotState | None] = []
+
+    def state_scorer(foot, heading, xy, state=None):
+        seen.append(state)
+        return edge_scorer(foot, heading, xy)
+
+    assert np.array_equal(
+        FootholdSelector(state_scorer)(context), FootholdSelector(edge_scorer)(context)
+    )
+    np.testing.assert_array_equal(seen[0].feet_xyz, feet_xyz)
+    np.testing.assert_array_equal(seen[0].body_quaternion_xyzw, quaternion)
+    FootholdSelector(state_scorer)(front_right_context())  # a gait that gives no state
+    assert seen[1] is None
+
+
 def test_gait_asks_the_selector_before_each_swing():
     from foothold_sim.gait import GaitObservation, Phase
 
@@ -111,3 +135,6 @@ def test_gait_asks_the_selector_before_each_swing():
             break
     assert len(seen) == 1 and FOOT_IDS[seen[0].leg] == 'RF'
     assert gait._swing['target'][0] == pytest.approx(seen[0].nominal_xy[0] + 0.02)
+    state = seen[0].robot_state()  # the ball centres and the (level) trunk at the swing
+    np.testing.assert_array_equal(state.feet_xyz, feet)
+    np.testing.assert_allclose(state.body_quaternion_xyzw, [0.0, 0.0, 0.0, 1.0])

@@ -80,3 +80,21 @@ def test_clamp_equals_np_clip_and_keeps_nan():
     for value in [*rng.normal(size=200), -0.0, math.inf, -math.inf]:
         assert clamp(value, -0.5, 0.7) == np.clip(value, -0.5, 0.7)
     assert math.isnan(clamp(math.nan, -1.0, 1.0))
+
+
+def test_quaternion_of_a_rotation_matrix_matches_pybullet():
+    import pybullet
+
+    from foothold_sim.geometry import quaternion_xyzw
+
+    rng = np.random.default_rng(4)
+    quaternions = rng.normal(size=(200, 4))
+    quaternions /= np.linalg.norm(quaternions, axis=1, keepdims=True)
+    quaternions[:3] = [[0, 0, 0, 1], [1, 0, 0, 0], [0, 0.6, 0.8, 0]]  # w = 0 and the identity
+    for q in quaternions:
+        matrix = np.asarray(pybullet.getMatrixFromQuaternion(q.tolist())).reshape(3, 3)
+        expected = -q if q[3] < 0 else q
+        got = quaternion_xyzw(matrix)
+        assert np.allclose(got, expected, atol=1e-9) or (
+            abs(q[3]) < 1e-12 and np.allclose(got, -expected, atol=1e-9)
+        )

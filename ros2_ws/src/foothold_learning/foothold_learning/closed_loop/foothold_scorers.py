@@ -1,7 +1,11 @@
 """Foothold scorers for closed-loop selection: heuristic, svr and cnn.
 
-A scorer answers `score(foot_id, heading_rad, xy) -> (predicted_slip_m, valid)` for world-frame
-foot-ball centres, the signature `foothold_sim.foothold_selection.FootholdSelector` takes.
+A scorer answers `score(foot_id, heading_rad, xy, state=None) -> (predicted_slip_m, valid)` for
+world-frame foot-ball centres, the signature `foothold_sim.foothold_selection.FootholdSelector`
+takes. `state` (a `foothold_sim.foothold_selection.RobotState`: trunk orientation and the four
+ball centres) feeds the robot-state inputs of a model trained with `--inputs patch+state`
+(foothold_learning.state_inputs, the candidate's ball centre FOOT_RADIUS_M above the terrain at
+its centre pixel); a patch-only scorer ignores it, a state model without it raises.
 Heights come from a `HeightSource` (one small interface: the contract's patches around points),
 so an elevation-map topic can replace the terrain file.
 
@@ -30,10 +34,14 @@ import numpy as np
 from foothold_learning import contract
 from foothold_learning.dataset.build_config import DatasetConfig
 from foothold_learning.errors import ModelFileError
+from foothold_learning.models.model_inputs import INPUTS_PATCH, INPUTS_STATE, model_inputs
+from foothold_learning.state_inputs import FOOT_IDS, other_feet, state_features
+from foothold_sim.foothold_selection import RobotState
+from foothold_sim.robot_description import RobotParams
 
 MODEL_NAMES = ('heuristic', 'svr', 'cnn')
 HEURISTIC_RADIUS_PX = 3  # ball foot radius 2.5 cm (RobotParams.foot_radius_m) plus 0.5 cm
-FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
+FOOT_RADIUS_M = RobotParams().foot_radius_m  # a candidate's ball centre above the ground
 
 
 class HeightSource(Protocol):
@@ -72,18 +80,51 @@ def _plane_design(size_px: int) -> np.ndarray:
     return np.column_stack((np.ones(size_px * size_px), rows.ravel(), cols.ravel()))
 
 
+def candidate_state(
+    foot_id: str, state: RobotState, xy: np.ndarray, ground_z_m: np.ndarray
+) -> np.ndarray:
+    """(N, STATE_FEATURES) state vectors of candidates xy of one foot, ball centres on the
+    ground (ground_z_m + FOOT_RADIUS_M), the other feet where they stand now."""
+    index = FOOT_IDS.index(foot_id)
+    n = len(xy)
+    candidate = np.column_stack((xy, np.asarray(ground_z_m, dtype=np.float64) + FOOT_RADIUS_M))
+    others = other_feet(np.full(1, index), np.asarray(state.feet_xyz, np.float64)[None])
+    return state_features(
+        np.full(n, index),
+        np.asarray(state.body_quaternion_xyzw, dtype=np.float64),
+        candidate,
+        np.repeat(others, n, axis=0),
+    )
+
+
 @dataclass
 class PatchScorer:
-    """Score points with a patch model: `predict(contract patches) -> slip_m`."""
+    """Score points with a patch model: `predict(contract patches) -> slip_m`, or with
+    inputs 'patch+state' `predict(contract patches, state vectors) -> slip_m`."""
 
     name: str
     source: HeightSource
-    predict: object  # Callable[[contract.FootholdPatches], np.ndarray]
+    predict: object  # Callable[[contract.FootholdPatches], np.ndarray] (see the class doc)
+    inputs: str = INPUTS_PATCH
+
+    @property
+    def needs_state(self) -> bool:
+        """True when the model reads the robot state (a request must carry it)."""
+        return self.inputs == INPUTS_STATE
 
     def __call__(
-        self, foot_id: str, heading_rad: float, xy: np.ndarray
+        self,
+        foot_id: str,
+        heading_rad: float,
+        xy: np.ndarray,
+        state: RobotState | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Predicted slip (m, NaN where invalid) and validity for each point."""
+        if self.needs_state and state is None:
+            raise ModelFileError(
+                f'the {self.name} model reads the robot state (--inputs {INPUTS_STATE}); '
+                'give the trunk orientation and the four feet with the candidates'
+            )
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         valid = np.isfinite(xy).all(axis=1) & np.isfinite(heading_rad)
         slip = np.full(len(xy), np.nan)
@@ -98,7 +139,15 @@ class PatchScorer:
                     patches.heightmap_raw_m[patches.inside],
                     patches.inside[patches.inside],
                 )
-                slip[scored] = np.asarray(self.predict(inside), dtype=np.float64)
+                if self.needs_state:
+                    c = inside.heightmap_raw_m.shape[-1] // 2  # the contract's centre pixel
+                    vectors = candidate_state(
+                        foot_id, state, xy[scored], inside.heightmap_raw_m[:, c, c]
+                    )
+                    predicted = self.predict(inside, vectors)
+                else:
+                    predicted = self.predict(inside)
+                slip[scored] = np.asarray(predicted, dtype=np.float64)
         valid &= np.isfinite(slip)
         return slip, valid
 
@@ -123,8 +172,11 @@ def heuristic_predictor(config: DatasetConfig) -> object:
     return predict
 
 
-def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig) -> object:
-    """The offline scorer of a `foothold train` folder: svr on metres, cnn on normalised."""
+def learned_predictor(
+    models_dir: str | Path, model: str, config: DatasetConfig
+) -> tuple[object, str]:
+    """The offline scorer of a `foothold train` folder (svr on metres, cnn on normalised) and
+    what it reads ('patch': predict(patches); 'patch+state': predict(patches, state))."""
     from foothold_learning.models.model_directory import load_models
 
     models = load_models(models_dir)
@@ -134,7 +186,13 @@ def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig)
                 f'{models_dir} holds no svr model; train one with '
                 '`foothold train --model svr` or choose model cnn'
             )
-        return lambda patches: models.svr.predict(patches.heightmap_raw_m)
+        from foothold_learning.models.svr import svr_rows
+
+        if model_inputs(models.svr_meta) == INPUTS_STATE:
+            return (
+                lambda patches, state: models.svr.predict(svr_rows(patches.heightmap_raw_m, state))
+            ), INPUTS_STATE
+        return (lambda patches: models.svr.predict(patches.heightmap_raw_m)), INPUTS_PATCH
     from foothold_learning.models.cnn import predict_patches
 
     if models.cnn is None:
@@ -149,7 +207,11 @@ def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig)
             f'scorer uses {config.heightmap_scale_m} m; pass a matching '
             'DatasetConfig'
         )
-    return lambda patches: predict_patches(models.cnn, patches.heightmap)
+    if model_inputs(models.cnn_meta) == INPUTS_STATE:
+        return (
+            lambda patches, state: predict_patches(models.cnn, patches.heightmap, state=state)
+        ), INPUTS_STATE
+    return (lambda patches: predict_patches(models.cnn, patches.heightmap)), INPUTS_PATCH
 
 
 def make_scorer(
@@ -166,4 +228,5 @@ def make_scorer(
         raise ModelFileError(f'unknown scorer model {model!r}; choose one of {MODEL_NAMES}')
     if not models_dir:
         raise ModelFileError(f'model {model} needs a models folder from `foothold train`')
-    return PatchScorer(model, source, learned_predictor(models_dir, model, config))
+    predict, inputs = learned_predictor(models_dir, model, config)
+    return PatchScorer(model, source, predict, inputs)

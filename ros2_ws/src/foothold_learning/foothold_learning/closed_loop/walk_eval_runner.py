@@ -40,7 +40,7 @@ class JobSettings:
     threads: int = 1
 
 
-_PROCESS_CACHE: dict = {}  # arm -> predictor, per process
+_PROCESS_CACHE: dict = {}  # arm -> (predictor, inputs), per process
 
 
 def scorer_for(job: TrialJob, models: str | None, cache: dict):
@@ -60,8 +60,10 @@ def scorer_for(job: TrialJob, models: str | None, cache: dict):
     if job.arm == RANDOM_ARM:
         return PatchScorer(RANDOM_ARM, source, random_predictor(job.spec.seed))
     if job.arm not in cache:
-        cache[job.arm] = make_scorer(job.arm, source, models).predict
-    return PatchScorer(job.arm, source, cache[job.arm])
+        scorer = make_scorer(job.arm, source, models)
+        cache[job.arm] = (scorer.predict, scorer.inputs)
+    predict, inputs = cache[job.arm]
+    return PatchScorer(job.arm, source, predict, inputs)
 
 
 def run_job(job: TrialJob, settings: JobSettings, cache: dict | None = None):
