@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from foothold_testing.learning_campaign import campaign_fixture  # noqa: F401 (fixture, OMP env)
+from foothold_testing.learning_campaign import (
+    campaign_fixture,  # noqa: F401 (fixture, OMP env)
+    state_campaign_fixture,  # noqa: F401 (fixture)
+)
 
 # isort: split
 import math
@@ -111,6 +114,45 @@ def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_reque
         ros_node, SetParameters, '/scorer/set_parameters', SetParameters.Request(parameters=[rate])
     )
     assert not answer.results[0].successful and 'read at start only' in answer.results[0].reason
+    assert ros_graph.processes['scorer'].poll() is None
+
+
+def test_the_robot_state_travels_in_the_service_to_a_state_model(
+    ros_graph: GraphHarness, ros_node, terrain_png: Path, state_campaign
+):
+    from foothold_msgs.srv import ScoreFootholds
+    from foothold_sim.foothold_selection import RobotState
+
+    models = state_campaign.state_models
+    ros_graph.start(
+        'scorer',
+        [
+            executable('foothold_learning', 'scorer'),
+            '--ros-args',
+            '-p',
+            f'terrain_file:={terrain_png}',
+            '-p',
+            'model:=cnn',
+            '-p',
+            f'models:={models}',
+        ],
+    )
+    xy = np.array([[0.1, -0.2], [0.12, -0.18]])
+    feet = np.array([[0.1, 0.2, 0.05], [0.1, -0.2, 0.05], [-0.5, 0.2, 0.04], [-0.5, -0.2, 0.04]])
+    rolled = np.array([math.sin(0.06), 0.0, math.sin(0.3), math.cos(0.06) * math.cos(0.3)])
+    rolled /= np.linalg.norm(rolled)
+    request = score_request('RF', 0.6, xy)
+    refused = call(ros_node, ScoreFootholds, 'score_footholds', request)  # a state model, no state
+    assert not refused.success and 'reads the robot state' in refused.message
+    request.has_state = True
+    request.body_orientation_xyzw = rolled.tolist()
+    request.feet_position_m = feet.ravel().tolist()
+    answer = call(ros_node, ScoreFootholds, 'score_footholds', request)
+    assert answer.success and answer.used_state, answer.message + ros_graph.log('scorer')
+    assert answer.version == ScoreFootholds.Request.VERSION == 2
+    offline = make_scorer('cnn', TerrainHeightSource(load_terrain(terrain_png)), models)
+    expected, _ = offline('RF', 0.6, xy, state=RobotState(rolled, feet))
+    assert np.allclose(answer.predicted_slip_m, expected, atol=1e-6)
     assert ros_graph.processes['scorer'].poll() is None
 
 

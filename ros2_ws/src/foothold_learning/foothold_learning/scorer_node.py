@@ -23,6 +23,7 @@ from foothold_learning.closed_loop.foothold_scorers import (
 )
 from foothold_learning.closed_loop.score_service import (
     OCCUPANCY_FULL_SCALE_M,
+    SERVICE_VERSION,
     ScoreHandler,
     occupancy_window,
 )
@@ -35,6 +36,7 @@ from foothold_msgs_py.input_checks import (
     start_up_parameter_errors,
 )
 from foothold_sim.errors import FootholdSimError
+from foothold_sim.foothold_selection import RobotState
 from foothold_sim.terrain import load_terrain
 
 START_ONLY_PARAMETERS = frozenset(
@@ -119,7 +121,13 @@ class ScorerNode(Node):
         self, request: ScoreFootholds.Request, response: ScoreFootholds.Response
     ) -> ScoreFootholds.Response:
         points = np.array([(p.x, p.y, p.z) for p in request.candidates], dtype=np.float64)
-        answer = self._handler.handle(request.foot_id, request.heading, points)
+        state = None
+        if request.has_state:
+            state = RobotState(
+                np.asarray(request.body_orientation_xyzw, dtype=np.float64),
+                np.asarray(request.feet_position_m, dtype=np.float64).reshape(4, 3),
+            )
+        answer = self._handler.handle(request.foot_id, request.heading, points, state)
         self.requests += 1
         if self.requests == 1:
             self.get_logger().info(
@@ -129,6 +137,8 @@ class ScorerNode(Node):
         response.valid = answer.valid.tolist()
         response.model = answer.model
         response.success, response.message = answer.success, answer.message
+        response.version = SERVICE_VERSION
+        response.used_state = bool(answer.success and answer.used_state)
         if not answer.success:
             self._rejections.reject('score_request_refused', answer.message)
         self._grid_dirty = self._grid_dirty or answer.success

@@ -18,6 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from foothold_msgs.srv import ScoreFootholds
+from foothold_sim.foothold_selection import RobotState
 
 SERVICE_WAIT_S = 10.0  # at start: the scorer node loads its models
 ANSWER_TIMEOUT_S = 5.0  # per request: a dead scorer falls back to the nominal foothold
@@ -51,11 +52,20 @@ class ScorerWait:
         return self.client.wait_for_service(timeout_sec=timeout_s)
 
     def __call__(
-        self, foot_id: str, heading_rad: float, xy: np.ndarray
+        self,
+        foot_id: str,
+        heading_rad: float,
+        xy: np.ndarray,
+        state: RobotState | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Predicted slip and validity of each candidate, from the scorer node."""
+        """Predicted slip and validity of each candidate, from the scorer node; the robot
+        state travels with the request when the gait gave one (a patch model ignores it)."""
         request = ScoreFootholds.Request(foot_id=foot_id, heading=float(heading_rad))
         request.candidates = [Point(x=float(x), y=float(y), z=0.0) for x, y in xy]
+        if state is not None:
+            request.has_state = True
+            request.body_orientation_xyzw = [float(v) for v in state.body_quaternion_xyzw]
+            request.feet_position_m = [float(v) for v in np.ravel(state.feet_xyz)]
         started = time.perf_counter()
         future = self.client.call_async(request)
         self.executor.spin_until_future_complete(future, timeout_sec=self.answer_timeout_s)

@@ -1,7 +1,9 @@
 """The plain-Python side of the scorer node: check a request, score it, grid the answer.
 
 `ScoreHandler.handle` never raises on a bad request: it answers success false with the reason
-(empty list, NaN heading, unknown foot, too many candidates), so the node lives.
+(empty list, NaN heading, unknown foot, too many candidates, a robot state with NaN or a zero
+quaternion, no state for a model that reads it), so the node lives. A patch-only model
+ignores the state (docs/closed_loop.md, service version SERVICE_VERSION).
 `occupancy_window` turns the last scored candidates into an OccupancyGrid-like cell array:
 slip 0 -> 0, slip >= `full_scale_m` -> 100, linear between; -1 = not scored or invalid.
 """
@@ -15,6 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from foothold_learning.closed_loop.foothold_scorers import FOOT_IDS, PatchScorer
+from foothold_learning.models.model_inputs import INPUTS_STATE
+from foothold_sim.foothold_selection import RobotState
+
+SERVICE_VERSION = 2  # 1: foot, heading, candidates; 2: + the robot state (has_state, ...)
+MIN_QUATERNION_NORM = 0.5  # a unit quaternion sent in float64 is 1; zeros mean none was set
 
 MAX_CANDIDATES = 10_000  # a request beyond this is a bug in the caller, not a foothold plan
 OCCUPANCY_FULL_SCALE_M = 0.04  # 100 % = 4 cm of predicted slip: twice the heavy-slip label
@@ -34,6 +41,7 @@ class ScoreAnswer:
     success: bool
     message: str
     elapsed_s: float = 0.0
+    used_state: bool = False  # the model read the request's robot state
 
 
 @dataclass
@@ -69,20 +77,68 @@ class ScoreHandler:
             return f'{n} candidates is more than {MAX_CANDIDATES}; split the request'
         return ''
 
-    def handle(self, foot_id: str, heading_rad: float, points: np.ndarray) -> ScoreAnswer:
-        """Score (N, 2+) world points for a foot and heading; refusals are answers too."""
+    def _state_refusal(self, state: RobotState | None) -> str:
+        """Why the robot state of a request cannot be used, or '' when it can."""
+        if state is None:
+            if getattr(self.scorer, 'needs_state', False):
+                return (
+                    f'the {self.scorer.name} model reads the robot state (--inputs '
+                    f'{INPUTS_STATE}); send has_state true with body_orientation_xyzw and '
+                    'feet_position_m'
+                )
+            return ''
+        quaternion = np.asarray(state.body_quaternion_xyzw, dtype=np.float64)
+        feet = np.asarray(state.feet_xyz, dtype=np.float64)
+        if quaternion.shape != (4,) or feet.shape != (4, 3):
+            return (
+                f'the state needs 4 orientation values and 4 x 3 foot positions, got '
+                f'{quaternion.size} and {feet.size}'
+            )
+        if not (np.isfinite(quaternion).all() and np.isfinite(feet).all()):
+            return 'the robot state has NaN or infinite values; send the measured state'
+        if np.linalg.norm(quaternion) < MIN_QUATERNION_NORM:
+            return (
+                f'body_orientation_xyzw {quaternion.tolist()} is not a rotation; send the '
+                'trunk orientation as a unit quaternion x y z w'
+            )
+        return ''
+
+    def handle(
+        self,
+        foot_id: str,
+        heading_rad: float,
+        points: np.ndarray,
+        state: RobotState | None = None,
+    ) -> ScoreAnswer:
+        """Score (N, 2+) world points for a foot and heading; refusals are answers too.
+
+        `state` is the robot at the swing (None: the request carries none).
+        """
         started = time.perf_counter()
         points = np.asarray(points, dtype=np.float64)
         points = points.reshape(len(points), -1) if points.size else np.zeros((0, 3))
         reason = self._refusal(foot_id, float(heading_rad), len(points))
+        reason = reason or self._state_refusal(state)
         if reason:
             return ScoreAnswer(np.zeros(0), np.zeros(0, bool), self.scorer.name, False, reason)
+        if state is not None:
+            q = np.asarray(state.body_quaternion_xyzw, dtype=np.float64)
+            state = RobotState(q / np.linalg.norm(q), np.asarray(state.feet_xyz, np.float64))
         xy = points[:, :2]
-        slip, valid = self.scorer(foot_id, float(heading_rad), xy)
+        if getattr(self.scorer, 'needs_state', False):
+            slip, valid = self.scorer(foot_id, float(heading_rad), xy, state=state)
+        else:  # a patch-only model ignores the state
+            slip, valid = self.scorer(foot_id, float(heading_rad), xy)
         self.last_xy, self.last_slip, self.last_valid = xy, slip, valid
         message = f'{int(valid.sum())} of {len(xy)} candidates scored'
         return ScoreAnswer(
-            slip, valid, self.scorer.name, True, message, time.perf_counter() - started
+            slip,
+            valid,
+            self.scorer.name,
+            True,
+            message,
+            time.perf_counter() - started,
+            used_state=getattr(self.scorer, 'needs_state', False),
         )
 
 
