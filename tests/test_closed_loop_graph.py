@@ -52,16 +52,8 @@ def score_request(foot: str, heading: float, xy: np.ndarray):
     )
 
 
-def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_requests(
-    ros_graph: GraphHarness, ros_node, terrain_png: Path, campaign
-):
-    from nav_msgs.msg import OccupancyGrid
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-    from rclpy.qos import DurabilityPolicy, QoSProfile
-
-    from foothold_msgs.srv import ScoreFootholds
-
+def start_scorer(ros_graph: GraphHarness, terrain_png: Path, models: Path) -> None:
+    """The scorer node with the cnn of a models folder."""
     ros_graph.start(
         'scorer',
         [
@@ -72,9 +64,22 @@ def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_reque
             '-p',
             'model:=cnn',
             '-p',
-            f'models:={campaign.models}',
+            f'models:={models}',
         ],
     )
+
+
+def test_scorer_node_answers_like_the_offline_scorer_and_lives_through_bad_requests(
+    ros_graph: GraphHarness, ros_node, terrain_png: Path, campaign
+):
+    from nav_msgs.msg import OccupancyGrid
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+
+    from foothold_msgs.srv import ScoreFootholds
+
+    start_scorer(ros_graph, terrain_png, campaign.models)
     grids = []
     ros_node.create_subscription(
         OccupancyGrid,
@@ -124,19 +129,7 @@ def test_the_robot_state_travels_in_the_service_to_a_state_model(
     from foothold_sim.foothold_selection import RobotState
 
     models = state_campaign.state_models
-    ros_graph.start(
-        'scorer',
-        [
-            executable('foothold_learning', 'scorer'),
-            '--ros-args',
-            '-p',
-            f'terrain_file:={terrain_png}',
-            '-p',
-            'model:=cnn',
-            '-p',
-            f'models:={models}',
-        ],
-    )
+    start_scorer(ros_graph, terrain_png, models)
     xy = np.array([[0.1, -0.2], [0.12, -0.18]])
     feet = np.array([[0.1, 0.2, 0.05], [0.1, -0.2, 0.05], [-0.5, 0.2, 0.04], [-0.5, -0.2, 0.04]])
     rolled = np.array([math.sin(0.06), 0.0, math.sin(0.3), math.cos(0.06) * math.cos(0.3)])

@@ -16,7 +16,11 @@ from pathlib import Path
 from foothold_learning import cli_values as values
 from foothold_learning.dataset.reader import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
-from foothold_learning.evaluation.evaluation_configs import CrossValConfig, EvaluationConfig
+from foothold_learning.evaluation.evaluation_configs import (
+    ARMS,
+    CrossValConfig,
+    EvaluationConfig,
+)
 from foothold_learning.maps.map_configs import SLOW_REGION_PX, ZoomWindow
 from foothold_learning.models.model_configs import (
     CNN_VARIANTS,
@@ -39,6 +43,7 @@ ZOOM_DEFAULTS = ZoomWindow()
 # Options of `evaluate` that belong to one mode only (defaults None/False: "not given").
 CROSS_VALIDATION_OPTIONS = (
     'cnn_variant',
+    'arms',
     'bootstrap',
     'epochs',
     'patience',
@@ -162,6 +167,7 @@ def _cross_validate(args: argparse.Namespace) -> int:
         ),
         n_bootstrap=args.bootstrap,
         cnn_variants=args.cnn_variant and tuple(args.cnn_variant),
+        arms=args.arms and tuple(args.arms),
     )
     from foothold_learning.dataset.reader import load_dataset
 
@@ -462,6 +468,14 @@ def _add_evaluate(subparsers) -> None:
         default=None,
         help='CNN variants compared on the folds (default: '
         f'{" ".join(CROSS_VALIDATION_DEFAULTS.cnn_variants)})',
+    )
+    cv.add_argument(
+        '--arms',
+        nargs='+',
+        choices=ARMS,
+        default=None,
+        help="variants of every pooled patch model, each compared with it: 'state' (the "
+        "robot-state inputs, datasets of schema 3), 'per_foot' (one model per foot)",
     )
     cv.add_argument(
         '--bootstrap',

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from foothold_learning.dataset.reader import load_dataset
-from foothold_learning.errors import SplitError
+from foothold_learning.errors import DatasetError, SplitError
 from foothold_learning.evaluation.crossval import (
     CrossValConfig,
     cross_validate_terrain,
@@ -125,3 +125,30 @@ def test_a_boundary_above_every_label_is_a_clear_error(dataset_path, tmp_path):
     with pytest.raises(SplitError, match='lower --boundary-m'):
         cross_validate_terrain(dataset_path, tmp_path, config, progress=False)
     assert not (tmp_path / 'crossval.json').exists()
+
+
+STATE_TERRAINS = SyntheticConfig(n_terrains=3, runs_per_terrain=6, seed=12, with_state=True)
+
+
+def test_state_and_per_foot_arms_are_compared_with_the_pooled_patch_model(tmp_path):
+    path = write_synthetic(tmp_path / 'state.h5', STATE_TERRAINS)
+    config = CrossValConfig(
+        split=SplitConfig(seed=0), cnn_variants=(), arms=('state', 'per_foot'), n_bootstrap=200
+    )
+    result = cross_validate_terrain(path, tmp_path / 'cv', config, progress=False)
+    assert result['models'] == ['svr', 'svr+state', 'svr+per_foot']
+    pairs = {(c['a'], c['b']) for c in result['comparisons']}
+    assert {('svr+state', 'svr'), ('svr+per_foot', 'svr')} <= pairs
+    for fold in result['folds']:
+        assert sorted(fold['training']['svr+per_foot']['per_foot']) == [0, 1, 2, 3]
+        rmse = fold['sets']['test_natural']['regression']
+        # the planted slip that only the state shows: the state arm wins on every terrain
+        assert rmse['svr+state']['rmse_m'] < rmse['svr']['rmse_m'], fold['terrain']
+        assert np.isfinite(rmse['svr+per_foot']['rmse_m'])
+    assert (tmp_path / 'cv' / 'crossval.md').read_text().count('svr+per_foot') >= 1
+
+
+def test_the_state_arm_on_a_dataset_without_state_asks_for_a_rebuild(dataset_path, tmp_path):
+    config = CrossValConfig(cnn_variants=(), arms=('state',), n_bootstrap=10)
+    with pytest.raises(DatasetError, match='rebuild it'):
+        cross_validate_terrain(dataset_path, tmp_path / 'cv', config, progress=False)

@@ -6,7 +6,9 @@ terrains' runs are split by run into training and validation exactly as `foothol
 are trained from scratch (the CNN stops early on the fold's validation set) and scored on the
 held-out terrain with the scorecard of `foothold evaluate` (baselines from the fold's own
 training sets). Across folds: mean +- std, and paired comparisons (paired.py) of each CNN
-against the SVR and of the CNN variants against each other.
+against the SVR and of the CNN variants against each other. With `arms`, each pooled patch
+model also gets its variants, each compared with it: '+state' (the robot-state inputs) and
+'+per_foot' (one model per foot, on that foot's rows of the same sets).
 """
 
 from __future__ import annotations
@@ -22,11 +24,18 @@ from tqdm import tqdm
 from foothold_learning.artifacts import atomic_path, check_writable, write_json
 from foothold_learning.dataset.reader import FootholdDataset, filter_mask, load_dataset
 from foothold_learning.errors import SplitError
-from foothold_learning.evaluation.evaluation_configs import CrossValConfig
+from foothold_learning.evaluation.evaluation_configs import (
+    ARM_PER_FOOT,
+    ARM_STATE,
+    ARMS,
+    CrossValConfig,
+)
 from foothold_learning.evaluation.paired import paired_comparison
 from foothold_learning.evaluation.scorecard import KINDS, score_set, training_baseline
 from foothold_learning.models.cnn_training import CnnRegressor
 from foothold_learning.models.model_configs import cnn_variant
+from foothold_learning.models.model_inputs import dataset_state
+from foothold_learning.models.predictors import rows_predictor
 from foothold_learning.models.splits import SplitConfig, Splits, make_splits
 from foothold_learning.models.svr import fit_svr
 from foothold_learning.reporting.crossval_tables import crossval_markdown
@@ -43,9 +52,84 @@ COMPARED = (
 PRIMARY = ('test_natural', 'rmse_m')  # the comparison each CNN vs SVR claim rests on
 
 
-def model_names(config: CrossValConfig) -> list[str]:
-    """'svr' and 'cnn_<variant>' for every variant, in table order."""
+def base_names(config: CrossValConfig) -> list[str]:
+    """The pooled patch models: 'svr' and 'cnn_<variant>' for every variant."""
     return ['svr'] + [f'cnn_{v}' for v in config.cnn_variants]
+
+
+def model_names(config: CrossValConfig) -> list[str]:
+    """The pooled patch models, then '<model>+<arm>' for every arm, in table order."""
+    unknown = sorted(set(config.arms) - set(ARMS))
+    if unknown:
+        raise ValueError(f'unknown cross-validation arm(s) {unknown}; choose from {ARMS}')
+    bases = base_names(config)
+    return bases + [f'{b}+{arm}' for arm in config.arms for b in bases]
+
+
+def _fit_one(
+    dataset: FootholdDataset,
+    base: str,
+    train_rows: np.ndarray,
+    val_rows: np.ndarray,
+    state: np.ndarray | None,
+    config: CrossValConfig,
+) -> tuple[object, dict]:
+    """One model of a fold (svr or cnn_<variant>) on these rows, with the state if given."""
+    slip, started = dataset.slip_m, time.perf_counter()
+    if base == 'svr':
+        model, _ = fit_svr(
+            dataset.heightmap_raw_m[train_rows],
+            slip[train_rows],
+            dataset.run_id[train_rows],
+            config.svr,
+            state=None if state is None else state[train_rows],
+        )
+        return model, {'fit_seconds': time.perf_counter() - started}
+    regressor = CnnRegressor(
+        cnn_variant(base.removeprefix('cnn_')), config.cnn_train, progress=False
+    ).fit(
+        dataset.heightmap[train_rows],
+        slip[train_rows],
+        dataset.heightmap[val_rows],
+        slip[val_rows],
+        state=None if state is None else state[train_rows],
+        val_state=None if state is None else state[val_rows],
+    )
+    return regressor, {
+        'fit_seconds': time.perf_counter() - started,
+        'best_epoch': regressor.best_epoch_,
+        'epochs_run': regressor.n_epochs_run_,
+    }
+
+
+def _per_foot(
+    dataset: FootholdDataset,
+    base: str,
+    train_rows: np.ndarray,
+    val_rows: np.ndarray,
+    config: CrossValConfig,
+) -> tuple[object, dict]:
+    """One model per foot, each on that foot's rows; predict(rows) asks each row's own."""
+    if dataset.foot_id is None:
+        raise SplitError(f'{dataset.path} has no foot_id column; per-foot models need it')
+    feet = np.asarray(dataset.foot_id)
+    predictors, notes = {}, {}
+    for foot in np.unique(feet[train_rows]):
+        own = lambda rows, f=foot: rows[feet[rows] == f]  # noqa: E731
+        model, notes[int(foot)] = _fit_one(
+            dataset, base, own(train_rows), own(val_rows), None, config
+        )
+        predictors[int(foot)] = rows_predictor(model, dataset)
+
+    def predict(rows: np.ndarray) -> np.ndarray:
+        out = np.full(len(rows), np.nan)
+        for foot, predict_rows in predictors.items():
+            mine = feet[rows] == foot
+            if mine.any():
+                out[mine] = predict_rows(rows[mine])
+        return out
+
+    return predict, {'per_foot': notes}
 
 
 def terrain_folds(dataset: FootholdDataset, split: SplitConfig) -> list[tuple[str, Splits]]:
@@ -63,30 +147,18 @@ def _fit_fold(dataset: FootholdDataset, splits: Splits, config: CrossValConfig) 
     """Train every model of one fold; returns {name: predict(rows)} and training notes."""
     train_rows, val_rows = splits.balanced['train'], splits.balanced['val']
     training_baseline(dataset.slip_m, train_rows, 'balanced')  # a clear error if empty
-    slip = dataset.slip_m
-    started = time.perf_counter()
-    svr, _ = fit_svr(
-        dataset.heightmap_raw_m[train_rows],
-        slip[train_rows],
-        dataset.run_id[train_rows],
-        config.svr,
-    )
-    predictors = {'svr': lambda rows: svr.predict(dataset.heightmap_raw_m[rows])}
-    notes = {'svr': {'fit_seconds': time.perf_counter() - started}}
-    for variant in config.cnn_variants:
-        started = time.perf_counter()
-        regressor = CnnRegressor(cnn_variant(variant), config.cnn_train, progress=False).fit(
-            dataset.heightmap[train_rows],
-            slip[train_rows],
-            dataset.heightmap[val_rows],
-            slip[val_rows],
-        )
-        predictors[f'cnn_{variant}'] = lambda rows, r=regressor: r.predict(dataset.heightmap[rows])
-        notes[f'cnn_{variant}'] = {
-            'fit_seconds': time.perf_counter() - started,
-            'best_epoch': regressor.best_epoch_,
-            'epochs_run': regressor.n_epochs_run_,
-        }
+    state = dataset_state(dataset) if ARM_STATE in config.arms else None
+    predictors, notes = {}, {}
+    for base in base_names(config):
+        model, notes[base] = _fit_one(dataset, base, train_rows, val_rows, None, config)
+        predictors[base] = rows_predictor(model, dataset)
+        if ARM_STATE in config.arms:
+            name = f'{base}+{ARM_STATE}'
+            model, notes[name] = _fit_one(dataset, base, train_rows, val_rows, state, config)
+            predictors[name] = rows_predictor(model, dataset)
+        if ARM_PER_FOOT in config.arms:
+            name = f'{base}+{ARM_PER_FOOT}'
+            predictors[name], notes[name] = _per_foot(dataset, base, train_rows, val_rows, config)
     return predictors, notes
 
 
@@ -131,8 +203,10 @@ def summarise(folds: list[dict], models: list[str], config: CrossValConfig) -> d
                 'mean': float(np.mean(used)) if used else None,
                 'std': float(np.std(used)) if used else None,
             }
-        cnns = [m for m in models if m != 'svr']
+        bases = [m for m in models if '+' not in m]
+        cnns = [m for m in bases if m != 'svr']
         pairs = [(c, 'svr') for c in cnns] + [(b, a) for a, b in combinations(cnns, 2)]
+        pairs += [(m, m.split('+')[0]) for m in models if '+' in m]  # variant vs pooled patch
         for a, b in pairs:
             both = [
                 (

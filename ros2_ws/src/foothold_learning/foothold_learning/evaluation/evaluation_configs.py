@@ -13,6 +13,10 @@ CURVE_FRACTIONS = (0.1, 0.2, 0.4, 0.7, 1.0)
 CURVE_SEEDS = 3  # subsets and CNN seeds per point: the error bars
 N_BOOTSTRAP = 10_000  # paired bootstrap resamples of the folds
 CNN_VARIANTS_DEFAULT = ('thesis', 'modern')
+# Variants of each pooled patch model, compared with it fold by fold: the robot-state inputs
+# (--inputs patch+state) and one model per foot (thesis Outlook 5.1).
+ARM_STATE, ARM_PER_FOOT = 'state', 'per_foot'
+ARMS = (ARM_STATE, ARM_PER_FOOT)
 
 
 @dataclass(frozen=True)
@@ -35,3 +39,4 @@ class CrossValConfig:
     cnn_train: CnnTrainConfig = field(default_factory=CnnTrainConfig)
     n_bootstrap: int = N_BOOTSTRAP
     seed: int = 0  # of the bootstrap
+    arms: tuple[str, ...] = ()  # of ARMS: variants trained beside every pooled patch model
