@@ -17,6 +17,7 @@ import h5py
 import numpy as np
 from scipy import ndimage
 
+from foothold_learning.contract import HEAVY_SLIP_BOUNDARY_M as HEAVY_SLIP_M
 from foothold_learning.contract import HEIGHTMAP_SCALE_M, normalise_patches
 from foothold_learning.dataset.reader import CENTER_PX, FILTER_NAMES, GROUP, PATCH_SIZE_PX
 
@@ -91,8 +92,12 @@ def _state_columns(columns: dict, cfg: SyntheticConfig) -> dict[str, np.ndarray]
         columns['slip_m'] + np.where(columns['filter_flags'] == 0, low_side, 0) * cfg.state_slip_m
     )
     own = world[np.arange(n), foot]
+    # heavy slips go backwards (the step up in front pushes the ball back), the rest anywhere
+    heavy = slip > HEAVY_SLIP_M
+    direction = np.where(heavy, np.pi + rng.normal(0.0, 0.3, n), rng.uniform(-np.pi, np.pi, n))
     return {
         'slip_m': slip.astype(np.float32),
+        'slip_direction_body_rad': ((direction + np.pi) % (2 * np.pi) - np.pi).astype(np.float32),
         'body_quaternion': _quaternions(roll, pitch, yaw).astype(np.float32),
         'foot_touchdown_position_m': own.astype(np.float32),
         'touchdown_position_m': (own - (0.0, 0.0, 0.025)).astype(np.float32),

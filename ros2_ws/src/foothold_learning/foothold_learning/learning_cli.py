@@ -100,6 +100,7 @@ def _cnn_train_config(args: argparse.Namespace):
         learning_rate=args.learning_rate,
         patience_epochs=args.patience,
         seed=args.seed,
+        direction_weight=getattr(args, 'slip_direction_weight', None),
     )
 
 
@@ -390,6 +391,13 @@ def _add_train(subparsers) -> None:
         'support triangles; datasets of schema 3)',
     )
     p.add_argument(
+        '--slip-direction-weight',
+        type=values.NON_NEGATIVE,
+        default=None,
+        help='CNN: > 0 adds an auxiliary output, the slip direction in the body frame, learnt '
+        'on heavy slips with this loss weight (default 0: none)',
+    )
+    p.add_argument(
         '--cnn-variant',
         choices=sorted(CNN_VARIANTS),
         default='thesis',
@@ -475,7 +483,8 @@ def _add_evaluate(subparsers) -> None:
         choices=ARMS,
         default=None,
         help="variants of every pooled patch model, each compared with it: 'state' (the "
-        "robot-state inputs, datasets of schema 3), 'per_foot' (one model per foot)",
+        "robot-state inputs, datasets of schema 3), 'per_foot' (one model per foot), "
+        "'direction' (CNNs: an auxiliary slip-direction output)",
     )
     cv.add_argument(
         '--bootstrap',

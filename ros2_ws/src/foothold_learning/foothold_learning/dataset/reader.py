@@ -32,7 +32,7 @@ REQUIRED_FIELDS = {
     'run_id': (),
     'terrain_id': (),
 }
-OPTIONAL_FIELDS = ('foot_id', 'body_yaw_rad', 'touchdown_position_m')
+OPTIONAL_FIELDS = ('foot_id', 'body_yaw_rad', 'touchdown_position_m', 'slip_direction_body_rad')
 # Training labels (--target): the ball-centre slip (default; what a planner places) or the
 # contact-point slip of the thesis (docs/dataset_schema.md).
 TARGET_FOOT = 'foot'
@@ -80,6 +80,7 @@ class FootholdDataset:
     # not known yet); None: the file has no other_feet_position_m (schema version 2)
     state: np.ndarray | None = None
     schema_version: int | None = None  # the file's, None when it records none
+    slip_direction_body_rad: np.ndarray | None = None  # (N,) rad, 0 forward, +pi/2 left
 
     def __len__(self) -> int:
         """Number of footholds (rows)."""
@@ -203,6 +204,7 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
         patch_centre=centre,
         state=state,
         schema_version=None if schema is None else int(schema),
+        slip_direction_body_rad=optional['slip_direction_body_rad'],
     )
     return select_target(dataset, target, foot.get('has_foot_centre'))
 

@@ -8,7 +8,8 @@ held-out terrain with the scorecard of `foothold evaluate` (baselines from the f
 training sets). Across folds: mean +- std, and paired comparisons (paired.py) of each CNN
 against the SVR and of the CNN variants against each other. With `arms`, each pooled patch
 model also gets its variants, each compared with it: '+state' (the robot-state inputs) and
-'+per_foot' (one model per foot, on that foot's rows of the same sets).
+'+per_foot' (one model per foot, on that foot's rows of the same sets) and, for the CNNs,
+'+direction' (the auxiliary slip-direction output; the slip output is what is compared).
 """
 
 from __future__ import annotations
@@ -25,16 +26,18 @@ from foothold_learning.artifacts import atomic_path, check_writable, write_json
 from foothold_learning.dataset.reader import FootholdDataset, filter_mask, load_dataset
 from foothold_learning.errors import SplitError
 from foothold_learning.evaluation.evaluation_configs import (
+    ARM_DIRECTION,
     ARM_PER_FOOT,
     ARM_STATE,
     ARMS,
+    DIRECTION_ARM_WEIGHT,
     CrossValConfig,
 )
 from foothold_learning.evaluation.paired import paired_comparison
 from foothold_learning.evaluation.scorecard import KINDS, score_set, training_baseline
 from foothold_learning.models.cnn_training import CnnRegressor
 from foothold_learning.models.model_configs import cnn_variant
-from foothold_learning.models.model_inputs import dataset_state
+from foothold_learning.models.model_inputs import dataset_direction, dataset_state
 from foothold_learning.models.predictors import rows_predictor
 from foothold_learning.models.splits import SplitConfig, Splits, make_splits
 from foothold_learning.models.svr import fit_svr
@@ -63,7 +66,12 @@ def model_names(config: CrossValConfig) -> list[str]:
     if unknown:
         raise ValueError(f'unknown cross-validation arm(s) {unknown}; choose from {ARMS}')
     bases = base_names(config)
-    return bases + [f'{b}+{arm}' for arm in config.arms for b in bases]
+    return bases + [
+        f'{b}+{arm}'
+        for arm in config.arms
+        for b in bases
+        if not (arm == ARM_DIRECTION and b == 'svr')  # the SVR has one output
+    ]
 
 
 def _fit_one(
@@ -73,8 +81,10 @@ def _fit_one(
     val_rows: np.ndarray,
     state: np.ndarray | None,
     config: CrossValConfig,
+    direction_weight: float = 0.0,
 ) -> tuple[object, dict]:
-    """One model of a fold (svr or cnn_<variant>) on these rows, with the state if given."""
+    """One model of a fold (svr or cnn_<variant>) on these rows, with the state if given
+    and (a CNN) the auxiliary slip-direction output with direction_weight > 0."""
     slip, started = dataset.slip_m, time.perf_counter()
     if base == 'svr':
         model, _ = fit_svr(
@@ -85,15 +95,15 @@ def _fit_one(
             state=None if state is None else state[train_rows],
         )
         return model, {'fit_seconds': time.perf_counter() - started}
-    regressor = CnnRegressor(
-        cnn_variant(base.removeprefix('cnn_')), config.cnn_train, progress=False
-    ).fit(
+    train = replace(config.cnn_train, direction_weight=direction_weight)
+    regressor = CnnRegressor(cnn_variant(base.removeprefix('cnn_')), train, progress=False).fit(
         dataset.heightmap[train_rows],
         slip[train_rows],
         dataset.heightmap[val_rows],
         slip[val_rows],
         state=None if state is None else state[train_rows],
         val_state=None if state is None else state[val_rows],
+        direction_rad=dataset_direction(dataset)[train_rows] if direction_weight > 0 else None,
     )
     return regressor, {
         'fit_seconds': time.perf_counter() - started,
@@ -159,6 +169,12 @@ def _fit_fold(dataset: FootholdDataset, splits: Splits, config: CrossValConfig) 
         if ARM_PER_FOOT in config.arms:
             name = f'{base}+{ARM_PER_FOOT}'
             predictors[name], notes[name] = _per_foot(dataset, base, train_rows, val_rows, config)
+        if ARM_DIRECTION in config.arms and base != 'svr':
+            name = f'{base}+{ARM_DIRECTION}'
+            model, notes[name] = _fit_one(
+                dataset, base, train_rows, val_rows, None, config, DIRECTION_ARM_WEIGHT
+            )
+            predictors[name] = rows_predictor(model, dataset)
     return predictors, notes
 
 

@@ -14,9 +14,11 @@ CURVE_SEEDS = 3  # subsets and CNN seeds per point: the error bars
 N_BOOTSTRAP = 10_000  # paired bootstrap resamples of the folds
 CNN_VARIANTS_DEFAULT = ('thesis', 'modern')
 # Variants of each pooled patch model, compared with it fold by fold: the robot-state inputs
-# (--inputs patch+state) and one model per foot (thesis Outlook 5.1).
-ARM_STATE, ARM_PER_FOOT = 'state', 'per_foot'
-ARMS = (ARM_STATE, ARM_PER_FOOT)
+# (--inputs patch+state), one model per foot, and (CNNs only) the auxiliary slip-direction
+# output (thesis Outlook 5.1).
+ARM_STATE, ARM_PER_FOOT, ARM_DIRECTION = 'state', 'per_foot', 'direction'
+ARMS = (ARM_STATE, ARM_PER_FOOT, ARM_DIRECTION)
+DIRECTION_ARM_WEIGHT = 0.5  # direction loss weight of the 'direction' arm (ours)
 
 
 @dataclass(frozen=True)

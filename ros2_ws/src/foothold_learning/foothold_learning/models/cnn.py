@@ -24,6 +24,9 @@ Robot state (`--inputs patch+state`, ours after thesis Outlook 5.1): a vector br
 MLP (STATE_BRANCH_SIZES, ReLU) on the standardised state (model_inputs.StateScaler; its mean
 and std are buffers, so forward() takes the raw state), concatenated with the flattened conv
 features before the FC layers. A patch-only net has no branch and no state buffers.
+Slip direction (CnnTrainConfig.direction_weight > 0, ours after Outlook 5.1): an auxiliary
+linear output (cos, sin of the direction in the body frame) on the last hidden layer, trained
+on heavy slips; the slip output is unchanged.
 
 Activations: ReLU after both convolutions and both hidden FC layers (thesis 2.5: ReLU, the
 common choice); linear output. The net predicts standardised slip; the training set's mean and
@@ -85,6 +88,7 @@ class FootholdCnn(nn.Module):
         slip_std_m: float = 1.0,
         state_features: int = 0,
         state_sizes: tuple[int, ...] = STATE_BRANCH_SIZES,
+        direction_output: bool = False,
     ) -> None:
         super().__init__()
         if config.padding not in PADDINGS:
@@ -124,6 +128,9 @@ class FootholdCnn(nn.Module):
             layers += [nn.Linear(n_in, n_out), nn.ReLU()]
         layers.append(nn.Linear(sizes[-1], 1))
         self.head = nn.Sequential(*layers)
+        self.direction_output = bool(direction_output)
+        if self.direction_output:  # (cos, sin) of the slip direction, from the last hidden layer
+            self.direction_head = nn.Linear(sizes[-1], 2)
         self.register_buffer('slip_mean_m', torch.tensor(float(slip_mean_m)))
         self.register_buffer('slip_std_m', torch.tensor(float(slip_std_m)))
 
@@ -142,6 +149,17 @@ class FootholdCnn(nn.Module):
         self, x: torch.Tensor, state: torch.Tensor | None = None
     ) -> torch.Tensor:
         """Prediction in units of the training slip std around its mean (what MSE sees)."""
+        return self.head(self._joint_features(x, state)).squeeze(1)
+
+    def forward_with_direction(
+        self, x: torch.Tensor, state: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Standardised slip (B,) and the direction output (B, 2) ~ (cos, sin)."""
+        hidden = self.head[:-1](self._joint_features(x, state))
+        return self.head[-1](hidden).squeeze(1), self.direction_head(hidden)
+
+    def _joint_features(self, x: torch.Tensor, state: torch.Tensor | None) -> torch.Tensor:
+        """Conv features, with the state branch's appended for a state net."""
         if x.dim() == 3:
             x = x.unsqueeze(1)
         features = self._features(x)
@@ -150,7 +168,7 @@ class FootholdCnn(nn.Module):
                 raise ValueError('this cnn reads the robot state; pass state (B, 18)')
             scaled = torch.nan_to_num((state - self.state_mean) / self.state_std, nan=0.0)
             features = torch.cat((features, self.state_branch(scaled)), dim=1)
-        return self.head(features).squeeze(1)
+        return features
 
     def forward(self, x: torch.Tensor, state: torch.Tensor | None = None) -> torch.Tensor:
         """Predicted slip in metres."""
@@ -189,6 +207,28 @@ def predict_patches(
     return np.concatenate(out) if out else np.zeros(0, dtype=np.float32)
 
 
+def predict_direction(
+    model: FootholdCnn,
+    heightmaps: np.ndarray,
+    batch: int = PATCH_BATCH,
+    state: np.ndarray | None = None,
+) -> np.ndarray:
+    """Predicted slip direction (rad, body frame, 0 forward, +pi/2 left) of a net with the
+    direction output."""
+    if not model.direction_output:
+        raise ModelFileError('this cnn has no slip-direction output; train it with one')
+    model.eval()
+    data = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
+    vectors = None if state is None else torch.from_numpy(np.asarray(state, dtype=np.float32))
+    out = []
+    with torch.no_grad():
+        for start in range(0, data.shape[0], batch):
+            part = None if vectors is None else vectors[start : start + batch]
+            direction = model.forward_with_direction(data[start : start + batch], part)[1]
+            out.append(torch.atan2(direction[:, 1], direction[:, 0]).numpy())
+    return np.concatenate(out) if out else np.zeros(0, dtype=np.float32)
+
+
 def save_cnn(
     directory: str | Path, model: FootholdCnn, metadata: dict, overwrite: bool = False
 ) -> Path:
@@ -214,6 +254,9 @@ def save_cnn(
         sidecar['input'] += '; state (N, 18) raw (state_inputs), standardised by the net'
     else:
         sidecar.update(state_sidecar(INPUTS_PATCH, None))
+    if model.direction_output:
+        sidecar['slip_direction_output'] = 'cos, sin of slip_direction_body_rad (heavy slips)'
+
     write_json(directory / CNN_META, sidecar, overwrite)
     return directory / CNN_FILE
 
@@ -227,6 +270,7 @@ def load_cnn(directory: str | Path) -> tuple[FootholdCnn, dict]:
         CnnConfig.from_dict(meta['architecture']),
         state_features=int(branch.get('features', 0)),
         state_sizes=tuple(branch.get('hidden_sizes', STATE_BRANCH_SIZES)),
+        direction_output='slip_direction_output' in meta,
     )
     try:
         state = torch.load(path, map_location='cpu', weights_only=True)

@@ -10,11 +10,25 @@ from torch import nn
 from torch.utils.data import DataLoader, TensorDataset
 from tqdm import tqdm
 
+from foothold_learning.contract import HEAVY_SLIP_BOUNDARY_M
 from foothold_learning.evaluation.metrics import rmse
 from foothold_learning.models.cnn import FootholdCnn, predict_patches
 from foothold_learning.models.model_configs import CnnConfig, CnnTrainConfig
 from foothold_learning.models.model_inputs import StateScaler
 from foothold_learning.runtime import warn_if_spinning
+
+
+def _direction_targets(direction_rad: np.ndarray | None, slip_m: np.ndarray) -> tuple:
+    """(cos, sin) targets and the heavy-slip mask of the auxiliary direction loss."""
+    if direction_rad is None:
+        raise ValueError('direction_weight > 0 needs the slip direction of every row')
+    angle = np.asarray(direction_rad, dtype=np.float64)
+    heavy = (slip_m > HEAVY_SLIP_BOUNDARY_M) & np.isfinite(angle)
+    unit = np.nan_to_num(np.column_stack((np.cos(angle), np.sin(angle))))
+    return (
+        torch.from_numpy(unit.astype(np.float32)),
+        torch.from_numpy(heavy.astype(np.float32)),
+    )
 
 
 class CnnRegressor:
@@ -38,11 +52,14 @@ class CnnRegressor:
         val_slip_m: np.ndarray | None = None,
         state: np.ndarray | None = None,
         val_state: np.ndarray | None = None,
+        direction_rad: np.ndarray | None = None,
     ) -> CnnRegressor:
         """Train; keep the weights of the epoch with the lowest validation RMSE (or the last).
 
         With `state` (N, 18 raw robot-state values) the net gets its vector branch, whose
-        standardisation is fitted on this training state.
+        standardisation is fitted on this training state. With train_config.direction_weight
+        > 0, `direction_rad` (N,) is the slip direction in the body frame: the auxiliary
+        target, learnt on the heavy slips (slip > HEAVY_SLIP_BOUNDARY_M) only.
         """
         cfg = self.train_config
         warn_if_spinning(cfg.threads)
@@ -53,16 +70,24 @@ class CnnRegressor:
         mean, std = float(slip.mean()), float(slip.std()) or 1.0
         inputs = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
         tensors = (inputs,)
+        with_direction = cfg.direction_weight > 0
         if state is None:
-            model = FootholdCnn(self.config, mean, std)
+            model = FootholdCnn(self.config, mean, std, direction_output=with_direction)
         else:
             state = np.asarray(state, dtype=np.float32)
-            model = FootholdCnn(self.config, mean, std, state_features=state.shape[1])
+            model = FootholdCnn(
+                self.config,
+                mean,
+                std,
+                state_features=state.shape[1],
+                direction_output=with_direction,
+            )
             model.set_state_scaler(StateScaler.fit(state))
             tensors = (inputs, torch.from_numpy(np.ascontiguousarray(state)))
         targets = torch.from_numpy(((slip - mean) / std).astype(np.float32))
+        extra = _direction_targets(direction_rad, slip) if with_direction else ()
         loader = DataLoader(
-            TensorDataset(*tensors, targets),
+            TensorDataset(*tensors, targets, *extra),
             batch_size=cfg.batch_size,
             shuffle=True,
             generator=generator,
@@ -83,9 +108,18 @@ class CnnRegressor:
         )
         for epoch in epochs:
             model.train()
-            for *batch_x, batch_y in loader:
+            for batch in loader:
                 optimiser.zero_grad()
-                loss = loss_fn(model.forward_standardised(*batch_x), batch_y)
+                if with_direction:
+                    *batch_x, batch_y, unit, heavy = batch
+                    slip_out, direction = model.forward_with_direction(*batch_x)
+                    # squared error of (cos, sin) on the heavy slips of the batch only
+                    error = ((direction - unit) ** 2).sum(dim=1) * heavy
+                    aux = error.sum() / heavy.sum().clamp(min=1.0)
+                    loss = loss_fn(slip_out, batch_y) + cfg.direction_weight * aux
+                else:
+                    *batch_x, batch_y = batch
+                    loss = loss_fn(model.forward_standardised(*batch_x), batch_y)
                 loss.backward()
                 optimiser.step()
             record = {

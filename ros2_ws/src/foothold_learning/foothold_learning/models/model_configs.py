@@ -81,6 +81,9 @@ EPOCHS = 60  # the thesis does not say; Fig 4.8 shows the RMSE flat well before
 BATCH_SIZE = 64
 LEARNING_RATE = 1e-3  # Adam's default
 PATIENCE_EPOCHS = 15  # stop when validation RMSE has not improved for this many epochs
+# Weight of the auxiliary slip-direction loss against the standardised slip MSE (ours; the
+# thesis Outlook 5.1 asks for the direction). 0: no direction output, the thesis net.
+DIRECTION_WEIGHT = 0.0
 
 
 @dataclass(frozen=True)
@@ -94,3 +97,6 @@ class CnnTrainConfig:
     patience_epochs: int = PATIENCE_EPOCHS  # 0 disables early stopping
     seed: int = 0
     threads: int = TORCH_THREADS
+    # > 0: the net also predicts the slip direction in the body frame (cos, sin), learnt on
+    # heavy slips only (a millimetre slip has no direction worth the name)
+    direction_weight: float = DIRECTION_WEIGHT

@@ -47,6 +47,16 @@ def dataset_state(dataset: FootholdDataset) -> np.ndarray:
     return dataset.state
 
 
+def dataset_direction(dataset: FootholdDataset) -> np.ndarray:
+    """(N,) slip direction in the body frame (rad), or DatasetError if the file has none."""
+    if dataset.slip_direction_body_rad is None:
+        raise DatasetError(
+            f'{dataset.path} has no slip_direction_body_rad column; rebuild it with '
+            '`foothold dataset` to learn the slip direction'
+        )
+    return dataset.slip_direction_body_rad
+
+
 @dataclass(frozen=True)
 class StateScaler:
     """Per-feature mean and std of the training state; NaN becomes 0 after scaling."""

@@ -22,6 +22,7 @@ from foothold_learning.models.model_inputs import (
     INPUTS_PATCH,
     INPUTS_STATE,
     check_inputs,
+    dataset_direction,
     dataset_state,
 )
 from foothold_learning.models.predictors import RowPredictor, rows_predictor
@@ -164,6 +165,9 @@ def train(
             dataset.slip_m[val_rows],
             state=None if state is None else state[train_rows],
             val_state=None if state is None else state[val_rows],
+            direction_rad=(
+                dataset_direction(dataset)[train_rows] if cnn_train.direction_weight > 0 else None
+            ),
         )
         metadata.update(
             train_config=asdict(cnn_train),
