@@ -304,3 +304,30 @@ def test_compare_lists_what_differs(campaign, tmp_path: Path) -> None:
     assert any(
         line.startswith('/footholds/heightmap: attribute heightmap_scale_m') for line in found
     )
+
+
+def test_a_built_dataset_gives_the_robot_state_of_its_recordings(campaign, tmp_path: Path) -> None:
+    from foothold_learning.dataset.reader import load_dataset
+    from foothold_learning.state_inputs import STATE_FEATURE_NAMES
+
+    terrains, rec, files = campaign
+    build_dataset([rec], terrains, tmp_path / 'ds.h5')
+    with h5py.File(tmp_path / 'ds.h5', 'r') as h5:
+        assert h5.attrs['schema_version'] == 3
+        assert h5['footholds/other_feet_position_m'].attrs['units'] == 'm'
+    dataset = load_dataset(tmp_path / 'ds.h5')
+    recording = read_recording(files[1])
+    row = FOOTHOLDS_PER_RUN + 7  # foothold 7 of run 1, walking at yaw 0.3 on a level trunk
+    named = dict(zip(STATE_FEATURE_NAMES, dataset.state[row]))
+    foot = recording.footholds[7].foot_id
+    assert named[f'foot_is_{foot}'] == 1.0
+    assert named['roll_rad'] == pytest.approx(0.0, abs=1e-6)
+    # the other feet stand where the synthetic crawl put them, relative to this foot, body frame
+    offsets = {'LF': (0.3, 0.2), 'RF': (0.3, -0.2), 'LH': (-0.3, 0.2), 'RH': (-0.3, -0.2)}
+    others = [f for f in ('LF', 'RF', 'LH', 'RH') if f != foot]
+    for k, other in enumerate(others, start=1):
+        expected = np.subtract(offsets[other], offsets[foot])
+        got = (named[f'other_{k}_x_body_m'], named[f'other_{k}_y_body_m'])
+        assert got == pytest.approx(expected, abs=0.08), other  # the body walks on meanwhile
+    first = dataset.state[:3]  # the first footholds of a run do not know every foot yet
+    assert np.isnan(first[:, 6:]).any() and np.isfinite(dataset.state[row]).all()

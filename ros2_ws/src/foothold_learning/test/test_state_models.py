@@ -143,3 +143,18 @@ def test_closed_loop_scorers_feed_the_state_and_patch_models_ignore_it(state_cam
     patch = make_scorer('svr', source, state_campaign.patch_models)
     assert not patch.needs_state
     np.testing.assert_array_equal(patch('RF', 0.0, points)[0], patch('RF', 0.0, points, state)[0])
+
+
+def test_the_walk_eval_scorer_of_a_state_folder_reads_the_state(state_campaign, tmp_path):
+    from foothold_learning.closed_loop.walk_eval import TrialSpec
+    from foothold_learning.closed_loop.walk_eval_runner import TrialJob, scorer_for
+    from foothold_sim.terrain import save_terrain
+
+    terrain = Terrain('flat', np.zeros((201, 201), dtype=np.float32), 0.01)
+    path = save_terrain(terrain, tmp_path / 'terrains')
+    spec = TrialSpec(str(path), 'flat', 'flat', 0, 0, 0.0, 0.0, 0.0)
+    cache: dict = {}
+    scorer = scorer_for(TrialJob(spec, 'svr'), str(state_campaign.state_models), cache)
+    assert scorer.needs_state and cache['svr'][1] == INPUTS_STATE
+    again = scorer_for(TrialJob(spec, 'svr'), str(state_campaign.state_models), cache)
+    assert again.needs_state  # from the cache, still with its inputs
