@@ -70,6 +70,9 @@ class TrialResult:
     chosen_xy: list[list[float]] = field(default_factory=list)
     nominal_xy: list[list[float]] = field(default_factory=list)
     touchdowns_xy: list[list[float]] = field(default_factory=list)
+    # swings that kept the nominal foothold because the scorer failed, refused or found
+    # nothing valid (Selection.fallback)
+    fallbacks: int = 0
 
     @property
     def fell(self) -> bool:
@@ -269,4 +272,5 @@ def run_trial(
         chosen_xy=[h.chosen_xy.tolist() for h in history],
         nominal_xy=[h.nominal_xy.tolist() for h in history],
         touchdowns_xy=columns['foot_touchdown_position_m'][:, :2].tolist(),
+        fallbacks=sum(1 for h in history if h.fallback),
     )

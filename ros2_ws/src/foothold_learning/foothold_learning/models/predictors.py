@@ -8,19 +8,10 @@ import numpy as np
 
 from foothold_learning.dataset.reader import FootholdDataset
 from foothold_learning.models.cnn import FootholdCnn, predict_patches
-from foothold_learning.models.model_inputs import INPUTS_PATCH, INPUTS_STATE, dataset_state
+from foothold_learning.models.model_inputs import INPUTS_PATCH, dataset_state
 from foothold_learning.models.svr import svr_inputs, svr_rows
 
 RowPredictor = Callable[[np.ndarray], np.ndarray]
-
-
-def fitted_inputs(model: object) -> str:
-    """What a fitted model reads: 'patch' or 'patch+state'."""
-    if isinstance(model, FootholdCnn):
-        return INPUTS_STATE if model.state_features else INPUTS_PATCH
-    if hasattr(model, 'model_'):  # a CnnRegressor
-        return fitted_inputs(model.model_)
-    return svr_inputs(model)
 
 
 def rows_predictor(model: object, dataset: FootholdDataset) -> RowPredictor:
