@@ -126,7 +126,7 @@ def test_the_robot_state_travels_in_the_service_to_a_state_model(
     ros_graph: GraphHarness, ros_node, terrain_png: Path, state_campaign
 ):
     from foothold_msgs.srv import ScoreFootholds
-    from foothold_sim.foothold_selection import RobotState
+    from foothold_sim.foothold_selection import SwingState
 
     models = state_campaign.state_models
     start_scorer(ros_graph, terrain_png, models)
@@ -144,7 +144,7 @@ def test_the_robot_state_travels_in_the_service_to_a_state_model(
     assert answer.success and answer.used_state, answer.message + ros_graph.log('scorer')
     assert answer.version == ScoreFootholds.Request.VERSION == 2
     offline = make_scorer('cnn', TerrainHeightSource(load_terrain(terrain_png)), models)
-    expected, _ = offline('RF', 0.6, xy, state=RobotState(rolled, feet))
+    expected, _ = offline('RF', 0.6, xy, state=SwingState(rolled, feet))
     assert np.allclose(answer.predicted_slip_m, expected, atol=1e-6)
     assert ros_graph.processes['scorer'].poll() is None
 

@@ -36,7 +36,7 @@ from foothold_msgs_py.input_checks import (
     start_up_parameter_errors,
 )
 from foothold_sim.errors import FootholdSimError
-from foothold_sim.foothold_selection import RobotState
+from foothold_sim.foothold_selection import SwingState
 from foothold_sim.terrain import load_terrain
 
 START_ONLY_PARAMETERS = frozenset(
@@ -123,7 +123,7 @@ class ScorerNode(Node):
         points = np.array([(p.x, p.y, p.z) for p in request.candidates], dtype=np.float64)
         state = None
         if request.has_state:
-            state = RobotState(
+            state = SwingState(
                 np.asarray(request.body_orientation_xyzw, dtype=np.float64),
                 np.asarray(request.feet_position_m, dtype=np.float64).reshape(4, 3),
             )

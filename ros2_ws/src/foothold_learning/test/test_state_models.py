@@ -24,7 +24,7 @@ from foothold_learning.models.splits import SplitConfig
 from foothold_learning.models.svr import svr_rows
 from foothold_learning.models.train_command import train
 from foothold_learning.state_inputs import STATE_FEATURE_NAMES, STATE_FEATURES, state_features
-from foothold_sim.foothold_selection import RobotState
+from foothold_sim.foothold_selection import SwingState
 from foothold_sim.terrain import Terrain
 from foothold_testing.synthetic_datasets import SyntheticConfig, write_synthetic
 
@@ -122,7 +122,7 @@ def test_closed_loop_scorers_feed_the_state_and_patch_models_ignore_it(state_cam
     points = np.array([[0.3, -0.2], [0.32, -0.18], [0.28, -0.24]])
     feet = np.array([[0.3, 0.2, 0.025], [0.3, -0.2, 0.025], [-0.3, 0.2, 0.025], [-0.3, -0.2, 0]])
     rolled = np.array([np.sin(0.075), 0.0, 0.0, np.cos(0.075)])  # roll 0.15 rad
-    state = RobotState(rolled, feet)
+    state = SwingState(rolled, feet)
     cnn = make_scorer('cnn', source, state_campaign.state_models)
     assert cnn.needs_state
     with pytest.raises(ModelFileError, match='reads the robot state'):

@@ -30,12 +30,12 @@ from foothold_sim.errors import GaitError
 from foothold_sim.robot_description import FOOT_IDS
 
 # A scorer: (foot id, heading rad, (N, 2) world xy) -> (slip m (N,), valid (N,) bool). A scorer
-# that also takes a keyword `state` (a RobotState or None) gets the robot's state at the swing.
+# that also takes a keyword `state` (a SwingState or None) gets the robot's state at the swing.
 Scorer = Callable[..., tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
-class RobotState:
+class SwingState:
     """The robot when a swing starts, for scorers that read it (world frame)."""
 
     body_quaternion_xyzw: np.ndarray  # (4,) trunk orientation
@@ -89,11 +89,11 @@ class SwingContext:
     feet_xyz: np.ndarray | None = None  # (4, 3) foot-ball centres, m (None: not known)
     body_quaternion_xyzw: np.ndarray | None = None  # (4,) trunk orientation (None: not known)
 
-    def robot_state(self) -> RobotState | None:
+    def robot_state(self) -> SwingState | None:
         """The state a state-reading scorer gets, or None when the gait did not give it."""
         if self.feet_xyz is None or self.body_quaternion_xyzw is None:
             return None
-        return RobotState(
+        return SwingState(
             np.asarray(self.body_quaternion_xyzw, dtype=np.float64).reshape(4),
             np.asarray(self.feet_xyz, dtype=np.float64).reshape(4, 3),
         )

@@ -18,7 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from foothold_msgs.srv import ScoreFootholds
-from foothold_sim.foothold_selection import RobotState
+from foothold_sim.foothold_selection import SwingState
 
 SERVICE_WAIT_S = 10.0  # at start: the scorer node loads its models
 ANSWER_TIMEOUT_S = 5.0  # per request: a dead scorer falls back to the nominal foothold
@@ -56,7 +56,7 @@ class ScorerWait:
         foot_id: str,
         heading_rad: float,
         xy: np.ndarray,
-        state: RobotState | None = None,
+        state: SwingState | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Predicted slip and validity of each candidate, from the scorer node; the robot
         state travels with the request when the gait gave one (a patch model ignores it)."""

@@ -9,9 +9,9 @@ import pytest
 
 from foothold_sim.foothold_selection import (
     FootholdSelector,
-    RobotState,
     SelectionConfig,
     SwingContext,
+    SwingState,
     candidate_offsets,
 )
 from foothold_sim.gait import CrawlGait
@@ -94,7 +94,7 @@ def test_a_scorer_that_takes_state_gets_the_swing_state_and_a_plain_one_still_wo
     context = dataclasses.replace(
         front_right_context(), feet_xyz=feet_xyz, body_quaternion_xyzw=quaternion
     )
-    seen: list[RobotState | None] = []
+    seen: list[SwingState | None] = []
 
     def state_scorer(foot, heading, xy, state=None):
         seen.append(state)

@@ -2,7 +2,7 @@
 
 A scorer answers `score(foot_id, heading_rad, xy, state=None) -> (predicted_slip_m, valid)` for
 world-frame foot-ball centres, the signature `foothold_sim.foothold_selection.FootholdSelector`
-takes. `state` (a `foothold_sim.foothold_selection.RobotState`: trunk orientation and the four
+takes. `state` (a `foothold_sim.foothold_selection.SwingState`: trunk orientation and the four
 ball centres) feeds the robot-state inputs of a model trained with `--inputs patch+state`
 (foothold_learning.state_inputs, the candidate's ball centre FOOT_RADIUS_M above the terrain at
 its centre pixel); a patch-only scorer ignores it, a state model without it raises.
@@ -36,7 +36,7 @@ from foothold_learning.dataset.build_config import DatasetConfig
 from foothold_learning.errors import ModelFileError
 from foothold_learning.models.model_inputs import INPUTS_PATCH, INPUTS_STATE, model_inputs
 from foothold_learning.state_inputs import FOOT_IDS, other_feet, state_features
-from foothold_sim.foothold_selection import RobotState
+from foothold_sim.foothold_selection import SwingState
 from foothold_sim.robot_description import RobotParams
 
 MODEL_NAMES = ('heuristic', 'svr', 'cnn')
@@ -81,7 +81,7 @@ def _plane_design(size_px: int) -> np.ndarray:
 
 
 def candidate_state(
-    foot_id: str, state: RobotState, xy: np.ndarray, ground_z_m: np.ndarray
+    foot_id: str, state: SwingState, xy: np.ndarray, ground_z_m: np.ndarray
 ) -> np.ndarray:
     """(N, STATE_FEATURES) state vectors of candidates xy of one foot, ball centres on the
     ground (ground_z_m + FOOT_RADIUS_M), the other feet where they stand now."""
@@ -117,7 +117,7 @@ class PatchScorer:
         foot_id: str,
         heading_rad: float,
         xy: np.ndarray,
-        state: RobotState | None = None,
+        state: SwingState | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Predicted slip (m, NaN where invalid) and validity for each point."""
         if self.needs_state and state is None:

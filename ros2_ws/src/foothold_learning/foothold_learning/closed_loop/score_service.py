@@ -18,7 +18,7 @@ import numpy as np
 
 from foothold_learning.closed_loop.foothold_scorers import FOOT_IDS, PatchScorer
 from foothold_learning.models.model_inputs import INPUTS_STATE
-from foothold_sim.foothold_selection import RobotState
+from foothold_sim.foothold_selection import SwingState
 
 SERVICE_VERSION = 2  # 1: foot, heading, candidates; 2: + the robot state (has_state, ...)
 MIN_QUATERNION_NORM = 0.5  # a unit quaternion sent in float64 is 1; zeros mean none was set
@@ -77,7 +77,7 @@ class ScoreHandler:
             return f'{n} candidates is more than {MAX_CANDIDATES}; split the request'
         return ''
 
-    def _state_refusal(self, state: RobotState | None) -> str:
+    def _state_refusal(self, state: SwingState | None) -> str:
         """Why the robot state of a request cannot be used, or '' when it can."""
         if state is None:
             if getattr(self.scorer, 'needs_state', False):
@@ -108,7 +108,7 @@ class ScoreHandler:
         foot_id: str,
         heading_rad: float,
         points: np.ndarray,
-        state: RobotState | None = None,
+        state: SwingState | None = None,
     ) -> ScoreAnswer:
         """Score (N, 2+) world points for a foot and heading; refusals are answers too.
 
@@ -123,7 +123,7 @@ class ScoreHandler:
             return ScoreAnswer(np.zeros(0), np.zeros(0, bool), self.scorer.name, False, reason)
         if state is not None:
             q = np.asarray(state.body_quaternion_xyzw, dtype=np.float64)
-            state = RobotState(q / np.linalg.norm(q), np.asarray(state.feet_xyz, np.float64))
+            state = SwingState(q / np.linalg.norm(q), np.asarray(state.feet_xyz, np.float64))
         xy = points[:, :2]
         if getattr(self.scorer, 'needs_state', False):
             slip, valid = self.scorer(foot_id, float(heading_rad), xy, state=state)
