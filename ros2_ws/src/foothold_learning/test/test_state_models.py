@@ -158,3 +158,20 @@ def test_the_walk_eval_scorer_of_a_state_folder_reads_the_state(state_campaign, 
     assert scorer.needs_state and cache['svr'][1] == INPUTS_STATE
     again = scorer_for(TrialJob(spec, 'svr'), str(state_campaign.state_models), cache)
     assert again.needs_state  # from the cache, still with its inputs
+
+
+@pytest.mark.slow
+def test_a_walk_with_a_state_model_scores_every_swing_with_the_gaits_state(
+    state_campaign, tmp_path
+):
+    from foothold_learning.closed_loop.walk_eval import make_specs, run_trial
+    from foothold_learning.closed_loop.walk_eval_runner import TrialJob, scorer_for
+    from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+
+    terrain = generate_terrain(TerrainConfig(size_px=257), seed=3)
+    save_terrain(terrain, tmp_path / 'terrains')
+    spec = make_specs([tmp_path / 'terrains' / 'terrain_000.json'], 1, 4, rim_diameter_m=0.3)[0]
+    scorer = scorer_for(TrialJob(spec, 'cnn'), str(state_campaign.state_models), {})
+    result = run_trial(spec, 'cnn', scorer, rim_diameter_m=0.3)
+    assert scorer.needs_state and len(result.latencies_s) >= 4, result.stop_reason
+    assert result.fallbacks == 0  # no swing lacked the state or failed to score
