@@ -16,7 +16,11 @@ from pathlib import Path
 from foothold_learning import cli_values as values
 from foothold_learning.dataset.reader import FILTER_NAMES, TARGETS
 from foothold_learning.errors import FootholdLearningError
-from foothold_learning.evaluation.evaluation_configs import CrossValConfig, EvaluationConfig
+from foothold_learning.evaluation.evaluation_configs import (
+    ARMS,
+    CrossValConfig,
+    EvaluationConfig,
+)
 from foothold_learning.maps.map_configs import SLOW_REGION_PX, ZoomWindow
 from foothold_learning.models.model_configs import (
     CNN_VARIANTS,
@@ -25,6 +29,7 @@ from foothold_learning.models.model_configs import (
     CnnTrainConfig,
     SvrConfig,
 )
+from foothold_learning.models.model_inputs import INPUTS, INPUTS_PATCH, INPUTS_STATE, dataset_state
 from foothold_learning.models.splits import SplitConfig
 from foothold_learning.runtime import prepare_environment
 
@@ -38,6 +43,7 @@ ZOOM_DEFAULTS = ZoomWindow()
 # Options of `evaluate` that belong to one mode only (defaults None/False: "not given").
 CROSS_VALIDATION_OPTIONS = (
     'cnn_variant',
+    'arms',
     'bootstrap',
     'epochs',
     'patience',
@@ -94,6 +100,7 @@ def _cnn_train_config(args: argparse.Namespace):
         learning_rate=args.learning_rate,
         patience_epochs=args.patience,
         seed=args.seed,
+        direction_weight=getattr(args, 'slip_direction_weight', None),
     )
 
 
@@ -122,6 +129,8 @@ def _train(args: argparse.Namespace) -> int:
     if args.batch_norm:
         cnn = replace(cnn, batch_norm=True)
     dataset = load_dataset(args.dataset, args.target)
+    if args.inputs == INPUTS_STATE:
+        dataset_state(dataset)  # a dataset without the state: one line, before any training
     models = ('svr', 'cnn') if args.model == 'both' else (args.model,)
     for model in models:
         meta = train(
@@ -135,6 +144,7 @@ def _train(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=not args.quiet,
             dataset=dataset,
+            inputs=args.inputs,
         )
         val = meta['metrics']['val_balanced']
         print(
@@ -158,6 +168,7 @@ def _cross_validate(args: argparse.Namespace) -> int:
         ),
         n_bootstrap=args.bootstrap,
         cnn_variants=args.cnn_variant and tuple(args.cnn_variant),
+        arms=args.arms and tuple(args.arms),
     )
     from foothold_learning.dataset.reader import load_dataset
 
@@ -372,6 +383,21 @@ def _add_train(subparsers) -> None:
     add_target_argument(p)
     _add_training_options(p)
     p.add_argument(
+        '--inputs',
+        choices=INPUTS,
+        default=INPUTS_PATCH,
+        help=f"what the model reads: '{INPUTS_PATCH}' (the thesis's height patch) or "
+        f"'{INPUTS_STATE}' (also foot id, trunk roll and pitch, the other feet and the "
+        'support triangles; datasets of schema 3)',
+    )
+    p.add_argument(
+        '--slip-direction-weight',
+        type=values.NON_NEGATIVE,
+        default=None,
+        help='CNN: > 0 adds an auxiliary output, the slip direction in the body frame, learnt '
+        'on heavy slips with this loss weight (default 0: none)',
+    )
+    p.add_argument(
         '--cnn-variant',
         choices=sorted(CNN_VARIANTS),
         default='thesis',
@@ -450,6 +476,15 @@ def _add_evaluate(subparsers) -> None:
         default=None,
         help='CNN variants compared on the folds (default: '
         f'{" ".join(CROSS_VALIDATION_DEFAULTS.cnn_variants)})',
+    )
+    cv.add_argument(
+        '--arms',
+        nargs='+',
+        choices=ARMS,
+        default=None,
+        help="variants of every pooled patch model, each compared with it: 'state' (the "
+        "robot-state inputs, datasets of schema 3), 'per_foot' (one model per foot), "
+        "'direction' (CNNs: an auxiliary slip-direction output)",
     )
     cv.add_argument(
         '--bootstrap',

@@ -13,6 +13,12 @@ CURVE_FRACTIONS = (0.1, 0.2, 0.4, 0.7, 1.0)
 CURVE_SEEDS = 3  # subsets and CNN seeds per point: the error bars
 N_BOOTSTRAP = 10_000  # paired bootstrap resamples of the folds
 CNN_VARIANTS_DEFAULT = ('thesis', 'modern')
+# Variants of each pooled patch model, compared with it fold by fold: the robot-state inputs
+# (--inputs patch+state), one model per foot, and (CNNs only) the auxiliary slip-direction
+# output (thesis Outlook 5.1).
+ARM_STATE, ARM_PER_FOOT, ARM_DIRECTION = 'state', 'per_foot', 'direction'
+ARMS = (ARM_STATE, ARM_PER_FOOT, ARM_DIRECTION)
+DIRECTION_ARM_WEIGHT = 0.5  # direction loss weight of the 'direction' arm (ours)
 
 
 @dataclass(frozen=True)
@@ -35,3 +41,4 @@ class CrossValConfig:
     cnn_train: CnnTrainConfig = field(default_factory=CnnTrainConfig)
     n_bootstrap: int = N_BOOTSTRAP
     seed: int = 0  # of the bootstrap
+    arms: tuple[str, ...] = ()  # of ARMS: variants trained beside every pooled patch model
