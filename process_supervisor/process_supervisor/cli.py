@@ -107,6 +107,15 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         ' depend on CPU timing)',
     )
     add(
+        '--explore-radius-m',
+        type=float,
+        default=0.0,
+        help="send each swing to a seeded random candidate of the foothold selector's grid"
+        ' within this radius of the nominal foothold, passing its reach and support filters'
+        " (data from where a planner would step; at most the selector's reach, 0.15 m;"
+        ' default 0: nominal footholds)',
+    )
+    add(
         '--graph-process',
         choices=[g.value for g in GraphProcess],
         default=DEFAULT_GRAPH_PROCESS.value,
@@ -207,6 +216,7 @@ def config_from_args(args: argparse.Namespace) -> SupervisorConfig:
         runs=args.runs,
         runs_per_graph=args.runs_per_graph,
         lockstep=not args.free_running,
+        explore_radius_m=args.explore_radius_m,
         terrain_order=TerrainOrder(args.terrain_order),
         seed=seed,
         shm_dir=args.shm_dir,

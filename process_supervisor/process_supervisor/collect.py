@@ -133,6 +133,7 @@ class Supervisor:
             parent_death_signal=death_signal,
             runs=self.runs,
             lockstep=self.config.lockstep,
+            explore_radius_m=self.config.explore_radius_m,
         )
 
     # ----- API --------------------------------------------------------------------------

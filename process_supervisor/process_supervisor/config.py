@@ -188,6 +188,9 @@ class SupervisorConfig:
     # Graphs in lockstep (the simulator never runs ahead of the robot supervisor's decisions);
     # False: the simulator runs free, as before, and runs depend on CPU timing.
     lockstep: bool = True
+    # Each swing goes to a seeded random candidate of the foothold selector's grid within this
+    # radius of the nominal foothold (simulator parameter explore_radius_m); 0: nominal.
+    explore_radius_m: float = 0.0
     tick_interval_s: float = DEFAULT_TICK_INTERVAL_S
     terrain_order: TerrainOrder = TerrainOrder.ROUND_ROBIN
     seed: int = 0
@@ -216,6 +219,8 @@ class SupervisorConfig:
         _require(
             self.runs_per_graph >= 1, f'--runs-per-graph must be >= 1, got {self.runs_per_graph}'
         )
+        problem = _explore_radius_problem(self.explore_radius_m)
+        _require(problem is None, f'--explore-radius-m: {problem}')
         _require(self.tick_interval_s > 0, 'tick_interval_s must be > 0')
         _require(self.shm_min_age_s >= 0, 'shm_min_age_s must be >= 0')
         _require(self.shm_cleanup_interval_s > 0, 'shm_cleanup_interval_s must be > 0')
@@ -223,6 +228,13 @@ class SupervisorConfig:
     def to_json(self) -> dict[str, Any]:
         """The resolved config as JSON-ready values (saved with every session)."""
         return _jsonable(asdict(self))
+
+
+def _explore_radius_problem(radius_m: float) -> str | None:
+    """The simulator's own check of explore_radius_m (foothold_sim.exploration)."""
+    from foothold_sim.exploration import explore_radius_problem
+
+    return explore_radius_problem(radius_m)
 
 
 def _jsonable(value: Any) -> Any:

@@ -70,6 +70,7 @@ class GraphLaunch:
     # Numbered runs of this graph ('0,3,6', the robot supervisor's `runs`); '': endless runs.
     runs: str = ''
     lockstep: bool = True  # simulator and robot supervisor in lockstep (docs/simulator.md)
+    explore_radius_m: float = 0.0  # the simulator's explore_radius_m; 0: nominal footholds
 
 
 GraphBuilder = Callable[[GraphLaunch], Sequence[Command]]
@@ -101,6 +102,12 @@ def ros_graph_commands(
                 f'seed:={launch.seed}',
                 '-p',
                 f'lockstep:={lockstep}',
+                # Only when exploring: the commands of a nominal campaign stay as they were.
+                *(
+                    ('-p', f'explore_radius_m:={launch.explore_radius_m!r}')
+                    if launch.explore_radius_m > 0
+                    else ()
+                ),
             ),
         ),
         Command(

@@ -97,10 +97,12 @@ class Worker:
         parent_death_signal: Any = DEFAULT_PARENT_DEATH_SIGNAL,
         runs: RunPlan | None = None,
         lockstep: bool = True,
+        explore_radius_m: float = 0.0,
     ) -> None:
         """Nothing starts before start(now); `runs`: numbered runs instead of endless ones."""
         self.runs = runs
         self.lockstep = lockstep
+        self.explore_radius_m = explore_radius_m
         self.batch: RunBatch | None = None
         self.setup = setup
         self.config = config
@@ -356,6 +358,7 @@ class Worker:
             recordings_dir=setup.recordings_dir,
             runs=runs,
             lockstep=self.lockstep,
+            explore_radius_m=self.explore_radius_m,
         )
         self._emit(
             'terrain_chosen',

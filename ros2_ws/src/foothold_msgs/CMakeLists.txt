@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FootState.msg"
   "msg/QuadrupedState.msg"
   "msg/SimGrant.msg"
+  "msg/SwingTarget.msg"
   "srv/StartRecording.srv"
   "srv/StopRecording.srv"
   "srv/ResetRobot.srv"

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import map_coordinates
 
+from foothold_msgs_py.stance import STANCE_MIN_AIR_S  # noqa: F401  (re-exported: one rule)
+
 EXTRACT_SIZE_PX = 40  # thesis 3.1.6: extracted before the rotation
 PATCH_SIZE_PX = 20  # thesis 3.1.6: cropped after the rotation
 CENTRE_PX = PATCH_SIZE_PX // 2  # index of the foothold pixel: patch[10, 10]
@@ -291,3 +293,125 @@ def heavy_slip_rate(slip_m: np.ndarray, boundary_m: float = HEAVY_SLIP_BOUNDARY_
     slip = np.asarray(slip_m, dtype=np.float64)
     slip = slip[np.isfinite(slip)]
     return float(np.mean(is_heavy_slip(slip, boundary_m))) if slip.size else float('nan')
+
+
+# --------------------------------------------------------------------------------------------
+# Stance and outcome (failure) label
+#
+# A foothold is one stance of one foot (foothold_msgs_py.stance, upstream of the recorder).
+# Its outcome is a failure when the foothold itself went wrong, with one cause:
+# - CAUSE_GAP: at the end of the stance the ball centre lies more than one ball radius below
+#   the local support height: the ball sank into a gap, a trench or a pit. The local support
+#   height is taken on both sides of the ball (the highest of, over GAP_DIRECTIONS / 2 axes
+#   through the ball, the lower of the two sides' highest terrain within GAP_SEARCH_RADIUS_M),
+#   so a foot at the bottom of a stair riser (one side high) stands on supported ground.
+# - CAUSE_EDGE_SLIP: a heavy slip (is_heavy_slip) of a foothold at an edge: the terrain
+#   within the ball's support disc plus EDGE_DISC_MARGIN_M at touchdown spans more than
+#   EDGE_HEIGHT_RANGE_M.
+# - CAUSE_FALL: the run ended in a fall (FALL_STOP_REASONS) while this foot was in stance
+#   (its stance reaches into the last FALL_WINDOW_S of the run), and a foothold of the run
+#   failed (gap or edge slip) in the last swings: its stance ended within FAILURE_LOOKBACK_S
+#   of the run's end.
+# - CAUSE_GAIT: the same fall with no foothold failure in the last swings: the gait's own
+#   failure, recorded as the cause but not a failure of the foothold (failure False).
+
+FOOT_RADIUS_M = 0.025  # foothold_sim RobotParams.foot_radius_m (a test holds them equal)
+GAP_SEARCH_RADIUS_M = 0.08  # sees both rims of gaps up to 16 cm wide around the ball
+GAP_SEARCH_STEP_M = 0.01  # one terrain pixel
+GAP_DIRECTIONS = 8  # 4 axes through the ball, 45 deg apart
+EDGE_DISC_MARGIN_M = 0.015  # support disc of the ball plus this margin
+EDGE_HEIGHT_RANGE_M = 0.03  # an edge: the disc spans more height than this
+FALL_STOP_REASONS = ('roll_pitch', 'feet_in_air')  # foothold_supervisor.deviation reasons
+# The supervisor ends a feet-in-air fall 0.5 s after the feet left; the trunk tips meanwhile.
+FALL_WINDOW_S = 1.0
+FAILURE_LOOKBACK_S = 2.8  # one nominal crawl cycle (GaitConfig: 4 x (0.4 + 0.3) s)
+CAUSE_NONE = 'none'
+CAUSE_GAP = 'gap'
+CAUSE_EDGE_SLIP = 'edge_slip'
+CAUSE_FALL = 'fall'
+CAUSE_GAIT = 'gait'
+# The dataset's failure_cause column stores the index into FAILURE_CAUSES (order fixed).
+FAILURE_CAUSES = (CAUSE_NONE, CAUSE_GAP, CAUSE_EDGE_SLIP, CAUSE_FALL, CAUSE_GAIT)
+FOOTHOLD_FAILURE_CAUSES = (CAUSE_GAP, CAUSE_EDGE_SLIP, CAUSE_FALL)  # failure = True
+
+
+def _heights_at(heights_m: np.ndarray, resolution_m: float, x_m, y_m) -> np.ndarray:
+    """Bilinear terrain heights at world points (edge height beyond the terrain)."""
+    row, col = world_to_pixel(np.shape(heights_m), resolution_m, x_m, y_m)
+    return sample_heights(heights_m, row, col, EDGE_NEAREST, np.float64)
+
+
+def local_support_height(
+    heights_m: np.ndarray, resolution_m: float, xy_m: np.ndarray
+) -> np.ndarray:
+    """(N,) the height the ball at each xy (N, 2) is supported by from both sides (m)."""
+    xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
+    radii = np.arange(0.0, GAP_SEARCH_RADIUS_M + 1e-9, GAP_SEARCH_STEP_M)
+    angles = np.arange(GAP_DIRECTIONS) * (2.0 * np.pi / GAP_DIRECTIONS)
+    dx = np.cos(angles)[:, None] * radii[None, :]  # (D, R)
+    dy = np.sin(angles)[:, None] * radii[None, :]
+    x = xy[:, 0, None, None] + dx[None]
+    y = xy[:, 1, None, None] + dy[None]
+    side_max = _heights_at(heights_m, resolution_m, x, y).max(axis=2)  # (N, D)
+    half = GAP_DIRECTIONS // 2
+    both_sides = np.minimum(side_max[:, :half], side_max[:, half:])  # (N, D / 2)
+    return both_sides.max(axis=1)
+
+
+def ball_in_gap(heights_m: np.ndarray, resolution_m: float, centres_m: np.ndarray) -> np.ndarray:
+    """(N,) True where a ball centre (N, 3) lies more than a ball radius below its support."""
+    centres = np.asarray(centres_m, dtype=np.float64).reshape(-1, 3)
+    out = np.zeros(centres.shape[0], dtype=bool)
+    finite = np.isfinite(centres).all(axis=1)
+    if finite.any():
+        support = local_support_height(heights_m, resolution_m, centres[finite, :2])
+        out[finite] = centres[finite, 2] < support - FOOT_RADIUS_M
+    return out
+
+
+def at_edge(heights_m: np.ndarray, resolution_m: float, xy_m: np.ndarray) -> np.ndarray:
+    """(N,) True where the terrain under the ball's support disc (plus margin) at xy (N, 2)
+    spans more than EDGE_HEIGHT_RANGE_M."""
+    xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
+    out = np.zeros(xy.shape[0], dtype=bool)
+    finite = np.isfinite(xy).all(axis=1)
+    if not finite.any():
+        return out
+    reach = FOOT_RADIUS_M + EDGE_DISC_MARGIN_M
+    steps = np.arange(-reach, reach + 1e-9, GAP_SEARCH_STEP_M)
+    dx, dy = np.meshgrid(steps, steps)
+    inside = np.hypot(dx, dy) <= reach + 1e-9
+    dx, dy = dx[inside], dy[inside]
+    points = xy[finite]
+    h = _heights_at(heights_m, resolution_m, points[:, 0, None] + dx, points[:, 1, None] + dy)
+    out[finite] = (h.max(axis=1) - h.min(axis=1)) > EDGE_HEIGHT_RANGE_M
+    return out
+
+
+def failure_causes(
+    in_gap: np.ndarray,
+    edge_heavy_slip: np.ndarray,
+    stance_end_s: np.ndarray,
+    run_end_s: float,
+    stop_reason: str,
+) -> np.ndarray:
+    """(N,) index into FAILURE_CAUSES of each foothold of one run (rules above)."""
+    in_gap = np.asarray(in_gap, dtype=bool)
+    edge = np.asarray(edge_heavy_slip, dtype=bool) & ~in_gap
+    cause = np.zeros(in_gap.shape[0], dtype=np.uint8)
+    cause[in_gap] = FAILURE_CAUSES.index(CAUSE_GAP)
+    cause[edge] = FAILURE_CAUSES.index(CAUSE_EDGE_SLIP)
+    if stop_reason not in FALL_STOP_REASONS or not np.isfinite(run_end_s):
+        return cause
+    end = np.nan_to_num(np.asarray(stance_end_s, dtype=np.float64), nan=-np.inf)
+    in_stance = (end >= run_end_s - FALL_WINDOW_S) & (cause == 0)
+    recent = (in_gap | edge) & (end >= run_end_s - FAILURE_LOOKBACK_S)
+    fall_cause = CAUSE_FALL if recent.any() else CAUSE_GAIT
+    cause[in_stance] = FAILURE_CAUSES.index(fall_cause)
+    return cause
+
+
+def is_failure(cause_codes: np.ndarray) -> np.ndarray:
+    """(N,) True where the cause is a failure of the foothold (FOOTHOLD_FAILURE_CAUSES)."""
+    codes = [FAILURE_CAUSES.index(c) for c in FOOTHOLD_FAILURE_CAUSES]
+    return np.isin(np.asarray(cause_codes), codes)

@@ -24,7 +24,9 @@ from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
     RECORDING_QOS,
     STATE_TOPIC,
+    SWING_TARGET_TOPIC,
     QuadrupedState,
+    SwingTarget,
     Twist,
 )
 
@@ -81,6 +83,9 @@ class RecorderNode(Node):
             QuadrupedState, STATE_TOPIC, self._on_state, RECORDING_QOS, raw=True
         )
         self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel, RECORDING_QOS, raw=True)
+        self.create_subscription(
+            SwingTarget, SWING_TARGET_TOPIC, self._on_swing_target, RECORDING_QOS
+        )
         self._rejections = RejectionLog(self.get_logger().warning)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_service(StartRecording, 'start_recording', self._start)
@@ -92,6 +97,15 @@ class RecorderNode(Node):
 
     def _on_cmd_vel(self, data: bytes) -> None:
         self._session.on_cmd_vel(data)
+
+    def _on_swing_target(self, msg: SwingTarget) -> None:
+        n, c = msg.nominal, msg.commanded
+        self._session.on_swing_target(
+            msg.foot_id,
+            msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+            (n.x, n.y, n.z),
+            (c.x, c.y, c.z),
+        )
 
     def _start(
         self, request: StartRecording.Request, response: StartRecording.Response

@@ -20,6 +20,7 @@ import numpy as np
 
 from foothold_msgs_py.atomic_file import AtomicFile, FinalNameTakenError
 from foothold_msgs_py.quadruped_state_cdr import FootView
+from foothold_msgs_py.stance import CLOSE, CONTINUE, OPEN, STANCE_MIN_AIR_S, StanceTracker
 from foothold_recorder.errors import (
     RecorderStateError,
     RecordingExistsError,
@@ -29,8 +30,10 @@ from foothold_recorder.ndarray_json import decode_ndarray, encode_ndarray
 
 FORMAT_NAME = 'foothold_recording'
 # 2: footholds carry foot_centre (the ball centre) and meta.terrain the terrain's png_sha256.
-FORMAT_VERSION = 2
-READABLE_VERSIONS = (1, 2)  # version 1 loads with foot_centre and the terrain binding absent
+# 3: a foothold is one stance (foothold_msgs_py.stance: contact flicker does not cut it), and
+#    carries the swing's nominal_target and commanded_target when the simulator sent them.
+FORMAT_VERSION = 3
+READABLE_VERSIONS = (1, 2, 3)  # 1 loads with foot_centre and the terrain binding absent
 # Foot identifiers, in the order foothold_msgs/QuadrupedState lists its feet (FootState.msg).
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 
@@ -44,6 +47,9 @@ FOOTHOLD_ARRAYS = {
 }
 # Optional array (format 2; absent in version 1 and in runs rebuilt from version-1 bags).
 FOOT_CENTRE = 'foot_centre'  # m, world frame, centre of the ball foot (FootState.foot_position)
+# Optional (3,) vectors (format 3): the ball-centre foothold the swing before this stance was
+# sent to (commanded) and the crawl's own one (nominal), world frame, m (SwingTarget.msg).
+FOOTHOLD_TARGETS = ('nominal_target', 'commanded_target')
 GLOBAL_ARRAYS = {
     'timestamps': 0,  # s, sim time
     'body_position': 3,  # m, world frame
@@ -74,7 +80,8 @@ def _arrays_equal(left: object, right: object, names: Iterable[str]) -> bool:
 
 @dataclass(frozen=True, eq=False)
 class Foothold:
-    """One stance of one foot: every sample from touchdown to the last sample before lift-off."""
+    """One stance of one foot (foothold_msgs_py.stance): its contact samples from touchdown to
+    lift-off; a contact gap too short to be a swing is flicker and does not end it."""
 
     index: int
     foot_id: str
@@ -86,6 +93,8 @@ class Foothold:
     touchdown_observed: bool = True  # False: the foot was already down when recording began
     liftoff_observed: bool = True  # False: the recording stopped during this stance
     foot_centre: np.ndarray | None = None  # (K, 3) ball centre; None: not recorded (format 1)
+    nominal_target: np.ndarray | None = None  # (3,) the crawl's foothold; None: not sent
+    commanded_target: np.ndarray | None = None  # (3,) where the swing was sent; None: not sent
 
     def __post_init__(self) -> None:
         where = f'foothold {self.index}'
@@ -99,6 +108,15 @@ class Foothold:
         if self.foot_centre is not None:
             centre = _checked_array(self.foot_centre, 3, rows, f'{where}.{FOOT_CENTRE}')
             object.__setattr__(self, FOOT_CENTRE, centre)
+        for name in FOOTHOLD_TARGETS:
+            value = getattr(self, name)
+            if value is not None:
+                target = np.asarray(value, dtype=np.float64)
+                if target.shape != (3,):
+                    raise RecordingFormatError(
+                        f'{where}.{name}: shape {target.shape}, expected (3,)'
+                    )
+                object.__setattr__(self, name, target)
 
     @property
     def n_samples(self) -> int:
@@ -114,7 +132,15 @@ class Foothold:
             and _arrays_equal(self, other, FOOTHOLD_ARRAYS)
             and (self.foot_centre is None) == (other.foot_centre is None)
             and (self.foot_centre is None or np.array_equal(self.foot_centre, other.foot_centre))
+            and all(_optional_equal(getattr(self, n), getattr(other, n)) for n in FOOTHOLD_TARGETS)
         )
+
+
+def _optional_equal(left: np.ndarray | None, right: np.ndarray | None) -> bool:
+    """Both absent, or both present and equal."""
+    if left is None or right is None:
+        return left is None and right is None
+    return np.array_equal(left, right)
 
 
 @dataclass(frozen=True, eq=False)
@@ -264,13 +290,15 @@ _GLOBAL_WIDTH = 16  # time, body 13 (position, quaternion, linear, angular), spe
 class _OpenStance:
     """A foothold between touchdown and lift-off."""
 
-    __slots__ = ('index', 'foot_id', 'touchdown_observed', 'rows')
+    __slots__ = ('index', 'foot_id', 'touchdown_observed', 'rows', 'start_s', 'targets')
 
-    def __init__(self, index: int, foot_id: str, touchdown_observed: bool) -> None:
+    def __init__(self, index: int, foot_id: str, touchdown_observed: bool, start_s: float) -> None:
         self.index = index
         self.foot_id = foot_id
         self.touchdown_observed = touchdown_observed
         self.rows = _Rows(_STANCE_WIDTH)
+        self.start_s = start_s
+        self.targets: tuple[np.ndarray, np.ndarray] | None = None  # (nominal, commanded)
 
     def close(self, liftoff_observed: bool) -> Foothold:
         data = self.rows.columns()
@@ -288,11 +316,17 @@ class _OpenStance:
             self.touchdown_observed,
             liftoff_observed,
             centre,
+            *(self.targets or (None, None)),
         )
 
 
 class RunRecorder:
     """Builds a Recording from state samples; opens a foothold at touchdown, closes at lift-off.
+
+    Touchdown and lift-off are the stance's (foothold_msgs_py.stance.StanceTracker): contact
+    flicker within a stance neither closes it nor opens a new one; the samples of a flicker
+    gap carry no contact and are not stored. `stance_min_air_s` = 0 cuts a foothold at every
+    contact change (the segmentation of recording formats 1 and 2).
 
     `add_raw_sample` costs a few microseconds (raw doubles appended to array('d')) so the
     recorder node can call it once per message.
@@ -304,6 +338,7 @@ class RunRecorder:
         run_id: str,
         date: str | None = None,
         terrain: Mapping[str, Any] | None = None,
+        stance_min_air_s: float = STANCE_MIN_AIR_S,
     ) -> None:
         self.terrain_id = terrain_id
         self.terrain = dict(terrain) if terrain is not None else None
@@ -311,6 +346,9 @@ class RunRecorder:
         self.date = date if date is not None else utc_now_iso()
         self._global = _Rows(_GLOBAL_WIDTH)
         self._open: dict[str, _OpenStance] = {}
+        self._tracker = StanceTracker(stance_min_air_s)
+        # foot -> (swing start s, nominal, commanded) for the foot's next touchdown
+        self._targets: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}
         self._closed: list[Foothold] = []
         self._next_index = 0
         self._last_time_s = -math.inf
@@ -368,7 +406,7 @@ class RunRecorder:
         )
         first = len(self._global) == 1
         for foot in feet:
-            stance = self._stance(foot.foot_id, foot.in_contact, first)
+            stance = self._stance(foot.foot_id, foot.in_contact, first, time_s)
             if stance is not None:
                 stance.rows.append_row(
                     (
@@ -399,7 +437,7 @@ class RunRecorder:
         rows.extend(command)
         first = len(rows) == 1
         for foot_id, in_contact, vectors in feet:
-            stance = self._stance(foot_id, in_contact, first)
+            stance = self._stance(foot_id, in_contact, first, time_s)
             if stance is not None:
                 stance.rows.append_value(time_s)
                 stance.rows.extend_raw(vectors)
@@ -416,26 +454,51 @@ class RunRecorder:
         self._last_time_s = time_s
         return True
 
-    def _stance(self, foot_id: str, in_contact: bool, first: bool) -> _OpenStance | None:
-        """The foot's open stance to append to (opened at touchdown), or None in the air."""
-        stance = self._open.get(foot_id)
-        if in_contact:
-            if stance is None:
-                if foot_id not in FOOT_IDS:
-                    raise ValueError(f'foot_id {foot_id!r} is not one of {FOOT_IDS}')
-                stance = _OpenStance(self._next_index, foot_id, not first)
-                self._next_index += 1
-                self._open[foot_id] = stance
+    def _stance(
+        self, foot_id: str, in_contact: bool, first: bool, time_s: float
+    ) -> _OpenStance | None:
+        """The foot's open stance to append this sample to, or None (in the air, or in a
+        contact gap too short to end the stance: foothold_msgs_py.stance)."""
+        event = self._tracker.step(foot_id, time_s, in_contact)
+        if event is CONTINUE:
+            return self._open[foot_id]
+        if event is OPEN:
+            if foot_id not in FOOT_IDS:
+                raise ValueError(f'foot_id {foot_id!r} is not one of {FOOT_IDS}')
+            stance = _OpenStance(self._next_index, foot_id, not first, time_s)
+            pending = self._targets.pop(foot_id, None)
+            if pending is not None and pending[0] < time_s:
+                stance.targets = pending[1:]
+            self._next_index += 1
+            self._open[foot_id] = stance
             return stance
-        if stance is not None:
-            self._closed.append(stance.close(liftoff_observed=True))
-            del self._open[foot_id]
+        if event is CLOSE:
+            self._closed.append(self._open.pop(foot_id).close(liftoff_observed=True))
         return None
+
+    def add_swing_target(
+        self,
+        foot_id: str,
+        time_s: float,
+        nominal: Sequence[float],
+        commanded: Sequence[float],
+    ) -> None:
+        """The swing of `foot_id` that started at `time_s` was sent to `commanded` (the crawl's
+        own foothold: `nominal`); both go to the foot's first stance after `time_s`."""
+        if foot_id not in FOOT_IDS:
+            raise ValueError(f'foot_id {foot_id!r} is not one of {FOOT_IDS}')
+        targets = np.array(nominal, dtype=np.float64), np.array(commanded, dtype=np.float64)
+        stance = self._open.get(foot_id)
+        if stance is not None and stance.start_s > time_s:  # the touchdown came first
+            stance.targets = targets
+        else:
+            self._targets[foot_id] = (time_s, *targets)
 
     def finish(self, stop_reason: str, extra: Mapping[str, Any] | None = None) -> Recording:
         """Close open stances (lift-off not observed) and return the Recording; idempotent."""
         if self._result is not None:
             return self._result
+        # An open stance in a contact gap at the end: its lift-off is not confirmed either.
         footholds = self._closed + [s.close(liftoff_observed=False) for s in self._open.values()]
         footholds.sort(key=lambda f: f.index)
         data = self._global.columns()
@@ -488,6 +551,9 @@ def _foothold_to_json(foothold: Foothold) -> dict[str, Any]:
     out.update({name: encode_ndarray(getattr(foothold, name)) for name in FOOTHOLD_ARRAYS})
     if foothold.foot_centre is not None:
         out[FOOT_CENTRE] = encode_ndarray(foothold.foot_centre)
+    for name in FOOTHOLD_TARGETS:
+        if getattr(foothold, name) is not None:
+            out[name] = encode_ndarray(getattr(foothold, name))
     out['touchdown_observed'] = foothold.touchdown_observed
     out['liftoff_observed'] = foothold.liftoff_observed
     return out
@@ -655,6 +721,10 @@ def _parse_foothold(key: str, value: Any, where: str) -> Foothold:
         if FOOT_CENTRE in value
         else None
     )
+    targets = {
+        name: decode_ndarray(value[name], f'{where}.{name}') if name in value else None
+        for name in FOOTHOLD_TARGETS
+    }
     try:
         return Foothold(
             index=int(key),
@@ -663,6 +733,7 @@ def _parse_foothold(key: str, value: Any, where: str) -> Foothold:
             touchdown_observed=_field(value, 'touchdown_observed', bool, where),
             liftoff_observed=_field(value, 'liftoff_observed', bool, where),
             foot_centre=centre,
+            **targets,
         )
     except RecordingFormatError as err:
         raise RecordingFormatError(f'{where}: {err}') from err

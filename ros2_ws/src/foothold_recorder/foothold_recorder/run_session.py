@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ from foothold_msgs_py.twist_cdr import decode_twist
 from foothold_recorder.bag import BagWriter
 from foothold_recorder.errors import OutputDirError, RecorderBehind, RequestRefused
 from foothold_recorder.recording import (
+    FOOT_IDS,
     RecordingWriter,
     RunRecorder,
     command_from_twist,
@@ -231,6 +233,23 @@ class RecorderSession:
             # Logged at the run's latest state (sim time), so the bag stays in stamp order.
             log_ns = run.tail.newest_ns if run.tail.newest_ns is not None else run.start_ns
             run.tail.add(log_ns, (CMD_VEL_TOPIC, data, log_ns, None, None))
+
+    def on_swing_target(
+        self,
+        foot_id: str,
+        stamp_s: float,
+        nominal: tuple[float, float, float],
+        commanded: tuple[float, float, float],
+    ) -> None:
+        """Give a swing's nominal and commanded foothold to the foot's next foothold."""
+        run = self._run
+        if run is None:
+            return
+        values = (stamp_s, *nominal, *commanded)
+        if foot_id not in FOOT_IDS or not all(math.isfinite(v) for v in values):
+            run.recorder.count_drop('swing_target_invalid')
+            return
+        run.recorder.add_swing_target(foot_id, stamp_s, nominal, commanded)
 
     def _sequence_gap(self, sequence: int) -> int:
         last, self._last_sequence = self._last_sequence, sequence

@@ -5,8 +5,13 @@ from __future__ import annotations
 from geometry_msgs.msg import Twist
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from foothold_msgs.msg import QuadrupedState
-from foothold_recorder.topic_names import CMD_VEL_TOPIC, RECORDED_TOPICS, STATE_TOPIC
+from foothold_msgs.msg import QuadrupedState, SwingTarget
+from foothold_recorder.topic_names import (
+    CMD_VEL_TOPIC,
+    RECORDED_TOPICS,
+    STATE_TOPIC,
+    SWING_TARGET_TOPIC,
+)
 
 __all__ = [
     'CMD_VEL_TOPIC',
@@ -14,6 +19,8 @@ __all__ = [
     'RECORDED_TOPICS',
     'RECORDING_QOS',
     'STATE_TOPIC',
+    'SWING_TARGET_TOPIC',
+    'SwingTarget',
     'Twist',
 ]
 

@@ -124,6 +124,15 @@ class FootholdSelector:
 
     def feasible(self, context: SwingContext) -> np.ndarray:
         """(K, 2) candidates that are in reach and keep the coming support triangles stable."""
+        points, keep = self.filtered(context)
+        feasible = points[keep]
+        if not keep[0]:  # the nominal stays a fallback candidate: the gait could reach it anyway
+            feasible = np.vstack((context.nominal_xy, feasible))
+        return feasible
+
+    def filtered(self, context: SwingContext) -> tuple[np.ndarray, np.ndarray]:
+        """(every grid candidate (K, 2), which pass the reach and support filters (K,) bool);
+        the nominal foothold is candidate 0."""
         c = self.config
         points = context.nominal_xy[None, :] + self._offsets
         keep = np.hypot(*(points - context.stance_point_xy).T) <= c.reach_m
@@ -134,10 +143,7 @@ class FootholdSelector:
             tri = np.repeat(context.feet_xy[support][None], len(points), axis=0)
             tri[:, support.index(context.leg)] = points
             keep &= inradius(tri) >= c.support_margin_m
-        feasible = points[keep]
-        if not keep[0]:  # the nominal stays a fallback candidate: the gait could reach it anyway
-            feasible = np.vstack((context.nominal_xy, feasible))
-        return feasible
+        return points, keep
 
     def __call__(self, context: SwingContext) -> np.ndarray:
         """The chosen foothold xy (2,) for this swing."""

@@ -11,7 +11,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Empty
 
-from foothold_msgs.msg import QuadrupedState, SimGrant
+from foothold_msgs.msg import QuadrupedState, SimGrant, SwingTarget
 from foothold_msgs.srv import ResetRobot
 from foothold_msgs_py.input_checks import (
     RejectionLog,
@@ -20,10 +20,11 @@ from foothold_msgs_py.input_checks import (
     start_up_parameter_errors,
 )
 from foothold_sim.errors import FootholdSimError
+from foothold_sim.exploration import MAX_EXPLORE_RADIUS_M, explore_radius_problem, run_seed
 from foothold_sim.gait import POSTURE_LEVEL, POSTURES, GaitConfig
 from foothold_sim.lockstep import Grant, LockstepGate
 from foothold_sim.pacing import RealTimePacer, checked_real_time_factor
-from foothold_sim.selection_hook import attach_selection
+from foothold_sim.selection_hook import attach_exploration, attach_selection
 from foothold_sim.state import HealthStatus
 from foothold_sim.state_message import sim_stamp, to_cdr
 from foothold_sim.terrain import load_terrain
@@ -101,6 +102,17 @@ class SimulatorNode(Node):
             ),
         )
         self.declare_parameter(
+            'explore_radius_m',
+            0.0,
+            _descriptor(
+                "Send each swing to a seeded random candidate of the foothold selector's grid "
+                'within this radius of the nominal foothold (passing its reach and support '
+                'filters), m; 0 = nominal footholds. Read at start.',
+                0.0,
+                MAX_EXPLORE_RADIUS_M,
+            ),
+        )
+        self.declare_parameter(
             'gait_posture',
             POSTURE_LEVEL,
             ParameterDescriptor(
@@ -154,9 +166,19 @@ class SimulatorNode(Node):
         # Once unhealthy, a state stays flagged until reset_robot: physics that exploded once
         # is not trusted again even if its velocities come back.
         self._unhealthy: tuple[HealthStatus, str] | None = None
-        self.scorer_wait = attach_selection(
-            self, self.world, self.get_parameter('foothold_selection').value
-        )
+        selection = self.get_parameter('foothold_selection').value
+        self.scorer_wait = attach_selection(self, self.world, selection)
+        explore_radius_m = float(self.get_parameter('explore_radius_m').value)
+        problem = explore_radius_problem(explore_radius_m)
+        if problem is not None:
+            raise SystemExit(f'simulator: {problem}')
+        self._seed = int(self.get_parameter('seed').value)
+        try:
+            self.explorer, self.targets = attach_exploration(
+                self, self.world, selection, explore_radius_m, self._seed
+            )
+        except FootholdSimError as err:
+            raise SystemExit(f'simulator: {err}') from err
         self.pacer = RealTimePacer(float(self.get_parameter('real_time_factor').value))
         self.paused = False
         self.sequence = 0
@@ -171,6 +193,7 @@ class SimulatorNode(Node):
 
         self._state_publisher = self.create_publisher(QuadrupedState, 'quadruped_state', STATE_QOS)
         self._clock_publisher = self.create_publisher(Clock, '/clock', CLOCK_QOS)
+        self._target_publisher = self.create_publisher(SwingTarget, 'swing_target', STATE_QOS)
         self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
         self.create_subscription(SimGrant, 'sim_grant', self._on_grant, GRANT_QOS)
         self.create_service(ResetRobot, 'reset_robot', self._reset_robot)
@@ -207,9 +230,26 @@ class SimulatorNode(Node):
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = sim_stamp(state.time_s)
             self._clock_publisher.publish(clock)
+        self._publish_targets(state.time_s)
         self._state_publisher.publish(to_cdr(state, self.sequence, status, reason))
         self.pacer.wait(self.world.time_s)
         return True
+
+    def _publish_targets(self, time_s: float) -> None:
+        """Publish the swings that started in this period (stamped with its state's time)."""
+        radius = self.world.robot.foot_radius_m
+        for target in self.targets.drain():
+            msg = SwingTarget()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = sim_stamp(time_s)
+            msg.header.frame_id = 'world'
+            msg.foot_id = target.foot_id
+            for point, (x, y) in (
+                (msg.nominal, target.nominal_xy),
+                (msg.commanded, target.commanded_xy),
+            ):
+                point.x, point.y = x, y
+                point.z = float(self.world.terrain.height_at(x, y)) + radius  # as the gait's
+            self._target_publisher.publish(msg)
 
     def _log_unhealthy(self, reason: str) -> None:
         now = self.world.time_s
@@ -255,6 +295,9 @@ class SimulatorNode(Node):
             response.success, response.message = False, str(err)
             return response
         self.world.set_command(0.0, 0.0)
+        self.targets.drain()  # swings of the run before belong to no foothold of this one
+        if self.explorer is not None:
+            self.explorer.reseed(run_seed(self._seed, request.x, request.y, request.yaw))
         self.gate.on_reset(self.world.time_s)
         self._unhealthy = None
         self.pacer.set_factor(self.pacer.factor)
@@ -288,6 +331,7 @@ class SimulatorNode(Node):
                 'lockstep',
                 'lockstep_subscribers',
                 'foothold_selection',
+                'explore_radius_m',
             ):
                 return SetParametersResult(
                     successful=False,

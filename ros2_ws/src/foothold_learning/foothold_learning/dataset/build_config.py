@@ -8,8 +8,12 @@ from dataclasses import dataclass
 
 from foothold_learning import contract
 
-BUILDER_VERSION = '1.2.0'  # 1.1: label between loaded contacts; 1.2: ball-centre label, centre
-SCHEMA_VERSION = 2  # 2: foot_slip_m, has_foot_centre, foot_*_position_m, patch_centre_m
+# 1.1: label between loaded contacts; 1.2: ball-centre label, centre; 1.3: one row per stance
+# (contact flicker joined, foothold_msgs_py.stance) and the outcome label.
+BUILDER_VERSION = '1.3.0'
+# 2: foot_slip_m, has_foot_centre, foot_*_position_m, patch_centre_m; 3: failure, failure_cause
+SCHEMA_VERSION = 3
+
 FORMAT_NAME = 'foothold_dataset'
 FILTER_NAMES = contract.FILTER_NAMES
 FILTER_BITS = {name: 1 << i for i, name in enumerate(FILTER_NAMES)}

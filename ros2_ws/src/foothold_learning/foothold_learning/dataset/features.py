@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from foothold_learning import contract
 from foothold_learning.contract import loaded_bounds, slip_between
 from foothold_learning.dataset.build_config import FOOT_CODES, PATCH_CENTRE_FOOT, DatasetConfig
 from foothold_learning.dataset.filters import run_filter_flags
 from foothold_learning.dataset.heightmap import dataset_patches
 from foothold_learning.errors import DatasetError
 from foothold_recorder.recording import Recording
+from foothold_recorder.stance_merge import one_foothold_per_stance
 
 
 def quaternion_yaw(xyzw: np.ndarray) -> np.ndarray:
@@ -33,7 +35,10 @@ def run_rows(
     The patch is centred on the ball centre (config.patch_centre 'foot', falling back to the
     contact point for footholds without one) or on the contact point ('contact').
     Column `path_start` is relative to this run's first path sample; the writer offsets it.
+    A row is one stance (foothold_msgs_py.stance): recordings cut at every contact change
+    (formats 1 and 2) have their flicker segments joined first.
     """
+    recording = one_foothold_per_stance(recording)
     footholds = recording.footholds
     n = len(footholds)
     lengths = np.array([f.n_samples for f in footholds], dtype=np.int64)
@@ -80,6 +85,18 @@ def run_rows(
     on_ball = has_centre[:, None] if config.patch_centre == PATCH_CENTRE_FOOT else False
     centre, heading = np.nan_to_num(np.where(on_ball, c0, p0)), np.nan_to_num(yaw)
     patches = dataset_patches(terrain, centre[:, :2], heading, config)
+    cause = _failure_causes(
+        recording,
+        terrain,
+        padded_times,
+        padded_centres,
+        padded_positions,
+        starts + np.maximum(lengths, 1) - 1,
+        has,
+        on_ball_centre=c0,
+        contact_touchdown=p0,
+        slip=np.where(np.isfinite(foot_slip), foot_slip, slip),
+    )
     columns = {
         'heightmap': patches.heightmap,
         'heightmap_raw_m': patches.heightmap_raw_m,
@@ -105,6 +122,8 @@ def run_rows(
         'stance_duration_s': duration,
         'path_start': starts,
         'path_length': lengths,
+        'failure': contract.is_failure(cause),
+        'failure_cause': cause,
     }
     paths = {
         'position_m': positions,
@@ -123,3 +142,37 @@ def _body_quaternion_at(recording: Recording, times_s: np.ndarray) -> np.ndarray
         raise DatasetError(f'recording {recording.key} has footholds but no global samples')
     index = np.searchsorted(track.timestamps, np.nan_to_num(times_s), side='right') - 1
     return track.body_quaternion[np.clip(index, 0, track.timestamps.shape[0] - 1)]
+
+
+def _failure_causes(
+    recording: Recording,
+    terrain: object,
+    padded_times: np.ndarray,
+    padded_centres: np.ndarray,
+    padded_positions: np.ndarray,
+    last_sample: np.ndarray,
+    has: np.ndarray,
+    on_ball_centre: np.ndarray,
+    contact_touchdown: np.ndarray,
+    slip: np.ndarray,
+) -> np.ndarray:
+    """contract.failure_causes of one run's footholds from the terrain map and the recording.
+
+    The ball at the stance's last sample (its centre; the contact point plus a ball radius
+    for recordings without one) is checked for a gap; the edge is judged at touchdown.
+    """
+    pad = padded_times.shape[0] - 1
+    last = np.where(has, last_sample, pad)
+    end_centre = padded_centres[last].copy()
+    no_centre = ~np.isfinite(end_centre).all(axis=1)
+    end_centre[no_centre] = padded_positions[last][no_centre] + [0.0, 0.0, contract.FOOT_RADIUS_M]
+    heights, resolution = terrain.heights_m, float(terrain.resolution_m)
+    in_gap = contract.ball_in_gap(heights, resolution, end_centre)
+    touchdown = np.where(np.isfinite(on_ball_centre), on_ball_centre, contact_touchdown)
+    edge = contract.at_edge(heights, resolution, touchdown[:, :2])
+    heavy = contract.is_heavy_slip(np.nan_to_num(slip, nan=0.0))
+    track = recording.global_track.timestamps
+    run_end = float(track[-1]) if track.shape[0] else float('nan')
+    return contract.failure_causes(
+        in_gap, edge & heavy, padded_times[last], run_end, recording.meta.stop_reason
+    )

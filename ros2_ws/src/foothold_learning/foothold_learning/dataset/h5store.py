@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import h5py
 import numpy as np
 
+from foothold_learning import contract
 from foothold_learning.dataset.build_config import (
     BUILDER_VERSION,
     FILTER_NAMES,
@@ -99,6 +100,10 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
         'stance_duration_s': Field(f4, (), 's', 'last minus first stance sample time'),
         'path_start': Field(i8, (), '1', 'first row of this foothold in /foot_paths'),
         'path_length': Field(i4, (), '1', 'number of /foot_paths rows (stance samples)'),
+        'failure': Field(u1, (), '1', '1: the foothold failed (contract.is_failure)'),
+        'failure_cause': Field(
+            u1, (), '1', 'index into attr cause_names (contract.FAILURE_CAUSES); 0 none'
+        ),
     }
 
 
@@ -159,6 +164,7 @@ def create_layout(h5: h5py.File, config: DatasetConfig, terrains_dir: str) -> No
     for name in FILTER_PARAMETERS:  # the thresholds, also in config_json
         flags.attrs[name] = getattr(config, name)
     footholds['foot_id'].attrs['foot_names'] = list(FOOT_NAMES)
+    footholds['failure_cause'].attrs['cause_names'] = list(contract.FAILURE_CAUSES)
     heightmap = footholds['heightmap']
     heightmap.attrs['heightmap_scale_m'] = config.heightmap_scale_m
     heightmap.attrs['formula'] = 'X = 0.5 * (h - h[c, c]) / heightmap_scale_m + 0.5'

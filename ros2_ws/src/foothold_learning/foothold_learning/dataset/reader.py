@@ -33,6 +33,7 @@ REQUIRED_FIELDS = {
     'terrain_id': (),
 }
 OPTIONAL_FIELDS = ('foot_id', 'body_yaw_rad', 'touchdown_position_m')
+OUTCOME_FIELDS = ('failure', 'failure_cause')  # schema 3 (contract: outcome label)
 # Training labels (--target): the ball-centre slip (default; what a planner places) or the
 # contact-point slip of the thesis (docs/dataset_schema.md).
 TARGET_FOOT = 'foot'
@@ -68,6 +69,8 @@ class FootholdDataset:
     foot_slip_m: np.ndarray | None = None  # (N,) ball-centre label; None: file has none
     patch_centre: str = TARGET_CONTACT  # where the patches are centred ('foot' | 'contact')
     rows_dropped: int = 0  # rows of the file left out for this target (no ball centre)
+    failure: np.ndarray | None = None  # (N,) bool outcome label; None: schema < 3
+    failure_cause: np.ndarray | None = None  # (N,) uint8 index into contract.FAILURE_CAUSES
 
     def __len__(self) -> int:
         """Number of footholds (rows)."""
@@ -159,6 +162,11 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
             for name in FOOT_LABEL_FIELDS
             if name in group
         }
+        outcome = {
+            name: _read_field(group, name, n_rows, str(path), version)
+            for name in OUTCOME_FIELDS
+            if name in group
+        }
         centre = attrs_text(group['heightmap'].attrs.get('patch_centre', TARGET_CONTACT))
         names = group['filter_flags'].attrs.get('filter_names', FILTER_NAMES)
         filter_names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in names)
@@ -188,6 +196,12 @@ def load_dataset(path: str | Path, target: str | None = None) -> FootholdDataset
             else None
         ),
         patch_centre=centre,
+        failure=(np.asarray(outcome['failure'], dtype=bool) if 'failure' in outcome else None),
+        failure_cause=(
+            np.asarray(outcome['failure_cause'], dtype=np.uint8)
+            if 'failure_cause' in outcome
+            else None
+        ),
     )
     return select_target(dataset, target, foot.get('has_foot_centre'))
 
