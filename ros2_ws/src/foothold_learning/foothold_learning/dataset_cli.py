@@ -7,7 +7,7 @@ import sys
 from collections.abc import Sequence
 
 from foothold_learning.dataset.build_config import PATCH_CENTRES, DatasetConfig
-from foothold_learning.dataset.reader import TARGETS
+from foothold_learning.dataset.reader import SLIP_TARGETS
 
 EXIT_OK = 0
 
@@ -84,7 +84,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     plot.add_argument('--seed', type=int, default=0, help='seed of the example choice')
     plot.add_argument(
         '--target',
-        choices=TARGETS,
+        choices=SLIP_TARGETS,
         default=None,
         help='label the figures show: foot (ball centre, default where the file has it) or '
         'contact (contact point)',

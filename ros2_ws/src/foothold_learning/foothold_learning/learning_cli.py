@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from foothold_learning import cli_values as values
-from foothold_learning.dataset.reader import FILTER_NAMES, TARGETS
+from foothold_learning.dataset.reader import FILTER_NAMES, TARGET_FAILURE, TARGETS
 from foothold_learning.errors import FootholdLearningError
 from foothold_learning.evaluation.evaluation_configs import CrossValConfig, EvaluationConfig
 from foothold_learning.maps.map_configs import SLOW_REGION_PX, ZoomWindow
@@ -137,6 +137,14 @@ def _train(args: argparse.Namespace) -> int:
             dataset=dataset,
         )
         val = meta['metrics']['val_balanced']
+        if dataset.target == TARGET_FAILURE:
+            natural = meta['metrics']['val_natural']
+            print(
+                f'{model}: validation (natural) Brier {natural["brier"]:.4f} (training rate '
+                f'{natural["rate_brier"]:.4f}), log loss {natural["log_loss"]:.4f}, '
+                f'n={natural["n"]} -> {Path(args.out) / meta["file"]}'
+            )
+            continue
         print(
             f'{model}: validation RMSE {val["rmse_m"]:.5f} m (mean predictor '
             f'{val["mean_rmse_m"]:.5f} m, n={val["n"]}) -> {Path(args.out) / meta["file"]}'
@@ -146,6 +154,11 @@ def _train(args: argparse.Namespace) -> int:
 
 def _cross_validate(args: argparse.Namespace) -> int:
     """Leave-one-terrain-out: train per fold, write crossval.json/.md, print the tables."""
+    if args.target == TARGET_FAILURE:
+        raise FootholdLearningError(
+            '--cross-validate trains the slip regressors; for --target failure train the '
+            'classifiers with `foothold train --target failure` and evaluate them with --models'
+        )
     from foothold_learning.evaluation.crossval import cross_validate_terrain
     from foothold_learning.reporting.crossval_tables import crossval_markdown
 
@@ -356,7 +369,8 @@ def add_target_argument(parser: argparse.ArgumentParser) -> None:
         choices=TARGETS,
         default=None,
         help='label: foot = ball-centre slip (default when the dataset has '
-        'it), contact = contact-point slip (docs/dataset_schema.md)',
+        'it), contact = contact-point slip, failure = the outcome label: the models become '
+        'classifiers of P(failure) (docs/dataset_schema.md, docs/learning.md)',
     )
 
 

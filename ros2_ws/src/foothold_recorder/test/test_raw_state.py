@@ -14,7 +14,8 @@ DATE = '2026-01-01T00:00:00.000+00:00'
 
 
 def stream(n: int) -> list[bytes]:
-    """Random states at 100 Hz with feet lifting and landing, one unhealthy, one repeated."""
+    """Random states at 100 Hz with feet swinging (0.2 s every 0.4 s) and flickering in
+    stance, one unhealthy, one repeated."""
     rng = np.random.default_rng(8)
     out = []
     for i in range(1, n + 1):
@@ -27,9 +28,10 @@ def stream(n: int) -> list[bytes]:
         pose.position.x, pose.position.y, pose.position.z = rng.normal(size=3)
         pose.orientation.x, pose.orientation.w = rng.normal(size=2)
         twist.linear.x, twist.angular.z = rng.normal(size=2)
-        for foot, foot_id in zip(msg.feet, ('LF', 'RF', 'LH', 'RH')):
+        for k, (foot, foot_id) in enumerate(zip(msg.feet, ('LF', 'RF', 'LH', 'RH'))):
             foot.foot_id = foot_id
-            foot.in_contact = bool(rng.random() < 0.8)
+            swing = (i + 10 * k) % 40 < 20
+            foot.in_contact = not swing and bool(rng.random() < 0.8)
             foot.contact_position.x, foot.foot_position.z = rng.normal(size=2)
             foot.foot_orientation.y, foot.contact_force.z = rng.normal(size=2)
             foot.contact_torque.x = float(rng.normal())
@@ -45,6 +47,6 @@ def test_raw_and_decoded_states_give_equal_recordings():
         add_state(decoded, decode_quadruped_state(data), command)
     a, b = raw.finish('done'), decoded.finish('done')
     assert a == b
-    assert len(a.footholds) > 20
+    assert len(a.footholds) >= 4 * 3  # one per stance: flicker does not cut them
     assert a.meta.message_drops == {'non_monotonic_time': 1, 'unhealthy_state': 1}
     assert a.footholds[3].foot_centre is not None

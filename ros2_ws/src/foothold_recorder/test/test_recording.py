@@ -26,7 +26,7 @@ from foothold_recorder.recording import (
     write_recording,
 )
 
-DT_S = 0.01
+DT_S = 0.02  # 50 Hz: a 10-sample swing lasts 0.2 s, longer than STANCE_MIN_AIR_S
 
 
 def _feet(contacts: dict[str, bool], k: int) -> list[FootSample]:
@@ -74,8 +74,9 @@ def _sample_recording():
 
 
 def test_segmentation_opens_at_touchdown_and_closes_at_liftoff() -> None:
+    # LF: down 2-4, a 0.18 s swing, down 13-15; the recorder confirms the lift-off at 12.
     pattern = [
-        {'LF': k in (2, 3, 4, 7, 8, 9), 'RF': True, 'LH': False, 'RH': False} for k in range(10)
+        {'LF': k in (2, 3, 4, 13, 14, 15), 'RF': True, 'LH': False, 'RH': False} for k in range(16)
     ]
     recording = _run(pattern).finish('stopped')
     assert [(f.index, f.foot_id) for f in recording.footholds] == [(0, 'RF'), (1, 'LF'), (2, 'LF')]
@@ -83,13 +84,13 @@ def test_segmentation_opens_at_touchdown_and_closes_at_liftoff() -> None:
     np.testing.assert_array_equal(lf1.timestamps, np.array([2, 3, 4]) * DT_S)
     np.testing.assert_array_equal(lf1.foot_position[:, 0], [2, 3, 4])
     np.testing.assert_array_equal(lf1.force_profile[:, 2], [92, 93, 94])
-    np.testing.assert_array_equal(lf2.foot_position[:, 0], [7, 8, 9])
+    np.testing.assert_array_equal(lf2.foot_position[:, 0], [13, 14, 15])
     np.testing.assert_array_equal(lf1.foot_centre[:, 2], 0.01 * np.array([2, 3, 4]) + 0.025)
     assert lf1.touchdown_observed and lf1.liftoff_observed
     assert lf2.touchdown_observed and not lf2.liftoff_observed  # cut by the stop
     assert not rf.touchdown_observed and not rf.liftoff_observed  # down at start and at stop
-    assert recording.global_track.timestamps.shape == (10,)
-    assert recording.meta.message_counts == {'quadruped_state': 10}
+    assert recording.global_track.timestamps.shape == (16,)
+    assert recording.meta.message_counts == {'quadruped_state': 16}
 
 
 def test_segmentation_counts_crawl_footholds_and_drops_non_monotonic_time() -> None:
@@ -260,8 +261,21 @@ def test_command_from_twist() -> None:
     assert speed == pytest.approx(0.2) and direction == pytest.approx(np.pi / 2)
 
 
-def test_format_2_stores_the_ball_centre_and_the_terrain(tmp_path: Path) -> None:
+def test_format_3_stores_the_ball_centre_the_terrain_and_the_targets(tmp_path: Path) -> None:
     recorder = _run(_crawl_pattern(40))
+    # The RH swing that starts at sample 30: its targets go to the next RH touchdown only.
+    recorder.add_swing_target('RH', 30 * DT_S, (0.1, 0.2, 0.025), (0.12, 0.18, 0.03))
+    for k in range(40, 60):
+        recorder.add_sample(
+            k * DT_S,
+            (0, 0, 0),
+            (0, 0, 0, 1),
+            (0, 0, 0),
+            (0, 0, 0),
+            0,
+            0,
+            _feet({f: True for f in FOOT_IDS}, k),
+        )
     recorder.terrain = {
         'png_sha256': 'ab' * 32,
         'width_px': 9,
@@ -271,12 +285,17 @@ def test_format_2_stores_the_ball_centre_and_the_terrain(tmp_path: Path) -> None
     recording = recorder.finish('stopped')
     path = write_recording(tmp_path / 'run.json', recording)
     body = json.loads(path.read_text())[recording.key]
-    assert body['meta']['format_version'] == 2
+    assert body['meta']['format_version'] == 3
     assert body['meta']['terrain']['png_sha256'] == 'ab' * 32
     assert all('foot_centre' in f for f in body['footholds'].values())
     again = read_recording(path)
     assert again == recording and again.meta.terrain == recording.meta.terrain
     assert again.footholds[3].foot_centre.shape == (again.footholds[3].n_samples, 3)
+    targeted = [f for f in again.footholds if f.commanded_target is not None]
+    assert [(f.foot_id, f.timestamps[0]) for f in targeted] == [('RH', 40 * DT_S)]
+    np.testing.assert_array_equal(targeted[0].nominal_target, (0.1, 0.2, 0.025))
+    np.testing.assert_array_equal(targeted[0].commanded_target, (0.12, 0.18, 0.03))
+    assert all('commanded_target' not in f for f in list(body['footholds'].values())[:-1])
 
 
 def test_version_1_recording_loads_with_the_new_fields_absent(tmp_path: Path) -> None:

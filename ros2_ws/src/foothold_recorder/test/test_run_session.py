@@ -20,8 +20,12 @@ from foothold_sim.terrain import TerrainConfig, generate_terrain
 from foothold_sim.terrain_io import save_terrain
 
 
-def states(n: int, swing_every: int = 10) -> list[QuadrupedState]:
-    """n samples at 100 Hz; the LF foot lifts for one sample every `swing_every` samples."""
+SWING_SAMPLES = 20  # 0.2 s at 100 Hz: a swing, longer than the stance rule's minimum
+
+
+def states(n: int, swing_every: int = 30) -> list[QuadrupedState]:
+    """n samples at 100 Hz; the LF foot swings for the last SWING_SAMPLES of every
+    `swing_every` samples."""
     out = []
     for i in range(1, n + 1):
         msg = QuadrupedState()
@@ -30,7 +34,8 @@ def states(n: int, swing_every: int = 10) -> list[QuadrupedState]:
         msg.joint_positions = msg.joint_velocities = msg.joint_efforts = [0.0] * 12
         for foot, foot_id in zip(msg.feet, ('LF', 'RF', 'LH', 'RH')):
             foot.foot_id = foot_id
-            foot.in_contact = not (foot_id == 'LF' and i % swing_every == 0)
+            swinging = i % swing_every >= swing_every - SWING_SAMPLES
+            foot.in_contact = not (foot_id == 'LF' and swinging)
             foot.contact_position.x = 0.0001 * i
         out.append(msg)
     return out
@@ -113,7 +118,7 @@ def test_bag_alone_gives_the_same_recording_as_the_json(tmp_path: Path):
         session.on_state(serialize_message(msg))
     json_path, bag_path = session.stop('feet_in_air').paths
     from_json, from_bag = read_recording(json_path), read_bag_as_recording(bag_path)
-    assert len(from_json.footholds) > 10
+    assert len(from_json.footholds) >= 10
     assert from_bag.footholds == from_json.footholds
     assert from_bag.global_track == from_json.global_track
     assert (from_bag.meta.terrain_id, from_bag.meta.stop_reason, from_bag.meta.run_id) == (

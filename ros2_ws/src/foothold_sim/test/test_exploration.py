@@ -62,7 +62,7 @@ def test_explorer_is_reproducible_per_seed_and_reseeds_per_run() -> None:
 
 
 def test_a_radius_beyond_the_selectors_reach_is_refused_naming_the_limit() -> None:
-    assert MAX_EXPLORE_RADIUS_M == SelectionConfig().reach_m
+    assert SelectionConfig().reach_m == MAX_EXPLORE_RADIUS_M
     assert explore_radius_problem(0.0) is None
     assert explore_radius_problem(MAX_EXPLORE_RADIUS_M) is None
     problem = explore_radius_problem(0.2)

@@ -36,10 +36,17 @@ OPTIONAL_FIELDS = ('foot_id', 'body_yaw_rad', 'touchdown_position_m')
 OUTCOME_FIELDS = ('failure', 'failure_cause')  # schema 3 (contract: outcome label)
 # Training labels (--target): the ball-centre slip (default; what a planner places) or the
 # contact-point slip of the thesis (docs/dataset_schema.md).
+# 'failure': the outcome label (contract.is_failure) as 0/1 in slip_m, for the classifiers.
 TARGET_FOOT = 'foot'
 TARGET_CONTACT = 'contact'
-TARGETS = (TARGET_FOOT, TARGET_CONTACT)
-TARGET_COLUMNS = {TARGET_FOOT: 'foot_slip_m, ball centre', TARGET_CONTACT: 'slip_m, contact point'}
+TARGET_FAILURE = 'failure'
+SLIP_TARGETS = (TARGET_FOOT, TARGET_CONTACT)
+TARGETS = (*SLIP_TARGETS, TARGET_FAILURE)
+TARGET_COLUMNS = {
+    TARGET_FOOT: 'foot_slip_m, ball centre',
+    TARGET_CONTACT: 'slip_m, contact point',
+    TARGET_FAILURE: 'failure, 0/1 outcome label',
+}
 FOOT_LABEL_FIELDS = ('foot_slip_m', 'has_foot_centre')
 VERSION_ATTRS = ('builder_version', 'schema_version', 'version')
 HASH_CHUNK_BYTES = 1 << 20
@@ -217,6 +224,8 @@ def select_target(
     """The dataset with slip_m = the chosen label and only the rows usable for it."""
     if target is not None and target not in TARGETS:
         raise DatasetError(f'unknown target {target!r}; choose one of {TARGETS}')
+    if target == TARGET_FAILURE:
+        return _failure_target(dataset, has_foot_centre)
     if dataset.foot_slip_m is None or has_foot_centre is None:
         if target == TARGET_FOOT:
             raise DatasetError(
@@ -238,6 +247,24 @@ def select_target(
     label = dataset.foot_slip_m if target == TARGET_FOOT else dataset.contact_slip_m
     dataset = dataclasses.replace(dataset, target=target, slip_m=label)
     return dataset if keep is None or keep.all() else subset_rows(dataset, keep)
+
+
+def _failure_target(
+    dataset: FootholdDataset, has_foot_centre: np.ndarray | None
+) -> FootholdDataset:
+    """The dataset with slip_m = the outcome label (0/1 float32)."""
+    if dataset.failure is None:
+        raise DatasetError(
+            f'{dataset.path} has no outcome label (builder version {dataset.builder_version},'
+            ' schema < 3); rebuild it from its recordings with `foothold dataset build` to '
+            'train or evaluate --target failure'
+        )
+    label = dataset.failure.astype(np.float32)
+    dataset = dataclasses.replace(dataset, target=TARGET_FAILURE, slip_m=label)
+    if dataset.patch_centre != TARGET_FOOT or has_foot_centre is None:
+        return dataset
+    keep = np.asarray(has_foot_centre, dtype=bool)
+    return dataset if keep.all() else subset_rows(dataset, keep)
 
 
 def subset_rows(dataset: FootholdDataset, keep: np.ndarray) -> FootholdDataset:

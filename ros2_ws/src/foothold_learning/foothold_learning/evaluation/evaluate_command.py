@@ -9,7 +9,7 @@ import numpy as np
 from tqdm import tqdm
 
 from foothold_learning.artifacts import atomic_path, write_json
-from foothold_learning.dataset.reader import FootholdDataset, load_dataset
+from foothold_learning.dataset.reader import TARGET_FAILURE, FootholdDataset, load_dataset
 from foothold_learning.evaluation.evaluation_configs import EvaluationConfig
 from foothold_learning.evaluation.metrics import rmse
 from foothold_learning.evaluation.scorecard import score_splits
@@ -18,7 +18,7 @@ from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
 from foothold_learning.models.model_directory import LoadedModels, load_models, trained_target
 from foothold_learning.models.svr import SvrConfig, fit_svr
 from foothold_learning.reporting.figures import plot_learning_curve, plot_scatter
-from foothold_learning.reporting.tables import scorecard_markdown
+from foothold_learning.reporting.tables import calibration_markdown, scorecard_markdown
 
 # Thesis chapter 5, validation RMSE in metres (for the report's comparison row).
 THESIS_RMSE_M = {'mean': 0.03144315885, 'svr': 0.03001497502, 'cnn': 0.02209672532}
@@ -35,7 +35,9 @@ def svr_config_from_meta(meta: dict) -> SvrConfig:
 
 
 def _predictions(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarray) -> dict:
-    """Predictions of every loaded model on some rows."""
+    """Predictions of every loaded model on some rows (P(failure) for --target failure)."""
+    if dataset.target == TARGET_FAILURE:
+        return _probabilities(models, dataset, rows)
     out = {}
     if models.svr is not None:
         out['svr'] = models.svr.predict(dataset.heightmap_raw_m[rows])
@@ -44,10 +46,27 @@ def _predictions(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarra
     return out
 
 
+def _probabilities(models: LoadedModels, dataset: FootholdDataset, rows: np.ndarray) -> dict:
+    """P(failure) of every loaded classifier (models.failure_models) on some rows."""
+    from foothold_learning.models.failure_models import cnn_probability, logistic_probability
+
+    out = {}
+    if models.svr is not None:
+        out['svr'] = logistic_probability(models.svr, dataset.heightmap_raw_m[rows])
+    if models.cnn is not None:
+        out['cnn'] = cnn_probability(models.cnn, dataset.heightmap[rows])
+    return out
+
+
 def metrics_table(models: LoadedModels, dataset: FootholdDataset, boundary_m: float) -> dict:
-    """{'<set>_<kind>': scorecard} for every non-empty validation/test set (scorecard.py)."""
+    """{'<set>_<kind>': scorecard} for every non-empty validation/test set (scorecard.py);
+    for --target failure with the calibration of each classifier and of the training rate."""
     return score_splits(
-        lambda rows: _predictions(models, dataset, rows), dataset.slip_m, models.splits, boundary_m
+        lambda rows: _predictions(models, dataset, rows),
+        dataset.slip_m,
+        models.splits,
+        boundary_m,
+        calibration=dataset.target == TARGET_FAILURE,
     )
 
 
@@ -152,10 +171,13 @@ def markdown_table(table: dict, split: dict) -> str:
     for key, card in table.items():
         set_name, kind = key.split('_')
         lines += scorecard_markdown(set_title(set_name, kind, holdout), card)
-    lines += [
-        f'Thesis chapter 5 (its own validation set, rebalanced mean): {thesis_rmse_text()}',
-        '',
-    ]
+        if 'calibration' in card:
+            lines += calibration_markdown(card)
+    if not any('calibration' in card for card in table.values()):
+        lines += [
+            f'Thesis chapter 5 (its own validation set, rebalanced mean): {thesis_rmse_text()}',
+            '',
+        ]
     return '\n'.join(lines)
 
 
@@ -197,7 +219,8 @@ def evaluate(
         'thesis_rmse_m': THESIS_RMSE_M,
         'split': split,
     }
-    if config.learning_curve:
+    # The learning curve retrains the slip regressors; the classifiers have none.
+    if config.learning_curve and dataset.target != TARGET_FAILURE:
         curve = learning_curve(models, dataset, config, progress)
         write_json(out_dir / CURVE_JSON, curve, overwrite)
         plot_learning_curve(curve, out_dir / CURVE_PNG)

@@ -93,3 +93,36 @@ def ranking_metrics(
         'heavy_rate_safest': tail_heavy_rate(score, heavy, tail_fraction, riskiest=False),
         'heavy_rate_riskiest': tail_heavy_rate(score, heavy, tail_fraction, riskiest=True),
     }
+
+
+RELIABILITY_BINS = 10  # equal-width bins of predicted probability
+
+
+def calibration_metrics(
+    probability: np.ndarray, failure: np.ndarray, bins: int = RELIABILITY_BINS
+) -> dict:
+    """Brier score, expected calibration error and reliability bins of P(failure).
+
+    Each bin of predicted probability [k/bins, (k+1)/bins) lists its count, mean prediction
+    and observed failure rate; ECE is their count-weighted |prediction - rate|.
+    """
+    p = np.clip(np.asarray(probability, dtype=np.float64), 0.0, 1.0)
+    y = (np.asarray(failure, dtype=np.float64) > 0.5).astype(np.float64)
+    index = np.minimum((p * bins).astype(int), bins - 1)
+    table, ece = [], 0.0
+    for k in range(bins):
+        members = index == k
+        n = int(members.sum())
+        mean_p = float(p[members].mean()) if n else None
+        rate = float(y[members].mean()) if n else None
+        if n:
+            ece += n * abs(mean_p - rate)
+        table.append(
+            {'low': k / bins, 'high': (k + 1) / bins, 'n': n, 'mean_p': mean_p, 'rate': rate}
+        )
+    return {
+        'n': int(y.size),
+        'brier': float(np.mean((p - y) ** 2)) if y.size else float('nan'),
+        'ece': ece / y.size if y.size else float('nan'),
+        'reliability': table,
+    }

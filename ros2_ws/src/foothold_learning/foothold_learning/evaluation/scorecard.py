@@ -16,6 +16,7 @@ import numpy as np
 from foothold_learning.errors import SplitError
 from foothold_learning.evaluation.metrics import (
     TAIL_FRACTION,
+    calibration_metrics,
     ranking_metrics,
     regression_metrics,
     size_warning,
@@ -57,8 +58,11 @@ def score_set(
     baseline: Baseline,
     boundary_m: float,
     ranking: bool,
+    calibration: bool = False,
 ) -> dict:
-    """Scorecard of one set: size, baselines, regression metrics, ranking (natural sets)."""
+    """Scorecard of one set: size, baselines, regression metrics, ranking (natural sets);
+    with `calibration` (predictions are probabilities of a 0/1 label) Brier and reliability
+    of every predictor, the constant training rate ('mean') included."""
     target = np.asarray(target, dtype=np.float64)
     n_heavy = int((target > boundary_m).sum())
     constants = {'mean': baseline.mean_m, 'median': baseline.median_m}
@@ -81,6 +85,12 @@ def score_set(
         card['ranking'] = {
             name: ranking_metrics(p, target, boundary_m) for name, p in predictions.items()
         }
+    if calibration:
+        card['calibration'] = {
+            name: calibration_metrics(p, target)
+            for name, p in all_predictions.items()
+            if name != 'median'  # the median of 0/1 labels is no probability
+        }
     return card
 
 
@@ -90,6 +100,7 @@ def score_splits(
     splits: dict[str, dict[str, np.ndarray]],
     boundary_m: float,
     set_names: tuple[str, ...] = ('val', 'test'),
+    calibration: bool = False,
 ) -> dict:
     """{'<set>_<kind>': scorecard} for every non-empty set; ranking on natural sets.
 
@@ -103,6 +114,11 @@ def score_splits(
             rows = splits[kind][set_name]
             if rows.size:
                 table[f'{set_name}_{kind}'] = score_set(
-                    predict(rows), slip_m[rows], baseline, boundary_m, ranking=kind == 'natural'
+                    predict(rows),
+                    slip_m[rows],
+                    baseline,
+                    boundary_m,
+                    ranking=kind == 'natural',
+                    calibration=calibration,
                 )
     return table

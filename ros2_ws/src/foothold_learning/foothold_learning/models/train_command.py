@@ -11,9 +11,9 @@ import numpy as np
 import sklearn
 import torch
 
-from foothold_learning.artifacts import atomic_path, check_writable, read_json
-from foothold_learning.dataset.reader import FootholdDataset, load_dataset
-from foothold_learning.errors import ModelFileError
+from foothold_learning.artifacts import atomic_path, check_writable, read_json, write_json
+from foothold_learning.dataset.reader import TARGET_FAILURE, FootholdDataset, load_dataset
+from foothold_learning.errors import ModelFileError, SplitError
 from foothold_learning.evaluation.metrics import regression_metrics
 from foothold_learning.evaluation.scorecard import KINDS, training_baseline
 from foothold_learning.models.cnn import CNN_META, CnnConfig, export_onnx, save_cnn
@@ -123,6 +123,18 @@ def train(
     out_dir.mkdir(parents=True, exist_ok=True)
     dataset = dataset if dataset is not None else load_dataset(dataset_path)
     splits = make_splits(dataset, split_config)
+    if dataset.target == TARGET_FAILURE:
+        return _train_failure(
+            dataset,
+            splits,
+            model,
+            out_dir,
+            split_config,
+            cnn_config,
+            cnn_train,
+            overwrite,
+            progress,
+        )
     train_rows, val_rows = splits.balanced['train'], splits.balanced['val']
     inputs = _inputs(dataset, model)
     metadata = _common_metadata(dataset, splits, split_config.seed)
@@ -158,3 +170,98 @@ def train(
         plot_training_curve(regressor.history_, regressor.best_epoch_, out_dir / TRAINING_FIGURE)
     save_splits(out_dir / SPLIT_FILE.format(model=model), splits, overwrite)
     return read_json(out_dir / meta_name)
+
+
+def failure_set_metrics(probability, dataset: FootholdDataset, splits: Splits, model: str) -> dict:
+    """Brier, log loss and the training-rate Brier of a classifier on every non-empty set."""
+    from foothold_learning.models.failure_models import PROBABILITY_CLIP
+
+    inputs, out = _inputs(dataset, model), {}
+    for kind in KINDS:
+        sets = getattr(splits, kind)
+        rate = float(np.mean(dataset.slip_m[sets['train']])) if sets['train'].size else 0.0
+        for name, rows in sets.items():
+            if rows.size:
+                y = dataset.slip_m[rows].astype(np.float64)
+                p = np.clip(probability(inputs[rows]), PROBABILITY_CLIP, 1 - PROBABILITY_CLIP)
+                out[f'{name}_{kind}'] = {
+                    'n': int(rows.size),
+                    'failure_rate': float(y.mean()),
+                    'brier': float(np.mean((p - y) ** 2)),
+                    'rate_brier': float(np.mean((rate - y) ** 2)),
+                    'log_loss': float(-np.mean(y * np.log(p) + (1 - y) * np.log(1 - p))),
+                    'rate_from': f'{kind} training set ({rate:.4f})',
+                }
+    return out
+
+
+def _train_failure(
+    dataset: FootholdDataset,
+    splits: Splits,
+    model: str,
+    out_dir: Path,
+    split_config: SplitConfig,
+    cnn_config: CnnConfig,
+    cnn_train: CnnTrainConfig,
+    overwrite: bool,
+    progress: bool,
+) -> dict:
+    """Train a classifier of the outcome label (models.failure_models) on the natural
+    training set; the files are the regression models' with `output` in the sidecar."""
+    from foothold_learning.models.failure_models import (
+        OUTPUT_LOGIT,
+        OUTPUT_PROBABILITY,
+        CnnFailureClassifier,
+        fit_failure_logistic,
+        logistic_probability,
+    )
+    from foothold_learning.models.svr import FEATURE_NAMES, SVR_FILE
+    from foothold_learning.models.svr_features import FEATURE_DEFINITION
+
+    train_rows, val_rows = splits.natural['train'], splits.natural['val']
+    labels = dataset.slip_m
+    if not 0 < int(labels[train_rows].sum()) < train_rows.size:
+        raise SplitError(
+            f'the natural training set has {int(labels[train_rows].sum())} failures in '
+            f'{train_rows.size} footholds: a classifier needs both outcomes; collect on terrains '
+            'where footholds fail (or with --explore-radius-m)'
+        )
+    inputs = _inputs(dataset, model)
+    metadata = _common_metadata(dataset, splits, split_config.seed)
+    metadata['trained_on'] = 'natural training set (probabilities of the real failure rate)'
+    started = time.perf_counter()
+    if model == 'svr':
+        import joblib
+
+        pipeline = fit_failure_logistic(inputs[train_rows], labels[train_rows], split_config.seed)
+        metadata.update(
+            estimator='LogisticRegression on the 5 SVR features (StandardScaler)',
+            output=OUTPUT_PROBABILITY,
+            fit_seconds=time.perf_counter() - started,
+            features=list(FEATURE_NAMES),
+            feature_definition=FEATURE_DEFINITION,
+            input='heightmap_raw_m (N, 20, 20) metres',
+        )
+        metadata['metrics'] = failure_set_metrics(
+            lambda x: logistic_probability(pipeline, x), dataset, splits, model
+        )
+        with atomic_path(out_dir / SVR_FILE, overwrite) as tmp:
+            joblib.dump(pipeline, tmp)
+        write_json(out_dir / SVR_META, {**metadata, 'model': 'svr', 'file': SVR_FILE}, overwrite)
+    else:
+        classifier = CnnFailureClassifier(cnn_config, cnn_train, progress=progress).fit(
+            inputs[train_rows], labels[train_rows], inputs[val_rows], labels[val_rows]
+        )
+        metadata.update(
+            train_config=asdict(cnn_train),
+            loss='binary cross-entropy (BCEWithLogitsLoss)',
+            output=OUTPUT_LOGIT,
+            history=classifier.history_,
+            best_epoch=classifier.best_epoch_,
+            epochs_run=classifier.n_epochs_run_,
+            fit_seconds=time.perf_counter() - started,
+        )
+        metadata['metrics'] = failure_set_metrics(classifier.predict_proba, dataset, splits, model)
+        save_cnn(out_dir, classifier.model_, metadata, overwrite)
+    save_splits(out_dir / SPLIT_FILE.format(model=model), splits, overwrite)
+    return read_json(out_dir / (SVR_META if model == 'svr' else CNN_META))

@@ -77,3 +77,37 @@ def scorecard_markdown(title: str, card: dict) -> list[str]:
             )
         lines.append('')
     return lines
+
+
+def calibration_markdown(card: dict) -> list[str]:
+    """Brier score, ECE and the reliability bins of every predictor of P(failure)."""
+    base = card['baseline']
+    lines = [
+        f'Calibration of P(failure) (constant: the failure rate {base["mean_m"]:.4f} of the '
+        f'{base["train_set"]}). Lower Brier and ECE are better.',
+        '',
+        '| predictor | Brier | ECE |',
+        '|---|---|---|',
+    ]
+    for name in _ordered(card['calibration']):
+        c = card['calibration'][name]
+        label = f'constant rate of {base["train_set"]}' if name == 'mean' else name
+        lines.append(f'| {label} | {fmt(c["brier"], 4)} | {fmt(c["ece"], 4)} |')
+    models = [n for n in _ordered(card['calibration']) if n != 'mean']
+    lines += [
+        '',
+        'Reliability (predicted probability bin: n, mean prediction / observed failure rate)',
+        '',
+        '| bin | ' + ' | '.join(models) + ' |',
+        '|---|' + '---|' * len(models),
+    ]
+    for k, first in enumerate(card['calibration'][models[0]]['reliability'] if models else []):
+        cells = []
+        for name in models:
+            b = card['calibration'][name]['reliability'][k]
+            cells.append(
+                f'{b["n"]}: {fmt(b["mean_p"], 3)} / {fmt(b["rate"], 3)}' if b['n'] else '-'
+            )
+        lines.append(f'| {first["low"]:.1f}-{first["high"]:.1f} | ' + ' | '.join(cells) + ' |')
+    lines.append('')
+    return lines
