@@ -19,7 +19,6 @@ from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.terrain import TerrainConfig, generate_terrain
 from foothold_sim.terrain_io import save_terrain
 
-
 SWING_SAMPLES = 20  # 0.2 s at 100 Hz: a swing, longer than the stance rule's minimum
 
 
