@@ -372,6 +372,19 @@ CASES = [
         "terrain_id 'a b' has characters other than A-Z a-z 0-9 _ -",
     ),
     Case(
+        'collect explore radius beyond the selector reach',
+        'collect --terrains {root}/terrains --out {root}/campaign --runs 2 '
+        '--explore-radius-m 0.2',
+        2,
+        "explore radius 0.2 m is larger than the foothold selector's reach 0.15 m",
+    ),
+    Case(
+        'train failure target on a dataset without the outcome label',
+        'train {root}/ds.h5 --model svr --out {root}/new_models --target failure',
+        2,
+        'has no outcome label',
+    ),
+    Case(
         'collect terrain too small for the rim',
         'collect --terrains {root}/terrains --out {root}/campaign --duration 10s',
         2,
