@@ -38,7 +38,14 @@ def run_rows(
     A row is one stance (foothold_msgs_py.stance): recordings cut at every contact change
     (formats 1 and 2) have their flicker segments joined first.
     """
-    recording = one_foothold_per_stance(recording)
+    return segment_rows(one_foothold_per_stance(recording), terrain, config, run_id)
+
+
+def segment_rows(
+    recording: Recording, terrain: object, config: DatasetConfig, run_id: str
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """run_rows of the recording's footholds as they are, without joining contact flicker
+    (what recordings of formats 1 and 2 gave; bench/stance_labels compares the two)."""
     footholds = recording.footholds
     n = len(footholds)
     lengths = np.array([f.n_samples for f in footholds], dtype=np.int64)
