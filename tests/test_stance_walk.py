@@ -1,0 +1,59 @@
+"""One foothold per stance on real PyBullet contacts: as many footholds as the gait's swings.
+
+A crawl on a rough thesis-like terrain, every state recorded twice: with the stance rule (the
+recorder's) and cut at every contact change (recording formats 1 and 2). Each foot has one
+stance before its first swing and one after each swing it finished; the cut recording has at
+least as many, and joining its segments by the rule gives the recorder's footholds.
+"""
+
+from __future__ import annotations
+
+import collections
+
+from foothold_recorder.recording import RunRecorder
+from foothold_recorder.stance_merge import one_foothold_per_stance
+from foothold_sim.exploration import TargetLog
+from foothold_sim.robot_description import FOOT_IDS
+from foothold_sim.state_message import to_view
+from foothold_sim.terrain import TerrainConfig, generate_terrain
+from foothold_sim.world import PhysicsConfig, SimWorld
+
+WALK_S = 12.0
+PERIOD_STEPS = 4  # 100 Hz states at 2.5 ms steps
+
+
+def test_footholds_are_the_gaits_stances_on_rough_terrain() -> None:
+    terrain = generate_terrain(TerrainConfig(size_px=257), seed=3)
+    log = TargetLog()
+    stance, cut = RunRecorder('t', 'r'), RunRecorder('t', 'r', stance_min_air_s=0.0)
+    with SimWorld(terrain, PhysicsConfig(window_size_px=129)) as world:
+        world.gait.foothold_selector = log
+        world.reset_robot(-0.3, 0.0, 0.0)
+        world.set_command(0.15)
+        for _ in range(int(WALK_S / world.config.timestep_s) // PERIOD_STEPS):
+            world.step(PERIOD_STEPS)
+            view = to_view(world.state(), 0)
+            for recorder in (stance, cut):
+                recorder.add_sample(
+                    view.stamp_s,
+                    view.position,
+                    view.orientation,
+                    view.linear_velocity,
+                    view.angular_velocity,
+                    0.15,
+                    0.0,
+                    view.feet,
+                )
+        in_swing = world.gait.swing_leg
+    swings = collections.Counter(t.foot_id for t in log.drain())
+    recording, segments = stance.finish('done'), cut.finish('done')
+    footholds = collections.Counter(f.foot_id for f in recording.footholds)
+    assert sum(swings.values()) >= 8
+    for foot in FOOT_IDS:
+        finished = swings[foot] - (foot == in_swing)
+        assert footholds[foot] == finished + 1, (foot, footholds, swings)
+    assert len(segments.footholds) >= len(recording.footholds)
+    joined = one_foothold_per_stance(segments)
+    assert [f.timestamps[0] for f in joined.footholds] == [
+        f.timestamps[0] for f in recording.footholds
+    ]
