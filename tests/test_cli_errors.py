@@ -373,8 +373,7 @@ CASES = [
     ),
     Case(
         'collect explore radius beyond the selector reach',
-        'collect --terrains {root}/terrains --out {root}/campaign --runs 2 '
-        '--explore-radius-m 0.2',
+        'collect --terrains {root}/terrains --out {root}/campaign --runs 2 --explore-radius-m 0.2',
         2,
         "explore radius 0.2 m is larger than the foothold selector's reach 0.15 m",
     ),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import collections
 
 from foothold_recorder.recording import RunRecorder
+from foothold_recorder.run_session import add_state
 from foothold_recorder.stance_merge import one_foothold_per_stance
 from foothold_sim.exploration import TargetLog
 from foothold_sim.robot_description import FOOT_IDS
@@ -34,16 +35,7 @@ def test_footholds_are_the_gaits_stances_on_rough_terrain() -> None:
             world.step(PERIOD_STEPS)
             view = to_view(world.state(), 0)
             for recorder in (stance, cut):
-                recorder.add_sample(
-                    view.stamp_s,
-                    view.position,
-                    view.orientation,
-                    view.linear_velocity,
-                    view.angular_velocity,
-                    0.15,
-                    0.0,
-                    view.feet,
-                )
+                add_state(recorder, view, (0.15, 0.0))
         in_swing = world.gait.swing_leg
     swings = collections.Counter(t.foot_id for t in log.drain())
     recording, segments = stance.finish('done'), cut.finish('done')

@@ -30,6 +30,7 @@ from foothold_learning import contract  # noqa: E402
 from foothold_learning.dataset.build_config import DatasetConfig  # noqa: E402
 from foothold_learning.dataset.features import run_rows, segment_rows  # noqa: E402
 from foothold_recorder.recording import RunRecorder  # noqa: E402
+from foothold_recorder.run_session import add_state  # noqa: E402
 from foothold_sim.state_message import to_view  # noqa: E402
 from foothold_sim.terrain import TerrainConfig, generate_terrain  # noqa: E402
 from foothold_sim.world import SimWorld  # noqa: E402
@@ -96,16 +97,7 @@ def walk(seed: int, sim_seconds: float, terrain) -> dict:
             state = world.state()
             view = to_view(state, 0)
             for recorder in recorders:
-                recorder.add_sample(
-                    view.stamp_s,
-                    view.position,
-                    view.orientation,
-                    view.linear_velocity,
-                    view.angular_velocity,
-                    COMMAND_MPS,
-                    0.0,
-                    view.feet,
-                )
+                add_state(recorder, view, (COMMAND_MPS, 0.0))
             if monitor.update(StateSample.of_sim_state(state, world.health()[0])) is not None:
                 close()
                 recorders = None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -41,64 +42,85 @@ class CnnRegressor:
         warn_if_spinning(cfg.threads)
         torch.set_num_threads(cfg.threads)
         torch.manual_seed(cfg.seed)
-        generator = torch.Generator().manual_seed(cfg.seed)
         slip = np.asarray(slip_m, dtype=np.float64)
         mean, std = float(slip.mean()), float(slip.std()) or 1.0
         model = FootholdCnn(self.config, mean, std)
         inputs = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
         targets = torch.from_numpy(((slip - mean) / std).astype(np.float32))
-        loader = DataLoader(
-            TensorDataset(inputs, targets),
-            batch_size=cfg.batch_size,
-            shuffle=True,
-            generator=generator,
+
+        def record(net: FootholdCnn) -> tuple[dict, float]:
+            out = {'train_rmse_m': rmse(predict_patches(net, heightmaps), slip)}
+            if val_heightmaps is not None and len(val_heightmaps) > 0:
+                out['val_rmse_m'] = rmse(predict_patches(net, val_heightmaps), val_slip_m)
+                return out, out['val_rmse_m']
+            return out, out['train_rmse_m']
+
+        self.history_, self.best_epoch_ = fit_best_epoch(
+            model,
+            inputs,
+            targets,
+            nn.MSELoss(),
+            record,
+            cfg,
+            has_val=val_heightmaps is not None and len(val_heightmaps) > 0,
+            progress=self.progress,
         )
-        optimiser = torch.optim.Adam(
-            model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay
-        )
-        loss_fn = nn.MSELoss()
-        has_val = val_heightmaps is not None and len(val_heightmaps) > 0
-        history: list[dict] = []
-        best_score, best_state, best_epoch, stale = np.inf, None, 0, 0
-        epochs = tqdm(
-            range(1, cfg.epochs + 1),
-            desc='cnn',
-            unit='epoch',
-            disable=not self.progress,
-            leave=False,
-        )
-        for epoch in epochs:
-            model.train()
-            for batch_x, batch_y in loader:
-                optimiser.zero_grad()
-                loss = loss_fn(model.forward_standardised(batch_x), batch_y)
-                loss.backward()
-                optimiser.step()
-            record = {
-                'epoch': epoch,
-                'train_rmse_m': rmse(predict_patches(model, heightmaps), slip),
-            }
-            score = record['train_rmse_m']
-            if has_val:
-                record['val_rmse_m'] = rmse(predict_patches(model, val_heightmaps), val_slip_m)
-                score = record['val_rmse_m']
-            history.append(record)
-            epochs.set_postfix({k: f'{v:.4f}' for k, v in record.items() if k != 'epoch'})
-            if score < best_score:
-                best_score, best_epoch, stale = score, epoch, 0
-                best_state = copy.deepcopy(model.state_dict())
-            else:
-                stale += 1
-                if has_val and cfg.patience_epochs and stale >= cfg.patience_epochs:
-                    break
-        if has_val and best_state is not None:
-            model.load_state_dict(best_state)
         self.model_ = model.eval()
-        self.history_ = history
-        self.best_epoch_ = best_epoch if has_val else history[-1]['epoch']
-        self.n_epochs_run_ = len(history)
+        self.n_epochs_run_ = len(self.history_)
         return self
 
     def predict(self, heightmaps: np.ndarray) -> np.ndarray:
         """Predicted slip in metres."""
         return predict_patches(self.model_, heightmaps)
+
+
+def fit_best_epoch(
+    model: FootholdCnn,
+    inputs: torch.Tensor,
+    targets: torch.Tensor,
+    loss_fn: nn.Module,
+    record: Callable[[FootholdCnn], tuple[dict, float]],
+    cfg: CnnTrainConfig,
+    has_val: bool,
+    progress: bool = True,
+) -> tuple[list[dict], int]:
+    """Adam on `loss_fn(model.forward_standardised(x), y)` in seeded batches; after each epoch
+    `record(model)` gives the epoch's logged values and its score (lower is better; the
+    validation one when there is a validation set). The weights of the best-scoring epoch
+    are kept (early stopping after cfg.patience_epochs without improvement). Returns the
+    history and the kept epoch."""
+    generator = torch.Generator().manual_seed(cfg.seed)
+    loader = DataLoader(
+        TensorDataset(inputs, targets),
+        batch_size=cfg.batch_size,
+        shuffle=True,
+        generator=generator,
+    )
+    optimiser = torch.optim.Adam(
+        model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay
+    )
+    history: list[dict] = []
+    best_score, best_state, best_epoch, stale = np.inf, None, 0, 0
+    epochs = tqdm(
+        range(1, cfg.epochs + 1), desc='cnn', unit='epoch', disable=not progress, leave=False
+    )
+    for epoch in epochs:
+        model.train()
+        for batch_x, batch_y in loader:
+            optimiser.zero_grad()
+            loss = loss_fn(model.forward_standardised(batch_x), batch_y)
+            loss.backward()
+            optimiser.step()
+        values, score = record(model)
+        history.append({'epoch': epoch, **values})
+        epochs.set_postfix({k: f'{v:.4f}' for k, v in values.items()})
+        if score < best_score:
+            best_score, best_epoch, stale = score, epoch, 0
+            best_state = copy.deepcopy(model.state_dict())
+        else:
+            stale += 1
+            if has_val and cfg.patience_epochs and stale >= cfg.patience_epochs:
+                break
+    if has_val and best_state is not None:
+        model.load_state_dict(best_state)
+    return history, best_epoch if has_val else history[-1]['epoch']

@@ -13,8 +13,6 @@ says `output`: a probability (SVR line) or a logit (CNN).
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 import torch
 from sklearn.linear_model import LogisticRegression
@@ -22,10 +20,9 @@ from sklearn.metrics import log_loss
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from torch import nn
-from torch.utils.data import DataLoader, TensorDataset
-from tqdm import tqdm
 
 from foothold_learning.models.cnn import FootholdCnn, predict_patches
+from foothold_learning.models.cnn_training import fit_best_epoch
 from foothold_learning.models.model_configs import CnnConfig, CnnTrainConfig
 from foothold_learning.models.svr import PatchFeatures
 from foothold_learning.runtime import warn_if_spinning
@@ -102,58 +99,29 @@ class CnnFailureClassifier:
         warn_if_spinning(cfg.threads)
         torch.set_num_threads(cfg.threads)
         torch.manual_seed(cfg.seed)
-        generator = torch.Generator().manual_seed(cfg.seed)
         labels = (np.asarray(failure) > 0.5).astype(np.float32)
         model = FootholdCnn(self.config, 0.0, 1.0)  # no scaling: the output is the logit
-        loader = DataLoader(
-            TensorDataset(
-                torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32)),
-                torch.from_numpy(labels),
-            ),
-            batch_size=cfg.batch_size,
-            shuffle=True,
-            generator=generator,
-        )
-        optimiser = torch.optim.Adam(
-            model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay
-        )
-        loss_fn = nn.BCEWithLogitsLoss()
         has_val = val_heightmaps is not None and len(val_heightmaps) > 0
-        history: list[dict] = []
-        best_score, best_state, best_epoch, stale = np.inf, None, 0, 0
-        epochs = tqdm(
-            range(1, cfg.epochs + 1), desc='cnn', unit='epoch', disable=not self.progress
-        )
-        for epoch in epochs:
-            model.train()
-            for batch_x, batch_y in loader:
-                optimiser.zero_grad()
-                loss = loss_fn(model.forward_standardised(batch_x), batch_y)
-                loss.backward()
-                optimiser.step()
-            record = {
-                'epoch': epoch,
-                'train_log_loss': _log_loss(cnn_probability(model, heightmaps), labels),
-            }
-            score = record['train_log_loss']
+
+        def record(net: FootholdCnn) -> tuple[dict, float]:
+            out = {'train_log_loss': _log_loss(cnn_probability(net, heightmaps), labels)}
             if has_val:
-                val = cnn_probability(model, val_heightmaps)
-                record['val_log_loss'] = score = _log_loss(val, val_failure)
-            history.append(record)
-            epochs.set_postfix({k: f'{v:.4f}' for k, v in record.items() if k != 'epoch'})
-            if score < best_score:
-                best_score, best_epoch, stale = score, epoch, 0
-                best_state = copy.deepcopy(model.state_dict())
-            else:
-                stale += 1
-                if has_val and cfg.patience_epochs and stale >= cfg.patience_epochs:
-                    break
-        if has_val and best_state is not None:
-            model.load_state_dict(best_state)
+                out['val_log_loss'] = _log_loss(cnn_probability(net, val_heightmaps), val_failure)
+                return out, out['val_log_loss']
+            return out, out['train_log_loss']
+
+        self.history_, self.best_epoch_ = fit_best_epoch(
+            model,
+            torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32)),
+            torch.from_numpy(labels),
+            nn.BCEWithLogitsLoss(),
+            record,
+            cfg,
+            has_val,
+            self.progress,
+        )
         self.model_ = model.eval()
-        self.history_ = history
-        self.best_epoch_ = best_epoch if has_val else history[-1]['epoch']
-        self.n_epochs_run_ = len(history)
+        self.n_epochs_run_ = len(self.history_)
         return self
 
     def predict_proba(self, heightmaps: np.ndarray) -> np.ndarray:
