@@ -23,7 +23,11 @@ from foothold_msgs_py.input_checks import (
 )
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.pacing import checked_real_time_factor
+from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_testing.graph_calls import BAG_PLAYER
+from process_supervisor.graph import DEFAULT_INSTALL_DIR, node_executable
+
+SIMULATOR = node_executable(DEFAULT_INSTALL_DIR, 'foothold_sim', 'simulator')
 
 NODE_EXIT_TIMEOUT_S = 30.0
 
@@ -80,6 +84,37 @@ def test_bag_player_refuses_bad_input_in_one_line(
     assert 'Traceback' not in done.stderr
     assert len(lines) == 1 and lines[0].startswith('bag_player: '), done.stderr
     assert message in lines[0]
+
+
+@pytest.mark.parametrize(
+    ('value', 'message'),
+    [
+        ('0.2', 'explore_radius_m'),  # the descriptor's range: 0 to the selector's reach
+        ('-0.01', 'explore_radius_m'),
+    ],
+)
+def test_simulator_refuses_an_explore_radius_beyond_the_selectors_reach(
+    tmp_path: Path, value: str, message: str
+) -> None:
+    sidecar = save_terrain(generate_terrain(TerrainConfig(size_px=129), seed=1), tmp_path / 't')
+    terrain = sidecar.with_suffix('.png')
+    graph = GraphHarness(tmp_path)
+    try:
+        done = subprocess.run(
+            [SIMULATOR, '--ros-args', '-p', f'terrain_file:={terrain}', '-p',
+             f'explore_radius_m:={value}'],
+            env=graph.env,
+            capture_output=True,
+            text=True,
+            timeout=NODE_EXIT_TIMEOUT_S,
+        )  # fmt: skip
+    finally:
+        graph.stop()
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode != 0, done.stderr
+    assert 'Traceback' not in done.stderr
+    assert len(lines) == 1 and lines[0].startswith('simulator: '), done.stderr
+    assert message in lines[0] and '0.15' in lines[0], lines[0]
 
 
 def test_non_finite_names_the_first_bad_value() -> None:
