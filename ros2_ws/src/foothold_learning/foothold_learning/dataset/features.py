@@ -131,6 +131,8 @@ def segment_rows(
         'path_length': lengths,
         'failure': contract.is_failure(cause),
         'failure_cause': cause,
+        'nominal_target_m': _targets(footholds, 'nominal_target'),
+        'commanded_target_m': _targets(footholds, 'commanded_target'),
     }
     paths = {
         'position_m': positions,
@@ -138,6 +140,16 @@ def segment_rows(
         'time_s': times - np.repeat(t0, lengths),
     }
     return columns, paths
+
+
+def _targets(footholds, name: str) -> np.ndarray:
+    """(N, 3) swing target of each foothold (recording format 3), NaN where it has none."""
+    out = np.full((len(footholds), 3), np.nan)
+    for i, foothold in enumerate(footholds):
+        value = getattr(foothold, name)
+        if value is not None:
+            out[i] = value
+    return out
 
 
 def _body_quaternion_at(recording: Recording, times_s: np.ndarray) -> np.ndarray:

@@ -104,6 +104,12 @@ def foothold_fields(config: DatasetConfig) -> dict[str, Field]:
         'failure_cause': Field(
             u1, (), '1', 'index into attr cause_names (contract.FAILURE_CAUSES); 0 none'
         ),
+        'nominal_target_m': Field(
+            f8, (3,), 'm', "the crawl's own foothold of the swing before (NaN: not recorded)"
+        ),
+        'commanded_target_m': Field(
+            f8, (3,), 'm', 'where that swing was sent (exploration, a scorer; NaN: not recorded)'
+        ),
     }
 
 
