@@ -86,6 +86,7 @@ class SlotSpec:
     shm_min_age_s: float = 2.0
     stage_root: Path = DEFAULT_STAGE_ROOT
     chunk_bytes: int = DEFAULT_CHUNK_BYTES
+    explore_radius_m: float = 0.0  # the simulators' explore_radius_m (--explore-radius-m)
 
 
 @dataclass(frozen=True)
@@ -226,6 +227,7 @@ class SlotActor:
             terrains=self.picks,
             events=self.events,
             on_graph_gone=self._graph_gone,
+            explore_radius_m=spec.explore_radius_m,
         )
         self._started = False
         self._offered: dict[str, RunOffer] = {}

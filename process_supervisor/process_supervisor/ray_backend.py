@@ -475,6 +475,7 @@ class RaySupervisor(Supervisor):
             shm_min_age_s=config.shm_min_age_s,
             stage_root=ray_config.stage_root,
             chunk_bytes=ray_config.chunk_bytes,
+            explore_radius_m=config.explore_radius_m,
         )
         # The local Supervisor's set-up (chooser, events, counters); its workers are slots.
         super().__init__(
