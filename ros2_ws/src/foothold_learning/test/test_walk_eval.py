@@ -122,6 +122,8 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     assert payload['meta']['standing_height_m'] == GaitConfig().standing_height_m
     assert payload['meta']['posture'] == 'level'
     assert heuristic['latencies_s'] and not nominal['latencies_s']
+    for trial in (nominal, heuristic):  # every foothold has its outcome cause
+        assert sum(trial['failure_causes'].values()) == trial['footholds'] > 0
     assert (tmp_path / 'out' / 'walk_eval_top_view.png').is_file()
     assert len(list((tmp_path / 'out' / 'recordings').rglob('*.json'))) == 2
     assert 'heuristic' in (tmp_path / 'out' / 'walk_eval.md').read_text()

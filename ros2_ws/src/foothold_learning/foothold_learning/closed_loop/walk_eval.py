@@ -70,6 +70,8 @@ class TrialResult:
     chosen_xy: list[list[float]] = field(default_factory=list)
     nominal_xy: list[list[float]] = field(default_factory=list)
     touchdowns_xy: list[list[float]] = field(default_factory=list)
+    # Footholds per outcome cause (contract.FAILURE_CAUSES; 'gait': the crawl's own fall).
+    failure_causes: dict[str, int] = field(default_factory=dict)
 
     @property
     def fell(self) -> bool:
@@ -266,4 +268,8 @@ def run_trial(
         chosen_xy=[h.chosen_xy.tolist() for h in history],
         nominal_xy=[h.nominal_xy.tolist() for h in history],
         touchdowns_xy=columns['foot_touchdown_position_m'][:, :2].tolist(),
+        failure_causes={
+            contract.FAILURE_CAUSES[code]: int(n)
+            for code, n in zip(*np.unique(columns['failure_cause'], return_counts=True))
+        },
     )
