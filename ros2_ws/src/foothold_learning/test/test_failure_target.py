@@ -83,6 +83,7 @@ def test_both_kinds_train_as_classifiers_and_evaluate_reports_auc_ap_and_calibra
     assert main([*evaluate, '--out', str(evaluation), '--quiet']) == 0
     out = capsys.readouterr().out
     assert 'Calibration of P(failure)' in out and 'Reliability' in out
+    assert 'Failure ranking' in out and 'heavy slips' not in out
     result = json.loads((evaluation / 'metrics.json').read_text())
     assert result['dataset']['target'] == 'failure'
     assert 'learning_curve' not in result

@@ -18,7 +18,7 @@ from foothold_learning.models.cnn_training import CnnRegressor, CnnTrainConfig
 from foothold_learning.models.model_directory import LoadedModels, load_models, trained_target
 from foothold_learning.models.svr import SvrConfig, fit_svr
 from foothold_learning.reporting.figures import plot_learning_curve, plot_scatter
-from foothold_learning.reporting.tables import calibration_markdown, scorecard_markdown
+from foothold_learning.reporting.tables import failure_scorecard_markdown, scorecard_markdown
 
 # Thesis chapter 5, validation RMSE in metres (for the report's comparison row).
 THESIS_RMSE_M = {'mean': 0.03144315885, 'svr': 0.03001497502, 'cnn': 0.02209672532}
@@ -170,9 +170,11 @@ def markdown_table(table: dict, split: dict) -> str:
     lines = []
     for key, card in table.items():
         set_name, kind = key.split('_')
-        lines += scorecard_markdown(set_title(set_name, kind, holdout), card)
+        title = set_title(set_name, kind, holdout)
         if 'calibration' in card:
-            lines += calibration_markdown(card)
+            lines += failure_scorecard_markdown(title, card)
+        else:
+            lines += scorecard_markdown(title, card)
     if not any('calibration' in card for card in table.values()):
         lines += [
             f'Thesis chapter 5 (its own validation set, rebalanced mean): {thesis_rmse_text()}',

@@ -79,7 +79,35 @@ def scorecard_markdown(title: str, card: dict) -> list[str]:
     return lines
 
 
-def calibration_markdown(card: dict) -> list[str]:
+def failure_scorecard_markdown(title: str, card: dict) -> list[str]:
+    """Lines of one set of the outcome label: heading, failure ranking, calibration."""
+    rate = fmt(card['heavy_rate'], 3)
+    lines = [
+        f'### {title} (n = {card["n"]} footholds, {card["n_heavy"]} failures, base rate {rate})',
+        '',
+    ]
+    if card['warning'] is not None:
+        lines += [f'> **Warning**: {card["warning"].replace("heavy slips", "failures")}.', '']
+    if 'ranking' in card:
+        tail = round(100 * card['tail_fraction'])
+        lines += [
+            f'Failure ranking. No skill: ROC-AUC 0.5, average precision = base rate {rate}.',
+            '',
+            f'| predictor | ROC-AUC | average precision (base rate {rate}) | '
+            f'failure rate, safest {tail} % | failure rate, riskiest {tail} % |',
+            '|---|---|---|---|---|',
+        ]
+        for name in _ordered(card['ranking']):
+            r = card['ranking'][name]
+            lines.append(
+                f'| {name} | {fmt(r["roc_auc"], 3)} | {fmt(r["average_precision"], 3)} | '
+                f'{fmt(r["heavy_rate_safest"], 3)} | {fmt(r["heavy_rate_riskiest"], 3)} |'
+            )
+        lines.append('')
+    return lines + _calibration_markdown(card)
+
+
+def _calibration_markdown(card: dict) -> list[str]:
     """Brier score, ECE and the reliability bins of every predictor of P(failure)."""
     base = card['baseline']
     lines = [
