@@ -341,6 +341,11 @@ class SimulatorNode(Node):
         return SetParametersResult(successful=True)
 
     def destroy_node(self) -> None:
+        if self.explorer is not None:
+            self.get_logger().info(
+                f'exploration: {self.explorer.fallbacks} swings kept their nominal foothold '
+                '(no candidate passed the reach and support filters)'
+            )
         if self.scorer_wait is not None:
             self.get_logger().info(self.scorer_wait.summary())
             self.scorer_wait.close()
