@@ -300,8 +300,9 @@ def heavy_slip_rate(slip_m: np.ndarray, boundary_m: float = HEAVY_SLIP_BOUNDARY_
 #
 # A foothold is one stance of one foot (foothold_msgs_py.stance, upstream of the recorder).
 # Its outcome is a failure when the foothold itself went wrong, with one cause:
-# - CAUSE_GAP: at the end of the stance the ball centre lies more than one ball radius below
-#   the local support height: the ball sank into a gap, a trench or a pit. The local support
+# - CAUSE_GAP: at the stance's lift-off (its last loaded sample, where the slip label ends)
+#   the ball centre lies more than one ball radius below the local support height: the
+#   ball sank into a gap, a trench or a pit. The local support
 #   height is taken on both sides of the ball (the highest of, over GAP_DIRECTIONS / 2 axes
 #   through the ball, the lower of the two sides' highest terrain within GAP_SEARCH_RADIUS_M),
 #   so a foot at the bottom of a stair riser (one side high) stands on supported ground.

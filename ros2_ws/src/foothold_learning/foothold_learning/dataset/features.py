@@ -98,6 +98,7 @@ def segment_rows(
         padded_times,
         padded_centres,
         padded_positions,
+        last,
         starts + np.maximum(lengths, 1) - 1,
         has,
         on_ball_centre=c0,
@@ -169,6 +170,7 @@ def _failure_causes(
     padded_times: np.ndarray,
     padded_centres: np.ndarray,
     padded_positions: np.ndarray,
+    liftoff: np.ndarray,
     last_sample: np.ndarray,
     has: np.ndarray,
     on_ball_centre: np.ndarray,
@@ -177,14 +179,16 @@ def _failure_causes(
 ) -> np.ndarray:
     """contract.failure_causes of one run's footholds from the terrain map and the recording.
 
-    The ball at the stance's last sample (its centre; the contact point plus a ball radius
-    for recordings without one) is checked for a gap; the edge is judged at touchdown.
+    The ball at the label's lift-off (`liftoff`: the last loaded sample, where
+    foot_liftoff_position_m is taken; the contact point plus a ball radius for recordings
+    without a centre) is checked for a gap; the edge is judged at touchdown; the stance's
+    last sample (`last_sample`) says whether it reached into a fall.
     """
     pad = padded_times.shape[0] - 1
     last = np.where(has, last_sample, pad)
-    end_centre = padded_centres[last].copy()
+    end_centre = padded_centres[liftoff].copy()
     no_centre = ~np.isfinite(end_centre).all(axis=1)
-    end_centre[no_centre] = padded_positions[last][no_centre] + [0.0, 0.0, contract.FOOT_RADIUS_M]
+    end_centre[no_centre] = padded_positions[liftoff][no_centre] + [0, 0, contract.FOOT_RADIUS_M]
     heights, resolution = terrain.heights_m, float(terrain.resolution_m)
     in_gap = contract.ball_in_gap(heights, resolution, end_centre)
     touchdown = np.where(np.isfinite(on_ball_centre), on_ball_centre, contact_touchdown)
