@@ -8,6 +8,7 @@ footholds (commanded = nominal) and gives other labels than A.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -15,9 +16,10 @@ import pytest
 
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
+from foothold_testing.graph_launches import launch
 from foothold_testing.short_runs import TERRAIN_SIZE_PX, ShortRuns, collect_argv, labels
 from process_supervisor.cli import main as collect_main
-from process_supervisor.graph import GraphLaunch, ros_graph_commands
+from process_supervisor.graph import ros_graph_commands
 
 # Domains of this test only (graph harness 100-199, collect faults 210+).
 DOMAIN_ID_BASE = 204
@@ -78,19 +80,12 @@ def test_explored_footholds_are_within_the_radius_and_nominal_ones_are_not_moved
 
 
 def test_a_nominal_campaign_passes_the_simulator_no_exploration_parameter(tmp_path):
-    def launch(radius_m: float) -> GraphLaunch:
-        return GraphLaunch(
-            'w', 0, 1, 1, None, tmp_path, 7, tmp_path, tmp_path / 's', tmp_path,
-            explore_radius_m=radius_m,
-        )  # fmt: skip
-
-    class _Terrain:
-        png = tmp_path / 't.png'
-
     def simulator_argv(radius_m: float) -> tuple[str, ...]:
-        spec = launch(radius_m)
-        object.__setattr__(spec, 'terrain', _Terrain())
+        spec = dataclasses.replace(launch(tmp_path), explore_radius_m=radius_m)
         return next(c.argv for c in ros_graph_commands(spec) if c.name == 'simulator')
 
+    assert simulator_argv(0.0) == next(
+        c.argv for c in ros_graph_commands(launch(tmp_path)) if c.name == 'simulator'
+    )
     assert not any('explore_radius_m' in a for a in simulator_argv(0.0))
     assert 'explore_radius_m:=0.06' in simulator_argv(0.06)
