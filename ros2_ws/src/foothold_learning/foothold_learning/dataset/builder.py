@@ -62,6 +62,10 @@ class BuildReport:
     heavy_foot_label: int = 0
     kept_with_foot_centre: int = 0  # kept footholds whose recording has the ball centre
     footholds_without_foot_centre: int = 0  # all footholds from recordings of format 1
+    # All footholds per outcome cause (contract.FAILURE_CAUSES), filtered or not.
+    failure_causes: dict[str, int] = field(
+        default_factory=lambda: dict.fromkeys(contract.FAILURE_CAUSES, 0)
+    )
     warnings: list[dict[str, str]] = field(default_factory=list)
     rows_in_file: int = 0
     elapsed_s: float = 0.0
@@ -87,6 +91,9 @@ class BuildReport:
         )
         self.kept_with_foot_centre += int(np.count_nonzero(kept & has_centre))
         self.footholds_without_foot_centre += int(np.count_nonzero(~has_centre))
+        codes, counts = np.unique(columns['failure_cause'], return_counts=True)
+        for code, n in zip(codes.tolist(), counts.tolist()):
+            self.failure_causes[contract.FAILURE_CAUSES[code]] += n
         self.footholds_in += int(flags.shape[0])
         for name, n in flag_counts(flags).items():
             self.filtered[name] += n
@@ -125,6 +132,8 @@ class BuildReport:
             f'{self.heavy_foot_label} of {self.kept_with_foot_centre} ({100 * foot:.1f} %), '
             f'contact-point label (slip_m) {self.heavy_contact_label} of '
             f'{self.footholds_kept} ({100 * contact:.1f} %)',
+            '  outcome of all footholds: '
+            + ', '.join(f'{k} {v}' for k, v in self.failure_causes.items()),
             f'  time: {self.elapsed_s:.1f} s ({rate:.0f} footholds/s)',
         ]
         if self.footholds_without_foot_centre:
