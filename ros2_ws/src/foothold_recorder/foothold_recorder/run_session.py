@@ -25,7 +25,12 @@ from foothold_recorder.recording import (
 )
 from foothold_recorder.run_tail import RUN_END_TAIL_S, RunTail
 from foothold_recorder.terrain_binding import binding_to_metadata, terrain_binding
-from foothold_recorder.topic_names import CMD_VEL_TOPIC, RECORDED_TOPICS, STATE_TOPIC
+from foothold_recorder.topic_names import (
+    CMD_VEL_TOPIC,
+    RECORDED_TOPICS,
+    STATE_TOPIC,
+    SWING_TARGET_TOPIC,
+)
 
 STATUS_OK = 0  # foothold_msgs/QuadrupedState.STATUS_OK (a ROS test checks they agree)
 # Names of the MCAP metadata records that make a bag self-describing (see bag_recording.py).
@@ -82,8 +87,13 @@ class _ActiveRun:
         self.tail: RunTail[tuple] = RunTail(self._commit, tail_s)
 
     def _commit(self, item: tuple) -> None:
-        """Write one held-back message for good: bag, then (for a state) the recording."""
+        """Write one held-back message for good: bag, then (for a state) the recording; a
+        swing target goes to the recording only (in the order it came among the states)."""
         topic, data, stamp_ns, msg, command = item
+        if topic == SWING_TARGET_TOPIC:
+            self.recorder.count_message(topic)
+            self.recorder.add_swing_target(*msg)
+            return
         self.bag.write(topic, data, stamp_ns)
         self.recorder.count_message(topic)
         if msg is not None:
@@ -249,7 +259,12 @@ class RecorderSession:
         if foot_id not in FOOT_IDS or not all(math.isfinite(v) for v in values):
             run.recorder.count_drop('swing_target_invalid')
             return
-        run.recorder.add_swing_target(foot_id, stamp_s, nominal, commanded)
+        stamp_ns = round(stamp_s * 1e9)
+        if stamp_ns <= run.start_ns:
+            return  # a swing of the run before
+        # Through the tail, like the states: it reaches the recording in arrival order.
+        target = (foot_id, stamp_s, nominal, commanded)
+        run.tail.add(stamp_ns, (SWING_TARGET_TOPIC, None, stamp_ns, target, None))
 
     def _sequence_gap(self, sequence: int) -> int:
         last, self._last_sequence = self._last_sequence, sequence

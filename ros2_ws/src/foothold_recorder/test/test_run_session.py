@@ -267,3 +267,24 @@ def test_unusable_output_dir_raises_an_error_not_an_exit() -> None:
 
     with pytest.raises(OutputDirError, match='cannot create output_dir'):
         RecorderSession(RecorderConfig(output_dir='/proc/foothold_no_such_dir'))
+
+
+def test_swing_targets_reach_the_next_foothold_of_their_foot(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_000')
+    stream = states(100)  # LF swings 0.10-0.29 s, lands at 0.30 s, swings again at 0.40 s
+    for msg in stream[:15]:
+        session.on_state(serialize_message(msg))
+    session.on_swing_target('LF', 0.15, (0.1, 0.2, 0.03), (0.12, 0.2, 0.03))
+    session.on_swing_target('LF', float('nan'), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))  # refused
+    for msg in stream[15:]:
+        session.on_state(serialize_message(msg))
+    recording = read_recording(session.stop('done').paths[0])
+    lf = [f for f in recording.footholds if f.foot_id == 'LF']
+    starts = [f.timestamps[0] for f in lf if f.commanded_target is not None]
+    assert starts == [pytest.approx(0.3)]
+    targeted = next(f for f in lf if f.commanded_target is not None)
+    np.testing.assert_array_equal(targeted.nominal_target, (0.1, 0.2, 0.03))
+    np.testing.assert_array_equal(targeted.commanded_target, (0.12, 0.2, 0.03))
+    assert recording.meta.message_drops == {'swing_target_invalid': 1}
+    assert recording.meta.message_counts['/swing_target'] == 1
