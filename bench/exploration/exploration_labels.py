@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'stance_labels'))
 import numpy as np  # noqa: E402
 from campaign_walk import CampaignWalk  # noqa: E402
 from stance_labels import wilson  # noqa: E402
+from tqdm import tqdm  # noqa: E402
 
 from foothold_learning import contract  # noqa: E402
 from foothold_sim.exploration import Explorer, TargetLog  # noqa: E402
@@ -45,10 +46,13 @@ def run(seeds: list[int], sim_seconds: float, radius_m: float) -> dict:
             logs[name] = (TargetLog(explorer), explorer)
             walk.world.gait.foothold_selector = logs[name][0]
         done = 0.0
+        bar = tqdm(total=sim_seconds, desc=f'seed {seed}', unit='sim s')
         while done < sim_seconds:
             for walk in walks.values():
                 walk.advance(min(ADVANCE_S, sim_seconds - done))
+            bar.update(min(ADVANCE_S, sim_seconds - done))
             done += ADVANCE_S
+        bar.close()
         for name, walk in walks.items():
             log, explorer = logs[name]
             targets = log.drain()
