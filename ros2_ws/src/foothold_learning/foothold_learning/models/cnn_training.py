@@ -17,8 +17,8 @@ from foothold_learning.models.model_configs import CnnConfig, CnnTrainConfig
 from foothold_learning.runtime import warn_if_spinning
 
 
-class CnnRegressor:
-    """sklearn-style wrapper: fit(heightmaps, slip_m) returns self; learned attrs end in _."""
+class CnnEstimator:
+    """What the CNN's estimators share: config in __init__, seeded torch set-up in fit."""
 
     def __init__(
         self,
@@ -30,6 +30,18 @@ class CnnRegressor:
         self.train_config = train_config or CnnTrainConfig()
         self.progress = progress
 
+    def _seeded(self) -> CnnTrainConfig:
+        """Set torch's threads and seed for a fit; returns the training config."""
+        cfg = self.train_config
+        warn_if_spinning(cfg.threads)
+        torch.set_num_threads(cfg.threads)
+        torch.manual_seed(cfg.seed)
+        return cfg
+
+
+class CnnRegressor(CnnEstimator):
+    """sklearn-style wrapper: fit(heightmaps, slip_m) returns self; learned attrs end in _."""
+
     def fit(
         self,
         heightmaps: np.ndarray,
@@ -38,10 +50,7 @@ class CnnRegressor:
         val_slip_m: np.ndarray | None = None,
     ) -> CnnRegressor:
         """Train; keep the weights of the epoch with the lowest validation RMSE (or the last)."""
-        cfg = self.train_config
-        warn_if_spinning(cfg.threads)
-        torch.set_num_threads(cfg.threads)
-        torch.manual_seed(cfg.seed)
+        cfg = self._seeded()
         slip = np.asarray(slip_m, dtype=np.float64)
         mean, std = float(slip.mean()), float(slip.std()) or 1.0
         model = FootholdCnn(self.config, mean, std)

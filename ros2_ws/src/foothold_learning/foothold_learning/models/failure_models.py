@@ -22,10 +22,8 @@ from sklearn.preprocessing import StandardScaler
 from torch import nn
 
 from foothold_learning.models.cnn import FootholdCnn, predict_patches
-from foothold_learning.models.cnn_training import fit_best_epoch
-from foothold_learning.models.model_configs import CnnConfig, CnnTrainConfig
+from foothold_learning.models.cnn_training import CnnEstimator, fit_best_epoch
 from foothold_learning.models.svr import PatchFeatures
-from foothold_learning.runtime import warn_if_spinning
 
 LOGISTIC_C = 1.0  # scikit-learn's default L2 strength; the 5 features are standardised
 LOGISTIC_MAX_ITER = 1000
@@ -74,18 +72,8 @@ def _log_loss(probability: np.ndarray, failure: np.ndarray) -> float:
     return float(log_loss(np.asarray(failure) > 0.5, p, labels=[False, True]))
 
 
-class CnnFailureClassifier:
+class CnnFailureClassifier(CnnEstimator):
     """sklearn-style: fit(heightmaps, failure) returns self; the net outputs a logit."""
-
-    def __init__(
-        self,
-        config: CnnConfig | None = None,
-        train_config: CnnTrainConfig | None = None,
-        progress: bool = True,
-    ):
-        self.config = config or CnnConfig()
-        self.train_config = train_config or CnnTrainConfig()
-        self.progress = progress
 
     def fit(
         self,
@@ -95,10 +83,7 @@ class CnnFailureClassifier:
         val_failure: np.ndarray | None = None,
     ) -> CnnFailureClassifier:
         """Adam on BCE; keep the weights of the epoch with the lowest validation log loss."""
-        cfg = self.train_config
-        warn_if_spinning(cfg.threads)
-        torch.set_num_threads(cfg.threads)
-        torch.manual_seed(cfg.seed)
+        cfg = self._seeded()
         labels = (np.asarray(failure) > 0.5).astype(np.float32)
         model = FootholdCnn(self.config, 0.0, 1.0)  # no scaling: the output is the logit
         has_val = val_heightmaps is not None and len(val_heightmaps) > 0
