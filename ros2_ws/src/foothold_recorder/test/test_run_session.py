@@ -20,9 +20,12 @@ from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.terrain import TerrainConfig, generate_terrain
 from foothold_sim.terrain_io import save_terrain
 
+SWING_SAMPLES = 20  # 0.2 s at 100 Hz: a swing, longer than the stance rule's minimum
 
-def states(n: int, swing_every: int = 10) -> list[QuadrupedState]:
-    """n samples at 100 Hz; the LF foot lifts for one sample every `swing_every` samples."""
+
+def states(n: int, swing_every: int = 30) -> list[QuadrupedState]:
+    """n samples at 100 Hz; the LF foot swings for the last SWING_SAMPLES of every
+    `swing_every` samples."""
     out = []
     for i in range(1, n + 1):
         msg = QuadrupedState()
@@ -31,7 +34,8 @@ def states(n: int, swing_every: int = 10) -> list[QuadrupedState]:
         msg.joint_positions = msg.joint_velocities = msg.joint_efforts = [0.0] * 12
         for foot, foot_id in zip(msg.feet, ('LF', 'RF', 'LH', 'RH')):
             foot.foot_id = foot_id
-            foot.in_contact = not (foot_id == 'LF' and i % swing_every == 0)
+            swinging = i % swing_every >= swing_every - SWING_SAMPLES
+            foot.in_contact = not (foot_id == 'LF' and swinging)
             foot.contact_position.x = 0.0001 * i
         out.append(msg)
     return out
@@ -114,7 +118,7 @@ def test_bag_alone_gives_the_same_recording_as_the_json(tmp_path: Path):
         session.on_state(serialize_message(msg))
     json_path, bag_path = session.stop('feet_in_air').paths
     from_json, from_bag = read_recording(json_path), read_bag_as_recording(bag_path)
-    assert len(from_json.footholds) > 10
+    assert len(from_json.footholds) >= 10
     assert from_bag.footholds == from_json.footholds
     assert from_bag.global_track == from_json.global_track
     assert (from_bag.meta.terrain_id, from_bag.meta.stop_reason, from_bag.meta.run_id) == (
@@ -264,3 +268,24 @@ def test_unusable_output_dir_raises_an_error_not_an_exit() -> None:
 
     with pytest.raises(OutputDirError, match='cannot create output_dir'):
         RecorderSession(RecorderConfig(output_dir='/proc/foothold_no_such_dir'))
+
+
+def test_swing_targets_reach_the_next_foothold_of_their_foot(tmp_path: Path):
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_000')
+    stream = states(100)  # LF swings 0.10-0.29 s, lands at 0.30 s, swings again at 0.40 s
+    for msg in stream[:15]:
+        session.on_state(serialize_message(msg))
+    session.on_swing_target('LF', 0.15, (0.1, 0.2, 0.03), (0.12, 0.2, 0.03))
+    session.on_swing_target('LF', float('nan'), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))  # refused
+    for msg in stream[15:]:
+        session.on_state(serialize_message(msg))
+    recording = read_recording(session.stop('done').paths[0])
+    lf = [f for f in recording.footholds if f.foot_id == 'LF']
+    starts = [f.timestamps[0] for f in lf if f.commanded_target is not None]
+    assert starts == [pytest.approx(0.3)]
+    targeted = next(f for f in lf if f.commanded_target is not None)
+    np.testing.assert_array_equal(targeted.nominal_target, (0.1, 0.2, 0.03))
+    np.testing.assert_array_equal(targeted.commanded_target, (0.12, 0.2, 0.03))
+    assert recording.meta.message_drops == {'swing_target_invalid': 1}
+    assert recording.meta.message_counts['/swing_target'] == 1

@@ -54,7 +54,6 @@ HEURISTIC_RADIUS_PX = 3  # ball foot radius 2.5 cm (RobotParams.foot_radius_m) p
 FOOT_RADIUS_M = RobotParams().foot_radius_m  # a candidate's ball centre above the ground
 BALL_RADIUS_M = FOOT_RADIUS_M  # the pit term's ball
 PIT_AXES = 16  # axes (32 rays) the pit term looks along, 11.25 deg apart
-FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 
 
 class HeightSource(Protocol):

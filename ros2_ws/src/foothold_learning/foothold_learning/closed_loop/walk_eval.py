@@ -74,6 +74,8 @@ class TrialResult:
     # swings that kept the nominal foothold because the scorer failed, refused or found
     # nothing valid (Selection.fallback)
     fallbacks: int = 0
+    # Footholds per outcome cause (contract.FAILURE_CAUSES; 'gait': the crawl's own fall).
+    failure_causes: dict[str, int] = field(default_factory=dict)
 
     @property
     def fell(self) -> bool:
@@ -268,4 +270,8 @@ def run_trial(
         nominal_xy=[h.nominal_xy.tolist() for h in history],
         touchdowns_xy=columns['foot_touchdown_position_m'][:, :2].tolist(),
         fallbacks=sum(1 for h in history if h.fallback),
+        failure_causes={
+            contract.FAILURE_CAUSES[code]: int(n)
+            for code, n in zip(*np.unique(columns['failure_cause'], return_counts=True))
+        },
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from foothold_learning import contract
 from foothold_learning.contract import loaded_bounds, slip_between
 from foothold_learning.dataset.build_config import (
     FOOT_CODES,
@@ -15,6 +16,7 @@ from foothold_learning.dataset.filters import run_filter_flags
 from foothold_learning.dataset.heightmap import dataset_patches
 from foothold_learning.errors import DatasetError
 from foothold_recorder.recording import Recording
+from foothold_recorder.stance_merge import one_foothold_per_stance
 
 
 def quaternion_yaw(xyzw: np.ndarray) -> np.ndarray:
@@ -38,7 +40,17 @@ def run_rows(
     The patch is centred on the ball centre (config.patch_centre 'foot', falling back to the
     contact point for footholds without one) or on the contact point ('contact').
     Column `path_start` is relative to this run's first path sample; the writer offsets it.
+    A row is one stance (foothold_msgs_py.stance): recordings cut at every contact change
+    (formats 1 and 2) have their flicker segments joined first.
     """
+    return segment_rows(one_foothold_per_stance(recording), terrain, config, run_id)
+
+
+def segment_rows(
+    recording: Recording, terrain: object, config: DatasetConfig, run_id: str
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """run_rows of the recording's footholds as they are, without joining contact flicker
+    (what recordings of formats 1 and 2 gave; bench/stance_labels compares the two)."""
     footholds = recording.footholds
     n = len(footholds)
     lengths = np.array([f.n_samples for f in footholds], dtype=np.int64)
@@ -86,6 +98,19 @@ def run_rows(
     on_ball = has_centre[:, None] if config.patch_centre == PATCH_CENTRE_FOOT else False
     centre, heading = np.nan_to_num(np.where(on_ball, c0, p0)), np.nan_to_num(yaw)
     patches = dataset_patches(terrain, centre[:, :2], heading, config)
+    cause = _failure_causes(
+        recording,
+        terrain,
+        padded_times,
+        padded_centres,
+        padded_positions,
+        last,
+        starts + np.maximum(lengths, 1) - 1,
+        has,
+        on_ball_centre=c0,
+        contact_touchdown=p0,
+        slip=np.where(np.isfinite(foot_slip), foot_slip, slip),
+    )
     columns = {
         'heightmap': patches.heightmap,
         'heightmap_raw_m': patches.heightmap_raw_m,
@@ -112,6 +137,10 @@ def run_rows(
         'stance_duration_s': duration,
         'path_start': starts,
         'path_length': lengths,
+        'failure': contract.is_failure(cause),
+        'failure_cause': cause,
+        'nominal_target_m': _targets(footholds, 'nominal_target'),
+        'commanded_target_m': _targets(footholds, 'commanded_target'),
     }
     paths = {
         'position_m': positions,
@@ -152,6 +181,16 @@ def other_feet_at(footholds: list, times_s: np.ndarray) -> np.ndarray:
     return np.take_along_axis(out, keep[own][:, :, None], axis=1) if n else out[:, :3]
 
 
+def _targets(footholds, name: str) -> np.ndarray:
+    """(N, 3) swing target of each foothold (recording format 3), NaN where it has none."""
+    out = np.full((len(footholds), 3), np.nan)
+    for i, foothold in enumerate(footholds):
+        value = getattr(foothold, name)
+        if value is not None:
+            out[i] = value
+    return out
+
+
 def _body_quaternion_at(recording: Recording, times_s: np.ndarray) -> np.ndarray:
     """Body quaternion (N, 4) of the last global sample at or before each time."""
     track = recording.global_track
@@ -161,3 +200,40 @@ def _body_quaternion_at(recording: Recording, times_s: np.ndarray) -> np.ndarray
         raise DatasetError(f'recording {recording.key} has footholds but no global samples')
     index = np.searchsorted(track.timestamps, np.nan_to_num(times_s), side='right') - 1
     return track.body_quaternion[np.clip(index, 0, track.timestamps.shape[0] - 1)]
+
+
+def _failure_causes(
+    recording: Recording,
+    terrain: object,
+    padded_times: np.ndarray,
+    padded_centres: np.ndarray,
+    padded_positions: np.ndarray,
+    liftoff: np.ndarray,
+    last_sample: np.ndarray,
+    has: np.ndarray,
+    on_ball_centre: np.ndarray,
+    contact_touchdown: np.ndarray,
+    slip: np.ndarray,
+) -> np.ndarray:
+    """contract.failure_causes of one run's footholds from the terrain map and the recording.
+
+    The ball at the label's lift-off (`liftoff`: the last loaded sample, where
+    foot_liftoff_position_m is taken; the contact point plus a ball radius for recordings
+    without a centre) is checked for a gap; the edge is judged at touchdown; the stance's
+    last sample (`last_sample`) says whether it reached into a fall.
+    """
+    pad = padded_times.shape[0] - 1
+    last = np.where(has, last_sample, pad)
+    end_centre = padded_centres[liftoff].copy()
+    no_centre = ~np.isfinite(end_centre).all(axis=1)
+    end_centre[no_centre] = padded_positions[liftoff][no_centre] + [0, 0, contract.FOOT_RADIUS_M]
+    heights, resolution = terrain.heights_m, float(terrain.resolution_m)
+    in_gap = contract.ball_in_gap(heights, resolution, end_centre)
+    touchdown = np.where(np.isfinite(on_ball_centre), on_ball_centre, contact_touchdown)
+    edge = contract.at_edge(heights, resolution, touchdown[:, :2])
+    heavy = contract.is_heavy_slip(np.nan_to_num(slip, nan=0.0))
+    track = recording.global_track.timestamps
+    run_end = float(track[-1]) if track.shape[0] else float('nan')
+    return contract.failure_causes(
+        in_gap, edge & heavy, padded_times[last], run_end, recording.meta.stop_reason
+    )

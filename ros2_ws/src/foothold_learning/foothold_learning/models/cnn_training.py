@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -31,8 +32,8 @@ def _direction_targets(direction_rad: np.ndarray | None, slip_m: np.ndarray) -> 
     )
 
 
-class CnnRegressor:
-    """sklearn-style wrapper: fit(heightmaps, slip_m) returns self; learned attrs end in _."""
+class CnnEstimator:
+    """What the CNN's estimators share: config in __init__, seeded torch set-up in fit."""
 
     def __init__(
         self,
@@ -43,6 +44,18 @@ class CnnRegressor:
         self.config = config or CnnConfig()
         self.train_config = train_config or CnnTrainConfig()
         self.progress = progress
+
+    def _seeded(self) -> CnnTrainConfig:
+        """Set torch's threads and seed for a fit; returns the training config."""
+        cfg = self.train_config
+        warn_if_spinning(cfg.threads)
+        torch.set_num_threads(cfg.threads)
+        torch.manual_seed(cfg.seed)
+        return cfg
+
+
+class CnnRegressor(CnnEstimator):
+    """sklearn-style wrapper: fit(heightmaps, slip_m) returns self; learned attrs end in _."""
 
     def fit(
         self,
@@ -61,10 +74,7 @@ class CnnRegressor:
         > 0, `direction_rad` (N,) is the slip direction in the body frame: the auxiliary
         target, learnt on the heavy slips (slip > HEAVY_SLIP_BOUNDARY_M) only.
         """
-        cfg = self.train_config
-        warn_if_spinning(cfg.threads)
-        torch.set_num_threads(cfg.threads)
-        torch.manual_seed(cfg.seed)
+        cfg = self._seeded()
         generator = torch.Generator().manual_seed(cfg.seed)
         slip = np.asarray(slip_m, dtype=np.float64)
         mean, std = float(slip.mean()), float(slip.std()) or 1.0
@@ -143,12 +153,64 @@ class CnnRegressor:
                     break
         if has_val and best_state is not None:
             model.load_state_dict(best_state)
-        self.model_ = model.eval()
         self.history_ = history
         self.best_epoch_ = best_epoch if has_val else history[-1]['epoch']
-        self.n_epochs_run_ = len(history)
+        self.model_ = model.eval()
+        self.n_epochs_run_ = len(self.history_)
         return self
 
     def predict(self, heightmaps: np.ndarray, state: np.ndarray | None = None) -> np.ndarray:
         """Predicted slip in metres (`state` for a net trained with it)."""
         return predict_patches(self.model_, heightmaps, state=state)
+
+
+def fit_best_epoch(
+    model: FootholdCnn,
+    inputs: torch.Tensor,
+    targets: torch.Tensor,
+    loss_fn: nn.Module,
+    record: Callable[[FootholdCnn], tuple[dict, float]],
+    cfg: CnnTrainConfig,
+    has_val: bool,
+    progress: bool = True,
+) -> tuple[list[dict], int]:
+    """Adam on `loss_fn(model.forward_standardised(x), y)` in seeded batches; after each epoch
+    `record(model)` gives the epoch's logged values and its score (lower is better; the
+    validation one when there is a validation set). The weights of the best-scoring epoch
+    are kept (early stopping after cfg.patience_epochs without improvement). Returns the
+    history and the kept epoch."""
+    generator = torch.Generator().manual_seed(cfg.seed)
+    loader = DataLoader(
+        TensorDataset(inputs, targets),
+        batch_size=cfg.batch_size,
+        shuffle=True,
+        generator=generator,
+    )
+    optimiser = torch.optim.Adam(
+        model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay
+    )
+    history: list[dict] = []
+    best_score, best_state, best_epoch, stale = np.inf, None, 0, 0
+    epochs = tqdm(
+        range(1, cfg.epochs + 1), desc='cnn', unit='epoch', disable=not progress, leave=False
+    )
+    for epoch in epochs:
+        model.train()
+        for batch_x, batch_y in loader:
+            optimiser.zero_grad()
+            loss = loss_fn(model.forward_standardised(batch_x), batch_y)
+            loss.backward()
+            optimiser.step()
+        values, score = record(model)
+        history.append({'epoch': epoch, **values})
+        epochs.set_postfix({k: f'{v:.4f}' for k, v in values.items()})
+        if score < best_score:
+            best_score, best_epoch, stale = score, epoch, 0
+            best_state = copy.deepcopy(model.state_dict())
+        else:
+            stale += 1
+            if has_val and cfg.patience_epochs and stale >= cfg.patience_epochs:
+                break
+    if has_val and best_state is not None:
+        model.load_state_dict(best_state)
+    return history, best_epoch if has_val else history[-1]['epoch']

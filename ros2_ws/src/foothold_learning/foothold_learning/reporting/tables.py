@@ -77,3 +77,65 @@ def scorecard_markdown(title: str, card: dict) -> list[str]:
             )
         lines.append('')
     return lines
+
+
+def failure_scorecard_markdown(title: str, card: dict) -> list[str]:
+    """Lines of one set of the outcome label: heading, failure ranking, calibration."""
+    rate = fmt(card['heavy_rate'], 3)
+    lines = [
+        f'### {title} (n = {card["n"]} footholds, {card["n_heavy"]} failures, base rate {rate})',
+        '',
+    ]
+    if card['warning'] is not None:
+        lines += [f'> **Warning**: {card["warning"].replace("heavy slips", "failures")}.', '']
+    if 'ranking' in card:
+        tail = round(100 * card['tail_fraction'])
+        lines += [
+            f'Failure ranking. No skill: ROC-AUC 0.5, average precision = base rate {rate}.',
+            '',
+            f'| predictor | ROC-AUC | average precision (base rate {rate}) | '
+            f'failure rate, safest {tail} % | failure rate, riskiest {tail} % |',
+            '|---|---|---|---|---|',
+        ]
+        for name in _ordered(card['ranking']):
+            r = card['ranking'][name]
+            lines.append(
+                f'| {name} | {fmt(r["roc_auc"], 3)} | {fmt(r["average_precision"], 3)} | '
+                f'{fmt(r["heavy_rate_safest"], 3)} | {fmt(r["heavy_rate_riskiest"], 3)} |'
+            )
+        lines.append('')
+    return lines + _calibration_markdown(card)
+
+
+def _calibration_markdown(card: dict) -> list[str]:
+    """Brier score, ECE and the reliability bins of every predictor of P(failure)."""
+    base = card['baseline']
+    lines = [
+        f'Calibration of P(failure) (constant: the failure rate {base["mean_m"]:.4f} of the '
+        f'{base["train_set"]}). Lower Brier and ECE are better.',
+        '',
+        '| predictor | Brier | ECE |',
+        '|---|---|---|',
+    ]
+    for name in _ordered(card['calibration']):
+        c = card['calibration'][name]
+        label = f'constant rate of {base["train_set"]}' if name == 'mean' else name
+        lines.append(f'| {label} | {fmt(c["brier"], 4)} | {fmt(c["ece"], 4)} |')
+    models = [n for n in _ordered(card['calibration']) if n != 'mean']
+    lines += [
+        '',
+        'Reliability (predicted probability bin: n, mean prediction / observed failure rate)',
+        '',
+        '| bin | ' + ' | '.join(models) + ' |',
+        '|---|' + '---|' * len(models),
+    ]
+    for k, first in enumerate(card['calibration'][models[0]]['reliability'] if models else []):
+        cells = []
+        for name in models:
+            b = card['calibration'][name]['reliability'][k]
+            cells.append(
+                f'{b["n"]}: {fmt(b["mean_p"], 3)} / {fmt(b["rate"], 3)}' if b['n'] else '-'
+            )
+        lines.append(f'| {first["low"]:.1f}-{first["high"]:.1f} | ' + ' | '.join(cells) + ' |')
+    lines.append('')
+    return lines
