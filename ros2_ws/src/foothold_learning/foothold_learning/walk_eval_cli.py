@@ -10,7 +10,8 @@ from pathlib import Path
 
 from foothold_learning import cli_values as values
 
-ARMS = ('nominal', 'heuristic', 'svr', 'cnn')
+ARMS = ('nominal', 'heuristic', 'svr', 'cnn', 'oracle')
+DEFAULT_ARMS = ('nominal', 'heuristic', 'svr', 'cnn')  # oracle: the upper bound, on request
 DEFAULT_SEED = 0
 DEFAULT_THREADS = 1  # issue 13's latency target is for one core
 MAX_STANDING_HEIGHT_M = 0.42  # thigh + shank: a straight leg
@@ -84,11 +85,15 @@ def _scorer_for(arm: str, terrain_file: str, models: str | None, cache: dict):
     if arm == 'nominal':
         return None
     from foothold_learning.closed_loop.foothold_scorers import (
+        OracleScorer,
         PatchScorer,
         TerrainHeightSource,
         make_scorer,
     )
     from foothold_sim.terrain import load_terrain
+
+    if arm == 'oracle':
+        return OracleScorer(load_terrain(terrain_file))
 
     source = TerrainHeightSource(load_terrain(terrain_file))
     if arm not in cache:
@@ -230,8 +235,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument(
         '--arms',
         type=_parse_arms,
-        default=list(ARMS),
-        help=f'comma-separated arms (default {",".join(ARMS)})',
+        default=list(DEFAULT_ARMS),
+        help=f'comma-separated arms of {",".join(ARMS)} (default {",".join(DEFAULT_ARMS)}; '
+        'oracle knows the true support from the terrain geometry)',
     )
     parser.add_argument(
         '--runs-per-terrain',

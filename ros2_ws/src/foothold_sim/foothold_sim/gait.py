@@ -6,8 +6,9 @@ joint targets, so it runs against PyBullet (foothold_sim.world) or anything else
 Cycle, per leg in the thesis order RF, LH, LF, RH:
 1. shift: with all four feet down, move the trunk to the point of the next support triangle
    (the three other feet, shrunk by `support_margin_m`) closest to where the command wants it;
-2. swing: lift, move over the terrain with an apex `swing_apex_m` above the higher end, lower
-   until the foot reports contact (or a timeout), then start the next leg's shift.
+2. swing: lift, move over the terrain with an apex `swing_apex_m` above the higher end (raised
+   where the map under the path rises above that, `swing_clearance_m`), lower until the foot
+   reports contact (or a timeout), then start the next leg's shift.
 Stance legs are commanded by inverse kinematics from the desired trunk pose (so they move the
 trunk there); the swing leg from the measured pose (so the foot goes where it should).
 
@@ -46,6 +47,8 @@ STAND_CENTRING_TAU_S = 0.3  # standing trunk drifts to the centre of its feet wi
 POSTURE_LEVEL = 'level'  # trunk level, standing height above the mean of the feet (thesis)
 POSTURE_SLOPE = 'slope'  # trunk parallel to the feet's plane, each hip above its foot
 POSTURES = (POSTURE_LEVEL, POSTURE_SLOPE)
+CLEARANCE_SAMPLES = 26  # samples of the horizontal part of a swing for the clearance check
+CLEARANCE_SPACING_M = 0.01  # disc sample spacing of the clearance check (the map's 1 cm)
 
 
 @dataclass(frozen=True)
@@ -61,6 +64,11 @@ class GaitConfig:
     shift_duration_s: float = 0.4  # trunk shift before each swing
     swing_duration_s: float = 0.3  # nominal swing, lift-off to expected touchdown
     swing_apex_m: float = 0.10  # apex above the higher swing end: clears 6 cm terrain
+    # Terrain-aware clearance (with a map): the ball's bottom stays this far above the highest
+    # terrain within its radius plus `swing_clearance_xy_margin_m` of its path, over the whole
+    # swing; the apex is raised only where the map rises above the apex above (0 = off).
+    swing_clearance_m: float = 0.03
+    swing_clearance_xy_margin_m: float = 0.01
     lift_fraction: float = 0.25  # share of the swing at each end without horizontal motion
     rise_fraction: float = 0.4  # share of the swing spent rising to (and lowering from) apex
     touchdown_force_n: float = 15.0  # normal force that counts as touchdown
@@ -346,6 +354,8 @@ class CrawlGait:
         radius = self.robot.foot_radius_m
         target[2] = self.height_fn(target[0], target[1]) + radius if self.height_fn else start[2]
         apex = float(max(start[2], target[2]) + c.swing_apex_m)
+        if self.height_fn is not None and c.swing_clearance_m > 0.0:
+            apex = max(apex, self._clearance_apex(start.tolist(), target.tolist()))
         self._swing = {
             'leg': leg,
             'start': start.tolist(),
@@ -354,6 +364,31 @@ class CrawlGait:
         }
         self._stance[leg] = False
         self.phase, self._phase_start = Phase.SWING, obs.time_s
+
+    def _clearance_apex(self, start: list[float], target: list[float]) -> float:
+        """Lowest apex with which the swing path (`_swing_target`) keeps the ball's bottom
+        `swing_clearance_m` above the terrain near it: z(s) is affine in the apex in the rise,
+        hold and descent parts, so each sample of the path gives a lower bound."""
+        c = self.config
+        radius = self.robot.foot_radius_m
+        s, xy = _swing_samples(c, start, target)
+        offsets = _DISC_CACHE.get(radius + c.swing_clearance_xy_margin_m)
+        px = xy[:, None, 0] + offsets[None, :, 0]
+        py = xy[:, None, 1] + offsets[None, :, 1]
+        top = np.asarray(self.height_fn(px, py), dtype=np.float64).reshape(px.shape).max(axis=1)
+        need = top + radius + c.swing_clearance_m  # ball centre height each sample needs
+        rise = c.rise_fraction
+        up = s < rise
+        down = s >= 1.0 - rise
+        hold = ~(up | down)
+        bounds = [need[hold]]
+        g_up = _smoothstep_array(s[up] / rise)
+        z0 = start[2]
+        bounds.append(z0 + np.maximum(need[up] - z0, 0.0) / np.maximum(g_up, 1e-6))
+        g_down = _smoothstep_array((s[down] - 1.0 + rise) / rise)
+        zt = target[2]
+        bounds.append(zt + np.maximum(need[down] - zt, 0.0) / np.maximum(1.0 - g_down, 1e-6))
+        return float(max(np.max(b) if b.size else -math.inf for b in bounds))
 
     def _swing_context(
         self, leg: int, target: np.ndarray, yaw_f: float, obs: GaitObservation
@@ -425,6 +460,42 @@ class CrawlGait:
     def swing_leg(self) -> str | None:
         """Foot id of the leg in swing, or None."""
         return None if self._swing is None else FOOT_IDS[self._swing['leg']]
+
+
+class _DiscOffsets:
+    """Disc sample offsets (K, 2) at 1 cm per radius, built once."""
+
+    def __init__(self) -> None:
+        self._cache: dict[float, np.ndarray] = {}
+
+    def get(self, radius_m: float) -> np.ndarray:
+        if radius_m not in self._cache:
+            from foothold_sim.support import disc_offsets
+
+            self._cache[radius_m] = disc_offsets(radius_m, CLEARANCE_SPACING_M)
+        return self._cache[radius_m]
+
+
+_DISC_CACHE = _DiscOffsets()
+
+
+def _smoothstep_array(u: np.ndarray) -> np.ndarray:
+    """smoothstep of an array (geometry.smoothstep: 3u^2 - 2u^3 on [0, 1])."""
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * (3.0 - 2.0 * u)
+
+
+def _swing_samples(
+    config: GaitConfig, start: list[float], target: list[float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Swing phases s and foot xy (n, 2) where the foot moves horizontally (as
+    `CrawlGait._swing_target`); the vertical lift and set-down stay over their own footholds."""
+    lift = config.lift_fraction
+    s = np.linspace(lift, 1.0 - lift, CLEARANCE_SAMPLES)[1:-1]
+    u = _smoothstep_array((s - lift) / (1.0 - 2.0 * lift))
+    a = np.asarray(start[:2], dtype=np.float64)
+    b = np.asarray(target[:2], dtype=np.float64)
+    return s, a[None, :] + u[:, None] * (b - a)[None, :]
 
 
 def _lerp(a: Sequence[float], b: Sequence[float], s: float) -> tuple[float, ...]:

@@ -25,6 +25,7 @@ from foothold_sim.robot_description import (
     write_robot_urdf,
 )
 from foothold_sim.state import FootState, HealthStatus, Quat, RobotState, Vec3
+from foothold_sim.support import SUPPORT_TOLERANCE_M, supported
 from foothold_sim.terrain import Terrain
 
 PLACEMENT_CLEARANCE_M = 0.003  # feet start this far above the highest terrain under them
@@ -98,7 +99,7 @@ class SimWorld:
         # Steps since the last reset: the gait and the window checks count from the reset, so a
         # run does not depend on the sim time it started at (lockstep, docs/simulator.md).
         self._run_steps = 0
-        self.reset_robot(0.0, 0.0, 0.0)
+        self.reset_robot(0.0, 0.0, 0.0, require_support=False)  # a pose to start from
 
     # -- construction -----------------------------------------------------------------------
     def _setup(self) -> None:
@@ -204,8 +205,14 @@ class SimWorld:
         """Simulation time since creation."""
         return self._steps * self.config.timestep_s
 
-    def reset_robot(self, x_m: float, y_m: float, yaw_rad: float) -> None:
+    def reset_robot(
+        self, x_m: float, y_m: float, yaw_rad: float, require_support: bool = True
+    ) -> None:
         """Place the robot standing at (x, y) facing yaw, feet just above the local terrain.
+
+        With `require_support` a start whose nominal footholds are not all supported (the
+        ball's support disc on one surface, foothold_sim.support) is refused with
+        SimulationError: a run never starts with a foot over a gap or on an edge.
 
         A robot that has walked is replaced by a freshly loaded body first: Bullet keeps
         contact-pair bookkeeping across a teleport, and it changes the next run at the 1e-6 m
@@ -224,6 +231,15 @@ class SimWorld:
         nominal = self.gait.nominal_feet_m
         feet_xy = np.array([x_m, y_m]) + (nominal @ rot.T)[:, :2]
         radius = self.robot.foot_radius_m
+        if require_support:
+            ok = supported(self.terrain, feet_xy, radius)
+            if not ok.all():
+                bad = ', '.join(f for f, good in zip(FOOT_IDS, ok.tolist()) if not good)
+                raise SimulationError(
+                    f'cannot place the robot at ({x_m:.2f}, {y_m:.2f}) m: foot {bad} would '
+                    f'stand over a gap or an edge (its support disc spans more than '
+                    f'{SUPPORT_TOLERANCE_M * 100:.1f} cm); choose another start'
+                )
         ground_z = np.array([self._max_height_near(fx, fy, radius) for fx, fy in feet_xy])
         base = np.array(
             [

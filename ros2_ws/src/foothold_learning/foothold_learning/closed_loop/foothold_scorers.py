@@ -32,6 +32,11 @@ from foothold_learning.dataset.build_config import DatasetConfig
 from foothold_learning.errors import ModelFileError
 
 MODEL_NAMES = ('heuristic', 'svr', 'cnn')
+# The oracle knows the true support from the terrain geometry: a candidate is safe when the
+# ball's support disc, widened by this edge margin, lies on one surface
+# (foothold_sim.support.supported); unsafe candidates score ORACLE_UNSAFE_M.
+ORACLE_EDGE_MARGIN_M = 0.02
+ORACLE_UNSAFE_M = 1.0
 HEURISTIC_RADIUS_PX = 3  # ball foot radius 2.5 cm (RobotParams.foot_radius_m) plus 0.5 cm
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 
@@ -150,6 +155,35 @@ def learned_predictor(models_dir: str | Path, model: str, config: DatasetConfig)
             'DatasetConfig'
         )
     return lambda patches: predict_patches(models.cnn, patches.heightmap)
+
+
+@dataclass
+class OracleScorer:
+    """The upper bound of foothold choice: 0 on true support, ORACLE_UNSAFE_M elsewhere, so
+    the selector's distance cost picks the nearest supported candidate (the nominal one
+    when it is supported)."""
+
+    terrain: object  # foothold_sim.terrain.Terrain
+    radius_m: float = 0.025  # RobotParams.foot_radius_m
+    edge_margin_m: float = ORACLE_EDGE_MARGIN_M
+    name: str = 'oracle'
+
+    def __call__(
+        self, foot_id: str, heading_rad: float, xy: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(0 or ORACLE_UNSAFE_M per point, valid: finite and inside the map)."""
+        from foothold_sim.support import supported
+
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        valid = np.isfinite(xy).all(axis=1)
+        valid &= np.array(
+            [bool(ok) and self.terrain.contains(x, y) for (x, y), ok in zip(xy, valid)]
+        )
+        slip = np.full(len(xy), np.nan)
+        if valid.any():
+            safe = supported(self.terrain, xy[valid], self.radius_m + self.edge_margin_m)
+            slip[valid] = np.where(safe, 0.0, ORACLE_UNSAFE_M)
+        return slip, valid
 
 
 def make_scorer(

@@ -70,6 +70,8 @@ class TrialResult:
     chosen_xy: list[list[float]] = field(default_factory=list)
     nominal_xy: list[list[float]] = field(default_factory=list)
     touchdowns_xy: list[list[float]] = field(default_factory=list)
+    failure_cause: str = ''  # walk_eval_feet.failure_cause ('' when it crossed)
+    feet: dict = field(default_factory=dict)  # walk_eval_feet.stance_summary
 
     @property
     def fell(self) -> bool:
@@ -112,6 +114,23 @@ def _check_start_fits(terrain, path: Path, x_m: float, y_m: float) -> None:
         )
 
 
+def _supported_start(terrain, path: Path, x_m, y_m, yaw_rad, feet, foot_radius_m):
+    """The drawn start, or the nearest one (same heading) whose four nominal footholds stand on
+    support (foothold_sim.support); TerrainInputError when none is near."""
+    from foothold_sim.support import START_SEARCH_M, nearest_supported_start, start_supported
+
+    if start_supported(terrain, feet, x_m, y_m, yaw_rad, foot_radius_m).all():
+        return x_m, y_m
+    found = nearest_supported_start(terrain, feet, x_m, y_m, yaw_rad, foot_radius_m)
+    if found is None:
+        raise TerrainInputError(
+            f'terrain {terrain.terrain_id} ({path}) has no start within {START_SEARCH_M} m of '
+            f'({x_m:.2f}, {y_m:.2f}) m whose four footholds stand on support; use a terrain '
+            'with room for the robot to stand on the rim'
+        )
+    return found
+
+
 def make_specs(
     terrain_files: list[Path],
     runs_per_terrain: int,
@@ -119,8 +138,11 @@ def make_specs(
     rim_diameter_m: float = RIM_DIAMETER_M,
 ) -> list[TrialSpec]:
     """Paired trial specs: start on the rim's low (-x) side facing the centre, uphill."""
+    from foothold_sim.gait import CrawlGait
     from foothold_sim.terrain import load_terrain
 
+    gait = CrawlGait()
+    feet, foot_radius = gait.nominal_feet_m, gait.robot.foot_radius_m
     specs = []
     for t_index, path in enumerate(terrain_files):
         terrain = load_terrain(path)
@@ -129,7 +151,10 @@ def make_specs(
             rng = np.random.default_rng(seed)
             angle = math.pi + float(rng.uniform(-START_JITTER_RAD, START_JITTER_RAD))
             radius = 0.5 * rim_diameter_m
-            _check_start_fits(terrain, path, radius * math.cos(angle), radius * math.sin(angle))
+            x_m, y_m = radius * math.cos(angle), radius * math.sin(angle)
+            _check_start_fits(terrain, path, x_m, y_m)
+            yaw = math.atan2(-math.sin(angle), -math.cos(angle))
+            x_m, y_m = _supported_start(terrain, path, x_m, y_m, yaw, feet, foot_radius)
             specs.append(
                 TrialSpec(
                     terrain_file=str(path),
@@ -137,9 +162,9 @@ def make_specs(
                     level=level_label(terrain.slope_deg, terrain.step_height_m),
                     run_index=run,
                     seed=seed,
-                    x_m=radius * math.cos(angle),
-                    y_m=radius * math.sin(angle),
-                    yaw_rad=math.atan2(-math.sin(angle), -math.cos(angle)),
+                    x_m=x_m,
+                    y_m=y_m,
+                    yaw_rad=yaw,
                 )
             )
     return specs
@@ -186,11 +211,18 @@ def run_trial(
     """Walk one trial with one arm; `scorer` None = nominal footholds; `gait_config` None =
     the crawl's defaults (a `foothold_sim.gait.GaitConfig` otherwise, the same for every arm)."""
     from foothold_learning import contract
+    from foothold_learning.closed_loop.walk_eval_feet import (
+        StanceTracker,
+        failure_cause,
+        stance_summary,
+    )
     from foothold_learning.dataset.build_config import DatasetConfig
     from foothold_learning.dataset.features import run_rows
     from foothold_recorder.recording import RunRecorder, write_recording
     from foothold_recorder.terrain_binding import terrain_binding
     from foothold_sim.foothold_selection import FootholdSelector
+    from foothold_sim.gait import Phase
+    from foothold_sim.robot_description import FOOT_IDS
     from foothold_sim.state import HealthStatus
     from foothold_sim.terrain import load_terrain
     from foothold_sim.world import SimWorld
@@ -209,6 +241,8 @@ def run_trial(
             selector = FootholdSelector(scorer)
             world.gait.foothold_selector = selector
         world.reset_robot(spec.x_m, spec.y_m, spec.yaw_rad)
+        tracker = StanceTracker(terrain, world.robot.foot_radius_m)
+        gait = world.gait
         walk_from_s = world.time_s + STAND_BEFORE_WALK_S
         steps = max(1, round(STATE_PERIOD_S / world.config.timestep_s))
         c = world.gait.config
@@ -235,6 +269,14 @@ def run_trial(
                 0.0,
                 [_Foot(f) for f in state.feet],
             )
+            feet = [list(f.foot_position_m) for f in state.feet]
+            swing = gait.swing_leg
+            tracker.update(
+                state.time_s,
+                None if swing is None else FOOT_IDS.index(swing),
+                gait.phase is Phase.SHIFT,
+                feet,
+            )
             stop = monitor.update(StateSample.of_sim_state(state))
             if stop is not None:
                 reason = str(stop)
@@ -243,7 +285,10 @@ def run_trial(
             if np.hypot(*xy) >= 0.5 * rim_diameter_m and float(xy @ start_xy) < 0.0:
                 reason = CROSSED
                 break
-        end_xy = np.array(world.state().base_position_m[:2])
+        final = world.state()
+        end_xy = np.array(final.base_position_m[:2])
+        tracker.finish(final.time_s, [list(f.foot_position_m) for f in final.feet])
+        end_s = final.time_s
         sim_time_s = max(world.time_s - walk_from_s, 0.0)  # walking time: speed
     recording = recorder.finish(reason)
     if record_dir is not None:
@@ -266,4 +311,6 @@ def run_trial(
         chosen_xy=[h.chosen_xy.tolist() for h in history],
         nominal_xy=[h.nominal_xy.tolist() for h in history],
         touchdowns_xy=columns['foot_touchdown_position_m'][:, :2].tolist(),
+        failure_cause=failure_cause(reason, reason == CROSSED, tracker, end_s),
+        feet=stance_summary(tracker.stances),
     )
