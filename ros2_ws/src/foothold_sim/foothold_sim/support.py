@@ -2,12 +2,14 @@
 
 A ball foot of radius r standing at (x, y) can touch the terrain inside its support disc: the
 disc of radius r around (x, y). The foot is **supported** there when that disc lies on one
-surface: its heights span at most `SUPPORT_TOLERANCE_M`. A disc that spans more straddles a
-step, a stone edge or a gap's rim, where the ball rests on an edge and can roll off.
+surface (its heights span at most `SUPPORT_TOLERANCE_M`) and that surface is not the floor of
+a gap. A disc that spans more straddles a step, a stone edge or a gap's rim, where the ball
+rests on an edge and can roll off.
 
-A ball is **in a gap** when its centre lies more than its radius below the highest terrain
-within `GAP_SURROUND_FACTOR` radii of it: it sits down in a hole the surrounding surface
-stands over (a foot next to a riser counts too: it is jammed against the edge it fell from).
+A point lies in a **gap** when, along some horizontal axis, the terrain on both sides within
+`GAP_REACH_M` rises more than `GAP_DEPTH_M` above it: a trench, the space between stones, a
+pit. A lower stair next to its riser rises on one side only and is no gap; a trench wider
+than twice `GAP_REACH_M` is lower ground. A ball is in a gap when its bottom is.
 
 These definitions are geometric and do not know which generator made the terrain: the start
 placement, the swing clearance, the oracle foothold arm and the failure causes all use them.
@@ -23,7 +25,9 @@ import numpy.typing as npt
 from foothold_sim.terrain import Terrain
 
 SUPPORT_TOLERANCE_M = 0.03  # a support disc spanning more than this is not one surface
-GAP_SURROUND_FACTOR = 2.0  # "surrounding surface" of a gap test: within 2 ball radii
+GAP_REACH_M = 0.10  # a gap's sides are looked for this far on each side (a leg's footprint)
+GAP_DEPTH_M = 0.05  # two ball radii: a hole this deep holds the ball below both rims
+GAP_AXES = 4  # horizontal axes (0, 45, 90, 135 deg) along which both sides are compared
 START_SEARCH_M = 0.6  # a start moves at most this far to put its four feet on support
 START_EDGE_MARGIN_M = 0.5  # as foothold_sim.world.PLACEMENT_EDGE_MARGIN_M
 
@@ -58,6 +62,24 @@ def height_span(terrain: Terrain, xy: npt.ArrayLike, radius_m: float) -> np.ndar
     return heights.max(axis=1) - heights.min(axis=1)
 
 
+def gap_depth(terrain: Terrain, xy: npt.ArrayLike, bottom_m: npt.ArrayLike) -> np.ndarray:
+    """(N,) how far the lower of the two sides rises above `bottom_m` (N,), on the axis where
+    that is largest: for each axis the highest terrain along each half-ray up to GAP_REACH_M,
+    the lower of the two, minus the bottom."""
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    bottom = np.broadcast_to(np.asarray(bottom_m, dtype=np.float64), (len(xy),))
+    step = float(terrain.resolution_m)
+    dist = np.arange(1, int(round(GAP_REACH_M / step)) + 1) * step
+    angles = np.arange(2 * GAP_AXES) * (math.pi / GAP_AXES)  # axis k: angles k and k + pi
+    dx = np.cos(angles)[:, None] * dist[None, :]
+    dy = np.sin(angles)[:, None] * dist[None, :]
+    x = xy[:, 0, None, None] + dx[None]
+    y = xy[:, 1, None, None] + dy[None]
+    tops = np.asarray(terrain.height_at(x, y), dtype=np.float64).reshape(x.shape).max(axis=2)
+    sides = np.minimum(tops[:, :GAP_AXES], tops[:, GAP_AXES:])
+    return sides.max(axis=1) - bottom
+
+
 def supported(
     terrain: Terrain,
     xy: npt.ArrayLike,
@@ -65,17 +87,18 @@ def supported(
     tolerance_m: float = SUPPORT_TOLERANCE_M,
 ) -> np.ndarray:
     """(N,) bool: the disc of `radius_m` around each point lies on one surface (its heights
-    span at most `tolerance_m`). Pass the ball radius plus an edge margin to ask for a
-    foothold that keeps that margin to every edge."""
-    return height_span(terrain, xy, radius_m) <= tolerance_m
+    span at most `tolerance_m`) that is not the floor of a gap. Pass the ball radius plus an
+    edge margin to ask for a foothold that keeps that margin to every edge."""
+    heights = disc_heights(terrain, xy, radius_m)
+    top = heights.max(axis=1)
+    flat = top - heights.min(axis=1) <= tolerance_m
+    return flat & (gap_depth(terrain, xy, top) <= GAP_DEPTH_M)
 
 
 def in_gap(terrain: Terrain, ball_centres_m: npt.ArrayLike, radius_m: float) -> np.ndarray:
-    """(N,) bool: each ball centre (x, y, z) lies more than `radius_m` below the highest
-    terrain within GAP_SURROUND_FACTOR radii of it (the ball is down in a hole)."""
+    """(N,) bool: the bottom of each ball (centre (x, y, z) minus `radius_m`) lies in a gap."""
     centres = np.asarray(ball_centres_m, dtype=np.float64).reshape(-1, 3)
-    surround = disc_heights(terrain, centres[:, :2], GAP_SURROUND_FACTOR * radius_m)
-    return centres[:, 2] < surround.max(axis=1) - radius_m
+    return gap_depth(terrain, centres[:, :2], centres[:, 2] - radius_m) > GAP_DEPTH_M
 
 
 def path_top(terrain: Terrain, xy: npt.ArrayLike, radius_m: float) -> np.ndarray:

@@ -276,6 +276,7 @@ def run_trial(
                 None if swing is None else FOOT_IDS.index(swing),
                 gait.phase is Phase.SHIFT,
                 feet,
+                [list(f.contact_position_m) if f.in_contact else None for f in state.feet],
             )
             stop = monitor.update(StateSample.of_sim_state(state))
             if stop is not None:

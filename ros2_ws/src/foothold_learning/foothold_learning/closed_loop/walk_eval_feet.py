@@ -43,7 +43,8 @@ class Stance:
     liftoff_s: float
     touchdown_m: list[float]
     liftoff_m: list[float]
-    travel_m: float  # |lift-off - touchdown| of the ball centre
+    travel_m: float  # |lift-off - touchdown| of the ball centre (includes the ball's roll)
+    contact_travel_m: float  # first to last loaded contact point: the slide on the ground
     path_m: float  # summed ball-centre motion over the stance
     shift_path_m: float  # of it, while the trunk shifted (all four feet down)
     landed_supported: bool
@@ -74,6 +75,8 @@ class StanceTracker:
             'path_m': 0.0,
             'shift_path_m': 0.0,
             'first': first,
+            'contact_first': None,
+            'contact_last': None,
         }
 
     def _close(self, leg: int, time_s: float, foot: list[float]) -> None:
@@ -93,6 +96,7 @@ class StanceTracker:
                 touchdown_m=rec['touchdown_m'],
                 liftoff_m=up.tolist(),
                 travel_m=float(np.linalg.norm(up - down)),
+                contact_travel_m=_distance(rec['contact_first'], rec['contact_last']),
                 path_m=rec['path_m'],
                 shift_path_m=rec['shift_path_m'],
                 landed_supported=bool(supported(self.terrain, down[:2], self.radius_m)[0]),
@@ -102,13 +106,21 @@ class StanceTracker:
         )
 
     def update(
-        self, time_s: float, swing_leg: int | None, shifting: bool, feet: list[list[float]]
+        self,
+        time_s: float,
+        swing_leg: int | None,
+        shifting: bool,
+        feet: list[list[float]],
+        contacts: list[list[float] | None] | None = None,
     ) -> None:
         """One sample: the gait's swing leg (index or None), whether it shifts the trunk now,
-        and the four ball centres."""
+        the four ball centres and the four contact points (None when a foot is unloaded)."""
         for leg in range(4):
             foot = feet[leg]
             rec = self._open[leg]
+            if rec is not None and contacts is not None and contacts[leg] is not None:
+                rec['contact_first'] = rec['contact_first'] or list(contacts[leg])
+                rec['contact_last'] = list(contacts[leg])
             if leg == swing_leg:
                 if rec is not None:
                     self._close(leg, time_s, foot)
@@ -136,6 +148,10 @@ class StanceTracker:
         return bool(final is not None and in_gap(self.terrain, final, self.radius_m).any())
 
 
+def _distance(a: list[float] | None, b: list[float] | None) -> float:
+    return float('nan') if a is None or b is None else math.dist(a, b)
+
+
 def failure_cause(stop_reason: str, crossed: bool, tracker: StanceTracker, end_s: float) -> str:
     """Why a run that did not cross failed ('' when it crossed); see the module doc."""
     if crossed:
@@ -143,7 +159,7 @@ def failure_cause(stop_reason: str, crossed: bool, tracker: StanceTracker, end_s
     recent = [s for s in tracker.stances if s.liftoff_s >= end_s - CAUSE_WINDOW_S]
     if tracker.feet_in_gap_at_end() or any(s.ended_in_gap for s in recent):
         return 'foot_in_gap'
-    slid = [s for s in recent if s.travel_m > HEAVY_SLIP_M]
+    slid = [s for s in recent if _slid(s)]
     if any(not s.landed_supported for s in slid):
         return 'edge_slip'
     if slid:
@@ -153,16 +169,24 @@ def failure_cause(stop_reason: str, crossed: bool, tracker: StanceTracker, end_s
     return 'stalled'
 
 
+def _slid(stance: Stance) -> bool:
+    """The contact point moved more than a heavy slip (the ball centre when never loaded)."""
+    travel = stance.contact_travel_m
+    return (travel if travel == travel else stance.travel_m) > HEAVY_SLIP_M
+
+
 def stance_summary(stances: list[Stance]) -> dict:
     """Per-trial numbers: stances (after the first), travel median/p90, shift path p90, and
     how many landed supported but ended in a gap."""
     walked = [s for s in stances if not s.first]
     travel = np.array([s.travel_m for s in walked])
+    contact = np.array([s.contact_travel_m for s in walked])
     shift = np.array([s.shift_path_m for s in walked])
     landed = [s for s in walked if s.landed_supported]
     return {
         'stances': len(walked),
         'travel_m': travel.tolist(),
+        'contact_travel_m': contact[np.isfinite(contact)].tolist(),
         'shift_path_m': shift.tolist(),
         'landed_supported': len(landed),
         'supported_to_gap': sum(s.ended_in_gap for s in landed),

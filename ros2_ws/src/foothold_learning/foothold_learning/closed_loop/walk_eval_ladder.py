@@ -25,7 +25,7 @@ def ladder_cell(results: list) -> dict:
     causes = {cause: sum(r.failure_cause == cause for r in results) for cause in CAUSES}
     failed = runs - crossed
     at_foothold = sum(causes[c] for c in FOOTHOLD_CAUSES)
-    travel = [t for r in results for t in r.feet.get('travel_m', [])]
+    travel = [t for r in results for t in r.feet.get('contact_travel_m', [])]
     shift = [t for r in results for t in r.feet.get('shift_path_m', [])]
     landed = sum(r.feet.get('landed_supported', 0) for r in results)
     to_gap = sum(r.feet.get('supported_to_gap', 0) for r in results)
@@ -71,8 +71,8 @@ def ladder_markdown(table: dict[str, dict[str, dict]]) -> str:
     head = (
         '| level | arm | runs | crossing [95 % CI] | '
         + ' | '.join(CAUSES)
-        + ' | at a foothold / failed | gait / runs | stance travel median / p90 [cm] | '
-        'shift path p90 [cm] | landed supported -> ended in gap | starts off support |'
+        + ' | at a foothold / failed | gait / runs | contact travel median / p90 [cm] | '
+        'ball shift path p90 [cm] | landed supported -> ended in gap | starts off support |'
     )
     lines = [head, '|' + '---|' * (head.count('|') - 1)]
     for level, arms in table.items():
