@@ -1,4 +1,4 @@
-"""The CLI error convention, table-driven (issue #14, docs/reliability.md).
+"""The CLI error convention, table-driven (docs/reliability.md).
 
 Every case runs one `foothold` command on bad input and gives its exit code and its one
 line on stderr; the files it was given stay byte-for-byte the same (sha256) and no file or
@@ -299,6 +299,25 @@ CASES = [
         'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we --runs-per-terrain 0',
         2,
         'argument --runs-per-terrain: 0 is out of range',
+    ),
+    Case(
+        'walk-eval no workers',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we --workers 0',
+        2,
+        'argument --workers: 0 is out of range',
+    ),
+    Case(
+        'walk-eval footholds per arm of zero',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we '
+        '--footholds-per-arm 0',
+        2,
+        'argument --footholds-per-arm: 0 is out of range',
+    ),
+    Case(
+        'walk-eval unknown backend',
+        'walk-eval --terrains {root}/terrains --arms nominal --out {root}/we --backend slurm',
+        2,
+        "argument --backend: invalid choice: 'slurm'",
     ),
     Case(
         'walk-eval terrain too small for the rim',

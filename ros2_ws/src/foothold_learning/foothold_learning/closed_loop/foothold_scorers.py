@@ -1,4 +1,4 @@
-"""Foothold scorers for closed-loop selection (issue 13): heuristic, svr and cnn.
+"""Foothold scorers for closed-loop selection: heuristic, svr and cnn.
 
 A scorer answers `score(foot_id, heading_rad, xy) -> (predicted_slip_m, valid)` for world-frame
 foot-ball centres, the signature `foothold_sim.foothold_selection.FootholdSelector` takes.
@@ -35,6 +35,7 @@ MODEL_NAMES = ('heuristic', 'svr', 'cnn')
 # The oracle knows the true support from the terrain geometry: a candidate is safe when the
 # ball's support disc, widened by this edge margin, lies on one surface
 # (foothold_sim.support.supported); unsafe candidates score ORACLE_UNSAFE_M.
+ORACLE_ARM = 'oracle'
 ORACLE_EDGE_MARGIN_M = 0.02
 ORACLE_UNSAFE_M = 1.0
 HEURISTIC_RADIUS_PX = 3  # ball foot radius 2.5 cm (RobotParams.foot_radius_m) plus 0.5 cm

@@ -1,4 +1,4 @@
-"""Closed-loop trials of `foothold walk-eval` (issue 13): one crawl per arm, paired per trial.
+"""Closed-loop trials of `foothold walk-eval`: one crawl per arm, paired per trial.
 
 A trial is a `TrialSpec` (terrain, start pose, heading, seed) and is run once per arm with
 exactly the same spec: `nominal` (the gait's own footholds) or a scorer (`heuristic`, `svr`,
@@ -33,7 +33,7 @@ WALK_SPEED_MPS = 0.15  # what the robot supervisor commands (the gait clips it)
 STAND_BEFORE_WALK_S = 2.0
 STATE_PERIOD_S = 0.01  # 100 Hz samples, as the simulator node publishes
 TIME_LIMIT_FACTOR = 2.5  # sim-time limit = factor * rim diameter / the gait's top speed
-FALL_REASONS = ('roll_pitch', 'feet_in_air')  # issue 13: a fall is one of these
+FALL_REASONS = ('roll_pitch', 'feet_in_air')  # a fall is one of these
 LABEL_COLUMN = 'foot_slip_m'  # training label (ball-centre slip, foothold_learning.dataset.reader)
 CROSSED = 'crossed'
 TIME_LIMIT = 'time_limit'
@@ -136,8 +136,12 @@ def make_specs(
     runs_per_terrain: int,
     set_seed: int,
     rim_diameter_m: float = RIM_DIAMETER_M,
+    first_run: int = 0,
 ) -> list[TrialSpec]:
-    """Paired trial specs: start on the rim's low (-x) side facing the centre, uphill."""
+    """Paired trial specs: start on the rim's low (-x) side facing the centre, uphill. Runs
+    first_run .. first_run + runs_per_terrain - 1 of each terrain: a later batch of a growing
+    sample adds new trials and repeats none. A start whose four footholds are not on support
+    moves to the nearest one that is (foothold_sim.support)."""
     from foothold_sim.gait import CrawlGait
     from foothold_sim.terrain import load_terrain
 
@@ -146,7 +150,7 @@ def make_specs(
     specs = []
     for t_index, path in enumerate(terrain_files):
         terrain = load_terrain(path)
-        for run in range(runs_per_terrain):
+        for run in range(first_run, first_run + runs_per_terrain):
             seed = trial_seed(set_seed, t_index, run)
             rng = np.random.default_rng(seed)
             angle = math.pi + float(rng.uniform(-START_JITTER_RAD, START_JITTER_RAD))
