@@ -211,9 +211,11 @@ def run_trial(
     rim_diameter_m: float = RIM_DIAMETER_M,
     record_dir: Path | None = None,
     gait_config=None,
+    selection_config=None,
 ) -> TrialResult:
     """Walk one trial with one arm; `scorer` None = nominal footholds; `gait_config` None =
-    the crawl's defaults (a `foothold_sim.gait.GaitConfig` otherwise, the same for every arm)."""
+    the crawl's defaults (a `foothold_sim.gait.GaitConfig` otherwise, the same for every arm);
+    `selection_config` None = the selector's defaults (`SelectionConfig`)."""
     from foothold_learning import contract
     from foothold_learning.closed_loop.walk_eval_feet import (
         StanceTracker,
@@ -242,7 +244,11 @@ def run_trial(
     with SimWorld(terrain, seed=spec.seed, gait_config=gait_config) as world:
         selector = None
         if scorer is not None:
-            selector = FootholdSelector(scorer)
+            selector = (
+                FootholdSelector(scorer)
+                if selection_config is None
+                else FootholdSelector(scorer, selection_config)
+            )
             world.gait.foothold_selector = selector
         world.reset_robot(spec.x_m, spec.y_m, spec.yaw_rad)
         tracker = StanceTracker(terrain, world.robot.foot_radius_m)

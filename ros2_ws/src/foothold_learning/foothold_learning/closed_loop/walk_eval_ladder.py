@@ -48,6 +48,8 @@ def ladder_cell(results: list) -> dict:
         'supported_to_gap': to_gap,
         'supported_to_gap_ci': [gap_low, gap_high],
         'start_unsupported': sum(r.feet.get('start_unsupported', 0) for r in results),
+        'swings_chosen': sum(len(getattr(r, 'chosen_xy', [])) for r in results),
+        'unsafe_choices': sum(r.feet.get('unsafe_choices', 0) for r in results),
     }
 
 
@@ -72,7 +74,8 @@ def ladder_markdown(table: dict[str, dict[str, dict]]) -> str:
         '| level | arm | runs | crossing [95 % CI] | '
         + ' | '.join(CAUSES)
         + ' | at a foothold / failed | gait / runs | contact travel median / p90 [cm] | '
-        'ball shift path p90 [cm] | landed supported -> ended in gap | starts off support |'
+        'ball shift path p90 [cm] | landed supported -> ended in gap | starts off support | '
+        'guided swings without a safe choice |'
     )
     lines = [head, '|' + '---|' * (head.count('|') - 1)]
     for level, arms in table.items():
@@ -84,6 +87,7 @@ def ladder_markdown(table: dict[str, dict[str, dict]]) -> str:
                 f' | {causes} | {_share(c["foothold_share_of_failed"])} | '
                 f'{_share(c["gait_share_of_runs"])} | {c["travel_median_cm"]:.1f} / '
                 f'{c["travel_p90_cm"]:.1f} | {c["shift_path_p90_cm"]:.1f} | '
-                f'{c["supported_to_gap"]} of {c["landed_supported"]} | {c["start_unsupported"]} |'
+                f'{c["supported_to_gap"]} of {c["landed_supported"]} | {c["start_unsupported"]} | '
+                f'{c["unsafe_choices"]} of {c["swings_chosen"]} |'
             )
     return '\n'.join(lines) + '\n'
