@@ -45,7 +45,8 @@ class TrialSpec:
 
     terrain_file: str
     terrain_id: str
-    level: str  # difficulty label, e.g. 'slope 10 deg, step 0.06 m'
+    # Terrain.difficulty_label: 'slope 10 deg, step 0.06 m' (thesis) or 'stones L3 gap 6 cm'
+    level: str
     run_index: int
     seed: int
     x_m: float
@@ -88,12 +89,6 @@ class TrialResult:
         out = asdict(self)
         out['fell'], out['crossed'] = self.fell, self.crossed
         return out
-
-
-def level_label(slope_deg: float, step_height_m: float | None) -> str:
-    """Difficulty label of a terrain from its sidecar values."""
-    step = 'thesis steps' if step_height_m is None else f'step {step_height_m:.2f} m'
-    return f'slope {slope_deg:g} deg, {step}'
 
 
 def trial_seed(set_seed: int, terrain_index: int, run_index: int) -> int:
@@ -163,7 +158,7 @@ def make_specs(
                 TrialSpec(
                     terrain_file=str(path),
                     terrain_id=terrain.terrain_id,
-                    level=level_label(terrain.slope_deg, terrain.step_height_m),
+                    level=terrain.difficulty_label,
                     run_index=run,
                     seed=seed,
                     x_m=x_m,
