@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from test_gait import DT_S, KinematicRobot
 
 from foothold_sim.gait import CrawlGait, GaitConfig, Phase
+from foothold_testing.kinematic_robot import DT_S, KinematicRobot
 
 WALL_HEIGHT_M = 0.12
 WALL_X_M = (0.29, 0.33)  # across the front feet's first strides
