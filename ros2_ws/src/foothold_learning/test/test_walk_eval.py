@@ -133,6 +133,13 @@ def test_walk_eval_pairs_real_trials_with_the_same_seed_per_arm(tmp_path):
     pair = payload['paired']['slope 5 deg, thesis steps']['heuristic']['distance_m']
     assert pair['n_folds'] == 1 and pair['b'] == 'nominal'
     assert 'Paired trials' in (tmp_path / 'out' / 'walk_eval.md').read_text()
+    # Every trial says where its feet went and, when it did not cross, why.
+    for trial in payload['trials']:
+        assert trial['feet']['stances'] > 0 and trial['feet']['contact_travel_m']
+        assert (trial['failure_cause'] == '') == trial['crossed']
+    causes = payload['causes']['slope 5 deg, thesis steps']
+    assert set(causes) == {'nominal', 'heuristic'} and causes['nominal']['runs'] == 1
+    assert 'failures by cause' in (tmp_path / 'out' / 'walk_eval.md').read_text()
     assert_report_embeds_walk_eval(tmp_path, payload)
 
 

@@ -194,6 +194,11 @@ def write_outputs(results: list, table: dict, out_dir: Path, meta: dict) -> dict
     if against_heuristic:
         markdown += '\nPaired trials, the learned arms against the heuristic:\n\n'
         markdown += paired_markdown(against_heuristic, HEURISTIC_ARM)
+    from foothold_learning.closed_loop.walk_eval_ladder import ladder_markdown, ladder_table
+
+    causes = ladder_table(results, lambda r: r.spec.level)
+    markdown += '\nCrossings, failures by cause and where the feet went (walk_eval_feet):\n\n'
+    markdown += ladder_markdown(causes)
     (out_dir / 'walk_eval.md').write_text(markdown)
     figures = metric_figures(table, out_dir)
     payload = {
@@ -201,6 +206,7 @@ def write_outputs(results: list, table: dict, out_dir: Path, meta: dict) -> dict
         'table': table,
         'paired': paired,
         'paired_vs_heuristic': against_heuristic,
+        'causes': causes,
         'trials': [r.to_json() for r in results],
         'files': ['walk_eval.md', *(p.name for p in figures)],
     }
