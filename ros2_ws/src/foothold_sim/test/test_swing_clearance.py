@@ -65,7 +65,7 @@ def test_swings_clear_a_planted_wall_by_the_margin():
     config = GaitConfig()
     gait = CrawlGait(config, height_fn=wall_height)
     clearance = lowest_clearance_over_wall(gait)
-    # The path is checked at 26 samples and the map at 1 cm: allow 2 mm of sampling slack.
+    # The path is checked at 24 samples and the map at 1 cm: allow 2 mm of sampling slack.
     assert clearance >= config.swing_clearance_m - 0.002
 
 
