@@ -47,7 +47,7 @@ STAND_CENTRING_TAU_S = 0.3  # standing trunk drifts to the centre of its feet wi
 POSTURE_LEVEL = 'level'  # trunk level, standing height above the mean of the feet (thesis)
 POSTURE_SLOPE = 'slope'  # trunk parallel to the feet's plane, each hip above its foot
 POSTURES = (POSTURE_LEVEL, POSTURE_SLOPE)
-CLEARANCE_SAMPLES = 26  # the horizontal part of a swing in 25 steps; its 24 inner points are checked
+CLEARANCE_SAMPLES = 26  # swing path points for the clearance; the 24 inner ones are checked
 CLEARANCE_SPACING_M = 0.01  # disc sample spacing of the clearance check (the map's 1 cm)
 
 
