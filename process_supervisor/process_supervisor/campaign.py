@@ -1,7 +1,7 @@
 """The campaign folder: lock, sessions, events.jsonl, summary.json; never overwrites data.
 
 Layout (docs/process_supervisor.md):
-    campaign.json            id and creation time, written once
+    campaign.json            id and creation time; the disk use, updated at each session end
     campaign.lock            flock'ed by the supervisor working in the folder
     events.jsonl             one JSON object per line, appended by every session
     summary.json             summary of all sessions, recomputed from events at each end
@@ -233,11 +233,37 @@ class Campaign:
         data.update(fields)
         write_json_atomic(self.session_file, data)
 
+    def update_info(self, **fields: Any) -> None:
+        """Add fields to campaign.json (its id and creation time stay as they are)."""
+        path = self.folder / CAMPAIGN_FILE
+        data = json.loads(path.read_text(encoding='utf-8'))
+        data.update(fields)
+        write_json_atomic(path, data)
+
     def write_summary(self, summary: dict[str, Any]) -> Path:
         """Replace summary.json (derived from events.jsonl, so nothing is lost)."""
         path = self.folder / SUMMARY_FILE
         write_json_atomic(path, summary)
         return path
+
+    def discard_session(self) -> None:
+        """Give this session back before it wrote anything (nothing to do, or refused); close.
+
+        A campaign created by this very session is removed again, so a refused first start
+        leaves no folder behind; an earlier campaign is left exactly as it was.
+        """
+        fresh = self.session == 1 and not self.events.records
+        self.session_file.unlink(missing_ok=True)
+        self.close()
+        if not fresh or (self.folder / EVENTS_FILE).stat().st_size:
+            return
+        for name in (SESSIONS_DIR, RECORDINGS_DIR, WORKERS_DIR):
+            with contextlib.suppress(OSError):  # left alone if anything is in it
+                (self.folder / name).rmdir()
+        for name in (EVENTS_FILE, CAMPAIGN_FILE, LOCK_FILE):
+            (self.folder / name).unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            self.folder.rmdir()
 
     def close(self) -> None:
         """Close the events file and release the lock (idempotent)."""

@@ -73,6 +73,9 @@ class TrialResult:
     touchdowns_xy: list[list[float]] = field(default_factory=list)
     failure_cause: str = ''  # walk_eval_feet.failure_cause ('' when it crossed)
     feet: dict = field(default_factory=dict)  # walk_eval_feet.stance_summary
+    # swings that kept the nominal foothold because the scorer failed, refused or found
+    # nothing valid (Selection.fallback)
+    fallbacks: int = 0
 
     @property
     def fell(self) -> bool:
@@ -319,4 +322,5 @@ def run_trial(
         touchdowns_xy=columns['foot_touchdown_position_m'][:, :2].tolist(),
         failure_cause=failure_cause(reason, reason == CROSSED, tracker, end_s),
         feet=stance_summary(tracker.stances),
+        fallbacks=sum(1 for h in history if h.fallback),
     )

@@ -40,7 +40,7 @@ class JobSettings:
     threads: int = 1
 
 
-_PROCESS_CACHE: dict = {}  # (arm, models folder) -> predictor, per process
+_PROCESS_CACHE: dict = {}  # (arm, models folder) -> (predictor, inputs), per process
 
 
 def scorer_for(job: TrialJob, models: str | None, cache: dict):
@@ -65,8 +65,10 @@ def scorer_for(job: TrialJob, models: str | None, cache: dict):
         return PatchScorer(RANDOM_ARM, source, random_predictor(job.spec.seed))
     key = (job.arm, str(models))  # a process may score for several model folders
     if key not in cache:
-        cache[key] = make_scorer(job.arm, source, models).predict
-    return PatchScorer(job.arm, source, cache[key])
+        scorer = make_scorer(job.arm, source, models)
+        cache[key] = (scorer.predict, scorer.inputs)
+    predict, inputs = cache[key]
+    return PatchScorer(job.arm, source, predict, inputs)
 
 
 def run_job(job: TrialJob, settings: JobSettings, cache: dict | None = None):

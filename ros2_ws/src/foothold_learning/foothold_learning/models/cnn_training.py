@@ -10,10 +10,25 @@ from torch import nn
 from torch.utils.data import DataLoader, TensorDataset
 from tqdm import tqdm
 
+from foothold_learning.contract import HEAVY_SLIP_BOUNDARY_M
 from foothold_learning.evaluation.metrics import rmse
 from foothold_learning.models.cnn import FootholdCnn, predict_patches
 from foothold_learning.models.model_configs import CnnConfig, CnnTrainConfig
+from foothold_learning.models.model_inputs import StateScaler
 from foothold_learning.runtime import warn_if_spinning
+
+
+def _direction_targets(direction_rad: np.ndarray | None, slip_m: np.ndarray) -> tuple:
+    """(cos, sin) targets and the heavy-slip mask of the auxiliary direction loss."""
+    if direction_rad is None:
+        raise ValueError('direction_weight > 0 needs the slip direction of every row')
+    angle = np.asarray(direction_rad, dtype=np.float64)
+    heavy = (slip_m > HEAVY_SLIP_BOUNDARY_M) & np.isfinite(angle)
+    unit = np.nan_to_num(np.column_stack((np.cos(angle), np.sin(angle))))
+    return (
+        torch.from_numpy(unit.astype(np.float32)),
+        torch.from_numpy(heavy.astype(np.float32)),
+    )
 
 
 class CnnRegressor:
@@ -35,8 +50,17 @@ class CnnRegressor:
         slip_m: np.ndarray,
         val_heightmaps: np.ndarray | None = None,
         val_slip_m: np.ndarray | None = None,
+        state: np.ndarray | None = None,
+        val_state: np.ndarray | None = None,
+        direction_rad: np.ndarray | None = None,
     ) -> CnnRegressor:
-        """Train; keep the weights of the epoch with the lowest validation RMSE (or the last)."""
+        """Train; keep the weights of the epoch with the lowest validation RMSE (or the last).
+
+        With `state` (N, 18 raw robot-state values) the net gets its vector branch, whose
+        standardisation is fitted on this training state. With train_config.direction_weight
+        > 0, `direction_rad` (N,) is the slip direction in the body frame: the auxiliary
+        target, learnt on the heavy slips (slip > HEAVY_SLIP_BOUNDARY_M) only.
+        """
         cfg = self.train_config
         warn_if_spinning(cfg.threads)
         torch.set_num_threads(cfg.threads)
@@ -44,11 +68,26 @@ class CnnRegressor:
         generator = torch.Generator().manual_seed(cfg.seed)
         slip = np.asarray(slip_m, dtype=np.float64)
         mean, std = float(slip.mean()), float(slip.std()) or 1.0
-        model = FootholdCnn(self.config, mean, std)
         inputs = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
+        tensors = (inputs,)
+        with_direction = cfg.direction_weight > 0
+        if state is None:
+            model = FootholdCnn(self.config, mean, std, direction_output=with_direction)
+        else:
+            state = np.asarray(state, dtype=np.float32)
+            model = FootholdCnn(
+                self.config,
+                mean,
+                std,
+                state_features=state.shape[1],
+                direction_output=with_direction,
+            )
+            model.set_state_scaler(StateScaler.fit(state))
+            tensors = (inputs, torch.from_numpy(np.ascontiguousarray(state)))
         targets = torch.from_numpy(((slip - mean) / std).astype(np.float32))
+        extra = _direction_targets(direction_rad, slip) if with_direction else ()
         loader = DataLoader(
-            TensorDataset(inputs, targets),
+            TensorDataset(*tensors, targets, *extra),
             batch_size=cfg.batch_size,
             shuffle=True,
             generator=generator,
@@ -69,18 +108,29 @@ class CnnRegressor:
         )
         for epoch in epochs:
             model.train()
-            for batch_x, batch_y in loader:
+            for batch in loader:
                 optimiser.zero_grad()
-                loss = loss_fn(model.forward_standardised(batch_x), batch_y)
+                if with_direction:
+                    *batch_x, batch_y, unit, heavy = batch
+                    slip_out, direction = model.forward_with_direction(*batch_x)
+                    # squared error of (cos, sin) on the heavy slips of the batch only
+                    error = ((direction - unit) ** 2).sum(dim=1) * heavy
+                    aux = error.sum() / heavy.sum().clamp(min=1.0)
+                    loss = loss_fn(slip_out, batch_y) + cfg.direction_weight * aux
+                else:
+                    *batch_x, batch_y = batch
+                    loss = loss_fn(model.forward_standardised(*batch_x), batch_y)
                 loss.backward()
                 optimiser.step()
             record = {
                 'epoch': epoch,
-                'train_rmse_m': rmse(predict_patches(model, heightmaps), slip),
+                'train_rmse_m': rmse(predict_patches(model, heightmaps, state=state), slip),
             }
             score = record['train_rmse_m']
             if has_val:
-                record['val_rmse_m'] = rmse(predict_patches(model, val_heightmaps), val_slip_m)
+                record['val_rmse_m'] = rmse(
+                    predict_patches(model, val_heightmaps, state=val_state), val_slip_m
+                )
                 score = record['val_rmse_m']
             history.append(record)
             epochs.set_postfix({k: f'{v:.4f}' for k, v in record.items() if k != 'epoch'})
@@ -99,6 +149,6 @@ class CnnRegressor:
         self.n_epochs_run_ = len(history)
         return self
 
-    def predict(self, heightmaps: np.ndarray) -> np.ndarray:
-        """Predicted slip in metres."""
-        return predict_patches(self.model_, heightmaps)
+    def predict(self, heightmaps: np.ndarray, state: np.ndarray | None = None) -> np.ndarray:
+        """Predicted slip in metres (`state` for a net trained with it)."""
+        return predict_patches(self.model_, heightmaps, state=state)
