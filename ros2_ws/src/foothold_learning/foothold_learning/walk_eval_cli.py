@@ -10,7 +10,8 @@ from pathlib import Path
 
 from foothold_learning import cli_values as values
 
-ARMS = ('nominal', 'heuristic', 'random', 'svr', 'cnn')
+ARMS = ('nominal', 'heuristic', 'random', 'svr', 'cnn', 'oracle')
+DEFAULT_ARMS = ('nominal', 'heuristic', 'random', 'svr', 'cnn')  # oracle: on request
 BACKENDS = ('local', 'ray')  # closed_loop.walk_eval_runner.BACKENDS (not imported: fast --help)
 # --footholds-per-arm adds batches of --runs-per-terrain runs until every arm has this many
 # footholds at every level, or each terrain has walked this many runs.
@@ -289,8 +290,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument(
         '--arms',
         type=_parse_arms,
-        default=list(ARMS),
-        help=f'comma-separated arms (default {",".join(ARMS)})',
+        default=list(DEFAULT_ARMS),
+        help=f'comma-separated arms of {",".join(ARMS)} (default {",".join(DEFAULT_ARMS)}; '
+        'oracle knows the true support from the terrain geometry: the upper bound)',
     )
     parser.add_argument(
         '--runs-per-terrain',

@@ -49,6 +49,8 @@ def scorer_for(job: TrialJob, models: str | None, cache: dict):
     if job.arm == 'nominal':
         return None
     from foothold_learning.closed_loop.foothold_scorers import (
+        ORACLE_ARM,
+        OracleScorer,
         PatchScorer,
         TerrainHeightSource,
         make_scorer,
@@ -56,6 +58,8 @@ def scorer_for(job: TrialJob, models: str | None, cache: dict):
     from foothold_learning.closed_loop.random_arm import RANDOM_ARM, random_predictor
     from foothold_sim.terrain import load_terrain
 
+    if job.arm == ORACLE_ARM:
+        return OracleScorer(load_terrain(job.spec.terrain_file))
     source = TerrainHeightSource(load_terrain(job.spec.terrain_file))
     if job.arm == RANDOM_ARM:
         return PatchScorer(RANDOM_ARM, source, random_predictor(job.spec.seed))
