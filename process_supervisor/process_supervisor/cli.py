@@ -114,6 +114,13 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         f' nodes in one process (collection_graph) (default {DEFAULT_GRAPH_PROCESS.value})',
     )
     add(
+        '--no-viewer-topics',
+        action='store_true',
+        help='record bags without the viewer topics (/tf, /joint_states, /robot_description,'
+        ' /footholds, /terrain, /foothold_scores): smaller bags, less recorder CPU'
+        ' (docs/viewer.md)',
+    )
+    add(
         '--runs-per-graph',
         type=int,
         default=DEFAULT_RUNS_PER_GRAPH,
@@ -227,7 +234,9 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         if getattr(args, 'backend', 'local') == 'ray':
             ray_config_from_args(args)  # bad --ray-* flags: refused before the campaign folder
         terrains = load_terrain_set(args.terrains) if args.terrains is not None else None
-        builder = graph_builder or RosGraph(args.install, args.graph_process)
+        builder = graph_builder or RosGraph(
+            args.install, args.graph_process, viewer_topics=not args.no_viewer_topics
+        )
         check = getattr(builder, 'check', None)
         if check is not None:
             check()

@@ -29,7 +29,9 @@ EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for a process ended by Ctrl-C
 SEED_MAX = 2**32 - 1  # numpy SeedSequence / default_rng accept [0, 2**32) for a plain seed
 # Commands whose --out names a file; every other --out names a folder.
-FILE_OUTPUT_COMMANDS = frozenset({'foothold dataset build', 'foothold report'})
+FILE_OUTPUT_COMMANDS = frozenset(
+    {'foothold dataset build', 'foothold report', 'foothold bag export'}
+)
 
 
 class UsageError(Exception):

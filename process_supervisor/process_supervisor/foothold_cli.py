@@ -33,6 +33,12 @@ def _register_tools(subparsers: Any) -> None:
     demo.register(subparsers)
 
 
+def _register_recorder(subparsers: Any) -> None:
+    from foothold_recorder import bag_cli
+
+    bag_cli.register(subparsers)
+
+
 def _register_learning(subparsers: Any) -> None:
     from foothold_learning import dataset_cli, learning_cli, walk_eval_cli
 
@@ -46,6 +52,7 @@ REGISTRARS = (
     ('foothold_sim', _register_sim),
     ('process_supervisor', _register_collection),
     ('foothold_learning', _register_learning),
+    ('foothold_recorder', _register_recorder),
     ('process_supervisor', _register_tools),
 )
 

@@ -81,9 +81,12 @@ def node_executable(install_dir: Path, package: str, executable: str) -> Path:
 
 
 def ros_graph_commands(
-    launch: GraphLaunch, install_dir: Path = DEFAULT_INSTALL_DIR
+    launch: GraphLaunch, install_dir: Path = DEFAULT_INSTALL_DIR, viewer_topics: bool = True
 ) -> list[Command]:
-    """The simulator, robot supervisor and recorder commands of one graph start."""
+    """The simulator, robot supervisor and recorder commands of one graph start.
+
+    `viewer_topics` False: bags without /tf, /footholds, ... (docs/viewer.md).
+    """
     exe = {name: str(node_executable(install_dir, pkg, ex)) for name, pkg, ex in GRAPH_NODES}
     terrain = str(launch.terrain.png)
     lockstep = 'true' if launch.lockstep else 'false'
@@ -131,6 +134,8 @@ def ros_graph_commands(
                 f'terrain_dir:={launch.terrain_dir}',
                 '-p',
                 f'reproducible:={"true" if launch.runs else "false"}',
+                '-p',
+                f'viewer_topics:={"true" if viewer_topics else "false"}',
             ),
         ),
     ]
@@ -143,14 +148,17 @@ class RosGraph:
         self,
         install_dir: Path = DEFAULT_INSTALL_DIR,
         graph_process: GraphProcess | str = DEFAULT_GRAPH_PROCESS,
+        viewer_topics: bool = True,
     ) -> None:
-        """Use the executables under install_dir; `graph_process` one or three (graph_process)."""
+        """Use the executables under install_dir; `graph_process` one or three (graph_process);
+        `viewer_topics` False records bags without the viewer topics."""
         self.install_dir = Path(install_dir)
         self.graph_process = GraphProcess(graph_process)
+        self.viewer_topics = viewer_topics
 
     def node_commands(self, launch: GraphLaunch) -> list[Command]:
         """The three node commands of this start (composed into one by __call__ if asked)."""
-        return ros_graph_commands(launch, self.install_dir)
+        return ros_graph_commands(launch, self.install_dir, self.viewer_topics)
 
     def __call__(self, launch: GraphLaunch) -> list[Command]:
         """The commands for this start: the three nodes, or the one composed graph."""

@@ -11,6 +11,10 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>foothold_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <!-- the terrain reader, for the /terrain cloud of the viewer topics (upstream: allowed) -->
+  <exec_depend>foothold_sim</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -20,6 +20,7 @@ setup(
         'console_scripts': [
             'recorder = foothold_recorder.recorder_node:main',
             'bag_player = foothold_recorder.bag_player_node:main',
+            'viewer = foothold_recorder.viewer_node:main',
         ],
     },
 )

@@ -31,13 +31,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import map_coordinates
 
+# The label's thresholds are defined once in the interfaces package (the recorder reads them
+# too, and may not import this downstream package).
+from foothold_msgs_py.slip_label import HEAVY_SLIP_BOUNDARY_M, LOADED_CONTACT_FORCE_N
+
 EXTRACT_SIZE_PX = 40  # thesis 3.1.6: extracted before the rotation
 PATCH_SIZE_PX = 20  # thesis 3.1.6: cropped after the rotation
 CENTRE_PX = PATCH_SIZE_PX // 2  # index of the foothold pixel: patch[10, 10]
 PIXEL_PITCH_M = 0.01  # thesis 2.1.1: 1 px = 1 cm, patch pixels = terrain pixels
 HEIGHTMAP_SCALE_M = 0.06  # thesis 2.1.1: 6 cm full height range of the normaliser
-LOADED_CONTACT_FORCE_N = 10.0  # a stance foot carries ~60-120 N, a brushing swing foot 1-7 N
-HEAVY_SLIP_BOUNDARY_M = 0.02  # thesis 4.1: little slip <= 2 cm < heavy slip
 INTERPOLATION_ORDER = 1  # bilinear
 EDGE_NEAREST = 'nearest'  # beyond the terrain: the edge height (dataset patches)
 EDGE_NAN = 'nan'  # beyond the terrain: NaN (score maps never score an incomplete patch)

@@ -34,20 +34,24 @@ CHUNK_SIZE_BYTES = 256 * 1024
 class TopicInfo:
     """A recorded topic: name, type as `pkg/msg/Type`, and the QoS it was offered with.
 
-    `depth` 0 means KEEP_ALL history.
+    `depth` 0 means KEEP_ALL history. `definition` is the schema text to store ('' reads it
+    from the installed .msg files).
     """
 
     name: str
     type_name: str
     reliable: bool = True
     depth: int = 0
+    transient_local: bool = False  # latched, as /robot_description is
+    definition: str = ''
 
     def offered_qos_profiles(self) -> str:
         """QoS metadata in the YAML form rosbag2 Jazzy writes (numeric enums)."""
         history = 2 if self.depth == 0 else 1  # rmw: 1 KEEP_LAST, 2 KEEP_ALL
         return (
             f'- history: {history}\n  depth: {self.depth}\n'
-            f'  reliability: {1 if self.reliable else 2}\n  durability: 2\n'
+            f'  reliability: {1 if self.reliable else 2}\n'
+            f'  durability: {1 if self.transient_local else 2}\n'  # rmw: 1 TRANSIENT_LOCAL
             f'  deadline:\n{_INFINITE}  lifespan:\n{_INFINITE}  liveliness: 1\n'
             f'  liveliness_lease_duration:\n{_INFINITE}'
             '  avoid_ros_namespace_conventions: false\n'
@@ -86,19 +90,34 @@ class BagWriter:
         )
         self._writer.start(profile=PROFILE, library='foothold_recorder')
         for topic in self._topics.values():
-            schema_id = self._writer.register_schema(
-                name=topic.type_name,
-                encoding=SCHEMA_ENCODING,
-                data=message_definition(topic.type_name).encode(),
-            )
-            self._channels[topic.name] = self._writer.register_channel(
-                topic=topic.name,
-                message_encoding=MESSAGE_ENCODING,
-                schema_id=schema_id,
-                metadata={'offered_qos_profiles': topic.offered_qos_profiles()},
-            )
-            self._sequence[topic.name] = 0
+            self._register(topic)
         return self
+
+    def add_topic(self, topic: TopicInfo) -> None:
+        """Register one more topic (once) after open(), e.g. when its first message comes."""
+        if self._writer is None:
+            raise BagFormatError(f'{self.path}: add_topic() before open() or after finish()')
+        if topic.name not in self._channels:
+            self._topics[topic.name] = topic
+            self._register(topic)
+
+    def has_topic(self, name: str) -> bool:
+        """Whether a topic of this name is registered."""
+        return name in self._channels
+
+    def _register(self, topic: TopicInfo) -> None:
+        schema_id = self._writer.register_schema(
+            name=topic.type_name,
+            encoding=SCHEMA_ENCODING,
+            data=(topic.definition or message_definition(topic.type_name)).encode(),
+        )
+        self._channels[topic.name] = self._writer.register_channel(
+            topic=topic.name,
+            message_encoding=MESSAGE_ENCODING,
+            schema_id=schema_id,
+            metadata={'offered_qos_profiles': topic.offered_qos_profiles()},
+        )
+        self._sequence[topic.name] = 0
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Store a named string map in the bag (the run's identity, its stop reason)."""

@@ -41,3 +41,11 @@ class RequestRefused(FootholdRecorderError):
 
 class RecorderBehind(RequestRefused):
     """A stop names a run end the recorder has not received yet; calling again will work."""
+
+
+class RobotDescriptionError(FootholdRecorderError, ValueError):
+    """A robot description (URDF) that cannot give the robot's link transforms."""
+
+
+class ViewerError(FootholdRecorderError):
+    """The viewer topics or the live view cannot be made as asked; the message says why."""

@@ -22,14 +22,18 @@ from foothold_recorder.errors import OutputDirError, RecorderBehind
 from foothold_recorder.run_session import RecorderConfig, RecorderSession, RequestRefused
 from foothold_recorder.topics import (
     CMD_VEL_TOPIC,
+    LATCHED_QOS,
     RECORDING_QOS,
     STATE_TOPIC,
+    OccupancyGrid,
     QuadrupedState,
+    String,
     Twist,
 )
+from foothold_recorder.viewer_messages import ROBOT_DESCRIPTION_TOPIC, SCORES_TOPIC
 
 SPIN_TIMEOUT_S = 0.1
-START_ONLY_PARAMETERS = frozenset({'output_dir', 'terrain_dir'})
+START_ONLY_PARAMETERS = frozenset({'output_dir', 'terrain_dir', 'viewer_topics'})
 
 
 class RecorderNode(Node):
@@ -60,6 +64,15 @@ class RecorderNode(Node):
                 'drop (not write) a run cut short by a shutdown.'
             ),
         )
+        self.declare_parameter(
+            'viewer_topics',
+            True,
+            ParameterDescriptor(
+                description='Write the viewer topics (/tf, /joint_states, /robot_description, '
+                '/footholds, /terrain, /foothold_scores) into every bag (docs/viewer.md); '
+                'false: the state and cmd_vel only.'
+            ),
+        )
         output_dir = self.get_parameter('output_dir').value
         if not output_dir:
             raise SystemExit(
@@ -72,6 +85,7 @@ class RecorderNode(Node):
                     output_dir=output_dir,
                     terrain_dir=self.get_parameter('terrain_dir').value or None,
                     reproducible=bool(self.get_parameter('reproducible').value),
+                    viewer_topics=bool(self.get_parameter('viewer_topics').value),
                 )
             )
         except OutputDirError as err:  # the node is the shell: it turns errors into an exit
@@ -81,6 +95,13 @@ class RecorderNode(Node):
             QuadrupedState, STATE_TOPIC, self._on_state, RECORDING_QOS, raw=True
         )
         self.create_subscription(Twist, CMD_VEL_TOPIC, self._on_cmd_vel, RECORDING_QOS, raw=True)
+        if self._session.viewer is not None:
+            self.create_subscription(
+                String, ROBOT_DESCRIPTION_TOPIC, self._on_description, LATCHED_QOS, raw=True
+            )
+            self.create_subscription(
+                OccupancyGrid, SCORES_TOPIC, self._session.on_scores, LATCHED_QOS, raw=True
+            )
         self._rejections = RejectionLog(self.get_logger().warning)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_service(StartRecording, 'start_recording', self._start)
@@ -92,6 +113,17 @@ class RecorderNode(Node):
 
     def _on_cmd_vel(self, data: bytes) -> None:
         self._session.on_cmd_vel(data)
+
+    def _on_description(self, data: bytes) -> None:
+        problem = self._session.on_robot_description(data)
+        if problem is not None:
+            self.get_logger().warning(problem)
+        self._log_viewer_problems()
+
+    def _log_viewer_problems(self) -> None:
+        viewer = self._session.viewer
+        while viewer is not None and viewer.problems:
+            self.get_logger().warning(viewer.problems.pop(0))
 
     def _start(
         self, request: StartRecording.Request, response: StartRecording.Response
@@ -109,6 +141,7 @@ class RecorderNode(Node):
             )
             response.success, response.message = True, f'recording {response.recording_id}'
             self.get_logger().info(response.message)
+            self._log_viewer_problems()
         except RequestRefused as err:
             response.success, response.message = False, str(err)
             self.get_logger().warning(f'start_recording refused: {err}')

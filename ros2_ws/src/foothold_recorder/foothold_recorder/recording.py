@@ -246,6 +246,10 @@ class _Rows:
     def __len__(self) -> int:
         return len(self._data) // self._width
 
+    def first_row(self) -> array:
+        """The first row (empty before one is appended)."""
+        return self._data[: self._width]
+
     def columns(self) -> np.ndarray:
         """A copy of the rows, (n, width)."""
         return np.array(self._data, dtype=np.float64).reshape(-1, self._width)
@@ -332,6 +336,17 @@ class RunRecorder:
     def footholds_completed(self) -> int:
         """Footholds closed by a lift-off so far."""
         return len(self._closed)
+
+    def open_stances(self) -> dict[str, tuple[int, tuple[float, ...]]]:
+        """{foot_id: (foothold index, contact point at touchdown)} of the stances open now."""
+        return {
+            foot_id: (s.index, tuple(s.rows.first_row()[_CONTACT]))
+            for foot_id, s in self._open.items()
+        }
+
+    def completed_since(self, start: int) -> list[Foothold]:
+        """The footholds closed by a lift-off, from the `start`-th on (lift-off order)."""
+        return self._closed[start:]
 
     def count_message(self, topic: str, n: int = 1) -> None:
         """Count received messages of a topic (stored in meta.message_counts)."""

@@ -15,6 +15,7 @@ from foothold_msgs_py.state_fields import BODY_DOUBLES, FOOT_DOUBLES, FieldReade
 from foothold_msgs_py.twist_cdr import decode_twist
 from foothold_recorder.bag import BagWriter
 from foothold_recorder.errors import OutputDirError, RecorderBehind, RequestRefused
+from foothold_recorder.recorder_viewer import RecorderViewer
 from foothold_recorder.recording import (
     RecordingWriter,
     RunRecorder,
@@ -45,6 +46,7 @@ class RecorderConfig:
     # on shutdown drop the run in progress instead of writing it cut short (it is run again).
     reproducible: bool = False
     end_tail_s: float = RUN_END_TAIL_S  # sim time held back for a stop that names its end
+    viewer_topics: bool = True  # /tf, /footholds, ... in every bag (docs/viewer.md)
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,7 @@ class _ActiveRun:
         self.dropped = 0
         self.start_ns = start_ns  # states stamped up to this belong to the run before
         self.tail: RunTail[tuple] = RunTail(self._commit, tail_s)
+        self.viewer = None  # the run's ViewerScene, if viewer topics are on
 
     def _commit(self, item: tuple) -> None:
         """Write one held-back message for good: bag, then (for a state) the recording."""
@@ -86,6 +89,8 @@ class _ActiveRun:
         self.recorder.count_message(topic)
         if msg is not None:
             add_raw_state(self.recorder, msg, command)
+            if self.viewer is not None and msg.status == STATUS_OK:
+                self.viewer.on_state(data, stamp_ns, self.recorder)
 
 
 class RecorderSession:
@@ -105,6 +110,7 @@ class RecorderSession:
         self._run: _ActiveRun | None = None
         self._last_sequence: int | None = None
         self._command = (0.0, 0.0)
+        self.viewer = RecorderViewer() if config.viewer_topics else None
 
     @property
     def recording(self) -> bool:
@@ -137,6 +143,8 @@ class RecorderSession:
             int(round(start_stamp_s * 1e9)),
             self.config.end_tail_s,
         )
+        if self.viewer is not None:
+            self._run.viewer = self.viewer.scene(bag, terrain_dir, terrain_id, binding)
         bag.add_metadata(
             RUN_METADATA,
             {
@@ -231,6 +239,21 @@ class RecorderSession:
             # Logged at the run's latest state (sim time), so the bag stays in stamp order.
             log_ns = run.tail.newest_ns if run.tail.newest_ns is not None else run.start_ns
             run.tail.add(log_ns, (CMD_VEL_TOPIC, data, log_ns, None, None))
+
+    def on_robot_description(self, data: bytes) -> str | None:
+        """Keep the simulator's URDF (serialized std_msgs/String) for /tf and the bags."""
+        if self.viewer is None:
+            return None
+        problem = self.viewer.on_robot_description(data)
+        if problem is None and self._run is not None and self._run.viewer is not None:
+            self.viewer.update(self._run.viewer)
+        return problem
+
+    def on_scores(self, data: bytes) -> None:
+        """Keep the scorer's latest OccupancyGrid (serialized) for the run's bag."""
+        run = self._run
+        if run is not None and run.viewer is not None:
+            run.viewer.set_scores(data)
 
     def _sequence_gap(self, sequence: int) -> int:
         last, self._last_sequence = self._last_sequence, sequence

@@ -7,8 +7,9 @@ from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 from std_srvs.srv import Empty
 
 from foothold_msgs.msg import QuadrupedState, SimGrant
@@ -23,6 +24,7 @@ from foothold_sim.errors import FootholdSimError
 from foothold_sim.gait import POSTURE_LEVEL, POSTURES, GaitConfig
 from foothold_sim.lockstep import Grant, LockstepGate
 from foothold_sim.pacing import RealTimePacer, checked_real_time_factor
+from foothold_sim.robot_description import robot_urdf
 from foothold_sim.selection_hook import attach_selection
 from foothold_sim.state import HealthStatus
 from foothold_sim.state_message import sim_stamp, to_cdr
@@ -34,6 +36,8 @@ from foothold_sim.world import PhysicsConfig, SimWorld
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10)
 GRANT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+# Latched like robot_state_publisher's: viewers and the recorder joining later still get it.
+DESCRIPTION_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 HEALTH_LOG_PERIOD_S = 5.0
 # One executor pass costs about 1 ms even with nothing to do, as much as 4 physics steps:
 # serve callbacks once per 10 states (0.1 s of sim time, ~10 ms of wall time at 10x).
@@ -171,6 +175,10 @@ class SimulatorNode(Node):
 
         self._state_publisher = self.create_publisher(QuadrupedState, 'quadruped_state', STATE_QOS)
         self._clock_publisher = self.create_publisher(Clock, '/clock', CLOCK_QOS)
+        self._description_publisher = self.create_publisher(
+            String, 'robot_description', DESCRIPTION_QOS
+        )
+        self._description_publisher.publish(String(data=robot_urdf(self.world.robot)))
         self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
         self.create_subscription(SimGrant, 'sim_grant', self._on_grant, GRANT_QOS)
         self.create_service(ResetRobot, 'reset_robot', self._reset_robot)
