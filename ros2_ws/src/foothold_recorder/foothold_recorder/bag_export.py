@@ -8,6 +8,7 @@ live: the states go through the recorder's RunRecorder (the footholds) and a Vie
 from __future__ import annotations
 
 import os
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -57,7 +58,7 @@ def _source_topics(path: Path) -> dict[str, TopicInfo]:
     try:
         with open(path, 'rb') as stream:
             summary = make_reader(stream).get_summary()
-    except (McapError, EOFError, ValueError, OSError) as err:
+    except (McapError, EOFError, ValueError, OSError, struct.error) as err:
         raise BagFormatError(f'{path}: not a complete MCAP bag ({err})') from err
     if summary is None:
         raise BagFormatError(f'{path}: the bag has no summary; it was not finished.')
@@ -103,6 +104,7 @@ def export_viewer_bag(
         raise ViewerError(f'{out} exists; an export never overwrites, choose another --out')
     if out.resolve() == source.resolve():
         raise ViewerError('--out names the source bag; choose another file')
+    topics = _source_topics(source)  # first: it refuses what is not a whole MCAP file
     metadata = bag_metadata(source)
     run = metadata.get(RUN_METADATA)
     if run is None:
@@ -110,7 +112,6 @@ def export_viewer_bag(
             f'{source}: no {RUN_METADATA!r} metadata; only bags written by the Foothold '
             'recorder carry the run the viewer topics are made from'
         )
-    topics = _source_topics(source)
     if TF_TOPIC in topics:
         raise ViewerError(f'{source} already has the viewer topics; nothing to add')
     if STATE_TOPIC not in topics:
