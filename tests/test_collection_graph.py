@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ from rosbags.highlevel import AnyReader
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
 from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
+from foothold_testing.viewer_js import decode_bag
 
 TERRAIN_SIZE_PX = 513  # 5.12 m: small, so the rim is scaled down with it
 RIM_DIAMETER_M = 3.0
@@ -30,6 +32,12 @@ MIN_RUNS = 2
 # A contact point is the mean of the ball's contact points on 1 cm triangles: it lies on the
 # surface up to the triangulation and the foot's penetration.
 SURFACE_TOLERANCE_M = 0.01
+# /tf composes the URDF joints at the recorded joint angles. The simulator's ball centre is
+# PyBullet's link state, computed inside the last physics step before the joints moved: it
+# lags one step (1 ms) behind: a stance foot barely moves in 1 ms, a swinging one up to 6 mm.
+STANCE_FOOT_TOLERANCE_M = 5e-4
+SWING_FOOT_TOLERANCE_M = 0.02  # a wrong joint angle or axis is off by 10 cm and more
+FEET = ('LF', 'RF', 'LH', 'RH')
 
 
 @pytest.fixture(scope='module')
@@ -121,3 +129,40 @@ def test_replaying_a_simulated_run_gives_the_same_footholds(
     replayed = read_recording(next(Path(p) for p in stopped.paths_written if p.endswith('.json')))
     assert len(replayed.footholds) == len(original.footholds) > 0
     assert replayed.footholds == original.footholds
+
+
+def test_viewer_topics_decode_with_foxgloves_own_libraries(collected):
+    """What Foxglove shows: every foot frame chains to world where the simulator put the foot,
+    one sphere per recorded foothold at its touchdown, and a URDF naming every frame."""
+    bag = sorted(collected['out'].glob('*.mcap'))[0]
+    recording = read_recording(bag.with_suffix('.json'))
+    report = decode_bag(bag)
+
+    assert report['profile'] == 'ros2'
+    for topic in ('/tf', '/joint_states', '/robot_description', '/footholds', '/terrain'):
+        channel = report['channels'][topic]
+        assert (channel['schemaEncoding'], channel['messageEncoding']) == ('ros2msg', 'cdr')
+        assert report['counts'][topic] > 0
+    assert report['counts']['/robot_description'] == 1
+    assert 'durability: 1' in report['channels']['/robot_description']['qos']  # transient local
+
+    urdf = ElementTree.fromstring(report['robotDescription'])
+    links = {link.get('name') for link in urdf.findall('link')}
+    samples = [s for s in report['tfSamples'] if s['state'] is not None]
+    assert len(samples) >= 10
+    for sample in samples:
+        assert sorted(sample['feet']) == [f'{foot}_FOOT' for foot in sorted(FEET)]
+        for foot in FEET:
+            chained = sample['feet'][f'{foot}_FOOT']
+            assert chained['chain'][-1] == 'world' and set(chained['chain'][:-1]) <= links
+            state = sample['state'][foot]
+            error = np.linalg.norm(np.subtract(chained['pose'], state['position']))
+            tolerance = STANCE_FOOT_TOLERANCE_M if state['inContact'] else SWING_FOOT_TOLERANCE_M
+            assert error < tolerance, (sample['stamp'], foot, state['inContact'], error)
+
+    markers = report['markers']
+    assert [m['id'] for m in markers] == [f.index for f in recording.footholds]
+    for marker, foothold in zip(markers, recording.footholds):
+        assert (marker['frame'], marker['type']) == ('world', 2)  # a sphere
+        assert marker['position'] == list(foothold.foot_position[0])
+    assert report['lastCloud']['fields'] == ['x', 'y', 'z'] and report['lastCloud']['width'] > 0

@@ -111,7 +111,10 @@ async function main() {
     if (topic === '/quadruped_state') {
       const feet = {};
       for (const foot of decoded.feet) {
-        feet[foot.foot_id] = [foot.foot_position.x, foot.foot_position.y, foot.foot_position.z];
+        feet[foot.foot_id] = {
+          position: [foot.foot_position.x, foot.foot_position.y, foot.foot_position.z],
+          inContact: foot.in_contact,
+        };
       }
       feetAt.set(stampNs(decoded.header.stamp), feet);
     } else if (topic === '/tf') {
