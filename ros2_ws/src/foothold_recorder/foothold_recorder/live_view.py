@@ -74,6 +74,11 @@ class LiveView:
             ) from err
         self._terrain = terrain
         self._marker_offset = 0
+        # Every channel from the start: a client then gets them all with its first frames. A
+        # channel made while a client is connected is advertised to it at once, but a
+        # subscription sent right back can reach the server before the channel is known to it.
+        for topic in VIEWER_TOPICS:
+            self._channel(topic)
         self._new_segment()
 
     @property
