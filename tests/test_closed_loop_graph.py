@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from collection_graph import executable, start_collection_graph
 from ros_graph import GraphHarness
+from rosbags.highlevel import AnyReader
 
 from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer
 from foothold_recorder.recording import read_recording
@@ -204,3 +205,14 @@ def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path)
     assert len(recording.footholds) >= 4, logs
     assert 'footholds chosen by /score_footholds' in logs['simulator']
     assert 'first request answered' in logs['scorer']
+    # The run's bag shows the scorer's grids (viewer topics are on by default).
+    with AnyReader([runs[0].with_suffix('.mcap')]) as reader:
+        grids = [
+            reader.deserialize(raw, connection.msgtype)
+            for connection, _, raw in reader.messages()
+            if connection.topic == '/foothold_scores'
+        ]
+    assert grids, logs['recorder']
+    for grid in grids:
+        assert grid.header.frame_id == 'world' and grid.info.width > 0
+        assert len(grid.data) == grid.info.width * grid.info.height
