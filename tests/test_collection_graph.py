@@ -34,7 +34,7 @@ MIN_RUNS = 2
 SURFACE_TOLERANCE_M = 0.01
 # /tf composes the URDF joints at the recorded joint angles. The simulator's ball centre is
 # PyBullet's link state, computed inside the last physics step before the joints moved: it
-# lags one step (1 ms) behind: a stance foot barely moves in 1 ms, a swinging one up to 6 mm.
+# lags one physics step (2.5 ms): a stance foot barely moves in it, a swinging one up to 6 mm.
 STANCE_FOOT_TOLERANCE_M = 5e-4
 SWING_FOOT_TOLERANCE_M = 0.02  # a wrong joint angle or axis is off by 10 cm and more
 FEET = ('LF', 'RF', 'LH', 'RH')

@@ -15,9 +15,8 @@ from pathlib import Path
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
-from foothold_msgs_py.quadruped_state_cdr import StateDecodeError, decode_quadruped_state
-from foothold_recorder.bag import BagWriter, TopicInfo, bag_metadata, read_bag
-from foothold_recorder.bag_recording import has_foot_position
+from foothold_recorder.bag import BagWriter, TopicInfo, bag_metadata
+from foothold_recorder.bag_recording import bag_states, has_foot_position
 from foothold_recorder.errors import BagFormatError, RecordingFormatError, ViewerError
 from foothold_recorder.recorder_viewer import bag_sink, load_terrain_window
 from foothold_recorder.recording import RunRecorder, read_recording
@@ -125,22 +124,16 @@ def export_viewer_bag(
             bag.add_metadata(name, record)
         scene = ViewerScene(bag_sink(bag), config, terrain)
         scene.set_robot_description(urdf)
-        with_foot_position = None
-        for index, message in enumerate(read_bag(source)):
+        for message, state in bag_states(source):
             bag.write(message.topic, message.data, message.log_time_ns)
             if message.topic == ROBOT_DESCRIPTION_TOPIC:
                 scene.set_robot_description(deserialize(message.data, STRING_TYPE).data)
-            if message.topic != STATE_TOPIC:
+            if state is None:
                 continue
-            if with_foot_position is None:
-                with_foot_position = has_foot_position(message)
-            try:
-                state = decode_quadruped_state(message.data, with_foot_position)
-            except StateDecodeError as err:
-                raise BagFormatError(f'{source}: message {index} on {STATE_TOPIC}: {err}') from err
             report.states += 1
             add_state(recorder, state, (0.0, 0.0))
             if state.status == STATUS_OK:
+                with_foot_position = has_foot_position(message)
                 scene.on_state(
                     message.data, state.stamp_ns, recorder, with_foot_position=with_foot_position
                 )

@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
-from foothold_msgs_py.quadruped_state_cdr import StateDecodeError, decode_quadruped_state
+from foothold_msgs_py.quadruped_state_cdr import (
+    StateDecodeError,
+    StateView,
+    decode_quadruped_state,
+)
 from foothold_msgs_py.twist_cdr import TwistDecodeError, decode_twist
 from foothold_recorder.bag import BagMessage, bag_metadata, read_bag
 from foothold_recorder.errors import BagFormatError
@@ -23,6 +28,22 @@ def has_foot_position(message: BagMessage) -> bool:
     return FOOT_POSITION_FIELD in message.schema_text
 
 
+def bag_states(path: Path) -> Iterator[tuple[BagMessage, StateView | None]]:
+    """Every message of a bag in log-time order, with its decoded QuadrupedState (None for
+    other topics); the state layout (with or without foot_position) comes from the schema."""
+    with_foot_position = None  # from the bag's schema, once
+    for index, message in enumerate(read_bag(path)):
+        if message.topic != STATE_TOPIC:
+            yield message, None
+            continue
+        if with_foot_position is None:
+            with_foot_position = has_foot_position(message)
+        try:
+            yield message, decode_quadruped_state(message.data, with_foot_position)
+        except StateDecodeError as err:
+            raise BagFormatError(f'{path}: message {index} on {STATE_TOPIC}: {err}') from err
+
+
 def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
     """Replay a bag through the recorder's segmentation; refuses bags of unknown runs."""
     path = Path(path)
@@ -37,16 +58,9 @@ def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
         run['terrain_id'], run['run_id'], date=run['date'], terrain=binding_from_metadata(run)
     )
     command = (0.0, 0.0)
-    with_foot_position = None  # from the bag's schema, once
-    for index, message in enumerate(read_bag(path)):
-        if message.topic == STATE_TOPIC:
+    for index, (message, state) in enumerate(bag_states(path)):
+        if state is not None:
             recorder.count_message(STATE_TOPIC)
-            if with_foot_position is None:
-                with_foot_position = has_foot_position(message)
-            try:
-                state = decode_quadruped_state(message.data, with_foot_position)
-            except StateDecodeError as err:
-                raise BagFormatError(f'{path}: message {index} on {STATE_TOPIC}: {err}') from err
             add_state(recorder, state, command)
         elif message.topic == CMD_VEL_TOPIC:
             try:
