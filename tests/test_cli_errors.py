@@ -47,6 +47,18 @@ class Case:
 CASES = [
     Case('unknown command', 'bogus', 2, "invalid choice: 'bogus'"),
     Case(
+        'bag export missing bag',
+        'bag export {root}/nope.mcap --out {root}/view.mcap',
+        2,
+        'no such bag',
+    ),
+    Case(
+        'bag export not a bag',
+        'bag export {root}/afile --out {root}/view.mcap',
+        2,
+        'not a complete MCAP bag',
+    ),
+    Case(
         'missing flag',
         'train {root}/ds.h5 --model svr',
         2,

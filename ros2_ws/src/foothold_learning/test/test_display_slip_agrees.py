@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-from foothold_testing.synthetic_recordings import synthetic_recording
 
 from foothold_learning.contract import loaded_bounds, slip_between
 from foothold_recorder.viewer_topics import foothold_slip_m
+from foothold_testing.synthetic_recordings import synthetic_recording
 
 
 def test_display_slip_is_the_contract_label_of_each_stance():
