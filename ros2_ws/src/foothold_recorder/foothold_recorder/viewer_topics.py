@@ -58,8 +58,8 @@ class ViewerConfig:
     heavy_slip_m: float = HEAVY_SLIP_BOUNDARY_M  # red from here on
 
 
-# RGBA of the foothold spheres: grey until lift-off, then green (no slip) to yellow (half the
-# heavy-slip boundary and more) and red for a heavy slip (slip > boundary, thesis 4.1).
+# RGBA of the foothold spheres: grey until lift-off, then green (no slip) to yellow (the
+# heavy-slip boundary) and red for a heavy slip (slip > boundary, thesis 4.1).
 UNKNOWN_RGBA = (0.6, 0.6, 0.6, 0.9)
 HEAVY_RGBA = (0.9, 0.1, 0.1, 1.0)
 
@@ -70,7 +70,7 @@ def slip_rgba(slip_m: float, heavy_slip_m: float = HEAVY_SLIP_BOUNDARY_M) -> tup
         return UNKNOWN_RGBA
     if slip_m > heavy_slip_m:
         return HEAVY_RGBA
-    level = min(1.0, 2.0 * slip_m / heavy_slip_m)  # 0 green .. 1 yellow
+    level = min(1.0, slip_m / heavy_slip_m)  # 0 green .. 1 yellow
     return (level, 0.8, 0.1, 1.0)
 
 
