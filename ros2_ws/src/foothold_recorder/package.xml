@@ -14,10 +14,12 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- mcap (the bag writer) has no rosdep key: the README installs it with pip. -->
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <!-- the terrain reader, for the /terrain cloud of the viewer topics (upstream: allowed) -->
+  <exec_depend>foothold_sim</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <!-- test_run_session generates its terrain with foothold_sim. -->
-  <test_depend>foothold_sim</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -47,3 +47,11 @@ class DiskFullError(FootholdRecorderError, OSError):
     """The recordings folder's file system is full; the run in progress was discarded whole."""
 
     exit_code = 1
+
+
+class RobotDescriptionError(FootholdRecorderError, ValueError):
+    """A robot description (URDF) that cannot give the robot's link transforms."""
+
+
+class ViewerError(FootholdRecorderError):
+    """The viewer topics or the live view cannot be made as asked; the message says why."""
