@@ -34,10 +34,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import map_coordinates
 
-from foothold_msgs_py.stance import STANCE_MIN_AIR_S  # noqa: F401  (re-exported: one rule)
 # The label's thresholds are defined once in the interfaces package (the recorder reads them
 # too, and may not import this downstream package).
 from foothold_msgs_py.slip_label import HEAVY_SLIP_BOUNDARY_M, LOADED_CONTACT_FORCE_N
+from foothold_msgs_py.stance import STANCE_MIN_AIR_S  # noqa: F401  (re-exported: one rule)
 
 EXTRACT_SIZE_PX = 40  # thesis 3.1.6: extracted before the rotation
 PATCH_SIZE_PX = 20  # thesis 3.1.6: cropped after the rotation
