@@ -81,6 +81,9 @@ def test_a_websocket_client_receives_the_robots_transforms(
         assert (tf['encoding'], tf['schemaName']) == ('cdr', 'tf2_msgs/msg/TFMessage')
         client.subscribe(tf, 1)
         log_ns, payload = client.message(1, MESSAGE_TIMEOUT_S)
+        deadline = time.monotonic() + MESSAGE_TIMEOUT_S
+        while log_ns not in sent and time.monotonic() < deadline:  # another graph's state
+            log_ns, payload = client.message(1, MESSAGE_TIMEOUT_S)
     finally:
         stop.set()
         publisher.join()

@@ -7,7 +7,8 @@ every foothold marker) is sent again to a client when it subscribes, as transien
 topics would be.
 
 The footholds come from a RunRecorder fed with every state; it is renewed every
-`segment_samples` states so the live view's memory stays bounded (marker ids go on).
+`segment_samples` states so the live view's memory stays bounded, and when sim time goes back
+(a new simulator on the domain); marker ids go on.
 """
 
 from __future__ import annotations
@@ -74,6 +75,7 @@ class LiveView:
             ) from err
         self._terrain = terrain
         self._marker_offset = 0
+        self._last_stamp_ns: int | None = None
         # Every channel from the start: a client then gets them all with its first frames. A
         # channel made while a client is connected is advertised to it at once, but a
         # subscription sent right back can reach the server before the channel is known to it.
@@ -110,7 +112,10 @@ class LiveView:
         state = read_recorded_state(data)
         if state.status != STATUS_OK:
             return
-        if self.recorder.n_samples >= self.config.segment_samples:
+        went_back = self._last_stamp_ns is not None and state.stamp_ns < self._last_stamp_ns
+        self._last_stamp_ns = state.stamp_ns
+        # Sim time going back is a new simulator (a graph restarted): a new segment shows it.
+        if went_back or self.recorder.n_samples >= self.config.segment_samples:
             self._new_segment()
         before = self.recorder.n_samples
         add_raw_state(self.recorder, state, (0.0, 0.0))
