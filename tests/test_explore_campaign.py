@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from foothold_msgs_py.run_files import is_recording
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_testing.graph_launches import launch
@@ -37,7 +38,7 @@ def collect(terrains: Path, out: Path, *extra: str) -> None:
 def targets(campaign: Path) -> dict[tuple[str, int], tuple]:
     """(run, foothold index) -> (nominal, commanded) of every foothold that has them."""
     out = {}
-    for path in sorted(campaign.glob('recordings/**/*.json')):
+    for path in sorted(p for p in campaign.glob('recordings/**/*') if is_recording(p.name)):
         recording = read_recording(path)
         for f in recording.footholds:
             if f.commanded_target is not None:
