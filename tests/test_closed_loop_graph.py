@@ -19,7 +19,7 @@ from ros_graph import GraphHarness
 from rosbags.highlevel import AnyReader
 
 from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer
-from foothold_msgs_py.run_files import find_recordings
+from foothold_msgs_py.run_files import bag_path, find_recordings, run_stem
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import (
     TerrainConfig,
@@ -242,7 +242,7 @@ def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path)
     assert 'footholds chosen by /score_footholds' in logs['simulator']
     assert 'first request answered' in logs['scorer']
     # The run's bag shows the scorer's grids (viewer topics are on by default).
-    with AnyReader([runs[0].with_suffix('.mcap')]) as reader:
+    with AnyReader([bag_path(runs[0].parent, run_stem(runs[0].name))]) as reader:
         grids = [
             reader.deserialize(raw, connection.msgtype)
             for connection, _, raw in reader.messages()

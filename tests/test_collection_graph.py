@@ -13,7 +13,12 @@ from collection_graph import start_collection_graph
 from ros_graph import GraphHarness
 from rosbags.highlevel import AnyReader
 
-from foothold_msgs_py.run_files import find_recordings, recording_path, recording_suffix
+from foothold_msgs_py.run_files import (
+    find_recordings,
+    recording_of,
+    recording_path,
+    recording_suffix,
+)
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
 from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
@@ -136,7 +141,7 @@ def test_viewer_topics_decode_with_foxgloves_own_libraries(collected):
     """What Foxglove shows: every foot frame chains to world where the simulator put the foot,
     one sphere per recorded foothold at its touchdown, and a URDF naming every frame."""
     bag = sorted(collected['out'].glob('*.mcap'))[0]
-    recording = read_recording(bag.with_suffix('.json'))
+    recording = read_recording(recording_of(bag.parent, bag.stem))
     report = decode_bag(bag)
 
     assert report['profile'] == 'ros2'

@@ -167,6 +167,9 @@ class RemoteSlot:
         self.runs_received = 0
         self.footholds_received = 0
         self.actor_losses = 0
+        # A Ray slot's node has its own disk: its graph reports a full disk as a failed run
+        # (the campaign's disk-full stop is for the local backend's shared folder).
+        self.disk_full: str | None = None
         self._banked = _Banked()
         self._pending: Any = None
         self._shutdown_ref: Any = None

@@ -155,7 +155,9 @@ def test_the_walk_eval_scorer_of_a_state_folder_reads_the_state(state_campaign, 
     spec = TrialSpec(str(path), 'flat', 'flat', 0, 0, 0.0, 0.0, 0.0)
     cache: dict = {}
     scorer = scorer_for(TrialJob(spec, 'svr'), str(state_campaign.state_models), cache)
-    assert scorer.needs_state and cache['svr'][1] == INPUTS_STATE
+    assert (
+        scorer.needs_state and cache[('svr', str(state_campaign.state_models))][1] == INPUTS_STATE
+    )
     again = scorer_for(TrialJob(spec, 'svr'), str(state_campaign.state_models), cache)
     assert again.needs_state  # from the cache, still with its inputs
 

@@ -8,7 +8,7 @@ import numpy as np
 from foothold_learning.closed_loop.foothold_scorers import ORACLE_UNSAFE_M, OracleScorer
 from foothold_learning.closed_loop.walk_eval_feet import (
     HEAVY_SLIP_M,
-    StanceTracker,
+    GaitStanceLog,
     failure_cause,
     stance_summary,
 )
@@ -33,7 +33,7 @@ def stones() -> Terrain:
     return Terrain('stones', heights, 0.01)
 
 
-def _feed(tracker: StanceTracker, t: float, swing: int | None, feet, shifting=False):
+def _feed(tracker: GaitStanceLog, t: float, swing: int | None, feet, shifting=False):
     contacts = [None if leg == swing else list(f) for leg, f in enumerate(feet)]
     tracker.update(t, swing, shifting, [list(f) for f in feet], contacts)
 
@@ -41,7 +41,7 @@ def _feed(tracker: StanceTracker, t: float, swing: int | None, feet, shifting=Fa
 def test_a_foot_that_lands_on_a_stone_and_slides_into_the_gap_is_counted_and_named():
     terrain = stones()
     feet = np.array([[-0.05, -0.05, RADIUS_M]] * 4)  # on the stone between the gaps
-    tracker = StanceTracker(terrain, RADIUS_M)
+    tracker = GaitStanceLog(terrain, RADIUS_M)
     _feed(tracker, 0.0, None, feet)
     _feed(tracker, 1.0, 0, feet)  # leg 0 swings ...
     _feed(tracker, 2.0, None, feet)  # ... and lands on the stone
@@ -63,7 +63,7 @@ def test_a_foot_that_lands_on_a_stone_and_slides_into_the_gap_is_counted_and_nam
 def test_a_fall_with_the_feet_in_place_is_the_gaits_own_failure():
     terrain = stones()
     feet = np.array([[-0.05, -0.05, RADIUS_M]] * 4)
-    tracker = StanceTracker(terrain, RADIUS_M)
+    tracker = GaitStanceLog(terrain, RADIUS_M)
     for k in range(5):
         _feed(tracker, 0.5 * k, k % 4 if k % 2 else None, feet)
     tracker.finish(2.5, feet.tolist())

@@ -62,10 +62,18 @@ class BagPlayerNode(Node):
             raise SystemExit(f'bag_player: {err}') from None
         self.wait_s = float(self.get_parameter('wait_for_subscribers_s').value)
         self._clock_publisher = self.create_publisher(Clock, '/clock', 10)
-        self._topic_publishers = {
-            topic: self.create_publisher(message_class(type_name), topic, RECORDING_QOS)
-            for topic, type_name in topics.items()
-        }
+        self._topic_publishers = {}
+        for topic, type_name in topics.items():
+            try:
+                cls = message_class(type_name)
+            except (ImportError, AttributeError):
+                # e.g. /tf (tf2_msgs) where only the PyPI wheels are installed: the bag keeps it
+                self.get_logger().warning(
+                    f'skipping {topic}: no Python package for {type_name} here '
+                    f'(install ros-jazzy-{type_name.split("/")[0].replace("_", "-")})'
+                )
+                continue
+            self._topic_publishers[topic] = self.create_publisher(cls, topic, RECORDING_QOS)
 
     def wait_for_subscribers(self) -> None:
         """Wait (bounded) until every replayed topic has a subscriber, so none is lost."""

@@ -9,6 +9,7 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from synthetic_states import crawl_states
 
+from foothold_msgs_py.run_files import recording_of
 from foothold_recorder.bag import bag_metadata, read_bag
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
@@ -44,7 +45,7 @@ def test_export_adds_the_viewer_topics_and_keeps_every_message(old_run, tmp_path
 
     assert code == 0, capsys.readouterr().err
     printed = capsys.readouterr().out
-    recording = read_recording(bag.with_suffix('.json'))
+    recording = read_recording(recording_of(bag.parent, bag.stem))
     assert (
         f'footholds match {bag.with_suffix(".json").name} ({len(recording.footholds)})' in printed
     )

@@ -218,7 +218,7 @@ def run_trial(
     `selection_config` None = the selector's defaults (`SelectionConfig`)."""
     from foothold_learning import contract
     from foothold_learning.closed_loop.walk_eval_feet import (
-        StanceTracker,
+        GaitStanceLog,
         failure_cause,
         stance_summary,
     )
@@ -251,7 +251,7 @@ def run_trial(
             )
             world.gait.foothold_selector = selector
         world.reset_robot(spec.x_m, spec.y_m, spec.yaw_rad)
-        tracker = StanceTracker(terrain, world.robot.foot_radius_m)
+        tracker = GaitStanceLog(terrain, world.robot.foot_radius_m)
         gait = world.gait
         walk_from_s = world.time_s + STAND_BEFORE_WALK_S
         steps = max(1, round(STATE_PERIOD_S / world.config.timestep_s))

@@ -1,6 +1,6 @@
 """Where each foot of a walk-eval trial went: stances, their travel, and why a run failed.
 
-`StanceTracker` follows the gait's own phases (its swing leg, not the contact flag): a stance
+`GaitStanceLog` follows the gait's own phases (its swing leg, not the contact flag): a stance
 of a foot runs from the gait's touchdown to its next lift-off. For each stance it keeps the
 ball centre at touchdown and at lift-off (or at the run's end), how far it moved in total and
 while the trunk shifted, whether it landed supported (the ball's support disc on one surface,
@@ -56,7 +56,7 @@ class Stance:
         return asdict(self)
 
 
-class StanceTracker:
+class GaitStanceLog:
     """Feed `update` every state sample; `finish` closes the open stances."""
 
     def __init__(self, terrain, radius_m: float) -> None:
@@ -152,7 +152,7 @@ def _distance(a: list[float] | None, b: list[float] | None) -> float:
     return float('nan') if a is None or b is None else math.dist(a, b)
 
 
-def failure_cause(stop_reason: str, crossed: bool, tracker: StanceTracker, end_s: float) -> str:
+def failure_cause(stop_reason: str, crossed: bool, tracker: GaitStanceLog, end_s: float) -> str:
     """Why a run that did not cross failed ('' when it crossed); see the module doc."""
     if crossed:
         return ''

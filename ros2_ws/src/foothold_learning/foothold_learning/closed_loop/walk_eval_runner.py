@@ -139,8 +139,12 @@ def _ray_job(job: TrialJob, settings: JobSettings):
 
 def _run_on_ray(jobs, settings, workers, address, done) -> None:
     """One Ray task per job, at most `workers` (or the cluster's CPUs) at a time."""
+    import signal
+
     import ray
 
+    # ray.init installs its own SIGTERM handler in the driver and shutdown leaves it there
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     env = {name: os.environ[name] for name in RAY_ENV_VARS if name in os.environ}
     kwargs: dict = {'include_dashboard': False, 'log_to_driver': False}
     if address is None:
@@ -165,3 +169,5 @@ def _run_on_ray(jobs, settings, workers, address, done) -> None:
                 done(pending.pop(ref), ray.get(ref))
     finally:
         ray.shutdown()
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
