@@ -22,6 +22,7 @@ from foothold_msgs_py.run_files import (
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
 from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
+from foothold_testing.synthetic_recordings import without_swing_targets
 from foothold_testing.viewer_js import decode_bag
 
 TERRAIN_SIZE_PX = 513  # 5.12 m: small, so the rim is scaled down with it
@@ -41,7 +42,7 @@ SURFACE_TOLERANCE_M = 0.01
 # /tf composes the URDF joints at the recorded joint angles. The simulator's ball centre is
 # PyBullet's link state, computed inside the last physics step before the joints moved: it
 # lags one physics step (2.5 ms): a stance foot barely moves in it, a swinging one up to 6 mm.
-STANCE_FOOT_TOLERANCE_M = 5e-4
+STANCE_FOOT_TOLERANCE_M = 2e-3  # a stance foot that slips moves up to ~1 mm in one step
 SWING_FOOT_TOLERANCE_M = 0.02  # a wrong joint angle or axis is off by 10 cm and more
 FEET = ('LF', 'RF', 'LH', 'RH')
 
@@ -134,7 +135,7 @@ def test_replaying_a_simulated_run_gives_the_same_footholds(
     )
     replayed = read_recording(next(Path(p) for p in stopped.paths_written if recording_suffix(p)))
     assert len(replayed.footholds) == len(original.footholds) > 0
-    assert replayed.footholds == original.footholds
+    assert replayed.footholds == without_swing_targets(original.footholds)
 
 
 def test_viewer_topics_decode_with_foxgloves_own_libraries(collected):

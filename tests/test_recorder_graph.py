@@ -15,6 +15,7 @@ from foothold_msgs_py.run_files import recording_path, recording_suffix, run_suf
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
+from foothold_testing.synthetic_recordings import without_swing_targets
 
 
 def test_service_misuse_answers_false_and_changes_nothing(
@@ -98,7 +99,7 @@ def test_replayed_bag_gives_the_same_footholds(ros_graph: GraphHarness, ros_node
     replayed = read_recording(
         next(p for p in map(Path, stopped.paths_written) if recording_suffix(p.name))
     )
-    assert replayed.footholds == original.footholds
+    assert replayed.footholds == without_swing_targets(original.footholds)
     assert replayed.meta.message_drops == {}
     replayed_path = Path(stopped.paths_written[0])
     with gzip.open(replayed_path, 'rt') as f:

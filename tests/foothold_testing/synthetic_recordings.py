@@ -121,3 +121,13 @@ def synthetic_recording(
         extra={'generator': 'foothold_testing.synthetic_recordings'},
     )
     return Recording(meta, tuple(footholds), track)
+
+
+def without_swing_targets(footholds) -> tuple:
+    """Footholds with their swing targets cleared: the bag does not carry /swing_target
+    (docs/recording_format.md), so a run replayed from its bag has none."""
+    import dataclasses
+
+    return tuple(
+        dataclasses.replace(f, nominal_target=None, commanded_target=None) for f in footholds
+    )

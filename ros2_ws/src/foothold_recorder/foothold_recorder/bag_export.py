@@ -15,6 +15,7 @@ from pathlib import Path
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
+from foothold_msgs_py.run_files import BAG_SUFFIX, recording_of, recording_path
 from foothold_recorder.bag import BagWriter, TopicInfo, bag_metadata
 from foothold_recorder.bag_recording import bag_states, has_foot_position
 from foothold_recorder.errors import BagFormatError, RecordingFormatError, ViewerError
@@ -139,7 +140,9 @@ def export_viewer_bag(
                 )
     report.footholds = recorder.footholds_started
     report.counts = dict(scene.counts)
-    _check_against_json(source.with_suffix('.json'), report)
+    stem = source.name[: -len(BAG_SUFFIX)] if source.name.endswith(BAG_SUFFIX) else source.stem
+    beside = recording_of(source.parent, stem) or recording_path(source.parent, stem)
+    _check_against_json(beside, report)
     return report
 
 

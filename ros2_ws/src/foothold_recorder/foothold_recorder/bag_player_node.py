@@ -88,13 +88,16 @@ class BagPlayerNode(Node):
         clock = PlaybackClock(self.rate)
         published = 0
         for message in read_bag(self.bag):
+            publisher = self._topic_publishers.get(message.topic)
+            if publisher is None:  # a topic skipped at start (its message package is missing)
+                continue
             delay = clock.delay_s(message.log_time_ns, time.monotonic())
             if delay:
                 time.sleep(delay)
             stamp = Clock()
             stamp.clock.sec, stamp.clock.nanosec = divmod(message.log_time_ns, 1_000_000_000)
             self._clock_publisher.publish(stamp)
-            self._topic_publishers[message.topic].publish(message.data)
+            publisher.publish(message.data)
             published += 1
         for publisher in self._topic_publishers.values():
             publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=ACK_TIMEOUT_S))

@@ -45,10 +45,9 @@ def test_export_adds_the_viewer_topics_and_keeps_every_message(old_run, tmp_path
 
     assert code == 0, capsys.readouterr().err
     printed = capsys.readouterr().out
-    recording = read_recording(recording_of(bag.parent, bag.stem))
-    assert (
-        f'footholds match {bag.with_suffix(".json").name} ({len(recording.footholds)})' in printed
-    )
+    beside = recording_of(bag.parent, bag.stem)
+    recording = read_recording(beside)
+    assert f'footholds match {beside.name} ({len(recording.footholds)})' in printed
     source = [(m.topic, m.data, m.log_time_ns) for m in read_bag(bag)]
     copied = [
         (m.topic, m.data, m.log_time_ns) for m in read_bag(out) if m.topic in {'/quadruped_state'}
