@@ -19,7 +19,7 @@ from ros_graph import GraphHarness
 from rosbags.highlevel import AnyReader
 
 from foothold_learning.closed_loop.foothold_scorers import TerrainHeightSource, make_scorer
-from foothold_msgs_py.run_files import bag_path, find_recordings, run_stem
+from foothold_msgs_py.run_files import bag_is_whole, bag_path, find_recordings, run_stem
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import (
     TerrainConfig,
@@ -200,6 +200,16 @@ def test_simulator_waits_for_a_slow_scorer_without_advancing_time(
     assert np.allclose(np.diff(sim), 0.01)  # and simulated time never jumped
 
 
+def _whole_runs(folder) -> list:
+    """Recordings whose bag is whole too (the recorder closes the bag after the JSON)."""
+    runs = []
+    for recording in find_recordings(folder):
+        bag = bag_path(recording.parent, run_stem(recording.name))
+        if bag.is_file() and bag_is_whole(bag):
+            runs.append(recording)
+    return runs
+
+
 def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path):
     out = tmp_path / 'worker' / 'recordings'
     graph = GraphHarness(tmp_path)
@@ -228,14 +238,14 @@ def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path)
             simulator_params={'foothold_selection': '/score_footholds'},
         )
         deadline = time.monotonic() + GUIDED_WALL_S
-        while time.monotonic() < deadline and not list(find_recordings(out)):
+        while time.monotonic() < deadline and not _whole_runs(out):
             if any(p.poll() is not None for p in graph.processes.values()):
                 break
             time.sleep(0.5)
         logs = {name: graph.log(name) for name in graph.processes}
     finally:
         graph.stop()
-    runs = list(find_recordings(out))
+    runs = _whole_runs(out)
     assert runs, logs
     recording = read_recording(runs[0])
     assert len(recording.footholds) >= 4, logs
