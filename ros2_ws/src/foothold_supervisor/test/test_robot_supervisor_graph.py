@@ -105,7 +105,11 @@ def test_supervisor_resets_records_stops_on_tilt_and_starts_next_run(
     stops = [e for e in events if e['event'] == 'stop']
     assert [e['reason'] for e in stops[:2]] == ['roll_pitch', 'roll_pitch']
     assert stops[0]['sim_time_s'] >= 3.0  # the stand-in tilts 3 s of sim time after the reset
-    assert kinds[kinds.index('stop') : kinds.index('stop') + 3] == ['stop', 'stop', 'reset']
+    # The unanswered stop is retried until answered (the stand-in answers one call at a time,
+    # so on a loaded machine a retry can time out behind the slow first one), then a reset.
+    after_first_stop = kinds[kinds.index('stop') :]
+    stops_in_a_row = next(i for i, kind in enumerate(after_first_stop) if kind != 'stop')
+    assert stops_in_a_row >= 2 and after_first_stop[stops_in_a_row] == 'reset', kinds
     assert 'stop_recording did not answer in time' in ros_graph.log('supervisor')
     for reset in resets:
         assert math.hypot(reset['x'], reset['y']) == pytest.approx(RIM_RADIUS_M)
