@@ -196,18 +196,9 @@ def run_walk_eval(args: argparse.Namespace) -> int:
     from foothold_learning.errors import ModelFileError, OutputExistsError, TerrainInputError
 
     torch.set_num_threads(args.threads)
-    folders = [args.terrains] if isinstance(args.terrains, str) else args.terrains
-    terrains = [
-        p
-        for folder in folders
-        for p in sorted(Path(folder).glob('*.json'))
-        if p.name != 'terrain_set.json'
-    ]
-    if not terrains:
-        raise TerrainInputError(
-            f'no terrains (<id>.json + .png) in {args.terrains}; make some with '
-            '`foothold terrain generate`'
-        )
+    from foothold_learning.closed_loop.walk_eval import terrain_files
+
+    terrains = terrain_files([args.terrains] if isinstance(args.terrains, str) else args.terrains)
     learned = [a for a in args.arms if a in ('svr', 'cnn')]
     if learned and not args.models:
         raise ModelFileError(f'arms {learned} need --models (a `foothold train` folder)')

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from foothold_learning.closed_loop.walk_eval import terrain_files  # noqa: F401 (re-exported)
 from foothold_learning.errors import FootholdLearningError
 
 NOMINAL = 'nominal'
@@ -70,24 +71,6 @@ class RoundResult:
 def round_seed(seed: int, k: int) -> int:
     """Seed of round k's collection trials."""
     return int(np.random.SeedSequence([seed, k]).generate_state(1, dtype=np.uint32)[0])
-
-
-def terrain_files(folders: Sequence[str]) -> list[Path]:
-    """The <id>.json terrains of folders (terrain_set.json is not one)."""
-    files = [
-        p
-        for folder in folders
-        for p in sorted(Path(folder).glob('*.json'))
-        if p.name != 'terrain_set.json'
-    ]
-    if not files:
-        from foothold_learning.errors import TerrainInputError
-
-        raise TerrainInputError(
-            f'no terrains (<id>.json + .png) in {", ".join(folders)}; make some with '
-            '`foothold terrain generate`'
-        )
-    return files
 
 
 def pooled_crossing(table: dict, arm: str) -> float:

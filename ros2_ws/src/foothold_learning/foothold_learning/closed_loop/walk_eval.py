@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -94,6 +95,22 @@ class TrialResult:
         out = asdict(self)
         out['fell'], out['crossed'] = self.fell, self.crossed
         return out
+
+
+def terrain_files(folders: Sequence[str]) -> list[Path]:
+    """The <id>.json terrains of folders (terrain_set.json is not one)."""
+    files = [
+        p
+        for folder in folders
+        for p in sorted(Path(folder).glob('*.json'))
+        if p.name != 'terrain_set.json'
+    ]
+    if not files:
+        raise TerrainInputError(
+            f'no terrains (<id>.json + .png) in {", ".join(folders)}; make some with '
+            '`foothold terrain generate`'
+        )
+    return files
 
 
 def trial_seed(set_seed: int, terrain_index: int, run_index: int) -> int:
