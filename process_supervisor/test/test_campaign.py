@@ -66,6 +66,13 @@ def test_non_campaign_folder_is_refused(tmp_path: Path) -> None:
         Campaign.open(tmp_path)
 
 
+def _without_disk(path: Path) -> dict:
+    info = json.loads(path.read_text(encoding='utf-8'))
+    assert 'campaign_id' in info and 'created' in info
+    info.pop('disk', None)
+    return info
+
+
 @pytest.mark.slow
 def test_resume_continues_without_overwriting(
     open_supervisor, fast_supervisor_config, tmp_path: Path
@@ -78,10 +85,14 @@ def test_resume_continues_without_overwriting(
     first.stop()
     first.campaign.close()
     events_before = (folder / 'events.jsonl').read_bytes()
+    # campaign.json's `disk` figures are restated at every session end; the rest must stay.
+    info_before = _without_disk(folder / 'campaign.json')
+    disk_before = json.loads((folder / 'campaign.json').read_text(encoding='utf-8'))['disk']
     files_before = {
         p: p.read_bytes()
         for p in folder.rglob('*')
-        if p.is_file() and p.name not in ('summary.json', 'campaign.lock', 'events.jsonl')
+        if p.is_file()
+        and p.name not in ('summary.json', 'campaign.lock', 'events.jsonl', 'campaign.json')
     }
     assert any(p.suffix == '.mcap' for p in files_before)
 
@@ -95,6 +106,9 @@ def test_resume_continues_without_overwriting(
     assert (folder / 'events.jsonl').read_bytes().startswith(events_before)
     for path, data in files_before.items():
         assert path.read_bytes() == data, f'{path} was changed'
+    assert _without_disk(folder / 'campaign.json') == info_before
+    disk_after = json.loads((folder / 'campaign.json').read_text(encoding='utf-8'))['disk']
+    assert disk_after['bytes_in_whole_runs'] >= disk_before['bytes_in_whole_runs'] > 0
     assert (folder / 'recordings' / 's002-w0').is_dir()
     assert summary['sessions'] == ['s001', 's002']
     picks = [
