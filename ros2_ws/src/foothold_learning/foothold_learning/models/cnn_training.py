@@ -75,7 +75,6 @@ class CnnRegressor(CnnEstimator):
         target, learnt on the heavy slips (slip > HEAVY_SLIP_BOUNDARY_M) only.
         """
         cfg = self._seeded()
-        generator = torch.Generator().manual_seed(cfg.seed)
         slip = np.asarray(slip_m, dtype=np.float64)
         mean, std = float(slip.mean()), float(slip.std()) or 1.0
         inputs = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
@@ -96,65 +95,34 @@ class CnnRegressor(CnnEstimator):
             tensors = (inputs, torch.from_numpy(np.ascontiguousarray(state)))
         targets = torch.from_numpy(((slip - mean) / std).astype(np.float32))
         extra = _direction_targets(direction_rad, slip) if with_direction else ()
-        loader = DataLoader(
-            TensorDataset(*tensors, targets, *extra),
-            batch_size=cfg.batch_size,
-            shuffle=True,
-            generator=generator,
-        )
-        optimiser = torch.optim.Adam(
-            model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay
-        )
-        loss_fn = nn.MSELoss()
+        mse = nn.MSELoss()
+
+        def batch_loss(net: FootholdCnn, batch: list[torch.Tensor]) -> torch.Tensor:
+            if not with_direction:
+                *batch_x, batch_y = batch
+                return mse(net.forward_standardised(*batch_x), batch_y)
+            *batch_x, batch_y, unit, heavy = batch
+            slip_out, direction = net.forward_with_direction(*batch_x)
+            # squared error of (cos, sin) on the heavy slips of the batch only
+            error = ((direction - unit) ** 2).sum(dim=1) * heavy
+            aux = error.sum() / heavy.sum().clamp(min=1.0)
+            return mse(slip_out, batch_y) + cfg.direction_weight * aux
+
         has_val = val_heightmaps is not None and len(val_heightmaps) > 0
-        history: list[dict] = []
-        best_score, best_state, best_epoch, stale = np.inf, None, 0, 0
-        epochs = tqdm(
-            range(1, cfg.epochs + 1),
-            desc='cnn',
-            unit='epoch',
-            disable=not self.progress,
-            leave=False,
+
+        def record(net: FootholdCnn) -> tuple[dict, float]:
+            out = {'train_rmse_m': rmse(predict_patches(net, heightmaps, state=state), slip)}
+            if not has_val:
+                return out, out['train_rmse_m']
+            predicted = predict_patches(net, val_heightmaps, state=val_state)
+            out['val_rmse_m'] = rmse(predicted, val_slip_m)
+            return out, out['val_rmse_m']
+
+        history, best_epoch = fit_best_epoch(
+            model, (*tensors, targets, *extra), batch_loss, record, cfg, has_val, self.progress
         )
-        for epoch in epochs:
-            model.train()
-            for batch in loader:
-                optimiser.zero_grad()
-                if with_direction:
-                    *batch_x, batch_y, unit, heavy = batch
-                    slip_out, direction = model.forward_with_direction(*batch_x)
-                    # squared error of (cos, sin) on the heavy slips of the batch only
-                    error = ((direction - unit) ** 2).sum(dim=1) * heavy
-                    aux = error.sum() / heavy.sum().clamp(min=1.0)
-                    loss = loss_fn(slip_out, batch_y) + cfg.direction_weight * aux
-                else:
-                    *batch_x, batch_y = batch
-                    loss = loss_fn(model.forward_standardised(*batch_x), batch_y)
-                loss.backward()
-                optimiser.step()
-            record = {
-                'epoch': epoch,
-                'train_rmse_m': rmse(predict_patches(model, heightmaps, state=state), slip),
-            }
-            score = record['train_rmse_m']
-            if has_val:
-                record['val_rmse_m'] = rmse(
-                    predict_patches(model, val_heightmaps, state=val_state), val_slip_m
-                )
-                score = record['val_rmse_m']
-            history.append(record)
-            epochs.set_postfix({k: f'{v:.4f}' for k, v in record.items() if k != 'epoch'})
-            if score < best_score:
-                best_score, best_epoch, stale = score, epoch, 0
-                best_state = copy.deepcopy(model.state_dict())
-            else:
-                stale += 1
-                if has_val and cfg.patience_epochs and stale >= cfg.patience_epochs:
-                    break
-        if has_val and best_state is not None:
-            model.load_state_dict(best_state)
         self.history_ = history
-        self.best_epoch_ = best_epoch if has_val else history[-1]['epoch']
+        self.best_epoch_ = best_epoch
         self.model_ = model.eval()
         self.n_epochs_run_ = len(self.history_)
         return self
@@ -166,25 +134,21 @@ class CnnRegressor(CnnEstimator):
 
 def fit_best_epoch(
     model: FootholdCnn,
-    inputs: torch.Tensor,
-    targets: torch.Tensor,
-    loss_fn: nn.Module,
+    tensors: tuple[torch.Tensor, ...],
+    batch_loss: Callable[[FootholdCnn, list[torch.Tensor]], torch.Tensor],
     record: Callable[[FootholdCnn], tuple[dict, float]],
     cfg: CnnTrainConfig,
     has_val: bool,
     progress: bool = True,
 ) -> tuple[list[dict], int]:
-    """Adam on `loss_fn(model.forward_standardised(x), y)` in seeded batches; after each epoch
+    """Adam on `batch_loss(model, batch)` over seeded batches of `tensors`; after each epoch
     `record(model)` gives the epoch's logged values and its score (lower is better; the
     validation one when there is a validation set). The weights of the best-scoring epoch
     are kept (early stopping after cfg.patience_epochs without improvement). Returns the
-    history and the kept epoch."""
+    history and the kept epoch (the last one without a validation set)."""
     generator = torch.Generator().manual_seed(cfg.seed)
     loader = DataLoader(
-        TensorDataset(inputs, targets),
-        batch_size=cfg.batch_size,
-        shuffle=True,
-        generator=generator,
+        TensorDataset(*tensors), batch_size=cfg.batch_size, shuffle=True, generator=generator
     )
     optimiser = torch.optim.Adam(
         model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay
@@ -196,10 +160,9 @@ def fit_best_epoch(
     )
     for epoch in epochs:
         model.train()
-        for batch_x, batch_y in loader:
+        for batch in loader:
             optimiser.zero_grad()
-            loss = loss_fn(model.forward_standardised(batch_x), batch_y)
-            loss.backward()
+            batch_loss(model, batch).backward()
             optimiser.step()
         values, score = record(model)
         history.append({'epoch': epoch, **values})

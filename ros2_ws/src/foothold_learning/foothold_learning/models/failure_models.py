@@ -95,11 +95,17 @@ class CnnFailureClassifier(CnnEstimator):
                 return out, out['val_log_loss']
             return out, out['train_log_loss']
 
+        bce = nn.BCEWithLogitsLoss()
+
+        def batch_loss(net: FootholdCnn, batch: list[torch.Tensor]) -> torch.Tensor:
+            batch_x, batch_y = batch
+            return bce(net.forward_standardised(batch_x), batch_y)
+
+        inputs = torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32))
         self.history_, self.best_epoch_ = fit_best_epoch(
             model,
-            torch.from_numpy(np.ascontiguousarray(heightmaps, dtype=np.float32)),
-            torch.from_numpy(labels),
-            nn.BCEWithLogitsLoss(),
+            (inputs, torch.from_numpy(labels)),
+            batch_loss,
             record,
             cfg,
             has_val,
