@@ -58,6 +58,7 @@ def run_improve(args: argparse.Namespace) -> int:
         backend=args.backend,
         ray_address=args.ray_address,
         train_args=tuple(shlex.split(args.train_args)),
+        explore_radius_m=args.explore_radius_m,
     )
     out.mkdir(parents=True, exist_ok=True)
 
@@ -74,6 +75,20 @@ def run_improve(args: argparse.Namespace) -> int:
     print(files[0].read_text())
     print(f'wrote {", ".join(p.name for p in files)} and improve.json to {out}')
     return 0
+
+
+def explore_radius(text: str) -> float:
+    """Type: an explore radius within the foothold selector's reach."""
+    from foothold_sim.exploration import explore_radius_problem
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    problem = explore_radius_problem(value)
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem)
+    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -113,6 +128,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         '--patience', type=values.AT_LEAST_ONE, default=1, help='rounds without gain (1)'
+    )
+    parser.add_argument(
+        '--explore-radius-m',
+        type=explore_radius,
+        default=0.0,
+        help='collection swings go to a random candidate within R of the chosen foothold (0)',
     )
     parser.add_argument('--workers', type=values.AT_LEAST_ONE, default=1, help='processes (1)')
     parser.add_argument('--backend', choices=BACKENDS, default='local', help='local or ray')

@@ -7,11 +7,14 @@ import json
 import math
 
 import h5py
+import numpy as np
 import pytest
 
 from foothold_learning.closed_loop.improve import pooled_crossing, round_seed, should_stop
 from foothold_learning.closed_loop.improve_report import markdown, pooled
+from foothold_learning.closed_loop.walk_eval import make_specs, run_trial
 from foothold_learning.improve_cli import main
+from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
 
@@ -63,12 +66,14 @@ def test_two_rounds_collect_with_the_previous_scorer_and_append(tmp_path):
             '--rim-diameter-m', '0.3',
             '--seed', '5',
             '--patience', '2',
+            '--explore-radius-m', '0.04',
             # a few dozen footholds: no heavy slip to rebalance on, keep the flagged rows
             '--train-args', '--no-rebalance --filters',
         ]
     )  # fmt: skip
     assert code == 0
     summary = json.loads((out / 'improve.json').read_text())
+    assert summary['config']['explore_radius_m'] == 0.04
     first, second = summary['rounds']
     assert (first['collect_arm'], second['collect_arm']) == ('nominal', 'svr')
     assert first['recordings'] == second['recordings'] == 3
@@ -81,3 +86,33 @@ def test_two_rounds_collect_with_the_previous_scorer_and_append(tmp_path):
     assert (out / 'improve_curve.png').stat().st_size > 0
     assert not math.isnan(second['crossing_share'])
     assert '| 1 | svr | 3 |' in (out / 'improve.md').read_text()
+
+
+def _first_touchdowns(folder) -> np.ndarray:
+    (path,) = sorted(folder.glob('*.json*'))
+    return np.array([f.foot_position[0, :2] for f in read_recording(path).footholds])
+
+
+@pytest.mark.slow
+def test_collection_explores_around_the_arms_choice_and_radius_0_changes_nothing(tmp_path):
+    save_terrain(generate_terrain(TerrainConfig(size_px=257), seed=1), tmp_path / 't')
+    (spec,) = make_specs([tmp_path / 't' / 'terrain_000.json'], 1, 5, 0.3)
+    walks = {}
+    for name, radius in (('plain', None), ('zero', 0.0), ('explore', 0.05), ('again', 0.05)):
+        extra = {} if radius is None else {'explore_radius_m': radius}
+        run_trial(spec, 'nominal', None, 0.3, tmp_path / name, **extra)
+        walks[name] = _first_touchdowns(tmp_path / name)
+    assert np.array_equal(walks['plain'], walks['zero'])  # radius 0: the nominal crawl
+    assert np.array_equal(walks['explore'], walks['again'])  # seeded by the trial
+    n = min(len(walks['plain']), len(walks['explore']))
+    assert n > 8
+    moved = np.hypot(*(walks['explore'][4:n] - walks['plain'][4:n]).T)
+    assert np.median(moved) > 0.01  # the swings after the start went elsewhere
+
+
+def test_an_explore_radius_beyond_the_reach_is_refused_in_one_line(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(['improve', '--train-terrains', 'a', '--heldout-terrains', 'b', '--out', 'c',
+              '--explore-radius-m', '0.5'])  # fmt: skip
+    assert exit_info.value.code == 2
+    assert "foothold selector's reach" in capsys.readouterr().err

@@ -6,6 +6,10 @@ among the candidates that pass the selector's reach and support filters: the dat
 the footholds a planner with that grid could choose, not only the crawl's own. Radius 0 is not
 an explorer at all: the gait keeps its nominal footholds and no random number is drawn.
 
+`ExploreAround` puts exploration on top of another chooser (a scorer's selector): the random
+candidate is drawn around the foothold that chooser picked, so the data lie where that planner
+steps and around it.
+
 `TargetLog` wraps whatever chooses the footholds (nothing, an Explorer, a scorer's selector)
 and keeps each swing's nominal and commanded foothold for the recorder (topic swing_target).
 """
@@ -86,6 +90,24 @@ class Explorer:
             self.fallbacks += 1
             return context.nominal_xy.copy()
         return points[choices[int(self._rng.integers(choices.size))]].copy()
+
+
+class ExploreAround:
+    """Gait foothold selector: `explorer`'s random candidate around `inner`'s choice."""
+
+    def __init__(
+        self, inner: Callable[[SwingContext], np.ndarray] | None, explorer: Explorer
+    ) -> None:
+        """`inner` None explores around the nominal foothold (as `explorer` alone does)."""
+        self.inner = inner
+        self.explorer = explorer
+
+    def __call__(self, context: SwingContext) -> np.ndarray:
+        """The commanded foothold xy (2,) of this swing."""
+        if self.inner is None:
+            return self.explorer(context)
+        chosen = np.asarray(self.inner(context), dtype=np.float64).reshape(2)
+        return self.explorer(replace(context, nominal_xy=chosen))
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ import pytest
 from foothold_sim.errors import GaitError
 from foothold_sim.exploration import (
     MAX_EXPLORE_RADIUS_M,
+    ExploreAround,
     Explorer,
     TargetLog,
     explore_radius_problem,
@@ -46,6 +47,22 @@ def test_explorer_picks_only_filtered_grid_candidates_within_its_radius() -> Non
     assert picked <= allowed
     assert len(picked) > 0.8 * len(allowed)  # spread over the allowed candidates
     assert max(np.hypot(*(c - context.nominal_xy)) for c in chosen) <= 0.06 + 1e-9
+
+
+def test_exploring_around_a_planner_draws_near_its_choice_and_alone_near_nominal() -> None:
+    context = rf_context()
+    planned = context.nominal_xy + np.array([-0.05, 0.02])  # the planner moved the foot
+    around = ExploreAround(lambda ctx: planned, Explorer(0.04, seed=3))
+    reference = FootholdSelector(lambda *a: None, SelectionConfig(radius_m=0.04))
+    shifted = SwingContext(**{**vars(context), 'nominal_xy': planned})
+    points, keep = reference.filtered(shifted)
+    allowed = {tuple(np.round(p, 9)) for p in points[keep]}
+    chosen = [around(context) for _ in range(200)]
+    assert {tuple(np.round(c, 9)) for c in chosen} <= allowed
+    assert max(np.hypot(*(c - planned)) for c in chosen) <= 0.04 + 1e-9
+    assert max(np.hypot(*(c - context.nominal_xy)) for c in chosen) > 0.04  # not nominal's
+    alone, plain = ExploreAround(None, Explorer(0.04, seed=3)), Explorer(0.04, seed=3)
+    assert all(np.array_equal(alone(context), plain(context)) for _ in range(20))
 
 
 def test_explorer_is_reproducible_per_seed_and_reseeds_per_run() -> None:

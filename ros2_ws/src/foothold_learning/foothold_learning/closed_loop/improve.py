@@ -2,7 +2,9 @@
 
 Round 0 walks the training terrains with the nominal crawl. Round k >= 1 walks them with the
 round k-1 scorer choosing the footholds, so the new data comes from where the scorer steps.
-Every round then
+With --explore-radius-m R > 0 every collection swing goes to a
+seeded random candidate within R of the foothold the round's arm chose (exploration, as in
+`foothold collect`); the held-out trials never explore. Every round then
 1. records its trials as ordinary recordings (`ROUND/recordings/<arm>/`),
 2. adds them to the dataset of the previous round (`ROUND/dataset.h5`, `foothold dataset build
    --append` on a copy: earlier rounds' files are never changed),
@@ -53,6 +55,7 @@ class ImproveConfig:
     backend: str = 'local'
     ray_address: str | None = None
     train_args: tuple[str, ...] = ()  # extra `foothold train` flags, e.g. ('--epochs', '20')
+    explore_radius_m: float = 0.0  # collection only: random candidate around the arm's choice
 
 
 @dataclass
@@ -92,10 +95,10 @@ def should_stop(shares: Sequence[float], min_gain: float, patience: int) -> bool
     return all(not (s > best_before + min_gain) for s in shares[-patience:])
 
 
-def _walk(specs, arms, models, config: ImproveConfig, record_root):
+def _walk(specs, arms, models, config: ImproveConfig, record_root, explore_radius_m=0.0):
     from foothold_learning.closed_loop.walk_eval_runner import JobSettings, TrialJob, run_jobs
 
-    settings = JobSettings(models, config.rim_diameter_m, record_root, None, 1)
+    settings = JobSettings(models, config.rim_diameter_m, record_root, None, 1, explore_radius_m)
     jobs = [TrialJob(spec, arm) for spec in specs for arm in arms]
     return run_jobs(jobs, settings, config.workers, config.backend, config.ray_address)
 
@@ -121,7 +124,8 @@ def run_round(
         round_seed(config.seed, k),
         config.rim_diameter_m,
     )
-    _walk(train_specs, [arm], prev_models, config, str(folder / 'recordings'))
+    recordings_dir = str(folder / 'recordings')
+    _walk(train_specs, [arm], prev_models, config, recordings_dir, config.explore_radius_m)
     recordings = sorted((folder / 'recordings').rglob('*.json*'))
     dataset = folder / 'dataset.h5'
     if previous is None:

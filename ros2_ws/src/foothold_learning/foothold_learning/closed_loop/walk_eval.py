@@ -221,6 +221,15 @@ def _monitor(terrain):
     return DeviationMonitor(DeviationThresholds(), 0.5 * (x_max - x_min), 0.5 * (y_max - y_min))
 
 
+def _explorer(spec: TrialSpec, selector, radius_m: float):
+    """Exploration around `selector`'s choice (None: the nominal foothold), seeded by the
+    trial's seed and start pose as the simulator seeds a run."""
+    from foothold_sim.exploration import ExploreAround, Explorer, run_seed
+
+    seed = run_seed(spec.seed, spec.x_m, spec.y_m, spec.yaw_rad)
+    return ExploreAround(selector, Explorer(radius_m, seed=seed))
+
+
 def run_trial(
     spec: TrialSpec,
     arm: str,
@@ -229,10 +238,13 @@ def run_trial(
     record_dir: Path | None = None,
     gait_config=None,
     selection_config=None,
+    explore_radius_m: float = 0.0,
 ) -> TrialResult:
     """Walk one trial with one arm; `scorer` None = nominal footholds; `gait_config` None =
     the crawl's defaults (a `foothold_sim.gait.GaitConfig` otherwise, the same for every arm);
-    `selection_config` None = the selector's defaults (`SelectionConfig`)."""
+    `selection_config` None = the selector's defaults (`SelectionConfig`). With
+    `explore_radius_m` > 0 each swing goes to a random candidate within that radius of the
+    arm's own choice (collection data around where the arm steps, seeded by the trial)."""
     from foothold_learning import contract
     from foothold_learning.closed_loop.walk_eval_feet import (
         GaitStanceLog,
@@ -267,6 +279,8 @@ def run_trial(
                 else FootholdSelector(scorer, selection_config)
             )
             world.gait.foothold_selector = selector
+        if explore_radius_m > 0.0:
+            world.gait.foothold_selector = _explorer(spec, selector, explore_radius_m)
         world.reset_robot(spec.x_m, spec.y_m, spec.yaw_rad)
         tracker = GaitStanceLog(terrain, world.robot.foot_radius_m)
         gait = world.gait

@@ -38,6 +38,7 @@ class JobSettings:
     record_root: str | None  # OUT/recordings, or None
     gait_config: object  # foothold_sim.gait.GaitConfig or None
     threads: int = 1
+    explore_radius_m: float = 0.0  # > 0: collection around each arm's choice
 
 
 _PROCESS_CACHE: dict = {}  # (arm, models folder) -> (predictor, inputs), per process
@@ -79,7 +80,13 @@ def run_job(job: TrialJob, settings: JobSettings, cache: dict | None = None):
     scorer = scorer_for(job, settings.models, cache)
     record = Path(settings.record_root) / job.arm if settings.record_root else None
     return run_trial(
-        job.spec, job.arm, scorer, settings.rim_diameter_m, record, settings.gait_config
+        job.spec,
+        job.arm,
+        scorer,
+        settings.rim_diameter_m,
+        record,
+        settings.gait_config,
+        explore_radius_m=settings.explore_radius_m,
     )
 
 
