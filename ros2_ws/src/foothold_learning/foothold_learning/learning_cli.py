@@ -285,18 +285,23 @@ def _report(args: argparse.Namespace) -> int:
 
     if args.campaign is not None:
         inputs = ReportInputs.from_campaign(args.campaign)
-        if args.walk_eval is not None:
-            inputs = dataclasses.replace(inputs, walk_eval=args.walk_eval)
+        given = {'walk_eval': args.walk_eval, 'improve': args.improve}
+        inputs = dataclasses.replace(inputs, **{k: v for k, v in given.items() if v is not None})
         default_out = Path(args.campaign) / REPORT_FILE
     else:
         inputs = ReportInputs(
-            args.dataset, args.models, args.evaluation, args.scoremaps, args.walk_eval
+            args.dataset,
+            args.models,
+            args.evaluation,
+            args.scoremaps,
+            args.walk_eval,
+            args.improve,
         )
         default_out = Path(REPORT_FILE)
     if all(v is None for v in vars(inputs).values()):
         raise FootholdLearningError(
             'nothing to report: give --campaign or some of '
-            '--dataset/--models/--evaluation/--scoremaps/--walk-eval'
+            '--dataset/--models/--evaluation/--scoremaps/--walk-eval/--improve'
         )
     missing = [str(v) for v in vars(inputs).values() if v is not None and not Path(v).exists()]
     if missing:
@@ -562,7 +567,7 @@ def _add_report(subparsers) -> None:
         '--campaign',
         type=Path,
         default=None,
-        help='directory with dataset.h5, models/, evaluation/, scoremaps/, walk_eval/',
+        help='directory with dataset.h5, models/, evaluation/, scoremaps/, walk_eval/, improve/',
     )
     p.add_argument('--dataset', type=Path, default=None)
     p.add_argument('--models', type=Path, default=None)
@@ -574,6 +579,13 @@ def _add_report(subparsers) -> None:
         default=None,
         help='a `foothold walk-eval --out` folder (default with --campaign: '
         '<campaign>/walk_eval if it exists)',
+    )
+    p.add_argument(
+        '--improve',
+        type=Path,
+        default=None,
+        help='a `foothold improve --out` folder: its per-round table and curve (default with '
+        '--campaign: <campaign>/improve if it exists)',
     )
     p.add_argument('--out', type=Path, default=None, help='default: <campaign>/report.html')
     p.set_defaults(func=functools.partial(_guarded, 'report', _report))

@@ -14,6 +14,7 @@ from foothold_learning.closed_loop.improve import pooled_crossing, round_seed, s
 from foothold_learning.closed_loop.improve_report import markdown, pooled
 from foothold_learning.closed_loop.walk_eval import make_specs, run_trial
 from foothold_learning.improve_cli import main
+from foothold_learning.learning_cli import main as learning_main
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
@@ -86,6 +87,11 @@ def test_two_rounds_collect_with_the_previous_scorer_and_append(tmp_path):
     assert (out / 'improve_curve.png').stat().st_size > 0
     assert not math.isnan(second['crossing_share'])
     assert '| 1 | svr | 3 |' in (out / 'improve.md').read_text()
+    # `foothold report` shows the per-round table and curve
+    assert learning_main(['report', '--improve', str(out), '--out', str(tmp_path / 'r.html')]) == 0
+    page = (tmp_path / 'r.html').read_text()
+    assert 'alt="improve curve" src="data:image/png;base64,' in page
+    assert '<td>svr</td>' in page and 'explore radius 0.04 m' in page
 
 
 def _first_touchdowns(folder) -> np.ndarray:

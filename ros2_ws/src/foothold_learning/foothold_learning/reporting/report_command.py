@@ -24,6 +24,7 @@ from foothold_learning.evaluation.paired import format_ci
 from foothold_learning.models.splits import SLIP_BOUNDARY_M
 from foothold_learning.models.train_command import TRAINING_FIGURE
 from foothold_learning.reporting.figures import plot_slip_histogram
+from foothold_learning.reporting.improve_section import IMPROVE_DIR, improve_section
 from foothold_learning.reporting.tables import NOT_SHOWN, fmt, set_heading
 from foothold_learning.reporting.walk_eval_section import WALK_EVAL_DIR, walk_eval_section
 
@@ -45,11 +46,12 @@ class ReportInputs:
     evaluation: Path | None = None
     scoremaps: Path | None = None
     walk_eval: Path | None = None
+    improve: Path | None = None
 
     @classmethod
     def from_campaign(cls, campaign: str | Path) -> ReportInputs:
         """Campaign layout: dataset.h5 (or the one *.h5), models/, evaluation/, scoremaps/,
-        walk_eval/."""
+        walk_eval/, improve/."""
         root = Path(campaign)
         if not root.is_dir():
             what = 'is a file, not a folder' if root.exists() else 'does not exist'
@@ -63,7 +65,7 @@ class ReportInputs:
         )
         sub = {
             name: (root / name if (root / name).is_dir() else None)
-            for name in ('models', 'evaluation', 'scoremaps', WALK_EVAL_DIR)
+            for name in ('models', 'evaluation', 'scoremaps', WALK_EVAL_DIR, IMPROVE_DIR)
         }
         return cls(datasets[0] if datasets else None, **sub)
 
@@ -317,6 +319,8 @@ def write_report(
         sections.append(_scoremap_section(Path(inputs.scoremaps)))
     if inputs.walk_eval is not None:
         sections.append(walk_eval_section(Path(inputs.walk_eval), _image))
+    if inputs.improve is not None:
+        sections.append(improve_section(Path(inputs.improve), _image))
     page = (
         f'<!DOCTYPE html><html><head><meta charset="utf-8"><title>Foothold report'
         f'</title><style>{STYLE}</style></head><body>{"".join(sections)}</body></html>'
