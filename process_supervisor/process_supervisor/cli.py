@@ -133,6 +133,12 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         ' (docs/viewer.md)',
     )
     add(
+        '--bag-states',
+        action='store_true',
+        help='write the /quadruped_state stream into every bag too, so that a bag alone replays'
+        ' and rebuilds its run (about 55 kB more per foothold; docs/recording_format.md)',
+    )
+    add(
         '--runs-per-graph',
         type=int,
         default=DEFAULT_RUNS_PER_GRAPH,
@@ -248,7 +254,10 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
             ray_config_from_args(args)  # bad --ray-* flags: refused before the campaign folder
         terrains = load_terrain_set(args.terrains) if args.terrains is not None else None
         builder = graph_builder or RosGraph(
-            args.install, args.graph_process, viewer_topics=not args.no_viewer_topics
+            args.install,
+            args.graph_process,
+            viewer_topics=not args.no_viewer_topics,
+            bag_states=args.bag_states,
         )
         check = getattr(builder, 'check', None)
         if check is not None:

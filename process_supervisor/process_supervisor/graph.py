@@ -82,11 +82,15 @@ def node_executable(install_dir: Path, package: str, executable: str) -> Path:
 
 
 def ros_graph_commands(
-    launch: GraphLaunch, install_dir: Path = DEFAULT_INSTALL_DIR, viewer_topics: bool = True
+    launch: GraphLaunch,
+    install_dir: Path = DEFAULT_INSTALL_DIR,
+    viewer_topics: bool = True,
+    bag_states: bool = False,
 ) -> list[Command]:
     """The simulator, robot supervisor and recorder commands of one graph start.
 
-    `viewer_topics` False: bags without /tf, /footholds, ... (docs/viewer.md).
+    `viewer_topics` False: bags without /tf, /footholds, ... (docs/viewer.md); `bag_states`
+    True: bags with the /quadruped_state stream too (docs/recording_format.md).
     """
     exe = {name: str(node_executable(install_dir, pkg, ex)) for name, pkg, ex in GRAPH_NODES}
     terrain = str(launch.terrain.png)
@@ -143,6 +147,7 @@ def ros_graph_commands(
                 f'reproducible:={"true" if launch.runs else "false"}',
                 '-p',
                 f'viewer_topics:={"true" if viewer_topics else "false"}',
+                *(('-p', 'bag_states:=true') if bag_states else ()),
             ),
         ),
     ]
@@ -156,16 +161,19 @@ class RosGraph:
         install_dir: Path = DEFAULT_INSTALL_DIR,
         graph_process: GraphProcess | str = DEFAULT_GRAPH_PROCESS,
         viewer_topics: bool = True,
+        bag_states: bool = False,
     ) -> None:
         """Use the executables under install_dir; `graph_process` one or three (graph_process);
-        `viewer_topics` False records bags without the viewer topics."""
+        `viewer_topics` False records bags without the viewer topics, `bag_states` True bags
+        with the state stream."""
         self.install_dir = Path(install_dir)
         self.graph_process = GraphProcess(graph_process)
         self.viewer_topics = viewer_topics
+        self.bag_states = bag_states
 
     def node_commands(self, launch: GraphLaunch) -> list[Command]:
         """The three node commands of this start (composed into one by __call__ if asked)."""
-        return ros_graph_commands(launch, self.install_dir, self.viewer_topics)
+        return ros_graph_commands(launch, self.install_dir, self.viewer_topics, self.bag_states)
 
     def __call__(self, launch: GraphLaunch) -> list[Command]:
         """The commands for this start: the three nodes, or the one composed graph."""

@@ -12,7 +12,7 @@ from foothold_msgs_py.quadruped_state_cdr import (
     decode_quadruped_state,
 )
 from foothold_msgs_py.twist_cdr import TwistDecodeError, decode_twist
-from foothold_recorder.bag import BagMessage, bag_metadata, read_bag
+from foothold_recorder.bag import BagMessage, bag_metadata, bag_topics, read_bag
 from foothold_recorder.errors import BagFormatError
 from foothold_recorder.recording import Recording, RunRecorder, command_from_twist
 from foothold_recorder.run_session import RUN_END_METADATA, RUN_METADATA, add_state
@@ -53,6 +53,12 @@ def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
         raise BagFormatError(
             f'{path}: no {RUN_METADATA!r} metadata; only bags written by the '
             'Foothold recorder carry the terrain and run identity.'
+        )
+    if STATE_TOPIC not in bag_topics(path):
+        raise BagFormatError(
+            f'{path}: no {STATE_TOPIC} stream; the bag was recorded without the states '
+            "(the default: they are in the run's .json.gz), read that file instead, or record "
+            'with --bag-states for bags that rebuild their run alone'
         )
     recorder = RunRecorder(
         run['terrain_id'], run['run_id'], date=run['date'], terrain=binding_from_metadata(run)

@@ -36,7 +36,7 @@ from foothold_recorder.topics import (
 from foothold_recorder.viewer_messages import ROBOT_DESCRIPTION_TOPIC, SCORES_TOPIC
 
 SPIN_TIMEOUT_S = 0.1
-START_ONLY_PARAMETERS = frozenset({'output_dir', 'terrain_dir', 'viewer_topics'})
+START_ONLY_PARAMETERS = frozenset({'output_dir', 'terrain_dir', 'viewer_topics', 'bag_states'})
 
 
 class RecorderNode(Node):
@@ -76,6 +76,15 @@ class RecorderNode(Node):
                 'false: the state and cmd_vel only.'
             ),
         )
+        self.declare_parameter(
+            'bag_states',
+            False,
+            ParameterDescriptor(
+                description='Write the /quadruped_state stream into every bag too (the bag then '
+                'replays and rebuilds the run alone, about 55 kB more per foothold); false: the '
+                'JSON recording holds the states, the bag the viewer topics and /cmd_vel.'
+            ),
+        )
         output_dir = self.get_parameter('output_dir').value
         if not output_dir:
             raise SystemExit(
@@ -89,6 +98,7 @@ class RecorderNode(Node):
                     terrain_dir=self.get_parameter('terrain_dir').value or None,
                     reproducible=bool(self.get_parameter('reproducible').value),
                     viewer_topics=bool(self.get_parameter('viewer_topics').value),
+                    bag_states=bool(self.get_parameter('bag_states').value),
                 )
             )
         except OutputDirError as err:  # the node is the shell: it turns errors into an exit

@@ -31,23 +31,27 @@ from foothold_recorder.errors import (
     RecordingFormatError,
 )
 from foothold_recorder.ndarray_json import decode_ndarray, encode_ndarray
+from foothold_recorder.precision import STORED_DTYPE, compact, rounded
 
 FORMAT_NAME = 'foothold_recording'
 # 2: footholds carry foot_centre (the ball centre) and meta.terrain the terrain's png_sha256.
 # 3: a foothold is one stance (foothold_msgs_py.stance: contact flicker does not cut it), and
 #    carries the swing's nominal_target and commanded_target when the simulator sent them;
 #    the document is written gzip-compressed as <run_id>.json.gz (plain .json still reads).
-FORMAT_VERSION = 3
-READABLE_VERSIONS = (1, 2, 3)  # version 1 loads with foot_centre and the terrain binding absent
+# 4: the physics arrays are float32 (foothold_recorder.precision), the stamps float64; the
+#    run's bag no longer holds the state stream by default (the JSON is its one full copy).
+FORMAT_VERSION = 4
+READABLE_VERSIONS = (1, 2, 3, 4)  # version 1 loads with foot_centre and the terrain binding absent
 GZIP_SUFFIX = '.gz'  # a writer given <name>.json.gz compresses; a reader looks at the bytes
 _GZIP_MAGIC = b'\x1f\x8b'
 # zlib level 6 (gzip's default): on a 262 s run (22 MB of JSON) 0.1 % larger than level 9 at
-# 90 % of its CPU (1.2 s); level 1 is 4 % larger. Base64 float64 leaves about 0.59 of the text.
+# 90 % of its CPU (1.2 s); level 1 is 4 % larger. Base64 float32 leaves about 0.53 of the text.
 GZIP_LEVEL = 6
 # Foot identifiers, in the order foothold_msgs/QuadrupedState lists its feet (FootState.msg).
 FOOT_IDS = ('LF', 'RF', 'LH', 'RH')
 
-# Array fields and their number of columns (0 = a 1-D array). All float64, SI units.
+# Array fields and their number of columns (0 = a 1-D array). SI units; read as float64,
+# stored float32 where that is exact (format 4: every column but the timestamps).
 FOOTHOLD_ARRAYS = {
     'timestamps': 0,  # s, sim time
     'foot_position': 3,  # m, world frame, contact point
@@ -314,8 +318,9 @@ class _OpenStance:
         self.start_s = start_s
         self.targets: tuple[np.ndarray, np.ndarray] | None = None  # (nominal, commanded)
 
-    def close(self, liftoff_observed: bool) -> Foothold:
+    def close(self, liftoff_observed: bool, dtype: type = STORED_DTYPE) -> Foothold:
         data = self.rows.columns()
+        data[:, 1:] = rounded(data[:, 1:], dtype)  # the stamps (column 0) stay float64
         centre = data[:, _CENTRE]
         # States without a ball centre (version-1 bags) give NaN rows: the field is absent.
         centre = None if np.isnan(centre).all() and centre.shape[0] else centre
@@ -353,8 +358,10 @@ class RunRecorder:
         date: str | None = None,
         terrain: Mapping[str, Any] | None = None,
         stance_min_air_s: float = STANCE_MIN_AIR_S,
+        dtype: type = STORED_DTYPE,
     ) -> None:
         self.terrain_id = terrain_id
+        self.dtype = dtype  # the physics values' precision (np.float64: as the messages had)
         self.terrain = dict(terrain) if terrain is not None else None
         self.run_id = run_id
         self.date = date if date is not None else utc_now_iso()
@@ -498,7 +505,7 @@ class RunRecorder:
             self._open[foot_id] = stance
             return stance
         if event is CLOSE:
-            self._closed.append(self._open.pop(foot_id).close(liftoff_observed=True))
+            self._closed.append(self._open.pop(foot_id).close(True, self.dtype))
         return None
 
     def add_swing_target(
@@ -524,9 +531,10 @@ class RunRecorder:
         if self._result is not None:
             return self._result
         # An open stance in a contact gap at the end: its lift-off is not confirmed either.
-        footholds = self._closed + [s.close(liftoff_observed=False) for s in self._open.values()]
+        footholds = self._closed + [s.close(False, self.dtype) for s in self._open.values()]
         footholds.sort(key=lambda f: f.index)
         data = self._global.columns()
+        data[:, 1:] = rounded(data[:, 1:], self.dtype)
         track = GlobalTrack(
             data[:, 0],
             data[:, 1:4],
@@ -573,9 +581,11 @@ def _meta_to_json(meta: RunMeta) -> dict[str, Any]:
 
 def _foothold_to_json(foothold: Foothold) -> dict[str, Any]:
     out: dict[str, Any] = {'foot_id': foothold.foot_id}
-    out.update({name: encode_ndarray(getattr(foothold, name)) for name in FOOTHOLD_ARRAYS})
+    out.update(
+        {name: encode_ndarray(compact(getattr(foothold, name))) for name in FOOTHOLD_ARRAYS}
+    )
     if foothold.foot_centre is not None:
-        out[FOOT_CENTRE] = encode_ndarray(foothold.foot_centre)
+        out[FOOT_CENTRE] = encode_ndarray(compact(foothold.foot_centre))
     for name in FOOTHOLD_TARGETS:
         if getattr(foothold, name) is not None:
             out[name] = encode_ndarray(getattr(foothold, name))
@@ -638,7 +648,9 @@ class RecordingWriter:
             out.write(f'{sep}"{foothold.index}": ' + json.dumps(_foothold_to_json(foothold)))
         track = recording.global_track
         out.write('}, "global": ')
-        out.write(json.dumps({n: encode_ndarray(getattr(track, n)) for n in GLOBAL_ARRAYS}))
+        out.write(
+            json.dumps({n: encode_ndarray(compact(getattr(track, n))) for n in GLOBAL_ARRAYS})
+        )
         out.write('}}\n')
         self._written = True
 

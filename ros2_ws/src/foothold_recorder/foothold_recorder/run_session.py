@@ -39,6 +39,7 @@ from foothold_recorder.topic_names import (
     STATE_TOPIC,
     SWING_TARGET_TOPIC,
 )
+from foothold_recorder.viewer_topics import BAG_TF_PERIOD_S, ViewerConfig
 
 STATUS_OK = 0  # foothold_msgs/QuadrupedState.STATUS_OK (a ROS test checks they agree)
 # Names of the MCAP metadata records that make a bag self-describing (see bag_recording.py).
@@ -61,6 +62,9 @@ class RecorderConfig:
     reproducible: bool = False
     end_tail_s: float = RUN_END_TAIL_S  # sim time held back for a stop that names its end
     viewer_topics: bool = True  # /tf, /footholds, ... in every bag (docs/viewer.md)
+    # The state stream in the bag too (then the bag alone replays and rebuilds the run; about
+    # 55 kB more per foothold). Off: the JSON is the run's one full copy of the states.
+    bag_states: bool = False
 
 
 @dataclass(frozen=True)
@@ -86,8 +90,10 @@ class _ActiveRun:
         terrain: dict | None,
         start_ns: int,
         tail_s: float,
+        bag_states: bool,
     ) -> None:
         self.run_id = run_id
+        self.bag_states = bag_states
         self.label = label
         self.recorder = RunRecorder(terrain_id, run_id, date=utc_now_iso(), terrain=terrain)
         self.bag = bag
@@ -104,7 +110,8 @@ class _ActiveRun:
             self.recorder.count_message(topic)
             self.recorder.add_swing_target(*msg)
             return
-        self.bag.write(topic, data, stamp_ns)
+        if topic != STATE_TOPIC or self.bag_states:
+            self.bag.write(topic, data, stamp_ns)
         self.recorder.count_message(topic)
         if msg is not None:
             add_raw_state(self.recorder, msg, command)
@@ -129,7 +136,11 @@ class RecorderSession:
         self._run: _ActiveRun | None = None
         self._last_sequence: int | None = None
         self._command = (0.0, 0.0)
-        self.viewer = RecorderViewer() if config.viewer_topics else None
+        self.viewer = (
+            RecorderViewer(ViewerConfig(tf_period_s=BAG_TF_PERIOD_S))
+            if config.viewer_topics
+            else None
+        )
 
     @property
     def recording(self) -> bool:
@@ -151,7 +162,12 @@ class RecorderSession:
         terrain_dir = self.config.terrain_dir
         binding = terrain_binding(terrain_dir, terrain_id) if terrain_dir is not None else None
         run_id = self._new_run_id(terrain_id, run_label)
-        bag = BagWriter(bag_path(self.output_dir, run_id), RECORDED_TOPICS)
+        topics = {
+            name: topic
+            for name, topic in RECORDED_TOPICS.items()
+            if name != STATE_TOPIC or self.config.bag_states
+        }
+        bag = BagWriter(bag_path(self.output_dir, run_id), topics)
         try:
             bag.open()
         except OSError as err:
@@ -168,6 +184,7 @@ class RecorderSession:
             binding,
             int(round(start_stamp_s * 1e9)),
             self.config.end_tail_s,
+            self.config.bag_states,
         )
         if self.viewer is not None:
             self._run.viewer = self.viewer.scene(bag, terrain_dir, terrain_id, binding)

@@ -46,6 +46,12 @@ Sink = Callable[[str, bytes, int], None]  # topic, CDR bytes, log time (ns of si
 BASE_FRAME = 'base'
 
 
+# The recorder's bags: /tf and /joint_states at 10 Hz of sim time. A 0.3 s swing still shows
+# in 3 poses; at 50 Hz these two topics cost about 20 kB per foothold, 5 times all the rest of
+# the bag (docs/recording_format.md). The live view keeps ViewerConfig's 50 Hz.
+BAG_TF_PERIOD_S = 0.1
+
+
 @dataclass(frozen=True)
 class ViewerConfig:
     """Rates and sizes of the viewer topics (sim time, metres)."""

@@ -11,6 +11,7 @@ from synthetic_states import crawl_states
 
 from foothold_msgs_py.run_files import recording_of
 from foothold_recorder.bag import bag_metadata, read_bag
+from foothold_recorder.precision import rounded
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_sim.robot_description import robot_urdf
@@ -22,12 +23,15 @@ EXIT_USAGE = 2
 
 @pytest.fixture
 def old_run(tmp_path: Path) -> tuple[Path, Path]:
-    """A run recorded without viewer topics (as before they existed), and its terrains."""
+    """A run recorded without viewer topics and with the states in its bag (as before the
+    viewer topics existed), and its terrains."""
     terrain_png = save_terrain(
         generate_terrain(TerrainConfig(size_px=257), seed=5), tmp_path / 'terrains'
     )
     session = RecorderSession(
-        RecorderConfig(tmp_path / 'runs', terrain_dir=terrain_png.parent, viewer_topics=False)
+        RecorderConfig(
+            tmp_path / 'runs', terrain_dir=terrain_png.parent, viewer_topics=False, bag_states=True
+        )
     )
     session.start(terrain_png.stem)
     for state in crawl_states(n_cycles=3):
@@ -68,7 +72,10 @@ def test_export_adds_the_viewer_topics_and_keeps_every_message(old_run, tmp_path
     assert sorted(markers) == [f.index for f in recording.footholds]
     for foothold in recording.footholds:
         position = markers[foothold.index].pose.position
-        assert (position.x, position.y, position.z) == tuple(foothold.foot_position[0])
+        # the marker has the message's float64, the JSON the float32 it keeps (format 4)
+        assert tuple(rounded([position.x, position.y, position.z])) == tuple(
+            foothold.foot_position[0]
+        )
 
 
 def _refused(argv: list[str], capsys) -> str:

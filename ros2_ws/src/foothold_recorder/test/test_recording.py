@@ -15,6 +15,7 @@ from foothold_recorder.errors import (
     RecordingFormatError,
 )
 from foothold_recorder.ndarray_json import NDARRAY_KEY, decode_ndarray, encode_ndarray
+from foothold_recorder.precision import rounded
 from foothold_recorder.recording import (
     FOOT_IDS,
     FootSample,
@@ -85,7 +86,10 @@ def test_segmentation_opens_at_touchdown_and_closes_at_liftoff() -> None:
     np.testing.assert_array_equal(lf1.foot_position[:, 0], [2, 3, 4])
     np.testing.assert_array_equal(lf1.force_profile[:, 2], [92, 93, 94])
     np.testing.assert_array_equal(lf2.foot_position[:, 0], [13, 14, 15])
-    np.testing.assert_array_equal(lf1.foot_centre[:, 2], 0.01 * np.array([2, 3, 4]) + 0.025)
+    # Physics values are kept at float32 precision (format 4), the stamps at float64.
+    np.testing.assert_array_equal(
+        lf1.foot_centre[:, 2], rounded(0.01 * np.array([2, 3, 4]) + 0.025)
+    )
     assert lf1.touchdown_observed and lf1.liftoff_observed
     assert lf2.touchdown_observed and not lf2.liftoff_observed  # cut by the stop
     assert not rf.touchdown_observed and not rf.liftoff_observed  # down at start and at stop
@@ -285,7 +289,7 @@ def test_format_3_stores_the_ball_centre_the_terrain_and_the_targets(tmp_path: P
     recording = recorder.finish('stopped')
     path = write_recording(tmp_path / 'run.json', recording)
     body = json.loads(path.read_text())[recording.key]
-    assert body['meta']['format_version'] == 3
+    assert body['meta']['format_version'] == 4
     assert body['meta']['terrain']['png_sha256'] == 'ab' * 32
     assert all('foot_centre' in f for f in body['footholds'].values())
     again = read_recording(path)

@@ -56,7 +56,7 @@ def test_gzip_recording_round_trips_and_is_plain_json_after_decompression(tmp_pa
     # A plain JSON reader after decompression sees exactly the uncompressed document.
     document = json.loads(gzip.decompress(packed.read_bytes()))
     assert document == json.loads(plain.read_text())
-    assert document[recording.key]['meta']['format_version'] == FORMAT_VERSION == 3
+    assert document[recording.key]['meta']['format_version'] == FORMAT_VERSION == 4
     assert read_recording(packed) == recording == read_recording(plain)
     assert packed.stat().st_size < plain.stat().st_size / 2
 

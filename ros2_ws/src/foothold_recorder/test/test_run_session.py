@@ -8,15 +8,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import Twist, Vector3
 from rclpy.serialization import serialize_message
 
 from foothold_msgs.msg import QuadrupedState
 from foothold_msgs_py.quadruped_state_cdr import decode_quadruped_state, encode_quadruped_state
-from foothold_recorder.bag import bag_metadata, partial_path, read_bag
+from foothold_recorder.bag import bag_metadata, bag_topics, partial_path, read_bag
 from foothold_recorder.bag_recording import FOOT_POSITION_FIELD, read_bag_as_recording
-from foothold_recorder.errors import RecorderBehind, RequestRefused
+from foothold_recorder.errors import BagFormatError, RecorderBehind, RequestRefused
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
+from foothold_recorder.topic_names import CMD_VEL_TOPIC, STATE_TOPIC
 from foothold_sim.terrain import TerrainConfig, generate_terrain
 from foothold_sim.terrain_io import save_terrain
 
@@ -112,7 +114,7 @@ def test_files_have_final_names_only_after_stop(tmp_path: Path):
 
 
 def test_bag_alone_gives_the_same_recording_as_the_json(tmp_path: Path):
-    session = RecorderSession(RecorderConfig(tmp_path))
+    session = RecorderSession(RecorderConfig(tmp_path, bag_states=True))
     session.start('terrain_004', 'seed3_run0001')
     for msg in states(200):
         session.on_state(serialize_message(msg))
@@ -128,10 +130,30 @@ def test_bag_alone_gives_the_same_recording_as_the_json(tmp_path: Path):
     )
 
 
+def test_the_default_bag_leaves_the_state_stream_to_the_json(tmp_path: Path):
+    """No duplicated stream: the bag holds /cmd_vel (and the viewer topics), the JSON the
+    states; rebuilding the run from such a bag is refused with a line that says what to read."""
+    session = RecorderSession(RecorderConfig(tmp_path))
+    session.start('terrain_004', 'seed3_run0001')
+    session.on_cmd_vel(serialize_message(Twist(linear=Vector3(x=0.1))))
+    for msg in states(200):
+        session.on_state(serialize_message(msg))
+    json_path, bag_path = session.stop('feet_in_air').paths
+    topics = bag_topics(bag_path)
+    assert STATE_TOPIC not in topics and CMD_VEL_TOPIC in topics
+    recording = read_recording(json_path)
+    assert recording.meta.message_counts[STATE_TOPIC] == 200
+    assert len(recording.global_track.timestamps) == 200 and len(recording.footholds) >= 10
+    with pytest.raises(BagFormatError, match='read that file instead'):
+        read_bag_as_recording(bag_path)
+
+
 def test_run_meta_binds_the_terrain_by_its_png_sha256(tmp_path: Path):
     terrain = generate_terrain(TerrainConfig(size_px=65), seed=2, terrain_id='terrain_007')
     sidecar = json.loads(save_terrain(terrain, tmp_path / 'terrains').read_text())
-    session = RecorderSession(RecorderConfig(tmp_path / 'out', terrain_dir=tmp_path / 'terrains'))
+    session = RecorderSession(
+        RecorderConfig(tmp_path / 'out', terrain_dir=tmp_path / 'terrains', bag_states=True)
+    )
     session.start('terrain_007')
     for msg in states(50):
         session.on_state(serialize_message(msg))
@@ -183,7 +205,7 @@ def _as_format_1_bag(bag: Path, out: Path) -> Path:
 
 
 def test_format_1_bag_loads_with_the_ball_centre_absent(tmp_path: Path):
-    session = RecorderSession(RecorderConfig(tmp_path))
+    session = RecorderSession(RecorderConfig(tmp_path, bag_states=True))
     session.start('terrain_004')
     stream = states(120)
     for i, msg in enumerate(stream):
@@ -193,7 +215,7 @@ def test_format_1_bag_loads_with_the_ball_centre_absent(tmp_path: Path):
     json_path, bag_path = session.stop('done').paths
     new = read_bag_as_recording(bag_path)
     assert all(f.foot_centre is not None for f in new.footholds)
-    assert new.footholds[3].foot_centre[0, 2] == 0.025
+    assert new.footholds[3].foot_centre[0, 2] == np.float32(0.025)
     old = read_bag_as_recording(_as_format_1_bag(bag_path, tmp_path / 'old.mcap'))
     assert [f.foot_centre for f in old.footholds] == [None] * len(new.footholds)
     for before, after in zip(new.footholds, old.footholds, strict=True):
@@ -206,7 +228,7 @@ def test_stop_at_a_stamp_leaves_later_states_out_of_json_and_bag(tmp_path: Path)
     """The supervisor ends a run at the state it judged, whatever arrived after it."""
 
     def record(n: int, root: Path):
-        session = RecorderSession(RecorderConfig(root))
+        session = RecorderSession(RecorderConfig(root, bag_states=True))
         session.start('terrain_000')
         for msg in states(n):
             session.on_state(serialize_message(msg))

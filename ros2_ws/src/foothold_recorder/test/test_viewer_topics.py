@@ -12,6 +12,7 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from synthetic_states import crawl_states
 
+from foothold_recorder.precision import rounded
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_recorder.urdf_tree import UrdfTree, compose
@@ -85,7 +86,10 @@ def _record(tmp_path: Path, viewer_topics: bool = True, urdf: str | None = None,
     )
     session = RecorderSession(
         RecorderConfig(
-            tmp_path / 'out', terrain_dir=terrain_png.parent, viewer_topics=viewer_topics
+            tmp_path / 'out',
+            terrain_dir=terrain_png.parent,
+            viewer_topics=viewer_topics,
+            bag_states=True,  # the states beside the viewer topics they are made from
         )
     )
     if urdf is not None:
@@ -123,9 +127,9 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
     (qos,) = messages['_qos']['/robot_description']
     assert qos.durability.name == 'TRANSIENT_LOCAL' and qos.depth == 1
 
-    # /tf at 50 Hz of sim time from 100 Hz states; world -> base is the state's pose.
+    # /tf at 10 Hz of sim time from 100 Hz states; world -> base is the state's pose.
     tf = messages['/tf']
-    assert abs(len(tf) - len(states) / 2) <= 1
+    assert abs(len(tf) - len(states) / 10) <= 1
     tree = UrdfTree(urdf)
     for log_ns, message, _ in tf:
         first = message.transforms[0]
@@ -155,7 +159,10 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
     for foothold in recording.footholds:
         marker = markers[foothold.index]
         position = marker.pose.position
-        assert (position.x, position.y, position.z) == tuple(foothold.foot_position[0])
+        # the marker has the message's float64, the JSON the float32 it keeps (format 4)
+        assert tuple(rounded([position.x, position.y, position.z])) == tuple(
+            foothold.foot_position[0]
+        )
         expected = (
             slip_rgba(foothold_slip_m(foothold)) if foothold.liftoff_observed else UNKNOWN_RGBA
         )
