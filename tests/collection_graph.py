@@ -26,6 +26,7 @@ def start_collection_graph(
     seed: int = 0,
     supervisor_params: dict[str, object] | None = None,
     simulator_params: dict[str, object] | None = None,
+    recorder_params: dict[str, object] | None = None,
 ) -> None:
     """Start the three nodes of one graph; recordings go to `out`, the status to out/.."""
     extra = ros_parameters(simulator_params or {})
@@ -50,6 +51,7 @@ def start_collection_graph(
             f'output_dir:={out}',
             '-p',
             f'terrain_dir:={terrain_png.parent}',
+            *ros_parameters(recorder_params or {}),
         ],
     )
     params = {

@@ -19,6 +19,7 @@ from foothold_msgs_py.run_files import (
     recording_path,
     recording_suffix,
 )
+from foothold_recorder.precision import rounded
 from foothold_recorder.recording import read_recording
 from foothold_sim.terrain import TerrainConfig, generate_terrain, load_terrain, save_terrain
 from foothold_testing.graph_calls import BAG_PLAYER, call, start_recorder
@@ -56,7 +57,15 @@ def collected(tmp_path_factory) -> dict:
     out = root / 'worker' / 'recordings'
     graph = GraphHarness(root)
     try:
-        start_collection_graph(graph, terrain_png, out, seed=5, supervisor_params=FORCED)
+        # The states in the bags too: the tests replay them and hold /tf against them.
+        start_collection_graph(
+            graph,
+            terrain_png,
+            out,
+            seed=5,
+            supervisor_params=FORCED,
+            recorder_params={'bag_states': 'true'},
+        )
         deadline = time.monotonic() + GRAPH_WALL_S
         while time.monotonic() < deadline and len(list(find_recordings(out))) < MIN_RUNS:
             if any(p.poll() is not None for p in graph.processes.values()):
@@ -171,5 +180,6 @@ def test_viewer_topics_decode_with_foxgloves_own_libraries(collected):
     assert [m['id'] for m in markers] == [f.index for f in recording.footholds]
     for marker, foothold in zip(markers, recording.footholds):
         assert (marker['frame'], marker['type']) == ('world', 2)  # a sphere
-        assert marker['position'] == list(foothold.foot_position[0])
+        # the marker has the state's float64, the JSON its float32 (recording format 4)
+        assert list(rounded(marker['position'])) == list(foothold.foot_position[0])
     assert report['lastCloud']['fields'] == ['x', 'y', 'z'] and report['lastCloud']['width'] > 0

@@ -29,9 +29,10 @@ COMPARED = (
 
 
 def record_runs(out: Path, terrain_png: Path, count: int = 2) -> None:
-    """Runs written by the recorder's own session, JSON and MCAP side by side."""
+    """Runs written by the recorder's own session, JSON and MCAP (with the states) side by
+    side."""
     terrain_id = terrain_png.stem
-    session = RecorderSession(RecorderConfig(out, terrain_dir=terrain_png.parent))
+    session = RecorderSession(RecorderConfig(out, terrain_dir=terrain_png.parent, bag_states=True))
     for _ in range(count):
         session.start(terrain_id)
         for state in crawl_states(n_cycles=4):

@@ -64,8 +64,9 @@ def test_service_misuse_answers_false_and_changes_nothing(
 
 
 def record_offline(out: Path) -> Path:
-    """The 'original' run: the recorder's own session fed directly with a known stream."""
-    session = RecorderSession(RecorderConfig(out))
+    """The 'original' run: the recorder's own session fed directly with a known stream, the
+    states in its bag too (the bag is replayed)."""
+    session = RecorderSession(RecorderConfig(out, bag_states=True))
     session.start('terrain_000')
     for state in crawl_states():
         session.on_state(serialize_message(state))

@@ -164,7 +164,9 @@ class AtomicFile:
     def abort(self) -> None:
         """Close and remove the temporary; nothing appears under the final name. Idempotent."""
         if not self.file.closed:
-            self.file.close()
+            # A full disk cannot take the buffered rest: close fails, the temporary goes anyway.
+            with contextlib.suppress(OSError):
+                self.file.close()
         if not self.committed:
             self.tmp.unlink(missing_ok=True)
 
