@@ -14,6 +14,7 @@ from foothold_msgs_py.quadruped_state_cdr import (
 from foothold_msgs_py.twist_cdr import TwistDecodeError, decode_twist
 from foothold_recorder.bag import BagMessage, bag_metadata, bag_topics, read_bag
 from foothold_recorder.errors import BagFormatError
+from foothold_recorder.precision import STORED_DTYPE
 from foothold_recorder.recording import Recording, RunRecorder, command_from_twist
 from foothold_recorder.run_session import RUN_END_METADATA, RUN_METADATA, add_state
 from foothold_recorder.terrain_binding import binding_from_metadata
@@ -44,8 +45,9 @@ def bag_states(path: Path) -> Iterator[tuple[BagMessage, StateView | None]]:
             raise BagFormatError(f'{path}: message {index} on {STATE_TOPIC}: {err}') from err
 
 
-def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
-    """Replay a bag through the recorder's segmentation; refuses bags of unknown runs."""
+def read_bag_as_recording(path: str | os.PathLike[str], dtype: type = STORED_DTYPE) -> Recording:
+    """Replay a bag through the recorder's segmentation; refuses bags of unknown runs and
+    bags without the state stream. `dtype` np.float64 keeps the messages' full precision."""
     path = Path(path)
     metadata = bag_metadata(path)
     run = metadata.get(RUN_METADATA)
@@ -61,7 +63,11 @@ def read_bag_as_recording(path: str | os.PathLike[str]) -> Recording:
             'with --bag-states for bags that rebuild their run alone'
         )
     recorder = RunRecorder(
-        run['terrain_id'], run['run_id'], date=run['date'], terrain=binding_from_metadata(run)
+        run['terrain_id'],
+        run['run_id'],
+        date=run['date'],
+        terrain=binding_from_metadata(run),
+        dtype=dtype,
     )
     command = (0.0, 0.0)
     for index, (message, state) in enumerate(bag_states(path)):

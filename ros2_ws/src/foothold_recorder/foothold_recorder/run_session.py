@@ -137,7 +137,7 @@ class RecorderSession:
         self._last_sequence: int | None = None
         self._command = (0.0, 0.0)
         self.viewer = (
-            RecorderViewer(ViewerConfig(tf_period_s=BAG_TF_PERIOD_S))
+            RecorderViewer(ViewerConfig(tf_period_s=BAG_TF_PERIOD_S, float32_values=True))
             if config.viewer_topics
             else None
         )

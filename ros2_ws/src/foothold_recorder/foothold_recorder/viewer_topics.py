@@ -46,9 +46,10 @@ Sink = Callable[[str, bytes, int], None]  # topic, CDR bytes, log time (ns of si
 BASE_FRAME = 'base'
 
 
-# The recorder's bags: /tf and /joint_states at 10 Hz of sim time. A 0.3 s swing still shows
-# in 3 poses; at 50 Hz these two topics cost about 20 kB per foothold, 5 times all the rest of
-# the bag (docs/recording_format.md). The live view keeps ViewerConfig's 50 Hz.
+# The recorder's bags: /tf and /joint_states at 10 Hz of sim time, their values rounded to
+# float32 (the recording's precision, foothold_recorder.precision). A 0.3 s swing still shows
+# in 3 poses; at 50 Hz and float64 these two topics cost about 20 kB per foothold, at 10 Hz
+# and float32 2.5 kB (docs/recording_format.md). The live view keeps 50 Hz and float64.
 BAG_TF_PERIOD_S = 0.1
 
 
@@ -62,6 +63,7 @@ class ViewerConfig:
     cloud_refresh_m: float = 0.3  # a new window once the base is this far from the last
     marker_diameter_m: float = 0.04  # the ball foot is 5 cm
     heavy_slip_m: float = HEAVY_SLIP_BOUNDARY_M  # red from here on
+    float32_values: bool = False  # /tf and /joint_states values rounded to float32
 
 
 # RGBA of the foothold spheres: grey until lift-off, then green (no slip) to yellow (the
@@ -216,6 +218,8 @@ class ViewerScene:
         edges = ((WORLD_FRAME, root), *edges)
         if self._tf is None or self._tf[1] != edges:
             self._tf = (tf_layout(edges), edges)
+        if self.config.float32_values:
+            values = _float32(values)
         self._emit(TF_TOPIC, self._tf[0].pack(values), stamp_ns)
         shape = (
             state.joint_names,
@@ -223,19 +227,12 @@ class ViewerScene:
         )
         if self._joints is None or self._joints[1] != shape:
             self._joints = (joint_state_layout(*shape), shape)
-        self._emit(
-            JOINT_STATES_TOPIC,
-            self._joints[0].pack(
-                (
-                    sec,
-                    nanosec,
-                    *state.joint_positions,
-                    *state.joint_velocities,
-                    *state.joint_efforts,
-                )
-            ),  # fmt: skip
-            stamp_ns,
-        )
+        joints = [
+            sec, nanosec, *state.joint_positions, *state.joint_velocities, *state.joint_efforts
+        ]  # fmt: skip
+        if self.config.float32_values:
+            joints = _float32(joints)
+        self._emit(JOINT_STATES_TOPIC, self._joints[0].pack(joints), stamp_ns)
 
     def _cloud(self, state: StateView, stamp_ns: int) -> None:
         if self.terrain is None:
@@ -273,3 +270,14 @@ class ViewerScene:
             ),
             stamp_ns,
         )
+
+
+def _float32(values: list[Any]) -> list[Any]:
+    """The float values rounded to float32 (stamps, which are ints, as they are): a float32
+    double ends in 29 zero bits, which the bag's zstd chunks then store almost for free."""
+    floats = [i for i, v in enumerate(values) if not isinstance(v, int)]
+    rounded = np.asarray([values[i] for i in floats], dtype=np.float64).astype(np.float32)
+    out = list(values)
+    for i, v in zip(floats, rounded.tolist()):
+        out[i] = v
+    return out

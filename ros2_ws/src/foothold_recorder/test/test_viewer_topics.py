@@ -127,7 +127,8 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
     (qos,) = messages['_qos']['/robot_description']
     assert qos.durability.name == 'TRANSIENT_LOCAL' and qos.depth == 1
 
-    # /tf at 10 Hz of sim time from 100 Hz states; world -> base is the state's pose.
+    # /tf at 10 Hz of sim time from 100 Hz states; world -> base is the state's pose, at the
+    # float32 precision of the bag's viewer values.
     tf = messages['/tf']
     assert abs(len(tf) - len(states) / 10) <= 1
     tree = UrdfTree(urdf)
@@ -137,7 +138,7 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
         assert (first.header.frame_id, first.child_frame_id) == ('world', tree.root_link)
         pose = state.body_pose.position
         got = first.transform.translation
-        assert (got.x, got.y, got.z) == (pose.x, pose.y, pose.z)
+        assert (got.x, got.y, got.z) == tuple(rounded([pose.x, pose.y, pose.z]))
         frames = {t.child_frame_id: t.header.frame_id for t in message.transforms}
         for foot in ('LF', 'RF', 'LH', 'RH'):  # each foot chains to world
             frame, hops = f'{foot}_FOOT', 0
@@ -148,7 +149,8 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
     assert len(joint_states) == len(tf)
     log_ns, joints, _ = joint_states[-1]
     assert list(joints.name) == list(states[log_ns].joint_names)
-    np.testing.assert_array_equal(joints.position, states[log_ns].joint_positions)
+    np.testing.assert_array_equal(joints.position, rounded(states[log_ns].joint_positions))
+    assert joints.position.astype(np.float32).astype(np.float64).tolist() == list(joints.position)
 
     # One sphere per foothold: the last message of each id is its final colour.
     markers = {}
