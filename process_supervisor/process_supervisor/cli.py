@@ -278,7 +278,7 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         campaign.close()
         print(f'{PROG}: error: {err}', file=sys.stderr)
         return EXIT_BAD_INPUT
-    refused = _preflight(config, campaign, terrains, console)
+    refused = _preflight(config, campaign, terrains, console, getattr(args, 'bag_states', False))
     if refused is not None:
         campaign.discard_session()
         return refused
@@ -345,8 +345,10 @@ def _preflight(
     campaign: Campaign,
     terrains: list[TerrainFile] | None,
     console: Console,
+    bag_states: bool = False,
 ) -> int | None:
-    """An exit code if the session must not start (nothing left to do, disk too small)."""
+    """An exit code if the session must not start (nothing left to do, disk too small);
+    `bag_states`: the bags hold the state stream too (a larger estimate)."""
     known = terrains
     if known is None and campaign.terrains_dir.is_dir():
         with contextlib.suppress(ProcessSupervisorError):  # generated ones: checked at start
@@ -358,7 +360,7 @@ def _preflight(
             ' (no session added; summary.json stays as it is)'
         )
         return EXIT_OK
-    estimate = estimate_disk(config, campaign, left)
+    estimate = estimate_disk(config, campaign, left, bag_states)
     if estimate is not None and estimate.short:
         print(
             f'{PROG}: error: not enough free space in {campaign.folder}: the campaign'

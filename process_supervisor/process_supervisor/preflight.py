@@ -16,11 +16,15 @@ from process_supervisor.disk import free_bytes, megabytes
 from process_supervisor.run_plan import RunPlan
 from process_supervisor.terrain_choice import TerrainFile
 
-# Disk one foothold costs with both formats (JSON .json.gz + MCAP .mcap), recording format 3:
-# 92.2 kB over 2 full numbered runs, 771 footholds, 71.1 MB (`foothold terrain generate --count
-# 2 --seed 2016 --out T && foothold collect --terrains T --runs 2 --seed 2016 --out C`, then
-# `bytes_per_foothold` in C/summary.json; docs/recording_format.md, "Size").
-BYTES_PER_FOOTHOLD = 92_000
+# Disk one foothold costs with both formats (JSON .json.gz + MCAP .mcap), recording format 4:
+# 24.1 kB over 2 full numbered runs (`foothold terrain generate --count 2 --seed 2016 --out T &&
+# foothold collect --terrains T --runs 2 --seed 2016 --bag-states --out C`, then
+# `bench/recording_size C/recordings --terrains T`; docs/recording_format.md, "Size"), rounded
+# up so that the estimate errs towards more disk.
+BYTES_PER_FOOTHOLD = 25_000
+# `--bag-states`: the bag holds the state stream too (/quadruped_state, zstd chunks: 56.0 kB
+# per foothold in the same runs).
+BAG_STATES_BYTES_PER_FOOTHOLD = 56_000
 # Footholds one worker makes per hour, one process per graph, quiet 2-core machine: 40,935
 # (bench/campaign_scaling --duration 3m --graph-process both; docs/process_supervisor.md). A
 # loaded or slower machine makes fewer, so a duration estimate errs towards more disk.
@@ -78,8 +82,11 @@ def runs_left(
     return config.runs - len(plan.completed())
 
 
-def estimate_disk(config: SupervisorConfig, campaign: Campaign, runs: int) -> DiskEstimate | None:
-    """The disk the session needs: `runs` numbered runs, or --duration with every worker."""
+def estimate_disk(
+    config: SupervisorConfig, campaign: Campaign, runs: int, bag_states: bool = False
+) -> DiskEstimate | None:
+    """The disk the session needs: `runs` numbered runs, or --duration with every worker;
+    `bag_states`: bags with the state stream (collect --bag-states)."""
     if config.runs is not None:
         footholds = runs * FOOTHOLDS_PER_RUN
         basis = f'{runs} run(s) x {FOOTHOLDS_PER_RUN} footholds'
@@ -92,5 +99,6 @@ def estimate_disk(config: SupervisorConfig, campaign: Campaign, runs: int) -> Di
         )
     else:
         return None  # until Ctrl-C: nothing to estimate
-    basis += f' x {BYTES_PER_FOOTHOLD / 1e3:.1f} kB'
-    return DiskEstimate(footholds * BYTES_PER_FOOTHOLD, free_bytes(campaign.folder), basis)
+    per_foothold = BYTES_PER_FOOTHOLD + (BAG_STATES_BYTES_PER_FOOTHOLD if bag_states else 0)
+    basis += f' x {per_foothold / 1e3:.1f} kB'
+    return DiskEstimate(footholds * per_foothold, free_bytes(campaign.folder), basis)

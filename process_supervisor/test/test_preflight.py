@@ -14,6 +14,7 @@ from process_supervisor.cli import main as collect_main
 from process_supervisor.config import SupervisorConfig, TerrainOrder
 from process_supervisor.disk import free_bytes
 from process_supervisor.preflight import (
+    BAG_STATES_BYTES_PER_FOOTHOLD,
     BYTES_PER_FOOTHOLD,
     FOOTHOLDS_PER_RUN,
     FOOTHOLDS_PER_WORKER_HOUR,
@@ -31,10 +32,12 @@ def test_the_estimate_is_runs_or_hours_times_the_measured_constants(tmp_path: Pa
         runs = estimate_disk(SupervisorConfig(runs=10, seed=SEED), campaign, 4)
         hours = estimate_disk(SupervisorConfig(workers=2, duration_s=1800.0), campaign, 0)
         endless = estimate_disk(SupervisorConfig(), campaign, 0)
+        with_states = estimate_disk(SupervisorConfig(runs=10, seed=SEED), campaign, 4, True)
     assert runs.needed_bytes == 4 * FOOTHOLDS_PER_RUN * BYTES_PER_FOOTHOLD
     assert hours.needed_bytes == pytest.approx(FOOTHOLDS_PER_WORKER_HOUR * BYTES_PER_FOOTHOLD)
     assert endless is None  # until Ctrl-C: nothing to estimate
-    assert '4 run(s) x 400 footholds' in runs.describe()
+    assert '4 run(s) x 400 footholds x 25.0 kB' in runs.describe()
+    assert with_states.needed_bytes == runs.needed_bytes + 4 * 400 * BAG_STATES_BYTES_PER_FOOTHOLD
 
 
 @pytest.mark.parametrize(
