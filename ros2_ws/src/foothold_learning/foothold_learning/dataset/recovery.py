@@ -1,8 +1,10 @@
 """Recovery instead of loss: a run whose JSON is damaged is rebuilt from its MCAP bag.
 
-The recorder writes every run twice; the bag holds every state message, so a truncated or
-corrupt `run_*.json.gz` next to an intact `run_*.mcap` loses nothing. The other way round, a
-cut bag next to an intact recording is read from the recording and named in a warning.
+A bag that holds the state stream (recorded with `--bag-states`, and every bag before recording
+format 4) rebuilds its run, so a truncated or corrupt `run_*.json.gz` next to such an intact
+`run_*.mcap` loses nothing; a default bag (no state stream) cannot stand in and the run is
+reported unreadable. The other way round, a cut bag next to an intact recording is read from
+the recording and named in a warning.
 """
 
 from __future__ import annotations
