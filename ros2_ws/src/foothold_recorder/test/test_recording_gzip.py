@@ -1,4 +1,4 @@
-"""Recording formats 3 and 4: the thesis JSON gzip-compressed (<run>.json.gz); plain files still read."""
+"""Recording formats 3 and 4: the thesis JSON gzip-compressed; plain .json files still read."""
 
 from __future__ import annotations
 
