@@ -133,6 +133,12 @@ def add_collect_arguments(parser: argparse.ArgumentParser) -> None:
         ' (docs/viewer.md)',
     )
     add(
+        '--bag-states',
+        action='store_true',
+        help='write the /quadruped_state stream into every bag too, so that a bag alone replays'
+        ' and rebuilds its run (about 55 kB more per foothold; docs/recording_format.md)',
+    )
+    add(
         '--runs-per-graph',
         type=int,
         default=DEFAULT_RUNS_PER_GRAPH,
@@ -248,7 +254,10 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
             ray_config_from_args(args)  # bad --ray-* flags: refused before the campaign folder
         terrains = load_terrain_set(args.terrains) if args.terrains is not None else None
         builder = graph_builder or RosGraph(
-            args.install, args.graph_process, viewer_topics=not args.no_viewer_topics
+            args.install,
+            args.graph_process,
+            viewer_topics=not args.no_viewer_topics,
+            bag_states=args.bag_states,
         )
         check = getattr(builder, 'check', None)
         if check is not None:
@@ -269,7 +278,7 @@ def run_collect(args: argparse.Namespace, *, graph_builder: GraphBuilder | None 
         campaign.close()
         print(f'{PROG}: error: {err}', file=sys.stderr)
         return EXIT_BAD_INPUT
-    refused = _preflight(config, campaign, terrains, console)
+    refused = _preflight(config, campaign, terrains, console, getattr(args, 'bag_states', False))
     if refused is not None:
         campaign.discard_session()
         return refused
@@ -336,8 +345,10 @@ def _preflight(
     campaign: Campaign,
     terrains: list[TerrainFile] | None,
     console: Console,
+    bag_states: bool = False,
 ) -> int | None:
-    """An exit code if the session must not start (nothing left to do, disk too small)."""
+    """An exit code if the session must not start (nothing left to do, disk too small);
+    `bag_states`: the bags hold the state stream too (a larger estimate)."""
     known = terrains
     if known is None and campaign.terrains_dir.is_dir():
         with contextlib.suppress(ProcessSupervisorError):  # generated ones: checked at start
@@ -349,7 +360,7 @@ def _preflight(
             ' (no session added; summary.json stays as it is)'
         )
         return EXIT_OK
-    estimate = estimate_disk(config, campaign, left)
+    estimate = estimate_disk(config, campaign, left, bag_states)
     if estimate is not None and estimate.short:
         print(
             f'{PROG}: error: not enough free space in {campaign.folder}: the campaign'

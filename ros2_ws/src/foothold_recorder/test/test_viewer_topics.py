@@ -12,6 +12,7 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from synthetic_states import crawl_states
 
+from foothold_recorder.precision import rounded
 from foothold_recorder.recording import read_recording
 from foothold_recorder.run_session import RecorderConfig, RecorderSession
 from foothold_recorder.urdf_tree import UrdfTree, compose
@@ -85,7 +86,10 @@ def _record(tmp_path: Path, viewer_topics: bool = True, urdf: str | None = None,
     )
     session = RecorderSession(
         RecorderConfig(
-            tmp_path / 'out', terrain_dir=terrain_png.parent, viewer_topics=viewer_topics
+            tmp_path / 'out',
+            terrain_dir=terrain_png.parent,
+            viewer_topics=viewer_topics,
+            bag_states=True,  # the states beside the viewer topics they are made from
         )
     )
     if urdf is not None:
@@ -123,9 +127,10 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
     (qos,) = messages['_qos']['/robot_description']
     assert qos.durability.name == 'TRANSIENT_LOCAL' and qos.depth == 1
 
-    # /tf at 50 Hz of sim time from 100 Hz states; world -> base is the state's pose.
+    # /tf at 10 Hz of sim time from 100 Hz states; world -> base is the state's pose, at the
+    # float32 precision of the bag's viewer values.
     tf = messages['/tf']
-    assert abs(len(tf) - len(states) / 2) <= 1
+    assert abs(len(tf) - len(states) / 10) <= 1
     tree = UrdfTree(urdf)
     for log_ns, message, _ in tf:
         first = message.transforms[0]
@@ -133,7 +138,7 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
         assert (first.header.frame_id, first.child_frame_id) == ('world', tree.root_link)
         pose = state.body_pose.position
         got = first.transform.translation
-        assert (got.x, got.y, got.z) == (pose.x, pose.y, pose.z)
+        assert (got.x, got.y, got.z) == tuple(rounded([pose.x, pose.y, pose.z]))
         frames = {t.child_frame_id: t.header.frame_id for t in message.transforms}
         for foot in ('LF', 'RF', 'LH', 'RH'):  # each foot chains to world
             frame, hops = f'{foot}_FOOT', 0
@@ -144,7 +149,8 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
     assert len(joint_states) == len(tf)
     log_ns, joints, _ = joint_states[-1]
     assert list(joints.name) == list(states[log_ns].joint_names)
-    np.testing.assert_array_equal(joints.position, states[log_ns].joint_positions)
+    np.testing.assert_array_equal(joints.position, rounded(states[log_ns].joint_positions))
+    assert joints.position.astype(np.float32).astype(np.float64).tolist() == list(joints.position)
 
     # One sphere per foothold: the last message of each id is its final colour.
     markers = {}
@@ -155,7 +161,10 @@ def test_viewer_topics_round_trip_through_rosbags(tmp_path: Path):
     for foothold in recording.footholds:
         marker = markers[foothold.index]
         position = marker.pose.position
-        assert (position.x, position.y, position.z) == tuple(foothold.foot_position[0])
+        # the marker has the message's float64, the JSON the float32 it keeps (format 4)
+        assert tuple(rounded([position.x, position.y, position.z])) == tuple(
+            foothold.foot_position[0]
+        )
         expected = (
             slip_rgba(foothold_slip_m(foothold)) if foothold.liftoff_observed else UNKNOWN_RGBA
         )
