@@ -53,6 +53,14 @@ def test_numbered_runs_and_free_running_reach_the_nodes(tmp_path: Path) -> None:
     assert 'lockstep:=false' in sim.argv and 'lockstep:=false' in robot.argv
 
 
+def test_bag_states_reach_the_recorder_only_when_asked(tmp_path: Path) -> None:
+    """`collect --bag-states`: the recorder writes the state stream into its bags too."""
+    *_, default = ros_graph_commands(launch(tmp_path), tmp_path)
+    *_, with_states = RosGraph(tmp_path, bag_states=True).node_commands(launch(tmp_path))
+    assert not any(arg.startswith('bag_states:=') for arg in default.argv)
+    assert with_states.argv == (*default.argv, '-p', 'bag_states:=true')
+
+
 def test_missing_install_is_refused_with_advice(tmp_path: Path) -> None:
     """RosGraph.check names the missing executables and says how to build them."""
     with pytest.raises(InputError, match='make setup.*--install'):
