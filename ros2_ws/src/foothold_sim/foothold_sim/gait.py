@@ -88,6 +88,15 @@ class GaitConfig:
     # tilts the trunk with the plane of the stance feet so no leg runs out of reach on slopes.
     posture: str = POSTURE_LEVEL
     tilt_filter_tau_s: float = 0.3  # slope posture: low-pass of the trunk tilt target
+    # Slope posture only: during each shift and swing the plane of the feet takes the coming
+    # foothold of the next swing leg instead of its old one, so the trunk is already lowered
+    # and tilted when that foot has to reach down a stair (a 12 cm step below a 0.34 m stance
+    # is beyond the 0.42 m leg). Off = the slope posture of the stance feet alone.
+    posture_anticipates_foothold: bool = False
+    # Slope posture only: no fitted hip higher than this above its own foot (0 = no cap). The
+    # least-squares plane of feet on different stairs can put one hip a step higher than the
+    # standing height; the leg (thigh 0.20 + shank 0.22 m) is then straight and cannot push.
+    max_hip_height_m: float = 0.0
 
     @property
     def cycle_duration_s(self) -> float:
@@ -153,8 +162,10 @@ class CrawlGait:
         # None = the level posture (the code paths of the thesis crawl, untouched).
         self.posture: SlopePosture | None = None
         if self.config.posture == POSTURE_SLOPE:
+            c = self.config
+            excess = c.max_hip_height_m - c.standing_height_m if c.max_hip_height_m > 0 else None
             self.posture = SlopePosture(
-                self.kin.hips, self.config.tilt_filter_tau_s, self.config.height_filter_tau_s
+                self.kin.hips, c.tilt_filter_tau_s, c.height_filter_tau_s, max_hip_excess_m=excess
             )
         self.speed_mps = 0.0
         self.yaw_rate_radps = 0.0
@@ -162,6 +173,8 @@ class CrawlGait:
         self.touchdown_timeouts = 0
         # Foothold selection hook (foothold_sim.foothold_selection): None = nominal footholds.
         self.foothold_selector: Callable[[SwingContext], np.ndarray] | None = None
+        self._anticipate = self.posture is not None and self.config.posture_anticipates_foothold
+        self._coming: tuple[int, list[float]] | None = None  # (leg, foothold) of the next swing
         self._initialised = False
 
     # -- commands ---------------------------------------------------------------------------
@@ -202,6 +215,7 @@ class CrawlGait:
         self._stance = np.ones(4, bool)
         self.phase = Phase.STAND
         self._swing = None
+        self._coming = None
         self._body_des = tuple(obs.base_position_m.tolist())
         self._yaw_des = self._ref_yaw
         self._initialised = True
@@ -227,7 +241,8 @@ class CrawlGait:
             self._body_des = (*self._body_xy, self._height_ref + c.standing_height_m)
             feet_body = _in_yawed_frame(feet, self._body_des, yaw_des)
         else:
-            rotation = self.posture.update(feet, self._stance.tolist(), dt, yaw_des)
+            coming = self._coming_foothold()
+            rotation = self.posture.update(feet, self._stance.tolist(), dt, yaw_des, coming)
             self._rotation_des = rotation
             self._body_des = (*self._body_xy, self.posture.height_ref_m + c.standing_height_m)
             feet_body = [_in_trunk_frame(foot, self._body_des, rotation) for foot in feet]
@@ -241,6 +256,15 @@ class CrawlGait:
             tau_ff_nm=self._gravity_torques(obs, base, feet),
             stance=self._stance.copy(),
         )
+
+    def _coming_foothold(self) -> tuple[int, list[float]] | None:
+        """(leg, foothold) the slope posture fits in place of that leg's foot when it
+        anticipates: the swing's target, or in a shift the next swing leg's nominal foothold."""
+        if not self._anticipate:
+            return None
+        if self._swing is not None:
+            return self._swing['leg'], self._swing['target']
+        return self._coming if self.phase is Phase.SHIFT else None
 
     # -- reference and phases ---------------------------------------------------------------
     def _advance_reference(self, dt: float, base: list[float]) -> None:
@@ -292,6 +316,7 @@ class CrawlGait:
                 if self._walking():
                     self._start_shift(obs)  # SWING -> SHIFT
                 else:
+                    self._coming = None
                     self.phase, self._phase_start = Phase.STAND, obs.time_s  # SWING -> STAND
 
     def _search_duration_s(self) -> float:
@@ -320,7 +345,20 @@ class CrawlGait:
         wanted = self._within_reach(wanted, obs.foot_positions_m[:, :2], heading)
         self._body_xy_start = self._body_xy
         self._body_xy_goal = tuple(closest_point_in_triangle(wanted, tri).tolist())
+        if self._anticipate:
+            # While the leg still stands, its coming foothold may only lower the fit: a trunk
+            # raised for a step up would pull the standing leg out of reach.
+            coming, _ = self._nominal_foothold(leg, self._body_xy_goal)
+            here_z = float(obs.foot_positions_m[leg, 2])
+            coming[2] = min(self._foothold_height(coming, here_z), here_z)
+            self._coming = (leg, coming.tolist())
         self.phase, self._phase_start = Phase.SHIFT, obs.time_s
+
+    def _foothold_height(self, point: np.ndarray, fallback_z: float) -> float:
+        """Ball-centre height of a foothold at `point` (xy) from the map, else `fallback_z`."""
+        if self.height_fn is None:
+            return float(fallback_z)
+        return float(self.height_fn(point[0], point[1])) + self.robot.foot_radius_m
 
     def _within_reach(
         self, wanted: np.ndarray, feet_xy: np.ndarray, heading: np.ndarray
@@ -337,18 +375,24 @@ class CrawlGait:
             return wanted
         return wanted + heading * (float(np.clip(along, low, high)) - along)
 
-    def _start_swing(self, obs: GaitObservation) -> None:
-        """Lift the next leg towards a foothold half a stride ahead of its nominal place."""
+    def _nominal_foothold(self, leg: int, body_xy: Sequence[float]) -> tuple[np.ndarray, float]:
+        """Nominal foothold of `leg` (3,) for a trunk at `body_xy`, half a stride ahead of
+        its nominal place, and the heading it is planned for (z: 0, set by the caller)."""
         c = self.config
-        leg = self._order[self._slot]
         half_cycle = c.cycle_duration_s / 2.0
         yaw_f = self._ref_yaw + self.yaw_rate_radps * half_cycle
         lead = float(
             np.clip(self.speed_mps * half_cycle, -c.max_stride_m / 2.0, c.max_stride_m / 2.0)
         )
         heading = np.array([math.cos(yaw_f), math.sin(yaw_f), 0.0])
-        centre = np.array([*self._body_xy, 0.0])
-        target = centre + rot_z(yaw_f) @ self._nominal[leg] + heading * lead
+        centre = np.array([*body_xy, 0.0])
+        return centre + rot_z(yaw_f) @ self._nominal[leg] + heading * lead, yaw_f
+
+    def _start_swing(self, obs: GaitObservation) -> None:
+        """Lift the next leg towards a foothold half a stride ahead of its nominal place."""
+        c = self.config
+        leg = self._order[self._slot]
+        target, yaw_f = self._nominal_foothold(leg, self._body_xy)
         if self.foothold_selector is not None:
             target[:2] = self.foothold_selector(self._swing_context(leg, target, yaw_f, obs))
         start = obs.foot_positions_m[leg].copy()

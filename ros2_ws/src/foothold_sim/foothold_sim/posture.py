@@ -110,9 +110,13 @@ class SlopePosture:
         tilt_tau_s: float,
         height_tau_s: float,
         max_tilt_deg: float = MAX_TILT_DEG,
+        max_hip_excess_m: float | None = None,
     ) -> None:
-        """`hips` (4, 3) in the trunk frame; filter time constants in s."""
+        """`hips` (4, 3) in the trunk frame; filter time constants in s. `max_hip_excess_m`
+        (None = off): no hip of a fitted leg stands more than this above the standing height
+        over its own foot, so the plane fit of uneven feet never stretches a leg beyond reach."""
         self._hips = [list(map(float, hip)) for hip in hips]
+        self._max_hip_excess_m = max_hip_excess_m
         self._tilt_tau_s = tilt_tau_s
         self._height_tau_s = height_tau_s
         self._max_tilt_deg = max_tilt_deg
@@ -128,11 +132,24 @@ class SlopePosture:
         return rotation
 
     def update(
-        self, feet: Sequence[Sequence[float]], stance: Sequence[bool], dt: float, yaw_rad: float
+        self,
+        feet: Sequence[Sequence[float]],
+        stance: Sequence[bool],
+        dt: float,
+        yaw_rad: float,
+        coming: tuple[int, Sequence[float]] | None = None,
     ) -> list[list[float]]:
-        """Filter the plane of the stance feet and the centre height; the rotation to drive."""
-        legs = [leg for leg, down in enumerate(stance) if down]
-        fit = fit_plane([feet[leg] for leg in legs])
+        """Filter the plane of the stance feet and the centre height; the rotation to drive.
+        `coming` (leg, foothold): fit that leg at its coming foothold instead (the support of
+        the next stance); the reach cap still holds for the feet that stand now."""
+        stand = [leg for leg, down in enumerate(stance) if down]
+        fit_feet = feet
+        legs = stand
+        if coming is not None:
+            fit_feet = list(feet)
+            fit_feet[coming[0]] = coming[1]
+            legs = sorted({*stand, coming[0]})
+        fit = fit_plane([fit_feet[leg] for leg in legs])
         if fit is not None and dt > 0.0:
             gx, gy = clip_gradient(*fit[2:], self._max_tilt_deg)
             alpha = 1.0 - math.exp(-dt / self._tilt_tau_s)
@@ -140,10 +157,20 @@ class SlopePosture:
             self.gradient = (ox + alpha * (gx - ox), oy + alpha * (gy - oy))
         rotation = self.rotation(yaw_rad)
         if dt > 0.0:
-            target = centre_height(feet, legs, self._hips, rotation)
+            target = centre_height(fit_feet, legs, self._hips, rotation)
             alpha = 1.0 - math.exp(-dt / self._height_tau_s)
             self.height_ref_m += alpha * (target - self.height_ref_m)
+            if self._max_hip_excess_m is not None and stand:
+                self.height_ref_m = min(self.height_ref_m, self._reach_cap(feet, stand, rotation))
         return rotation
+
+    def _reach_cap(
+        self, feet: Sequence[Sequence[float]], legs: Sequence[int], rotation: list[list[float]]
+    ) -> float:
+        """Highest `height_ref_m` (centre height minus the standing height) at which no hip
+        of `legs` stands more than `max_hip_excess_m` above the standing height over its foot."""
+        excess = self._max_hip_excess_m
+        return min(feet[leg][2] - hip_rise(rotation, self._hips[leg]) + excess for leg in legs)
 
     def rotation(self, yaw_rad: float) -> list[list[float]]:
         """Trunk-to-world rotation of the current plane at heading `yaw_rad`."""
