@@ -18,6 +18,7 @@ fraction of numpy's per-call overhead; the once-per-phase planning keeps numpy.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from collections.abc import Callable, Sequence
@@ -102,6 +103,21 @@ class GaitConfig:
     def cycle_duration_s(self) -> float:
         """Nominal duration of one crawl cycle (four shifts and four swings)."""
         return len(self.foot_order) * (self.shift_duration_s + self.swing_duration_s)
+
+
+# The crawl for terrains of stairs, stones and trenches (docs/crawl_on_families.md): the slope
+# posture fitted to the coming support, every hip within reach of its foot (0.37 m: the 0.42 m
+# leg less a margin for a foot up to 0.2 m off its hip in xy). The thesis crawl is untouched.
+FAMILY_GAIT_CHANGES = {
+    'posture': POSTURE_SLOPE,
+    'posture_anticipates_foothold': True,
+    'max_hip_height_m': 0.37,
+}
+
+
+def family_gait(config: GaitConfig | None = None) -> GaitConfig:
+    """`config` (default GaitConfig()) with the family crawl's posture (FAMILY_GAIT_CHANGES)."""
+    return dataclasses.replace(config or GaitConfig(), **FAMILY_GAIT_CHANGES)
 
 
 class Phase(enum.Enum):
