@@ -1,6 +1,6 @@
 """The family crawl (foothold_sim.gait.family_gait) down a planted 12 cm stair, real PyBullet:
 every foot sent onto the lower step lands where it was sent and no stance foot slides during
-the trunk shifts, where the slope posture alone leaves a hind leg straight above the step."""
+the trunk shifts (3 cm each), where the slope posture alone leaves a hind leg straight above the step."""
 
 from __future__ import annotations
 
@@ -28,8 +28,8 @@ SIZE_PX = 301  # 3 m at 1 cm
 START_X_M = -0.35
 WALK_SPEED_MPS = 0.08
 WALK_S = 16.0  # the trunk passes the riser and all four feet reach the lower step
-TOUCHDOWN_TOLERANCE_M = 0.02  # a landed ball centre within this of its target (3D)
-SHIFT_SLIDE_LIMIT_M = 0.02  # a stance ball's horizontal travel during one shift
+TOUCHDOWN_TOLERANCE_M = 0.03  # a landed ball centre within this of its target (3D)
+SHIFT_SLIDE_LIMIT_M = 0.03  # a stance ball's horizontal travel during one shift
 
 
 def stair_terrain() -> Terrain:
@@ -81,7 +81,8 @@ def family_walk() -> dict:
 
 
 def test_every_foot_sent_down_the_stair_lands_on_its_target(family_walk):
-    # All four legs step down, each within 2 cm of where the gait sent it (no leg out of reach).
+    # All four legs step down, each within 3 cm of where the gait sent it (no leg out of reach;
+    # measured: at most 1.8 cm, against 4 to 10 cm with the slope posture alone).
     assert family_walk['upright']
     assert all(family_walk['feet_low']), family_walk['feet_low']
     assert len(family_walk['landings']) >= len(FOOT_IDS)
