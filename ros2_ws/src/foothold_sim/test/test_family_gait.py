@@ -1,6 +1,7 @@
 """The family crawl (foothold_sim.gait.family_gait) down a planted 12 cm stair, real PyBullet:
 every foot sent onto the lower step lands where it was sent and no stance foot slides during
-the trunk shifts (3 cm each), where the slope posture alone leaves a hind leg straight above the step."""
+the trunk shifts (3 cm each), where the slope posture alone leaves a hind leg straight above
+the step."""
 
 from __future__ import annotations
 
