@@ -9,6 +9,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from foothold_learning import cli_values as values
+from foothold_learning.walk_eval_cli import add_gait_argument
 
 BACKENDS = ('local', 'ray')  # closed_loop.walk_eval_runner.BACKENDS (not imported: fast --help)
 
@@ -59,6 +60,7 @@ def run_improve(args: argparse.Namespace) -> int:
         ray_address=args.ray_address,
         train_args=tuple(shlex.split(args.train_args)),
         explore_radius_m=args.explore_radius_m,
+        gait=args.gait,
     )
     out.mkdir(parents=True, exist_ok=True)
 
@@ -135,6 +137,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default=0.0,
         help='collection swings go to a random candidate within R of the chosen foothold (0)',
     )
+    add_gait_argument(parser)
     parser.add_argument('--workers', type=values.AT_LEAST_ONE, default=1, help='processes (1)')
     parser.add_argument('--backend', choices=BACKENDS, default='local', help='local or ray')
     parser.add_argument('--ray-address', default=None, help="with --backend ray: 'auto' or H:P")

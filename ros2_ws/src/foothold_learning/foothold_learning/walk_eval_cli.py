@@ -20,6 +20,8 @@ DEFAULT_SEED = 0
 DEFAULT_THREADS = 1  # the selection latency target is for one core
 MAX_STANDING_HEIGHT_M = 0.42  # thigh + shank: a straight leg
 POSTURES = ('level', 'slope')  # foothold_sim.gait.POSTURES (not imported: keeps --help fast)
+GAIT_THESIS, GAIT_FAMILY = 'thesis', 'family'
+GAITS = (GAIT_THESIS, GAIT_FAMILY)
 
 
 def _parse_arms(text: str) -> list[str]:
@@ -62,16 +64,42 @@ def _default_gait():
     return GaitConfig()
 
 
-def gait_config_for(standing_height_m: float | None, posture: str | None = None):
+def gait_config_for(
+    standing_height_m: float | None, posture: str | None = None, gait: str = GAIT_THESIS
+):
     """None (the crawl's own defaults, untouched) or its GaitConfig with another trunk height
-    and/or posture ('level' or 'slope', foothold_sim.posture)."""
-    changes = {'standing_height_m': standing_height_m, 'posture': posture}
-    changes = {name: value for name, value in changes.items() if value is not None}
-    if not changes:
-        return None
+    and/or posture ('level' or 'slope', foothold_sim.posture); gait 'family' starts from the
+    family crawl (foothold_sim.gait.family_gait), whose posture is 'slope'."""
     import dataclasses
 
+    from foothold_learning.errors import FootholdLearningError
+
+    if gait == GAIT_FAMILY and posture not in (None, 'slope'):
+        raise FootholdLearningError(
+            f'--gait family walks the slope posture; drop --posture {posture} or use --gait '
+            f'{GAIT_THESIS}'
+        )
+    changes = {'standing_height_m': standing_height_m, 'posture': posture}
+    changes = {name: value for name, value in changes.items() if value is not None}
+    if gait == GAIT_FAMILY:
+        from foothold_sim.gait import family_gait
+
+        return dataclasses.replace(family_gait(), **changes)
+    if not changes:
+        return None
     return dataclasses.replace(_default_gait(), **changes)
+
+
+def add_gait_argument(parser: argparse.ArgumentParser) -> None:
+    """`--gait thesis|family`, shared by walk-eval and improve."""
+    parser.add_argument(
+        '--gait',
+        choices=GAITS,
+        default=GAIT_THESIS,
+        help="crawl of every arm: 'thesis' (the gait's defaults) or 'family' (slope posture "
+        'fitted to the coming support, hips within reach: stones, trenches, stairs; '
+        'docs/crawl_on_families.md)',
+    )
 
 
 def _standing_height(text: str) -> float:
@@ -188,6 +216,11 @@ def run_walk_eval(args: argparse.Namespace) -> int:
     from foothold_learning.runtime import prepare_environment
 
     prepare_environment()
+    gait_config = gait_config_for(  # before anything runs: a contradiction is bad input
+        getattr(args, 'standing_height_m', None),
+        getattr(args, 'posture', None),
+        getattr(args, 'gait', GAIT_THESIS),
+    )
     import torch
 
     from foothold_learning.closed_loop.walk_eval import make_specs
@@ -218,9 +251,6 @@ def run_walk_eval(args: argparse.Namespace) -> int:
             )
         if note:
             print(f'walk-eval: warning: {note}', file=sys.stderr)
-    gait_config = gait_config_for(
-        getattr(args, 'standing_height_m', None), getattr(args, 'posture', None)
-    )
     started = time.perf_counter()
     try:
         specs, results = _run_trials(args, terrains, gait_config)
@@ -243,6 +273,7 @@ def run_walk_eval(args: argparse.Namespace) -> int:
         'torch_threads': args.threads,
         'standing_height_m': (gait_config or _default_gait()).standing_height_m,
         'posture': (gait_config or _default_gait()).posture,
+        'gait': getattr(args, 'gait', GAIT_THESIS),
         'wall_s': time.perf_counter() - started,
         'machine': platform.platform(),
     }
@@ -324,6 +355,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="trunk posture of the crawl for every arm: 'level' (the gait's default) or "
         "'slope' (trunk tilted with the plane of the stance feet, foothold_sim.posture)",
     )
+    add_gait_argument(parser)
     parser.add_argument(
         '--footholds-per-arm',
         type=values.AT_LEAST_ONE,

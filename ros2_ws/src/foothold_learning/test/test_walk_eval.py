@@ -19,10 +19,11 @@ from foothold_learning.closed_loop.walk_eval_stats import (
     check_pairing,
     wilson_interval,
 )
+from foothold_learning.errors import FootholdLearningError
 from foothold_learning.learning_cli import main
 from foothold_learning.walk_eval_cli import POSTURES as CLI_POSTURES
 from foothold_learning.walk_eval_cli import gait_config_for, register, run_walk_eval
-from foothold_sim.gait import POSTURES, GaitConfig
+from foothold_sim.gait import POSTURES, GaitConfig, family_gait
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 
 
@@ -206,3 +207,10 @@ def test_the_default_gait_is_untouched_and_height_or_posture_change_only_themsel
         parser.parse_args(['walk-eval', '--terrains', 'x', '--out', 'y', '--posture', 'tilted'])
     assert "invalid choice: 'tilted'" in capsys.readouterr().err
     assert POSTURES == CLI_POSTURES
+    family = gait_config_for(None, None, 'family')
+    assert family == family_gait() and family.posture == 'slope'
+    assert gait_config_for(0.30, None, 'family').standing_height_m == 0.30
+    with pytest.raises(FootholdLearningError, match='--gait family walks the slope posture'):
+        gait_config_for(None, 'level', 'family')
+    args = parser.parse_args(['walk-eval', '--terrains', 'x', '--out', 'y', '--gait', 'family'])
+    assert args.gait == 'family'

@@ -56,6 +56,7 @@ class ImproveConfig:
     ray_address: str | None = None
     train_args: tuple[str, ...] = ()  # extra `foothold train` flags, e.g. ('--epochs', '20')
     explore_radius_m: float = 0.0  # collection only: random candidate around the arm's choice
+    gait: str = 'thesis'  # every trial's crawl: 'thesis' or 'family' (walk_eval_cli.GAITS)
 
 
 @dataclass
@@ -97,8 +98,12 @@ def should_stop(shares: Sequence[float], min_gain: float, patience: int) -> bool
 
 def _walk(specs, arms, models, config: ImproveConfig, record_root, explore_radius_m=0.0):
     from foothold_learning.closed_loop.walk_eval_runner import JobSettings, TrialJob, run_jobs
+    from foothold_learning.walk_eval_cli import gait_config_for
 
-    settings = JobSettings(models, config.rim_diameter_m, record_root, None, 1, explore_radius_m)
+    gait_config = gait_config_for(None, None, config.gait)
+    settings = JobSettings(
+        models, config.rim_diameter_m, record_root, gait_config, 1, explore_radius_m
+    )
     jobs = [TrialJob(spec, arm) for spec in specs for arm in arms]
     return run_jobs(jobs, settings, config.workers, config.backend, config.ray_address)
 
