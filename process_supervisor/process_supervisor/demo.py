@@ -1,8 +1,11 @@
 """`foothold demo`: the whole pipeline on an embedded default, as a user would type it.
 
 terrains -> supervised collection (2 workers) -> HDF5 dataset -> SVR + CNN -> evaluation ->
-score map of a terrain never used for training -> report. Each stage is the same `foothold`
-subcommand a user runs by hand; the commands are printed and saved next to the results.
+score map of a terrain never used for training -> a guided walk on stepping stones with the
+shipped reference models -> report. Each stage is the same `foothold` subcommand a user runs
+by hand; the commands are printed and saved next to the results. The demo's own campaign is
+too short to say much; the reference models (trained on a larger campaign, shipped with
+foothold_learning) show what a trained scorer does, beside their leave-one-terrain-out table.
 """
 
 from __future__ import annotations
@@ -34,6 +37,14 @@ class DemoConfig:
     max_graph_lifetime: str = '2m'  # planned restarts within the demo (and more, shorter runs)
     cnn_epochs: int = 40
     heading_deg: float = 0.0
+    # The guided walk: nominal against the reference CNN on one held-out stepping-stones
+    # terrain (walk-eval's 3 m rim fits a 401 px terrain), a few paired trials.
+    walk_family: str = 'stones'
+    walk_level: int = 3  # 6 cm gaps between the stones
+    walk_size_px: int = 401
+    walk_seed: int = 4016  # not a seed of the reference models' terrains
+    walk_runs: int = 2
+    walk_models: str = 'reference'
 
 
 def stage_commands(config: DemoConfig, out: Path) -> list[tuple[str, list[str]]]:
@@ -143,6 +154,46 @@ def stage_commands(config: DemoConfig, out: Path) -> list[tuple[str, list[str]]]
                 str(out / 'scoremaps'),
             ],
         ),
+        (
+            'generate a stepping-stones terrain for the guided walk',
+            [
+                'terrain',
+                'generate',
+                '--family',
+                config.walk_family,
+                '--level',
+                str(config.walk_level),
+                '--count',
+                '1',
+                '--seed',
+                str(config.walk_seed),
+                '--size-px',
+                str(config.walk_size_px),
+                '--prefix',
+                config.walk_family,
+                '--out',
+                str(out / 'walk_terrains'),
+                '--quiet',
+            ],
+        ),
+        (
+            'guided walk on stepping stones: nominal against the reference CNN',
+            [
+                'walk-eval',
+                '--terrains',
+                str(out / 'walk_terrains'),
+                '--models',
+                config.walk_models,
+                '--arms',
+                'nominal,cnn',
+                '--runs-per-terrain',
+                str(config.walk_runs),
+                '--seed',
+                str(config.seed),
+                '--out',
+                str(out / 'walk_eval'),
+            ],
+        ),
         ('write the report', ['report', '--campaign', str(out)]),
     ]
 
@@ -193,7 +244,31 @@ def _print_results(out: Path) -> None:
             f'\nRMSE against same-kind baselines and heavy-slip ranking (ROC-AUC, average '
             f'precision, tail rates) ({table}):\n{table.read_text()}'
         )
+    _print_reference_table()
+    walk = out / 'walk_eval' / 'walk_eval.md'
+    if walk.is_file():
+        print(
+            '\nThe guided walk on stepping stones, nominal against the reference CNN '
+            f'(walk-eval, {DemoConfig.walk_runs} paired trials; {walk}):\n{walk.read_text()}'
+        )
     print(f'report: {out / "report.html"}  (open it in a browser)')
+
+
+def _print_reference_table() -> None:
+    """The shipped reference models' leave-one-terrain-out table (its summary and paired
+    tests, as the tool wrote them): this demo's own campaign is too small to rank models."""
+    from foothold_learning.models.reference import reference_root
+
+    table = reference_root() / 'loto' / 'crossval.md'
+    if not table.is_file():
+        print(f'(no reference table at {table})')
+        return
+    lines = table.read_text().splitlines()
+    start = next((i for i, line in enumerate(lines) if line.startswith('### Mean')), 0)
+    print(
+        '\nThe reference models (docs/reference_models.md), every terrain held out once '
+        f'(excerpt of {table}):\n' + '\n'.join(lines[:3] + lines[start:])
+    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -6,6 +6,9 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
+    # The shipped reference models (foothold_learning.models.reference), found through
+    # importlib.resources in a colcon install, a symlink install and a stock Jazzy install.
+    package_data={package_name: ['reference_models/*.json', 'reference_models/*/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

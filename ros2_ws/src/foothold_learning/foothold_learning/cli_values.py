@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from pathlib import Path
 
 MAX_THREADS = 256  # torch cannot start 100,000 threads; no machine here has this many cores
 
@@ -60,3 +61,23 @@ NON_NEGATIVE = real_number(0.0)
 SHARE = real_number(0.0, 1.0, high_open=True)  # a share of the runs that leaves some over
 POSITIVE_SHARE = real_number(0.0, 1.0, low_open=True, high_open=True)
 POSITIVE_SHARE_OR_ALL = real_number(0.0, 1.0, low_open=True)  # 1: the whole training set
+
+
+def models_folder(text: str) -> str:
+    """Type of --models: a `foothold train` folder as given, or `reference[:set]`, the
+    shipped reference models (models/reference.py), checked against their manifest."""
+    from foothold_learning.errors import ModelFileError
+    from foothold_learning.models.reference import resolve_models
+
+    try:
+        return resolve_models(text)
+    except ModelFileError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def models_path(text: str) -> Path:
+    """models_folder as a Path."""
+    return Path(models_folder(text))
+
+
+models_folder.__name__ = models_path.__name__ = 'models folder'

@@ -448,9 +448,10 @@ def _add_evaluate(subparsers) -> None:
     p.add_argument('--dataset', type=Path, required=True)
     p.add_argument(
         '--models',
-        type=Path,
+        type=values.models_path,
         default=None,
-        help='model directory of `foothold train` (not with --cross-validate)',
+        help='model directory of `foothold train`, or reference[:patch|state|failure] (the '
+        'shipped models; not with --cross-validate)',
     )
     p.add_argument('--out', type=Path, required=True)
     p.add_argument('--no-learning-curve', action='store_true')
@@ -514,7 +515,12 @@ def _add_scoremap(subparsers) -> None:
     """`foothold scoremap`."""
     p = subparsers.add_parser('scoremap', help='score every cell of a terrain')
     p.add_argument('terrain', help='terrain file (foothold_sim.terrain) or a .npy height array')
-    p.add_argument('--models', type=Path, required=True)
+    p.add_argument(
+        '--models',
+        type=values.models_path,
+        required=True,
+        help='model directory of `foothold train`, or reference (the shipped patch models)',
+    )
     p.add_argument(
         '--heading',
         type=float,
@@ -565,7 +571,7 @@ def _add_report(subparsers) -> None:
         help='directory with dataset.h5, models/, evaluation/, scoremaps/, walk_eval/',
     )
     p.add_argument('--dataset', type=Path, default=None)
-    p.add_argument('--models', type=Path, default=None)
+    p.add_argument('--models', type=values.models_path, default=None)
     p.add_argument('--evaluation', type=Path, default=None)
     p.add_argument('--scoremaps', type=Path, default=None)
     p.add_argument(

@@ -39,9 +39,15 @@ def trained_terrains(models: str, terrains: list[Path]) -> tuple[list[str], str]
 
     import h5py
 
-    metas = [Path(models) / f'{m}.json' for m in ('svr', 'cnn')]
     from foothold_learning.artifacts import read_json
+    from foothold_learning.models.reference import resolve_models, training_terrain_digests
 
+    models = resolve_models(models)
+    shipped = training_terrain_digests(models)  # a reference set: its dataset is not shipped
+    if shipped is not None:
+        digest = lambda p: json.loads(p.read_text()).get('png_sha256')  # noqa: E731
+        return [str(p) for p in terrains if digest(p) in shipped], ''
+    metas = [Path(models) / f'{m}.json' for m in ('svr', 'cnn')]
     paths = {read_json(p).get('dataset', {}).get('path') for p in metas if p.is_file()}
     digests: set[str] = set()
     for path in paths:
@@ -277,7 +283,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         nargs='+',
         help='folder(s) of held-out terrains, e.g. one per difficulty level',
     )
-    parser.add_argument('--models', help='`foothold train` folder (for the svr and cnn arms)')
+    parser.add_argument(
+        '--models',
+        type=values.models_folder,
+        help='`foothold train` folder (for the svr and cnn arms), or reference[:patch|state]: '
+        'the shipped reference models',
+    )
     parser.add_argument(
         '--arms',
         type=_parse_arms,

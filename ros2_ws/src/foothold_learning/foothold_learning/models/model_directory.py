@@ -11,6 +11,7 @@ from foothold_learning.artifacts import read_json
 from foothold_learning.dataset.reader import FootholdDataset
 from foothold_learning.errors import ModelFileError
 from foothold_learning.models.cnn import CNN_META, load_cnn
+from foothold_learning.models.reference import resolve_models, training_terrain_digests
 from foothold_learning.models.svr import SVR_META, load_svr
 from foothold_learning.models.train_command import SPLIT_FILE, load_splits
 
@@ -37,6 +38,7 @@ def trained_target(models_dir: str | Path) -> str | None:
     is left for load_models to report.
     """
     targets = set()
+    models_dir = resolve_models(models_dir)
     for name in (SVR_META, CNN_META):
         path = Path(models_dir) / name
         try:
@@ -48,8 +50,9 @@ def trained_target(models_dir: str | Path) -> str | None:
 
 
 def load_models(models_dir: str | Path, dataset: FootholdDataset | None = None) -> LoadedModels:
-    """Load svr/cnn from a directory; check they share one split and match the dataset."""
-    models_dir = Path(models_dir)
+    """Load svr/cnn from a directory (or the shipped `reference[:set]`); check they share one
+    split and match the dataset."""
+    models_dir = Path(resolve_models(models_dir))
     found = {
         name: (models_dir / SPLIT_FILE.format(model=name)).is_file() for name in ('svr', 'cnn')
     }
@@ -70,7 +73,15 @@ def load_models(models_dir: str | Path, dataset: FootholdDataset | None = None) 
                     )
     loaded = LoadedModels(svr, svr_meta, cnn, cnn_meta, splits[names[0]])
     if dataset is not None:
-        check_models_match(loaded, dataset)
+        try:
+            check_models_match(loaded, dataset)
+        except ModelFileError as err:
+            if training_terrain_digests(models_dir) is None:
+                raise
+            raise ModelFileError(
+                f'{err}; the reference models learnt the dataset that '
+                'docs/reproduce_reference_models.sh builds'
+            ) from err
     return loaded
 
 
