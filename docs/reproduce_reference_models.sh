@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 
 ROOT=${1:-campaigns/reference_models}
 SEED=2216
-RUNS=30
+RUNS=20
 EXPLORE_RADIUS_M=0.06
 EPOCHS=40 # per slip CNN, with early stopping (patience 10) on the validation set
 PATIENCE=10
@@ -66,17 +66,20 @@ run nice -n 10 foothold evaluate --dataset "$ROOT/dataset.h5" --cross-validate t
 # regressors only): train without that terrain, evaluate on it.
 : >"$ROOT/failure_loto.md"
 for terrain in $(ls "$ROOT/terrains" | sed -n 's/\.json$//p' | grep -v terrain_set); do
-    run nice -n 10 foothold train "$ROOT/dataset.h5" --model both --holdout-terrain "$terrain" \
-        --out "$ROOT/failure_loto/$terrain" "${FAILURE[@]}"
-    run nice -n 10 foothold evaluate --dataset "$ROOT/dataset.h5" \
-        --models "$ROOT/failure_loto/$terrain" --no-learning-curve \
-        --out "$ROOT/failure_loto/$terrain/evaluation" --quiet
-    {
-        echo "# held-out terrain $terrain"
-        echo
-        cat "$ROOT/failure_loto/$terrain/evaluation/metrics.md"
-        echo
-    } >>"$ROOT/failure_loto.md"
+    echo "# held-out terrain $terrain" >>"$ROOT/failure_loto.md"
+    echo >>"$ROOT/failure_loto.md"
+    # A fold whose validation set holds no failure is refused by train: its line says so.
+    if run nice -n 10 foothold train "$ROOT/dataset.h5" --model both \
+        --holdout-terrain "$terrain" --out "$ROOT/failure_loto/$terrain" "${FAILURE[@]}" \
+        2>"$ROOT/failure_loto_$terrain.err"; then
+        run nice -n 10 foothold evaluate --dataset "$ROOT/dataset.h5" \
+            --models "$ROOT/failure_loto/$terrain" --no-learning-curve \
+            --out "$ROOT/failure_loto/$terrain/evaluation" --quiet
+        cat "$ROOT/failure_loto/$terrain/evaluation/metrics.md" >>"$ROOT/failure_loto.md"
+    else
+        cat "$ROOT/failure_loto_$terrain.err" >>"$ROOT/failure_loto.md"
+    fi
+    echo >>"$ROOT/failure_loto.md"
 done
 python -m foothold_learning.models.reference_pack --root "$ROOT" --out "$PACKAGE"
 cp "$ROOT/loto/crossval.md" docs/results/reference_models_loto.md

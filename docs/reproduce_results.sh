@@ -58,4 +58,6 @@ cp "$OUT/dataset_build.txt" "$OUT/figures/heavy_slip_rates.txt" "$OUT/crossval/c
 cp "$OUT/crossval_contact/crossval.md" "$TABLES/crossval_contact_label.md"
 cp "$OUT"/crossval/*.png "$OUT"/evaluation/*.png "$OUT"/scoremaps/*.png \
     "$OUT"/figures/{slip_histogram,footholds_on_terrain_000,patches_*}.png "$FIGURES/"
+# The reference models shipped with foothold_learning, from their own campaign.
+run bash docs/reproduce_reference_models.sh
 echo "tables in $TABLES, figures in $FIGURES, report $OUT/report.html"

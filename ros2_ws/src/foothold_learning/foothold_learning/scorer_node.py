@@ -69,7 +69,10 @@ class ScorerNode(Node):
         self.declare_parameter(
             'models',
             '',
-            _descriptor('Folder written by `foothold train` (needed for svr and cnn).'),
+            _descriptor(
+                'Folder written by `foothold train`, or reference[:patch|state|failure] for '
+                'the shipped reference models (needed for svr and cnn).'
+            ),
         )
         self.declare_parameter(
             'grid_rate_hz',

@@ -30,7 +30,12 @@ from foothold_learning.models.reference import (
 FORMAT_VERSION = 1
 # What `foothold train` writes that the models need (the training-curve PNG is left out).
 MODEL_FILES = ('svr.joblib', 'svr.json', 'svr_split.npz', 'cnn.pt', 'cnn.json', 'cnn_split.npz')
-TABLE_FILES = ('loto/crossval.md', 'loto/crossval.json', 'failure_loto.md')
+# Tables: where the script leaves them -> where they are shipped (the package data globs).
+TABLE_FILES = {
+    'loto/crossval.md': 'loto/crossval.md',
+    'loto/crossval.json': 'loto/crossval.json',
+    'failure_loto.md': 'loto/failure_loto.md',
+}
 DESCRIPTIONS = {
     'patch': 'SVR and thesis CNN on the 20 x 20 patch; slip label (m)',
     'state': 'SVR and thesis CNN with the robot-state inputs (--inputs patch+state); slip (m)',
@@ -89,11 +94,11 @@ def pack(root: Path, out: Path) -> dict:
             'predictions': predict_fixed(out / name),
         }
     tables = {}
-    for relative in TABLE_FILES:
-        target = out / relative
+    for relative, shipped in TABLE_FILES.items():
+        target = out / shipped
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(root / relative, target)
-        tables[relative] = file_sha256(target)
+        tables[shipped] = file_sha256(target)
     terrains = {
         path.stem: json.loads(path.read_text())['png_sha256']
         for path in sorted((root / 'terrains').glob('*.json'))
