@@ -47,19 +47,22 @@ fi
 run nice -n 10 foothold collect --terrains "$ROOT/terrains" --out "$ROOT/campaign" --workers 1 \
     --runs "$RUNS" --seed "$SEED" --explore-radius-m "$EXPLORE_RADIUS_M" --no-viewer-topics \
     --domain-id-base 70
-run nice -n 10 foothold dataset build "$ROOT/campaign/recordings" --terrains "$ROOT/terrains" \
-    --out "$ROOT/dataset.h5" --no-progress
+# Each step below is skipped when its output exists (a run stopped half-way resumes).
+[ -f "$ROOT/dataset.h5" ] || run nice -n 10 foothold dataset build "$ROOT/campaign/recordings" \
+    --terrains "$ROOT/terrains" --out "$ROOT/dataset.h5" --no-progress
 TRAIN=(--seed "$SEED" --epochs "$EPOCHS" --patience "$PATIENCE" --quiet)
-FAILURE=(--target failure --seed "$SEED" --epochs "$FAILURE_EPOCHS" --patience "$FAILURE_PATIENCE"
-    --quiet)
-run nice -n 10 foothold train "$ROOT/dataset.h5" --model both --inputs patch \
+# The failure classifiers keep every row (`--filters` with no name): the default filters drop
+# the last footholds of a run and those after a slip, where the failures are.
+FAILURE=(--target failure --filters --seed "$SEED" --epochs "$FAILURE_EPOCHS"
+    --patience "$FAILURE_PATIENCE" --quiet)
+[ -d "$ROOT/models/patch" ] || run nice -n 10 foothold train "$ROOT/dataset.h5" --model both --inputs patch \
     --out "$ROOT/models/patch" "${TRAIN[@]}"
-run nice -n 10 foothold train "$ROOT/dataset.h5" --model both --inputs patch+state \
+[ -d "$ROOT/models/state" ] || run nice -n 10 foothold train "$ROOT/dataset.h5" --model both --inputs patch+state \
     --out "$ROOT/models/state" "${TRAIN[@]}"
-run nice -n 10 foothold train "$ROOT/dataset.h5" --model both --out "$ROOT/models/failure" \
-    "${FAILURE[@]}"
+[ -d "$ROOT/models/failure" ] || run nice -n 10 foothold train "$ROOT/dataset.h5" --model both \
+    --out "$ROOT/models/failure" "${FAILURE[@]}"
 # Every terrain held out once: SVR and thesis CNN, each also with the state inputs.
-run nice -n 10 foothold evaluate --dataset "$ROOT/dataset.h5" --cross-validate terrain \
+[ -f "$ROOT/loto/crossval.md" ] || run nice -n 10 foothold evaluate --dataset "$ROOT/dataset.h5" --cross-validate terrain \
     --cnn-variant thesis --arms state --seed "$SEED" --epochs "$EPOCHS" --patience "$PATIENCE" \
     --out "$ROOT/loto" --quiet
 # The failure classifiers, one terrain held out at a time (--cross-validate trains the slip
@@ -69,6 +72,7 @@ for terrain in $(ls "$ROOT/terrains" | sed -n 's/\.json$//p' | grep -v terrain_s
     echo "# held-out terrain $terrain" >>"$ROOT/failure_loto.md"
     echo >>"$ROOT/failure_loto.md"
     # A fold whose validation set holds no failure is refused by train: its line says so.
+    rm -rf "$ROOT/failure_loto/$terrain"
     if run nice -n 10 foothold train "$ROOT/dataset.h5" --model both \
         --holdout-terrain "$terrain" --out "$ROOT/failure_loto/$terrain" "${FAILURE[@]}" \
         2>"$ROOT/failure_loto_$terrain.err"; then
