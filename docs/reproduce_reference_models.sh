@@ -5,8 +5,8 @@
 # Terrains of the three families over the ladder plus two thesis terrains, one exploration
 # campaign of numbered runs (the same footholds on any machine), the dataset, the four models,
 # the leave-one-terrain-out tables, then the package data folder is rewritten from them.
-# Heavy steps run at nice 10. About 25 min of collection and 30 min of training on 2 shared
-# cores.
+# Heavy steps run at nice 10. About 27 min of collection and 17 min for the rest on 2 shared
+# cores (docs/reference_models.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

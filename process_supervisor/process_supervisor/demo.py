@@ -40,7 +40,7 @@ class DemoConfig:
     # The guided walk: nominal against the reference CNN on one held-out stepping-stones
     # terrain (walk-eval's 3 m rim fits a 401 px terrain), a few paired trials.
     walk_family: str = 'stones'
-    walk_level: int = 3  # 6 cm gaps between the stones
+    walk_level: int = 2  # 4 cm gaps: the crawl walks a while, and its footholds decide
     walk_size_px: int = 401
     walk_seed: int = 4016  # not a seed of the reference models' terrains
     walk_runs: int = 2
