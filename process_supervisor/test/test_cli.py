@@ -272,3 +272,28 @@ def test_demo_names_its_unseen_terrain_unlike_a_collection_terrain(tmp_path: Pat
     assert unseen[unseen.index('--prefix') + 1] == 'unseen'
     assert '--prefix' not in stages['generate the collection terrains']
     assert Path(stages['score the unseen terrain'][1]).name == 'unseen_000.png'
+
+
+def test_demo_walks_stepping_stones_with_the_reference_models_and_prints_their_table(
+    tmp_path: Path, capsys
+) -> None:
+    """Beside its campaign, the demo runs nominal against the shipped reference CNN on a
+    stepping-stones terrain of its own and prints the reference leave-one-terrain-out table."""
+    from process_supervisor.demo import DemoConfig, _print_results, stage_commands
+
+    stages = dict(stage_commands(DemoConfig(), tmp_path))
+    terrain = stages['generate a stepping-stones terrain for the guided walk']
+    assert terrain[terrain.index('--family') + 1] == 'stones'
+    walk = stages['guided walk on stepping stones: nominal against the reference CNN']
+    assert walk[0] == 'walk-eval'
+    assert walk[walk.index('--models') + 1] == 'reference'
+    assert walk[walk.index('--arms') + 1] == 'nominal,cnn'
+    assert walk[walk.index('--terrains') + 1] == terrain[terrain.index('--out') + 1]
+    titles = [title for title, _ in stage_commands(DemoConfig(), tmp_path)]
+    assert titles.index('guided walk on stepping stones: nominal against the reference CNN') < (
+        titles.index('write the report')
+    )
+    _print_results(tmp_path)
+    printed = capsys.readouterr().out
+    assert 'Leave-one-terrain-out cross-validation' in printed
+    assert '### Mean +- std over folds' in printed and 'Primary comparisons' in printed
