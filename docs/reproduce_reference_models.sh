@@ -24,7 +24,8 @@ PACKAGE=ros2_ws/src/foothold_learning/foothold_learning/reference_models
 
 mkdir -p "$ROOT"
 COMMANDS=$ROOT/commands.sh
-[ -f "$COMMANDS" ] || echo '# The commands that built the reference models (source env.sh first)' >"$COMMANDS"
+[ -f "$COMMANDS" ] ||
+    echo '# The commands that built the reference models (source env.sh first)' >"$COMMANDS"
 run() {
     echo "+ $*" >&2
     echo "$*" >>"$COMMANDS"
@@ -55,16 +56,16 @@ TRAIN=(--seed "$SEED" --epochs "$EPOCHS" --patience "$PATIENCE" --quiet)
 # the last footholds of a run and those after a slip, where the failures are.
 FAILURE=(--target failure --filters --seed "$SEED" --epochs "$FAILURE_EPOCHS"
     --patience "$FAILURE_PATIENCE" --quiet)
-[ -d "$ROOT/models/patch" ] || run nice -n 10 foothold train "$ROOT/dataset.h5" --model both --inputs patch \
-    --out "$ROOT/models/patch" "${TRAIN[@]}"
-[ -d "$ROOT/models/state" ] || run nice -n 10 foothold train "$ROOT/dataset.h5" --model both --inputs patch+state \
-    --out "$ROOT/models/state" "${TRAIN[@]}"
+[ -d "$ROOT/models/patch" ] || run nice -n 10 foothold train "$ROOT/dataset.h5" --model both \
+    --inputs patch --out "$ROOT/models/patch" "${TRAIN[@]}"
+[ -d "$ROOT/models/state" ] || run nice -n 10 foothold train "$ROOT/dataset.h5" --model both \
+    --inputs patch+state --out "$ROOT/models/state" "${TRAIN[@]}"
 [ -d "$ROOT/models/failure" ] || run nice -n 10 foothold train "$ROOT/dataset.h5" --model both \
     --out "$ROOT/models/failure" "${FAILURE[@]}"
 # Every terrain held out once: SVR and thesis CNN, each also with the state inputs.
-[ -f "$ROOT/loto/crossval.md" ] || run nice -n 10 foothold evaluate --dataset "$ROOT/dataset.h5" --cross-validate terrain \
-    --cnn-variant thesis --arms state --seed "$SEED" --epochs "$EPOCHS" --patience "$PATIENCE" \
-    --out "$ROOT/loto" --quiet
+[ -f "$ROOT/loto/crossval.md" ] || run nice -n 10 foothold evaluate --dataset "$ROOT/dataset.h5" \
+    --cross-validate terrain --cnn-variant thesis --arms state --seed "$SEED" \
+    --epochs "$EPOCHS" --patience "$PATIENCE" --out "$ROOT/loto" --quiet
 # The failure classifiers, one terrain held out at a time (--cross-validate trains the slip
 # regressors only): train without that terrain, evaluate on it.
 : >"$ROOT/failure_loto.md"
