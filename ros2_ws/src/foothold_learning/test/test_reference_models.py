@@ -59,7 +59,9 @@ def test_the_manifest_gives_dataset_commands_tables_and_a_small_size():
     assert '--explore-radius-m' in manifest['campaign']['command']
     assert 'foothold dataset build' in manifest['dataset']['command']
     for name in SETS:
-        assert 'foothold train' in manifest['sets'][name]['command']
+        command = manifest['sets'][name]['command'].split()
+        assert 'train' in command and '--holdout-terrain' not in command  # not a fold's model
+        assert Path(command[command.index('--out') + 1]).parts[-2:] == ('models', name)
     assert '--inputs patch+state' in manifest['sets']['state']['command']
     assert '--target failure' in manifest['sets']['failure']['command']
     assert '--cross-validate terrain' in manifest['loto']['command']

@@ -57,6 +57,17 @@ def find_command(lines: list[str], *needles: str) -> str:
     return hits[-1]
 
 
+def training_command(lines: list[str], name: str) -> str:
+    """The last `foothold train` command whose --out is models/<name> (not a fold's folder)."""
+    for line in reversed(lines):
+        words = line.split()
+        if 'train' in words and '--out' in words:
+            out = words[words.index('--out') + 1]
+            if Path(out).parts[-2:] == ('models', name):
+                return line
+    raise SystemExit(f'reference_pack: no `foothold train --out .../models/{name}` in commands.sh')
+
+
 def dataset_entry(root: Path, lines: list[str]) -> dict:
     """sha256, size and labels of the dataset every set learnt from."""
     from foothold_learning.dataset.reader import load_dataset
@@ -89,7 +100,7 @@ def pack(root: Path, out: Path) -> dict:
             shutil.copy2(source / f, out / name / f)
         sets[name] = {
             'description': DESCRIPTIONS[name],
-            'command': find_command(lines, 'foothold train', f'models/{name}'),
+            'command': training_command(lines, name),
             'files': {f: file_sha256(out / name / f) for f in files},
             'predictions': predict_fixed(out / name),
         }
