@@ -277,7 +277,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         'demo',
         help='run the whole pipeline on an embedded default (~10 min after setup)',
         description='Generate terrains, collect with 2 supervised graphs, build the dataset, '
-        'train SVR and CNN, evaluate, score an unseen terrain, write the report.',
+        'train SVR and CNN, evaluate, score an unseen terrain, walk stepping stones with the '
+        'shipped reference CNN against the nominal crawl, write the report.',
     )
     parser.add_argument(
         '--out',
