@@ -186,6 +186,8 @@ def stage_commands(config: DemoConfig, out: Path) -> list[tuple[str, list[str]]]
                 config.walk_models,
                 '--arms',
                 'nominal,cnn',
+                '--gait',
+                'family',  # the crawl made for stones, trenches and stairs
                 '--runs-per-terrain',
                 str(config.walk_runs),
                 '--seed',

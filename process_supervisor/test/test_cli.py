@@ -288,6 +288,7 @@ def test_demo_walks_stepping_stones_with_the_reference_models_and_prints_their_t
     assert walk[0] == 'walk-eval'
     assert walk[walk.index('--models') + 1] == 'reference'
     assert walk[walk.index('--arms') + 1] == 'nominal,cnn'
+    assert walk[walk.index('--gait') + 1] == 'family'
     assert walk[walk.index('--terrains') + 1] == terrain[terrain.index('--out') + 1]
     titles = [title for title, _ in stage_commands(DemoConfig(), tmp_path)]
     assert titles.index('guided walk on stepping stones: nominal against the reference CNN') < (
