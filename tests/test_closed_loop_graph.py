@@ -210,6 +210,16 @@ def _whole_runs(folder) -> list:
     return runs
 
 
+def _grids(recording) -> list:
+    """The /foothold_scores grids in a recording's bag."""
+    with AnyReader([bag_path(recording.parent, run_stem(recording.name))]) as reader:
+        return [
+            reader.deserialize(raw, connection.msgtype)
+            for connection, _, raw in reader.messages()
+            if connection.topic == '/foothold_scores'
+        ]
+
+
 def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path):
     out = tmp_path / 'worker' / 'recordings'
     graph = GraphHarness(tmp_path)
@@ -238,7 +248,9 @@ def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path)
             simulator_params={'foothold_selection': '/score_footholds'},
         )
         deadline = time.monotonic() + GUIDED_WALL_S
-        while time.monotonic() < deadline and not _whole_runs(out):
+        # A run that falls within a second can end before the recorder has discovered the
+        # scorer's grid topic: wait for a whole run whose bag holds grids.
+        while time.monotonic() < deadline and not any(map(_grids, _whole_runs(out))):
             if any(p.poll() is not None for p in graph.processes.values()):
                 break
             time.sleep(0.5)
@@ -251,13 +263,8 @@ def test_guided_graph_walks_and_records_a_run(tmp_path: Path, terrain_png: Path)
     assert len(recording.footholds) >= 4, logs
     assert 'footholds chosen by /score_footholds' in logs['simulator']
     assert 'first request answered' in logs['scorer']
-    # The run's bag shows the scorer's grids (viewer topics are on by default).
-    with AnyReader([bag_path(runs[0].parent, run_stem(runs[0].name))]) as reader:
-        grids = [
-            reader.deserialize(raw, connection.msgtype)
-            for connection, _, raw in reader.messages()
-            if connection.topic == '/foothold_scores'
-        ]
+    # The run bags show the scorer's grids (viewer topics are on by default).
+    grids = [grid for run in runs for grid in _grids(run)]
     assert grids, logs['recorder']
     for grid in grids:
         assert grid.header.frame_id == 'world' and grid.info.width > 0

@@ -16,11 +16,17 @@ STORED_DTYPE = np.float32
 
 
 def rounded(values: np.ndarray, dtype: type = STORED_DTYPE) -> np.ndarray:
-    """A float64 array of `values` rounded to `dtype` (float64: unchanged)."""
+    """A float64 array of `values` rounded to `dtype` (float64: unchanged); a finite value
+    beyond `dtype`'s range stays as it is (it would become inf), and the writer then stores
+    its array as float64."""
     values = np.asarray(values, dtype=np.float64)
     if dtype is np.float64:
         return values
-    return values.astype(dtype).astype(np.float64)
+    with np.errstate(over='ignore'):
+        out = values.astype(dtype).astype(np.float64)
+    overflow = np.isinf(out) & np.isfinite(values)
+    out[overflow] = values[overflow]
+    return out
 
 
 def compact(values: np.ndarray) -> np.ndarray:
@@ -31,7 +37,8 @@ def compact(values: np.ndarray) -> np.ndarray:
     (a hand-made or older recording) keeps float64.
     """
     values = np.asarray(values, dtype=np.float64)
-    narrow = values.astype(np.float32)
+    with np.errstate(over='ignore'):  # beyond float32's range: not exact, kept float64
+        narrow = values.astype(np.float32)
     with np.errstate(invalid='ignore'):
         exact = np.array_equal(narrow.astype(np.float64), values, equal_nan=True)
     return narrow if exact else values

@@ -112,3 +112,12 @@ def test_rounded_and_compact_agree() -> None:
     assert compact(values).dtype == np.float64  # 0.1 is not a float32
     assert compact(np.array([np.nan, 0.5])).dtype == np.float32
     np.testing.assert_array_equal(rounded(values, np.float64), values)
+
+
+def test_a_finite_value_beyond_float32_stays_finite_and_its_array_stays_float64() -> None:
+    values = np.array([0.15, -1e300, 3.5e38, np.nan, np.inf])  # a hostile command, say
+    kept = rounded(values)
+    assert kept[0] == np.float64(np.float32(0.15))  # in range: rounded as every value
+    assert kept[1] == -1e300 and kept[2] == 3.5e38  # beyond float32: unchanged, not inf
+    assert np.isnan(kept[3]) and kept[4] == np.inf  # what was not finite stays so
+    assert compact(kept).dtype == np.float64  # the writer keeps every digit of it
