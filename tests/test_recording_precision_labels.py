@@ -17,14 +17,12 @@ from foothold_learning.contract import HEAVY_SLIP_BOUNDARY_M
 from foothold_learning.dataset.build_config import DatasetConfig
 from foothold_learning.dataset.features import run_rows
 from foothold_recorder.recording import RunRecorder, read_recording, write_recording
-from foothold_sim.state_message import to_view
 from foothold_sim.terrain import TerrainConfig, generate_terrain
 from foothold_sim.world import SimWorld
+from foothold_testing.recorded_walk import record_walk
 
 WALK_S = 40.0
 SPEED_MPS = 0.05
-RECORD_EVERY_STEPS = 4  # 100 Hz of sim time, the simulator node's state rate
-SETTLE_STEPS = 200
 EXACT = ('filter_flags', 'failure', 'failure_cause', 'has_foot_centre', 'foot_id', 'path_length')
 # float32 keeps positions to 1 um at the terrain's +-2.6 m: slips and heights agree to that.
 CLOSE_M = 5e-6
@@ -34,24 +32,7 @@ def walk_twice(world: SimWorld) -> tuple:
     """One walk, recorded as the recorder keeps it and at full precision."""
     terrain_id = world.terrain.terrain_id
     kept, full = RunRecorder(terrain_id, 'r'), RunRecorder(terrain_id, 'r', dtype=np.float64)
-    world.reset_robot(-1.2, 0.0, 0.0)
-    world.set_command(0.0)
-    world.step(SETTLE_STEPS)
-    world.set_command(SPEED_MPS)
-    for sequence in range(int(WALK_S / world.config.timestep_s / RECORD_EVERY_STEPS)):
-        world.step(RECORD_EVERY_STEPS)
-        view = to_view(world.state(), sequence)
-        for recorder in (kept, full):
-            recorder.add_sample(
-                view.stamp_s,
-                view.position,
-                view.orientation,
-                view.linear_velocity,
-                view.angular_velocity,
-                SPEED_MPS,
-                0.0,
-                view.feet,
-            )
+    record_walk(world, (kept, full), (-1.2, 0.0, 0.0), WALK_S, SPEED_MPS)
     return kept.finish('walked'), full.finish('walked')
 
 

@@ -18,14 +18,12 @@ from foothold_learning.dataset import build_dataset
 from foothold_learning.dataset.reader import load_dataset
 from foothold_recorder.recording import RunRecorder, default_filename, write_recording
 from foothold_recorder.terrain_binding import terrain_binding
-from foothold_sim.state_message import to_view
 from foothold_sim.terrain import TerrainConfig, generate_terrain, save_terrain
 from foothold_sim.world import SimWorld
+from foothold_testing.recorded_walk import record_walk
 
 WALK_S = 60.0
 SPEED_MPS = 0.05
-RECORD_EVERY_STEPS = 4  # 100 Hz of sim time, the simulator node's state rate
-SETTLE_STEPS = 200
 
 
 def walk_and_record(
@@ -37,23 +35,7 @@ def walk_and_record(
         run_id,
         terrain=terrain_binding(terrain_dir, world.terrain.terrain_id),
     )
-    world.reset_robot(x, y, yaw)
-    world.set_command(0.0)
-    world.step(SETTLE_STEPS)
-    world.set_command(SPEED_MPS)
-    for sequence in range(int(WALK_S / world.config.timestep_s / RECORD_EVERY_STEPS)):
-        world.step(RECORD_EVERY_STEPS)
-        view = to_view(world.state(), sequence)
-        recorder.add_sample(
-            view.stamp_s,
-            view.position,
-            view.orientation,
-            view.linear_velocity,
-            view.angular_velocity,
-            SPEED_MPS,
-            0.0,
-            view.feet,
-        )
+    record_walk(world, (recorder,), (x, y, yaw), WALK_S, SPEED_MPS)
     return recorder.finish('walked')
 
 

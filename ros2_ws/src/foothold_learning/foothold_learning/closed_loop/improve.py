@@ -98,9 +98,9 @@ def should_stop(shares: Sequence[float], min_gain: float, patience: int) -> bool
 
 def _walk(specs, arms, models, config: ImproveConfig, record_root, explore_radius_m=0.0):
     from foothold_learning.closed_loop.walk_eval_runner import JobSettings, TrialJob, run_jobs
-    from foothold_learning.walk_eval_cli import gait_config_for
+    from foothold_sim.gait import family_gait
 
-    gait_config = gait_config_for(None, None, config.gait)
+    gait_config = family_gait() if config.gait == 'family' else None  # None: the defaults
     settings = JobSettings(
         models, config.rim_diameter_m, record_root, gait_config, 1, explore_radius_m
     )
